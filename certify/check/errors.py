@@ -1,0 +1,62 @@
+"""Errors that name the file, key, class, value, equation and fix.
+
+Every error certify raises on bad input derives from `CertifyError`.
+The command line prints ``str(error)`` and exits, never a traceback.
+"""
+
+from __future__ import annotations
+
+__all__ = ["CertifyError", "SpecError", "FormatError", "DesignError"]
+
+
+class CertifyError(Exception):
+    """Root of certify's errors: a message with its context.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in one sentence.
+    file, key, cls, value, equation, fix : str, optional
+        Where it is, which subsystem class, the offending value, the
+        paper equation it breaks, and what to change.
+    """
+
+    exit_code = 2
+
+    def __init__(self, message, *, file=None, key=None, cls=None,
+                 value=None, equation=None, fix=None):
+        self.message = message
+        self.file = file
+        self.key = key
+        self.cls = cls
+        self.value = value
+        self.equation = equation
+        self.fix = fix
+        super().__init__(self.render())
+
+    def render(self):
+        """Return the one-paragraph message shown to the user."""
+        where = [p for p in (self.file, self.key and f"key '{self.key}'",
+                             self.cls and f"class {self.cls}") if p]
+        text = (": ".join(where) + ": " if where else "") + self.message
+        if self.value is not None:
+            text += f" (value: {self.value})"
+        if self.equation:
+            text += f"; breaks {self.equation}"
+        if self.fix:
+            text += f". Fix: {self.fix}"
+        return text
+
+
+class SpecError(CertifyError, ValueError):
+    """A network spec (TOML or normalized JSON) that cannot be used."""
+
+
+class FormatError(CertifyError, ValueError):
+    """A certificate or controller file that cannot be read."""
+
+
+class DesignError(CertifyError, ValueError):
+    """A network for which a requested design does not exist."""
+
+    exit_code = 1

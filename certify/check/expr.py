@@ -1,0 +1,435 @@
+"""Whitelist expressions: parse, print and evaluate them exactly.
+
+The language is numbers (``3``, ``0.1``, ``1/3``, ``2e-3``, all read as
+exact rationals), names (a trailing ``'`` is allowed: ``x'``), the
+operators ``+ - * / ^`` (``**`` is accepted for ``^``, exponents are
+integer constants), parentheses, and the functions ``abs``, ``max`` and
+``min``. Nothing else is accepted, and nothing is ever passed to
+``eval``. An expression is a tree of tuples:
+
+``("num", Fraction)``, ``("var", name)``, ``("neg", a)``,
+``("add" | "sub" | "mul" | "div", a, b)``, ``("pow", a, int)`` and
+``("call", "abs" | "max" | "min", (a, ...))``.
+"""
+
+from __future__ import annotations
+
+import re
+from fractions import Fraction
+
+from .errors import SpecError
+
+__all__ = ["parse", "to_text", "evaluate", "free_names", "polynomial",
+           "affine", "interval", "MAX_TEXT", "MAX_DEPTH"]
+
+MAX_TEXT = 4000      # characters in one expression
+MAX_DEPTH = 64       # nesting depth of the tree
+MAX_DIGITS = 200     # digits in one number literal
+MAX_EXPONENT = 16    # largest integer power
+FUNCTIONS = {"abs": 1, "max": None, "min": None}
+
+_TOKEN = re.compile(r"\s*(?:(\d+(?:\.\d*)?(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?)"
+                    r"|([A-Za-z_][A-Za-z0-9_]*'?)|(\*\*|[-+*/^(),]))")
+
+
+def _tokens(text):
+    pos, out = 0, []
+    text = text.rstrip()
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if not m or m.end() == pos:
+            raise SpecError(f"unexpected character {text[pos:].strip()[:1]!r} at "
+                            f"position {pos} in expression {text!r}",
+                            fix="use numbers, names, + - * / ^, abs, max, min")
+        num, name, op = m.groups()
+        if num is not None:
+            if len(num) > MAX_DIGITS:
+                raise SpecError(f"number literal longer than {MAX_DIGITS} characters",
+                                value=num[:20] + "...")
+            out.append(("num", Fraction(num)))
+        elif name is not None:
+            out.append(("name", name))
+        else:
+            out.append(("op", "^" if op == "**" else op))
+        pos = m.end()
+    out.append(("end", None))
+    return out
+
+
+class _Parser:
+    def __init__(self, text):
+        self.text = text
+        self.toks = _tokens(text)
+        self.i = 0
+
+    def fail(self, what):
+        raise SpecError(f"{what} in expression {self.text!r}",
+                        fix="write e.g. '17/30*x + 3/20*w1 + 5*u'")
+
+    def peek(self):
+        return self.toks[self.i]
+
+    def take(self, op=None):
+        tok = self.toks[self.i]
+        if op is not None and tok != ("op", op):
+            self.fail(f"expected {op!r}")
+        self.i += 1
+        return tok
+
+    def expr(self, depth):
+        if depth > MAX_DEPTH:
+            self.fail(f"nesting deeper than {MAX_DEPTH}")
+        node = self.term(depth + 1)
+        while self.peek() in (("op", "+"), ("op", "-")):
+            op = self.take()[1]
+            node = ("add" if op == "+" else "sub", node, self.term(depth + 1))
+        return node
+
+    def term(self, depth):
+        node = self.unary(depth + 1)
+        while self.peek() in (("op", "*"), ("op", "/")):
+            op = self.take()[1]
+            right = self.unary(depth + 1)
+            if op == "/" and node[0] == right[0] == "num" and right[1] != 0:
+                node = ("num", node[1] / right[1])  # a rational literal p/q
+            else:
+                node = ("mul" if op == "*" else "div", node, right)
+        return node
+
+    def unary(self, depth):
+        if depth > MAX_DEPTH:
+            self.fail(f"nesting deeper than {MAX_DEPTH}")
+        if self.peek() == ("op", "-"):
+            self.take()
+            return ("neg", self.unary(depth + 1))
+        if self.peek() == ("op", "+"):
+            self.take()
+            return self.unary(depth + 1)
+        return self.power(depth + 1)
+
+    def power(self, depth):
+        base = self.atom(depth + 1)
+        if self.peek() == ("op", "^"):
+            self.take()
+            if self.peek() == ("op", "-"):
+                self.fail("negative exponents are not supported")
+            kind, value = self.take()
+            if kind != "num" or value.denominator != 1 or value > MAX_EXPONENT:
+                self.fail(f"exponent must be an integer 0..{MAX_EXPONENT}")
+            return ("pow", base, int(value))
+        return base
+
+    def atom(self, depth):
+        if depth > MAX_DEPTH:
+            self.fail(f"nesting deeper than {MAX_DEPTH}")
+        kind, value = self.take()
+        if kind == "num":
+            return ("num", value)
+        if kind == "name":
+            if self.peek() == ("op", "("):
+                if value not in FUNCTIONS:
+                    self.fail(f"unknown function {value!r} (allowed: abs, max, min)")
+                self.take("(")
+                args = [self.expr(depth + 1)]
+                while self.peek() == ("op", ","):
+                    self.take()
+                    args.append(self.expr(depth + 1))
+                self.take(")")
+                arity = FUNCTIONS[value]
+                if arity is not None and len(args) != arity:
+                    self.fail(f"{value} takes {arity} argument")
+                return ("call", value, tuple(args))
+            if value in FUNCTIONS:
+                self.fail(f"function {value!r} needs arguments")
+            return ("var", value)
+        if (kind, value) == ("op", "("):
+            node = self.expr(depth + 1)
+            self.take(")")
+            return node
+        self.fail("expected a number, a name or '('" if kind != "end"
+                  else "unexpected end")
+
+
+def parse(text):
+    """Parse whitelist expression text into a tuple tree.
+
+    Parameters
+    ----------
+    text : str
+        The expression, at most `MAX_TEXT` characters.
+
+    Returns
+    -------
+    tuple
+        The expression tree.
+
+    Raises
+    ------
+    SpecError
+        If the text is not in the language.
+    """
+    if not isinstance(text, str):
+        raise SpecError("an expression must be a string", value=repr(text)[:40])
+    if len(text) > MAX_TEXT:
+        raise SpecError(f"expression longer than {MAX_TEXT} characters",
+                        value=text[:30] + "...")
+    p = _Parser(text)
+    node = p.expr(0)
+    if p.peek()[0] != "end":
+        p.fail(f"unexpected {p.peek()[1]!r}")
+    return node
+
+
+_PREC = {"add": 1, "sub": 1, "mul": 2, "div": 2, "neg": 3, "pow": 4}
+
+
+def to_text(node):
+    """Print a tree as text that `parse` reads back to the same tree.
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+
+    Returns
+    -------
+    str
+        Canonical text: rationals as ``p/q`` (parenthesized), minimal spaces.
+    """
+    kind = node[0]
+    if kind == "num":
+        v = node[1]
+        text = str(v.numerator) if v.denominator == 1 else f"{v.numerator}/{v.denominator}"
+        return text if v.denominator == 1 and v >= 0 else f"({text})"
+    if kind == "var":
+        return node[1]
+    if kind == "call":
+        return f"{node[1]}({', '.join(to_text(a) for a in node[2])})"
+    if kind == "neg":
+        inner = to_text(node[1])
+        return f"-{inner}" if _prec(node[1]) > 3 else f"-({inner})"
+    if kind == "pow":
+        base = to_text(node[1])
+        if _prec(node[1]) <= 4:
+            base = f"({base})"
+        return f"{base}^{node[2]}"
+    sym = {"add": " + ", "sub": " - ", "mul": "*", "div": "/"}[kind]
+    left, right = to_text(node[1]), to_text(node[2])
+    if _prec(node[1]) < _PREC[kind]:
+        left = f"({left})"
+    # Right operand of - and / and any lower-precedence operand needs parens.
+    if _prec(node[2]) < _PREC[kind] or (kind in ("sub", "div") and _prec(node[2]) == _PREC[kind]):
+        right = f"({right})"
+    return left + sym + right
+
+
+def _prec(node):
+    return 5 if node[0] in ("num", "var", "call") else _PREC[node[0]]
+
+
+def free_names(node):
+    """Return the set of variable names in a tree."""
+    if node[0] == "var":
+        return {node[1]}
+    if node[0] == "num":
+        return set()
+    if node[0] == "call":
+        return set().union(*(free_names(a) for a in node[2]))
+    return set().union(*(free_names(a) for a in node[1:] if isinstance(a, tuple)))
+
+
+def evaluate(node, env):
+    """Evaluate a tree exactly at rational values.
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+    env : dict of str to Fraction
+        A value for every free name.
+
+    Returns
+    -------
+    Fraction
+    """
+    kind = node[0]
+    if kind == "num":
+        return node[1]
+    if kind == "var":
+        return env[node[1]]
+    if kind == "neg":
+        return -evaluate(node[1], env)
+    if kind == "pow":
+        return evaluate(node[1], env) ** node[2]
+    if kind == "call":
+        vals = [evaluate(a, env) for a in node[2]]
+        return abs(vals[0]) if node[1] == "abs" else (max if node[1] == "max" else min)(vals)
+    a, b = evaluate(node[1], env), evaluate(node[2], env)
+    if kind == "add":
+        return a + b
+    if kind == "sub":
+        return a - b
+    if kind == "mul":
+        return a * b
+    if b == 0:
+        raise ZeroDivisionError("division by zero in expression")
+    return a / b
+
+
+# A polynomial is a dict from a monomial (a sorted tuple of (name, power))
+# to its nonzero rational coefficient.
+
+def _padd(p, q, sign=1):
+    out = dict(p)
+    for m, c in q.items():
+        out[m] = out.get(m, 0) + sign * c
+        if out[m] == 0:
+            del out[m]
+    return out
+
+
+def _pmul(p, q):
+    out = {}
+    for m1, c1 in p.items():
+        for m2, c2 in q.items():
+            powers = dict(m1)
+            for name, k in m2:
+                powers[name] = powers.get(name, 0) + k
+            m = tuple(sorted(powers.items()))
+            out[m] = out.get(m, 0) + c1 * c2
+            if out[m] == 0:
+                del out[m]
+    return out
+
+
+def polynomial(node):
+    """Expand a tree into a polynomial, or return None if it is not one.
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree; ``abs``, ``max``, ``min`` and division by a
+        non-constant make it not a polynomial.
+
+    Returns
+    -------
+    dict or None
+        Monomial (sorted tuple of ``(name, power)``) to coefficient.
+    """
+    kind = node[0]
+    if kind == "num":
+        return {(): node[1]} if node[1] else {}
+    if kind == "var":
+        return {((node[1], 1),): Fraction(1)}
+    if kind == "call":
+        return None
+    if kind == "neg":
+        p = polynomial(node[1])
+        return None if p is None else {m: -c for m, c in p.items()}
+    if kind == "pow":
+        p = polynomial(node[1])
+        if p is None:
+            return None
+        out = {(): Fraction(1)}
+        for _ in range(node[2]):
+            out = _pmul(out, p)
+        return out
+    p, q = polynomial(node[1]), polynomial(node[2])
+    if p is None or q is None:
+        return None
+    if kind == "add":
+        return _padd(p, q)
+    if kind == "sub":
+        return _padd(p, q, -1)
+    if kind == "mul":
+        return _pmul(p, q)
+    if set(q) != {()}:
+        return None
+    return {m: c / q[()] for m, c in p.items()}
+
+
+def affine(node, names):
+    """Return ``(coefficients, constant)`` if a tree is affine in names.
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+    names : sequence of str
+        The variables it may depend on.
+
+    Returns
+    -------
+    tuple or None
+        ``({name: Fraction}, Fraction)``, or None if the tree is not
+        affine (or mentions a name outside `names`).
+    """
+    p = polynomial(node)
+    if p is None:
+        return None
+    coeffs, const = {n: Fraction(0) for n in names}, Fraction(0)
+    for mono, c in p.items():
+        if mono == ():
+            const = c
+        elif len(mono) == 1 and mono[0][1] == 1 and mono[0][0] in coeffs:
+            coeffs[mono[0][0]] = c
+        else:
+            return None
+    return coeffs, const
+
+
+def interval(node, box):
+    """Enclose the range of a tree over a box, exactly in rationals.
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+    box : dict of str to (Fraction, Fraction)
+        A closed interval for every free name.
+
+    Returns
+    -------
+    (Fraction, Fraction)
+        A closed interval that contains every value of the tree on the
+        box (tight for affine trees in which each name occurs once).
+    """
+    kind = node[0]
+    if kind == "num":
+        return node[1], node[1]
+    if kind == "var":
+        return box[node[1]]
+    if kind == "neg":
+        lo, hi = interval(node[1], box)
+        return -hi, -lo
+    if kind == "pow":
+        lo, hi = interval(node[1], box)
+        k = node[2]
+        if k == 0:
+            return Fraction(1), Fraction(1)
+        a, b = lo ** k, hi ** k
+        if k % 2 == 0 and lo <= 0 <= hi:
+            return Fraction(0), max(a, b)
+        return min(a, b), max(a, b)
+    if kind == "call":
+        ivs = [interval(a, box) for a in node[2]]
+        if node[1] == "abs":
+            lo, hi = ivs[0]
+            if lo >= 0:
+                return lo, hi
+            if hi <= 0:
+                return -hi, -lo
+            return Fraction(0), max(-lo, hi)
+        pick = max if node[1] == "max" else min
+        return pick(i[0] for i in ivs), pick(i[1] for i in ivs)
+    (alo, ahi), (blo, bhi) = interval(node[1], box), interval(node[2], box)
+    if kind == "add":
+        return alo + blo, ahi + bhi
+    if kind == "sub":
+        return alo - bhi, ahi - blo
+    if kind == "div":
+        if blo <= 0 <= bhi:
+            raise ZeroDivisionError("divisor interval contains zero")
+        blo, bhi = 1 / bhi, 1 / blo
+    products = (alo * blo, alo * bhi, ahi * blo, ahi * bhi)
+    return min(products), max(products)

@@ -1,0 +1,500 @@
+"""The network model and its finite quotient graph.
+
+A network has finitely many subsystem classes, infinite periodic
+sub-networks over the cells 1, 2, 3, ..., finitely many exceptional
+cells, finitely many links between sub-networks, and plain finite nodes.
+`load_network` reads the normalized JSON form (the one a certificate
+embeds) and validates it with bounded sizes; `Network.quotient` folds the
+infinite graph into one node per (sub-network, class) and per exceptional
+cell or finite node.
+
+Why the quotient suffices (the quotient lemma, ``proofs/quotient.py``):
+every cell maps to the quotient node of its class, and every edge j -> i
+of the infinite graph (j influences i) maps to the quotient edge between
+their nodes. The gain of an edge (22), and conditions (14), (19) and (26)
+for it, depend only on the two classes and their class-uniform
+parameters, so checking every quotient edge checks every infinite edge.
+Cells beyond the last exceptional cell plus the largest offset repeat
+with the period, so one period of them shows every pattern.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from . import expr
+from .errors import SpecError
+from .rational import read_rational, write_rational
+
+__all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
+           "load_network", "GAIN_NAMES", "INF_NORM"]
+
+GAIN_NAMES = ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
+              "gamma_hat", "ell")
+INF_NORM = "inf_norm"
+NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+LIMITS = {"classes": 256, "variables": 32, "subnetworks": 256, "period": 256,
+          "offsets": 32, "offset": 10_000, "exceptions": 256, "cell": 1_000_000,
+          "links": 1024, "nodes": 4096}
+
+
+@dataclass(frozen=True)
+class SubsystemClass:
+    """A subsystem class: dynamics, sets and δ-ISS gains (16)–(18)."""
+
+    name: str
+    states: tuple
+    inputs: tuple
+    internal: tuple
+    outputs: tuple
+    dynamics: tuple        # one tree per state, x+ = f(x, u, w)
+    output_map: tuple      # one tree per output, y = h(x)
+    state_set: tuple       # (lo, hi) per state
+    input_set: tuple       # ("box", lo, hi) or ("set", values) per input
+    safe_set: tuple        # (lo, hi) per state
+    lyapunov: object       # INF_NORM or a tree over states and primed states
+    gains: dict            # gain name -> tree in r
+
+
+@dataclass(frozen=True)
+class Node:
+    """A quotient node: a (sub-network, class), exceptional cell or node."""
+
+    name: str
+    cls: SubsystemClass
+    safe_set: tuple
+    where: str
+
+
+@dataclass(frozen=True, order=True)
+class Edge:
+    """A quotient edge: `source` influences `target` through `slot`."""
+
+    target: str
+    source: str
+    slot: int
+
+
+@dataclass(frozen=True)
+class Quotient:
+    """The finite quotient graph of a network."""
+
+    nodes: dict
+    edges: tuple
+
+    def sources(self, target):
+        """Return the sorted in-neighbour node names of a node."""
+        return sorted({e.source for e in self.edges if e.target == target})
+
+    def slot_sources(self, target):
+        """Return, per internal-input slot, the sorted source names."""
+        slots = {}
+        for e in self.edges:
+            if e.target == target:
+                slots.setdefault(e.slot, set()).add(e.source)
+        return [sorted(slots[k]) for k in sorted(slots)]
+
+
+@dataclass(frozen=True)
+class Network:
+    """A validated network in normalized form."""
+
+    classes: dict
+    subnetworks: dict      # name -> dict(period, residues, offsets, exceptions, safe_set)
+    nodes: dict            # finite node name -> dict(class, neighbours, safe_set)
+    links: tuple           # (target subnet, virtual cell <= 0, source ref)
+    data: dict = field(repr=False, compare=False)
+
+    def node_of(self, ref, _depth=0):
+        """Return the quotient node name of a cell reference.
+
+        Parameters
+        ----------
+        ref : str or tuple
+            ``"G1:3"``, a finite node name, or ``(subnet, cell)``.
+        """
+        if isinstance(ref, str):
+            if ref in self.nodes:
+                return ref
+            subnet, sep, cell = ref.partition(":")
+            if not sep or subnet not in self.subnetworks or not re.fullmatch(r"-?\d{1,7}", cell):
+                raise SpecError(f"unknown cell reference {ref!r}",
+                                fix="write SUBNET:INDEX (e.g. G1:3) or a node name")
+            ref = (subnet, int(cell))
+        subnet, cell = ref
+        sub = self.subnetworks[subnet]
+        if cell < 1:
+            for target, virtual, source in self.links:
+                if target == subnet and virtual == cell and _depth < 4:
+                    return self.node_of(source, _depth + 1)
+            raise SpecError(f"cell {cell} of sub-network {subnet} does not exist "
+                            "and no link feeds it", key=f"subnetworks.{subnet}",
+                            value=cell, fix="add a [[links]] entry with "
+                            f"target = \"{subnet}\" and cell = {cell}, or change the offsets")
+        if cell in sub["exceptions"]:
+            return f"{subnet}.cell{cell}"
+        return f"{subnet}.{sub['residues'][(cell - 1) % sub['period']]}"
+
+    def neighbours_of(self, subnet, cell):
+        """Return the in-neighbour cell references of one cell, by slot."""
+        sub = self.subnetworks[subnet]
+        if cell in sub["exceptions"]:
+            offsets = sub["exceptions"][cell]["offsets"]
+        else:
+            offsets = sub["offsets"][sub["residues"][(cell - 1) % sub["period"]]]
+        return [(subnet, cell + d) for d in offsets]
+
+    def quotient(self):
+        """Fold the infinite graph into its finite quotient.
+
+        Returns
+        -------
+        Quotient
+        """
+        nodes, edges = {}, set()
+
+        def add_node(name, cls_name, safe, where):
+            cls = self.classes[cls_name]
+            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where))
+
+        for subnet, sub in self.subnetworks.items():
+            span = max((abs(d) for offs in sub["offsets"].values() for d in offs), default=0)
+            span = max([span] + [abs(d) for e in sub["exceptions"].values() for d in e["offsets"]])
+            last = max(sub["exceptions"], default=0) + span + sub["period"]
+            for cell in range(1, last + 1):
+                name = self.node_of((subnet, cell))
+                cls_name = (sub["exceptions"][cell]["class"] if cell in sub["exceptions"]
+                            else sub["residues"][(cell - 1) % sub["period"]])
+                where = (f"{subnet} cell {cell}" if cell in sub["exceptions"] else
+                         f"{subnet} cells n = {cell % sub['period']} mod {sub['period']}")
+                add_node(name, cls_name, sub["safe_set"], where)
+                for slot, ref in enumerate(self.neighbours_of(subnet, cell)):
+                    edges.add(Edge(name, self.node_of(ref), slot))
+        for name, spec in self.nodes.items():
+            add_node(name, spec["class"], spec["safe_set"], f"node {name}")
+            for slot, ref in enumerate(spec["neighbours"]):
+                edges.add(Edge(name, self.node_of(ref), slot))
+        quotient = Quotient(dict(sorted(nodes.items())), tuple(sorted(edges)))
+        for name in quotient.nodes:
+            self._check_slots(quotient, name)
+        return quotient
+
+    def _check_slots(self, quotient, name):
+        node = quotient.nodes[name]
+        total = 0
+        for k, sources in enumerate(quotient.slot_sources(name)):
+            dims = {len(quotient.nodes[s].cls.outputs) for s in sources}
+            if len(dims) != 1:
+                raise SpecError(f"slot {k} of {name} is fed by nodes with different "
+                                "output dimensions", key=name, cls=node.cls.name, value=sources)
+            total += dims.pop()
+        if total != len(node.cls.internal):
+            raise SpecError(f"{name} has {len(node.cls.internal)} internal inputs but "
+                            f"its in-neighbours provide {total} outputs",
+                            key=f"classes.{node.cls.name}.internal", cls=node.cls.name,
+                            value=len(node.cls.internal), equation="(2)",
+                            fix="give one internal input per in-neighbour output")
+
+    def to_json(self):
+        """Return the normalized JSON form (the certificate embeds it)."""
+        return self.data
+
+
+def _names(value, key, cls=None):
+    if not isinstance(value, list) or len(value) > LIMITS["variables"]:
+        raise SpecError(f"expected a list of at most {LIMITS['variables']} names",
+                        key=key, cls=cls, value=repr(value)[:40])
+    for v in value:
+        if not isinstance(v, str) or not NAME.fullmatch(v) or v == "r":
+            raise SpecError("not a valid variable name", key=key, cls=cls,
+                            value=repr(v)[:40], fix="use letters, digits and _ ('r' is reserved for gains)")
+    if len(set(value)) != len(value):
+        raise SpecError("duplicate name", key=key, cls=cls, value=value)
+    return tuple(value)
+
+
+def _table(value, key, cls=None):
+    if not isinstance(value, dict):
+        raise SpecError("expected a table", key=key, cls=cls, value=repr(value)[:40])
+    return value
+
+
+def _expr(text, key, cls, allowed):
+    try:
+        tree = expr.parse(text)
+    except SpecError as err:
+        raise SpecError(err.message, key=key, cls=cls, fix=err.fix) from None
+    unknown = expr.free_names(tree) - set(allowed)
+    if unknown:
+        raise SpecError(f"unknown name {sorted(unknown)[0]!r}", key=key, cls=cls,
+                        value=text, fix=f"use only {sorted(allowed)}")
+    return tree
+
+
+def _box(value, key, cls, names, finite_ok=False):
+    value = _table(value, key, cls)
+    if set(value) != set(names):
+        raise SpecError(f"expected bounds for exactly {list(names)}", key=key, cls=cls,
+                        value=sorted(value))
+    out, norm = [], {}
+    for n in names:
+        v = value[n]
+        if finite_ok and isinstance(v, dict):
+            vals = v.get("set")
+            if set(v) != {"set"} or not isinstance(vals, list) or not 1 <= len(vals) <= 4096:
+                raise SpecError("a finite set is {set = [v1, v2, ...]}", key=f"{key}.{n}", cls=cls)
+            vals = sorted({read_rational(x, key=f"{key}.{n}", decimals=True, error=SpecError) for x in vals})
+            out.append(("set", tuple(vals)))
+            norm[n] = {"set": [write_rational(x) for x in vals]}
+            continue
+        if not isinstance(v, list) or len(v) != 2:
+            raise SpecError("an interval is [lo, hi]", key=f"{key}.{n}", cls=cls, value=repr(v)[:40])
+        lo, hi = (read_rational(x, key=f"{key}.{n}", decimals=True, error=SpecError) for x in v)
+        if lo > hi:
+            raise SpecError("empty interval (lo > hi)", key=f"{key}.{n}", cls=cls,
+                            value=f"[{lo}, {hi}]", fix="swap the bounds")
+        out.append(("box", lo, hi) if finite_ok else (lo, hi))
+        norm[n] = [write_rational(lo), write_rational(hi)]
+    return tuple(out), norm
+
+
+def _load_class(name, raw):
+    key = f"classes.{name}"
+    raw = _table(raw, key, name)
+    known = {"states", "inputs", "internal", "outputs", "dynamics", "output_map",
+             "state_set", "input_set", "safe_set", "lyapunov", "gains"}
+    extra = set(raw) - known
+    if extra:
+        raise SpecError(f"unknown key {sorted(extra)[0]!r}", key=key, cls=name,
+                        fix=f"use only {sorted(known)}")
+    missing = known - set(raw)
+    if missing:
+        raise SpecError(f"missing key {sorted(missing)[0]!r}", key=key, cls=name)
+    states = _names(raw["states"], f"{key}.states", name)
+    inputs = _names(raw["inputs"], f"{key}.inputs", name)
+    internal = _names(raw["internal"], f"{key}.internal", name)
+    outputs = _names(raw["outputs"], f"{key}.outputs", name)
+    if not states or len(set(states + inputs + internal)) != len(states + inputs + internal):
+        raise SpecError("state, input and internal names must be distinct and states non-empty",
+                        key=key, cls=name)
+    norm = {"states": list(states), "inputs": list(inputs), "internal": list(internal),
+            "outputs": list(outputs)}
+    dyn = _table(raw["dynamics"], f"{key}.dynamics", name)
+    if set(dyn) != set(states):
+        raise SpecError(f"dynamics must give exactly {list(states)}", key=f"{key}.dynamics",
+                        cls=name, value=sorted(dyn))
+    dynamics = tuple(_expr(dyn[s], f"{key}.dynamics.{s}", name, states + inputs + internal)
+                     for s in states)
+    out = _table(raw["output_map"], f"{key}.output_map", name)
+    if set(out) != set(outputs):
+        raise SpecError(f"output_map must give exactly {list(outputs)}",
+                        key=f"{key}.output_map", cls=name, value=sorted(out))
+    output_map = tuple(_expr(out[y], f"{key}.output_map.{y}", name, states) for y in outputs)
+    norm["dynamics"] = {s: expr.to_text(t) for s, t in zip(states, dynamics)}
+    norm["output_map"] = {y: expr.to_text(t) for y, t in zip(outputs, output_map)}
+    state_set, norm["state_set"] = _box(raw["state_set"], f"{key}.state_set", name, states)
+    input_set, norm["input_set"] = _box(raw["input_set"], f"{key}.input_set", name, inputs, True)
+    safe_set, norm["safe_set"] = _box(raw["safe_set"], f"{key}.safe_set", name, states)
+    lyap = raw["lyapunov"]
+    if lyap == INF_NORM:
+        lyapunov = INF_NORM
+        norm["lyapunov"] = INF_NORM
+    else:
+        lyapunov = _expr(lyap, f"{key}.lyapunov", name, states + tuple(s + "'" for s in states))
+        norm["lyapunov"] = expr.to_text(lyapunov)
+    gains_raw = _table(raw["gains"], f"{key}.gains", name)
+    if set(gains_raw) != set(GAIN_NAMES):
+        diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
+        raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
+                        key=f"{key}.gains", cls=name, equation="(16)–(18)")
+    gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",)) for g in GAIN_NAMES}
+    norm["gains"] = {g: expr.to_text(t) for g, t in gains.items()}
+    cls = SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map,
+                         state_set, input_set, safe_set, lyapunov, gains)
+    return cls, norm
+
+
+def _int(value, key, lo, hi):
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise SpecError(f"expected an integer in [{lo}, {hi}]", key=key, value=repr(value)[:40])
+    return value
+
+
+def _offsets(value, key):
+    if not isinstance(value, list) or len(value) > LIMITS["offsets"]:
+        raise SpecError("expected a list of integer offsets", key=key, value=repr(value)[:40])
+    out = [_int(d, key, -LIMITS["offset"], LIMITS["offset"]) for d in value]
+    if 0 in out:
+        raise SpecError("offset 0 would make a cell its own in-neighbour", key=key,
+                        value=0, fix="N_i excludes i: remove the 0")
+    return out
+
+
+def load_network(data, file=None):
+    """Validate a normalized network and return it.
+
+    Parameters
+    ----------
+    data : dict
+        The normalized JSON form: ``classes``, ``subnetworks``, ``nodes``
+        and ``links``.
+    file : str, optional
+        The file it came from, for error messages.
+
+    Returns
+    -------
+    Network
+
+    Raises
+    ------
+    SpecError
+        Naming the key, class and value that is wrong.
+    """
+    try:
+        return _load(data)
+    except SpecError as err:
+        if file and not err.file:
+            err.file = file
+            err.args = (err.render(),)
+        raise
+
+
+def _load(data):
+    data = _table(data, "network")
+    extra = set(data) - {"classes", "subnetworks", "nodes", "links"}
+    if extra:
+        raise SpecError(f"unknown key {sorted(extra)[0]!r}", key="network",
+                        fix="use classes, subnetworks, nodes and links")
+    classes, norm_classes = {}, {}
+    raw_classes = _table(data.get("classes", {}), "classes")
+    if not raw_classes or len(raw_classes) > LIMITS["classes"]:
+        raise SpecError(f"a network needs 1 to {LIMITS['classes']} classes", key="classes")
+    for name, raw in raw_classes.items():
+        if not NAME.fullmatch(name):
+            raise SpecError("not a valid class name", key="classes", value=name)
+        classes[name], norm_classes[name] = _load_class(name, raw)
+
+    def class_name(value, key):
+        if value not in classes:
+            raise SpecError(f"unknown class {value!r}", key=key, value=value,
+                            fix=f"use one of {sorted(classes)}")
+        return value
+
+    subnets, norm_subnets = {}, {}
+    raw_subnets = _table(data.get("subnetworks", {}), "subnetworks")
+    if len(raw_subnets) > LIMITS["subnetworks"]:
+        raise SpecError("too many sub-networks", key="subnetworks", value=len(raw_subnets))
+    for name, raw in raw_subnets.items():
+        key = f"subnetworks.{name}"
+        if not NAME.fullmatch(name):
+            raise SpecError("not a valid sub-network name", key="subnetworks", value=name)
+        raw = _table(raw, key)
+        extra = set(raw) - {"period", "residues", "offsets", "exceptions", "safe_set"}
+        if extra:
+            raise SpecError(f"unknown key {sorted(extra)[0]!r}", key=key,
+                            fix="use period, residues, offsets, exceptions, safe_set")
+        period = _int(raw.get("period"), f"{key}.period", 1, LIMITS["period"])
+        residues = raw.get("residues")
+        if not isinstance(residues, list) or len(residues) != period:
+            raise SpecError(f"residues must list the class of each of the {period} residues",
+                            key=f"{key}.residues", value=repr(residues)[:60])
+        residues = [class_name(c, f"{key}.residues") for c in residues]
+        offs_raw = _table(raw.get("offsets", {}), f"{key}.offsets")
+        if set(offs_raw) != set(residues):
+            raise SpecError("offsets must give the in-neighbour offsets of each class in residues",
+                            key=f"{key}.offsets", value=sorted(offs_raw),
+                            fix=f"give offsets for exactly {sorted(set(residues))}")
+        offsets = {c: _offsets(offs_raw[c], f"{key}.offsets.{c}") for c in sorted(offs_raw)}
+        exc_raw = _table(raw.get("exceptions", {}), f"{key}.exceptions")
+        if len(exc_raw) > LIMITS["exceptions"]:
+            raise SpecError("too many exceptional cells", key=f"{key}.exceptions")
+        exceptions, norm_exc = {}, {}
+        for cell_text, exc in exc_raw.items():
+            ekey = f"{key}.exceptions.{cell_text}"
+            if not re.fullmatch(r"[1-9]\d{0,6}", str(cell_text)):
+                raise SpecError("an exceptional cell is a positive integer index", key=ekey,
+                                value=cell_text)
+            exc = _table(exc, ekey)
+            if set(exc) != {"class", "offsets"}:
+                raise SpecError("an exceptional cell has exactly class and offsets", key=ekey,
+                                value=sorted(exc))
+            cell = int(cell_text)
+            exceptions[cell] = {"class": class_name(exc["class"], f"{ekey}.class"),
+                                "offsets": _offsets(exc["offsets"], f"{ekey}.offsets")}
+            norm_exc[str(cell)] = exceptions[cell]
+        safe = None
+        norm_sub = {"period": period, "residues": residues, "offsets": offsets,
+                    "exceptions": dict(sorted(norm_exc.items(), key=lambda kv: int(kv[0])))}
+        if "safe_set" in raw:
+            states = {classes[c].states for c in residues + [e["class"] for e in exceptions.values()]}
+            if len(states) != 1:
+                raise SpecError("a sub-network safe_set needs all its classes to share state names",
+                                key=f"{key}.safe_set")
+            safe, norm_sub["safe_set"] = _box(raw["safe_set"], f"{key}.safe_set", None, states.pop())
+        subnets[name] = {"period": period, "residues": residues, "offsets": offsets,
+                         "exceptions": exceptions, "safe_set": safe}
+        norm_subnets[name] = norm_sub
+
+    nodes, norm_nodes = {}, {}
+    raw_nodes = _table(data.get("nodes", {}), "nodes")
+    if len(raw_nodes) > LIMITS["nodes"]:
+        raise SpecError("too many finite nodes", key="nodes", value=len(raw_nodes))
+    for name, raw in raw_nodes.items():
+        key = f"nodes.{name}"
+        if not NAME.fullmatch(name) or name in subnets:
+            raise SpecError("not a valid node name (or it clashes with a sub-network)",
+                            key="nodes", value=name)
+        raw = _table(raw, key)
+        if not set(raw) <= {"class", "neighbours", "safe_set"} or "class" not in raw:
+            raise SpecError("a node has class, neighbours and optionally safe_set", key=key,
+                            value=sorted(raw))
+        neigh = raw.get("neighbours", [])
+        if not isinstance(neigh, list) or len(neigh) > LIMITS["offsets"] or \
+                not all(isinstance(n, str) and len(n) < 80 for n in neigh):
+            raise SpecError("neighbours is a list of node names or SUBNET:INDEX cells",
+                            key=f"{key}.neighbours", value=repr(neigh)[:60])
+        cls = class_name(raw["class"], f"{key}.class")
+        entry = {"class": cls, "neighbours": list(neigh), "safe_set": None}
+        norm_nodes[name] = {"class": cls, "neighbours": list(neigh)}
+        if "safe_set" in raw:
+            entry["safe_set"], norm_nodes[name]["safe_set"] = _box(
+                raw["safe_set"], f"{key}.safe_set", cls, classes[cls].states)
+        nodes[name] = entry
+
+    links, norm_links = [], []
+    raw_links = data.get("links", [])
+    if not isinstance(raw_links, list) or len(raw_links) > LIMITS["links"]:
+        raise SpecError("links is a list of tables", key="links")
+    for k, link in enumerate(raw_links):
+        key = f"links[{k}]"
+        link = _table(link, key)
+        if set(link) != {"source", "target", "cell"}:
+            raise SpecError("a link has exactly source, target and cell", key=key,
+                            value=sorted(link), fix='e.g. {source = "G2:7", target = "G3", cell = 0}')
+        if link["target"] not in subnets:
+            raise SpecError("unknown target sub-network", key=f"{key}.target", value=link["target"])
+        cell = _int(link["cell"], f"{key}.cell", -LIMITS["offset"], 0)
+        if not isinstance(link["source"], str) or len(link["source"]) > 80:
+            raise SpecError("source is SUBNET:INDEX or a node name", key=f"{key}.source")
+        if any(t == link["target"] and c == cell for t, c, _ in links):
+            raise SpecError("two links feed the same virtual cell", key=key, value=cell)
+        links.append((link["target"], cell, link["source"]))
+        norm_links.append({"source": link["source"], "target": link["target"], "cell": cell})
+    if not subnets and not nodes:
+        raise SpecError("a network needs at least one sub-network or node", key="network")
+    norm = {"classes": norm_classes, "subnetworks": norm_subnets, "nodes": norm_nodes,
+            "links": sorted(norm_links, key=lambda l: (l["target"], l["cell"]))}
+    net = Network(classes, subnets, nodes, tuple(links), norm)
+    for _, _, source in links:   # every link source must resolve to a real cell
+        net.node_of(source)
+        if source not in nodes and int(source.partition(":")[2]) < 1:
+            raise SpecError("a link's source must be a real cell (index >= 1)",
+                            key="links", value=source)
+    for name, entry in nodes.items():
+        for ref in entry["neighbours"]:
+            if net.node_of(ref) == name:
+                raise SpecError(f"node {name} lists itself as an in-neighbour",
+                                key=f"nodes.{name}.neighbours", value=ref,
+                                fix="N_i excludes i: remove it")
+    return net

@@ -1,0 +1,52 @@
+"""The ``certify`` command line, with lazy imports per command.
+
+Each command lives in its own module that defines ``add_arguments(parser)``
+and ``run(args) -> int``. Only the module of the command being run is
+imported, so ``certify check`` never loads the search stack.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+__all__ = ["main", "COMMANDS"]
+
+COMMANDS = {
+    "design": ("certify.commands.design", "design exact parameters for a network spec"),
+    "keygen": ("certify.commands.keygen", "write an Ed25519 key pair"),
+    "check": ("certify.check.cli", "check a signed certificate (trusted, exact)"),
+    "show": ("certify.commands.show", "print a certificate for a human, without checking it"),
+    "synthesize": ("certify.commands.synthesize", "build local symbolic models and safety controllers"),
+    "check-controller": ("certify.check.controller_cli", "check a controller against a certificate"),
+    "simulate": ("certify.commands.simulate", "simulate the closed loop and plot it"),
+}
+
+
+def _usage():
+    lines = ["usage: certify COMMAND [options]", "", "commands:"]
+    lines += [f"  {name:<17} {help_}" for name, (_, help_) in COMMANDS.items()]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    """Run one command and return its exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(_usage())
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"certify: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    parser = argparse.ArgumentParser(prog=f"certify {name}", description=COMMANDS[name][1])
+    module.add_arguments(parser)
+    args = parser.parse_args(rest)
+    from certify.check.errors import CertifyError
+    try:
+        return module.run(args)
+    except CertifyError as err:
+        print(f"certify {name}: error: {err}", file=sys.stderr)
+        return err.exit_code

@@ -1,0 +1,51 @@
+"""Read a network spec from TOML into the normalized model.
+
+The TOML layout is the normalized JSON layout (``docs/spec.md``):
+tables ``classes``, ``subnetworks``, ``nodes`` and an array ``links``.
+Decimals are read exactly: TOML floats are handed over as their text,
+so ``0.1`` is 1/10, never the nearest double.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from .check.errors import SpecError
+from .check.network import load_network
+
+__all__ = ["load_spec", "MAX_SPEC_BYTES"]
+
+MAX_SPEC_BYTES = 1 << 20
+
+
+def load_spec(path):
+    """Load and validate a TOML network spec.
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec file.
+
+    Returns
+    -------
+    Network
+
+    Raises
+    ------
+    SpecError
+        If the file is missing, too large, not TOML, or not a valid network.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise SpecError(f"cannot read the spec: {err.strerror}", file=str(path)) from None
+    if len(raw) > MAX_SPEC_BYTES:
+        raise SpecError(f"spec larger than {MAX_SPEC_BYTES} bytes", file=str(path),
+                        value=len(raw))
+    try:
+        data = tomllib.loads(raw.decode("utf-8"), parse_float=str)
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise SpecError(f"not valid TOML: {err}", file=str(path)) from None
+    return load_network(data, file=str(path))
