@@ -145,8 +145,15 @@ class Network:
             offsets = sub["offsets"][sub["residues"][(cell - 1) % sub["period"]]]
         return [(subnet, cell + d) for d in offsets]
 
-    def quotient(self):
+    def quotient(self, cells=None):
         """Fold the infinite graph into its finite quotient.
+
+        Parameters
+        ----------
+        cells : int, optional
+            Fold the truncation to cells 1..`cells` of every sub-network
+            instead (neighbours beyond it are dropped). The work is bounded
+            by the period, offsets and exceptional cells, never by `cells`.
 
         Returns
         -------
@@ -162,6 +169,8 @@ class Network:
             span = max((abs(d) for offs in sub["offsets"].values() for d in offs), default=0)
             span = max([span] + [abs(d) for e in sub["exceptions"].values() for d in e["offsets"]])
             last = max(sub["exceptions"], default=0) + span + sub["period"]
+            if cells is not None:
+                last = min(cells, last + span)
             for cell in range(1, last + 1):
                 name = self.node_of((subnet, cell))
                 cls_name = (sub["exceptions"][cell]["class"] if cell in sub["exceptions"]
@@ -170,14 +179,16 @@ class Network:
                          f"{subnet} cells n = {cell % sub['period']} mod {sub['period']}")
                 add_node(name, cls_name, sub["safe_set"], where)
                 for slot, ref in enumerate(self.neighbours_of(subnet, cell)):
-                    edges.add(Edge(name, self.node_of(ref), slot))
+                    if cells is None or ref[1] <= cells:
+                        edges.add(Edge(name, self.node_of(ref), slot))
         for name, spec in self.nodes.items():
             add_node(name, spec["class"], spec["safe_set"], f"node {name}")
             for slot, ref in enumerate(spec["neighbours"]):
                 edges.add(Edge(name, self.node_of(ref), slot))
         quotient = Quotient(dict(sorted(nodes.items())), tuple(sorted(edges)))
         for name in quotient.nodes:
-            self._check_slots(quotient, name)
+            if cells is None:
+                self._check_slots(quotient, name)
         return quotient
 
     def _check_slots(self, quotient, name):

@@ -1,0 +1,315 @@
+"""The design pipeline: network → quotient → (26) → Algorithm 1 → payload.
+
+Each stage is a function from one frozen record to the next:
+
+``prepare`` (quotient graph, gains validated, linear coefficients) →
+``certify_small_gain`` (exact σ_k, λ_k per SCC, downstream first) →
+``algorithm1`` (ϖ_i, ϑ_i, φ_ij, largest η^x_i) → ``choose_grid``
+(η^x_i, η^u_i, refusing a grid that breaks (19)) → ``Design.payload``
+(the JSON object that ``certify design --json`` prints and the
+certificate signs).
+
+Algorithm 1 is run with the slips of the paper's text corrected (see
+``../shared/paper/README.md``): SCCs are processed downstream first, each
+SCC's r capped by the precision and by what its downstream out-neighbours
+tolerate, (ϑ_i − φ_ij)·α̲_j / σ_j, and φ uses (1 − κ_i), as in (29).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from fractions import Fraction
+
+import rfc8785
+
+from .check.errors import DesignError
+from .check.rational import write_rational
+from .gains import linear_gains, validate_class
+from .smallgain import edge_gains, scc_order, small_gain
+
+__all__ = ["Prepared", "Parameters", "Design", "prepare", "certify_small_gain",
+           "algorithm1", "choose_grid", "design", "design_payload", "FORMAT",
+           "canonical_sha256"]
+
+FORMAT = "certify/1"
+
+
+def canonical_sha256(obj):
+    """Return the sha256 hex digest of an object's RFC 8785 JSON."""
+    return hashlib.sha256(rfc8785.dumps(obj)).hexdigest()
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A network folded into its quotient, with its gains checked."""
+
+    network: object
+    quotient: object
+    linear: dict        # node -> LinearGains
+    reports: tuple      # ClassReport per class
+    cells: int | None
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Algorithm 1's output per quotient node."""
+
+    varpi: dict
+    vartheta: dict
+    phi: dict           # node -> {in-neighbour: φ_ij}
+    eta_u: dict
+    eta_x_max: dict     # the largest η^x that (19) allows
+
+
+@dataclass(frozen=True)
+class Design:
+    """A complete design: parameters, grid and small-gain data."""
+
+    prepared: Prepared
+    precision: Fraction
+    epsilon: Fraction
+    small_gain: tuple   # SmallGain per SCC, downstream first
+    params: Parameters
+    eta_x: dict
+
+    def payload(self):
+        """Return the certificate payload (every number ``"p/q"``)."""
+        q, p = self.prepared.quotient, self.params
+        w = write_rational
+        classes = {}
+        for i in q.nodes:
+            classes[i] = {"varpi": w(p.varpi[i]), "vartheta": w(p.vartheta[i]),
+                          "eta_x": w(self.eta_x[i]), "eta_x_max": w(p.eta_x_max[i]),
+                          "eta_u": w(p.eta_u[i]),
+                          "phi": {j: w(v) for j, v in sorted(p.phi[i].items())}}
+        network = self.prepared.network.to_json()
+        design_info = {
+            "method": "algorithm1",
+            "order": [list(sg.scc) for sg in self.small_gain],
+            "claims": [r.note for r in self.prepared.reports],
+            "unverified_classes": sorted(r.name for r in self.prepared.reports if not r.verified),
+        }
+        if self.prepared.cells is not None:
+            design_info["cells"] = self.prepared.cells
+        return {
+            "format": FORMAT,
+            "network": network,
+            "network_sha256": canonical_sha256(network),
+            "precision": w(self.precision),
+            "epsilon": w(self.epsilon),
+            "classes": classes,
+            "small_gain": [{"scc": list(sg.scc), "lambda": w(sg.lam),
+                            "sigma": {i: w(v) for i, v in sorted(sg.sigma.items())}}
+                           for sg in self.small_gain],
+            "obligations": self.obligations(),
+            "design": design_info,
+        }
+
+    def obligations(self):
+        """Return the obligations, instantiated, for a human to read."""
+        q, p, lin = self.prepared.quotient, self.params, self.prepared.linear
+        out = []
+        for e in q.edges:
+            i, j = e.target, e.source
+            if any(o["id"] == f"compositional:{i}<-{j}" for o in out):
+                continue
+            out.append({"id": f"compositional:{i}<-{j}", "equation": "(14)",
+                        "statement": f"α̲⁻¹({p.varpi[j]}) + {p.phi[i][j]} = "
+                        f"{lin[j].alpha_inv * p.varpi[j] + p.phi[i][j]} <= ϑ = {p.vartheta[i]}"})
+        for i in q.nodes:
+            g = lin[i]
+            rhs = (1 - g.kappa) * p.varpi[i] - g.rho_w * p.vartheta[i] - g.rho_u * p.eta_u[i]
+            out.append({"id": f"quantization:{i}", "equation": "(19)",
+                        "statement": f"γ̂(η^x) = {g.gamma_hat * self.eta_x[i]} <= "
+                        f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {rhs}"})
+            out.append({"id": f"uniform_varpi:{i}", "equation": "(13)",
+                        "statement": f"0 < ϖ_i = {p.varpi[i]} <= ϖ = {self.precision}"})
+        for sg in self.small_gain:
+            out.append({"id": f"small_gain:{'+'.join(sg.scc)}", "equation": "(26)",
+                        "statement": f"Γ(σ) <= λσ with λ = {sg.lam} < 1, σ > 0"})
+        out.append({"id": "accuracy", "equation": "(8)",
+                    "statement": f"ε = α̲⁻¹(ϖ) = {self.epsilon}"})
+        return out
+
+
+def prepare(network, cells=None):
+    """Fold the network and validate and linearize its gains.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    cells : int, optional
+        Design for the truncation to this many cells per sub-network.
+
+    Returns
+    -------
+    Prepared
+    """
+    if cells is not None and (not isinstance(cells, int) or cells < 1):
+        raise DesignError("cells must be a positive integer", value=cells)
+    quotient = network.quotient(cells)
+    reports = tuple(validate_class(c) for c in network.classes.values())
+    linear = {name: linear_gains(node.cls) for name, node in quotient.nodes.items()}
+    return Prepared(network, quotient, linear, reports, cells)
+
+
+def certify_small_gain(prepared):
+    """Return exact (26) data for every SCC, downstream first."""
+    gammas = edge_gains(prepared.quotient, prepared.linear)
+    out = []
+    for scc in scc_order(prepared.quotient):
+        members = set(scc)
+        weight = {k: v for k, v in gammas.items() if k[0] in members and k[1] in members and v > 0}
+        out.append(small_gain(scc, weight))
+    return tuple(out)
+
+
+def algorithm1(prepared, small_gains, precision, eta_u=None):
+    """Run Algorithm 1 top-down for a desired precision ϖ.
+
+    Parameters
+    ----------
+    prepared : Prepared
+    small_gains : tuple of SmallGain
+        Downstream first, as from `certify_small_gain`.
+    precision : Fraction
+        The desired ϖ > 0.
+    eta_u : Fraction, optional
+        Input quantization for classes with a continuous input set; finite
+        input sets keep η^u = 0 (Û = U).
+
+    Returns
+    -------
+    Parameters
+    """
+    q, lin = prepared.quotient, prepared.linear
+    sources = {i: q.sources(i) for i in q.nodes}
+    varpi, vartheta, phi = {}, {}, {}
+    for sg in small_gains:
+        members = set(sg.scc)
+        r = precision / max(sg.sigma.values())
+        for e in q.edges:   # j in this SCC feeds i downstream: ϖ_j <= α̲_j(ϑ_i − φ_ij)
+            i, j = e.target, e.source
+            if j in members and i not in members:
+                r = min(r, (vartheta[i] - phi[i][j]) / (lin[j].alpha_inv * sg.sigma[j]))
+        for i in sg.scc:
+            varpi[i] = sg.sigma[i] * r
+        for i in sg.scc:
+            g = lin[i]
+            phi[i] = {j: Fraction(0) for j in sources[i]}
+            inside = [j for j in sources[i] if j in members]
+            if inside:
+                vartheta[i] = max(lin[j].alpha_inv * varpi[j] + phi[i][j] for j in inside)
+            elif sources[i]:
+                # Only upstream in-neighbours: ask no more than they need at full
+                # precision, and leave (19) at least half of its slack.
+                need = max(lin[j].alpha_inv for j in sources[i]) * precision
+                vartheta[i] = need if g.rho_w == 0 else min(
+                    need, sg.lam * (1 - g.kappa) * varpi[i] / g.rho_w)
+            else:
+                vartheta[i] = Fraction(0)
+    etau = {}
+    for i, node in q.nodes.items():
+        finite = all(s[0] == "set" for s in node.cls.input_set)
+        etau[i] = Fraction(0) if finite or eta_u is None else Fraction(eta_u)
+    eta_x_max = {}
+    for i in q.nodes:
+        g = lin[i]
+        slack = (1 - g.kappa) * varpi[i] - g.rho_w * vartheta[i] - g.rho_u * etau[i]
+        if slack <= 0:
+            raise DesignError(f"(19) leaves no room for a state grid at {i}: "
+                              f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {slack}", key=i,
+                              cls=q.nodes[i].cls.name, value=slack, equation="(19)",
+                              fix="lower --eta-u")
+        eta_x_max[i] = slack / g.gamma_hat
+    return Parameters(varpi, vartheta, phi, etau, eta_x_max)
+
+
+def _span(box):
+    return min(hi - lo for lo, hi in box)
+
+
+def choose_grid(prepared, params, eta_x=None):
+    """Choose η^x_i: the largest (19) allows, or check a given one.
+
+    Raises
+    ------
+    DesignError
+        If a given η^x breaks (19) or exceeds span(X_i), naming the node.
+    """
+    out = {}
+    for i, node in prepared.quotient.nodes.items():
+        span = _span(node.cls.state_set)
+        if eta_x is None:
+            out[i] = min(params.eta_x_max[i], span)
+            continue
+        e = Fraction(eta_x)
+        if e <= 0:
+            raise DesignError("η^x must be positive", key="--eta-x", value=e,
+                              equation="Def. symbolic model")
+        if e > params.eta_x_max[i]:
+            g = prepared.linear[i]
+            raise DesignError(f"(19) fails for class {i}: γ̂(η^x) = {g.gamma_hat * e} > "
+                              f"{params.eta_x_max[i] * g.gamma_hat} = (1-κ)ϖ - ρ_w ϑ - ρ_u η^u",
+                              key="--eta-x", cls=i, value=e, equation="(19)",
+                              fix=f"use --eta-x <= {params.eta_x_max[i]} (or omit it)")
+        if e > span:
+            raise DesignError(f"η^x exceeds span(X) = {span} of class {i}", key="--eta-x",
+                              cls=i, value=e, equation="Def. symbolic model",
+                              fix=f"use --eta-x <= {span}")
+        out[i] = e
+    return out
+
+
+def design(network, precision, eta_x=None, eta_u=None, cells=None):
+    """Run the whole pipeline and return the design.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    precision : Fraction
+        The desired ϖ > 0 of Definition 3 / (13).
+    eta_x, eta_u : Fraction, optional
+        A state grid to check against (19), and the input quantization.
+    cells : int, optional
+        Design for a truncation with this many cells per sub-network.
+
+    Returns
+    -------
+    Design
+    """
+    precision = Fraction(precision)
+    if precision <= 0:
+        raise DesignError("the precision ϖ must be positive", key="--precision",
+                          value=precision, equation="(13)", fix="e.g. --precision 4/5")
+    if eta_u is not None and Fraction(eta_u) < 0:
+        raise DesignError("η^u must be >= 0", key="--eta-u", value=eta_u,
+                          equation="Def. symbolic model")
+    prepared = prepare(network, cells)
+    sgs = certify_small_gain(prepared)
+    params = algorithm1(prepared, sgs, precision, eta_u)
+    grid = choose_grid(prepared, params, eta_x)
+    epsilon = precision * max(g.alpha_inv for g in prepared.linear.values())
+    result = Design(prepared, precision, epsilon, sgs, params, grid)
+    _self_check(result)
+    return result
+
+
+def _self_check(d):
+    """Verify (14), (19), (13) exactly before anything is emitted."""
+    q, p, lin = d.prepared.quotient, d.params, d.prepared.linear
+    for e in q.edges:
+        i, j = e.target, e.source
+        if lin[j].alpha_inv * p.varpi[j] + p.phi[i][j] > p.vartheta[i]:
+            raise DesignError(f"internal error: (14) fails on {i} <- {j}", equation="(14)")
+    for i in q.nodes:
+        g = lin[i]
+        if g.gamma_hat * d.eta_x[i] > (1 - g.kappa) * p.varpi[i] - g.rho_w * p.vartheta[i] \
+                - g.rho_u * p.eta_u[i] or not 0 < p.varpi[i] <= d.precision:
+            raise DesignError(f"internal error: (19) or (13) fails at {i}", equation="(19)")
+
+
+def design_payload(network, precision, eta_x=None, eta_u=None, cells=None):
+    """Return the certificate payload of `design` (a JSON-ready dict)."""
+    return design(network, precision, eta_x, eta_u, cells).payload()

@@ -1,0 +1,267 @@
+"""The small-gain certificate (26) per strongly connected component.
+
+For each SCC k of the quotient, the gains γ_ij = ρ_wi / ((1 − κ_i) α̲_j)
+of (22) on its edges define the max-times operator Γ_k (23). The search:
+
+1. a log-domain LP (cvxpy + Clarabel), ``min t`` subject to
+   ``s_j − s_i − t ≤ −log γ_ij``, whose optimum is log r(Γ_k), the
+   max-times spectral radius (the largest cycle geometric mean), and
+   whose duals put weight on a critical cycle;
+2. exact rationals: λ_k is that cycle's geometric mean when it is
+   rational (9/13 on the case study), else a rational just above the
+   LP's value, and σ_k is the max-times Kleene star of Γ_k/λ_k applied
+   to the all-ones vector, a finite computation once every cycle of
+   Γ_k/λ_k has product at most 1; then Γ_k(σ_k) ≤ λ_k σ_k is verified
+   edge by edge in `Fraction`.
+
+Class-uniform σ on the quotient is enough for the infinite network: every
+infinite edge maps to a quotient edge with the same γ (the quotient lemma
+in `certify.check.network`), so the inequality of (26) for an infinite edge
+is the inequality of its quotient edge.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import networkx as nx
+
+from .check.errors import DesignError
+
+__all__ = ["SmallGain", "Cycle", "edge_gains", "scc_order", "small_gain",
+           "max_cycle_mean_exact"]
+
+
+@dataclass(frozen=True)
+class Cycle:
+    """A cycle of the quotient and its exact gain product."""
+
+    nodes: tuple          # i0 <- i1 <- ... <- i0 (each influenced by the next)
+    gains: tuple
+    product: Fraction
+
+    def describe(self):
+        """Return ``a <- b <- a`` with the gains and their product."""
+        path = " <- ".join(self.nodes + self.nodes[:1])
+        gains = " * ".join(str(g) for g in self.gains)
+        return f"{path} (gains {gains}, product {self.product})"
+
+
+@dataclass(frozen=True)
+class SmallGain:
+    """Exact σ_k, λ_k satisfying (26) for one SCC."""
+
+    scc: tuple
+    lam: Fraction
+    sigma: dict
+    lp_lambda: float | None
+    critical: Cycle | None
+
+
+def edge_gains(quotient, linear):
+    """Return γ_ij (22) for every quotient edge j -> i, keyed (i, j).
+
+    Parameters
+    ----------
+    quotient : certify.check.network.Quotient
+    linear : dict of str to certify.gains.LinearGains
+        The linear gains of each node's class.
+    """
+    out = {}
+    for e in quotient.edges:
+        gi, gj = linear[e.target], linear[e.source]
+        out[(e.target, e.source)] = gi.rho_w / (1 - gi.kappa) * gj.alpha_inv
+    return out
+
+
+def scc_order(quotient):
+    """Return the SCCs, downstream first (those feeding no other SCC).
+
+    The influence graph has an edge j -> i when j influences i. Algorithm 1
+    (with the processing-order slip corrected) takes first the SCCs whose
+    outputs feed no unprocessed SCC, then goes upstream.
+    """
+    graph = nx.DiGraph()
+    graph.add_nodes_from(quotient.nodes)
+    graph.add_edges_from((e.source, e.target) for e in quotient.edges)
+    cond = nx.condensation(graph)
+    order = list(reversed(list(nx.lexicographical_topological_sort(
+        cond, key=lambda c: min(cond.nodes[c]["members"])))))
+    return [tuple(sorted(cond.nodes[c]["members"])) for c in order]
+
+
+def _closure(nodes, weight, strict=False):
+    """Max-times Floyd–Warshall; stop early once a cycle reaches 1.
+
+    Returns ``(matrix, None)`` when every cycle has product < 1 (<= 1 when
+    `strict`), else ``(partial matrix, i)`` with a node i on a cycle of
+    product >= 1 (> 1). Stopping early keeps every entry a product over
+    simple paths, so the numbers stay small.
+    """
+    best = {i: {j: weight.get((i, j)) for j in nodes} for i in nodes}
+    for k in nodes:
+        for i in nodes:
+            a = best[i][k]
+            if a is None:
+                continue
+            row_k, row_i = best[k], best[i]
+            for j in nodes:
+                b = row_k[j]
+                if b is not None and (row_i[j] is None or a * b > row_i[j]):
+                    row_i[j] = a * b
+        for i in nodes:
+            d = best[i][i]
+            if d is not None and (d > 1 if strict else d >= 1):
+                return best, i
+    return best, None
+
+
+def _cycle_of(nodes, weight, tight):
+    """Find a cycle among the `tight` edges and its exact product."""
+    graph = nx.DiGraph()
+    graph.add_edges_from((i, j) for (i, j) in tight)   # i is influenced by j
+    try:
+        edges = nx.find_cycle(graph)
+    except nx.NetworkXNoCycle:
+        return None
+    seq = tuple(i for i, _ in edges)
+    gains = tuple(weight[(i, j)] for i, j in edges)
+    return Cycle(seq, gains, math.prod(gains, start=Fraction(1)))
+
+
+def _root(value, n):
+    """Return the exact n-th root of a positive rational, or None."""
+    def iroot(x):
+        r = round(x ** (1.0 / n)) if x < 2 ** 1000 else int(math.exp(math.log(x) / n))
+        for c in (r - 1, r, r + 1):
+            if c >= 0 and c ** n == x:
+                return c
+        return None
+    p, q = iroot(value.numerator), iroot(value.denominator)
+    return None if p is None or q is None else Fraction(p, q)
+
+
+def max_cycle_mean_exact(scc, weight):
+    """Return the largest cycle geometric mean of an SCC, exactly.
+
+    An independent exact computation (Karp's theorem in max-times form):
+    r = max_v min_k (D_n(v) / D_k(v))^(1/(n-k)), compared without roots.
+
+    Returns
+    -------
+    (Fraction, int)
+        ``(P, L)`` such that r(Γ) = P^(1/L).
+    """
+    nodes = list(scc)
+    n = len(nodes)
+    preds = {i: [(j, w) for (t, j), w in weight.items() if t == i] for i in nodes}
+    # D_k(v): the largest product of a walk of length k ending at v.
+    walks = [{v: Fraction(1) for v in nodes}]
+    for _ in range(n):
+        prev = walks[-1]
+        walks.append({v: max((prev[u] * w for u, w in preds[v] if prev.get(u) is not None),
+                             default=None) for v in nodes})
+    best = None
+    for v in nodes:
+        if walks[n][v] is None:
+            continue
+        worst = None
+        for k in range(n):
+            if walks[k][v] is None:
+                continue
+            cand = (walks[n][v] / walks[k][v], n - k)
+            if worst is None or cand[0] ** worst[1] < worst[0] ** cand[1]:
+                worst = cand
+        if worst and (best is None or worst[0] ** best[1] > best[0] ** worst[1]):
+            best = worst
+    return best
+
+
+def _lp(scc, weight):
+    """Solve the log-domain LP; return (λ float, tight edges)."""
+    import cvxpy as cp
+
+    index = {v: k for k, v in enumerate(scc)}
+    s, t = cp.Variable(len(scc)), cp.Variable()
+    keys = list(weight)
+    cons = [s[index[j]] - s[index[i]] - t <= -math.log(weight[(i, j)]) for (i, j) in keys]
+    prob = cp.Problem(cp.Minimize(t), cons + [s[0] == 0])
+    prob.solve(solver=cp.CLARABEL)
+    if prob.status not in ("optimal", "optimal_inaccurate"):
+        raise DesignError(f"the small-gain LP for SCC {list(scc)} ended {prob.status}",
+                          equation="(26)", fix="report this network to the certify developers")
+    duals = [c.dual_value for c in cons]
+    top = max(duals) if duals else 0.0
+    tight = [k for k, y in zip(keys, duals) if y is not None and y > 1e-6 * max(top, 1e-12)]
+    return math.exp(t.value), tight
+
+
+def small_gain(scc, weight):
+    """Find exact σ_k > 0 and λ_k < 1 with Γ_k(σ_k) ≤ λ_k σ_k (26).
+
+    Parameters
+    ----------
+    scc : tuple of str
+        The nodes of one SCC.
+    weight : dict
+        γ_ij for the edges (i, j) with both ends in the SCC and γ_ij > 0.
+
+    Returns
+    -------
+    SmallGain
+
+    Raises
+    ------
+    DesignError
+        When r(Γ_k) >= 1, naming a critical cycle and its gain product.
+    """
+    nodes = list(scc)
+    if not weight:   # a single node without self-influence: Γ_k = 0
+        return SmallGain(tuple(scc), Fraction(1, 2), {v: Fraction(1) for v in scc}, None, None)
+    lp_lam, tight = _lp(scc, weight)
+    cycle = _cycle_of(nodes, weight, tight)
+    _, bad = _closure(nodes, weight)
+    if bad is not None:
+        if cycle is None or cycle.product < 1:
+            cycle = _exact_bad_cycle(nodes, weight)
+        raise DesignError(f"the small-gain condition fails in the SCC {{{', '.join(scc)}}}: "
+                          f"r(Γ) >= 1 on the critical cycle {cycle.describe()}",
+                          key=cycle.nodes[0], equation="(25)–(26)",
+                          fix="reduce ρ_w or κ of a class on this cycle (or raise its α̲) "
+                          "until the product of gains on every cycle is below 1")
+    lam = None
+    if cycle is not None:
+        lam = _root(cycle.product, len(cycle.nodes))
+    if lam is None or abs(float(lam) - lp_lam) > 1e-6:
+        lam = Fraction(math.ceil(lp_lam * 10 ** 9) + 1, 10 ** 9)
+    while True:   # make sure λ >= r(Γ): every cycle of Γ/λ has product <= 1
+        scaled = {k: w / lam for k, w in weight.items()}
+        star, bad = _closure(nodes, scaled, strict=True)
+        if bad is None:
+            break
+        lam = (lam + 1) / 2
+    if not lam < 1:
+        raise DesignError(f"no exact λ < 1 found for the SCC {list(scc)}", equation="(26)")
+    sigma = {i: max([Fraction(1)] + [v for v in star[i].values() if v is not None])
+             for i in nodes}
+    for (i, j), w in weight.items():   # verify (26) edge by edge, exactly
+        if w * sigma[j] > lam * sigma[i]:
+            raise DesignError(f"internal error: (26) fails on {i} <- {j}", equation="(26)")
+    return SmallGain(tuple(scc), lam, sigma, lp_lam, cycle)
+
+
+def _exact_bad_cycle(nodes, weight):
+    """Find a simple cycle with product >= 1 by exact search."""
+    graph = nx.DiGraph()
+    graph.add_edges_from(weight)
+    best = None
+    for k, cyc in enumerate(nx.simple_cycles(graph)):
+        gains = tuple(weight[(cyc[m], cyc[(m + 1) % len(cyc)])] for m in range(len(cyc)))
+        c = Cycle(tuple(cyc), gains, math.prod(gains, start=Fraction(1)))
+        if best is None or c.product > best.product:
+            best = c
+        if k > 100_000:
+            break
+    return best
