@@ -1,0 +1,150 @@
+"""Check a signed certificate: the signature, then every obligation.
+
+`check_certificate` is the one entry point. It verifies the Ed25519
+signature over the DSSE encoding first (against the key it is given;
+the keyid decides nothing), then reads the payload with bounded sizes,
+rebuilds the network and its quotient from the payload alone, and
+discharges every obligation of ``docs/certificate.md`` in exact
+rationals. A verdict or derived number in the certificate is never read.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+from . import envelope, obligations
+from .errors import CertifyError, FormatError
+from .network import load_network
+
+__all__ = ["Verdict", "check_certificate", "read_file", "FORMAT", "PAYLOAD_KEYS"]
+
+FORMAT = "certify/1"
+PAYLOAD_KEYS = {"format", "network", "network_sha256", "precision", "epsilon",
+                "classes", "small_gain", "obligations", "design"}
+OPTIONAL_KEYS = {"optimality"}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The outcome of checking one certificate.
+
+    Attributes
+    ----------
+    valid : bool
+        The signature verifies, `problems` is empty and no obligation
+        fails (``holds is False``).
+    obligations : tuple of Obligation
+        Every obligation discharged, in a stable order.
+    payload : dict or None
+        The payload, once the signature verified.
+    payload_sha256 : str
+        sha256 hex of the signed payload bytes.
+    unverified : tuple of str
+        Ids of obligations certify cannot verify (``holds is None``).
+    problems : tuple of str
+        Failures that are not obligations: a bad signature, a wrong
+        ``network_sha256``, an optimality claim this checker cannot read.
+    """
+
+    valid: bool
+    obligations: tuple
+    payload: dict | None
+    payload_sha256: str
+    unverified: tuple
+    problems: tuple = ()
+
+    @property
+    def failed(self):
+        """Return the obligations that fail."""
+        return tuple(o for o in self.obligations if o.holds is False)
+
+
+def read_file(path, limit):
+    """Read at most `limit` bytes of a file, or raise FormatError."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(limit + 1)
+    except OSError as err:
+        raise FormatError(f"cannot read: {err.strerror}", file=str(path)) from None
+    if len(data) > limit:
+        raise FormatError(f"file larger than {limit} bytes; refused", file=str(path))
+    return data
+
+
+def _shape(payload):
+    if not isinstance(payload, dict):
+        raise FormatError("the payload is not a JSON object")
+    if payload.get("format") != FORMAT:
+        raise FormatError("unknown format version", key="format",
+                          value=repr(payload.get("format"))[:40],
+                          fix=f"this checker reads {FORMAT!r}")
+    missing = sorted(PAYLOAD_KEYS - set(payload))
+    extra = sorted(set(payload) - PAYLOAD_KEYS - OPTIONAL_KEYS)
+    if missing or extra:
+        raise FormatError(f"missing key {missing[0]!r}" if missing else f"unknown key {extra[0]!r}",
+                          key="payload", fix=f"a {FORMAT} payload has exactly "
+                          f"{sorted(PAYLOAD_KEYS)} and optionally {sorted(OPTIONAL_KEYS)}")
+    if not isinstance(payload["obligations"], list) or not isinstance(payload["design"], dict):
+        raise FormatError("obligations must be a list and design an object", key="payload")
+    if not isinstance(payload["network_sha256"], str):
+        raise FormatError("network_sha256 must be a hex string", key="network_sha256")
+
+
+def _optimality(payload, quotient):
+    try:
+        module = importlib.import_module("certify.check.optimality")
+    except ImportError:
+        return (), ("the certificate claims optimality but this checker has no "
+                    "certify.check.optimality to verify it",)
+    return tuple(module.check_optimality(payload, quotient)), ()
+
+
+def check_certificate(envelope_bytes, public_key_pem):
+    """Check a signed certificate against a public key.
+
+    Parameters
+    ----------
+    envelope_bytes : bytes
+        The certificate file (a DSSE envelope).
+    public_key_pem : bytes
+        The signer's Ed25519 public key, SubjectPublicKeyInfo PEM.
+
+    Returns
+    -------
+    Verdict
+
+    Raises
+    ------
+    FormatError
+        If the key, the envelope or the payload cannot be read (not JSON,
+        not an envelope, unknown format version, a refused size).
+    """
+    key = envelope.load_public_key(public_key_pem)
+    env = envelope.read_envelope(envelope_bytes)
+    digest = envelope.sha256_hex(env.payload)
+    if not envelope.verify(key, env):
+        return Verdict(False, (), None, digest, (),
+                       ("the signature does not verify against the given public key "
+                        "(the payload was altered, or it was signed by another key)",))
+    payload = envelope.read_json(env.payload, "payload")
+    _shape(payload)
+    try:
+        network = load_network(payload["network"])
+        quotient = network.quotient()
+    except CertifyError as err:
+        raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
+                          fix=err.fix) from None
+    problems = []
+    claimed = payload["network_sha256"]
+    actual = envelope.sha256_hex(envelope.canonical_json(payload["network"]))
+    if claimed != actual:
+        problems.append(f"network_sha256 is {claimed[:16]}... but the embedded network "
+                        f"hashes to {actual[:16]}...")
+    obs = obligations.discharge(payload, quotient)
+    if "optimality" in payload:
+        extra, trouble = _optimality(payload, quotient)
+        obs, problems = obs + extra, problems + list(trouble)
+    unverified = tuple(o.id for o in obs if o.holds is None)
+    valid = not problems and all(o.holds is not False for o in obs)
+    return Verdict(valid, obs, payload, digest, unverified, tuple(problems))
