@@ -352,7 +352,7 @@ def _accuracy(facts, params):
 
 
 def _small_gain(scc, lam, sigma, facts, quotient):
-    subject = ",".join(scc)
+    subject = "+".join(scc)
     if not 0 < lam < 1:
         return _ob("small_gain", subject, False, f"lambda = {_q(lam)} is not in (0, 1)")
     low = [n for n in scc if sigma[n] <= 0]
@@ -428,12 +428,12 @@ def discharge(payload, quotient):
         if scc in claimed:
             obs.append(_small_gain(scc, *claimed[scc], facts, quotient))
         else:
-            obs.append(_ob("small_gain", ",".join(scc), False,
+            obs.append(_ob("small_gain", "+".join(scc), False,
                            "this SCC of the quotient has no small_gain entry"))
     for scc in claimed:
         if scc not in truth:
-            obs.append(_ob("small_gain", ",".join(scc), False,
+            obs.append(_ob("small_gain", "+".join(scc), False,
                            "not an SCC of the quotient; its SCCs are "
-                           + "; ".join(",".join(s) for s in truth)))
+                           + "; ".join("+".join(s) for s in truth)))
     order = list(KINDS)
     return tuple(sorted(obs, key=lambda o: (order.index(o.kind), o.id)))
