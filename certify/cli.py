@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 __all__ = ["main", "COMMANDS"]
@@ -50,3 +51,14 @@ def main(argv=None):
     except CertifyError as err:
         print(f"certify {name}: error: {err}", file=sys.stderr)
         return err.exit_code
+    except BrokenPipeError:   # e.g. piped into head
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        return 130
+    except Exception as err:  # a bug: say so plainly, keep the trace for developers
+        if os.environ.get("CERTIFY_DEBUG"):
+            raise
+        print(f"certify {name}: internal error ({type(err).__name__}: {err}); "
+              "rerun with CERTIFY_DEBUG=1 and report it", file=sys.stderr)
+        return 3

@@ -34,6 +34,13 @@ class CertifyError(Exception):
         self.fix = fix
         super().__init__(self.render())
 
+    def in_file(self, file):
+        """Return this error with the file named, if it names none yet."""
+        if file and not self.file:
+            self.file = file
+            self.args = (self.render(),)
+        return self
+
     def render(self):
         """Return the one-paragraph message shown to the user."""
         where = [p for p in (self.file, self.key and f"key '{self.key}'",

@@ -365,10 +365,7 @@ def load_network(data, file=None):
     try:
         return _load(data)
     except SpecError as err:
-        if file and not err.file:
-            err.file = file
-            err.args = (err.render(),)
-        raise
+        raise err.in_file(file)
 
 
 def _load(data):

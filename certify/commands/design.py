@@ -1,0 +1,128 @@
+"""``certify design``: exact parameters for a network spec.
+
+Prints a table per class (ϖ_i, ϑ_i, largest η^x, chosen η^x, η^u) and ε,
+or with ``--json`` the certificate payload; with ``--key`` and ``-o``
+writes the signed certificate.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from fractions import Fraction
+
+from certify.check.errors import DesignError
+from certify.check.rational import read_rational
+
+__all__ = ["add_arguments", "run"]
+
+
+def _rational(text):
+    return read_rational(text, key="argument", decimals=True, error=DesignError)
+
+
+def add_arguments(parser):
+    """Declare the options of ``certify design``."""
+    parser.add_argument("spec", help="the network spec (TOML)")
+    parser.add_argument("--precision", type=str,
+                        help="the desired precision ϖ, e.g. 4/5 (decimals are exact)")
+    parser.add_argument("--eta-x", type=str, help="a state grid η^x to check against (19)")
+    parser.add_argument("--eta-u", type=str,
+                        help="input quantization η^u for classes with continuous input sets")
+    parser.add_argument("--cells", type=int,
+                        help="design for the truncation to N cells per sub-network")
+    parser.add_argument("--optimize", choices=["precision", "grid"],
+                        help="optimal class-uniform design by LP instead of Algorithm 1")
+    parser.add_argument("--cost", choices=["min-eta", "cells"], default="min-eta",
+                        help="with --optimize grid: maximize the smallest η^x (default) or "
+                        "minimize the abstract cells per period")
+    parser.add_argument("--json", action="store_true", help="print the payload as JSON")
+    parser.add_argument("--key", help="sign with this private key (certify keygen)")
+    parser.add_argument("-o", "--output", help="write the signed certificate here")
+
+
+def build_payload(args):
+    """Return the payload that the options describe."""
+    from certify.check.errors import CertifyError
+
+    try:
+        return _build(args)
+    except CertifyError as err:
+        raise err.in_file(args.spec)
+
+
+def _build(args):
+    from certify.design import design, canonical_sha256
+    from certify.spec import load_spec
+
+    network = load_spec(args.spec)
+    precision = _rational(args.precision) if args.precision else None
+    eta_x = _rational(args.eta_x) if args.eta_x else None
+    eta_u = _rational(args.eta_u) if args.eta_u else None
+    if args.optimize is None:
+        if precision is None:
+            raise DesignError("--precision is required", key="--precision",
+                              fix="give the desired ϖ, e.g. --precision 4/5")
+        return design(network, precision, eta_x, eta_u, args.cells).payload()
+    from certify.optimize import optimize
+
+    if args.optimize == "precision" and eta_x is None:
+        raise DesignError("--optimize precision needs --eta-x", key="--eta-x",
+                          fix="give the grid, e.g. --eta-x 1/10")
+    if args.optimize == "grid" and precision is None:
+        raise DesignError("--optimize grid needs --precision", key="--precision",
+                          fix="give the desired ϖ, e.g. --precision 4/5")
+    # σ_k, λ_k do not depend on the precision: take them from Algorithm 1's run.
+    base = design(network, precision or Fraction(1), None, eta_u, args.cells).payload()
+    fragments = optimize(network, args.optimize, precision=precision, eta_x=eta_x,
+                         eta_u=eta_u, cost=args.cost)
+    payload = dict(base)
+    payload.update(fragments)
+    payload["network_sha256"] = canonical_sha256(payload["network"])
+    return payload
+
+
+def _table(payload):
+    rows = [("class", "ϖ_i", "ϑ_i", "largest η^x (19)", "η^x", "η^u")]
+    for name, c in payload["classes"].items():
+        rows.append((name, c["varpi"], c["vartheta"], c["eta_x_max"], c["eta_x"], c["eta_u"]))
+    widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
+    lines = ["  ".join(v.ljust(wd) for v, wd in zip(r, widths)) for r in rows]
+    lines.insert(1, "  ".join("-" * wd for wd in widths))
+    lines.append("")
+    for sg in payload["small_gain"]:
+        sigma = sorted(set(sg["sigma"].values()))
+        lines.append(f"SCC {{{', '.join(sg['scc'])}}}: λ = {sg['lambda']}, "
+                     f"σ in {{{', '.join(sigma)}}}  (26)")
+    lines.append(f"precision ϖ = {payload['precision']}, guaranteed output mismatch "
+                 f"ε = α̲⁻¹(ϖ) = {payload['epsilon']}  (8)")
+    info = payload.get("design", {})
+    if info.get("method") == "optimal":
+        lines.append(f"optimal among class-uniform parameters: {info.get('summary', '')}")
+        if "algorithm1" in info:
+            lines.append(f"Algorithm 1 for comparison: {json.dumps(info['algorithm1'])}")
+    for note in info.get("claims", []):
+        lines.append(f"note: {note}")
+    return "\n".join(lines)
+
+
+def run(args):
+    """Run ``certify design``."""
+    payload = build_payload(args)
+    if args.key or args.output:
+        if not (args.key and args.output):
+            raise DesignError("signing needs both --key and -o", key="--key",
+                              fix="e.g. --key keys/certify.key -o case.cert")
+        from certify.signing import sign_payload
+
+        envelope = sign_payload(payload, args.key)
+        with open(args.output, "wb") as fh:
+            fh.write(envelope)
+    if args.json:
+        json.dump(payload, sys.stdout, indent=2, ensure_ascii=False)
+        print()
+    else:
+        print(_table(payload))
+        if args.output:
+            print(f"signed certificate written to {args.output}")
+    return 0
