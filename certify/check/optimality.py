@@ -1,0 +1,491 @@
+"""Exact check of an optimal class-uniform design (LP duality).
+
+With linear gains, (13), (14) and (19) are linear in the class-uniform
+parameters, so the best design is a linear program over the quotient:
+one ϖ_i, ϑ_i (and η^x_i) per quotient node, one φ_ij per quotient edge,
+every variable ≥ 0. `build_lp` writes that program down, in `Fraction`,
+from the network alone; the search (``certify.optimize``) solves it and
+the certificate carries rational multipliers y ≥ 0, one per row.
+
+Weak duality is the whole proof. For ``min c·x`` over ``A x ≤ b, x ≥ 0``
+and any y ≥ 0 with ``c + Aᵀy ≥ 0`` (the reduced costs), every feasible
+x has ``c·x ≥ −yᵀA x ≥ −yᵀb``. So −yᵀb bounds every class-uniform
+design from below, and a design whose value equals the bound is optimal
+among class-uniform parameters. `check_optimality` rebuilds A, b and c,
+reads y, and recomputes the bound and the design's value; it trusts no
+number the certificate derives.
+
+For the conic objective (``cells``) the bound is Lagrangian: with the
+same y, ``f(η) + yᵀ(A x − b)`` is minimized term by term, and each
+``a·η^(−d) + r·η`` is at least ``(d+1)·q`` for any rational q with
+``q^(d+1) ≤ a·(r/d)^d``. That bound is not equal to the value; the check
+verifies it is a true lower bound and reports the gap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+
+from . import expr
+from .errors import FormatError
+from .rational import read_rational, write_rational
+
+try:
+    from .obligations import Obligation
+except ImportError:   # pragma: no cover - until certify.check.obligations lands
+    @dataclass(frozen=True)
+    class Obligation:
+        """One verified statement (stand-in for certify.check.obligations)."""
+
+        id: str
+        kind: str
+        equation: str
+        holds: object
+        detail: str
+
+__all__ = ["Row", "LinearProgram", "Coefficients", "OBJECTIVES", "coefficients",
+           "state_span", "cell_counts", "cell_factors", "build_lp", "reduced_costs", "dual_bound",
+           "cells_cost", "cells_bound", "check_optimality"]
+
+OBJECTIVES = ("precision", "grid", "cells")
+_ZERO, _ONE = Fraction(0), Fraction(1)
+_MAX_DEGREE = 64
+_EQ = "LP duality"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One constraint ``Σ coeffs[v]·v ≤ rhs`` of the design LP."""
+
+    id: str
+    coeffs: tuple          # ((variable, Fraction), ...), nonzero entries
+    rhs: Fraction
+    equation: str
+
+
+@dataclass(frozen=True)
+class LinearProgram:
+    """``min objective·x`` over ``rows``, every variable ≥ 0."""
+
+    variables: tuple
+    rows: tuple
+    objective: dict        # variable -> Fraction (absent: 0)
+    eta_x: dict            # node -> the fixed η^x_i (precision objective), else {}
+    eta_u: dict            # node -> the fixed η^u_i
+    precision: Fraction | None
+
+
+@dataclass(frozen=True)
+class Coefficients:
+    """The slopes of one class's linear gains."""
+
+    kappa: Fraction
+    rho_w: Fraction
+    rho_u: Fraction
+    gamma_hat: Fraction
+    alpha_inv: Fraction    # α̲⁻¹(v) = alpha_inv·v with α̲ = ψ̲ ∘ ℓ⁻¹
+
+
+def _degree(tree):
+    kind = tree[0]
+    if kind == "num":
+        return 0
+    if kind == "var":
+        return 1
+    if kind == "pow":
+        return tree[2] * _degree(tree[1])
+    if kind == "call":
+        return max(_degree(a) for a in tree[2])
+    if kind == "neg":
+        return _degree(tree[1])
+    a, b = _degree(tree[1]), _degree(tree[2])
+    return max(a, b) if kind in ("add", "sub") else a + b
+
+
+def _slope(cls, gain):
+    tree = cls.gains[gain]
+    # Refuse before expanding: a hostile ((r+1)^16)^16 must not be computed.
+    poly = expr.polynomial(tree) if _degree(tree) <= _MAX_DEGREE else None
+    if poly is None or set(poly) - {(("r", 1),)}:
+        return None
+    return poly.get((("r", 1),), _ZERO)
+
+
+def coefficients(cls):
+    """Return the exact slopes of a class's gains, or None.
+
+    Parameters
+    ----------
+    cls : certify.check.network.SubsystemClass
+
+    Returns
+    -------
+    Coefficients or None
+        None unless κ, ρ_w, ρ_u, γ̂, ψ̲ and ℓ are all c·r with
+        0 ≤ κ < 1, ρ_w, ρ_u ≥ 0 and γ̂, ψ̲, ℓ > 0.
+    """
+    c = {g: _slope(cls, g) for g in ("kappa", "rho_w", "rho_u", "gamma_hat",
+                                     "psi_lower", "ell")}
+    if any(v is None for v in c.values()) or not _ZERO <= c["kappa"] < _ONE \
+            or c["rho_w"] < 0 or c["rho_u"] < 0 \
+            or min(c["gamma_hat"], c["psi_lower"], c["ell"]) <= 0:
+        return None
+    return Coefficients(c["kappa"], c["rho_w"], c["rho_u"], c["gamma_hat"],
+                        c["ell"] / c["psi_lower"])
+
+
+def state_span(cls):
+    """Return span(X_i): the narrowest side of the state box."""
+    return min(hi - lo for lo, hi in cls.state_set)
+
+
+def cell_counts(quotient, network):
+    """Return n_c per node: its cells per period, 1 for a single cell.
+
+    Parameters
+    ----------
+    quotient : Quotient
+    network : dict
+        The normalized network (``Network.data`` or a payload's
+        ``network``): a regular node ``SUBNET.CLASS`` counts the residues
+        of that sub-network's period carrying the class; an exceptional
+        cell or a finite node counts once.
+    """
+    subnets = network.get("subnetworks", {}) if isinstance(network, dict) else {}
+    out = {}
+    for name in quotient.nodes:
+        subnet, _, cls = name.partition(".")
+        residues = subnets.get(subnet, {}).get("residues", []) if cls else []
+        out[name] = max(1, sum(1 for c in residues if c == cls))
+    return out
+
+
+def _edge_pairs(quotient):
+    """Distinct (target, source) pairs: φ_ij is per in-neighbour, not slot."""
+    return sorted({(e.target, e.source) for e in quotient.edges})
+
+
+def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
+    """Write the class-uniform design problem as an exact LP.
+
+    Parameters
+    ----------
+    quotient : certify.check.network.Quotient
+    objective : {"precision", "grid", "cells"}
+        ``precision``: minimize ϖ with η^x_i = `eta_x` at every node.
+        ``grid`` and ``cells``: ϖ_i ≤ `precision`, η^x_i free; ``grid``
+        maximizes t ≤ η^x_i (stated as min −t), ``cells`` carries no
+        linear objective (its cost is `cells_cost`).
+    eta_x, precision : Fraction
+        The fixed grid or the fixed precision.
+    eta_u : Fraction
+        η^u_i at every node with a continuous input set (0 elsewhere).
+
+    Returns
+    -------
+    LinearProgram or None
+        None when a class's gains are not linear.
+    """
+    coef = {}
+    for name, node in quotient.nodes.items():
+        coef[name] = coefficients(node.cls)
+        if coef[name] is None:
+            return None
+    # Finite input sets keep Û = U (η^u = 0), as Algorithm 1 does.
+    fixed_u = {n: (eta_u if any(s[0] == "box" for s in node.cls.input_set) else _ZERO)
+               for n, node in quotient.nodes.items()}
+    pairs = _edge_pairs(quotient)
+    variables, rows = [], []
+    if objective == "precision":
+        variables.append("varpi")
+    for n in quotient.nodes:
+        variables += [f"varpi:{n}", f"vartheta:{n}"]
+        if objective != "precision":
+            variables.append(f"eta_x:{n}")
+    variables += [f"phi:{i}<-{j}" for i, j in pairs]
+    if objective == "grid":
+        variables.append("t")
+    for i, j in pairs:
+        # (14): α̲_j⁻¹(ϖ_j) + φ_ij ≤ ϑ_i.
+        terms = {}
+        for v, a in ((f"varpi:{j}", coef[j].alpha_inv), (f"phi:{i}<-{j}", _ONE),
+                     (f"vartheta:{i}", -_ONE)):
+            terms[v] = terms.get(v, _ZERO) + a
+        rows.append(Row(f"compositional:{i}<-{j}", _pack(terms), _ZERO, "(14)"))
+    for n, node in quotient.nodes.items():
+        c = coef[n]
+        # (19): γ̂ η^x_i ≤ (1 − κ) ϖ_i − ρ_w ϑ_i − ρ_u η^u_i.
+        terms = {f"varpi:{n}": c.kappa - 1, f"vartheta:{n}": c.rho_w}
+        rhs = -c.rho_u * fixed_u[n]
+        if objective == "precision":
+            rhs -= c.gamma_hat * eta_x
+        else:
+            terms[f"eta_x:{n}"] = c.gamma_hat
+        rows.append(Row(f"quantization:{n}", _pack(terms), rhs, "(19)"))
+        # (13): ϖ_i ≤ ϖ.
+        if objective == "precision":
+            rows.append(Row(f"uniform_varpi:{n}", _pack({f"varpi:{n}": _ONE, "varpi": -_ONE}),
+                            _ZERO, "(13)"))
+        else:
+            rows.append(Row(f"uniform_varpi:{n}", _pack({f"varpi:{n}": _ONE}), precision, "(13)"))
+            rows.append(Row(f"grid_span:{n}", _pack({f"eta_x:{n}": _ONE}),
+                            state_span(node.cls), "Def. symbolic model"))
+            if objective == "grid":
+                rows.append(Row(f"min_grid:{n}", _pack({"t": _ONE, f"eta_x:{n}": -_ONE}),
+                                _ZERO, "t ≤ η^x_i"))
+    goal = {"varpi": _ONE} if objective == "precision" else {"t": -_ONE} if objective == "grid" else {}
+    return LinearProgram(tuple(variables), tuple(rows), goal,
+                         {n: eta_x for n in quotient.nodes} if objective == "precision" else {},
+                         fixed_u, precision)
+
+
+def _pack(terms):
+    return tuple(sorted((v, a) for v, a in terms.items() if a != 0))
+
+
+def reduced_costs(lp, y):
+    """Return c + Aᵀy per variable for multipliers y (row id -> Fraction)."""
+    d = {v: lp.objective.get(v, _ZERO) for v in lp.variables}
+    for row in lp.rows:
+        w = y.get(row.id, _ZERO)
+        if w:
+            for v, a in row.coeffs:
+                d[v] += w * a
+    return d
+
+
+def dual_bound(lp, y):
+    """Return −yᵀb, a lower bound on ``min c·x`` when y is dual feasible."""
+    return -sum((y.get(r.id, _ZERO) * r.rhs for r in lp.rows), _ZERO)
+
+
+def cell_factors(quotient, counts):
+    """Return a_c = n_c·|X_c| per node (cells per period times volume)."""
+    out = {}
+    for name, node in quotient.nodes.items():
+        volume = _ONE
+        for lo, hi in node.cls.state_set:
+            volume *= hi - lo
+        out[name] = counts[name] * volume
+    return out
+
+
+def cells_cost(quotient, counts, eta):
+    """Return Σ_c n_c·|X_c|/(η^x_c)^d_c, the abstract cells per period.
+
+    Parameters
+    ----------
+    quotient : Quotient
+    counts : dict
+        n_c per node (`cell_counts`).
+    eta : dict of str to Fraction
+        η^x per node, all > 0.
+    """
+    a = cell_factors(quotient, counts)
+    return sum((a[n] / eta[n] ** len(node.cls.states) for n, node in quotient.nodes.items()),
+               _ZERO)
+
+
+def cells_bound(quotient, counts, lp, y, roots):
+    """Return the Lagrangian lower bound on the cells cost, or a reason.
+
+    Parameters
+    ----------
+    quotient, counts, lp
+        The quotient, `cell_counts` and ``build_lp(quotient, "cells", ...)``.
+    y : dict
+        Row multipliers, all ≥ 0.
+    roots : dict of str to Fraction
+        q_c ≥ 0 per node with ``q_c^(d+1) ≤ a_c·(r_c/d)^d``.
+
+    Returns
+    -------
+    (Fraction or None, str)
+    """
+    d = reduced_costs(lp, y)
+    for v, value in d.items():
+        if not v.startswith("eta_x:") and value < 0:
+            return None, f"reduced cost of {v} is {value} < 0"
+    total, a = dual_bound(lp, y), cell_factors(quotient, counts)
+    for n, node in quotient.nodes.items():
+        dim, r = len(node.cls.states), d[f"eta_x:{n}"]
+        q = roots.get(n, _ZERO)
+        if r < 0:
+            return None, f"reduced cost of eta_x:{n} is {r} < 0"
+        if q < 0 or q ** (dim + 1) > a[n] * (r / dim) ** dim:
+            return None, f"root for {n} is too large: {q}^{dim + 1} > a·(r/d)^d"
+        total += (dim + 1) * q
+    return total, ""
+
+
+_MAX_ENTRIES = 100_000
+
+
+def _num(value, key):
+    return read_rational(value, key=key)
+
+
+def _design_point(payload, quotient, lp, objective):
+    """Map the payload's design onto the LP's variables, exactly."""
+    classes = payload.get("classes")
+    if not isinstance(classes, dict) or set(classes) != set(quotient.nodes):
+        raise FormatError("classes must give exactly the quotient nodes", key="classes",
+                          value=sorted(classes)[:5] if isinstance(classes, dict) else None)
+    x = {}
+    for n in quotient.nodes:
+        entry = classes[n]
+        if not isinstance(entry, dict) or not isinstance(entry.get("phi"), dict):
+            raise FormatError("a class entry needs varpi, vartheta, eta_x, eta_u and phi",
+                              key=f"classes.{n}")
+        x[f"varpi:{n}"] = _num(entry.get("varpi"), f"classes.{n}.varpi")
+        x[f"vartheta:{n}"] = _num(entry.get("vartheta"), f"classes.{n}.vartheta")
+        eta = _num(entry.get("eta_x"), f"classes.{n}.eta_x")
+        if objective == "precision":
+            x[f"fixed_eta_x:{n}"] = eta
+        else:
+            x[f"eta_x:{n}"] = eta
+        x[f"fixed_eta_u:{n}"] = _num(entry.get("eta_u"), f"classes.{n}.eta_u")
+        for j, value in entry["phi"].items():
+            x[f"phi:{n}<-{j}"] = _num(value, f"classes.{n}.phi.{j}")
+    if objective == "precision":
+        x["varpi"] = _num(payload.get("precision"), "precision")
+    if objective == "grid":
+        x["t"] = min(x[f"eta_x:{n}"] for n in quotient.nodes)
+    return x
+
+
+def _feasible(lp, x, quotient):
+    """Return the first violated condition of the LP at x, or ''."""
+    for n in quotient.nodes:
+        if x[f"fixed_eta_u:{n}"] != lp.eta_u[n]:
+            return f"eta_u of {n} is {x[f'fixed_eta_u:{n}']}, the LP fixes {lp.eta_u[n]}"
+        if lp.eta_x and x[f"fixed_eta_x:{n}"] != lp.eta_x[n]:
+            return f"eta_x of {n} is {x[f'fixed_eta_x:{n}']}, the LP fixes {lp.eta_x[n]}"
+        if lp.eta_x and not _ZERO < lp.eta_x[n] <= state_span(quotient.nodes[n].cls):
+            return f"eta_x of {n} is outside (0, span(X)]"
+    extra = {v for v in x if v.startswith("phi:")} - set(lp.variables)
+    if extra:
+        return f"{sorted(extra)[0]} is not a quotient edge"
+    for v in lp.variables:
+        if x.get(v, _ZERO) < 0:
+            return f"{v} = {x.get(v, _ZERO)} < 0"
+    for row in lp.rows:
+        lhs = sum((a * x.get(v, _ZERO) for v, a in row.coeffs), _ZERO)
+        if lhs > row.rhs:
+            return f"{row.id} {row.equation}: {lhs} > {row.rhs}"
+    return ""
+
+
+def _multipliers(raw, lp, key):
+    if not isinstance(raw, dict) or len(raw) > len(lp.rows):
+        raise FormatError("multipliers maps LP row ids to \"p/q\" values", key=key,
+                          value=type(raw).__name__)
+    known = {r.id for r in lp.rows}
+    y, bad = {}, ""
+    for rid, value in raw.items():
+        y[rid] = _num(value, f"{key}.{rid}")
+        if rid not in known and not bad:
+            bad = f"unknown row {rid!r}"
+        elif y[rid] < 0 and not bad:
+            bad = f"multiplier of {rid} is {y[rid]} < 0"
+    return y, bad
+
+
+def _ob(subject, holds, detail):
+    return Obligation(f"optimality:{subject}", "optimality", _EQ, holds, detail)
+
+
+def check_optimality(payload, quotient):
+    """Verify a payload's claim of an optimal class-uniform design.
+
+    Parameters
+    ----------
+    payload : dict
+        A certificate payload with an ``optimality`` object
+        (``docs/certificate.md``).
+    quotient : certify.check.network.Quotient
+        The quotient of the payload's network, built by the checker.
+
+    Returns
+    -------
+    list of Obligation
+        ``optimality:design`` (the design is a feasible point of the LP
+        with the claimed value), ``optimality:dual`` (y ≥ 0, reduced
+        costs ≥ 0) and ``optimality:bound`` (the recomputed bound equals
+        the value: optimal among class-uniform parameters; for
+        ``cells``, a true lower bound with its gap).
+
+    Raises
+    ------
+    FormatError
+        If the ``optimality`` object is malformed.
+    """
+    opt = payload.get("optimality")
+    if not isinstance(opt, dict) or opt.get("objective") not in OBJECTIVES:
+        raise FormatError(f"optimality needs an objective in {list(OBJECTIVES)}",
+                          key="optimality.objective",
+                          value=opt.get("objective") if isinstance(opt, dict) else None)
+    objective = opt["objective"]
+    eta_u = _num(opt.get("eta_u", "0"), "optimality.eta_u")
+    eta_x = _num(opt.get("eta_x"), "optimality.eta_x") if objective == "precision" else None
+    precision = None
+    if objective != "precision":
+        precision = _num(opt.get("precision"), "optimality.precision")
+    lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=eta_u, precision=precision)
+    if lp is None:
+        return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
+    claimed = _num(opt.get("value"), "optimality.value")
+    x = _design_point(payload, quotient, lp, objective)
+    counts = cell_counts(quotient, payload.get("network", {}))
+    if objective == "precision":
+        value, what = x["varpi"], "ϖ"
+    elif objective == "grid":
+        value, what = x["t"], "min η^x_i"
+    else:
+        etas = {n: x[f"eta_x:{n}"] for n in quotient.nodes}
+        value = cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
+        what = "cells per period"
+    why = _feasible(lp, x, quotient)
+    if not why and value != claimed:
+        why = f"the design's {what} is {value}, the certificate claims {claimed}"
+    fixed = (f"η^x = {write_rational(eta_x)}" if objective == "precision"
+             else f"ϖ ≤ {write_rational(precision)}") + f", η^u = {write_rational(eta_u)}"
+    out = [_ob("design", not why, why or f"the design is feasible with {fixed}; "
+               f"its {what} is {write_rational(claimed)}")]
+    y, bad = _multipliers(opt.get("multipliers"), lp, "optimality.multipliers")
+    if objective == "cells":
+        roots = opt.get("roots")
+        if not isinstance(roots, dict) or len(roots) > len(quotient.nodes):
+            raise FormatError("roots maps node names to \"p/q\" values", key="optimality.roots")
+        q = {n: _num(v, f"optimality.roots.{n}") for n, v in roots.items()}
+        bound, why = (None, bad) if bad else cells_bound(quotient, counts, lp, y, q)
+        out.append(_ob("dual", bound is not None, why or "y ≥ 0 and every reduced cost "
+                       "of a non-grid variable ≥ 0"))
+        ok = bound is not None and bound <= claimed
+        out.append(_ob("bound", ok, (f"no class-uniform design with {fixed} has fewer than "
+                                     f"{write_rational(bound)} cells per period (this one: "
+                                     f"{write_rational(claimed)}, gap "
+                                     f"{write_rational(claimed - bound)})") if ok else
+                       "no lower bound: the multipliers do not form a dual certificate"))
+        return out
+    d = reduced_costs(lp, y)
+    if not bad:
+        neg = [v for v in lp.variables if d[v] < 0]
+        bad = f"reduced cost of {neg[0]} is {d[neg[0]]} < 0" if neg else ""
+    out.append(_ob("dual", not bad, bad or "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)"))
+    bound = dual_bound(lp, y)
+    if objective == "grid":
+        bound = -bound    # min −t ≥ −yᵀb, so t ≤ yᵀb
+    ok = not bad and not why and bound == claimed
+    if ok:
+        what_bound = (f"has ϖ below {write_rational(bound)}" if objective == "precision"
+                      else f"has min η^x_i above {write_rational(bound)}")
+        detail = (f"optimal among class-uniform parameters: no class-uniform design "
+                  f"with {fixed} {what_bound}")
+    else:
+        detail = (f"the dual bound is {write_rational(bound)}, the claimed value "
+                  f"{write_rational(claimed)}" if not bad and not why
+                  else "not certified: " + (bad or why))
+    out.append(_ob("bound", ok, detail))
+    return out
