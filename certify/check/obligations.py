@@ -317,10 +317,9 @@ def _quantization(node, c, p):
     ok = g <= rhs
     detail = (f"gamma_hat(eta_x) = {_q(g)} {'<=' if ok else '>'} {_q(rhs)} = varpi - kappa(varpi) "
               f"- rho_w(vartheta) - rho_u(eta_u) = {_q(vp)} - {_q(k)} - {_q(rw)} - {_q(ru)}")
-    if gmax > rhs:
-        return _ob("quantization", node, False,
-                   f"the claimed eta_x_max = {_q(p['eta_x_max'])} breaks it: gamma_hat(eta_x_max) "
-                   f"= {_q(gmax)} > {_q(rhs)}; " + detail)
+    if ok and gmax > rhs:
+        return _ob("quantization", node, False, detail + f"; but the claimed eta_x_max = "
+                   f"{_q(p['eta_x_max'])} breaks it: gamma_hat(eta_x_max) = {_q(gmax)} > {_q(rhs)}")
     return _ob("quantization", node, ok, detail)
 
 
