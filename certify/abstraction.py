@@ -1,0 +1,334 @@
+"""Local symbolic models: grids and index-box successors per node.
+
+The symbolic model of a quotient node (Definition of the symbolic model
+before Theorem 2) has the state grid [X]_η over the node's safe-set box,
+the input alphabet [U]_{η^u} (η^u = 0 keeps a finite set as it is), and
+internal inputs over the hull of the in-neighbours' output images of
+their safe sets (assume-guarantee). The successors of a (cell, input)
+pair are stored as one index box: the grid coordinates of every cell that
+the image of the whole cell, for all internal inputs, meets. That box has
+the semantics of ``certify.check.controller`` (same cells, same cover
+rule), so what synthesis keeps the checker accepts.
+
+Two paths, both sound:
+
+* affine f: the image bounds divided by η are ``(p·k + q) / L`` with
+  integers p, q, L, so the box is computed exactly in int64 arithmetic
+  (overflow is ruled out before, else the float path is used);
+* otherwise: numpy interval arithmetic over the expression tree, every
+  rounded result widened outward, then the cover widened once more.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from itertools import product
+
+import numpy as np
+
+from .check import expr
+from .check.controller import Grid, internal_box
+from .check.errors import DesignError
+
+__all__ = ["Abstraction", "state_grid", "input_alphabet", "abstract", "MAX_CELLS"]
+
+MAX_CELLS = 200_000_000
+MAX_INPUTS = 4096
+_REL = 2.0 ** -50          # outward widening per rounded float operation
+_TINY = 2.0 ** -1070
+
+
+@dataclass(frozen=True)
+class Abstraction:
+    """A local symbolic model with index-box successors.
+
+    Attributes
+    ----------
+    node : str
+        The quotient node.
+    grid : Grid
+        The state grid (cells indexed with the first dimension fastest).
+    inputs : tuple
+        The input alphabet, tuples of Fraction.
+    wbox : tuple
+        The internal-input box, (lo, hi) per internal input.
+    safe : ndarray of bool, shape (cells,)
+        Cells that lie inside the node's safe set.
+    lo, hi : ndarray of int32, shape (cells, inputs, dims)
+        The successor box in grid coordinates relative to ``grid.first``,
+        clipped to [-1, count]: -1 or count means the image leaves the grid.
+    exact : bool
+        True when the boxes were computed in exact integer arithmetic.
+    """
+
+    node: str
+    cls: object
+    grid: Grid
+    inputs: tuple
+    wbox: tuple
+    safe: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    exact: bool
+
+    @property
+    def transitions(self):
+        """Return the number of (cell, input, successor) triples the boxes hold."""
+        width = np.prod((self.hi.astype(np.int64) - self.lo + 1).clip(0), axis=-1)
+        return int(width.sum())
+
+
+def _ceil(q):
+    return -((-q.numerator) // q.denominator)
+
+
+def _floor(q):
+    return q.numerator // q.denominator
+
+
+def state_grid(box, eta):
+    """Return the grid of multiples of η inside a box.
+
+    Parameters
+    ----------
+    box : tuple of (Fraction, Fraction)
+        The safe set, one interval per state.
+    eta : Fraction or sequence of Fraction
+        The spacing (one for all dimensions, or one per dimension).
+    """
+    etas = tuple(Fraction(e) for e in (eta if isinstance(eta, (tuple, list)) else [eta] * len(box)))
+    if any(e <= 0 for e in etas):
+        raise DesignError("the state grid needs eta_x > 0", value=[str(e) for e in etas],
+                          equation="Def. symbolic model")
+    first = tuple(_ceil(lo / e) for (lo, _), e in zip(box, etas))
+    last = tuple(_floor(hi / e) for (_, hi), e in zip(box, etas))
+    count = tuple(max(b - a + 1, 0) for a, b in zip(first, last))
+    if 0 in count:
+        raise DesignError("the safe set contains no grid point", value=[str(e) for e in etas],
+                          fix="choose a smaller eta_x")
+    grid = Grid(etas, first, count)
+    if grid.size > MAX_CELLS:
+        raise DesignError(f"a grid of {grid.size} cells is more than {MAX_CELLS}",
+                          fix="choose a larger eta_x")
+    return grid
+
+
+def input_alphabet(cls, eta_u=0):
+    """Return the finite input alphabet [U]_{η^u} of a class."""
+    eta_u = Fraction(eta_u)
+    axes = []
+    for name, spec in zip(cls.inputs, cls.input_set):
+        if spec[0] == "set":
+            axes.append(spec[1])
+        elif spec[1] == spec[2]:
+            axes.append((spec[1],))
+        elif eta_u <= 0:
+            raise DesignError(f"input {name} ranges over a box, so eta_u must be > 0",
+                              cls=cls.name, value=str(eta_u),
+                              fix="give eta_u > 0 or a finite input set {set = [...]}")
+        else:
+            ks = range(_ceil(spec[1] / eta_u), _floor(spec[2] / eta_u) + 1)
+            axes.append(tuple(k * eta_u for k in ks) or (spec[1],))
+    alphabet = tuple(product(*axes)) if axes else ((),)
+    if len(alphabet) > MAX_INPUTS:
+        raise DesignError(f"{len(alphabet)} inputs is more than {MAX_INPUTS}", cls=cls.name,
+                          fix="choose a larger eta_u")
+    return alphabet
+
+
+def _coords(grid):
+    """Return grid coordinates relative to first, one int64 array per dim."""
+    index = np.arange(grid.size, dtype=np.int64)
+    out, stride = [], 1
+    for c in grid.count:
+        out.append((index // stride) % c if len(grid.count) > 1 else index)
+        stride *= c
+    return out
+
+
+def _safe_mask(grid, box, rel):
+    mask = np.ones(grid.size, dtype=bool)
+    for d, ((lo, hi), e, f) in enumerate(zip(box, grid.eta, grid.first)):
+        k_min = _ceil(lo / e + Fraction(1, 2)) - f
+        k_max = _floor(hi / e - Fraction(1, 2)) - f
+        mask &= (rel[d] >= k_min) & (rel[d] <= k_max)
+    return mask
+
+
+def _lcm(values):
+    out = 1
+    for v in values:
+        out = out * v.denominator // math.gcd(out, v.denominator)
+    return out
+
+
+def _affine_boxes(cls, grid, inputs, wbox, rel):
+    """Return exact (lo, hi) int boxes for affine f, or None if not affine."""
+    names = cls.states + cls.inputs + cls.internal
+    forms = [expr.affine(t, names) for t in cls.dynamics]
+    if any(f is None for f in forms):
+        return None
+    cells, n_in, dims = grid.size, len(inputs), len(cls.states)
+    lo = np.empty((cells, n_in, dims), dtype=np.int32)
+    hi = np.empty((cells, n_in, dims), dtype=np.int32)
+    for d, (coeffs, const) in enumerate(forms):
+        e_d = grid.eta[d]
+        p = [coeffs[s] * e / e_d for s, e in zip(cls.states, grid.eta)]
+        half = sum(abs(coeffs[s]) * e / 2 for s, e in zip(cls.states, grid.eta))
+        w_lo = sum(min(coeffs[w] * a, coeffs[w] * b) for w, (a, b) in zip(cls.internal, wbox))
+        w_hi = sum(max(coeffs[w] * a, coeffs[w] * b) for w, (a, b) in zip(cls.internal, wbox))
+        shift = sum(pj * f for pj, f in zip(p, grid.first))     # absolute k = first + rel
+        q_lo, q_hi = [], []
+        for u in inputs:
+            base = const + sum(coeffs[m] * v for m, v in zip(cls.inputs, u))
+            q_lo.append((base - half + w_lo) / e_d + Fraction(1, 2) + shift)
+            q_hi.append((base + half + w_hi) / e_d - Fraction(1, 2) + shift)
+        scale = _lcm(p + q_lo + q_hi)
+        ip = [int(x * scale) for x in p]
+        bound = sum(abs(a) * c for a, c in zip(ip, grid.count)) + \
+            max(abs(int(x * scale)) for x in q_lo + q_hi)
+        if bound >= 1 << 62:
+            return None
+        num = np.zeros(cells, dtype=np.int64)
+        for a, r in zip(ip, rel):
+            if a:
+                num += a * r
+        f_d, c_d = grid.first[d], grid.count[d]
+        for t in range(n_in):
+            k_lo = (num + int(q_lo[t] * scale)) // scale - f_d
+            k_hi = -((-(num + int(q_hi[t] * scale))) // scale) - f_d
+            a, b = np.minimum(k_lo, k_hi), np.maximum(k_lo, k_hi)   # flat on a face: both
+            lo[:, t, d] = np.clip(a, -1, c_d)
+            hi[:, t, d] = np.clip(b, -1, c_d)
+    return lo, hi
+
+
+# -- sound float enclosure for non-affine f ---------------------------------
+
+def _down(v):
+    return v - (np.abs(v) * _REL + _TINY)
+
+
+def _up(v):
+    return v + (np.abs(v) * _REL + _TINY)
+
+
+def _iv(node, env):
+    kind = node[0]
+    if kind == "num":
+        v = float(node[1])
+        return _down(np.float64(v)), _up(np.float64(v))
+    if kind == "var":
+        return env[node[1]]
+    if kind == "neg":
+        lo, hi = _iv(node[1], env)
+        return -hi, -lo
+    if kind == "call":
+        ivs = [_iv(a, env) for a in node[2]]
+        if node[1] == "abs":
+            lo, hi = ivs[0]
+            low = np.where(lo >= 0, lo, np.where(hi <= 0, -hi, 0.0))
+            return low, np.maximum(np.abs(lo), np.abs(hi))
+        pick = np.maximum if node[1] == "max" else np.minimum
+        lo, hi = ivs[0]
+        for a, b in ivs[1:]:
+            lo, hi = pick(lo, a), pick(hi, b)
+        return lo, hi
+    if kind == "pow":
+        base = _iv(node[1], env)
+        if node[2] == 0:
+            return np.float64(1.0), np.float64(1.0)
+        lo, hi = base
+        for _ in range(node[2] - 1):
+            lo, hi = _mul((lo, hi), base)
+        if node[2] % 2 == 0:
+            b_lo, b_hi = base
+            lo = np.where((b_lo <= 0) & (b_hi >= 0), 0.0, np.maximum(lo, 0.0))
+        return lo, hi
+    a, b = _iv(node[1], env), _iv(node[2], env)
+    if kind == "add":
+        return _down(a[0] + b[0]), _up(a[1] + b[1])
+    if kind == "sub":
+        return _down(a[0] - b[1]), _up(a[1] - b[0])
+    if kind == "mul":
+        return _mul(a, b)
+    zero = (b[0] <= 0) & (b[1] >= 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = (_down(1.0 / b[1]), _up(1.0 / b[0]))
+    lo, hi = _mul(a, inv)
+    return np.where(zero, -np.inf, lo), np.where(zero, np.inf, hi)
+
+
+def _mul(a, b):
+    with np.errstate(invalid="ignore", over="ignore"):
+        ps = [a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1]]
+    lo = np.minimum.reduce(np.broadcast_arrays(*ps))
+    hi = np.maximum.reduce(np.broadcast_arrays(*ps))
+    return _down(lo), _up(hi)
+
+
+def _float_boxes(cls, grid, inputs, wbox, rel):
+    cells, n_in, dims = grid.size, len(inputs), len(cls.states)
+    lo = np.empty((cells, n_in, dims), dtype=np.int32)
+    hi = np.empty((cells, n_in, dims), dtype=np.int32)
+    env = {}
+    for s, e, f, r in zip(cls.states, grid.eta, grid.first, rel):
+        k = (r + f).astype(np.float64)
+        e_f = float(e)
+        env[s] = (_down(_down(k - 0.5) * e_f), _up(_up(k + 0.5) * e_f))
+    for w, (a, b) in zip(cls.internal, wbox):
+        env[w] = (_down(np.float64(float(a))), _up(np.float64(float(b))))
+    for t, u in enumerate(inputs):
+        for m, v in zip(cls.inputs, u):
+            env[m] = (_down(np.float64(float(v))), _up(np.float64(float(v))))
+        for d, tree in enumerate(cls.dynamics):
+            with np.errstate(all="ignore"):
+                i_lo, i_hi = (np.broadcast_to(v, (cells,)) for v in _iv(tree, env))
+                inv = 1.0 / float(grid.eta[d])
+                t_lo = np.minimum(i_lo * inv * (1 - _REL), i_lo * inv * (1 + _REL)) + 0.5
+                t_hi = np.maximum(i_hi * inv * (1 - _REL), i_hi * inv * (1 + _REL)) - 0.5
+                t_lo = t_lo - (np.abs(t_lo) + 1) * 2.0 ** -46
+                t_hi = t_hi + (np.abs(t_hi) + 1) * 2.0 ** -46
+                f_d, c_d = grid.first[d], grid.count[d]
+                k_lo = np.floor(np.nan_to_num(t_lo, nan=-np.inf)).clip(f_d - 1, f_d + c_d) - f_d
+                k_hi = np.ceil(np.nan_to_num(t_hi, nan=np.inf)).clip(f_d - 1, f_d + c_d) - f_d
+            a, b = np.minimum(k_lo, k_hi), np.maximum(k_lo, k_hi)
+            lo[:, t, d] = a
+            hi[:, t, d] = b
+    return lo, hi
+
+
+def abstract(quotient, node, eta_x, eta_u=0, exact=True):
+    """Build the local symbolic model of one quotient node.
+
+    Parameters
+    ----------
+    quotient : Quotient
+        The network's quotient graph.
+    node : str
+        The quotient node name (e.g. ``"G1.odd"``).
+    eta_x : Fraction or sequence of Fraction
+        State grid spacing.
+    eta_u : Fraction
+        Input grid spacing (0 for finite input sets).
+    exact : bool
+        Use the exact integer path when f is affine (else the float path).
+
+    Returns
+    -------
+    Abstraction
+    """
+    n = quotient.nodes[node]
+    cls = n.cls
+    grid = state_grid(n.safe_set, eta_x)
+    inputs = input_alphabet(cls, eta_u)
+    wbox = internal_box(quotient, node)
+    rel = _coords(grid)
+    boxes = _affine_boxes(cls, grid, inputs, wbox, rel) if exact else None
+    is_exact = boxes is not None
+    if boxes is None:
+        boxes = _float_boxes(cls, grid, inputs, wbox, rel)
+    safe = _safe_mask(grid, n.safe_set, rel)
+    return Abstraction(node, cls, grid, inputs, wbox, safe, boxes[0], boxes[1], is_exact)
