@@ -1,0 +1,87 @@
+"""``certify check-controller CERT [--cell C] CONTROLLER --pub PUB``.
+
+Trusted and exact: the certificate must verify, then the controller is
+checked for its node by `certify.check.controller.check_controller`.
+Exit 0 when safe, 1 when not (the first offending cell, its input and
+where its image reaches are named), 2 when a file cannot be read.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from .controller import MAX_BYTES, check_controller, read_controller
+from .envelope import MAX_ENVELOPE_BYTES
+from .errors import CertifyError
+from .network import load_network
+from .verify import check_certificate, read_file
+
+__all__ = ["add_arguments", "run"]
+
+MAX_KEY_BYTES = 16 << 10
+
+
+def add_arguments(parser):
+    """Declare the arguments of ``certify check-controller``."""
+    parser.add_argument("cert", help="the certificate (a DSSE envelope)")
+    parser.add_argument("controller", help="a certify controller (.json) or SCOTS v0.2 file")
+    parser.add_argument("--cell", help="the cell it is for, e.g. G1:3 (required for SCOTS)")
+    parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
+    parser.add_argument("--json", action="store_true", help="print the verdict as JSON")
+
+
+def _say(args, code, report, text):
+    if args.json:
+        print(json.dumps(report, indent=1))
+    else:
+        print(text, file=sys.stderr if code == 2 else sys.stdout)
+    return code
+
+
+def run(args):
+    """Check one controller; print the verdict and return the exit code."""
+    if hasattr(sys.stdout, "reconfigure"):
+        sys.stdout.reconfigure(errors="backslashreplace")
+    base = {"certificate": args.cert, "controller": args.controller}
+    try:
+        verdict = check_certificate(read_file(args.cert, MAX_ENVELOPE_BYTES),
+                                    read_file(args.pub, MAX_KEY_BYTES))
+        controller = read_controller(read_file(args.controller, MAX_BYTES), args.controller)
+        if not verdict.valid:
+            why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.failed]
+            return _say(args, 1, dict(base, safe=False, error="the certificate does not verify",
+                                      reasons=why),
+                        "UNSAFE: the certificate does not verify: " + "; ".join(why))
+        network = load_network(verdict.payload["network"])
+        if args.cell:
+            node = network.node_of(args.cell)
+        elif controller.node is not None:
+            node = controller.node
+        else:
+            return _say(args, 2, dict(base, safe=False, error="a SCOTS file needs --cell"),
+                        "certify check-controller: a SCOTS file names no node: give --cell "
+                        "SUBNET:INDEX (e.g. --cell G1:3)")
+        result = check_controller(network, node, verdict.payload["classes"], controller)
+    except CertifyError as err:
+        if err.file is None:
+            err.file = args.controller
+        return _say(args, 2, dict(base, safe=False, error=err.render()),
+                    f"certify check-controller: cannot read: {err.render()}")
+    except (RecursionError, MemoryError, OverflowError, ValueError) as err:
+        return _say(args, 2, dict(base, safe=False, error=str(err)[:200]),
+                    f"certify check-controller: cannot read: {str(err)[:200]}")
+    report = dict(base, safe=result.safe, node=node, cells=result.cells, pairs=result.pairs,
+                  payload_sha256=verdict.payload_sha256, notes=list(result.notes))
+    if controller.payload_sha256 not in (None, "", verdict.payload_sha256):
+        report["notes"].append("the controller was synthesized for another certificate "
+                               f"(payload sha256 {controller.payload_sha256[:16]}...)")
+    if result.safe:
+        text = (f"SAFE: {result.cells} winning cells and {result.pairs} (cell, input) pairs "
+                f"of {node} are exactly invariant under the certificate "
+                f"{verdict.payload_sha256[:16]}...")
+        for note in report["notes"]:
+            text += f"\n  note: {note}"
+        return _say(args, 0, report, text)
+    report["offence"] = result.offence.to_json()
+    return _say(args, 1, report, f"UNSAFE ({node}): {result.offence.message}")

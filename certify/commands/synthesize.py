@@ -1,0 +1,117 @@
+"""``certify synthesize``: local symbolic models and safety controllers.
+
+``certify synthesize SPEC --cert CERT --out DIR`` builds, for every
+quotient node of the certificate, the local symbolic model at the
+certificate's η^x, η^u and its maximally permissive safety controller,
+and writes ``DIR/<node>.json`` (certify's controller format). With
+``--cell G1:3 -o FILE`` it writes only that cell's node, ``--format scs``
+as a SCOTS v0.2 StaticController file. The certificate is read, not
+verified: ``certify check-controller`` has the last word.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from certify.check.errors import DesignError, FormatError
+from certify.check.rational import read_rational
+
+__all__ = ["add_arguments", "run", "read_payload", "controller_for"]
+
+MAX_CERT_BYTES = 16 << 20
+
+
+def add_arguments(parser):
+    """Declare the options of ``certify synthesize``."""
+    parser.add_argument("spec", help="the network spec (TOML)")
+    parser.add_argument("--cert", required=True, help="the certificate (certify design -o)")
+    parser.add_argument("--out", help="write one controller per node into this directory")
+    parser.add_argument("--cell", help="only the node of this cell, e.g. G1:3")
+    parser.add_argument("--format", choices=["certify", "scs"], default="certify",
+                        help="with --cell: certify's JSON (default) or SCOTS v0.2 .scs")
+    parser.add_argument("-o", "--output", help="with --cell: the file to write")
+
+
+def read_payload(path):
+    """Return (payload, payload_sha256) of a certificate, unverified."""
+    from certify.check import envelope
+    from certify.check.verify import read_file
+
+    env = envelope.read_envelope(read_file(path, MAX_CERT_BYTES))
+    payload = envelope.read_json(env.payload, "payload")
+    if not isinstance(payload, dict) or not isinstance(payload.get("classes"), dict) \
+            or "network" not in payload:
+        raise FormatError("the payload has no classes or network", file=str(path))
+    return payload, envelope.sha256_hex(env.payload)
+
+
+def controller_for(quotient, node, payload, sha, eta_x=None):
+    """Synthesize the controller of one node at the certificate's grid."""
+    from certify.abstraction import abstract
+    from certify.synthesis import synthesize_safety
+
+    entry = payload["classes"].get(node)
+    if not isinstance(entry, dict):
+        raise DesignError(f"the certificate has no parameters for {node}", key="classes",
+                          value=node)
+    if eta_x is None:
+        eta_x = read_rational(entry["eta_x"], key=f"classes.{node}.eta_x")
+    eta_u = read_rational(entry.get("eta_u", 0), key=f"classes.{node}.eta_u")
+    model = abstract(quotient, node, eta_x, eta_u)
+    return model, synthesize_safety(model, sha)
+
+
+def run(args):
+    """Synthesize and write the controllers; return the exit code."""
+    from certify.controller_file import scots_eta, write_certify, write_scots
+    from certify.spec import load_spec
+
+    network = load_spec(args.spec)
+    payload, sha = read_payload(args.cert)
+    if network.to_json() != payload["network"]:
+        raise DesignError("the spec is not the network the certificate was made for",
+                          file=args.spec, fix=f"pass the spec that designed {args.cert}, "
+                          "or design a new certificate")
+    quotient = network.quotient()
+    if args.cell:
+        if not args.output:
+            raise DesignError("--cell needs -o FILE", key="-o")
+        node = network.node_of(args.cell)
+        eta = None
+        if args.format == "scs":
+            eta = scots_eta(read_rational(payload["classes"][node]["eta_x"], key="eta_x"))
+        model, ctrl = controller_for(quotient, node, payload, sha, eta)
+        cls = quotient.nodes[node].cls
+        if args.format == "scs":
+            write_scots(ctrl, args.output)
+        else:
+            write_certify(ctrl, args.output, cls.states, cls.inputs)
+        print(f"{args.cell} is {node}: {int(ctrl.winning.sum())} of {model.grid.size} "
+              f"cells winning; wrote {args.output}")
+        return 0
+    if not args.out:
+        raise DesignError("give --out DIR (or --cell with -o FILE)", key="--out")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} {'seconds':>8}")
+    empty = []
+    for node in sorted(payload["classes"]):
+        if node not in quotient.nodes:
+            continue
+        start = time.perf_counter()
+        model, ctrl = controller_for(quotient, node, payload, sha)
+        cls = quotient.nodes[node].cls
+        write_certify(ctrl, out / f"{node}.json", cls.states, cls.inputs)
+        wins = int(ctrl.winning.sum())
+        multi = int((ctrl.allowed.sum(axis=1) > 1).sum())
+        print(f"{node:<14} {model.grid.size:>9} {wins:>9} {multi:>11} "
+              f"{time.perf_counter() - start:>8.4f}")
+        if not wins:
+            empty.append(node)
+    if empty:
+        print(f"warning: no safety controller exists for {', '.join(empty)} "
+              "(the winning domain is empty)", file=sys.stderr)
+    print(f"wrote {out}/<node>.json; check them with certify check-controller")
+    return 0
