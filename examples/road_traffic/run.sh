@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The main job on the paper's case study: keygen -> design (signed) -> check
+# -> synthesize -> check-controller (ours and SCOTS's) -> simulate.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+PY=${PYTHON:-.venv/bin/python}
+OUT=${OUT:-out/road_traffic}
+SPEC=examples/road_traffic/network.toml
+certify() { "$PY" -m certify "$@"; }
+mkdir -p "$OUT"
+[ -f "$OUT/keys/certify.key" ] || certify keygen "$OUT/keys"
+echo "== design (Algorithm 1, precision 4/5, grid 1/10)"
+certify design "$SPEC" --precision 4/5 --eta-x 1/10 --key "$OUT/keys/certify.key" -o "$OUT/case.cert"
+echo "== check the certificate"
+certify check "$OUT/case.cert" --pub "$OUT/keys/certify.pub"
+echo "== synthesize local safety controllers"
+certify synthesize "$SPEC" --cert "$OUT/case.cert" --out "$OUT/controllers"
+echo "== check every controller against the certificate"
+for f in "$OUT"/controllers/*; do
+  certify check-controller "$OUT/case.cert" "$f" --pub "$OUT/keys/certify.pub"
+done
+SCOTS=../shared/scots/traffic_g1_odd_eta0.1.scs
+if [ -f "$SCOTS" ]; then
+  echo "== check the controller SCOTS wrote for a G1 odd cell"
+  certify check-controller "$OUT/case.cert" --cell G1:3 "$SCOTS" --pub "$OUT/keys/certify.pub"
+fi
+echo "== simulate the closed loop"
+certify simulate "$SPEC" --cert "$OUT/case.cert" --controllers "$OUT/controllers" \
+  --cells 20 --steps 60 --seed 1 --plot "$OUT/trajectories.png"
+echo "figure: $OUT/trajectories.png"
