@@ -12,7 +12,7 @@ ensure_ascii=False)`` encoded as UTF-8. The two agree on every value
 `canonical_json` accepts, which is why it refuses the rest:
 
 - no floats: RFC 8785 prints numbers as ECMAScript does; for integers of
-  magnitude at most 2**53 that is the plain decimal digits Python prints,
+  magnitude below 2**53 that is the plain decimal digits Python prints,
   so larger integers are refused;
 - keys are ASCII: RFC 8785 sorts keys by UTF-16 code units, Python by
   code points; the orders differ only beyond the BMP, never for ASCII;
@@ -46,7 +46,7 @@ MAX_DEPTH = 32
 MAX_SIGNATURES = 16
 _STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.DOTALL)
 _BRACKET = re.compile(r"[\[\]{}]")
-_SAFE_INT = 1 << 53
+_SAFE_INT = (1 << 53) - 1   # the safe integers of IEEE doubles
 
 
 @dataclass(frozen=True)
@@ -219,7 +219,7 @@ def _canonical_ok(value, depth=0):
         return
     if isinstance(value, int):
         if abs(value) > _SAFE_INT:
-            raise FormatError("integer beyond 2**53 has no exact RFC 8785 form",
+            raise FormatError("integer beyond 2**53 - 1 has no exact RFC 8785 form",
                               value=str(value)[:24], fix='write it as a "p/q" string')
         return
     if isinstance(value, list):

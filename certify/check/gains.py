@@ -142,9 +142,9 @@ def kinf(tree, zero_ok=False):
     if why:
         return Decision(False, f"cannot decide: {why}")
     text = expr.to_text(tree)
-    if linear(tree) == 0:
-        return Decision(zero_ok, "the zero gain" + (" (allowed here)" if zero_ok else " is not K_inf"))
     p = expr.polynomial(tree)
+    if p == {} or linear(tree) == 0:
+        return Decision(zero_ok, "the zero gain" + (" (allowed here)" if zero_ok else " is not K_inf"))
     if _sufficient_kinf(tree):
         return Decision(True, f"{text} is K_inf")
     at0, err = value(tree, _ZERO)

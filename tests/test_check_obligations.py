@@ -1,0 +1,133 @@
+"""Obligations on the case study, SCCs, and what a payload must list."""
+
+import importlib.util
+import re
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from hypothesis import given, strategies as st
+
+from certify.check import obligations
+from certify.check.errors import FormatError
+from certify.check.network import Edge, Quotient, load_network
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
+build = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(build)
+
+
+@pytest.fixture
+def case():
+    payload = build.case_study_payload()
+    return payload, load_network(payload["network"]).quotient()
+
+
+def test_kinds_are_the_table_of_the_contract():
+    text = (ROOT / "docs/certificate.md").read_text(encoding="utf-8")
+    table = text[text.index("## Obligation kinds"):]
+    rows = re.findall(r"^\| `(\w+)` \| ([^|]+?) \|", table, flags=re.M)
+    assert dict(rows) == obligations.KINDS
+
+
+def test_case_study_every_obligation_holds_with_the_papers_numbers(case):
+    obs = obligations.discharge(*case)
+    assert all(o.holds is True for o in obs), [o for o in obs if o.holds is not True]
+    by_id = {o.id: o for o in obs}
+    assert Counter(o.kind for o in obs) == {
+        "gain_kinf": 3, "kappa_below_id": 3, "gains_dominate_dynamics": 3, "uniform_alpha": 3,
+        "grid_span": 10, "quantization": 10, "uniform_varpi": 10, "compositional": 24,
+        "accuracy": 1, "small_gain": 4}
+    assert "1/10 <= 8/75 = varpi - kappa(varpi) - rho_w(vartheta) - rho_u(eta_u) = " \
+           "4/5 - 34/75 - 6/25 - 0" in by_id["quantization:G3.odd"].detail
+    assert "9/13*1 <= 9/13*1" in by_id["small_gain:G3.even+G3.odd"].detail
+    assert "4/5 + 0 = 4/5 <= 4/5" in by_id["compositional:G3.even<-G2.odd"].detail
+    assert "epsilon = 4/5 >= 4/5" in by_id["accuracy:network"].detail
+    assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in by_id["gains_dominate_dynamics:odd"].detail
+    assert "rho_u = 5*r >= 5*r (|B|_inf)" in by_id["gains_dominate_dynamics:single"].detail
+    assert all(o.equation == obligations.KINDS[o.kind] for o in obs)
+
+
+def test_case_study_sccs(case):
+    assert obligations.sccs(case[1]) == sorted(tuple(s) for s in build.SCCS)
+
+
+def test_the_boundary_of_19_is_exact(case):
+    payload, q = case
+    payload["classes"]["G1.odd"]["eta_x"] = "8/75"
+    assert all(o.holds for o in obligations.discharge(payload, q))
+    payload["classes"]["G1.odd"]["eta_x"] = "8/75"
+    payload["classes"]["G1.odd"]["eta_x_max"] = "2667/25000"
+    ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
+    assert ob.holds is False and "eta_x_max = 2667/25000 breaks it" in ob.detail
+
+
+@pytest.mark.parametrize("edit,says", [
+    (lambda p: p["classes"].pop("G3.odd"), "missing key 'G3.odd'"),
+    (lambda p: p["classes"]["G3.odd"]["phi"].pop("G3.even"), "missing key 'G3.even'"),
+    (lambda p: p["classes"]["G3.odd"]["phi"].update(G1=0), "unknown key 'G1'"),
+    (lambda p: p["classes"]["G3.odd"].update(eta_x=0.1), "exact number"),
+    (lambda p: p["small_gain"][0]["sigma"].pop("G4.odd"), "missing key 'G4.odd'"),
+    (lambda p: p["small_gain"].append(dict(p["small_gain"][0])), "two entries for the same SCC"),
+])
+def test_payloads_that_do_not_match_the_quotient_are_unreadable(case, edit, says):
+    payload, q = case
+    edit(payload)
+    with pytest.raises(FormatError, match=says):
+        obligations.discharge(payload, q)
+
+
+def _lyapunov_and_gain(payload, lyapunov=None, gain=None):
+    cls = payload["network"]["classes"]["odd"]
+    if lyapunov:
+        cls["lyapunov"] = lyapunov
+    if gain:
+        cls["gains"].update(gain)
+    return payload, load_network(payload["network"]).quotient()
+
+
+def test_other_lyapunov_function_is_unverified_not_failed(case):
+    obs = obligations.discharge(*_lyapunov_and_gain(case[0], lyapunov="abs(x - x')"))
+    by_id = {o.id: o for o in obs}
+    assert by_id["gains_dominate_dynamics:odd"].holds is None
+    assert "unverified" in by_id["gains_dominate_dynamics:odd"].detail
+    assert all(o.holds for o in obs if o.id != "gains_dominate_dynamics:odd")
+
+
+def test_undecidable_gain_fails_saying_so(case):
+    obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"gamma_hat": "r^3 - r^2 + r"}))
+    by_id = {o.id: o for o in obs}
+    assert by_id["gain_kinf:odd"].holds is False
+    assert "cannot decide" in by_id["gain_kinf:odd"].detail
+
+
+def test_nonlinear_gain_in_a_cycle_cannot_pass_26(case):
+    obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"rho_w": "3/10*r + r^2"}))
+    by_id = {o.id: o for o in obs}
+    assert by_id["small_gain:G1.cell2+G1.even+G1.odd"].holds is False
+    assert "needs linear" in by_id["small_gain:G1.cell2+G1.even+G1.odd"].detail
+    # ρ_w = 3/10 r + r² still dominates ‖D‖∞ = 3/10, and (19) is evaluated exactly.
+    assert by_id["gains_dominate_dynamics:odd"].holds is True
+    assert by_id["quantization:G1.odd"].holds is False   # 3/10·4/5 + 16/25 is too much
+
+
+def _reachable(nodes, edges):
+    reach = {n: {n} for n in nodes}
+    for _ in nodes:
+        for s, t in edges:
+            reach[s] |= reach[t]
+    return reach
+
+
+@given(st.integers(1, 7).flatmap(lambda n: st.tuples(
+    st.just(n), st.sets(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=16))))
+def test_tarjan_matches_mutual_reachability(graph):
+    n, pairs = graph
+    nodes = [f"n{k}" for k in range(n)]
+    edges = {(nodes[s], nodes[t]) for s, t in pairs}
+    q = Quotient({v: None for v in nodes}, tuple(sorted(Edge(t, s, 0) for s, t in edges)))
+    reach = _reachable(nodes, edges)
+    truth = sorted({tuple(sorted(w for w in nodes if v in reach[w] and w in reach[v]))
+                    for v in nodes})
+    assert obligations.sccs(q) == truth
