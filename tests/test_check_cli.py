@@ -1,0 +1,101 @@
+"""The command line: certify check, show and keygen, as a user runs them."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests/data/certificates"
+SEARCH_STACK = ("numpy", "sympy", "networkx", "cvxpy", "scipy", "clarabel")
+
+
+def certify(*args, flags=()):
+    proc = subprocess.run([sys.executable, *flags, "-m", "certify", *map(str, args)],
+                          capture_output=True, text=True, encoding="utf-8", cwd=ROOT,
+                          env={**os.environ, "PYTHONIOENCODING": "utf-8"}, timeout=60)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    return proc
+
+
+def test_check_accepts_the_case_study():
+    proc = certify("check", DATA / "good.cert", "--pub", DATA / "signer.pub")
+    assert proc.returncode == 0, proc.stdout
+    lines = proc.stdout.splitlines()
+    assert sum(line.startswith("  ok ") for line in lines) == 71
+    assert lines[-1] == "VALID: the signature verifies and all 71 obligations hold"
+    assert any("(19)" in line and "quantization:G3.odd" in line and "1/10 <= 8/75" in line
+               for line in lines)
+
+
+def test_check_names_the_failing_obligation():
+    proc = certify("check", DATA / "eta_x_one_fifth.cert", "--pub", DATA / "liar.pub")
+    assert proc.returncode == 1
+    verdict = proc.stdout[proc.stdout.index("INVALID:"):]
+    assert verdict.splitlines()[1].strip().startswith(
+        "(19) fails for class G3.odd: gamma_hat(eta_x) = 1/5 > 8/75")
+    assert len(verdict.splitlines()) == 2   # only that one obligation fails
+
+
+def test_check_wrong_key_is_invalid():
+    proc = certify("check", DATA / "good.cert", "--pub", DATA / "liar.pub")
+    assert proc.returncode == 1 and "signature does not verify" in proc.stdout
+
+
+@pytest.mark.parametrize("name,says", [("truncated.cert", "not JSON"),
+                                       ("unknown_format.cert", "unknown format version"),
+                                       ("huge_number.cert", "more than 400 digits")])
+def test_check_unreadable_exits_2_with_a_message(name, says):
+    proc = certify("check", DATA / name, "--pub", DATA / "signer.pub")
+    assert proc.returncode == 2 and says in proc.stderr and str(DATA / name) in proc.stderr
+
+
+def test_check_missing_files_exit_2(tmp_path):
+    assert certify("check", tmp_path / "none.cert", "--pub", DATA / "signer.pub").returncode == 2
+    proc = certify("check", DATA / "good.cert", "--pub", DATA / "good.cert")
+    assert proc.returncode == 2 and "not a PEM public key" in proc.stderr
+
+
+def test_check_json():
+    proc = certify("check", DATA / "vartheta_too_small.cert", "--pub", DATA / "liar.pub", "--json")
+    assert proc.returncode == 1
+    out = json.loads(proc.stdout)
+    assert out["valid"] is False and out["unverified"] == [] and out["problems"] == []
+    assert all(set(o) == {"id", "kind", "equation", "holds", "detail"} for o in out["obligations"])
+    failed = [o["id"] for o in out["obligations"] if o["holds"] is False]
+    assert failed == ["compositional:G3.even<-G2.odd", "compositional:G3.even<-G3.even",
+                      "compositional:G3.even<-G3.odd"]
+    bad = certify("check", DATA / "not_json.cert", "--pub", DATA / "liar.pub", "--json")
+    assert bad.returncode == 2 and json.loads(bad.stdout)["valid"] is False
+
+
+def test_check_imports_none_of_the_search_stack():
+    proc = certify("check", DATA / "good.cert", "--pub", DATA / "signer.pub", flags=("-X", "importtime"))
+    assert proc.returncode == 0
+    modules = {line.split("|")[-1].strip().split(".")[0] for line in proc.stderr.splitlines()
+               if line.startswith("import time:")}
+    assert "cryptography" in modules and "certify" in modules   # the probe sees imports
+    assert not modules & set(SEARCH_STACK), sorted(modules & set(SEARCH_STACK))
+
+
+def test_show_says_it_did_not_check():
+    proc = certify("show", DATA / "eta_x_one_fifth.cert")
+    assert proc.returncode == 0
+    assert proc.stdout.startswith("NOT CHECKED")
+    assert re.search(r"^G3\.odd\s+4/5\s+4/5\s+1/5\s+8/75\s+0\s+G3\.even: 0, G3\.odd: 0$",
+                     proc.stdout, flags=re.M)
+    bad = certify("show", DATA / "not_json.cert")
+    assert bad.returncode == 2 and "not JSON" in bad.stderr
+
+
+def test_keygen_cli_refuses_to_overwrite(tmp_path):
+    first = certify("keygen", tmp_path / "keys")
+    assert first.returncode == 0 and (tmp_path / "keys/certify.key").exists()
+    before = (tmp_path / "keys/certify.key").read_bytes()
+    second = certify("keygen", tmp_path / "keys")
+    assert second.returncode == 2 and "refusing to overwrite" in second.stderr
+    assert (tmp_path / "keys/certify.key").read_bytes() == before

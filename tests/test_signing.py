@@ -1,0 +1,63 @@
+"""Key generation and signing on the search side."""
+
+import base64
+import json
+import stat
+
+import pytest
+import rfc8785
+from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey, Ed25519PublicKey
+from cryptography.hazmat.primitives.serialization import load_pem_private_key, load_pem_public_key
+
+from certify.check import envelope
+from certify.check.errors import CertifyError, DesignError
+from certify.signing import keygen, sign_payload
+
+PAYLOAD = {"format": "certify/1", "precision": "4/5", "classes": {"G1.odd": {"eta_x": "1/10"}},
+           "note": "ϖ"}
+
+
+def test_keygen_writes_a_private_0600_and_a_public_key(tmp_path):
+    key, pub = keygen(tmp_path / "k")
+    assert stat.S_IMODE(key.stat().st_mode) == 0o600
+    private = load_pem_private_key(key.read_bytes(), password=None)
+    public = load_pem_public_key(pub.read_bytes())
+    assert isinstance(private, Ed25519PrivateKey) and isinstance(public, Ed25519PublicKey)
+    assert b"BEGIN PRIVATE KEY" in key.read_bytes() and b"BEGIN PUBLIC KEY" in pub.read_bytes()
+    assert private.public_key().public_bytes_raw() == public.public_bytes_raw()
+
+
+@pytest.mark.parametrize("existing", ["certify.key", "certify.pub"])
+def test_keygen_never_overwrites(tmp_path, existing):
+    (tmp_path / existing).write_bytes(b"old")
+    with pytest.raises(CertifyError, match="refusing to overwrite"):
+        keygen(tmp_path)
+    assert (tmp_path / existing).read_bytes() == b"old"
+    assert len(list(tmp_path.iterdir())) == 1
+
+
+def test_sign_payload_is_canonical_deterministic_and_verifies(tmp_path):
+    key, pub = keygen(tmp_path)
+    cert = sign_payload(PAYLOAD, key)
+    assert sign_payload(dict(reversed(list(PAYLOAD.items()))), key) == cert
+    env = json.loads(cert)
+    assert env["payloadType"] == "application/vnd.certify.certificate+json"
+    assert base64.b64decode(env["payload"]) == rfc8785.dumps(PAYLOAD)
+    parsed = envelope.read_envelope(cert)
+    public = envelope.load_public_key(pub.read_bytes())
+    assert envelope.verify(public, parsed)
+    assert env["signatures"][0]["keyid"] == envelope.keyid(public)
+    tampered = envelope.Envelope(parsed.payload_type, parsed.payload.replace(b"1/10", b"1/5 "),
+                                 parsed.signatures)
+    assert not envelope.verify(public, tampered)
+
+
+def test_sign_payload_refuses_floats_and_bad_keys(tmp_path):
+    key, _ = keygen(tmp_path)
+    with pytest.raises(DesignError, match="payload.classes.G1.odd.eta_x"):
+        sign_payload({"classes": {"G1.odd": {"eta_x": 0.1}}}, key)
+    with pytest.raises(CertifyError, match="cannot read the key"):
+        sign_payload(PAYLOAD, tmp_path / "missing.key")
+    (tmp_path / "bad.key").write_bytes(b"not a key")
+    with pytest.raises(CertifyError, match="not an unencrypted PEM private key"):
+        sign_payload(PAYLOAD, tmp_path / "bad.key")
