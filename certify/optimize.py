@@ -376,11 +376,11 @@ def _grid_vertex(quotient, precision, eta_u):
     return dict(zip(lp.variables, xs))
 
 
-def _algorithm1_point(network, quotient, precision, eta_u):
+def _algorithm1_point(network, quotient, precision, eta_u, cells):
     """Algorithm 1's design as LP variables, or None without it."""
     try:
         from .design import design_payload
-        classes = design_payload(network, precision, eta_u=eta_u)["classes"]
+        classes = design_payload(network, precision, eta_u=eta_u, cells=cells)["classes"]
     except (ImportError, CertifyError):
         return None
     x = {}
@@ -391,7 +391,7 @@ def _algorithm1_point(network, quotient, precision, eta_u):
     return x
 
 
-def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient):
+def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient, cells):
     """Algorithm 1's figures for the same question, or None."""
     try:
         from .design import design_payload
@@ -402,17 +402,17 @@ def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient):
         if objective == "precision":
             # Algorithm 1's ϖ_i, ϑ_i scale with ϖ, so its largest grid is affine
             # in ϖ: two runs give the smallest ϖ at which it accepts eta_x.
-            one = design_payload(network, _ONE, eta_u=eta_u)["classes"]
-            two = design_payload(network, Fraction(2), eta_u=eta_u)["classes"]
+            one = design_payload(network, _ONE, eta_u=eta_u, cells=cells)["classes"]
+            two = design_payload(network, Fraction(2), eta_u=eta_u, cells=cells)["classes"]
             need = _ZERO
             for n in one:
                 m1, m2 = Fraction(one[n]["eta_x_max"]), Fraction(two[n]["eta_x_max"])
                 slope = m2 - m1
                 need = max(need, (eta_x - (m1 - slope)) / slope)
-            payload = design_payload(network, need, eta_x=eta_x, eta_u=eta_u)
+            payload = design_payload(network, need, eta_x=eta_x, eta_u=eta_u, cells=cells)
             return {"precision": payload["precision"], "epsilon": payload["epsilon"],
                     "eta_x": w(eta_x)}
-        payload = design_payload(network, precision, eta_u=eta_u)
+        payload = design_payload(network, precision, eta_u=eta_u, cells=cells)
         etas = {n: Fraction(c["eta_x"]) for n, c in payload["classes"].items()}
         out = {"precision": payload["precision"], "epsilon": payload["epsilon"],
                "eta_x_min": w(min(etas.values()))}
@@ -423,7 +423,8 @@ def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient):
         return {"note": f"Algorithm 1 gives no comparable design: {err}"}
 
 
-def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta"):
+def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta",
+          cells=None):
     """Find and certify the optimal class-uniform design.
 
     Parameters
@@ -438,6 +439,8 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
     cost : {"min-eta", "cells"}
         For ``grid``: maximize min_i η^x_i, or minimize the abstract
         cells per period Σ_c n_c·|X_c|/(η^x_c)^d_c.
+    cells : int, optional
+        Design for the truncation to this many cells per sub-network.
 
     Returns
     -------
@@ -457,7 +460,9 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
     if eta_u < 0:
         raise DesignError("η^u must be >= 0", key="--eta-u", value=eta_u,
                           equation="Def. symbolic model")
-    quotient = network.quotient()
+    if cells is not None and (isinstance(cells, bool) or not isinstance(cells, int) or cells < 1):
+        raise DesignError("cells must be a positive integer", key="--cells", value=cells)
+    quotient = network.quotient(cells)
     _validate(network, quotient)
     if objective == "precision":
         if eta_x is None or Fraction(eta_x) <= 0:
@@ -488,7 +493,7 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
     roots = None
     if kind == "cells":
         extra = [_grid_vertex(quotient, precision, eta_u),
-                 _algorithm1_point(network, quotient, precision, eta_u)]
+                 _algorithm1_point(network, quotient, precision, eta_u, cells)]
         x, y, roots = _cells_exact(lp, quotient, counts, x_float, y_float, extra)
         value = optimality.cells_cost(quotient, counts, {n: x[f"eta_x:{n}"] for n in quotient.nodes})
     else:
@@ -502,14 +507,14 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
                               equation="(19)", fix="coarsen the precision or lower --eta-u")
     t2 = time.perf_counter()
     fragments = _fragments(network, quotient, lp, kind, x, y, value, roots,
-                           precision, eta_x, eta_u, counts)
+                           precision, eta_x, eta_u, counts, cells)
     _self_check(network, quotient, fragments)
     return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments)
 
 
 def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x, eta_u,
-               counts):
-    w = write_rational
+               counts, cells):
+    w, F = write_rational, Fraction
     coef = {n: optimality.coefficients(node.cls) for n, node in quotient.nodes.items()}
     if kind == "precision":
         precision = value
@@ -538,13 +543,43 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
         opt["bound"] = w(bound)
     opt["statement"] = _statement(kind, value, precision, eta_x, eta_u, opt["bound"])
     a1 = _algorithm1(network, "precision" if kind == "precision" else kind, precision,
-                     eta_x, eta_u, counts, quotient)
+                     eta_x, eta_u, counts, quotient, cells)
     design = {"method": "optimal", "objective": kind,
-              "solver": "cvxpy+clarabel, exact Fraction simplex crossover"}
+              "solver": "cvxpy+clarabel, exact Fraction simplex crossover",
+              "summary": _summary(kind, value, precision, epsilon, eta_x, F(opt["bound"]), a1)}
     if a1 is not None:
         design["algorithm1"] = a1
+    if cells is not None:
+        design["cells"] = cells
     return {"classes": classes, "precision": w(precision), "epsilon": w(epsilon),
             "design": design, "optimality": opt}
+
+
+def _show(q):
+    """A rational as p/q, or its first 4 decimals and … when long."""
+    q = Fraction(q)
+    text = write_rational(q)
+    if len(text) <= 9 or q < 0:
+        return text
+    scaled = math.floor(q * 10 ** 4)
+    return f"{scaled // 10 ** 4}.{scaled % 10 ** 4:04d}…"
+
+
+def _summary(kind, value, precision, epsilon, eta_x, bound, a1):
+    a1 = a1 or {}
+    if kind == "precision":
+        text = (f"ϖ = {_show(value)}, ε = {_show(epsilon)} at η^x = {_show(eta_x)} "
+                f"(dual bound {_show(bound)})")
+        other = "precision" in a1 and (f"Algorithm 1 needs ϖ = {_show(a1['precision'])}, "
+                                       f"ε = {_show(a1['epsilon'])}")
+    elif kind == "grid":
+        text = f"min η^x = {_show(value)} at ϖ = {_show(precision)} (dual bound {_show(bound)})"
+        other = "eta_x_min" in a1 and f"Algorithm 1: min η^x = {_show(a1['eta_x_min'])}"
+    else:
+        text = (f"{_show(value)} abstract cells per period at ϖ = {_show(precision)} "
+                f"(lower bound {_show(bound)})")
+        other = "cells" in a1 and f"Algorithm 1: {_show(a1['cells'])} cells"
+    return text + (f"; {other}" if other else "")
 
 
 def _statement(kind, value, precision, eta_x, eta_u, bound):
@@ -568,14 +603,15 @@ def _self_check(network, quotient, fragments):
                           fix="report this network to the certify developers")
 
 
-def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta"):
+def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta",
+             cells=None):
     """Return the payload fragments of the optimal class-uniform design.
 
     Parameters
     ----------
     network : certify.check.network.Network
     objective : {"precision", "grid"}
-    precision, eta_x, eta_u, cost
+    precision, eta_x, eta_u, cost, cells
         As in `solve`.
 
     Returns
@@ -586,4 +622,4 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost
         number a ``"p/q"`` string.
     """
     return solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u,
-                 cost=cost).fragments
+                 cost=cost, cells=cells).fragments

@@ -7,7 +7,7 @@ from fractions import Fraction as F
 from pathlib import Path
 
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from certify.check.errors import DesignError, FormatError
@@ -273,18 +273,34 @@ def _two_cycle(a, d):
         "nodes": {}, "links": []}
 
 
-@settings(max_examples=25)
-@given(networks(), st.sampled_from([F(1), F(4, 5)]))
+_FRAC = st.fractions(min_value=F(1, 20), max_value=F(19, 20), max_denominator=20)
+
+
+@st.composite
+def small_gain_networks(draw):
+    """Random networks whose classes get γ_ij < 1: ρ_w < 1 − κ."""
+    data = draw(networks())
+    for name, spec in data["classes"].items():
+        a, share = draw(_FRAC), draw(_FRAC)
+        k = len(spec["internal"])
+        data["classes"][name] = class_spec(a, [(1 - a) * share / k] * k, draw(_FRAC) * 4)
+    return data
+
+
+@settings(max_examples=30)
+@given(st.one_of(networks(), small_gain_networks()), st.sampled_from([F(1), F(4, 5)]))
 @example(_two_cycle(F(17, 30), F(3, 10)), F(4, 5))
 def test_optimum_never_worse_than_algorithm1_and_certified(data, precision):
     net = load_network(data)
     try:
         a1 = design_payload(net, precision)
     except DesignError:
+        event("Algorithm 1 refuses")
         with pytest.raises(DesignError):
             optimize(net, "grid", precision=precision)
         return
     a1_grid = min(F(c["eta_x"]) for c in a1["classes"].values())
+    event("designed")
     grid = solve(net, "grid", precision=precision)
     assert grid.value >= a1_grid
     assert F(grid.fragments["optimality"]["bound"]) == grid.value
