@@ -6,11 +6,20 @@ fresh key in a temporary directory, then times, in the same run,
 as a user runs it) against the baseline ``python -c pass``. Prints JSON
 with the median of each and the target (< 0.3 s for the check).
 
+Two regimes: with bytecode caching (an installed package: the cache
+goes to a temporary PYTHONPYCACHEPREFIX and is warmed by one untimed
+run), and without it (PYTHONDONTWRITEBYTECODE=1, every module compiled
+from source on each run, as in some sandboxes). CPU seconds of the
+child (user + system) are printed beside the wall times: other work on
+the machine disturbs them less.
+
 Run: ``.venv/bin/python benchmarks/bench_check.py [--repeat N]``
 """
 
 import argparse
 import json
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -23,15 +32,19 @@ CASE = Path(__file__).parent.parent / "examples" / "road_traffic" / "network.tom
 TARGET_S = 0.3
 
 
-def wall(cmd, repeat):
-    times = []
+def wall(cmd, repeat, env):
+    subprocess.run(cmd, capture_output=True, env=env)   # warm the bytecode cache
+    times, cpu = [], []
     for _ in range(repeat):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True)
+        proc = subprocess.run(cmd, capture_output=True, env=env)
         times.append(time.perf_counter() - t0)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu.append(r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime)
         if proc.returncode != 0:
             raise SystemExit(f"{cmd} exited {proc.returncode}: {proc.stderr.decode()[-400:]}")
-    return times
+    return times, cpu
 
 
 def main():
@@ -48,9 +61,13 @@ def main():
                                  eta_u=Fraction(0))
         cert = Path(tmp) / "road_traffic.cert"
         cert.write_bytes(sign_payload(payload, key))
-        check = wall([sys.executable, "-m", "certify", "check", str(cert), "--pub", str(pub)],
-                     args.repeat)
-        base = wall([sys.executable, "-c", "pass"], args.repeat)
+        cmd = [sys.executable, "-m", "certify", "check", str(cert), "--pub", str(pub)]
+        cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        cached["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
+        uncached = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+        (check, check_cpu), (base, base_cpu) = (wall(cmd, args.repeat, cached),
+                                                wall([sys.executable, "-c", "pass"], args.repeat, cached))
+        check_src, _ = wall(cmd, args.repeat, uncached)
         size = cert.stat().st_size
     med_check, med_base = statistics.median(check), statistics.median(base)
     print(json.dumps({
@@ -61,6 +78,10 @@ def main():
         "check_wall_s_min": round(min(check), 4),
         "baseline_python_pass_s_median": round(med_base, 4),
         "check_minus_baseline_s": round(med_check - med_base, 4),
+        "check_cpu_s_median": round(statistics.median(check_cpu), 4),
+        "baseline_cpu_s_median": round(statistics.median(base_cpu), 4),
+        "load_average_1min": round(os.getloadavg()[0], 2),
+        "check_wall_s_median_no_bytecode_cache": round(statistics.median(check_src), 4),
         "target_s": TARGET_S,
         "meets_target": med_check < TARGET_S,
     }, indent=1))

@@ -57,7 +57,7 @@ def test_check_unreadable_exits_2_with_a_message(name, says):
 def test_check_missing_files_exit_2(tmp_path):
     assert certify("check", tmp_path / "none.cert", "--pub", DATA / "signer.pub").returncode == 2
     proc = certify("check", DATA / "good.cert", "--pub", DATA / "good.cert")
-    assert proc.returncode == 2 and "not a PEM public key" in proc.stderr
+    assert proc.returncode == 2 and "not an Ed25519 PEM public key" in proc.stderr
 
 
 def test_check_json():

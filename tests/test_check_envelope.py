@@ -86,7 +86,7 @@ def test_read_envelope_refuses(data, says):
 
 
 def test_load_public_key_refuses_garbage():
-    with pytest.raises(FormatError, match="not a PEM public key"):
+    with pytest.raises(FormatError, match="not an Ed25519 PEM public key"):
         envelope.load_public_key(b"-----BEGIN PUBLIC KEY-----\nxx\n-----END PUBLIC KEY-----\n")
 
 
@@ -111,3 +111,13 @@ def test_canonical_json_equals_rfc8785(value):
 def test_canonical_json_refuses_outside_its_domain(value, says):
     with pytest.raises(FormatError, match=says):
         envelope.canonical_json(value)
+
+
+def test_load_public_key_reads_what_cryptography_writes_and_only_ed25519():
+    from cryptography.hazmat.primitives.asymmetric.ec import SECP256R1, generate_private_key
+    pem = _key().public_key().public_bytes(Encoding.PEM, PublicFormat.SubjectPublicKeyInfo)
+    assert envelope.load_public_key(pem).public_bytes_raw() == _key().public_key().public_bytes_raw()
+    ec = generate_private_key(SECP256R1()).public_key().public_bytes(
+        Encoding.PEM, PublicFormat.SubjectPublicKeyInfo)
+    with pytest.raises(FormatError, match="not an Ed25519 PEM public key"):
+        envelope.load_public_key(ec)

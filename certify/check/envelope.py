@@ -46,6 +46,7 @@ MAX_DEPTH = 32
 MAX_SIGNATURES = 16
 _STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.DOTALL)
 _BRACKET = re.compile(r"[\[\]{}]")
+_SPKI_ED25519 = bytes.fromhex("302a300506032b6570032100")   # RFC 8410 prefix
 _SAFE_INT = (1 << 53) - 1   # the safe integers of IEEE doubles
 
 
@@ -180,23 +181,30 @@ def read_envelope(data):
 
 
 def load_public_key(pem):
-    """Load an Ed25519 public key from SubjectPublicKeyInfo PEM bytes."""
+    """Load an Ed25519 public key from SubjectPublicKeyInfo PEM bytes.
+
+    The DER of an Ed25519 SubjectPublicKeyInfo is a fixed 12-byte prefix
+    and the 32-byte key (RFC 8410), so it is read here directly: stricter
+    than a general parser, and it spares importing one.
+    """
     from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PublicKey
-    from cryptography.hazmat.primitives.serialization import load_pem_public_key
-    try:
-        key = load_pem_public_key(pem)
-    except (ValueError, TypeError):
-        raise FormatError("not a PEM public key", fix="pass the certify.pub that "
-                          "certify keygen wrote") from None
-    if not isinstance(key, Ed25519PublicKey):
-        raise FormatError("the public key is not Ed25519", value=type(key).__name__)
-    return key
+    lines = pem.decode("ascii", "replace").strip().splitlines()
+    body = b""
+    if len(lines) >= 3 and lines[0].strip() == "-----BEGIN PUBLIC KEY-----" \
+            and lines[-1].strip() == "-----END PUBLIC KEY-----":
+        try:
+            body = base64.b64decode("".join(x.strip() for x in lines[1:-1]), validate=True)
+        except (binascii.Error, ValueError):
+            body = b""
+    if len(body) != len(_SPKI_ED25519) + 32 or not body.startswith(_SPKI_ED25519):
+        raise FormatError("not an Ed25519 PEM public key", fix="pass the certify.pub that "
+                          "certify keygen wrote")
+    return Ed25519PublicKey.from_public_bytes(body[len(_SPKI_ED25519):])
 
 
 def keyid(public_key):
     """Return the sha256 hex of the raw 32-byte public key."""
-    from cryptography.hazmat.primitives.serialization import Encoding, PublicFormat
-    return sha256_hex(public_key.public_bytes(Encoding.Raw, PublicFormat.Raw))
+    return sha256_hex(public_key.public_bytes_raw())
 
 
 def verify(public_key, envelope):
