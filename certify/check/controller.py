@@ -642,8 +642,11 @@ def check_controller(network, node, classes, controller):
                     f"{len(cls.inputs)} components of class {cls.name}")
     for d, e in enumerate(grid.eta):
         if e > eta_x:
-            return fail("grid", f"grid spacing {e} in dimension {cls.states[d]} is coarser "
-                        f"than the certificate's eta_x = {eta_x} for {node} (19)")
+            i = min(controller.winning, default=None)
+            at = "" if i is None else f"cell {i} at {_show(grid.point(i))}: "
+            return fail("grid", f"{at}grid spacing {e} in dimension {cls.states[d]} is "
+                        f"coarser than the certificate's eta_x = {eta_x} for {node} (19)",
+                        cell=i, point=None if i is None else grid.point(i))
     notes = []
     for j, u in enumerate(controller.inputs):
         if not _admissible(cls, u):
