@@ -334,3 +334,34 @@ def test_heterogeneous_example_beats_algorithm1():
     g = optimize(net, "grid", precision="1")
     assert F(g["optimality"]["value"]) > F(g["design"]["algorithm1"]["eta_x_min"])
     assert _all_hold(g, net)
+
+
+# End to end: certify design --optimize, signed, then certify check.
+
+@pytest.mark.parametrize("argv, claim", [
+    (["--optimize", "precision", "--eta-x", "1/10"], "3/4"),
+    (["--optimize", "grid", "--precision", "4/5"], "8/75"),
+    (["--optimize", "grid", "--precision", "4/5", "--cost", "cells"], "9375/2"),
+])
+def test_signed_optimal_certificate_is_checked(tmp_path, argv, claim):
+    import argparse
+
+    from certify.check.verify import check_certificate
+    from certify.commands import design as command
+    from certify.signing import keygen, sign_payload
+
+    parser = argparse.ArgumentParser()
+    command.add_arguments(parser)
+    payload = command.build_payload(parser.parse_args([str(CASE)] + argv))
+    assert payload["optimality"]["value"] == claim
+    key, pub = keygen(tmp_path / "keys")
+    verdict = check_certificate(sign_payload(payload, key), pub.read_bytes())
+    ours = [o for o in verdict.obligations if o.kind == "optimality"]
+    assert verdict.valid, verdict.problems or [o for o in verdict.obligations if o.holds is False]
+    assert {o.id for o in ours} == {"optimality:design", "optimality:dual", "optimality:bound"}
+    assert all(o.holds is True for o in ours)
+    # The same payload with a multiplier raised past the proof is refused.
+    bad = copy.deepcopy(payload)
+    row = sorted(bad["optimality"]["multipliers"])[0]
+    bad["optimality"]["multipliers"][row] = str(F(bad["optimality"]["multipliers"][row]) + 5)
+    assert not check_certificate(sign_payload(bad, key), pub.read_bytes()).valid

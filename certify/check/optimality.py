@@ -29,20 +29,8 @@ from fractions import Fraction
 
 from . import expr
 from .errors import FormatError
+from .obligations import Obligation
 from .rational import read_rational, write_rational
-
-try:
-    from .obligations import Obligation
-except ImportError:   # pragma: no cover - until certify.check.obligations lands
-    @dataclass(frozen=True)
-    class Obligation:
-        """One verified statement (stand-in for certify.check.obligations)."""
-
-        id: str
-        kind: str
-        equation: str
-        holds: object
-        detail: str
 
 __all__ = ["Row", "LinearProgram", "Coefficients", "OBJECTIVES", "coefficients",
            "state_span", "cell_counts", "cell_factors", "build_lp", "reduced_costs", "dual_bound",
