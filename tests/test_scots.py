@@ -1,0 +1,124 @@
+"""SCOTS v0.2 interop: shortest-decimal doubles, reading, writing."""
+
+import math
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from certify.abstraction import abstract
+from certify.check.controller import parse_scots, read_controller, shortest_decimal
+from certify.check.errors import FormatError
+from certify.controller_file import read_local, scots_eta, scots_text
+from certify.spec import load_spec
+from certify.synthesis import LocalController, synthesize_safety
+
+ROOT = Path(__file__).parent.parent
+CASE = ROOT / "examples" / "road_traffic" / "network.toml"
+SCOTS = ROOT.parent / "shared" / "scots" / "traffic_g1_odd_eta0.1.scs"
+F = Fraction
+
+
+@pytest.fixture(scope="module")
+def scots():
+    return read_controller(SCOTS.read_bytes(), str(SCOTS))
+
+
+@pytest.fixture(scope="module")
+def ours():
+    return synthesize_safety(abstract(load_spec(CASE).quotient(), "G1.odd", F(1, 10)))
+
+
+@given(st.floats(allow_nan=False, allow_infinity=False))
+@example(0.1)
+@example(5e-324)                  # the smallest subnormal
+@example(2.2250738585072014e-308)
+@example(1.7976931348623157e308)  # the largest double: 17 digits must not overflow
+@example(5.1000000000000005)      # 51·0.1 in doubles, as SCOTS prints k·η
+def test_shortest_decimal_is_the_repr_of_the_double(x):
+    assert shortest_decimal(format(x, ".17g")) == Fraction(repr(x))
+    assert shortest_decimal(repr(x)) == Fraction(repr(x))
+
+
+def test_scots_doubles_read_exactly():
+    assert shortest_decimal("0.10000000000000001") == F(1, 10)
+    assert shortest_decimal("0.33333333333333331") == F(3333333333333333, 10 ** 16)
+    assert shortest_decimal("1e-400") == 0
+    for bad in ("0x1p-3", "nan", "inf", "1.0.0", "", "1" * 50):
+        with pytest.raises(FormatError):
+            shortest_decimal(bad)
+
+
+def test_the_real_scots_file(scots):
+    assert scots.grid.eta == (F(1, 10),) and scots.grid.first == (50,)
+    assert scots.grid.count == (101,) and scots.inputs == ((F(0),), (F(1),))
+    assert sorted(scots.winning) == list(range(1, 100))
+    assert {scots.winning[i] for i in range(1, 14)} == {(1,)}
+    assert {scots.winning[i] for i in range(14, 46)} == {(0, 1)}
+    assert {scots.winning[i] for i in range(46, 100)} == {(0,)}
+
+
+def test_our_controller_contains_every_scots_pair(scots, ours):
+    assert ours.grid == scots.grid
+    pairs = [(i, j) for i, js in scots.winning.items() for j in js]
+    assert pairs and all(ours.allowed[i, j] for i, j in pairs)
+    # and is no larger: both are the maximal safety controller of this cell.
+    assert int(ours.allowed.sum()) == len(pairs)
+
+
+def test_writing_scots_reproduces_the_real_file(ours):
+    strip = lambda text: [line.rstrip() for line in text.splitlines()]  # noqa: E731
+    assert strip(scots_text(ours)) == strip(SCOTS.read_text())
+
+
+def test_scots_round_trip_in_two_dimensions(tmp_path):
+    from certify.check.controller import Grid
+    grid = Grid((F(1, 4), F(1, 2)), (-3, 2), (5, 3))
+    inputs = tuple((F(a), F(b)) for b in (0, 1) for a in (0, 2))   # first input fastest
+    rng = np.random.default_rng(1)
+    allowed = rng.random((grid.size, len(inputs))) < 0.4
+    ctrl = LocalController(None, None, grid, inputs, allowed)
+    path = tmp_path / "c.scs"
+    path.write_text(scots_text(ctrl))
+    back = read_local(path)
+    assert back.grid == grid
+    for i in range(grid.size):
+        got = {back.inputs[j] for j in np.flatnonzero(back.allowed[i])}
+        assert got == {inputs[j] for j in np.flatnonzero(allowed[i])}
+
+
+@given(st.fractions(F(1, 10 ** 6), F(10), max_denominator=10 ** 6))
+@example(F(1, 3))
+@example(F(1, 10))
+def test_scots_eta_is_never_coarser(eta):
+    e = scots_eta(eta)
+    assert 0 < e <= eta and eta - e < eta * F(1, 10 ** 14)
+    assert shortest_decimal(format(float(e), ".17g")) == e
+
+
+@pytest.mark.parametrize("edit, phrase", [
+    (lambda t: t.replace("#BEGIN:101 2", "#BEGIN:100 2"), "expected #BEGIN:101 2"),
+    (lambda t: t.replace("\n99 0 \n", "\n99 0 \n101 0 \n"), "out of range"),
+    (lambda t: t.replace("\n98 0 \n", "\n98 0 \n98 0 \n"), "repeated"),
+    (lambda t: t.replace("\n98 0 \n", "\n98 0 7 \n"), "bad inputs"),
+    (lambda t: t.replace("\n15\n", "\n15.05\n", 1), "grid points"),
+    (lambda t: t.replace("0.10000000000000001", "-0.1"), "positive"),
+    (lambda t: t + "extra\n", "after #END"),
+    (lambda t: t.replace("#MEMBER:DIM\n1", "#MEMBER:DIM\n12", 1), "dimension"),
+])
+def test_malformed_scots_files_are_refused(edit, phrase):
+    text = edit(SCOTS.read_text())
+    with pytest.raises(FormatError, match=phrase):
+        parse_scots(text)
+
+
+def test_scots_lower_left_printed_as_a_double_product_snaps_to_the_grid():
+    text = SCOTS.read_text().replace("#VECTOR:LOWER_LEFT\n#BEGIN:1\n5\n",
+                                     "#VECTOR:LOWER_LEFT\n#BEGIN:1\n5.1000000000000005\n")
+    text = text.replace("#BEGIN:101 2", "#BEGIN:100 2").replace("\n99 0 \n", "\n")
+    ctrl = parse_scots(text)
+    assert ctrl.grid.first == (51,) and ctrl.grid.count == (100,)
+    assert math.isclose(float(ctrl.grid.point(0)[0]), 5.1)
