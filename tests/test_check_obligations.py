@@ -26,7 +26,7 @@ def case():
 
 def test_kinds_are_the_table_of_the_contract():
     text = (ROOT / "docs/certificate.md").read_text(encoding="utf-8")
-    table = text[text.index("## Obligation kinds"):]
+    table = text[text.index("## Obligation kinds"):].split("\n## ")[0]
     rows = re.findall(r"^\| `(\w+)` \| ([^|]+?) \|", table, flags=re.M)
     assert dict(rows) == obligations.KINDS
 

@@ -218,3 +218,13 @@ def test_recomputation_is_not_vacuous():
     assert _recompute(p)
     p["classes"]["G4.odd"]["eta_x"] = "1/5"
     assert not _recompute(p)
+
+
+def test_a_network_too_costly_to_fold_is_refused_before_folding():
+    p = build.case_study_payload()
+    for k in range(3):
+        p["network"]["subnetworks"]["G1"]["exceptions"][str(999_990 + k)] = {
+            "class": "single", "offsets": [-1]}
+    p["network_sha256"] = build.network_sha256(p["network"])
+    code, text = outcome(build.sign(p), SIGNER_PUB)
+    assert code == 2 and "cells to fold, more than 100000" in text

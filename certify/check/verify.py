@@ -23,6 +23,7 @@ FORMAT = "certify/1"
 PAYLOAD_KEYS = {"format", "network", "network_sha256", "precision", "epsilon",
                 "classes", "small_gain", "obligations", "design"}
 OPTIONAL_KEYS = {"optimality"}
+MAX_FOLD_CELLS = 100_000   # cells the quotient fold may visit, over all sub-networks
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,21 @@ def _shape(payload):
         raise FormatError("network_sha256 must be a hex string", key="network_sha256")
 
 
+def _fold_cells(network):
+    # The fold visits cells 1 .. last exception + widest offset + period of
+    # each sub-network; bound that before doing it (a signed stranger's
+    # network could put an exceptional cell at index 10^6 in 256 of them).
+    total = 0
+    for sub in network.subnetworks.values():
+        offsets = [d for offs in sub["offsets"].values() for d in offs]
+        offsets += [d for e in sub["exceptions"].values() for d in e["offsets"]]
+        total += max(sub["exceptions"], default=0) + max(map(abs, offsets), default=0) + sub["period"]
+    if total > MAX_FOLD_CELLS:
+        raise FormatError(f"the embedded network needs {total} cells to fold, more than "
+                          f"{MAX_FOLD_CELLS}", key="network.subnetworks",
+                          fix="number exceptional cells from 1 and keep offsets small")
+
+
 def _optimality(payload, quotient):
     try:
         module = importlib.import_module("certify.check.optimality")
@@ -131,6 +147,7 @@ def check_certificate(envelope_bytes, public_key_pem):
     _shape(payload)
     try:
         network = load_network(payload["network"])
+        _fold_cells(network)
         quotient = network.quotient()
     except CertifyError as err:
         raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
