@@ -131,3 +131,17 @@ def test_tarjan_matches_mutual_reachability(graph):
     truth = sorted({tuple(sorted(w for w in nodes if v in reach[w] and w in reach[v]))
                     for v in nodes})
     assert obligations.sccs(q) == truth
+
+
+def test_kappa_at_least_one_fails_without_dividing_by_zero(case):
+    obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"kappa": "r"}))
+    by_id = {o.id: o for o in obs}
+    assert by_id["kappa_below_id:odd"].holds is False
+    assert "needs kappa < 1" in by_id["small_gain:G1.cell2+G1.even+G1.odd"].detail
+
+
+def test_huge_values_are_reported_not_printed(case):
+    payload, q = _lyapunov_and_gain(case[0], gain={"gamma_hat": "((r^16)^2)^2"})
+    payload["classes"]["G1.odd"]["eta_x"] = "1/" + "7" * 399
+    ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
+    assert ob.holds is True and "a rational of about 25" in ob.detail

@@ -71,6 +71,9 @@ def _ob(kind, subject, holds, detail):
 
 
 def _q(x):
+    bits = max(abs(x.numerator).bit_length(), x.denominator.bit_length())
+    if bits > 3000:   # str() of a huge int is slow, and refused past 4300 digits
+        return f"(a rational of about {bits * 30103 // 100000} digits)"
     return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
 
 
@@ -367,6 +370,9 @@ def _small_gain(scc, lam, sigma, facts, quotient):
             return _ob("small_gain", subject, False,
                        f"cannot decide the gain of {i}<-{j} exactly: (22) needs linear kappa, "
                        "rho_w, psi_lower and ell")
+        if ci.kappa >= 1:
+            return _ob("small_gain", subject, False, f"(22) needs kappa < 1 at {i}, "
+                       f"but kappa = {_q(ci.kappa)}*r")
         gamma = ci.rho_w / ((1 - ci.kappa) * cj.alpha)
         lhs, rhs = gamma * sigma[j], lam * sigma[i]
         if lhs > rhs:
