@@ -501,6 +501,9 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
         xs, ys, _ = exact_simplex(A, b, c, x_float)
         x = dict(zip(lp.variables, xs))
         y = {r.id: v for r, v in zip(lp.rows, ys) if v}
+        if kind == "grid":
+            # Other grids may rise to what (19) allows; the minimum t cannot.
+            x = _push(lp, quotient, x) or x
         value = x["varpi"] if kind == "precision" else x["t"]
         if kind == "grid" and value <= 0:
             raise DesignError(f"no positive grid exists at precision {precision}",

@@ -43,6 +43,16 @@ def _verdicts(fragments, net):
     return {o.id: o.holds for o in check_optimality(payload, net.quotient())}
 
 
+def _paper_obligations_hold(fragments, net, base):
+    """The main checker's (8), (13), (14), (19), (26) on the merged payload."""
+    from certify.check.obligations import discharge
+
+    payload = dict(base)
+    payload.update(fragments)
+    failed = [o for o in discharge(payload, net.quotient()) if o.holds is False]
+    return not failed
+
+
 def _all_hold(fragments, net):
     verdicts = _verdicts(fragments, net)
     return set(verdicts) == {"optimality:design", "optimality:dual", "optimality:bound"} \
@@ -306,11 +316,13 @@ def test_optimum_never_worse_than_algorithm1_and_certified(data, precision):
     assert F(grid.fragments["optimality"]["bound"]) == grid.value
     assert math.isclose(-grid.float_value, float(grid.value), rel_tol=1e-5, abs_tol=1e-7)
     assert _all_hold(grid.fragments, net)
+    assert _paper_obligations_hold(grid.fragments, net, a1)
     best = solve(net, "precision", eta_x=a1_grid)
     assert best.value <= precision
     assert F(best.fragments["optimality"]["bound"]) == best.value
     assert math.isclose(float(best.value), _least_fixed_point(net, a1_grid), rel_tol=1e-6)
     assert _all_hold(best.fragments, net)
+    assert _paper_obligations_hold(best.fragments, net, a1)
 
 
 def test_lp_has_one_phi_per_in_neighbour_not_per_slot():
