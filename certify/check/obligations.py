@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from . import gains
+from . import expr, gains
 from .errors import FormatError
 from .network import INF_NORM
 from .rational import read_rational
@@ -186,8 +186,8 @@ class _Class:
         self.rho_w = gains.linear(g["rho_w"])
         ell = gains.linear(g["ell"])
         # α̲ = ψ̲ ∘ ℓ⁻¹ is linear when both are: α̲(r) = (ψ̲/ℓ)·r.
-        self.alpha = (self.psi / ell if self.psi and ell and self.psi > 0 and ell > 0
-                      else None)
+        positive = self.psi is not None and ell is not None and self.psi > 0 and ell > 0
+        self.alpha = self.psi / ell if positive else None
 
     def alpha_inv(self, v):
         """Return (α̲⁻¹(v) = ℓ(v / c), reason) with ψ̲ = c·r."""
@@ -214,7 +214,7 @@ def _gain_kinf(c):
 def _kappa_below_id(c):
     tree = c.cls.gains["kappa"]
     low, up = gains.slopes(tree)
-    text = gains.expr.to_text(tree)
+    text = expr.to_text(tree)
     if low == up and up is not None and up < 1:
         return _ob("kappa_below_id", c.cls.name, True, f"kappa = {_q(up)}*r < r for r > 0")
     if up is not None and up < 1:
@@ -245,8 +245,8 @@ def _gains_dominate(c):
     C = _norm(out, cls.states)
     # (gain, need lower (L >= bound) or upper (U <= bound), bound, what it comes from)
     needs = [("kappa", "L", A, "|A|_inf"), ("rho_w", "L", D, "|D|_inf"),
-             ("rho_u", "L", B, "|B|_inf"), ("gamma_hat", "L", _ONE, "1"),
-             ("psi_lower", "U", _ONE, "1"), ("psi_upper", "L", _ONE, "1"),
+             ("rho_u", "L", B, "|B|_inf"), ("gamma_hat", "L", _ONE, "id"),
+             ("psi_lower", "U", _ONE, "id"), ("psi_upper", "L", _ONE, "id"),
              ("ell", "L", C, "|C|_inf")]
     ok, parts = True, []
     for name, side, bound, what in needs:
@@ -264,7 +264,7 @@ def _gains_dominate(c):
                          f"{'' if slope is None else ' ' + _q(slope)}")
         else:
             ok = False
-            parts.append(f"{name} = {_q(slope)}*r but {what}*r = {_q(bound)}*r is needed")
+            parts.append(f"{name} = {_q(slope)}*r but {_q(bound)}*r ({what}) is needed")
     if ok:
         return _ob("gains_dominate_dynamics", subject, True, "; ".join(parts))
     return _ob("gains_dominate_dynamics", subject, False,

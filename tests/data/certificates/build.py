@@ -173,7 +173,7 @@ def build():
         "lambda_too_small.cert": ("liar.pub", 1, "(26) fails for SCC G1.cell2+G1.even+G1.odd"),
         "epsilon_too_small.cert": ("liar.pub", 1, "(8) fails for the network: epsilon = 1/2 < 4/5"),
         "kappa_below_dynamics.cert": ("liar.pub", 1, "(16)–(18) fails for subsystem class odd: "
-                                      "kappa = 1/2*r but |A|_inf*r = 17/30*r is needed"),
+                                      "kappa = 1/2*r but 17/30*r (|A|_inf) is needed"),
         "partition_lie.cert": ("liar.pub", 1, "(26) fails for SCC G3.even+G3.odd: this SCC of the "
                                "quotient has no small_gain entry"),
         "network_hash_lie.cert": ("liar.pub", 1, "network_sha256"),
