@@ -145,3 +145,19 @@ def test_huge_values_are_reported_not_printed(case):
     payload["classes"]["G1.odd"]["eta_x"] = "1/" + "7" * 399
     ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
     assert ob.holds is True and "a rational of about 25" in ob.detail
+
+
+def test_grid_span_uses_the_narrowest_side_and_the_input_span(case):
+    payload = case[0]
+    cls = payload["network"]["classes"]["odd"]
+    cls["input_set"] = {"u": ["0", "1/20"]}
+    payload["classes"]["G1.odd"]["eta_u"] = "1/10"
+    q = load_network(payload["network"]).quotient()
+    by_id = {o.id: o for o in obligations.discharge(payload, q)}
+    assert by_id["grid_span:G1.odd"].holds is False
+    assert "0 <= eta_u = 1/10 <= 1/20 = span(U)" in by_id["grid_span:G1.odd"].detail
+    assert "eta_u out of range" in by_id["grid_span:G1.odd"].detail
+    payload["classes"]["G1.odd"]["eta_u"] = "1/20"
+    payload["classes"]["G1.odd"]["eta_x"] = "50"
+    by_id = {o.id: o for o in obligations.discharge(payload, q)}
+    assert by_id["grid_span:G1.odd"].holds is True   # η^x = span(X) = 50 is allowed

@@ -196,6 +196,14 @@ new_values = st.one_of(
 @example(("small_gain", 0, "lambda"), F(10, 13), False)         # a looser λ: valid
 @example(("small_gain", 0, "sigma", "G4.odd"), F(2), False)     # 9/13·1 ≤ 9/13·2 but not back
 @example(("classes", "G1.odd", "phi", "G1.even"), F(1, 100), False)  # (14) fails
+@example(("classes", "G1.odd", "phi", "G1.even"), F(-1, 100), False)  # only grid_span fails
+@example(("classes", "G2.even", "eta_x"), F(0), False)              # η^x must be > 0
+@example(("classes", "G2.even", "eta_x_max"), F(1, 9), False)       # a false claimed maximum
+@example(("classes", "G2.even", "eta_x_max"), F(1, 20), False)      # a smaller one is true
+@example(("small_gain", 2, "lambda"), F(1), False)                  # λ must be < 1
+@example(("small_gain", 2, "sigma", "G2.cell2"), F(0), False)       # σ must be > 0
+@example(("precision",), F(3, 4), False)                            # ϖ_i = 4/5 > ϖ
+@example(("precision",), F(9, 10), False)                           # a looser ϖ: valid
 def test_mutated_certificate_verdict_equals_recomputation(path, factor, scale):
     p = build.case_study_payload()
     holder = _get(p, path[:-1])
