@@ -1,4 +1,4 @@
-"""Benchmark: the optimal design LP, float solve and exact crossover.
+"""Benchmark: the design LP, Clarabel and the exact crossover.
 
 Prints JSON per network: the quotient's size, the Clarabel solve time,
 the exact crossover time (Fraction simplex started from Clarabel's

@@ -109,7 +109,7 @@ def _cost_row(c, tab, basis, width):
 
 
 def _crossover(A, b, hint):
-    """Start from the basis the float point suggests, if it is feasible."""
+    """Start from the basis the float point suggests, if feasible."""
     m, n = len(A), len(A[0])
     tab = [A[k] + [_ONE if i == k else _ZERO for i in range(m)] + [b[k]] for k in range(m)]
     basis = [n + k for k in range(m)]
@@ -208,7 +208,7 @@ def exact_simplex(A, b, c, hint=None):
 
 
 def _solve_float(lp, objective, weights=None, dims=None):
-    """Solve the LP (or the conic cells program) with cvxpy + Clarabel."""
+    """Solve the LP (or the conic cells program) with Clarabel."""
     import cvxpy as cp
     import numpy as np
 
@@ -262,7 +262,7 @@ def _matrix(lp):
 
 
 def _validate(network, quotient):
-    """Refuse nonlinear or invalid gains with the search side's message."""
+    """Refuse nonlinear or invalid gains, naming the class."""
     from .gains import linear_gains
 
     for name, node in quotient.nodes.items():
@@ -292,7 +292,7 @@ def _rational(v, den=10 ** 6):
 
 
 def _scaled(lp, quotient, x_float, den):
-    """The largest s with η^x = s·η̃ feasible, η̃ the rounded conic grid."""
+    """Scale the rounded conic grid η̃ by the largest feasible s."""
     index = {v: k for k, v in enumerate(lp.variables)}
     direction = {n: _rational(x_float[index[f"eta_x:{n}"]], den) for n in quotient.nodes}
     if any(d <= 0 for d in direction.values()):
@@ -309,7 +309,7 @@ def _scaled(lp, quotient, x_float, den):
 
 
 def _push(lp, quotient, x):
-    """Raise every grid to what (19) and span(X) allow, the rest fixed."""
+    """Raise every grid to what (19) and span(X) allow."""
     x = {v: x.get(v, _ZERO) for v in lp.variables}
     for n, node in quotient.nodes.items():
         co = optimality.coefficients(node.cls)
@@ -322,7 +322,7 @@ def _push(lp, quotient, x):
 
 
 def _cells_exact(lp, quotient, counts, x_float, y_float, extra):
-    """Make the conic optimum exact: the best of a few rational designs.
+    """Make the conic optimum exact: the best rational candidate.
 
     The optimum of the cells program is irrational in general, so the
     design is the cheapest of: the conic grid rounded at growing
@@ -608,7 +608,7 @@ def _self_check(network, quotient, fragments):
 
 def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta",
              cells=None):
-    """Return the payload fragments of the optimal class-uniform design.
+    """Return the payload fragments of the optimal design.
 
     Parameters
     ----------

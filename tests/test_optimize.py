@@ -1,4 +1,4 @@
-"""Optimal class-uniform design: known answers, bad certificates, properties."""
+"""Optimal design: known answers, bad certificates, properties."""
 
 import ast
 import copy
@@ -44,7 +44,7 @@ def _verdicts(fragments, net):
 
 
 def _paper_obligations_hold(fragments, net, base):
-    """The main checker's (8), (13), (14), (19), (26) on the merged payload."""
+    """Run the main checker's obligations on the merged payload."""
     from certify.check.obligations import discharge
 
     payload = dict(base)

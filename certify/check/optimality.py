@@ -150,7 +150,7 @@ def cell_counts(quotient, network):
 
 
 def _edge_pairs(quotient):
-    """Distinct (target, source) pairs: φ_ij is per in-neighbour, not slot."""
+    """Distinct (target, source) pairs: one φ_ij per in-neighbour."""
     return sorted({(e.target, e.source) for e in quotient.edges})
 
 
@@ -233,7 +233,7 @@ def _pack(terms):
 
 
 def reduced_costs(lp, y):
-    """Return c + Aᵀy per variable for multipliers y (row id -> Fraction)."""
+    """Return c + Aᵀy per variable, y keyed by row id."""
     d = {v: lp.objective.get(v, _ZERO) for v in lp.variables}
     for row in lp.rows:
         w = y.get(row.id, _ZERO)
@@ -244,12 +244,12 @@ def reduced_costs(lp, y):
 
 
 def dual_bound(lp, y):
-    """Return −yᵀb, a lower bound on ``min c·x`` when y is dual feasible."""
+    """Return −yᵀb, a bound on ``min c·x`` for dual-feasible y."""
     return -sum((y.get(r.id, _ZERO) * r.rhs for r in lp.rows), _ZERO)
 
 
 def cell_factors(quotient, counts):
-    """Return a_c = n_c·|X_c| per node (cells per period times volume)."""
+    """Return a_c = n_c·|X_c| per node: count times state volume."""
     out = {}
     for name, node in quotient.nodes.items():
         volume = _ONE
@@ -260,7 +260,7 @@ def cell_factors(quotient, counts):
 
 
 def cells_cost(quotient, counts, eta):
-    """Return Σ_c n_c·|X_c|/(η^x_c)^d_c, the abstract cells per period.
+    """Return the abstract cells per period, Σ_c a_c/(η^x_c)^d_c.
 
     Parameters
     ----------
@@ -276,7 +276,7 @@ def cells_cost(quotient, counts, eta):
 
 
 def cells_bound(quotient, counts, lp, y, roots):
-    """Return the Lagrangian lower bound on the cells cost, or a reason.
+    """Return the Lagrangian bound on the cells cost, or a reason.
 
     Parameters
     ----------
