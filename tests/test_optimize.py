@@ -161,6 +161,11 @@ def test_weaker_but_valid_multipliers_do_not_prove_optimality(best_grid, case):
     assert verdicts["optimality:bound"] is False
 
 
+def test_grid_claim_at_another_precision_is_rejected(best_grid, case):
+    bad = _tampered(best_grid, lambda f: f["optimality"].update(precision="1"))
+    assert _verdicts(bad, case)["optimality:design"] is False
+
+
 def test_a_suboptimal_design_is_not_certified_optimal(best_grid, case):
     # A finer but feasible grid: the design holds, the bound 8/75 does not match it.
     def finer(f):

@@ -435,6 +435,9 @@ def check_optimality(payload, quotient):
         value = cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
         what = "cells per period"
     why = _feasible(lp, x, quotient)
+    if not why and precision is not None and \
+            _num(payload.get("precision"), "precision") != precision:
+        why = f"the payload's precision is not the optimality's {write_rational(precision)}"
     if not why and value != claimed:
         why = f"the design's {what} is {value}, the certificate claims {claimed}"
     fixed = (f"η^x = {write_rational(eta_x)}" if objective == "precision"
