@@ -107,12 +107,15 @@ def read_parameters(payload, quotient):
         If a number is not exact, or ``classes`` or a ``phi`` does not
         list exactly the quotient's nodes or in-neighbours.
     """
+    sources = {n: set() for n in quotient.nodes}
+    for e in quotient.edges:   # one pass: quotients may have many edges
+        sources[e.target].add(e.source)
     classes = {}
     for node, raw in _dict(payload["classes"], "classes", quotient.nodes).items():
         key = f"classes.{node}"
         raw = _dict(raw, key, _CLASS_KEYS)
         entry = {k: read_rational(raw[k], key=f"{key}.{k}") for k in sorted(_CLASS_KEYS - {"phi"})}
-        phi = _dict(raw["phi"], f"{key}.phi", quotient.sources(node))
+        phi = _dict(raw["phi"], f"{key}.phi", sources[node])
         entry["phi"] = {j: read_rational(v, key=f"{key}.phi.{j}") for j, v in sorted(phi.items())}
         classes[node] = entry
     entries = payload["small_gain"]
@@ -140,7 +143,10 @@ def sccs(quotient):
 
     Iterative, so a large quotient cannot exhaust the recursion limit.
     """
-    succ = {n: sorted({e.target for e in quotient.edges if e.source == n}) for n in quotient.nodes}
+    succ = {n: set() for n in quotient.nodes}
+    for e in quotient.edges:
+        succ[e.source].add(e.target)
+    succ = {n: sorted(t) for n, t in succ.items()}
     index, low, stack, on_stack, out = {}, {}, [], set(), []
     for root in quotient.nodes:
         if root in index:
@@ -353,16 +359,13 @@ def _accuracy(facts, params):
                f"alpha_lower^-1(varpi = {_q(params.precision)}), the max over classes ({', '.join(parts)})")
 
 
-def _small_gain(scc, lam, sigma, facts, quotient):
+def _small_gain(scc, lam, sigma, pairs, facts, quotient):
     subject = "+".join(scc)
     if not 0 < lam < 1:
         return _ob("small_gain", subject, False, f"lambda = {_q(lam)} is not in (0, 1)")
     low = [n for n in scc if sigma[n] <= 0]
     if low:
         return _ob("small_gain", subject, False, f"sigma_{low[0]} = {_q(sigma[low[0]])} is not > 0")
-    members = set(scc)
-    pairs = sorted({(e.target, e.source) for e in quotient.edges
-                    if e.target in members and e.source in members})
     tight = None
     for i, j in pairs:
         ci, cj = facts[quotient.nodes[i].cls.name], facts[quotient.nodes[j].cls.name]
@@ -424,21 +427,27 @@ def discharge(payload, quotient):
         ok = 0 < p["varpi"] <= params.precision
         obs.append(_ob("uniform_varpi", node, ok, f"0 < varpi_i = {_q(p['varpi'])} "
                        f"{'<=' if ok else 'not <='} {_q(params.precision)} = varpi"))
-    for target, source in sorted({(e.target, e.source) for e in quotient.edges}):
+    pairs = sorted({(e.target, e.source) for e in quotient.edges})
+    for target, source in pairs:
         obs.append(_compositional(target, source, facts, params, quotient))
     obs.append(_accuracy(facts, params))
     truth = sccs(quotient)
+    scc_of = {n: scc for scc in truth for n in scc}
+    inside = {scc: [] for scc in truth}   # the edges of (26): both ends in one SCC
+    for i, j in pairs:
+        if scc_of[i] == scc_of[j]:
+            inside[scc_of[i]].append((i, j))
     claimed = {scc: (lam, sigma) for scc, lam, sigma in params.small_gain}
     for scc in truth:
         if scc in claimed:
-            obs.append(_small_gain(scc, *claimed[scc], facts, quotient))
+            obs.append(_small_gain(scc, *claimed[scc], inside[scc], facts, quotient))
         else:
             obs.append(_ob("small_gain", "+".join(scc), False,
                            "this SCC of the quotient has no small_gain entry"))
     for scc in claimed:
-        if scc not in truth:
+        if not scc or scc_of.get(scc[0]) != scc:
+            shown = "; ".join("+".join(s) for s in truth[:8]) + ("; ..." if len(truth) > 8 else "")
             obs.append(_ob("small_gain", "+".join(scc), False,
-                           "not an SCC of the quotient; its SCCs are "
-                           + "; ".join("+".join(s) for s in truth)))
+                           f"not an SCC of the quotient; its SCCs are {shown}"))
     order = list(KINDS)
     return tuple(sorted(obs, key=lambda o: (order.index(o.kind), o.id)))
