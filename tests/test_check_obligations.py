@@ -161,3 +161,12 @@ def test_grid_span_uses_the_narrowest_side_and_the_input_span(case):
     payload["classes"]["G1.odd"]["eta_x"] = "50"
     by_id = {o.id: o for o in obligations.discharge(payload, q)}
     assert by_id["grid_span:G1.odd"].holds is True   # η^x = span(X) = 50 is allowed
+
+
+def test_an_empty_or_foreign_scc_entry_fails_26(case):
+    payload, q = case
+    payload["small_gain"].append({"scc": [], "lambda": "1/2", "sigma": {}})
+    payload["small_gain"].append({"scc": ["G9.odd"], "lambda": "1/2", "sigma": {"G9.odd": "1"}})
+    failed = [o for o in obligations.discharge(payload, q) if o.holds is False]
+    assert [o.id for o in failed] == ["small_gain:", "small_gain:G9.odd"]
+    assert all("not an SCC of the quotient" in o.detail for o in failed)
