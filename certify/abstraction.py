@@ -188,7 +188,7 @@ def _affine_boxes(cls, grid, inputs, wbox, rel):
         scale = _lcm(p + q_lo + q_hi)
         ip = [int(x * scale) for x in p]
         bound = sum(abs(a) * c for a, c in zip(ip, grid.count)) + \
-            max(abs(int(x * scale)) for x in q_lo + q_hi)
+            max(abs(int(x * scale)) for x in q_lo + q_hi) + (abs(grid.first[d]) + 1) * scale
         if bound >= 1 << 62:
             return None
         num = np.zeros(cells, dtype=np.int64)
@@ -196,12 +196,16 @@ def _affine_boxes(cls, grid, inputs, wbox, rel):
             if a:
                 num += a * r
         f_d, c_d = grid.first[d], grid.count[d]
+        # The image width does not depend on the cell: flat only if it is 0.
+        flat = 2 * half + (w_hi - w_lo) == 0
         for t in range(n_in):
-            k_lo = (num + int(q_lo[t] * scale)) // scale - f_d
-            k_hi = -((-(num + int(q_hi[t] * scale))) // scale) - f_d
-            a, b = np.minimum(k_lo, k_hi), np.maximum(k_lo, k_hi)   # flat on a face: both
-            lo[:, t, d] = np.clip(a, -1, c_d)
-            hi[:, t, d] = np.clip(b, -1, c_d)
+            # Relative k_lo = floor(n_lo / L) − first, k_hi = ceil(n_hi / L) − first.
+            k_lo = (num + (int(q_lo[t] * scale) - f_d * scale)) // scale
+            k_hi = (num + (int(q_hi[t] * scale) - f_d * scale + scale - 1)) // scale
+            if flat:
+                k_lo, k_hi = np.minimum(k_lo, k_hi), np.maximum(k_lo, k_hi)
+            np.clip(k_lo, -1, c_d, out=lo[:, t, d], casting="unsafe")
+            np.clip(k_hi, -1, c_d, out=hi[:, t, d], casting="unsafe")
     return lo, hi
 
 

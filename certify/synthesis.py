@@ -142,18 +142,23 @@ def synthesize_safety(abstraction, payload_sha256=None):
         safe set; every input valid there is kept.
     """
     grid = abstraction.grid
-    count = np.asarray(grid.count)
+    count = np.asarray(grid.count, dtype=np.int32)
     inside = ((abstraction.lo >= 0) & (abstraction.hi <= count - 1)).all(axis=-1)
+    # Clipped once: a box that leaves the grid is already excluded by `inside`.
+    lo = np.clip(abstraction.lo, 0, count - 1)
+    hi = np.clip(abstraction.hi, 0, count - 1)
+    if len(grid.count) == 1:
+        lo, hi = lo[..., 0], hi[..., 0] + 1
     win = abstraction.safe.copy()
-    allowed = np.zeros(inside.shape, dtype=bool)
     while True:
-        active = np.flatnonzero(win)
-        lo = np.clip(abstraction.lo[active], 0, count - 1)
-        hi = np.clip(abstraction.hi[active], 0, count - 1)
-        bad = _losing_counts(~win, grid, lo, hi)
-        valid = inside[active] & (bad == 0)
-        allowed[:] = False
-        allowed[active] = valid
+        if len(grid.count) == 1:
+            # Prefix sums of the losing cells: a box [a, b] is clean iff L[b+1] == L[a].
+            prefix = np.zeros(grid.size + 1, dtype=np.int32)
+            np.cumsum(~win, out=prefix[1:])
+            clean = prefix[hi] == prefix[lo]
+        else:
+            clean = _losing_counts(~win, grid, lo, hi) == 0
+        allowed = clean & inside & win[:, None]
         new = allowed.any(axis=1)
         if np.array_equal(new, win):
             break
