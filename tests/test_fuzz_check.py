@@ -1,0 +1,368 @@
+"""Fuzz ``certify check``: only verdicts (exit 0/1) or clear errors (2).
+
+Inputs come at four depths: arbitrary bytes as the certificate; any
+payload bytes signed with the right key (so parsing is reached past the
+signature); envelope mutations that are not re-signed (never VALID
+unless the signed bytes are untouched); and payload mutations re-signed
+by the honest key, the liar's attack. For re-signed changes of the
+numbers, a VALID verdict is cross-examined by an oracle written here
+from the paper's inequalities (13), (14), (19), (26), (8) and the case
+study's gains, so an accepted lie is a soundness failure.
+"""
+
+import base64
+import copy
+import io
+import json
+import os
+import tempfile
+from contextlib import redirect_stderr, redirect_stdout
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+import rfc8785
+from hypothesis import HealthCheck, event, example, given, settings
+from hypothesis import strategies as st
+from hypothesis.control import currently_in_test_context
+
+from certify.check.envelope import PAYLOAD_TYPE, pae
+from certify.check.errors import CertifyError
+from certify.check.verify import check_certificate
+from certify.cli import main
+from certify.signing import load_private_key
+
+from .test_fuzz_spec import JSON, no_hang
+
+DATA = Path(__file__).parent / "data" / "certificates"
+GOOD = (DATA / "good.cert").read_bytes()
+PUB = DATA / "signer.pub"
+ENVELOPE = json.loads(GOOD)
+PAYLOAD = json.loads(base64.b64decode(ENVELOPE["payload"]))
+WORK = Path(tempfile.mkdtemp(prefix="certify-fuzz-"))
+FUZZ = settings(max_examples=4 * settings.default.max_examples,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+def _signer_key():
+    """Write the honest test key (fixed seed, tests/data/certificates/build.py)."""
+    import hashlib
+
+    from cryptography.hazmat.primitives import serialization
+    from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
+    key = Ed25519PrivateKey.from_private_bytes(hashlib.sha256(b"certify test signer").digest())
+    path = WORK / "signer.key"
+    path.write_bytes(key.private_bytes(serialization.Encoding.PEM,
+                                       serialization.PrivateFormat.PKCS8,
+                                       serialization.NoEncryption()))
+    return load_private_key(path)
+
+
+KEY = _signer_key()
+
+
+def sign_bytes(body):
+    """Return a DSSE envelope over arbitrary payload bytes, signed honestly."""
+    sig = KEY.sign(pae(PAYLOAD_TYPE, body))
+    return json.dumps({"payloadType": PAYLOAD_TYPE,
+                       "payload": base64.b64encode(body).decode("ascii"),
+                       "signatures": [{"keyid": ENVELOPE["signatures"][0]["keyid"],
+                                       "sig": base64.b64encode(sig).decode("ascii")}]}).encode()
+
+
+def sign(payload):
+    """Sign a payload object (floats allowed: the checker must refuse them)."""
+    return sign_bytes(rfc8785.dumps(payload))
+
+
+def run_check(cert_bytes, pub=PUB):
+    """Run ``certify check`` in-process; return (exit code, stdout, stderr)."""
+    path = WORK / "cert"
+    path.write_bytes(cert_bytes)
+    out, err = io.StringIO(), io.StringIO()
+    with no_hang(), redirect_stdout(out), redirect_stderr(err):
+        rc = main(["check", str(path), "--pub", str(pub)])
+    assert rc in (0, 1, 2)
+    assert "Traceback" not in out.getvalue() + err.getvalue()
+    if rc == 2:
+        assert "cannot read the certificate" in err.getvalue() and out.getvalue() == ""
+    else:
+        assert ("VALID" if rc == 0 else "INVALID") in out.getvalue()
+    if currently_in_test_context():
+        event(f"exit {rc}")
+    return rc, out.getvalue(), err.getvalue()
+
+
+def test_the_good_certificate_is_valid_and_a_lie_is_not():
+    assert run_check(GOOD)[0] == 0
+    bad = copy.deepcopy(PAYLOAD)
+    bad["classes"]["G3.odd"]["eta_x"] = "1/5"
+    rc, out, _ = run_check(sign(bad))
+    assert rc == 1 and "(19)" in out
+
+
+@example(b"")
+@example(b"{}")
+@example(b"[" * 100000)
+@example(b'{"payloadType": 1}')
+@example(GOOD[:-40])
+@example(GOOD.replace(b'"sig": "', b'"sig": "A'))
+@FUZZ
+@given(st.binary(max_size=400))
+def test_check_arbitrary_bytes(raw):
+    assert run_check(raw)[0] in (1, 2)
+
+
+PAYLOAD_TEXT = json.dumps(PAYLOAD)
+
+
+@st.composite
+def payload_bytes(draw):
+    """Arbitrary bytes, arbitrary JSON, or the payload text corrupted."""
+    kind = draw(st.sampled_from(["bytes", "json", "text"]))
+    if kind == "bytes":
+        return draw(st.binary(max_size=300))
+    if kind == "json":
+        return json.dumps(draw(JSON)).encode()
+    text = PAYLOAD_TEXT
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.integers(0, len(text) - 1))
+        j = min(len(text), i + draw(st.integers(0, 20)))
+        text = text[:i] + draw(st.sampled_from(["", "1.5", "[", "}", '"', "9" * 450, "null",
+                                                 '"1/0"', "-1", "1e5", '{"a":', "\\u0000"])) \
+            + text[j:]
+    return text.encode("utf-8", "surrogatepass")
+
+
+@example(b"not json")
+@example(b"[" * 40 + b"]" * 40)
+@example(json.dumps({**PAYLOAD, "precision": 0.8}).encode())
+@example(json.dumps({**PAYLOAD, "format": "certify/2"}).encode())
+@example(json.dumps(PAYLOAD).replace('"4/5"', '"4/0"', 1).encode())
+@example(b'{"a": 1, "a": 2}')
+@FUZZ
+@given(payload_bytes())
+def test_check_signed_arbitrary_payloads(body):
+    rc, _, _ = run_check(sign_bytes(body))
+    if rc == 0:                      # a harmless edit (e.g. of the informative obligations)
+        assert oracle_if_case_study(json.loads(body)) is None
+
+
+@st.composite
+def envelope_mutation(draw):
+    """Mutate the envelope without re-signing."""
+    env = copy.deepcopy(ENVELOPE)
+    action = draw(st.sampled_from(["drop", "type", "payload", "sig", "keyid", "extra", "sigs"]))
+    if action == "drop":
+        env.pop(draw(st.sampled_from(sorted(env))))
+    elif action == "type":
+        env["payloadType"] = draw(st.sampled_from(["", "application/json", PAYLOAD_TYPE + " ", 7]))
+    elif action == "payload":
+        raw = bytearray(base64.b64decode(env["payload"]))
+        i = draw(st.integers(0, len(raw) - 1))
+        raw[i] = draw(st.integers(0, 255))
+        env["payload"] = base64.b64encode(bytes(raw)).decode()
+    elif action == "sig":
+        sig = bytearray(base64.b64decode(env["signatures"][0]["sig"]))
+        sig[draw(st.integers(0, len(sig) - 1))] ^= 1 << draw(st.integers(0, 7))
+        env["signatures"][0]["sig"] = base64.b64encode(bytes(sig)).decode()
+    elif action == "keyid":
+        env["signatures"][0]["keyid"] = draw(st.sampled_from(["", "00" * 32, "x"]))
+    elif action == "extra":
+        env[draw(st.sampled_from(["extra", "payload_type"]))] = draw(JSON)
+    else:
+        env["signatures"] = draw(st.sampled_from([[], [{}], env["signatures"] * 2,
+                                                  env["signatures"] * 20, "sig"]))
+    return env
+
+
+@FUZZ
+@given(envelope_mutation())
+def test_check_envelope_mutations_are_never_valid_unless_the_signed_bytes_are_kept(env):
+    rc, _, _ = run_check(json.dumps(env).encode())
+    if rc == 0:
+        assert env["payload"] == ENVELOPE["payload"] and env["payloadType"] == PAYLOAD_TYPE
+        assert any(s.get("sig") == ENVELOPE["signatures"][0]["sig"]
+                   for s in env["signatures"] if isinstance(s, dict))
+
+
+# ------------------------------------------------- re-signed payload lies
+
+# The case study's gains (every class): kappa, rho_w, rho_u, gamma_hat, alpha.
+K, RW, RU, G, A = Fraction(17, 30), Fraction(3, 10), Fraction(5), Fraction(1), Fraction(1)
+SPAN_X = Fraction(50)
+
+
+def _q(text):
+    num, _, den = str(text).partition("/")
+    return Fraction(int(num), int(den) if den else 1)
+
+
+def oracle(payload):
+    """Return the first paper inequality a case-study payload breaks, or None."""
+    prec, eps = _q(payload["precision"]), _q(payload["epsilon"])
+    cls = payload["classes"]
+    if eps < prec / A:
+        return "(8)"
+    for n, c in cls.items():
+        v, t, ex, eu = (_q(c[k]) for k in ("varpi", "vartheta", "eta_x", "eta_u"))
+        if not 0 < v <= prec:
+            return f"(13) at {n}"
+        if not 0 < ex <= SPAN_X or eu < 0:
+            return f"grid at {n}"
+        if G * ex > (1 - K) * v - RW * t - RU * eu:
+            return f"(19) at {n}"
+        for j, phi in c["phi"].items():
+            if phi is None or _q(phi) < 0 or _q(cls[j]["varpi"]) / A + _q(phi) > t:
+                return f"(14) on {n} <- {j}"
+    gamma = RW / ((1 - K) * A)
+    for sg in payload["small_gain"]:
+        lam, sigma = _q(sg["lambda"]), {n: _q(s) for n, s in sg["sigma"].items()}
+        if not 0 < lam < 1 or any(s <= 0 for s in sigma.values()):
+            return "(26) lambda or sigma"
+        for i in sg["scc"]:
+            for j in cls[i]["phi"]:
+                if j in sigma and gamma * sigma[j] > lam * sigma[i]:
+                    return f"(26) on {i} <- {j}"
+    return None
+
+
+NUMBER_PATHS = ([("precision",), ("epsilon",)]
+                + [("classes", n, k) for n in PAYLOAD["classes"]
+                   for k in ("varpi", "vartheta", "eta_x", "eta_u")]
+                + [("classes", n, "phi", j) for n in PAYLOAD["classes"]
+                   for j in PAYLOAD["classes"][n]["phi"]]
+                + [("small_gain", k, "lambda") for k in range(len(PAYLOAD["small_gain"]))]
+                + [("small_gain", k, "sigma", n) for k, sg in enumerate(PAYLOAD["small_gain"])
+                   for n in sg["sigma"]])
+NEAR = st.sampled_from([Fraction(4, 5), Fraction(8, 75), Fraction(9, 13), Fraction(1), Fraction(0),
+                        Fraction(1, 10), Fraction(1, 1000)])
+RATIONAL = st.one_of(
+    st.builds(lambda c, d: c + d, NEAR, st.fractions(-1, 1, max_denominator=300)),
+    st.builds(lambda c, k: c * k, NEAR, st.fractions(0, 3, max_denominator=7)),
+    st.fractions(-2, 2, max_denominator=1000))
+
+
+def _write(value):
+    return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"
+
+
+@st.composite
+def number_lies(draw):
+    """Change 1–4 numbers of the good payload (exact, well-formed)."""
+    payload = copy.deepcopy(PAYLOAD)
+    for _ in range(draw(st.integers(1, 4))):
+        *head, last = draw(st.sampled_from(NUMBER_PATHS))
+        node = payload
+        for k in head:
+            node = node[k]
+        node[last] = _write(draw(RATIONAL))
+    return payload
+
+
+def _lie(path, value):
+    payload = copy.deepcopy(PAYLOAD)
+    node = payload
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+    return payload
+
+
+@example(_lie(("classes", "G3.odd", "eta_x"), "8/75"))                 # the largest η^x: valid
+@example(_lie(("classes", "G3.odd", "eta_x"), "8/75" + "1"))           # just above 8/75
+@example(_lie(("small_gain", 0, "lambda"), "9/14"))                    # λ below γ = 9/13
+@example(_lie(("epsilon",), "79/100"))
+@example(_lie(("classes", "G4.even", "phi", "G3.odd"), "1/100"))       # (14) with φ > 0
+@example(_lie(("classes", "G1.odd", "varpi"), "0"))
+@FUZZ
+@given(number_lies())
+def test_a_resigned_lie_about_the_numbers_is_never_valid(payload):
+    rc, out, _ = run_check(sign(payload))
+    broken = oracle(payload)
+    event("oracle: " + ("holds" if broken is None else broken.split(" ")[0]))
+    if rc == 0:
+        assert broken is None, f"certify check accepted a certificate that breaks {broken}"
+    if broken is not None:
+        assert rc == 1
+
+
+@st.composite
+def structure_lies(draw):
+    """Delete, retype or duplicate any part of the payload, network included."""
+    from .test_fuzz_spec import _paths
+    payload = copy.deepcopy(PAYLOAD)
+    paths = list(_paths(payload))[1:]
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(paths))
+        node = payload
+        try:
+            for k in path[:-1]:
+                node = node[k]
+            node[path[-1]]
+        except (KeyError, IndexError, TypeError):
+            continue
+        action = draw(st.sampled_from(["delete", "replace", "dup"]))
+        if action == "delete":
+            del node[path[-1]]
+        elif action == "replace":
+            node[path[-1]] = draw(st.one_of(JSON, st.sampled_from(
+                ["4/5", "0", "-1", "G1.odd", "inf_norm", "r", "2*r", "17/30*r", [], {}])))
+        elif isinstance(node, list):
+            node.append(copy.deepcopy(node[path[-1]]))
+    return payload
+
+
+@FUZZ
+@given(structure_lies())
+def test_a_resigned_structural_lie_gets_a_verdict_or_a_clear_error(payload):
+    rc, out, _ = run_check(sign(payload))
+    if rc == 0:
+        verdict = check_certificate(sign(payload), PUB.read_bytes())
+        assert verdict.valid and oracle_if_case_study(payload) is None
+
+
+def oracle_if_case_study(payload):
+    """Apply `oracle` when the network is still the case study's."""
+    if payload.get("network") != PAYLOAD["network"]:
+        return None
+    try:
+        return oracle(payload)
+    except (KeyError, TypeError, ValueError, AttributeError, ZeroDivisionError):
+        return "unreadable"
+
+
+def _with_gain(kappa):
+    payload = copy.deepcopy(PAYLOAD)
+    payload["network"]["classes"]["odd"]["gains"]["kappa"] = kappa
+    return payload
+
+
+@pytest.mark.xfail(strict=True, raises=TimeoutError,
+                   reason="certify/check/gains.py: degree() counts a constant base as degree 0, "
+                          "so ((9^16)^16)^...*r is expanded to a number with 16^k digits "
+                          "(a hang, found by fuzzing)")
+def test_a_huge_constant_power_in_a_gain_is_refused_quickly():
+    g = "9"
+    for _ in range(7):
+        g = f"({g})^16"
+    with no_hang(10):
+        check_certificate(sign(_with_gain(f"{g}*r")), PUB.read_bytes())
+
+
+@pytest.mark.xfail(strict=True, raises=TimeoutError,
+                   reason="certify/check/expr.py: the literal 1e999999999 is expanded exactly "
+                          "(a hang, found by fuzzing)")
+def test_a_huge_exponent_literal_in_the_network_is_refused_quickly():
+    with no_hang(10):
+        try:
+            check_certificate(sign(_with_gain("1e999999999*r")), PUB.read_bytes())
+        except CertifyError:
+            pass
+
+
+def test_check_never_runs_code_from_the_certificate():
+    marker = WORK / "pwned"
+    payload = _with_gain(f"__import__('os').system('touch {marker}')")
+    rc, _, err = run_check(sign(payload))
+    assert rc == 2 and "unexpected character" in err and not marker.exists()
