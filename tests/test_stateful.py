@@ -24,8 +24,7 @@ from certify.check.verify import check_certificate
 from certify.design import design_payload
 from certify.spec import load_spec
 
-from .test_fuzz_check import (NUMBER_PATHS, PUB, RATIONAL, _write, envelope_mutation, oracle,
-                              sign)
+from .test_fuzz_check import NUMBER_PATHS, PUB, RATIONAL, _write, oracle, sign
 
 ROOT = Path(__file__).parent.parent
 NETWORK = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
@@ -73,19 +72,26 @@ class Pipeline(RuleBasedStateMachine):
         verdict = check_certificate(self.envelope, LIAR)
         assert not verdict.valid and "signature" in verdict.problems[0]
 
-    @rule(env=envelope_mutation())
-    def tamper_without_signing(self, env):
-        # envelope_mutation mutates the good case-study envelope; move it onto ours.
-        ours = json.loads(self.envelope)
-        if env.get("payload") != json.loads((Path(__file__).parent / "data" / "certificates"
-                                             / "good.cert").read_bytes())["payload"]:
-            raw = bytearray(base64.b64decode(ours["payload"]))
-            raw[len(raw) // 2] ^= 1
-            ours["payload"] = base64.b64encode(bytes(raw)).decode()
-        ours.update({k: v for k, v in env.items() if k not in ("payload", "signatures")})
-        verdict = _check_or_error(json.dumps(ours).encode())
-        assert verdict is None or not verdict.valid or ours["payload"] == \
-            json.loads(self.envelope)["payload"]
+    @rule(action=st.sampled_from(["payload", "sig", "type", "drop", "keyid"]), where=st.data())
+    def tamper_without_signing(self, action, where):
+        env = json.loads(self.envelope)
+        if action in ("payload", "sig"):
+            field = env if action == "payload" else env["signatures"][0]
+            key = "payload" if action == "payload" else "sig"
+            raw = bytearray(base64.b64decode(field[key]))
+            raw[where.draw(st.integers(0, len(raw) - 1))] ^= 1 << where.draw(st.integers(0, 7))
+            field[key] = base64.b64encode(bytes(raw)).decode()
+        elif action == "type":
+            env["payloadType"] = "application/json"
+        elif action == "drop":
+            del env[where.draw(st.sampled_from(sorted(env)))]
+        else:
+            env["signatures"][0]["keyid"] = "00" * 32       # informative only
+        verdict = _check_or_error(json.dumps(env).encode())
+        if action == "keyid":
+            assert verdict.valid
+        else:
+            assert verdict is None or not verdict.valid
 
     @rule(data=st.data())
     def lie_and_resign(self, data):
