@@ -424,7 +424,7 @@ def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient, c
 
 
 def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta",
-          cells=None):
+          cells=None, compare=True):
     """Find and certify the optimal class-uniform design.
 
     Parameters
@@ -441,6 +441,8 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
         cells per period Σ_c n_c·|X_c|/(η^x_c)^d_c.
     cells : int, optional
         Design for the truncation to this many cells per sub-network.
+    compare : bool
+        Also run Algorithm 1 on the same question, for ``design``.
 
     Returns
     -------
@@ -493,7 +495,8 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
     roots = None
     if kind == "cells":
         extra = [_grid_vertex(quotient, precision, eta_u),
-                 _algorithm1_point(network, quotient, precision, eta_u, cells)]
+                 _algorithm1_point(network, quotient, precision, eta_u, cells) if compare
+                 else None]
         x, y, roots = _cells_exact(lp, quotient, counts, x_float, y_float, extra)
         value = optimality.cells_cost(quotient, counts, {n: x[f"eta_x:{n}"] for n in quotient.nodes})
     else:
@@ -510,13 +513,13 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
                               equation="(19)", fix="coarsen the precision or lower --eta-u")
     t2 = time.perf_counter()
     fragments = _fragments(network, quotient, lp, kind, x, y, value, roots,
-                           precision, eta_x, eta_u, counts, cells)
+                           precision, eta_x, eta_u, counts, cells, compare)
     _self_check(network, quotient, fragments)
     return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments)
 
 
 def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x, eta_u,
-               counts, cells):
+               counts, cells, compare):
     w, F = write_rational, Fraction
     coef = {n: optimality.coefficients(node.cls) for n, node in quotient.nodes.items()}
     if kind == "precision":
@@ -545,7 +548,7 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
         bound, _ = optimality.cells_bound(quotient, counts, lp, y, roots)
         opt["bound"] = w(bound)
     opt["statement"] = _statement(kind, value, precision, eta_x, eta_u, opt["bound"])
-    a1 = _algorithm1(network, "precision" if kind == "precision" else kind, precision,
+    a1 = None if not compare else _algorithm1(network, "precision" if kind == "precision" else kind, precision,
                      eta_x, eta_u, counts, quotient, cells)
     design = {"method": "optimal", "objective": kind,
               "solver": "cvxpy+clarabel, exact Fraction simplex crossover",

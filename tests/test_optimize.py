@@ -273,12 +273,13 @@ def _least_fixed_point(net, eta_x):
     """Smallest ϖ by value iteration in floats: independent of the LP."""
     q = net.quotient()
     co = {n: coefficients(node.cls) for n, node in q.nodes.items()}
-    src = {n: q.sources(n) for n in q.nodes}
+    src = {n: [(j, float(co[j].alpha_inv)) for j in q.sources(n)] for n in q.nodes}
+    base = {n: float(co[n].gamma_hat * eta_x / (1 - co[n].kappa)) for n in q.nodes}
+    gain = {n: float(co[n].rho_w / (1 - co[n].kappa)) for n in q.nodes}
     v = {n: 0.0 for n in q.nodes}
     for _ in range(3000):
-        v = {n: (float(co[n].gamma_hat * eta_x) + float(co[n].rho_w) *
-                 max((float(co[j].alpha_inv) * v[j] for j in src[n]), default=0.0))
-             / float(1 - co[n].kappa) for n in q.nodes}
+        v = {n: base[n] + gain[n] * max((a * v[j] for j, a in src[n]), default=0.0)
+             for n in q.nodes}
     return max(v.values())
 
 
@@ -316,13 +317,13 @@ def test_optimum_never_worse_than_algorithm1_and_certified(data, precision):
         return
     a1_grid = min(F(c["eta_x"]) for c in a1["classes"].values())
     event("designed")
-    grid = solve(net, "grid", precision=precision)
+    grid = solve(net, "grid", precision=precision, compare=False)
     assert grid.value >= a1_grid
     assert F(grid.fragments["optimality"]["bound"]) == grid.value
     assert math.isclose(-grid.float_value, float(grid.value), rel_tol=1e-5, abs_tol=1e-7)
     assert _all_hold(grid.fragments, net)
     assert _paper_obligations_hold(grid.fragments, net, a1)
-    best = solve(net, "precision", eta_x=a1_grid)
+    best = solve(net, "precision", eta_x=a1_grid, compare=False)
     assert best.value <= precision
     assert F(best.fragments["optimality"]["bound"]) == best.value
     assert math.isclose(float(best.value), _least_fixed_point(net, a1_grid), rel_tol=1e-6)
