@@ -60,6 +60,8 @@ def measure(name, net, precision, eta_x):
                           "variables": len(lp.variables),
                           "clarabel_seconds": round(sol.lp_seconds, 4),
                           "exact_crossover_seconds": round(sol.exact_seconds, 4),
+                          "crossover_warm_start": sol.crossover.get("warm"),
+                          "bland_basis_changes_after_start": sol.crossover.get("changed"),
                           "optimize_seconds": round(total, 4),
                           "baseline_cold_exact_simplex_seconds": round(cold, 4),
                           "baseline_algorithm1_seconds": round(a1, 4)}

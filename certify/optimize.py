@@ -49,6 +49,7 @@ class Solution:
     lp_seconds: float
     exact_seconds: float
     fragments: dict = field(repr=False)
+    crossover: dict = field(default_factory=dict)
 
 
 def _pivot(tab, costs, basis, r, j):
@@ -168,9 +169,10 @@ def exact_simplex(A, b, c, hint=None):
 
     Returns
     -------
-    (list of Fraction, list of Fraction, int)
+    (list of Fraction, list of Fraction, dict)
         The optimal vertex x, the multipliers y ≥ 0 with c + Aᵀy ≥ 0 and
-        −bᵀy = c·x, and the number of Bland pivots after the start.
+        −bᵀy = c·x, and ``{"warm": the hint gave a feasible start,
+        "changed": basis positions Bland's rule changed after it}``.
 
     Raises
     ------
@@ -179,7 +181,6 @@ def exact_simplex(A, b, c, hint=None):
     """
     m, n = len(A), len(A[0])
     start = _crossover(A, b, hint) if hint is not None else None
-    pivots = 0
     if start is not None:
         tab, basis = start
         real = n + m
@@ -198,13 +199,14 @@ def exact_simplex(A, b, c, hint=None):
     z = _cost_row(c, tab, basis, len(tab[0]))
     before = list(basis)
     _run(tab, [z], basis, range(real))
-    pivots = sum(1 for u, v in zip(before, basis) if u != v)
+    stats = {"warm": start is not None,
+             "changed": sum(1 for u, v in zip(before, basis) if u != v)}
     x = [_ZERO] * n
     for r, j in enumerate(basis):
         if j < n:
             x[j] = tab[r][-1]
     y = [z[n + k] for k in range(m)]
-    return x, y, pivots
+    return x, y, stats
 
 
 def _solve_float(lp, objective, weights=None, dims=None):
@@ -492,7 +494,7 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
     t0 = time.perf_counter()
     x_float, y_float, value_float = _solve_float(lp, kind, weights, dims)
     t1 = time.perf_counter()
-    roots = None
+    roots, stats = None, {}
     if kind == "cells":
         extra = [_grid_vertex(quotient, precision, eta_u),
                  _algorithm1_point(network, quotient, precision, eta_u, cells) if compare
@@ -501,7 +503,7 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
         value = optimality.cells_cost(quotient, counts, {n: x[f"eta_x:{n}"] for n in quotient.nodes})
     else:
         A, b, c = _matrix(lp)
-        xs, ys, _ = exact_simplex(A, b, c, x_float)
+        xs, ys, stats = exact_simplex(A, b, c, x_float)
         x = dict(zip(lp.variables, xs))
         y = {r.id: v for r, v in zip(lp.rows, ys) if v}
         if kind == "grid":
@@ -515,7 +517,7 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
     fragments = _fragments(network, quotient, lp, kind, x, y, value, roots,
                            precision, eta_x, eta_u, counts, cells, compare)
     _self_check(network, quotient, fragments)
-    return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments)
+    return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments, stats)
 
 
 def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x, eta_u,

@@ -79,6 +79,13 @@ def test_coarsest_grid_at_four_fifths_is_eight_75ths(best_grid, case):
     assert _all_hold(best_grid, case)
 
 
+def test_clarabel_point_gives_a_warm_start(case):
+    for kw in ({"eta_x": "1/10"}, {"precision": "4/5"}):
+        sol = solve(case, "precision" if "eta_x" in kw else "grid", compare=False, **kw)
+        assert sol.crossover["warm"] is True
+        assert abs(abs(sol.float_value) - float(sol.value)) < 1e-6
+
+
 def test_payload_fragments_are_exact_strings_and_deterministic(best_precision, case):
     def numbers(obj):
         if isinstance(obj, dict):
@@ -255,11 +262,16 @@ def test_exact_simplex_needs_phase_one_and_detects_infeasibility():
 
 @given(st.lists(st.lists(st.fractions(-3, 3, max_denominator=4), min_size=3, max_size=3),
                 min_size=1, max_size=4),
-       st.lists(st.fractions(0, 3, max_denominator=4), min_size=3, max_size=3))
-def test_exact_simplex_certificate_is_a_dual_proof(rows, c):
-    # min c·x with c ≥ 0 over A x ≤ 1, x ≥ 0 is feasible (x = 0) and bounded.
+       st.lists(st.fractions(-1, 3, max_denominator=4), min_size=3, max_size=3),
+       st.none() | st.lists(st.floats(0, 5), min_size=3, max_size=3))
+def test_exact_simplex_certificate_is_a_dual_proof(rows, c, hint):
+    # Over A x ≤ 1 and x ≤ 1 (so bounded), x ≥ 0: x = 0 is feasible. Any
+    # hint, good or bad, must end in the same exact optimum.
+    rows = rows + [[F(int(i == j)) for j in range(3)] for i in range(3)]
     b = [F(1)] * len(rows)
-    x, y, _ = exact_simplex(rows, b, c)
+    x, y, _ = exact_simplex(rows, b, c, hint)
+    cold, _, _ = exact_simplex(rows, b, c)
+    assert sum(ci * xi for ci, xi in zip(c, x)) == sum(ci * xi for ci, xi in zip(c, cold))
     assert all(v >= 0 for v in x) and all(v >= 0 for v in y)
     assert all(sum(a * v for a, v in zip(r, x)) <= 1 for r in rows)
     reduced = [c[j] + sum(y[k] * rows[k][j] for k in range(len(rows))) for j in range(3)]
