@@ -120,3 +120,20 @@ def test_slopes_linear_kinf_are_sound(text, rs):
     if gains.kinf(t).holds:
         assert expr.evaluate(t, {"r": F(0)}) == 0
         assert all(a[1] < b[1] for a, b in zip(values, values[1:])), text
+
+
+def test_nested_constant_powers_are_refused_not_computed():
+    g = "9"
+    for _ in range(7):
+        g = f"({g})^16"
+    t = tree(f"{g}*r")
+    assert gains.degree(t) == 1 and gains.weight(t) > gains.MAX_WEIGHT
+    assert not gains.kinf(t).holds and "size bound" in gains.kinf(t).reason
+    assert gains.linear(t) is None and gains.slopes(t) == (None, None)
+    assert gains.value(t, F(1))[0] is None
+    assert gains.affine(tree(f"{g}*x"), ["x"]) is None
+
+
+def test_weight_allows_ordinary_gains():
+    t = tree(" + ".join(f"{k}/7*r^{k}" for k in range(1, 17)))
+    assert gains.weight(t) <= gains.MAX_WEIGHT and gains.kinf(t).holds

@@ -3,8 +3,9 @@
 Gains are trees from `certify.check.expr` over the one name ``r`` and
 are read on r ≥ 0. Every test here is sound and only sufficient: a gain
 it cannot decide gets ``holds=False`` with a reason that says so, never
-a pass. Before expanding or evaluating a tree, `degree` bounds its
-growth so a hostile ``((r^16)^16)^16`` is refused instead of computed.
+a pass. Before expanding or evaluating a tree, `degree` and `weight`
+bound its growth, so a hostile ``((r^16)^16)^16`` or ``((9^16)^16)^16``
+is refused instead of computed.
 """
 
 from __future__ import annotations
@@ -14,10 +15,11 @@ from fractions import Fraction
 
 from . import expr
 
-__all__ = ["Decision", "MAX_DEGREE", "degree", "value", "kinf", "linear",
-           "slopes", "affine"]
+__all__ = ["Decision", "MAX_DEGREE", "MAX_WEIGHT", "degree", "weight", "value",
+           "kinf", "linear", "slopes", "affine"]
 
 MAX_DEGREE = 64
+MAX_WEIGHT = 1024
 _ZERO, _ONE = Fraction(0), Fraction(1)
 
 
@@ -58,9 +60,31 @@ def degree(tree):
     return max(a, b) if kind in ("add", "sub") else a + b
 
 
+def weight(tree):
+    """Bound the size of the numbers a tree computes (cost guard).
+
+    Every intermediate value has at most ``weight(tree)`` times as many
+    bits as the largest literal or argument: sums and products add
+    sizes, a power multiplies them. Without powers the weight is linear
+    in the text; nested powers, even of constants, are what it catches.
+    """
+    kind = tree[0]
+    if kind in ("num", "var"):
+        return 1
+    if kind == "pow":
+        return max(1, tree[2] * weight(tree[1]))
+    if kind == "call":
+        return max(weight(a) for a in tree[2])
+    if kind == "neg":
+        return weight(tree[1])
+    return weight(tree[1]) + weight(tree[2])
+
+
 def _guard(tree):
-    d = degree(tree)
-    return None if d <= MAX_DEGREE else f"degree bound {d} exceeds {MAX_DEGREE}"
+    d, w = degree(tree), weight(tree)
+    if d > MAX_DEGREE:
+        return f"degree bound {d} exceeds {MAX_DEGREE}"
+    return None if w <= MAX_WEIGHT else f"size bound {w} exceeds {MAX_WEIGHT}"
 
 
 def value(tree, r):
@@ -283,9 +307,9 @@ def affine(tree, names):
     """Return ``(coefficients, constant)`` of an affine tree, or None.
 
     Wraps `certify.check.expr.affine` with the degree guard: a tree whose
-    syntactic degree exceeds 1 is not affine for certify (a sound
-    refusal), and is never expanded.
+    syntactic degree exceeds 1, or whose numbers would be too large, is
+    not affine for certify (a sound refusal), and is never expanded.
     """
-    if degree(tree) > 1:
+    if degree(tree) > 1 or weight(tree) > MAX_WEIGHT:
         return None
     return expr.affine(tree, names)
