@@ -26,9 +26,11 @@ MAX_TEXT = 4000      # characters in one expression
 MAX_DEPTH = 64       # nesting depth of the tree
 MAX_DIGITS = 200     # digits in one number literal
 MAX_EXPONENT = 16    # largest integer power
+MAX_DEGREE = 64      # polynomial degree bound of a whole expression
+MAX_BITS = 20_000    # size bound of the constants an expression can build
 FUNCTIONS = {"abs": 1, "max": None, "min": None}
 
-_TOKEN = re.compile(r"\s*(?:(\d+(?:\.\d*)?(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?)"
+_TOKEN = re.compile(r"\s*(?:(\d+(?:\.\d*)?(?:[eE][-+]?\d{1,3})?|\.\d+(?:[eE][-+]?\d{1,3})?)"
                     r"|([A-Za-z_][A-Za-z0-9_]*'?)|(\*\*|[-+*/^(),]))")
 
 
@@ -176,8 +178,30 @@ def parse(text):
     p = _Parser(text)
     node = p.expr(0)
     if p.peek()[0] != "end":
-        p.fail(f"unexpected {p.peek()[1]!r}")
+        p.fail(f"unexpected {str(p.peek()[1])!r}")
+    degree, bits = _size(node)
+    if degree > MAX_DEGREE or bits > MAX_BITS:
+        p.fail(f"expression too large (degree bound {degree} > {MAX_DEGREE} or "
+               f"constants of ~{bits} bits > {MAX_BITS})")
     return node
+
+
+def _size(node):
+    """Bound the degree and the constant size a tree can reach."""
+    kind = node[0]
+    if kind == "num":
+        return 0, node[1].numerator.bit_length() + node[1].denominator.bit_length()
+    if kind == "var":
+        return 1, 1
+    if kind == "neg":
+        return _size(node[1])
+    if kind == "pow":
+        d, b = _size(node[1])
+        return d * node[2], b * max(node[2], 1)
+    parts = [_size(a) for a in (node[2] if kind == "call" else node[1:])]
+    if kind in ("mul", "div"):
+        return sum(d for d, _ in parts), sum(b for _, b in parts)
+    return max(d for d, _ in parts), max(b for _, b in parts) + 1
 
 
 _PREC = {"add": 1, "sub": 1, "mul": 2, "div": 2, "neg": 3, "pow": 4}

@@ -15,7 +15,7 @@ __all__ = ["read_rational", "write_rational", "MAX_DIGITS"]
 
 MAX_DIGITS = 400   # digits in a numerator or denominator
 _RATIONAL = re.compile(r"-?\d+(?:/\d+)?")
-_DECIMAL = re.compile(r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d{1,4})?")
+_DECIMAL = re.compile(r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d{1,3})?")
 
 
 def read_rational(value, *, key=None, decimals=False, error=FormatError):
@@ -46,6 +46,9 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
                     value=text[:24] + "...", fix="use a smaller numerator and denominator")
     if _RATIONAL.fullmatch(text):
         num, _, den = text.partition("/")
+        if max(len(num), len(den)) > MAX_DIGITS + 1:
+            raise error(f"number with more than {MAX_DIGITS} digits", key=key,
+                        value=text[:24] + "...", fix="use a smaller numerator and denominator")
         if den and int(den) == 0:
             raise error("zero denominator", key=key, value=text)
         return Fraction(int(num), int(den) if den else 1)
