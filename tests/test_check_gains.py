@@ -5,11 +5,22 @@ from fractions import Fraction as F
 import pytest
 from hypothesis import example, given, strategies as st
 
+from certify.check.errors import SpecError
 from certify.check import expr, gains
 
 
 def tree(text):
     return expr.parse(text)
+
+
+def nested_pow(base, depth):
+    """Build (((base)^16)^16)... by hand: the parser itself refuses it."""
+    for _ in range(depth):
+        base = ("pow", base, 16)
+    return base
+
+
+R_4096 = nested_pow(("var", "r"), 3)
 
 
 @pytest.mark.parametrize("text", ["r", "17/30*r", "r^2 + r", "max(r, 2*r)", "min(r, r^3)",
@@ -28,10 +39,10 @@ def test_kinf_accepts_provable_gains(text):
     ("0*r", "the zero gain is not K_inf"),
     ("r^3 - r^2 + r", "cannot decide"),
     ("max(r, 1) - 1", "cannot decide"),
-    ("((r^16)^16)^16", "degree bound 4096 exceeds 64"),
+    (R_4096, "degree bound 4096 exceeds 64"),
 ])
 def test_kinf_refuses_with_the_reason(text, reason):
-    d = gains.kinf(tree(text))
+    d = gains.kinf(tree(text) if isinstance(text, str) else text)
     assert not d.holds
     assert reason in d.reason
 
@@ -66,7 +77,7 @@ def test_value_exact_and_guarded():
     assert gains.value(tree("17/30*r"), F(4, 5)) == (F(34, 75), "")
     v, why = gains.value(tree("1/(r - 1/2)"), F(1, 2))
     assert v is None and "division by zero" in why
-    v, why = gains.value(tree("((r^16)^16)^16"), F(2))
+    v, why = gains.value(R_4096, F(2))
     assert v is None and "exceeds" in why
 
 
@@ -123,15 +134,15 @@ def test_slopes_linear_kinf_are_sound(text, rs):
 
 
 def test_nested_constant_powers_are_refused_not_computed():
-    g = "9"
-    for _ in range(7):
-        g = f"({g})^16"
-    t = tree(f"{g}*r")
+    g = nested_pow(("num", F(9)), 7)
+    t = ("mul", g, ("var", "r"))
+    with pytest.raises(SpecError):
+        tree("(((((((9)^16)^16)^16)^16)^16)^16)^16*r")   # the parser refuses it first
     assert gains.degree(t) == 1 and gains.weight(t) > gains.MAX_WEIGHT
     assert not gains.kinf(t).holds and "size bound" in gains.kinf(t).reason
     assert gains.linear(t) is None and gains.slopes(t) == (None, None)
     assert gains.value(t, F(1))[0] is None
-    assert gains.affine(tree(f"{g}*x"), ["x"]) is None
+    assert gains.affine(("mul", g, ("var", "x")), ["x"]) is None
 
 
 def test_weight_allows_ordinary_gains():
