@@ -231,3 +231,61 @@ def test_wrong_node_and_coarse_grid_are_named(tmp_path):
     assert v.offence.kind == "node" and "no parameters" in v.offence.message
     with pytest.raises(Exception, match="not a certify-controller/1 file"):
         read_controller(json.dumps({"format": "x"}).encode())
+
+
+# -- the checker stays trusted, and never shows a traceback ------------------
+
+TRUSTED = [ROOT / "certify" / "check" / "controller.py",
+           ROOT / "certify" / "check" / "controller_cli.py"]
+
+
+@pytest.mark.parametrize("path", TRUSTED, ids=lambda p: p.name)
+def test_trusted_modules_use_only_the_standard_library_and_no_floats(path):
+    import ast
+    import sys
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                assert alias.name.split(".")[0] in sys.stdlib_module_names, alias.name
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            assert node.module.split(".")[0] in sys.stdlib_module_names | {"__future__"}
+        elif isinstance(node, ast.Constant):
+            assert not isinstance(node.value, float), f"float literal at line {node.lineno}"
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            assert node.func.id not in ("float", "eval", "exec"), node.lineno
+
+
+@settings(max_examples=60)
+@given(st.lists(st.tuples(st.integers(0, 140), st.sampled_from(
+    ["", "#END", "#BEGIN:1", "x", "1e999", "-1", "0.1", "99999999999 0", "5 0 1 1", "\x00",
+     "#BEGIN:101 2", "#MATRIX:DATA", "nan", "1 2 3 4 5 6"])), min_size=1, max_size=4))
+def test_mangled_scots_files_never_raise(tmp_path_factory, edits):
+    lines = SCOTS.read_text().splitlines()
+    for at, text in edits:
+        lines[min(at, len(lines) - 1)] = text
+    path = tmp_path_factory.mktemp("m") / "m.scs"
+    path.write_text("\n".join(lines) + "\n")
+    argv = ["check-controller", str(CERTS / "good.cert"), str(path), "--cell", "G1:3",
+            "--pub", str(CERTS / "signer.pub"), "--json"]
+    import contextlib
+    import io
+    with contextlib.redirect_stdout(io.StringIO()) as out, \
+            contextlib.redirect_stderr(io.StringIO()):
+        code = main(argv)
+    assert code in (0, 1, 2)
+    assert json.loads(out.getvalue())["safe"] is (code == 0)
+
+
+def test_a_grid_too_large_for_the_check_is_refused():
+    text = SCOTS.read_text().replace("#VECTOR:UPPER_RIGHT\n#BEGIN:1\n15\n",
+                                     "#VECTOR:UPPER_RIGHT\n#BEGIN:1\n2000000\n")
+    with pytest.raises(Exception, match="too large grid"):
+        read_controller(text.encode())
+    # Eight dimensions: 10^6 points, but a summed-area table of 2^7·(10^6 + 1).
+    data = {"format": "certify-controller/1", "node": "n", "class": "c", "payload_sha256": "",
+            "states": list("abcdefgh"), "inputs": [],
+            "grid": {"eta": ["1"] * 8, "first": [0] * 8, "count": [1] * 7 + [10 ** 6]},
+            "input_values": [[]], "winning": []}
+    with pytest.raises(Exception, match="a grid has 1 to"):
+        read_controller(json.dumps(data).encode())

@@ -288,7 +288,11 @@ def _check_grid(eta, first, count):
         raise FormatError("grid spacing must be positive", key="grid.eta",
                           value=[str(e) for e in eta])
     grid = Grid(tuple(eta), tuple(first), tuple(count))
-    if any(c < 1 for c in count) or grid.size > MAX_GRID:
+    table = 1
+    for c in count:
+        table *= c + 1
+    # The check keeps a summed-area table of (count + 1) per dimension: bound that too.
+    if any(c < 1 for c in count) or grid.size > MAX_GRID or table > 2 * MAX_GRID:
         raise FormatError(f"a grid has 1 to {MAX_GRID} points", key="grid.count", value=list(count))
     return grid
 
