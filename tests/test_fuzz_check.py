@@ -80,8 +80,16 @@ def run_check(cert_bytes, pub=PUB):
     path = WORK / "cert"
     path.write_bytes(cert_bytes)
     out, err = io.StringIO(), io.StringIO()
-    with no_hang(), redirect_stdout(out), redirect_stderr(err):
-        rc = main(["check", str(path), "--pub", str(pub)])
+    debug = os.environ.get("CERTIFY_DEBUG")
+    os.environ["CERTIFY_DEBUG"] = "1"      # a bug raises here instead of exit 3
+    try:
+        with no_hang(), redirect_stdout(out), redirect_stderr(err):
+            rc = main(["check", str(path), "--pub", str(pub)])
+    finally:
+        if debug is None:
+            del os.environ["CERTIFY_DEBUG"]
+        else:
+            os.environ["CERTIFY_DEBUG"] = debug
     assert rc in (0, 1, 2)
     assert "Traceback" not in out.getvalue() + err.getvalue()
     if rc == 2:
@@ -338,27 +346,21 @@ def _with_gain(kappa):
     return payload
 
 
-@pytest.mark.xfail(strict=True, raises=TimeoutError,
-                   reason="certify/check/gains.py: degree() counts a constant base as degree 0, "
-                          "so ((9^16)^16)^...*r is expanded to a number with 16^k digits "
-                          "(a hang, found by fuzzing)")
-def test_a_huge_constant_power_in_a_gain_is_refused_quickly():
-    g = "9"
-    for _ in range(7):
-        g = f"({g})^16"
-    with no_hang(10):
-        check_certificate(sign(_with_gain(f"{g}*r")), PUB.read_bytes())
+@pytest.mark.parametrize("gain", ["((((((((9)^16)^16)^16)^16)^16)^16)^16)*r",   # fixed in 4185b63
+                                  "1e999999999*r", "1e-999999999*r"])       # fixed in ef7df6c
+def test_a_huge_number_in_a_gain_is_refused_quickly(gain):
+    """Found by fuzzing: these hung the checker; now a clear error within seconds."""
+    rc, _, err = run_check(sign(_with_gain(gain)))
+    assert rc == 2 and "classes.odd.gains.kappa" in err
 
 
-@pytest.mark.xfail(strict=True, raises=TimeoutError,
-                   reason="certify/check/expr.py: the literal 1e999999999 is expanded exactly "
-                          "(a hang, found by fuzzing)")
-def test_a_huge_exponent_literal_in_the_network_is_refused_quickly():
-    with no_hang(10):
-        try:
-            check_certificate(sign(_with_gain("1e999999999*r")), PUB.read_bytes())
-        except CertifyError:
-            pass
+@pytest.mark.xfail(strict=True, raises=TypeError,
+                   reason="certify/check/network.py: a list as a class name in the embedded "
+                          "network raises TypeError through check_certificate (found by fuzzing)")
+def test_a_list_as_a_class_name_in_the_network_gets_a_clear_error():
+    payload = copy.deepcopy(PAYLOAD)
+    payload["network"]["subnetworks"]["G2"]["residues"] = [[], "even"]
+    run_check(sign(payload))
 
 
 def test_check_never_runs_code_from_the_certificate():

@@ -153,6 +153,7 @@ TOKENS = st.sampled_from(["x", "r", "w1", "x'", "abs", "max", "min", "(", ")", "
 @example("-" * 3000 + "x")
 @example("x^17")
 @example("x^-1")
+@example("1e999999999")
 @example("1/0")
 @example("max()")
 @example("abs(x, y)")
@@ -167,11 +168,10 @@ def test_parse_accepts_a_tree_or_gives_a_clear_error(text):
     assert not os.path.exists("/tmp/certify_pwned")
 
 
-@pytest.mark.xfail(strict=True, raises=TimeoutError,
-                   reason="expr._tokens builds Fraction('1e999999999'): an exponent with "
-                          "few digits but a huge value is not bounded (a hang, found by fuzzing)")
-def test_a_huge_decimal_exponent_is_refused_quickly():
-    only_clear_errors_within(5, expr.parse, "1e999999999*r")
+@pytest.mark.parametrize("text", ["1e999999999*r", "1E+999999999", ".5e99999999", "x*1e-99999999"])
+def test_a_huge_decimal_exponent_is_refused_quickly(text):
+    """Found by fuzzing: Fraction('1e999999999') hung the parser (fixed in ef7df6c)."""
+    assert only_clear_errors_within(5, expr.parse, text) is None
 
 
 def only_clear_errors_within(seconds, fn, *args):
@@ -242,6 +242,29 @@ def _load_and_fold(data):
     return net
 
 
+def _unhashable_class_reference(data):
+    """Return True for the known bug pinned below: a class reference that is a list or table."""
+    try:
+        refs = [c for sub in data["subnetworks"].values() for c in sub["residues"]]
+        refs += [e["class"] for sub in data["subnetworks"].values()
+                 for e in sub.get("exceptions", {}).values()]
+        refs += [n["class"] for n in data.get("nodes", {}).values()]
+    except (KeyError, TypeError, AttributeError):
+        return False
+    return any(isinstance(r, (list, dict)) for r in refs)
+
+
+KNOWN_UNHASHABLE = copy.deepcopy(CASE)
+KNOWN_UNHASHABLE["subnetworks"]["G2"]["residues"] = [[], "even"]
+
+
+@pytest.mark.xfail(strict=True, raises=TypeError,
+                   reason="certify/check/network.py: class_name() tests `value not in classes` "
+                          "on an unhashable value: TypeError, a traceback (found by fuzzing)")
+def test_a_list_as_a_class_name_gets_a_clear_error():
+    only_clear_errors(_load_and_fold, KNOWN_UNHASHABLE)
+
+
 @example({"classes": {}, "subnetworks": {}})
 @example({"classes": {"a": None}})
 @example([])
@@ -249,6 +272,7 @@ def _load_and_fold(data):
 @FUZZ
 @given(st.one_of(JSON, mutated_case()))
 def test_load_network_gives_a_network_or_a_clear_error(data):
+    assume(not _unhashable_class_reference(data))   # until the xfail above is fixed
     net = only_clear_errors(_load_and_fold, data)
     if net is not None:
         assert load_network(json.loads(json.dumps(net.to_json()))).to_json() == net.to_json()
