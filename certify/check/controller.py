@@ -500,6 +500,46 @@ def internal_box(quotient, name):
     return tuple(out)
 
 
+class _Image:
+    """The image hull of a cell under f, with the affine forms read once."""
+
+    def __init__(self, cls, wbox):
+        self.cls = cls
+        self.wbox = wbox
+        self.names = cls.states + cls.inputs + cls.internal
+        self.forms = []
+        for tree in cls.dynamics:
+            aff = expr.affine(tree, self.names)
+            if aff is None:
+                self.forms.append(None)
+                continue
+            coeffs, const = aff
+            # The internal inputs add a fixed interval: fold it into the constant.
+            w_lo = w_hi = const
+            for name, (a, b) in zip(cls.internal, wbox):
+                c = coeffs[name]
+                w_lo, w_hi = (w_lo + c * a, w_hi + c * b) if c >= 0 else (w_lo + c * b, w_hi + c * a)
+            self.forms.append(([coeffs[n] for n in cls.states], [coeffs[n] for n in cls.inputs],
+                               w_lo, w_hi))
+
+    def __call__(self, cell, u):
+        out = []
+        for tree, form in zip(self.cls.dynamics, self.forms):
+            if form is None:
+                box = dict(zip(self.cls.states, cell))
+                box.update((n, (v, v)) for n, v in zip(self.cls.inputs, u))
+                box.update(zip(self.cls.internal, self.wbox))
+                out.append(expr.interval(tree, box))
+                continue
+            xs, us, lo, hi = form
+            shift = sum((c * v for c, v in zip(us, u)), Fraction(0))
+            lo, hi = lo + shift, hi + shift
+            for c, (a, b) in zip(xs, cell):
+                lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
+            out.append((lo, hi))
+        return tuple(out)
+
+
 def image_box(cls, cell, u, wbox):
     """Return the image hull of a cell under f for one input, exactly.
 
@@ -512,12 +552,13 @@ def image_box(cls, cell, u, wbox):
         The input.
     wbox : tuple of (Fraction, Fraction)
         The internal-input box.
+
+    Returns
+    -------
+    tuple of (Fraction, Fraction)
+        Exact for affine f (the interval hull), a sound enclosure otherwise.
     """
-    box = dict(zip(cls.states, cell))
-    box.update((n, (v, v)) for n, v in zip(cls.inputs, u))
-    box.update(zip(cls.internal, wbox))
-    names = cls.states + cls.inputs + cls.internal
-    return tuple(_range(t, names, box) for t in cls.dynamics)
+    return _Image(cls, wbox)(cell, u)
 
 
 def _floor(q):
@@ -672,6 +713,7 @@ def check_controller(network, node, classes, controller):
     # (ii): every allowed input keeps the whole cell in the winning cells.
     wbox = internal_box(quotient, node)
     counts = _Counts(grid, controller.winning)
+    image_of = _Image(cls, wbox)
     pairs = 0
     for i in sorted(controller.winning):
         cell = grid.cell(i)
@@ -679,7 +721,7 @@ def check_controller(network, node, classes, controller):
             u = controller.inputs[j]
             pairs += 1
             try:
-                image = image_box(cls, cell, u, wbox)
+                image = image_of(cell, u)
             except ZeroDivisionError:
                 return fail("image", f"cell {i}: f cannot be enclosed (a divisor may be 0)",
                             cell=i, point=grid.point(i), input=u)
