@@ -10,7 +10,9 @@ form γ̂_i(η^x_i) ≤ ϖ_i − κ_i(ϖ_i) − ρ_wi(ϑ_i) − ρ_ui(η^u_i), w
 (19) with γ̂_i applied to both sides. For linear gains each bound is a
 product of a gain coefficient and a slack; for K∞ gains it is
 monotonicity. The sandwich (10) follows from (16) and the output bound
-with α̲_i = ψ̲_i ∘ ℓ_i⁻¹ (linear: ψ̲_i / ℓ_i).
+with α̲_i = ψ̲_i ∘ ℓ_i⁻¹ (linear: ψ̲_i / ℓ_i). A third result shows
+that the forward form the checker tests gives (19) as the paper writes
+it, η^x_i ≤ γ̂_i⁻¹[...], so nothing is lost by never inverting γ̂_i.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import sympy as sp
 from .derivation import Hypothesis as H
 from .derivation import Result, apply, combine, le, lt, reciprocal
 
-__all__ = ["LINEAR", "KINF", "RESULTS"]
+__all__ = ["LINEAR", "KINF", "FORWARD", "RESULTS"]
 
 # V = V_i(x, x̂), Vp = V_i(x⁺, x̂⁺), Vm = V_i(x⁺, f(x̂, û, ŵ)),
 # dw = |w − ŵ|, du = |u − û|, dx = |x̂⁺ − f(x̂, û, ŵ)|,
@@ -121,4 +123,31 @@ KINF = Result(
     ),
 )
 
-RESULTS = (LINEAR, KINF)
+_S = varpi - k * varpi - pw * vartheta - pu * eta_u
+_Sf = varpi - kf(varpi) - pwf(vartheta) - puf(eta_u)
+gi = sp.Function("gammahat_i^-1")
+
+FORWARD = Result(
+    "Theorem 2 (forward form of (19))",
+    "γ̂_i(η^x_i) ≤ (id − κ_i)(ϖ_i) − ρ_wi(ϑ_i) − ρ_ui(η^u_i) ⇒ (19) as the paper writes it",
+    (
+        H("0<gamma", lt(0, g), "(16)–(18)", "gain_kinf", "γ̂_i = γ̂ r with γ̂ > 0"),
+        H("(19)", le(g * eta_x, _S), "(19)", "quantization", "forward form of (19)"),
+        H("inv mono", sp.Implies(sp.And(le(0, _a), le(_a, _b)), le(gi(_a), gi(_b))),
+          "(16)–(18)", "gain_kinf", "γ̂_i⁻¹ ∈ K∞ is increasing", (_a, _b)),
+        H("inverse", sp.Eq(gi(gf(_a)), _a), "(16)–(18)", "gain_kinf", "γ̂_i⁻¹ ∘ γ̂_i = id",
+          (_a,)),
+        H("0<=gamma(eta)", le(0, gf(eta_x)), "(16)–(18)", None, "γ̂_i maps into R≥0"),
+        H("(19)f", le(gf(eta_x), _Sf), "(19)", "quantization", "forward form of (19), K∞"),
+    ),
+    (("(19) linear", le(eta_x, _S / g)), ("(19) K∞", le(eta_x, gi(_Sf)))),
+    (
+        reciprocal("1/gamma", lt(0, 1 / g), "0<gamma"),
+        combine("(19) linear", le(eta_x, _S / g), (1, "1/gamma", "(19)")),
+        apply("mono", le(gi(gf(eta_x)), gi(_Sf)), "inv mono", {_a: gf(eta_x), _b: _Sf}),
+        apply("id", sp.Eq(gi(gf(eta_x)), eta_x), "inverse", {_a: eta_x}),
+        combine("(19) K∞", le(eta_x, gi(_Sf)), (1, "mono"), (-1, "id")),
+    ),
+)
+
+RESULTS = (LINEAR, KINF, FORWARD)

@@ -10,7 +10,8 @@ it and it is below every common upper bound, stated as hypotheses.
 so |w_ij − ŵ_ij| ≤ |y_ji − ŷ_ji| + φ_ij ≤ α̲_j⁻¹(ϖ_j) + φ_ij ≤ ϑ_i by
 (6), (7), (10) and (14); the local step (11) gives V_i⁺ ≤ ϖ_i, hence
 Ṽ⁺ ≤ ϖ. Linear gains take α̲_i = a_i r; K∞ gains use monotonicity of
-α̲_j⁻¹ and the pointwise order (12).
+α̲_j⁻¹ and the pointwise order (12). A third result bounds every member
+of (15) uniformly in i by (12)–(13), so the supremum is finite.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import sympy as sp
 from .derivation import Hypothesis as H
 from .derivation import Result, apply, combine, le, lt, reciprocal
 
-__all__ = ["LINEAR", "KINF", "RESULTS"]
+__all__ = ["LINEAR", "KINF", "WELL_DEFINED", "RESULTS"]
 
 a, a_i, a_j = sp.symbols("alpha alpha_i alpha_j", real=True)
 varpi, varpi_i, varpi_j, vartheta_i, phi = sp.symbols(
@@ -129,4 +130,35 @@ KINF = Result(
     ) + _finish(),
 )
 
-RESULTS = (LINEAR, KINF)
+abar_i, abar, vlow, d_i, B = sp.symbols("alphabar_i alphabar varpi_low d_i B", real=True)
+_bound = varpi / vlow * abar * B
+
+WELL_DEFINED = Result(
+    "Theorem 3 (Ṽ well-defined)",
+    "(12)–(13) upper and lower bounds ⇒ every member of (15) is ≤ (ϖ/ϖ̲) ᾱ (‖x‖ + ‖x̂‖)",
+    (
+        H("(10)u", le(V_i, abar_i * d_i), "(10)", None, "V_i ≤ ᾱ_i |x_i − x̂_i|"),
+        H("(12)u", le(abar_i, abar), "(12)", "uniform_alpha", "ᾱ_i ≤ ᾱ"),
+        H("0<=abar", le(0, abar), "(12)", "uniform_alpha", "ᾱ ∈ K∞"),
+        H("0<vlow", lt(0, vlow), "(13)", "uniform_varpi", "ϖ̲ > 0"),
+        H("(13)l", le(vlow, varpi_i), "(13)", "uniform_varpi", "ϖ̲ ≤ ϖ_i"),
+        H("(13)u", le(varpi_i, varpi), "(13)", "uniform_varpi", "ϖ_i ≤ ϖ"),
+        H("0<=d", le(0, d_i), "(5)", None, "a norm is nonnegative"),
+        H("d<=B", le(d_i, B), "(5)", None, "|x_i − x̂_i| ≤ ‖x‖ + ‖x̂‖ = B < ∞ in ℓ∞"),
+    ),
+    (("bounded", le(varpi / varpi_i * V_i, _bound)),),
+    (
+        combine("0<varpi_i", lt(0, varpi_i), (1, "0<vlow"), (1, "(13)l")),
+        combine("0<varpi", lt(0, varpi), (1, "0<varpi_i"), (1, "(13)u")),
+        combine("0<=B", le(0, B), (1, "0<=d"), (1, "d<=B")),
+        reciprocal("1/varpi_i", lt(0, 1 / varpi_i), "0<varpi_i"),
+        reciprocal("1/vlow", lt(0, 1 / vlow), "0<vlow"),
+        combine("bounded", le(varpi / varpi_i * V_i, _bound),
+                (1, "0<varpi", "1/varpi_i", "(10)u"),
+                (1, "0<varpi", "1/varpi_i", "0<=d", "(12)u"),
+                (1, "0<varpi", "1/varpi_i", "0<=abar", "d<=B"),
+                (1, "0<varpi", "0<=abar", "0<=B", "1/vlow", "1/varpi_i", "(13)l")),
+    ),
+)
+
+RESULTS = (LINEAR, KINF, WELL_DEFINED)

@@ -65,6 +65,9 @@ BROKEN = {
                                                   - T2.puf(T2.eta_u))),
     "kappa may be negative": (T2.LINEAR, "0<=kappa", le(T2.k, 1)),
     "(18) with a factor 2": (T2.LINEAR, "(18)", le(T2.Vp, T2.Vm + 2 * T2.g * T2.dx)),
+    "forward (19) doubled": (T2.FORWARD, "(19)", le(T2.g * T2.eta_x, 2 * T2._S)),
+    "(13) lower bound reversed": (theorem3.WELL_DEFINED, "(13)l", le(theorem3.varpi_i,
+                                                                   theorem3.vlow)),
     "(14) without phi": (theorem3.LINEAR, "(14)", le(theorem3.varpi_j / theorem3.a_j,
                                                       theorem3.vartheta_i)),
     "(14) with alpha for alpha^-1": (theorem3.LINEAR, "(14)", le(
