@@ -108,6 +108,9 @@ def scots_text(controller):
     UPPER_RIGHT 1``.
     """
     g = controller.grid
+    if not controller.inputs[0]:
+        raise FormatError("SCOTS needs at least one input dimension",
+                          fix="write certify's format (--format certify) for a class without inputs")
     vals = [sorted({u[d] for u in controller.inputs}) for d in range(len(controller.inputs[0]))]
     u_eta, u_first, u_count = [], [], []
     for axis in vals:
