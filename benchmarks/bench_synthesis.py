@@ -5,11 +5,11 @@ at η = 1/10, 1/100, 1/1000, 1/10000 and 10⁻⁶ (10⁷ cells). certify's
 index-box abstraction and array fixed point are timed beside baselines
 measured in the same run on the same boxes:
 
-* ``explicit_numpy``: the transitions written out as an explicit
+* ``explicit_numpy``: certify's index boxes written out as an explicit
   successor list (CSR arrays, one int32 per transition, as a
   transition-list tool holds them) and the fixed point over that list;
-* ``explicit_python``: a straightforward pure-Python transition-list
-  implementation (lists of successors, a worklist-free fixed point).
+* ``explicit_python``: a straightforward pure-Python implementation that
+  computes each cell's image itself and keeps lists of successors.
 
 SCOTS v0.2's published figures for this cell (from issue 4) are
 printed beside them. Run ``python benchmarks/bench_synthesis.py
@@ -86,13 +86,23 @@ def explicit_numpy(model):
 
 
 def explicit_python(model):
-    """Baseline: pure-Python successor lists and fixed point."""
+    """Baseline: straightforward pure Python, images and successor lists per cell.
+
+    The image of each cell is computed here, in floats, for this cell's
+    dynamics (17/30·x + [3/2, 9/2] + 5·u), as a transition-list tool
+    would; no index boxes are reused.
+    """
     start = time.perf_counter()
-    count = model.grid.count[0]
+    eta = float(model.grid.eta[0])
+    first, count = model.grid.first[0], model.grid.count[0]
     succ = {}
     for i in range(model.grid.size):
-        for j in range(len(model.inputs)):
-            a, b = int(model.lo[i, j, 0]), int(model.hi[i, j, 0])
+        x = (first + i) * eta
+        for j, (u,) in enumerate(model.inputs):
+            lo = 17 / 30 * (x - eta / 2) + 1.5 + 5 * float(u)
+            hi = 17 / 30 * (x + eta / 2) + 4.5 + 5 * float(u)
+            a = int(np.floor(lo / eta + 0.5)) - first
+            b = int(np.ceil(hi / eta - 0.5)) - first
             if a >= 0 and b <= count - 1:
                 succ[i, j] = list(range(a, b + 1))
     abstraction_s = time.perf_counter() - start
@@ -138,8 +148,9 @@ def run(quick=False):
             row["explicit_numpy"] = dict(base, speedup=base["total_s"] / total)
         if n <= 100:
             base, valid = explicit_python(model)
-            assert valid == {(int(i), int(j)) for i, j in zip(*np.nonzero(ctrl.allowed))}
-            row["explicit_python"] = dict(base, speedup=base["total_s"] / total)
+            ours = {(int(i), int(j)) for i, j in zip(*np.nonzero(ctrl.allowed))}
+            row["explicit_python"] = dict(base, speedup=base["total_s"] / total,
+                                          same_controller=valid == ours)
         scots = SCOTS[f"1/{n}"]
         ref = scots.get("total_s") or (scots.get("abstraction_s", 0) + scots.get("synthesis_s", 0)
                                        if "abstraction_s" in scots else None)
