@@ -29,7 +29,7 @@ from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
 
 __all__ = ["Prepared", "Parameters", "Design", "prepare", "certify_small_gain",
-           "algorithm1", "choose_grid", "design", "design_payload", "FORMAT",
+           "algorithm1", "choose_grid", "design", "design_payload", "describe_obligations", "FORMAT",
            "canonical_sha256"]
 
 FORMAT = "certify/1"
@@ -108,29 +108,53 @@ class Design:
 
     def obligations(self):
         """Return the obligations, instantiated, for a human to read."""
-        q, p, lin = self.prepared.quotient, self.params, self.prepared.linear
-        out = []
-        for e in q.edges:
-            i, j = e.target, e.source
-            if any(o["id"] == f"compositional:{i}<-{j}" for o in out):
-                continue
-            out.append({"id": f"compositional:{i}<-{j}", "equation": "(14)",
-                        "statement": f"α̲⁻¹({p.varpi[j]}) + {p.phi[i][j]} = "
-                        f"{lin[j].alpha_inv * p.varpi[j] + p.phi[i][j]} <= ϑ = {p.vartheta[i]}"})
-        for i in q.nodes:
-            g = lin[i]
-            rhs = (1 - g.kappa) * p.varpi[i] - g.rho_w * p.vartheta[i] - g.rho_u * p.eta_u[i]
-            out.append({"id": f"quantization:{i}", "equation": "(19)",
-                        "statement": f"γ̂(η^x) = {g.gamma_hat * self.eta_x[i]} <= "
-                        f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {rhs}"})
-            out.append({"id": f"uniform_varpi:{i}", "equation": "(13)",
-                        "statement": f"0 < ϖ_i = {p.varpi[i]} <= ϖ = {self.precision}"})
-        for sg in self.small_gain:
-            out.append({"id": f"small_gain:{'+'.join(sg.scc)}", "equation": "(26)",
-                        "statement": f"Γ(σ) <= λσ with λ = {sg.lam} < 1, σ > 0"})
-        out.append({"id": "accuracy", "equation": "(8)",
-                    "statement": f"ε = α̲⁻¹(ϖ) = {self.epsilon}"})
-        return out
+        p = self.params
+        classes = {i: {"varpi": p.varpi[i], "vartheta": p.vartheta[i], "eta_x": self.eta_x[i],
+                       "eta_u": p.eta_u[i], "phi": p.phi[i]} for i in p.varpi}
+        lams = [(sg.scc, sg.lam) for sg in self.small_gain]
+        return describe_obligations(self.prepared, classes, self.precision, self.epsilon, lams)
+
+
+def describe_obligations(prepared, classes, precision, epsilon, lambdas):
+    """List the obligations of a design, instantiated, for humans.
+
+    Parameters
+    ----------
+    prepared : Prepared
+    classes : dict
+        node -> ``{varpi, vartheta, eta_x, eta_u, phi}`` as Fractions.
+    precision, epsilon : Fraction
+    lambdas : list of (scc, λ)
+
+    Returns
+    -------
+    list of dict
+        ``{id, equation, statement}``; the checker derives its own.
+    """
+    q, lin = prepared.quotient, prepared.linear
+    out, seen = [], set()
+    for e in q.edges:
+        i, j = e.target, e.source
+        if (i, j) in seen:
+            continue
+        seen.add((i, j))
+        ci, cj = classes[i], classes[j]
+        out.append({"id": f"compositional:{i}<-{j}", "equation": "(14)",
+                    "statement": f"α̲⁻¹({cj['varpi']}) + {ci['phi'][j]} = "
+                    f"{lin[j].alpha_inv * cj['varpi'] + ci['phi'][j]} <= ϑ = {ci['vartheta']}"})
+    for i, c in classes.items():
+        g = lin[i]
+        rhs = (1 - g.kappa) * c["varpi"] - g.rho_w * c["vartheta"] - g.rho_u * c["eta_u"]
+        out.append({"id": f"quantization:{i}", "equation": "(19)",
+                    "statement": f"γ̂(η^x) = {g.gamma_hat * c['eta_x']} <= "
+                    f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {rhs}"})
+        out.append({"id": f"uniform_varpi:{i}", "equation": "(13)",
+                    "statement": f"0 < ϖ_i = {c['varpi']} <= ϖ = {precision}"})
+    for scc, lam in lambdas:
+        out.append({"id": f"small_gain:{'+'.join(scc)}", "equation": "(26)",
+                    "statement": f"Γ(σ) <= λσ with λ = {lam} < 1, σ > 0"})
+    out.append({"id": "accuracy", "equation": "(8)", "statement": f"ε = α̲⁻¹(ϖ) = {epsilon}"})
+    return out
 
 
 def prepare(network, cells=None):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import sys
 from fractions import Fraction
+from fractions import Fraction as F
 
 from certify.check.errors import DesignError
 from certify.check.rational import read_rational
@@ -52,7 +53,7 @@ def build_payload(args):
 
 
 def _build(args):
-    from certify.design import design, canonical_sha256
+    from certify.design import canonical_sha256, describe_obligations, design
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
@@ -73,12 +74,20 @@ def _build(args):
         raise DesignError("--optimize grid needs --precision", key="--precision",
                           fix="give the desired ϖ, e.g. --precision 4/5")
     # σ_k, λ_k do not depend on the precision: take them from Algorithm 1's run.
-    base = design(network, precision or Fraction(1), None, eta_u, args.cells).payload()
+    base = design(network, precision or Fraction(1), None, eta_u, args.cells)
     fragments = optimize(network, args.optimize, precision=precision, eta_x=eta_x,
-                         eta_u=eta_u, cost=args.cost)
-    payload = dict(base)
-    payload.update(fragments)
+                         eta_u=eta_u, cost=args.cost, cells=args.cells)
+    payload = base.payload()
+    payload.update({k: v for k, v in fragments.items() if k != "design"})
+    payload["design"] = {**payload["design"], **fragments["design"]}
     payload["network_sha256"] = canonical_sha256(payload["network"])
+    classes = {i: {"varpi": F(c["varpi"]), "vartheta": F(c["vartheta"]),
+                   "eta_x": F(c["eta_x"]), "eta_u": F(c["eta_u"]),
+                   "phi": {j: F(v) for j, v in c["phi"].items()}}
+               for i, c in payload["classes"].items()}
+    payload["obligations"] = describe_obligations(
+        base.prepared, classes, F(payload["precision"]), F(payload["epsilon"]),
+        [(sg.scc, sg.lam) for sg in base.small_gain])
     return payload
 
 
