@@ -334,5 +334,6 @@ def abstract(quotient, node, eta_x, eta_u=0, exact=True):
     is_exact = boxes is not None
     if boxes is None:
         boxes = _float_boxes(cls, grid, inputs, wbox, rel)
-    safe = _safe_mask(grid, n.safe_set, rel)
+    # A winning cell must lie in S_i and in X_i (the checker refuses either).
+    safe = _safe_mask(grid, n.safe_set, rel) & _safe_mask(grid, cls.state_set, rel)
     return Abstraction(node, cls, grid, inputs, wbox, safe, boxes[0], boxes[1], is_exact)

@@ -289,3 +289,18 @@ def test_a_grid_too_large_for_the_check_is_refused():
             "input_values": [[]], "winning": []}
     with pytest.raises(Exception, match="a grid has 1 to"):
         read_controller(json.dumps(data).encode())
+
+
+def test_cells_outside_the_state_set_are_refused_and_never_synthesized():
+    base = affine_network(F(1, 2), F(1, 5), F(1), F(1), (0, 4))
+    raw = base.to_json()
+    from certify.check.network import load_network
+    narrow = load_network({"classes": {"c": dict(raw["classes"]["c"], state_set={"x": ["1", "10"]})},
+                           "subnetworks": raw["subnetworks"]})
+    params = {NODE: {"eta_x": "1/4"}}
+    ours = synthesize_safety(abstract(narrow.quotient(), NODE, F(1, 4)))
+    assert ours.winning.any() and check_controller(narrow, NODE, params, ours.to_check()).safe
+    wide = synthesize_safety(abstract(base.quotient(), NODE, F(1, 4))).to_check()
+    v = check_controller(narrow, NODE, params, wide)
+    assert v.offence.kind == "safe_set" and v.offence.cell == 1
+    assert "not inside the state set of class c" in v.offence.message

@@ -710,6 +710,12 @@ def check_controller(network, node, classes, controller):
                             f"[{_show(c[0] for c in cell)}, {_show(c[1] for c in cell)}], "
                             f"not inside the safe set of {node}", cell=i,
                             point=grid.point(i), image=cell)
+        # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
+        for (lo, hi), (x_lo, x_hi) in zip(cell, cls.state_set):
+            if lo < x_lo or hi > x_hi:
+                return fail("safe_set", f"cell {i} at {_show(grid.point(i))} is not inside "
+                            f"the state set of class {cls.name}", cell=i,
+                            point=grid.point(i), image=cell)
     # (ii): every allowed input keeps the whole cell in the winning cells.
     wbox = internal_box(quotient, node)
     counts = _Counts(grid, controller.winning)
