@@ -345,15 +345,17 @@ def test_load_spec_reads_the_unmutated_case_study():
 
 # ------------------------------------------ quotient vs brute-force truncation
 
-def _class(m):
+def _class(m, kappa=Fraction(1, 2), rho_w=Fraction(1, 4), psi=Fraction(1)):
+    """A scalar affine class x+ = kappa x + sum_k (rho_w/m) w_k + u, V = |x - x'|."""
     internal = [f"w{k}" for k in range(m)]
-    dyn = " + ".join(["1/2*x"] + [f"1/{4 * m}*{w}" for w in internal] + ["u"])
+    dyn = " + ".join([f"{kappa}*x"] + [f"{rho_w / m}*{w}" for w in internal] + ["u"])
     return {"states": ["x"], "inputs": ["u"], "internal": internal, "outputs": ["y"],
             "dynamics": {"x": dyn}, "output_map": {"y": "x"}, "state_set": {"x": [0, 10]},
             "input_set": {"u": {"set": [0, 1]}}, "safe_set": {"x": [0, 10]},
             "lyapunov": "inf_norm",
-            "gains": {"psi_lower": "r", "psi_upper": "r", "kappa": "1/2*r",
-                      "rho_w": "1/4*r" if m else "0", "rho_u": "r", "gamma_hat": "r", "ell": "r"}}
+            "gains": {"psi_lower": f"{psi}*r", "psi_upper": "r", "kappa": f"{kappa}*r",
+                      "rho_w": f"{rho_w}*r" if m else "0", "rho_u": "r", "gamma_hat": "r",
+                      "ell": "r"}}
 
 
 CLASS_POOL = {f"c{m}{v}": m for m in range(1, 4) for v in "ab"}
@@ -394,7 +396,10 @@ def periodic_networks(draw):
                [d for e in sub["exceptions"].values() for d in e["offsets"]]
         for cell in range(min(offs + [1]) + 1, 1):
             links.append({"source": draw(sources), "target": s, "cell": cell})
-    classes = {c: _class(CLASS_POOL[c]) for c in sorted(used)}
+    third = st.sampled_from([Fraction(1, 5), Fraction(1, 2), Fraction(4, 5)])
+    classes = {c: _class(CLASS_POOL[c], draw(third), draw(third) / 2,
+                         draw(st.sampled_from([Fraction(1, 2), Fraction(1)])))
+               for c in sorted(used)}
     return {"classes": classes, "subnetworks": subnets, "nodes": nodes, "links": links}
 
 
@@ -468,3 +473,66 @@ def test_quotient_agrees_with_brute_force_truncations(spec, cells):
     assert {n: node.cls.name for n, node in q.nodes.items()} == big_classes
     if spec is CASE:
         assert CASE_EDGES <= got and len(q.nodes) == 10 and len(got) == 24
+
+
+# --------------------------- quotient verdicts vs brute force on the cells
+
+SMALL = st.sampled_from([Fraction(0), Fraction(1, 10), Fraction(1, 4), Fraction(1, 2),
+                         Fraction(4, 5), Fraction(1), Fraction(3, 2)])
+
+
+def _gains_of(spec, cls):
+    g = spec["classes"][cls]["gains"]
+    c = lambda t: Fraction(t.split("*")[0]) if "*" in t else (Fraction(1) if t == "r" else Fraction(0))
+    return {k: c(v) for k, v in g.items()}
+
+
+@given(periodic_networks(), st.data())
+def test_quotient_verdicts_agree_with_brute_force_on_the_cells(spec, data):
+    """Random class-uniform parameters: the checker's verdict on each quotient node,
+    edge and SCC is the conjunction of the same inequality over the cells."""
+    import networkx as nx
+
+    from certify.check import obligations
+    net = load_network(spec)
+    q = net.quotient()
+    edges, classes = truncation(spec, enough_cells(spec))
+    par = {n: {k: data.draw(SMALL) for k in ("varpi", "vartheta", "eta_x")} for n in q.nodes}
+    phi = {(t, s): data.draw(SMALL) for t, s, _ in edges}
+    graph = nx.DiGraph()
+    graph.add_nodes_from(q.nodes)
+    graph.add_edges_from((s, t) for t, s, _ in edges)
+    comps = sorted(tuple(sorted(c)) for c in nx.strongly_connected_components(graph))
+    assert comps == obligations.sccs(q)
+    lam = {c: data.draw(st.sampled_from([Fraction(1, 2), Fraction(9, 10)])) for c in comps}
+    sigma = {n: data.draw(st.sampled_from([Fraction(1), Fraction(2)])) for n in q.nodes}
+    payload = {"precision": "3/2", "epsilon": "3",
+               "classes": {n: {"varpi": str(p["varpi"]), "vartheta": str(p["vartheta"]),
+                               "eta_x": str(p["eta_x"]), "eta_x_max": str(p["eta_x"]),
+                               "eta_u": "0",
+                               "phi": {s: str(phi[(t, s)]) for t, s in phi if t == n}}
+                           for n, p in par.items()},
+               "small_gain": [{"scc": list(c), "lambda": str(lam[c]),
+                               "sigma": {n: str(sigma[n]) for n in c}} for c in comps]}
+    verdict = {o.id: o.holds for o in obligations.discharge(payload, q)}
+    g = {n: _gains_of(spec, classes[n]) for n in q.nodes}
+    alpha = {n: g[n]["psi_lower"] for n in q.nodes}            # alpha = psi_lower / ell, ell = r
+    scc_of = {n: c for c in comps for n in c}
+    want14, want26 = {}, {c: True for c in comps}
+    for t, s, _ in edges:          # every cell edge, as the quotient maps it
+        ok = par[s]["varpi"] / alpha[s] + phi[(t, s)] <= par[t]["vartheta"]
+        want14[(t, s)] = want14.get((t, s), True) and ok
+        if scc_of[t] == scc_of[s]:
+            gamma = g[t]["rho_w"] / ((1 - g[t]["kappa"]) * alpha[s])
+            want26[scc_of[t]] &= gamma * sigma[s] <= lam[scc_of[t]] * sigma[t]
+    for (t, s), ok in want14.items():
+        assert verdict[f"compositional:{t}<-{s}"] is ok
+    for c, ok in want26.items():
+        assert verdict[f"small_gain:{'+'.join(c)}"] is ok
+    for n, p in par.items():
+        k = g[n]
+        assert verdict[f"quantization:{n}"] is (k["gamma_hat"] * p["eta_x"] <= (1 - k["kappa"])
+                                                * p["varpi"] - k["rho_w"] * p["vartheta"])
+        assert verdict[f"uniform_varpi:{n}"] is (0 < p["varpi"] <= Fraction(3, 2))
+    event("all (14) hold" if all(want14.values()) else "some (14) fails")
+    event("all (26) hold" if all(want26.values()) else "some (26) fails")
