@@ -127,3 +127,24 @@ def test_memory_is_cells_times_inputs():
     per_pair = lambda m: (m.lo.nbytes + m.hi.nbytes) / (m.grid.size * len(m.inputs))  # noqa: E731
     assert per_pair(small) == per_pair(big) == 8      # two int32 per (cell, input, dim)
     assert big.transitions > 40_000_000 / 2           # what an explicit list would hold
+
+
+FINITE = st.floats(min_value=-1e150, max_value=1e150, allow_nan=False, allow_subnormal=True)
+
+
+@given(FINITE, FINITE, FINITE, FINITE, st.sampled_from(["add", "sub", "mul", "div"]))
+@example(1e-160, 1e-160, 1e-160, 1e-160, "mul")      # underflows to 0: must stay outward
+@example(0.1, 0.1, 0.2, 0.2, "add")
+@example(1 / 3, 1 / 3, 3.0, 3.0, "mul")
+def test_float_interval_operations_round_outward(a, b, c, d, op):
+    from certify.abstraction import _iv
+    (a, b), (c, d) = sorted((a, b)), sorted((c, d))
+    env = {"p": (np.float64(a), np.float64(b)), "q": (np.float64(c), np.float64(d))}
+    lo, hi = _iv((op, ("var", "p"), ("var", "q")), env)
+    if op == "div" and c <= 0 <= d:
+        assert lo == -np.inf and hi == np.inf
+        return
+    exact = {"add": lambda x, y: x + y, "sub": lambda x, y: x - y,
+             "mul": lambda x, y: x * y, "div": lambda x, y: x / y}[op]
+    values = [exact(F(x), F(y)) for x in (a, b) for y in (c, d)]
+    assert F(float(lo)) <= min(values) and max(values) <= F(float(hi))
