@@ -21,7 +21,7 @@ from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 ROOT = Path(__file__).parent.parent
 CERTS = ROOT / "tests" / "data" / "certificates"
 BAD = ROOT / "tests" / "data" / "controllers"
-SCOTS = ROOT.parent / "shared" / "scots" / "traffic_g1_odd_eta0.1.scs"
+SCOTS = ROOT / "tests" / "data" / "controllers" / "traffic_g1_odd_eta0.1.scs"
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"
 EXPECTED = json.loads((BAD / "expected.json").read_text())
 F = Fraction

@@ -18,7 +18,7 @@ from certify.synthesis import LocalController, synthesize_safety
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"
-SCOTS = ROOT.parent / "shared" / "scots" / "traffic_g1_odd_eta0.1.scs"
+SCOTS = ROOT / "tests" / "data" / "controllers" / "traffic_g1_odd_eta0.1.scs"
 F = Fraction
 
 
@@ -50,6 +50,13 @@ def test_scots_doubles_read_exactly():
     for bad in ("0x1p-3", "nan", "inf", "1.0.0", "", "1" * 50):
         with pytest.raises(FormatError):
             shortest_decimal(bad)
+
+
+def test_the_copy_is_the_file_scots_wrote():
+    shared = ROOT.parent / "shared" / "scots" / SCOTS.name
+    if not shared.exists():
+        pytest.skip("../shared/scots is not here")
+    assert shared.read_bytes() == SCOTS.read_bytes()
 
 
 def test_the_real_scots_file(scots):
