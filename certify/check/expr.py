@@ -20,10 +20,11 @@ from fractions import Fraction
 from .errors import SpecError
 
 __all__ = ["parse", "to_text", "evaluate", "free_names", "polynomial",
-           "affine", "interval", "MAX_TEXT", "MAX_DEPTH"]
+           "affine", "interval", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT"]
 
 MAX_TEXT = 4000      # characters in one expression
-MAX_DEPTH = 64       # nesting depth of the tree
+MAX_DEPTH = 64       # nesting depth of the text (parentheses, signs)
+MAX_HEIGHT = 200     # height of the tree: a long sum is a tall tree
 MAX_DIGITS = 200     # digits in one number literal
 MAX_EXPONENT = 16    # largest integer power
 MAX_DEGREE = 64      # polynomial degree bound of a whole expression
@@ -179,11 +180,24 @@ def parse(text):
     node = p.expr(0)
     if p.peek()[0] != "end":
         p.fail(f"unexpected {str(p.peek()[1])!r}")
+    if _height(node) > MAX_HEIGHT:   # every walk below recurses once per level
+        p.fail(f"tree deeper than {MAX_HEIGHT} (split a long sum or product)")
     degree, bits = _size(node)
     if degree > MAX_DEGREE or bits > MAX_BITS:
         p.fail(f"expression too large (degree bound {degree} > {MAX_DEGREE} or "
                f"constants of ~{bits} bits > {MAX_BITS})")
     return node
+
+
+def _height(node):
+    """Return the height of a tree, without recursing."""
+    height, todo = 0, [(node, 1)]
+    while todo:
+        node, level = todo.pop()
+        height = max(height, level)
+        kids = node[2] if node[0] == "call" else node[1:]
+        todo += [(a, level + 1) for a in kids if isinstance(a, tuple)]
+    return height
 
 
 def _size(node):

@@ -162,6 +162,14 @@ class Network:
         nodes, edges = {}, set()
 
         def add_node(name, cls_name, safe, where):
+            old = nodes.get(name)
+            if old is not None and old.cls.name != cls_name:
+                # A class named cellN would merge exceptional cell N into its
+                # regular cells, and one class would go unchecked.
+                raise SpecError(f"quotient node {name} would stand for class {old.cls.name} "
+                                f"({old.where}) and class {cls_name} ({where})", value=name,
+                                key="classes", fix="rename the class: SUBNET.cellN names "
+                                "the exceptional cell N")
             cls = self.classes[cls_name]
             nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where))
 
@@ -384,8 +392,8 @@ def _load(data):
         classes[name], norm_classes[name] = _load_class(name, raw)
 
     def class_name(value, key):
-        if value not in classes:
-            raise SpecError(f"unknown class {value!r}", key=key, value=value,
+        if not isinstance(value, str) or value not in classes:
+            raise SpecError(f"unknown class {repr(value)[:40]}", key=key,
                             fix=f"use one of {sorted(classes)}")
         return value
 
@@ -480,8 +488,9 @@ def _load(data):
         if set(link) != {"source", "target", "cell"}:
             raise SpecError("a link has exactly source, target and cell", key=key,
                             value=sorted(link), fix='e.g. {source = "G2:7", target = "G3", cell = 0}')
-        if link["target"] not in subnets:
-            raise SpecError("unknown target sub-network", key=f"{key}.target", value=link["target"])
+        if not isinstance(link["target"], str) or link["target"] not in subnets:
+            raise SpecError("unknown target sub-network", key=f"{key}.target",
+                            value=repr(link["target"])[:40])
         cell = _int(link["cell"], f"{key}.cell", -LIMITS["offset"], 0)
         if not isinstance(link["source"], str) or len(link["source"]) > 80:
             raise SpecError("source is SUBNET:INDEX or a node name", key=f"{key}.source")

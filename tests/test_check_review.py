@@ -1,0 +1,123 @@
+"""Adversarial review of the checker: holes and crashes, each pinned.
+
+Every certificate here is a lie or a malformed payload, signed with a
+key the reviewer trusts (`certify.signing.keygen`, `sign_payload`), and
+run through ``certify check`` in-process. A hole is a lie that would be
+VALID; a crash is anything but exit 1 (a verdict) or 2 (unreadable).
+"""
+
+import copy
+import hashlib
+import io
+from contextlib import redirect_stderr, redirect_stdout
+
+import pytest
+import rfc8785
+
+from certify.check.envelope import canonical_json
+from certify.cli import main
+from certify.signing import keygen, sign_payload
+
+_GAINS = {"psi_lower": "r", "psi_upper": "r", "kappa": "17/30*r", "rho_w": "3/10*r",
+          "rho_u": "5*r", "gamma_hat": "r", "ell": "r"}
+
+
+def _cls(kappa="17/30*r", a="17/30"):
+    """A one-state class with one internal input (the case study's cell 2)."""
+    return {"states": ["x"], "inputs": ["u"], "internal": ["w"], "outputs": ["y"],
+            "dynamics": {"x": f"{a}*x + 3/10*w + 5*u"}, "output_map": {"y": "x"},
+            "state_set": {"x": ["0", "50"]}, "input_set": {"u": {"set": ["0", "1"]}},
+            "safe_set": {"x": ["5", "15"]}, "lyapunov": "inf_norm",
+            "gains": {**_GAINS, "kappa": kappa}}
+
+
+def _entry(sources):
+    return {"varpi": "4/5", "vartheta": "4/5", "eta_x": "1/10", "eta_x_max": "8/75",
+            "eta_u": "0", "phi": {j: "0" for j in sources}}
+
+
+def payload(network, classes, sccs):
+    """A certify/1 payload with the case study's numbers on every node."""
+    return {"format": "certify/1", "network": network,
+            "network_sha256": hashlib.sha256(canonical_json(network)).hexdigest(),
+            "precision": "4/5", "epsilon": "4/5",
+            "classes": {n: _entry(js) for n, js in classes.items()},
+            "small_gain": [{"scc": s, "lambda": "9/13", "sigma": {n: "1" for n in s}}
+                           for s in sccs],
+            "obligations": [], "design": {"method": "algorithm1"}}
+
+
+def chain(**extra):
+    """Cells n <- n+1 of one class, every cell like the case study's cell 2."""
+    sub = {"period": 1, "residues": ["c"], "offsets": {"c": [1]}, **extra}
+    return {"classes": {"c": _cls()}, "subnetworks": {"G": sub}, "nodes": {}, "links": []}
+
+
+@pytest.fixture
+def check(tmp_path):
+    """Sign a payload with a fresh trusted key and run ``certify check``."""
+    key, pub = keygen(tmp_path / "keys")
+
+    def run(p):
+        cert = tmp_path / "cert.json"
+        cert.write_bytes(sign_payload(p, key))
+        out, err = io.StringIO(), io.StringIO()
+        with redirect_stdout(out), redirect_stderr(err):
+            rc = main(["check", str(cert), "--pub", str(pub)])
+        return rc, out.getvalue() + err.getvalue()
+    return run
+
+
+def test_the_honest_chain_is_valid(check):
+    # The baseline every lie below departs from: it must pass.
+    rc, text = check(payload(chain(), {"G.c": ["G.c"]}, [["G.c"]]))
+    assert rc == 0, text
+
+
+# ------------------------------------------------------------------ holes
+
+def test_a_class_named_like_an_exceptional_cell_cannot_hide_it(check):
+    # Class "cell2" on the regular cells and an exceptional cell 2 of class
+    # "bad" (kappa = 2r, not < id) both fold to the name G.cell2. The fold
+    # kept the first class it met, so "bad" was never checked: VALID.
+    net = chain()
+    net["classes"] = {"cell2": _cls(), "bad": _cls(kappa="2*r", a="2")}
+    net["subnetworks"]["G"].update(residues=["cell2"], offsets={"cell2": [1]},
+                                   exceptions={"2": {"class": "bad", "offsets": [1]}})
+    rc, text = check(payload(net, {"G.cell2": ["G.cell2"]}, [["G.cell2"]]))
+    assert rc == 2, text
+    assert "G.cell2" in text and "bad" in text and "cell2" in text
+
+
+# ---------------------------------------------------------------- crashes
+
+def test_a_long_sum_in_a_gain_is_refused_not_a_recursion_error(check):
+    # 1999 terms parse into a tree 1999 deep; walking it overflowed the stack.
+    net = chain()
+    net["classes"]["c"]["gains"]["gamma_hat"] = "+".join(["r"] * 1999)
+    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
+    assert rc == 2, text
+    assert "gains.gamma_hat" in text and "deeper than" in text
+
+
+@pytest.mark.parametrize("where", ["residues", "exception", "node", "link"])
+def test_a_list_where_a_name_belongs_is_a_clear_error(check, where):
+    # `value not in classes` on a list raised TypeError (exit 3).
+    net = chain()
+    if where == "residues":
+        net["subnetworks"]["G"]["residues"] = [[]]
+    elif where == "exception":
+        net["subnetworks"]["G"]["exceptions"] = {"2": {"class": ["c"], "offsets": [1]}}
+    elif where == "node":
+        net["nodes"] = {"N": {"class": {"c": 1}, "neighbours": []}}
+    else:
+        net["links"] = [{"source": "G:1", "target": ["G"], "cell": 0}]
+    rc, text = check(payload(copy.deepcopy(net), {"G.c": ["G.c"]}, [["G.c"]]))
+    assert rc == 2, text
+    assert "cannot read the certificate" in text
+
+
+def test_payload_helper_hashes_like_the_signer():
+    # The network hash the tests write is the one the signer's RFC 8785 gives.
+    net = chain()
+    assert canonical_json(net) == rfc8785.dumps(net)
