@@ -18,9 +18,10 @@ from pathlib import Path
 from certify.check.errors import DesignError, FormatError
 from certify.check.rational import read_rational
 
-__all__ = ["add_arguments", "run", "read_payload", "controller_for"]
+__all__ = ["add_arguments", "run", "read_payload", "controller_for", "self_check"]
 
 MAX_CERT_BYTES = 16 << 20
+SELF_CHECK_CELLS = 200_000
 
 
 def add_arguments(parser):
@@ -63,6 +64,20 @@ def controller_for(quotient, node, payload, sha, eta_x=None):
     return model, synthesize_safety(model, sha)
 
 
+def self_check(network, node, payload, ctrl):
+    """Run the trusted exact check on a fresh controller (a guard against bugs)."""
+    from certify.check.controller import check_controller
+
+    if ctrl.grid.size > SELF_CHECK_CELLS:
+        return "skipped"
+    verdict = check_controller(network, node, payload["classes"], ctrl.to_check())
+    if not verdict.safe:
+        raise DesignError(f"internal error: the controller synthesized for {node} fails the "
+                          f"exact check: {verdict.offence.message}",
+                          fix="report this as a bug in certify.synthesis")
+    return "exact"
+
+
 def run(args):
     """Synthesize and write the controllers; return the exit code."""
     from certify.controller_file import scots_eta, write_certify, write_scots
@@ -83,9 +98,16 @@ def run(args):
         if args.format == "scs":
             eta = scots_eta(read_rational(payload["classes"][node]["eta_x"], key="eta_x"))
         model, ctrl = controller_for(quotient, node, payload, sha, eta)
+        self_check(network, node, payload, ctrl)
         cls = quotient.nodes[node].cls
         if args.format == "scs":
             write_scots(ctrl, args.output)
+            # Check the file as written: its doubles must read back to this grid.
+            from certify.controller_file import read_local
+            back = read_local(args.output, node)
+            if back.grid != ctrl.grid or not (back.allowed == ctrl.allowed).all():
+                raise DesignError("internal error: the SCOTS file does not read back to the "
+                                  "controller written", file=args.output)
         else:
             write_certify(ctrl, args.output, cls.states, cls.inputs)
         print(f"{args.cell} is {node}: {int(ctrl.winning.sum())} of {model.grid.size} "
@@ -95,19 +117,21 @@ def run(args):
         raise DesignError("give --out DIR (or --cell with -o FILE)", key="--out")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} {'seconds':>8}")
+    print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} {'seconds':>8} "
+          "self-check")
     empty = []
     for node in sorted(payload["classes"]):
         if node not in quotient.nodes:
             continue
         start = time.perf_counter()
         model, ctrl = controller_for(quotient, node, payload, sha)
+        seconds = time.perf_counter() - start
+        checked = self_check(network, node, payload, ctrl)
         cls = quotient.nodes[node].cls
         write_certify(ctrl, out / f"{node}.json", cls.states, cls.inputs)
         wins = int(ctrl.winning.sum())
         multi = int((ctrl.allowed.sum(axis=1) > 1).sum())
-        print(f"{node:<14} {model.grid.size:>9} {wins:>9} {multi:>11} "
-              f"{time.perf_counter() - start:>8.4f}")
+        print(f"{node:<14} {model.grid.size:>9} {wins:>9} {multi:>11} {seconds:>8.4f} {checked}")
         if not wins:
             empty.append(node)
     if empty:
