@@ -105,7 +105,8 @@ def run(args):
             # Check the file as written: its doubles must read back to this grid.
             from certify.controller_file import read_local
             back = read_local(args.output, node)
-            if back.grid != ctrl.grid or not (back.allowed == ctrl.allowed).all():
+            pairs = lambda c: {(int(i), c.inputs[j]) for i, j in zip(*c.allowed.nonzero())}  # noqa: E731
+            if back.grid != ctrl.grid or pairs(back) != pairs(ctrl):
                 raise DesignError("internal error: the SCOTS file does not read back to the "
                                   "controller written", file=args.output)
         else:
