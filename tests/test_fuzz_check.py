@@ -310,6 +310,8 @@ def structure_lies(draw):
             node[path[-1]]
         except (KeyError, IndexError, TypeError):
             continue
+        if not isinstance(node, (dict, list)):     # an index into a string
+            continue
         action = draw(st.sampled_from(["delete", "replace", "dup"]))
         if action == "delete":
             del node[path[-1]]

@@ -234,6 +234,8 @@ def mutated_case(draw):
             parent[path[-1]]
         except (KeyError, IndexError, TypeError):
             continue
+        if not isinstance(parent, (dict, list)):     # an index into a string
+            continue
         key, action = path[-1], draw(st.sampled_from(["delete", "replace", "rename", "dup"]))
         if action == "delete":
             del parent[key]
