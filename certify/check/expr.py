@@ -255,8 +255,9 @@ def to_text(node):
     left, right = to_text(node[1]), to_text(node[2])
     if _prec(node[1]) < _PREC[kind]:
         left = f"({left})"
-    # Right operand of - and / and any lower-precedence operand needs parens.
-    if _prec(node[2]) < _PREC[kind] or (kind in ("sub", "div") and _prec(node[2]) == _PREC[kind]):
+    # The operators associate to the left, so a right operand of the same
+    # precedence needs parens too: a*(b/c) is not a*b/c.
+    if _prec(node[2]) <= _PREC[kind]:
         right = f"({right})"
     return left + sym + right
 
