@@ -9,7 +9,7 @@ hypotheses and earlier steps by one of three rules.
     (``rhs - lhs``) minus a sum of terms ``c * s1 * s2 * ...`` over the
     slacks of known facts (``c`` a positive rational) must cancel to
     zero (or to a nonnegative rational). An equation may appear alone in
-    a term with any coefficient. A strict claim needs one term whose
+    a term with any coefficient that divides only by facts ``0 < s``. A strict claim needs one term whose
     facts are all strict, or a positive remainder.
 ``apply``
     Instantiate a universally quantified hypothesis (a relation, or an
@@ -220,6 +220,19 @@ class Result:
             return Verdict(self.name, False, str(err))
         return Verdict(self.name, True, f"{len(self.steps)} steps checked")
 
+    @staticmethod
+    def _defined(step, coef, facts):
+        """Refuse c·(b − a) for a = b unless every factor c divides by is > 0.
+
+        Otherwise S/(b − a) · (b − a) would "derive" any S from a = b.
+        """
+        _, den = sp.fraction(sp.together(coef))
+        for factor, _ in sp.factor_list(den)[1]:
+            if not any(_norm(f)[0] == "lt" and f.lts == 0 and _zero(_norm(f)[1] - factor)
+                       for f in facts.values()):
+                raise _Failure(f"step {step.label}: coefficient {coef} divides by {factor}, "
+                               "which no fact shows positive")
+
     def _step(self, step, facts, hyps):
         claim = step.claim
         kind, slack = _norm(claim)
@@ -234,6 +247,7 @@ class Result:
                 if "eq" in kinds:
                     if len(labels) != 1:
                         raise _Failure(f"step {step.label}: an equation must stand alone")
+                    self._defined(step, coef, facts)
                 elif kind == "eq":
                     raise _Failure(f"step {step.label}: an equation from an inequality")
                 elif not (coef.is_Rational and coef > 0):

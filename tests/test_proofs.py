@@ -168,6 +168,19 @@ def test_a_bad_step_is_rejected(steps, goal):
     assert not _one([le(x, y), le(y, z)], steps, goal).holds
 
 
+def test_an_equation_times_its_own_reciprocal_derives_nothing():
+    # x = y gives 0 = 0 only: (z - x)/(y - x) * (y - x) would "prove" x <= z.
+    bad = combine("s", le(x, z), ((z - x) / (y - x), "h0"))
+    assert not _one([eq(x, y)], [bad], le(x, z)).holds
+    w = sp.Symbol("w", real=True)
+    ok = combine("s", eq(x * w, y * w), (w, "h0"))
+    assert _one([eq(x, y)], [ok], eq(x * w, y * w)).holds
+    divided = combine("s", eq(x / w, y / w), (1 / w, "h0"))
+    assert not _one([eq(x, y)], [divided], eq(x / w, y / w)).holds
+    assert Result("t", "t", (Hypothesis("h0", eq(x, y), "(0)"), Hypothesis("w", lt(0, w), "(0)")),
+                  (("goal", eq(x / w, y / w)),), (divided,)).check().holds
+
+
 def test_apply_needs_every_premise():
     a, b = sp.symbols("a b", real=True)
     f = sp.Function("f")
