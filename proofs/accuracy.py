@@ -41,8 +41,9 @@ KINF = Result(
     (
         H("inv mono", sp.Implies(sp.And(le(0, _r), le(_r, _s)), le(al_inv(_r), al_inv(_s))),
           "(12)", "uniform_alpha", "α̲⁻¹ ∈ K∞ is increasing", (_r, _s)),
-        H("inverse", sp.Eq(al_inv(al(_r)), _r), "(12)", "uniform_alpha",
+        H("inverse", sp.Implies(le(0, _r), sp.Eq(al_inv(al(_r)), _r)), "(12)", "uniform_alpha",
           "α̲⁻¹ ∘ α̲ = id on R≥0", (_r,)),
+        H("0<=E", le(0, E), "(5)", None, "a norm is nonnegative"),
         H("0<=alpha(E)", le(0, al(E)), "(12)", None, "α̲ maps into R≥0"),
         H("(8)", le(al(E), Vt), "(8)", None, "ASF (i), Theorem 3"),
         H("R", le(Vt, varpi), "(9)", None, "(x, x̂) ∈ R: Ṽ(x, x̂) ≤ ϖ"),
