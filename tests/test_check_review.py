@@ -121,3 +121,34 @@ def test_payload_helper_hashes_like_the_signer():
     # The network hash the tests write is the one the signer's RFC 8785 gives.
     net = chain()
     assert canonical_json(net) == rfc8785.dumps(net)
+
+
+def _coupled(n, ell):
+    """n finite nodes, each fed by the n - 1 others, one class with gain ell."""
+    c = _cls()
+    c["internal"] = [f"w{k}" for k in range(n - 1)]
+    c["dynamics"] = {"x": "17/30*x + 5*u + " + " + ".join(f"1/100*w{k}" for k in range(n - 1))}
+    c["gains"]["ell"] = ell
+    nodes = {f"N{i}": {"class": "c", "neighbours": [f"N{j}" for j in range(n) if j != i]}
+             for i in range(n)}
+    net = {"classes": {"c": c}, "subnetworks": {}, "nodes": nodes, "links": []}
+    return payload(net, {k: v["neighbours"] for k, v in nodes.items()}, [sorted(nodes)])
+
+
+def test_a_costly_gain_at_a_huge_argument_is_refused_not_computed(check):
+    # ell of size bound 256 at a 1330-bit varpi took ~0.13 s per evaluation,
+    # once per quotient edge: 40 nodes fed by 32 others each ran 160 s.
+    heavy = "+".join(f"(r+{k}/{k + 1})^16*(r+1)^16*(r+3)^16*(r+5)^16" for k in (2, 3))
+    p = _coupled(3, heavy)
+    p["classes"]["N0"]["varpi"] = f"{10**399 + 7}/{10**398 + 3}"
+    rc, text = check(p)
+    assert rc == 1, text
+    assert "(14) fails for edge N1<-N0: cannot compute alpha_lower^-1" in text
+    assert "bits" in text
+
+
+def test_the_same_gain_at_a_small_argument_is_still_computed(check):
+    # The size refusal is about the argument, not the gain: ϖ = 4/5 evaluates.
+    heavy = "+".join(f"(r+{k}/{k + 1})^16*(r+1)^16*(r+3)^16*(r+5)^16" for k in (2, 3))
+    rc, text = check(_coupled(3, heavy))
+    assert rc == 1 and "(14) fails for edge N1<-N0: alpha_lower^-1(varpi_j) + phi_ij = " in text

@@ -15,11 +15,12 @@ from fractions import Fraction
 
 from . import expr
 
-__all__ = ["Decision", "MAX_DEGREE", "MAX_WEIGHT", "degree", "weight", "value",
-           "kinf", "linear", "slopes", "affine"]
+__all__ = ["Decision", "MAX_DEGREE", "MAX_WEIGHT", "MAX_VALUE_BITS", "degree", "weight",
+           "value", "kinf", "linear", "slopes", "affine"]
 
 MAX_DEGREE = 64
 MAX_WEIGHT = 1024
+MAX_VALUE_BITS = 1 << 17   # weight times the argument's bits, per evaluation
 _ZERO, _ONE = Fraction(0), Fraction(1)
 
 
@@ -105,6 +106,12 @@ def value(tree, r):
     why = _guard(tree)
     if why:
         return None, why
+    # Sizes grow with the argument's too: a costly gain at a 400-digit
+    # argument, once per quotient edge, is a hang.
+    bits = max(abs(r.numerator).bit_length(), r.denominator.bit_length())
+    if weight(tree) * bits > MAX_VALUE_BITS:
+        return None, (f"size bound {weight(tree)} times the {bits} bits of r = ... exceeds "
+                      f"{MAX_VALUE_BITS} bits")
     try:
         return expr.evaluate(tree, {"r": r}), ""
     except ZeroDivisionError:

@@ -332,9 +332,8 @@ def _quantization(node, c, p):
     return _ob("quantization", node, ok, detail)
 
 
-def _compositional(target, source, facts, params, quotient):
-    pj, pi = params.classes[source], params.classes[target]
-    inv, why = facts[quotient.nodes[source].cls.name].alpha_inv(pj["varpi"])
+def _compositional(target, source, inverse, pi):
+    inv, why = inverse
     subject = f"{target}<-{source}"
     if inv is None:
         return _ob("compositional", subject, False, f"cannot compute alpha_lower^-1: {why}")
@@ -428,8 +427,11 @@ def discharge(payload, quotient):
         obs.append(_ob("uniform_varpi", node, ok, f"0 < varpi_i = {_q(p['varpi'])} "
                        f"{'<=' if ok else 'not <='} {_q(params.precision)} = varpi"))
     pairs = sorted({(e.target, e.source) for e in quotient.edges})
+    # α̲_j⁻¹(ϖ_j) once per node, not once per edge: it may be costly.
+    inverses = {j: facts[quotient.nodes[j].cls.name].alpha_inv(p["varpi"])
+                for j, p in params.classes.items()}
     for target, source in pairs:
-        obs.append(_compositional(target, source, facts, params, quotient))
+        obs.append(_compositional(target, source, inverses[source], params.classes[target]))
     obs.append(_accuracy(facts, params))
     truth = sccs(quotient)
     scc_of = {n: scc for scc in truth for n in scc}
