@@ -152,3 +152,37 @@ def test_the_same_gain_at_a_small_argument_is_still_computed(check):
     heavy = "+".join(f"(r+{k}/{k + 1})^16*(r+1)^16*(r+3)^16*(r+5)^16" for k in (2, 3))
     rc, text = check(_coupled(3, heavy))
     assert rc == 1 and "(14) fails for edge N1<-N0: alpha_lower^-1(varpi_j) + phi_ij = " in text
+
+
+@pytest.mark.parametrize("edit", [
+    {"output_map": {"y": "x + 0*x^2"}},                  # h affine, but not to the degree guard
+    {"output_map": {"y": "x^2/50"}},                     # h not affine at all
+])
+def test_a_nonlinear_h_does_not_hide_a_false_kappa(check, edit):
+    # kappa = 1/100 r is false for x+ = 17/30 x + ... (|A| = 17/30), and f
+    # and V are checkable; only ell depends on h. It was all "unverified",
+    # so the lie was VALID.
+    net = chain()
+    net["classes"]["c"].update(edit)
+    net["classes"]["c"]["gains"]["kappa"] = "1/100*r"
+    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
+    assert rc == 1, text
+    assert "kappa = 1/100*r but 17/30*r (|A|_inf) is needed" in text
+
+
+def test_a_nonlinear_h_leaves_only_ell_unverified(check):
+    net = chain()
+    net["classes"]["c"]["output_map"] = {"y": "x^2/50"}
+    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
+    assert rc == 0, text
+    assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in text and "ell unverified" in text
+
+
+def test_a_nonlinear_f_still_checks_ell_against_h(check):
+    # ell depends on h alone: h = 2x needs ell >= 2r whatever f and V are.
+    net = chain()
+    net["classes"]["c"].update(dynamics={"x": "17/30*x + 3/10*w + 5*u + x^2/1000"},
+                               output_map={"y": "2*x"}, lyapunov="abs(x - x')")
+    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
+    assert rc == 1, text
+    assert "ell = 1*r but 2*r (|C|_inf) is needed" in text

@@ -237,44 +237,48 @@ def _norm(rows, names):
 
 def _gains_dominate(c):
     cls = c.cls
-    subject = cls.name
-    if cls.lyapunov != INF_NORM:
-        return _ob("gains_dominate_dynamics", subject, None,
-                   "V is not the inf-norm distance: the class's (16)-(18) are its claim, unverified")
-    names = cls.states + cls.internal + cls.inputs
-    dyn = [gains.affine(t, names) for t in cls.dynamics]
+    dyn = [gains.affine(t, cls.states + cls.internal + cls.inputs) for t in cls.dynamics]
     out = [gains.affine(t, cls.states) for t in cls.output_map]
-    if None in dyn or None in out:
-        return _ob("gains_dominate_dynamics", subject, None,
-                   "f or h is not affine: the class's (16)-(18) are its claim, unverified")
-    A, D, B = _norm(dyn, cls.states), _norm(dyn, cls.internal), _norm(dyn, cls.inputs)
-    C = _norm(out, cls.states)
-    # (gain, need lower (L >= bound) or upper (U <= bound), bound, what it comes from)
-    needs = [("kappa", "L", A, "|A|_inf"), ("rho_w", "L", D, "|D|_inf"),
-             ("rho_u", "L", B, "|B|_inf"), ("gamma_hat", "L", _ONE, "id"),
-             ("psi_lower", "U", _ONE, "id"), ("psi_upper", "L", _ONE, "id"),
-             ("ell", "L", C, "|C|_inf")]
-    ok, parts = True, []
+    # (gain, need lower (L >= bound) or upper (U <= bound), bound, what it
+    # comes from). Each row is checked when what it needs is known, so a
+    # nonlinear h cannot hide a false kappa, nor another V a false ell.
+    needs, unknown = [], []
+    if cls.lyapunov != INF_NORM:
+        unknown.append("V is not the inf-norm distance")
+    else:
+        needs += [("gamma_hat", "L", _ONE, "id"), ("psi_lower", "U", _ONE, "id"),
+                  ("psi_upper", "L", _ONE, "id")]
+        if None in dyn:
+            unknown.append("f is not affine")
+        else:
+            needs += [("kappa", "L", _norm(dyn, cls.states), "|A|_inf"),
+                      ("rho_w", "L", _norm(dyn, cls.internal), "|D|_inf"),
+                      ("rho_u", "L", _norm(dyn, cls.inputs), "|B|_inf")]
+    if None in out:
+        unknown.append("h is not affine (ell unverified)")
+    else:
+        needs.append(("ell", "L", _norm(out, cls.states), "|C|_inf"))
+    parts, bad = [], []
     for name, side, bound, what in needs:
         low, up = gains.slopes(cls.gains[name])
         slope = low if side == "L" else up
-        good = slope is not None and (slope >= bound if side == "L" else slope <= bound)
         rel = ">=" if side == "L" else "<="
-        if good:
+        if slope is not None and (slope >= bound if side == "L" else slope <= bound):
             op = "=" if gains.linear(cls.gains[name]) is not None else rel
             parts.append(f"{name} {op} {_q(slope)}*r {rel} {_q(bound)}*r ({what})")
         elif slope is None or gains.linear(cls.gains[name]) is None:
-            ok = False
-            parts.append(f"cannot decide {name} {rel} {_q(bound)}*r ({what}): "
-                         f"{'no' if slope is None else 'only the'} slope bound"
-                         f"{'' if slope is None else ' ' + _q(slope)}")
+            bad.append(f"cannot decide {name} {rel} {_q(bound)}*r ({what}): "
+                       f"{'no' if slope is None else 'only the'} slope bound"
+                       f"{'' if slope is None else ' ' + _q(slope)}")
         else:
-            ok = False
-            parts.append(f"{name} = {_q(slope)}*r but {_q(bound)}*r ({what}) is needed")
-    if ok:
-        return _ob("gains_dominate_dynamics", subject, True, "; ".join(parts))
-    return _ob("gains_dominate_dynamics", subject, False,
-               "; ".join(p for p in parts if "needed" in p or "cannot" in p))
+            bad.append(f"{name} = {_q(slope)}*r but {_q(bound)}*r ({what}) is needed")
+    if bad:
+        return _ob("gains_dominate_dynamics", cls.name, False, "; ".join(bad))
+    if unknown:
+        return _ob("gains_dominate_dynamics", cls.name, None,
+                   "; ".join(unknown) + ": the rest of the class's (16)-(18) is its claim, "
+                   "unverified" + "".join(f"; {p}" for p in parts))
+    return _ob("gains_dominate_dynamics", cls.name, True, "; ".join(parts))
 
 
 def _uniform_alpha(c, n_classes):
