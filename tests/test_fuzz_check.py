@@ -5,9 +5,10 @@ payload bytes signed with the right key (so parsing is reached past the
 signature); envelope mutations that are not re-signed (never VALID
 unless the signed bytes are untouched); and payload mutations re-signed
 by the honest key, the liar's attack. For re-signed changes of the
-numbers, a VALID verdict is cross-examined by an oracle written here
-from the paper's inequalities (13), (14), (19), (26), (8) and the case
-study's gains, so an accepted lie is a soundness failure.
+numbers, the verdict is cross-examined by an oracle written here from
+the paper's inequalities (13), (14), (19), (26), (8) and the case
+study's gains: an accepted lie is a soundness failure, a rejected truth
+a completeness one.
 """
 
 import base64
@@ -218,8 +219,8 @@ def oracle(payload):
             return f"(13) at {n}"
         if not 0 < ex <= SPAN_X or eu < 0:
             return f"grid at {n}"
-        if G * ex > (1 - K) * v - RW * t - RU * eu:
-            return f"(19) at {n}"
+        if G * max(ex, _q(c["eta_x_max"])) > (1 - K) * v - RW * t - RU * eu:
+            return f"(19) at {n}"       # the claimed largest grid must satisfy (19) too
         for j, phi in c["phi"].items():
             if phi is None or _q(phi) < 0 or _q(cls[j]["varpi"]) / A + _q(phi) > t:
                 return f"(14) on {n} <- {j}"
@@ -289,10 +290,7 @@ def test_a_resigned_lie_about_the_numbers_is_never_valid(payload):
     rc, out, _ = run_check(sign(payload))
     broken = oracle(payload)
     event("oracle: " + ("holds" if broken is None else broken.split(" ")[0]))
-    if rc == 0:
-        assert broken is None, f"certify check accepted a certificate that breaks {broken}"
-    if broken is not None:
-        assert rc == 1
+    assert rc == (0 if broken is None else 1), broken or out   # sound, and complete here
 
 
 @st.composite

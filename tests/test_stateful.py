@@ -4,9 +4,9 @@ A Hypothesis state machine keeps one spec, the certificate last designed
 for it and the one last mutated. Invariants: what certify designs and
 signs always checks VALID; a mutation that is not re-signed never does
 (unless the signed bytes are untouched); a re-signed lie about the
-numbers is VALID only if the paper's inequalities still hold (the oracle
-of tests/test_fuzz_check.py, for the case study's gains); another key
-never verifies.
+numbers is VALID exactly when the paper's inequalities still hold (the
+oracle of tests/test_fuzz_check.py, for the case study's gains); another
+key never verifies.
 """
 
 import base64
@@ -103,10 +103,7 @@ class Pipeline(RuleBasedStateMachine):
         node[last] = _write(data.draw(RATIONAL))
         verdict = check_certificate(sign(lie), PUB.read_bytes())
         broken = oracle(lie)
-        if verdict.valid:
-            assert broken is None, f"accepted a lie that breaks {broken}"
-        if broken is not None:
-            assert not verdict.valid
+        assert verdict.valid is (broken is None), broken or [o.id for o in verdict.failed]
 
     @precondition(lambda self: self.checked is not None)
     @invariant()
