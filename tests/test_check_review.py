@@ -186,3 +186,30 @@ def test_a_nonlinear_f_still_checks_ell_against_h(check):
     rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
     assert rc == 1, text
     assert "ell = 1*r but 2*r (|C|_inf) is needed" in text
+
+
+def test_the_slot_check_of_the_fold_is_not_quadratic():
+    # 4112 quotient nodes, 131088 edges (a 636 kB network): the fold scanned
+    # every edge once per node, 28 s; a 2.5 MB one would run for minutes.
+    import signal
+
+    from certify.check.network import load_network
+    wide = _cls()
+    wide["internal"] = [f"w{k}" for k in range(32)]
+    wide["dynamics"] = {"x": "17/30*x + 5*u + " + " + ".join(f"1/100*w{k}" for k in range(32))}
+    subs = {f"G{s}": {"period": 1, "residues": ["c"], "offsets": {"c": [1]},
+                      "exceptions": {str(n): {"class": "e", "offsets": list(range(1, 33))}
+                                     for n in range(1, 257)}} for s in range(16)}
+    net = load_network({"classes": {"c": _cls(), "e": wide}, "subnetworks": subs,
+                        "nodes": {}, "links": []})
+
+    def hang(signum, frame):
+        raise TimeoutError("the fold took more than 10 s")
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(10)
+    try:
+        q = net.quotient()
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert (len(q.nodes), len(q.edges)) == (4112, 131088)

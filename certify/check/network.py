@@ -194,30 +194,35 @@ class Network:
             for slot, ref in enumerate(spec["neighbours"]):
                 edges.add(Edge(name, self.node_of(ref), slot))
         quotient = Quotient(dict(sorted(nodes.items())), tuple(sorted(edges)))
-        for name in quotient.nodes:
-            if cells is None:
-                self._check_slots(quotient, name)
+        if cells is None:
+            slots = {name: {} for name in quotient.nodes}
+            for e in quotient.edges:   # one pass: a quotient may have many edges
+                slots[e.target].setdefault(e.slot, set()).add(e.source)
+            for name, node in quotient.nodes.items():
+                _check_slots(quotient, node, slots[name])
         return quotient
-
-    def _check_slots(self, quotient, name):
-        node = quotient.nodes[name]
-        total = 0
-        for k, sources in enumerate(quotient.slot_sources(name)):
-            dims = {len(quotient.nodes[s].cls.outputs) for s in sources}
-            if len(dims) != 1:
-                raise SpecError(f"slot {k} of {name} is fed by nodes with different "
-                                "output dimensions", key=name, cls=node.cls.name, value=sources)
-            total += dims.pop()
-        if total != len(node.cls.internal):
-            raise SpecError(f"{name} has {len(node.cls.internal)} internal inputs but "
-                            f"its in-neighbours provide {total} outputs",
-                            key=f"classes.{node.cls.name}.internal", cls=node.cls.name,
-                            value=len(node.cls.internal), equation="(2)",
-                            fix="give one internal input per in-neighbour output")
 
     def to_json(self):
         """Return the normalized JSON form (the certificate embeds it)."""
         return self.data
+
+
+def _check_slots(quotient, node, slots):
+    """Check that a node's slots bring exactly its internal inputs (2)."""
+    name, total = node.name, 0
+    for k in sorted(slots):
+        sources = sorted(slots[k])
+        dims = {len(quotient.nodes[s].cls.outputs) for s in sources}
+        if len(dims) != 1:
+            raise SpecError(f"slot {k} of {name} is fed by nodes with different "
+                            "output dimensions", key=name, cls=node.cls.name, value=sources)
+        total += dims.pop()
+    if total != len(node.cls.internal):
+        raise SpecError(f"{name} has {len(node.cls.internal)} internal inputs but "
+                        f"its in-neighbours provide {total} outputs",
+                        key=f"classes.{node.cls.name}.internal", cls=node.cls.name,
+                        value=len(node.cls.internal), equation="(2)",
+                        fix="give one internal input per in-neighbour output")
 
 
 def _names(value, key, cls=None):
