@@ -354,13 +354,12 @@ def test_a_huge_number_in_a_gain_is_refused_quickly(gain):
     assert rc == 2 and "classes.odd.gains.kappa" in err
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError,
-                   reason="certify/check/network.py: a list as a class name in the embedded "
-                          "network raises TypeError through check_certificate (found by fuzzing)")
 def test_a_list_as_a_class_name_in_the_network_gets_a_clear_error():
+    """Found by fuzzing: a TypeError through check_certificate (fixed in a01864f)."""
     payload = copy.deepcopy(PAYLOAD)
     payload["network"]["subnetworks"]["G2"]["residues"] = [[], "even"]
-    run_check(sign(payload))
+    rc, _, err = run_check(sign(payload))
+    assert rc == 2 and "unknown class" in err
 
 
 def test_check_never_runs_code_from_the_certificate():

@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 from hypothesis import assume, event, example, given, settings
 from hypothesis import strategies as st
+from hypothesis.control import currently_in_test_context
 
 from certify.check import expr
 from certify.check.errors import CertifyError
@@ -59,7 +60,8 @@ def only_clear_errors(fn, *args):
             text = str(err)
             assert text and "Traceback" not in text
             assert err.exit_code in (1, 2)
-            event(f"clear error: {type(err).__name__}")
+            if currently_in_test_context():
+                event(f"clear error: {type(err).__name__}")
             return None
 
 
@@ -107,18 +109,16 @@ def test_to_text_round_trips_with_the_same_value(tree, env):
     again = only_clear_errors(expr.parse, text)
     if again is None:               # only a depth beyond MAX_DEPTH may be refused
         return
-    text = expr.to_text(again)
-    assert expr.to_text(expr.parse(text)) == text          # the printed text is a fixpoint
+    assert expr.parse(expr.to_text(again)) == again       # printing is canonical
     env = {**{n: Fraction(1) for n in expr.free_names(tree)}, **env}
     assert _value(again, env) == _value(tree, env)
     assert expr.free_names(again) == expr.free_names(tree)
 
 
-@pytest.mark.xfail(strict=True, reason="expr.to_text prints a*(b/c) as a*b/c, which parses as "
-                   "(a*b)/c: the same value, not the same tree its docstring promises "
-                   "(found by fuzzing)")
-def test_to_text_reads_back_to_the_same_tree():
-    tree = expr.parse("x*(-1/2)")
+@pytest.mark.parametrize("text", ["x*(-1/2)", "x*(y/w1)", "x-(y-u)", "x/(y*u)", "x/(y/u)"])
+def test_to_text_reads_back_to_the_same_tree(text):
+    """Found by fuzzing: a*(b/c) printed as a*b/c (fixed in 571ecd1)."""
+    tree = expr.parse(text)
     assert expr.parse(expr.to_text(tree)) == tree
 
 
@@ -254,27 +254,19 @@ def _load_and_fold(data):
     return net
 
 
-def _unhashable_class_reference(data):
-    """Return True for the known bug pinned below: a class reference that is a list or table."""
-    try:
-        refs = [c for sub in data["subnetworks"].values() for c in sub["residues"]]
-        refs += [e["class"] for sub in data["subnetworks"].values()
-                 for e in sub.get("exceptions", {}).values()]
-        refs += [n["class"] for n in data.get("nodes", {}).values()]
-    except (KeyError, TypeError, AttributeError):
-        return False
-    return any(isinstance(r, (list, dict)) for r in refs)
-
-
-KNOWN_UNHASHABLE = copy.deepcopy(CASE)
-KNOWN_UNHASHABLE["subnetworks"]["G2"]["residues"] = [[], "even"]
-
-
-@pytest.mark.xfail(strict=True, raises=TypeError,
-                   reason="certify/check/network.py: class_name() tests `value not in classes` "
-                          "on an unhashable value: TypeError, a traceback (found by fuzzing)")
-def test_a_list_as_a_class_name_gets_a_clear_error():
-    only_clear_errors(_load_and_fold, KNOWN_UNHASHABLE)
+@pytest.mark.parametrize("where", ["residues", "exception", "node", "link"])
+def test_a_list_as_a_name_gets_a_clear_error(where):
+    """Found by fuzzing: `value not in classes` raised TypeError (fixed in a01864f)."""
+    data = copy.deepcopy(CASE)
+    if where == "residues":
+        data["subnetworks"]["G2"]["residues"] = [[], "even"]
+    elif where == "exception":
+        data["subnetworks"]["G1"]["exceptions"]["2"]["class"] = {"a": 1}
+    elif where == "node":
+        data["nodes"] = {"n": {"class": ["odd"], "neighbours": []}}
+    else:
+        data["links"][0]["target"] = ["G3"]
+    assert only_clear_errors(_load_and_fold, data) is None
 
 
 @example({"classes": {}, "subnetworks": {}})
@@ -284,7 +276,6 @@ def test_a_list_as_a_class_name_gets_a_clear_error():
 @FUZZ
 @given(st.one_of(JSON, mutated_case()))
 def test_load_network_gives_a_network_or_a_clear_error(data):
-    assume(not _unhashable_class_reference(data))   # until the xfail above is fixed
     net = only_clear_errors(_load_and_fold, data)
     if net is not None:
         assert load_network(json.loads(json.dumps(net.to_json()))).to_json() == net.to_json()
@@ -343,11 +334,15 @@ def test_load_spec_gives_a_network_or_a_clear_error(raw):
     _load_spec_bytes(raw)
 
 
+@pytest.mark.parametrize("raw", [b"[classes.odd]\nstates = [" + b"[" * 5000,
+                                 b"x = " + b"{a = " * 3000])
 @pytest.mark.xfail(strict=True, raises=RecursionError,
-                   reason="certify/spec.py: tomllib recurses once per nested array and "
-                          "load_spec does not catch RecursionError (found by fuzzing)")
-def test_deeply_nested_toml_gets_a_clear_error():
-    _load_spec_bytes(b"[classes.odd]\nstates = [" + b"[" * 5000)
+                   reason="certify/spec.py: tomllib recurses once per nested array or table and "
+                          "load_spec does not catch RecursionError (found by fuzzing; 571ecd1 "
+                          "names it but does not change spec.py)")
+def test_deeply_nested_toml_gets_a_clear_error(raw):
+    """Found by fuzzing: a RecursionError traceback."""
+    assert _load_spec_bytes(raw) is None
 
 
 def test_load_spec_reads_the_unmutated_case_study():
@@ -370,7 +365,8 @@ def _class(m, kappa=Fraction(1, 2), rho_w=Fraction(1, 4), psi=Fraction(1)):
                       "ell": "r"}}
 
 
-CLASS_POOL = {f"c{m}{v}": m for m in range(1, 4) for v in "ab"}
+# "cell2" and "cell3" may collide with the node of an exceptional cell 2 or 3.
+CLASS_POOL = {**{f"c{m}{v}": m for m in range(1, 4) for v in "ab"}, "cell2": 1, "cell3": 2}
 OFFSET = st.sampled_from([-4, -3, -2, -1, 1, 2, 3, 4])
 
 
@@ -453,6 +449,13 @@ def truncation(spec, cells):
     return edges, classes
 
 
+def _collides(spec):
+    """Return True if a class cellN would share the node of exceptional cell N."""
+    return any(f"cell{n}" in sub["residues"] and e["class"] != f"cell{n}"
+               for sub in spec["subnetworks"].values()
+               for n, e in sub.get("exceptions", {}).items())
+
+
 def enough_cells(spec):
     """E + S + p, the bound of the quotient lemma (proofs/quotient.py), per network."""
     out = 1
@@ -475,6 +478,9 @@ CASE_EDGES = {("G1.cell2", "G1.odd", 0), ("G3.even", "G2.odd", 0), ("G4.even", "
 @given(periodic_networks(), st.integers(1, 40))
 def test_quotient_agrees_with_brute_force_truncations(spec, cells):
     net = load_network(spec)
+    if _collides(spec):         # a class named cellN beside an exceptional cell N
+        assert only_clear_errors(net.quotient) is None
+        return
     q = net.quotient()
     got = {(e.target, e.source, e.slot) for e in q.edges}
     small, small_classes = truncation(spec, cells)
@@ -506,6 +512,7 @@ def test_quotient_verdicts_agree_with_brute_force_on_the_cells(spec, data):
     import networkx as nx
 
     from certify.check import obligations
+    assume(not _collides(spec))
     net = load_network(spec)
     q = net.quotient()
     edges, classes = truncation(spec, enough_cells(spec))
