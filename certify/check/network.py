@@ -174,9 +174,7 @@ class Network:
             nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where))
 
         for subnet, sub in self.subnetworks.items():
-            span = max((abs(d) for offs in sub["offsets"].values() for d in offs), default=0)
-            span = max([span] + [abs(d) for e in sub["exceptions"].values() for d in e["offsets"]])
-            last = max(sub["exceptions"], default=0) + span + sub["period"]
+            last, span = _last_cell(sub)
             if cells is not None:
                 last = min(cells, last + span)
             for cell in range(1, last + 1):
@@ -202,9 +200,25 @@ class Network:
                 _check_slots(quotient, node, slots[name])
         return quotient
 
+    def fold_size(self):
+        """Return how many cells `quotient` visits, to bound it first."""
+        return sum(_last_cell(sub)[0] for sub in self.subnetworks.values())
+
     def to_json(self):
         """Return the normalized JSON form (the certificate embeds it)."""
         return self.data
+
+
+def _last_cell(sub):
+    """Return (last cell the fold visits, widest offset) of a sub-network.
+
+    Past the last exceptional cell plus the widest offset, a cell and its
+    neighbours are all regular, so one more period shows every pattern.
+    """
+    offsets = [d for offs in sub["offsets"].values() for d in offs]
+    offsets += [d for e in sub["exceptions"].values() for d in e["offsets"]]
+    span = max(map(abs, offsets), default=0)
+    return max(sub["exceptions"], default=0) + span + sub["period"], span
 
 
 def _check_slots(quotient, node, slots):

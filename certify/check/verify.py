@@ -93,14 +93,9 @@ def _shape(payload):
 
 
 def _fold_cells(network):
-    # The fold visits cells 1 .. last exception + widest offset + period of
-    # each sub-network; bound that before doing it (a signed stranger's
-    # network could put an exceptional cell at index 10^6 in 256 of them).
-    total = 0
-    for sub in network.subnetworks.values():
-        offsets = [d for offs in sub["offsets"].values() for d in offs]
-        offsets += [d for e in sub["exceptions"].values() for d in e["offsets"]]
-        total += max(sub["exceptions"], default=0) + max(map(abs, offsets), default=0) + sub["period"]
+    # A signed stranger's network could put an exceptional cell at index
+    # 10^6 in 256 sub-networks: bound the fold before doing it.
+    total = network.fold_size()
     if total > MAX_FOLD_CELLS:
         raise FormatError(f"the embedded network needs {total} cells to fold, more than "
                           f"{MAX_FOLD_CELLS}", key="network.subnetworks",
