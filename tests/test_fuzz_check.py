@@ -76,7 +76,7 @@ def sign(payload):
     return sign_bytes(rfc8785.dumps(payload))
 
 
-def run_check(cert_bytes, pub=PUB):
+def run_check(cert_bytes, pub=PUB, as_json=False):
     """Run ``certify check`` in-process; return (exit code, stdout, stderr)."""
     path = WORK / "cert"
     path.write_bytes(cert_bytes)
@@ -85,7 +85,7 @@ def run_check(cert_bytes, pub=PUB):
     os.environ["CERTIFY_DEBUG"] = "1"      # a bug raises here instead of exit 3
     try:
         with no_hang(), redirect_stdout(out), redirect_stderr(err):
-            rc = main(["check", str(path), "--pub", str(pub)])
+            rc = main(["check", str(path), "--pub", str(pub)] + (["--json"] if as_json else []))
     finally:
         if debug is None:
             del os.environ["CERTIFY_DEBUG"]
@@ -93,7 +93,10 @@ def run_check(cert_bytes, pub=PUB):
             os.environ["CERTIFY_DEBUG"] = debug
     assert rc in (0, 1, 2)
     assert "Traceback" not in out.getvalue() + err.getvalue()
-    if rc == 2:
+    if as_json:
+        answer = json.loads(out.getvalue())
+        assert answer["valid"] is (rc == 0) and (("error" in answer) is (rc == 2))
+    elif rc == 2:
         assert "cannot read the certificate" in err.getvalue() and out.getvalue() == ""
     else:
         assert ("VALID" if rc == 0 else "INVALID") in out.getvalue()
@@ -110,16 +113,16 @@ def test_the_good_certificate_is_valid_and_a_lie_is_not():
     assert rc == 1 and "(19)" in out
 
 
-@example(b"")
-@example(b"{}")
-@example(b"[" * 100000)
-@example(b'{"payloadType": 1}')
-@example(GOOD[:-40])
-@example(GOOD.replace(b'"sig": "', b'"sig": "A'))
+@example(raw=b"", as_json=False)
+@example(raw=b"{}", as_json=False)
+@example(raw=b"[" * 100000, as_json=False)
+@example(raw=b'{"payloadType": 1}', as_json=False)
+@example(raw=GOOD[:-40], as_json=True)
+@example(raw=GOOD.replace(b'"sig": "', b'"sig": "A'), as_json=True)
 @FUZZ
-@given(st.binary(max_size=400))
-def test_check_arbitrary_bytes(raw):
-    assert run_check(raw)[0] in (1, 2)
+@given(st.binary(max_size=400), st.booleans())
+def test_check_arbitrary_bytes(raw, as_json):
+    assert run_check(raw, as_json=as_json)[0] in (1, 2)
 
 
 PAYLOAD_TEXT = json.dumps(PAYLOAD)
@@ -143,16 +146,16 @@ def payload_bytes(draw):
     return text.encode("utf-8", "surrogatepass")
 
 
-@example(b"not json")
-@example(b"[" * 40 + b"]" * 40)
-@example(json.dumps({**PAYLOAD, "precision": 0.8}).encode())
-@example(json.dumps({**PAYLOAD, "format": "certify/2"}).encode())
-@example(json.dumps(PAYLOAD).replace('"4/5"', '"4/0"', 1).encode())
-@example(b'{"a": 1, "a": 2}')
+@example(body=b"not json", as_json=False)
+@example(body=b"[" * 40 + b"]" * 40, as_json=False)
+@example(body=json.dumps({**PAYLOAD, "precision": 0.8}).encode(), as_json=False)
+@example(body=json.dumps({**PAYLOAD, "format": "certify/2"}).encode(), as_json=False)
+@example(body=json.dumps(PAYLOAD).replace('"4/5"', '"4/0"', 1).encode(), as_json=False)
+@example(body=b'{"a": 1, "a": 2}', as_json=False)
 @FUZZ
-@given(payload_bytes())
-def test_check_signed_arbitrary_payloads(body):
-    rc, _, _ = run_check(sign_bytes(body))
+@given(payload_bytes(), st.booleans())
+def test_check_signed_arbitrary_payloads(body, as_json):
+    rc, _, _ = run_check(sign_bytes(body), as_json=as_json)
     if rc == 0:                      # a harmless edit (e.g. of the informative obligations)
         assert oracle_if_case_study(json.loads(body)) is None
 
