@@ -206,3 +206,10 @@ def test_results_have_unique_names_and_labels():
         labels = [h.label for h in r.hypotheses]
         assert len(labels) == len(set(labels)), r.name
         assert all(isinstance(h, derivation.Hypothesis) and h.equation for h in r.hypotheses)
+
+
+def test_proofs_imports_nothing_from_certify():
+    code = "import sys, proofs; print(sorted(m for m in sys.modules if m.split('.')[0] == 'certify'))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         timeout=300)
+    assert out.stdout.strip() == "[]"
