@@ -213,3 +213,16 @@ def test_the_slot_check_of_the_fold_is_not_quadratic():
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
     assert (len(q.nodes), len(q.edges)) == (4112, 131088)
+
+
+def test_valid_with_an_unverified_claim_does_not_say_all_obligations_hold(check):
+    # "all 10 obligations hold; 1 claims unverified" counted the unverified
+    # claim among those that hold.
+    net = chain()
+    net["classes"]["c"]["lyapunov"] = "abs(x - x')"
+    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
+    last = text.strip().splitlines()[-1]
+    assert rc == 0 and "??" in text
+    assert last == ("VALID: the signature verifies and all 9 verified obligations hold; "
+                    "1 claim is unverified (the certificate's word only): "
+                    "gains_dominate_dynamics:c"), last

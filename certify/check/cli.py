@@ -73,10 +73,13 @@ def run(args):
     for problem in verdict.problems:
         print(f"  FAIL {problem}")
     if verdict.valid:
-        note = (f"; {len(verdict.unverified)} claims unverified: {', '.join(verdict.unverified)}"
-                if verdict.unverified else "")
-        print(f"VALID: the signature verifies and all {len(verdict.obligations)} "
-              f"obligations hold{note}")
+        n, k = len(verdict.obligations), len(verdict.unverified)
+        if not k:
+            print(f"VALID: the signature verifies and all {n} obligations hold")
+            return 0
+        claims = "1 claim is" if k == 1 else f"{k} claims are"
+        print(f"VALID: the signature verifies and all {n - k} verified obligations hold; "
+              f"{claims} unverified (the certificate's word only): {', '.join(verdict.unverified)}")
         return 0
     print("INVALID:")
     for problem in verdict.problems:
