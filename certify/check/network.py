@@ -132,18 +132,12 @@ class Network:
                             "and no link feeds it", key=f"subnetworks.{subnet}",
                             value=cell, fix="add a [[links]] entry with "
                             f"target = \"{subnet}\" and cell = {cell}, or change the offsets")
-        if cell in sub["exceptions"]:
-            return f"{subnet}.cell{cell}"
-        return f"{subnet}.{sub['residues'][(cell - 1) % sub['period']]}"
+        cls, _, exceptional = _cell(sub, cell)
+        return f"{subnet}.cell{cell}" if exceptional else f"{subnet}.{cls}"
 
     def neighbours_of(self, subnet, cell):
         """Return the in-neighbour cell references of one cell, by slot."""
-        sub = self.subnetworks[subnet]
-        if cell in sub["exceptions"]:
-            offsets = sub["exceptions"][cell]["offsets"]
-        else:
-            offsets = sub["offsets"][sub["residues"][(cell - 1) % sub["period"]]]
-        return [(subnet, cell + d) for d in offsets]
+        return [(subnet, cell + d) for d in _cell(self.subnetworks[subnet], cell)[1]]
 
     def quotient(self, cells=None):
         """Fold the infinite graph into its finite quotient.
@@ -179,9 +173,8 @@ class Network:
                 last = min(cells, last + span)
             for cell in range(1, last + 1):
                 name = self.node_of((subnet, cell))
-                cls_name = (sub["exceptions"][cell]["class"] if cell in sub["exceptions"]
-                            else sub["residues"][(cell - 1) % sub["period"]])
-                where = (f"{subnet} cell {cell}" if cell in sub["exceptions"] else
+                cls_name, _, exceptional = _cell(sub, cell)
+                where = (f"{subnet} cell {cell}" if exceptional else
                          f"{subnet} cells n = {cell % sub['period']} mod {sub['period']}")
                 add_node(name, cls_name, sub["safe_set"], where)
                 for slot, ref in enumerate(self.neighbours_of(subnet, cell)):
@@ -207,6 +200,15 @@ class Network:
     def to_json(self):
         """Return the normalized JSON form (the certificate embeds it)."""
         return self.data
+
+
+def _cell(sub, cell):
+    """Return (class name, offsets, exceptional?) of a real cell >= 1."""
+    exc = sub["exceptions"].get(cell)
+    if exc is not None:
+        return exc["class"], exc["offsets"], True
+    cls = sub["residues"][(cell - 1) % sub["period"]]
+    return cls, sub["offsets"][cls], False
 
 
 def _last_cell(sub):
