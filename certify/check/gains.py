@@ -257,8 +257,11 @@ def slopes(tree):
     Returns
     -------
     (Fraction or None, Fraction or None)
-        ``(L, U)`` with L·r ≤ tree(r) ≤ U·r for every r ≥ 0; None where
-        certify finds no such line. For linear c·r both are c.
+        ``(L, U)`` with L·r ≤ tree(r) ≤ U·r for every r ≥ 0 where the
+        tree is defined (``abs(1/(r-1))`` has L = 0, yet no value at 1:
+        callers also require `kinf`, which holds only for trees defined
+        everywhere); None where certify finds no such line. For linear
+        c·r both are c.
     """
     if _guard(tree):
         return None, None
