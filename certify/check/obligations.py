@@ -244,12 +244,12 @@ def _gains_dominate(c):
     # nonlinear h cannot hide a false kappa, nor another V a false ell.
     needs, unknown = [], []
     if cls.lyapunov != INF_NORM:
-        unknown.append("V is not the inf-norm distance")
+        unknown.append("V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified)")
     else:
         needs += [("gamma_hat", "L", _ONE, "id"), ("psi_lower", "U", _ONE, "id"),
                   ("psi_upper", "L", _ONE, "id")]
         if None in dyn:
-            unknown.append("f is not affine")
+            unknown.append("f is not affine (kappa, rho_w, rho_u unverified)")
         else:
             needs += [("kappa", "L", _norm(dyn, cls.states), "|A|_inf"),
                       ("rho_w", "L", _norm(dyn, cls.internal), "|D|_inf"),
@@ -276,8 +276,8 @@ def _gains_dominate(c):
         return _ob("gains_dominate_dynamics", cls.name, False, "; ".join(bad))
     if unknown:
         return _ob("gains_dominate_dynamics", cls.name, None,
-                   "; ".join(unknown) + ": the rest of the class's (16)-(18) is its claim, "
-                   "unverified" + "".join(f"; {p}" for p in parts))
+                   "; ".join(unknown) + ": those are the class's claim"
+                   + "".join(f"; {p}" for p in parts))
     return _ob("gains_dominate_dynamics", cls.name, True, "; ".join(parts))
 
 
