@@ -373,8 +373,9 @@ def polynomial(node):
         for _ in range(node[2]):
             out = _pmul(out, p)
         return out
-    p, q = polynomial(node[1]), polynomial(node[2])
-    if p is None or q is None:
+    p = polynomial(node[1])
+    q = None if p is None else polynomial(node[2])   # callers probe every subtree
+    if q is None:
         return None
     if kind == "add":
         return _padd(p, q)
