@@ -99,3 +99,25 @@ def test_keygen_cli_refuses_to_overwrite(tmp_path):
     second = certify("keygen", tmp_path / "keys")
     assert second.returncode == 2 and "refusing to overwrite" in second.stderr
     assert (tmp_path / "keys/certify.key").read_bytes() == before
+
+
+def test_strict_turns_an_unverified_claim_into_a_failure(tmp_path):
+    from certify.check.network import load_network
+    from certify.design import design_payload
+    from certify.signing import keygen, sign_payload
+    from certify.spec import load_spec
+
+    data = load_spec(ROOT / "examples/road_traffic/network.toml").to_json()
+    data = json.loads(json.dumps(data))
+    data["classes"]["odd"]["lyapunov"] = "abs(x - x')"      # a V certify cannot verify
+    payload = design_payload(load_network(data), "4/5", "1/10")
+    key, pub = keygen(tmp_path / "keys")
+    cert = tmp_path / "claim.cert"
+    cert.write_bytes(sign_payload(payload, key))
+    lenient = certify("check", cert, "--pub", pub)
+    assert lenient.returncode == 0 and "unverified" in lenient.stdout.splitlines()[-1]
+    strict = certify("check", cert, "--pub", pub, "--strict")
+    assert strict.returncode == 1 and "INVALID (--strict)" in strict.stdout
+    assert "odd" in strict.stdout.splitlines()[-1]
+    as_json = json.loads(certify("check", cert, "--pub", pub, "--strict", "--json").stdout)
+    assert as_json["valid"] is False and as_json["unverified"]

@@ -27,6 +27,8 @@ def add_arguments(parser):
     parser.add_argument("cert", help="the certificate (a DSSE envelope)")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
     parser.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    parser.add_argument("--strict", action="store_true",
+                        help="count an unverified claim (another V, nonlinear f) as a failure")
 
 
 def describe(ob):
@@ -55,9 +57,10 @@ def run(args):
         else:
             print(f"certify check: cannot read the certificate: {message}", file=sys.stderr)
         return 2
+    strict_fail = args.strict and verdict.valid and bool(verdict.unverified)
     if args.json:
         print(json.dumps({
-            "valid": verdict.valid,
+            "valid": verdict.valid and not strict_fail,
             "obligations": [{"id": o.id, "kind": o.kind, "equation": o.equation,
                              "holds": o.holds, "detail": o.detail} for o in verdict.obligations],
             "unverified": list(verdict.unverified),
@@ -65,7 +68,7 @@ def run(args):
             "payload_sha256": verdict.payload_sha256,
             "certificate": args.cert,
         }, indent=1))
-        return 0 if verdict.valid else 1
+        return 0 if verdict.valid and not strict_fail else 1
     mark = {True: "ok  ", False: "FAIL", None: "??  "}
     print(f"certificate {args.cert} (payload sha256 {verdict.payload_sha256})")
     for ob in verdict.obligations:
@@ -78,6 +81,9 @@ def run(args):
             print(f"VALID: the signature verifies and all {n} obligations hold")
             return 0
         claims = "1 claim is" if k == 1 else f"{k} claims are"
+        if strict_fail:
+            print(f"INVALID (--strict): {claims} unverified: {', '.join(verdict.unverified)}")
+            return 1
         print(f"VALID: the signature verifies and all {n - k} verified obligations hold; "
               f"{claims} unverified (the certificate's word only): {', '.join(verdict.unverified)}")
         return 0
