@@ -48,4 +48,7 @@ def load_spec(path):
         data = tomllib.loads(raw.decode("utf-8"), parse_float=str)
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
         raise SpecError(f"not valid TOML: {err}", file=str(path)) from None
+    except RecursionError:   # tomllib recurses once per nested array or table
+        raise SpecError("arrays or tables nested too deeply", file=str(path),
+                        fix="a network spec needs only a few levels of nesting") from None
     return load_network(data, file=str(path))

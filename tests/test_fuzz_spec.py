@@ -336,10 +336,6 @@ def test_load_spec_gives_a_network_or_a_clear_error(raw):
 
 @pytest.mark.parametrize("raw", [b"[classes.odd]\nstates = [" + b"[" * 5000,
                                  b"x = " + b"{a = " * 3000])
-@pytest.mark.xfail(strict=True, raises=RecursionError,
-                   reason="certify/spec.py: tomllib recurses once per nested array or table and "
-                          "load_spec does not catch RecursionError (found by fuzzing; 571ecd1 "
-                          "names it but does not change spec.py)")
 def test_deeply_nested_toml_gets_a_clear_error(raw):
     """Found by fuzzing: a RecursionError traceback."""
     assert _load_spec_bytes(raw) is None
