@@ -27,7 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from . import expr
+from . import gains
 from .errors import FormatError
 from .obligations import Obligation
 from .rational import read_rational, write_rational
@@ -38,7 +38,6 @@ __all__ = ["Row", "LinearProgram", "Coefficients", "OBJECTIVES", "coefficients",
 
 OBJECTIVES = ("precision", "grid", "cells")
 _ZERO, _ONE = Fraction(0), Fraction(1)
-_MAX_DEGREE = 64
 _EQ = "LP duality"
 
 
@@ -75,31 +74,6 @@ class Coefficients:
     alpha_inv: Fraction    # α̲⁻¹(v) = alpha_inv·v with α̲ = ψ̲ ∘ ℓ⁻¹
 
 
-def _degree(tree):
-    kind = tree[0]
-    if kind == "num":
-        return 0
-    if kind == "var":
-        return 1
-    if kind == "pow":
-        return tree[2] * _degree(tree[1])
-    if kind == "call":
-        return max(_degree(a) for a in tree[2])
-    if kind == "neg":
-        return _degree(tree[1])
-    a, b = _degree(tree[1]), _degree(tree[2])
-    return max(a, b) if kind in ("add", "sub") else a + b
-
-
-def _slope(cls, gain):
-    tree = cls.gains[gain]
-    # Refuse before expanding: a hostile ((r+1)^16)^16 must not be computed.
-    poly = expr.polynomial(tree) if _degree(tree) <= _MAX_DEGREE else None
-    if poly is None or set(poly) - {(("r", 1),)}:
-        return None
-    return poly.get((("r", 1),), _ZERO)
-
-
 def coefficients(cls):
     """Return the exact slopes of a class's gains, or None.
 
@@ -113,7 +87,7 @@ def coefficients(cls):
         None unless κ, ρ_w, ρ_u, γ̂, ψ̲ and ℓ are all c·r with
         0 ≤ κ < 1, ρ_w, ρ_u ≥ 0 and γ̂, ψ̲, ℓ > 0.
     """
-    c = {g: _slope(cls, g) for g in ("kappa", "rho_w", "rho_u", "gamma_hat",
+    c = {g: gains.linear(cls.gains[g]) for g in ("kappa", "rho_w", "rho_u", "gamma_hat",
                                      "psi_lower", "ell")}
     if any(v is None for v in c.values()) or not _ZERO <= c["kappa"] < _ONE \
             or c["rho_w"] < 0 or c["rho_u"] < 0 \
