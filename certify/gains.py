@@ -87,7 +87,7 @@ def _nonneg_on_halfline(poly_expr):
 def _is_kinf(tree):
     """Return True, or a reason why a gain tree is not (decidably) K∞."""
     if tree[0] == "call":
-        name, args = tree[1], tree[2]
+        args = tree[2]
         for a in args:
             sub = _is_kinf(a)
             if sub is not True:

@@ -1,7 +1,5 @@
 """check_certificate: known-bad files, round trip, mutation property."""
 
-import base64
-import copy
 import hashlib
 import importlib.util
 import json

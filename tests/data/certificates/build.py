@@ -14,7 +14,6 @@ code of ``certify check`` and a phrase its verdict must contain.
 from __future__ import annotations
 
 import base64
-import copy
 import hashlib
 import json
 import sys
