@@ -551,3 +551,40 @@ def test_quotient_verdicts_agree_with_brute_force_on_the_cells(spec, data):
         assert verdict[f"uniform_varpi:{n}"] is (0 < p["varpi"] <= Fraction(3, 2))
     event("all (14) hold" if all(want14.values()) else "some (14) fails")
     event("all (26) hold" if all(want26.values()) else "some (26) fails")
+
+
+@st.composite
+def single_use_rational_trees(draw, names=("x", "y", "w1", "u")):
+    """Trees of + - * / and negation in which each name occurs at most once."""
+    pool = list(draw(st.permutations(names)))
+
+    def build(depth):
+        if depth == 0 or not pool or draw(st.booleans()):
+            if pool and draw(st.booleans()):
+                return ("var", pool.pop())
+            return ("num", draw(st.fractions(-5, 5, max_denominator=4)))
+        if draw(st.integers(0, 4)) == 0:
+            return ("neg", build(depth - 1))
+        op = draw(st.sampled_from(["add", "sub", "mul", "div"]))
+        return (op, build(depth - 1), build(depth - 1))
+    return build(4)
+
+
+@example(("mul", ("var", "x"), ("var", "y")), {"x": (Fraction(-1), Fraction(2)),
+                                               "y": (Fraction(-3), Fraction(1))})
+@example(("div", ("num", Fraction(1)), ("var", "x")), {"x": (Fraction(1), Fraction(4))})
+@example(("sub", ("var", "x"), ("neg", ("var", "y"))), {"x": (Fraction(0), Fraction(1)),
+                                                        "y": (Fraction(2), Fraction(3))})
+@given(single_use_rational_trees(), _boxes(["x", "y", "w1", "u"]))
+def test_interval_is_tight_when_each_name_occurs_once(tree, box):
+    """Single-use + - * / is monotone in each name, so the range's ends are at corners."""
+    import itertools
+    names = sorted(expr.free_names(tree))
+    try:
+        lo, hi = expr.interval(tree, box)
+    except ZeroDivisionError:
+        return
+    values = [_value(tree, dict(zip(names, corner)))
+              for corner in itertools.product(*(box[n] for n in names))]
+    assert None not in values
+    assert (lo, hi) == (min(values), max(values))
