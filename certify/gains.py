@@ -72,7 +72,7 @@ def _positive_on_halfline(poly_expr):
     if poly.is_zero:
         return False
     roots, probes = _probes(poly)
-    return not roots and all(poly.eval(p) > 0 for p in probes)
+    return not roots and all(poly(p) > 0 for p in probes)
 
 
 def _nonneg_on_halfline(poly_expr):
@@ -81,7 +81,7 @@ def _nonneg_on_halfline(poly_expr):
     if poly.is_zero:
         return True
     _, probes = _probes(poly)
-    return poly.eval(0) >= 0 and all(poly.eval(p) >= 0 for p in probes)
+    return poly(0) >= 0 and all(poly(p) >= 0 for p in probes)
 
 
 def _is_kinf(tree):
