@@ -1,0 +1,194 @@
+"""Tests that kill mutants of the checker the other suites let survive.
+
+Each test pins a contract a mutmut run over ``certify/check/`` showed
+unchecked: the structured fields of an error (file, key, value, fix),
+the exact bound of a refusal, and arguments handed on unchanged.
+"""
+
+import copy
+import hashlib
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from certify.check import envelope, expr, gains, verify
+from certify.check.errors import FormatError
+from certify.check.network import load_network
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location(
+    "certbuild", ROOT / "tests/data/certificates/build.py")
+build = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(build)
+SIGNER_PUB = build.public_pem("signer")
+
+
+def _signed(edit):
+    """Sign the case-study payload after `edit` changed its network."""
+    p = build.case_study_payload()
+    edit(p["network"])
+    p["network_sha256"] = build.network_sha256(p["network"])
+    return build.sign(p)
+
+
+def _refusal(data, **kwargs):
+    with pytest.raises(FormatError) as info:
+        envelope.read_json(data, **kwargs)
+    return info.value
+
+
+# --- verify.read_file -------------------------------------------------
+
+
+def test_read_file_errors_name_the_file(tmp_path):
+    big = tmp_path / "big.cert"
+    big.write_bytes(b"x" * 5)
+    with pytest.raises(FormatError) as info:
+        verify.read_file(big, 4)
+    assert info.value.file == str(big)
+    missing = tmp_path / "missing.cert"
+    with pytest.raises(FormatError) as info:
+        verify.read_file(missing, 4)
+    assert info.value.file == str(missing)
+
+
+def test_read_file_never_reads_unbounded(monkeypatch, tmp_path):
+    asked = []
+
+    class Endless:
+        """A file that never ends, like /dev/zero."""
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def read(self, n=-1):
+            asked.append(n)
+            if n is None or n < 0:
+                raise AssertionError("unbounded read of an untrusted file")
+            return b"\0" * n
+
+    monkeypatch.setattr(verify, "open", lambda path, mode: Endless(), raising=False)
+    with pytest.raises(FormatError, match="larger than 7 bytes"):
+        verify.read_file(tmp_path / "zero", 7)
+    assert asked and all(isinstance(n, int) for n in asked)
+
+
+# --- verify.check_certificate ----------------------------------------
+
+
+def test_bad_signature_verdict_fields():
+    body = b'{"format": "certify/1"}'
+    cert = build.sign_bytes(body, "liar")
+    v = verify.check_certificate(cert, SIGNER_PUB)
+    assert v.valid is False and v.unverified == () and v.obligations == ()
+    assert v.payload_sha256 == hashlib.sha256(body).hexdigest()
+    (problem,) = v.problems
+    assert problem.startswith("the signature does not verify against the given public key (")
+    assert problem.endswith("signed by another key)")
+
+
+def test_a_payload_that_is_not_json_is_called_the_payload():
+    with pytest.raises(FormatError) as info:
+        verify.check_certificate(build.sign_bytes(b"not json", "signer"), SIGNER_PUB)
+    assert info.value.message.startswith("payload is not JSON")
+
+
+def test_embedded_network_errors_keep_key_value_and_fix():
+    def zero_offset(net):
+        net["subnetworks"]["G1"]["offsets"]["even"] = [0]
+
+    with pytest.raises(FormatError) as info:
+        verify.check_certificate(_signed(zero_offset), SIGNER_PUB)
+    err = info.value
+    assert err.message.startswith("the embedded network: offset 0")
+    assert err.key == "subnetworks.G1.offsets.even"
+    assert err.value == 0
+    assert err.fix == "N_i excludes i: remove the 0"
+
+
+def test_fold_bound_is_inclusive_and_names_its_key(monkeypatch):
+    cert = _signed(lambda net: None)
+    size = load_network(build.case_study_payload()["network"]).fold_size()
+    monkeypatch.setattr(verify, "MAX_FOLD_CELLS", size)
+    assert verify.check_certificate(cert, SIGNER_PUB).valid
+    monkeypatch.setattr(verify, "MAX_FOLD_CELLS", size - 1)
+    with pytest.raises(FormatError) as info:
+        verify.check_certificate(cert, SIGNER_PUB)
+    assert info.value.key == "network.subnetworks"
+    assert info.value.fix == "number exceptional cells from 1 and keep offsets small"
+
+
+def test_optimality_checker_gets_the_payload_and_quotient(monkeypatch):
+    seen = []
+    fake = ModuleType("certify.check.optimality")
+    fake.check_optimality = lambda payload, quotient: seen.append((payload, quotient)) or []
+    monkeypatch.setitem(sys.modules, "certify.check.optimality", fake)
+    p = build.case_study_payload()
+    p["optimality"] = {"objective": "precision"}
+    assert verify.check_certificate(build.sign(p), SIGNER_PUB).valid
+    ((payload, quotient),) = seen
+    assert payload["optimality"] == {"objective": "precision"}
+    assert sorted(quotient.nodes) == sorted(build.IN_NEIGHBOURS)
+
+
+def test_missing_optimality_checker_message(monkeypatch):
+    monkeypatch.setitem(sys.modules, "certify.check.optimality", None)
+    p = build.case_study_payload()
+    p["optimality"] = {"objective": "precision"}
+    v = verify.check_certificate(build.sign(p), SIGNER_PUB)
+    assert v.problems == ("the certificate claims optimality but this checker has no "
+                          "certify.check.optimality to verify it",)
+
+
+def test_wrong_network_hash_shows_sixteen_hex_digits():
+    p = build.case_study_payload()
+    actual = p["network_sha256"]
+    p["network_sha256"] = "ab" * 32
+    (problem,) = verify.check_certificate(build.sign(p), SIGNER_PUB).problems
+    assert problem == (f"network_sha256 is {'ab' * 8}... but the embedded network "
+                       f"hashes to {actual[:16]}...")
+
+
+# --- envelope.read_json and read_envelope ----------------------------
+
+
+def test_duplicate_key_error_fields():
+    err = _refusal(b'{"k": 1, "k": 2}')
+    assert err.message == "certificate: duplicate key in JSON object"
+    assert err.value == "k" and err.fix == "write each key once"
+    assert _refusal(b'{"' + b"d" * 50 + b'": 1, "' + b"d" * 50 + b'": 2}').value == "d" * 40
+
+
+def test_float_error_fields():
+    err = _refusal(b"[0.125]", what="payload")
+    assert err.message == "payload: JSON float in a certificate"
+    assert err.value == "0.125" and err.fix == 'write exact numbers as "p/q" strings'
+    assert _refusal(b"[0." + b"1" * 60 + b"]").value == "0." + "1" * 38
+
+
+def test_constant_and_integer_error_fields():
+    err = _refusal(b"[NaN]")
+    assert err.message == "certificate: NaN or Infinity in a certificate" and err.value == "NaN"
+    err = _refusal(b"[" + b"7" * 401 + b"]")
+    assert err.value == "7" * 24 + "..."
+
+
+def test_not_an_envelope_lists_its_keys_and_the_fix():
+    with pytest.raises(FormatError) as info:
+        envelope.read_envelope(b'{"payload": "", "b": 1}')
+    assert info.value.value == ["b", "payload"]
+    assert info.value.fix == "a certificate has exactly payloadType, payload and signatures"
+
+
+# --- gains -----------------------------------------------------------
+
+
+def test_slopes_of_a_product_with_a_zero_factor():
+    # _const of r - r is 0, which scales max(r, 1)'s lower slope 1 to 0.
+    assert gains.slopes(expr.parse("max(r, 1)*(r - r)")) == (0, None)
