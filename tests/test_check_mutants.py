@@ -192,3 +192,54 @@ def test_not_an_envelope_lists_its_keys_and_the_fix():
 def test_slopes_of_a_product_with_a_zero_factor():
     # _const of r - r is 0, which scales max(r, 1)'s lower slope 1 to 0.
     assert gains.slopes(expr.parse("max(r, 1)*(r - r)")) == (0, None)
+
+
+# --- obligations: alpha, its inverse and degenerate gains --------------
+
+
+def _with_gains(**changed):
+    """Check the case study after setting gains of every class."""
+    def edit(net):
+        for cls in net["classes"].values():
+            cls["gains"].update(changed)
+    return {o.id: o for o in verify.check_certificate(_signed(edit), SIGNER_PUB).obligations}
+
+
+def test_alpha_is_psi_over_ell_and_its_inverse_is_ell_of_v_over_psi():
+    # psi = r/2, ell = 2r: alpha = r/4, alpha^-1(4/5) = ell(8/5) = 16/5 and
+    # gamma = (3/10) / ((13/30) * (1/4)) = 36/13. With psi = ell = r (the
+    # case study) psi/ell = psi*ell and v/psi = v*psi: this tells them apart.
+    obs = _with_gains(psi_lower="1/2*r", ell="2*r")
+    acc = obs["accuracy:network"]
+    assert acc.holds is False and "< 16/5" in acc.detail
+    comp = obs["compositional:G1.even<-G1.odd"]
+    assert comp.holds is False and "= 16/5 + 0 = 16/5 > 4/5" in comp.detail
+    sg = obs["small_gain:G4.even+G4.odd"]
+    assert sg.holds is False and "36/13*1 = 36/13 > 9/13" in sg.detail
+
+
+@pytest.mark.parametrize("gain", ["psi_lower", "ell"])
+def test_a_zero_psi_or_ell_is_a_failure_not_a_crash(gain):
+    obs = _with_gains(**{gain: "0*r"})
+    assert obs["gain_kinf:odd"].holds is False
+    sg = obs["small_gain:G4.even+G4.odd"]
+    assert sg.holds is False and "cannot decide the gain" in sg.detail
+    if gain == "psi_lower":
+        assert obs["uniform_alpha:odd"].holds is False
+        assert obs["accuracy:network"].holds is False
+        assert "no exact form" in obs["accuracy:network"].detail
+
+
+def test_a_nonlinear_psi_has_no_exact_inverse():
+    obs = _with_gains(psi_lower="r^2")
+    ua = obs["uniform_alpha:odd"]
+    assert ua.holds is False and ua.detail == (
+        "psi_lower of class odd is not c*r with c > 0, so alpha_lower^-1 has no exact form")
+    assert obs["compositional:G1.even<-G1.odd"].holds is False
+
+
+@pytest.mark.parametrize("gain", ["rho_w", "rho_u"])
+def test_a_zero_rho_is_refused_where_the_class_has_those_inputs(gain):
+    obs = _with_gains(**{gain: "0*r"})
+    gk = obs["gain_kinf:odd"]
+    assert gk.holds is False and gk.detail == f"{gain}: the zero gain is not K_inf"
