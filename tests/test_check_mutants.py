@@ -243,3 +243,117 @@ def test_a_zero_rho_is_refused_where_the_class_has_those_inputs(gain):
     obs = _with_gains(**{gain: "0*r"})
     gk = obs["gain_kinf:odd"]
     assert gk.holds is False and gk.detail == f"{gain}: the zero gain is not K_inf"
+
+
+# --- obligations: kappa < id, gains vs dynamics, alpha, grid span -------
+
+
+def _check(net_edit=lambda net: None, payload_edit=lambda p: None):
+    """Check the signed case study after editing its network and payload."""
+    p = build.case_study_payload()
+    net_edit(p["network"])
+    payload_edit(p)
+    p["network_sha256"] = build.network_sha256(p["network"])
+    return {o.id: o for o in verify.check_certificate(build.sign(p), SIGNER_PUB).obligations}
+
+
+def _set_class(key, value):
+    def edit(net):
+        for cls in net["classes"].values():
+            cls[key] = value
+    return edit
+
+
+def test_kappa_below_id_by_a_slope_bound_of_a_nonlinear_kappa():
+    # min(r/2, r^2) has slopes (0, 1/2): below id, through the second test.
+    ob = _with_gains(kappa="min(1/2*r, r^2)")["kappa_below_id:odd"]
+    assert ob.holds is True
+    assert ob.detail == f"kappa(r) = {expr.to_text(expr.parse('min(1/2*r, r^2)'))} <= 1/2*r < r for r > 0"
+
+
+def test_kappa_equal_to_id_is_refused_by_its_lower_slope():
+    ob = _with_gains(kappa="r")["kappa_below_id:odd"]
+    assert ob.holds is False and ob.detail == "kappa(r) = r >= 1*r >= r"
+
+
+def test_kappa_without_slope_bounds_is_undecided_not_a_crash():
+    text = expr.to_text(expr.parse("r^3 - r^2 + r"))
+    ob = _with_gains(kappa="r^3 - r^2 + r")["kappa_below_id:odd"]
+    assert (ob.kind, ob.holds) == ("kappa_below_id", False)
+    assert ob.detail == f"cannot decide exactly that kappa = {text} < id (no slope bound below 1)"
+
+
+def test_psi_lower_must_be_below_id_not_above():
+    ob = _with_gains(psi_lower="2*r")["gains_dominate_dynamics:odd"]
+    assert ob.holds is False and ob.detail == "psi_lower = 2*r but 1*r (id) is needed"
+    ob = _with_gains(psi_lower="1/2*r")["gains_dominate_dynamics:odd"]
+    assert ob.holds is True and "psi_lower = 1/2*r <= 1*r (id)" in ob.detail
+
+
+def test_a_nonlinear_gain_is_shown_with_its_bound_not_as_equal():
+    ob = _with_gains(gamma_hat="r + r^2")["gains_dominate_dynamics:odd"]
+    assert ob.holds is True and "gamma_hat >= 1*r >= 1*r (id)" in ob.detail
+
+
+def test_a_nonlinear_gain_too_small_is_undecided_with_its_slope():
+    ob = _with_gains(kappa="1/2*r + r^2")["gains_dominate_dynamics:odd"]
+    assert ob.holds is False
+    assert ob.detail == "cannot decide kappa >= 17/30*r (|A|_inf): only the slope bound 1/2"
+
+
+def test_unverified_parts_of_the_dynamics_are_named():
+    obs = _check(_set_class("lyapunov", "abs(x - x')"))
+    ob = obs["gains_dominate_dynamics:odd"]
+    assert ob.holds is None and ob.detail.startswith(
+        "V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified): "
+        "those are the class's claim; ell = 1*r >= 1*r (|C|_inf)")
+
+    def square_f(net):
+        for cls in net["classes"].values():
+            cls["dynamics"]["x"] = "(17/30)*x^2"
+    ob = _check(square_f)["gains_dominate_dynamics:odd"]
+    assert ob.holds is None and ob.detail.startswith(
+        "f is not affine (kappa, rho_w, rho_u unverified): those are the class's claim; "
+        "gamma_hat = 1*r >= 1*r (id)")
+
+    ob = _check(_set_class("output_map", {"y": "x^2"}))["gains_dominate_dynamics:odd"]
+    assert ob.holds is None and ob.detail.startswith(
+        "h is not affine (ell unverified): those are the class's claim; gamma_hat = 1*r")
+
+
+def test_uniform_alpha_needs_a_kinf_ell_and_says_why():
+    ob = _with_gains(ell="max(r, 1)")["uniform_alpha:odd"]
+    assert ob.holds is False and ob.detail == "ell is not (decidably) K_inf"
+    ob = _check()["uniform_alpha:odd"]
+    assert ob.holds is True and ob.detail == (
+        "psi_lower = 1*r, so alpha_lower^-1(v) = ell(v/1) exactly; "
+        "min and max over the 3 classes are K_inf")
+
+
+def test_grid_span_uses_the_width_of_the_state_and_input_sets():
+    def shifted(net):
+        for cls in net["classes"].values():
+            cls["state_set"] = {"x": ["2", "50"]}
+            cls["input_set"] = {"u": {"set": ["1", "2"]}}
+
+    def eta(node, **values):
+        return lambda p: p["classes"][node].update(values)
+
+    ob = _check(shifted, eta("G1.odd", eta_x="49"))["grid_span:G1.odd"]
+    assert ob.holds is False and ob.detail.endswith("-- eta_x out of range")
+    assert _check(shifted, eta("G1.odd", eta_x="48"))["grid_span:G1.odd"].holds is True
+    ob = _check(shifted, eta("G1.odd", eta_u="2"))["grid_span:G1.odd"]
+    assert ob.holds is False and "<= 1 = span(U)" in ob.detail
+
+
+def test_grid_span_names_the_first_bad_parameter():
+    def edit(**values):
+        return lambda p: p["classes"]["G1.cell2"].update(values)
+
+    ob = _check(payload_edit=edit(eta_x="50", eta_u="2"))["grid_span:G1.cell2"]
+    assert ob.detail.endswith("-- eta_u out of range")
+    for eu in ("0", "1"):
+        ob = _check(payload_edit=edit(eta_x="50", eta_u=eu, phi={"G1.odd": "-1"}))["grid_span:G1.cell2"]
+        assert ob.holds is False and ob.detail.endswith("-- phi from G1.odd is negative")
+    ob = _check()["grid_span:G1.cell2"]
+    assert ob.holds is True and ob.detail.endswith("phi >= 0 (G1.odd: 0)")
