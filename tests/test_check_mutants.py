@@ -357,3 +357,63 @@ def test_grid_span_names_the_first_bad_parameter():
         assert ob.holds is False and ob.detail.endswith("-- phi from G1.odd is negative")
     ob = _check()["grid_span:G1.cell2"]
     assert ob.holds is True and ob.detail.endswith("phi >= 0 (G1.odd: 0)")
+
+
+# --- obligations: quantization and read_parameters -----------------------
+
+
+def test_a_negative_vartheta_fails_quantization_and_zero_is_read():
+    def vt(value):
+        return lambda p: p["classes"]["G1.odd"].update(vartheta=value)
+
+    ob = _check(payload_edit=vt("-1"))["quantization:G1.odd"]
+    assert (ob.kind, ob.holds) == ("quantization", False)
+    assert ob.detail == "vartheta = -1 < 0 (rho_w is defined on r >= 0)"
+    ob = _check(payload_edit=vt("0"))["quantization:G1.odd"]
+    assert ob.holds is True and "rho_w(vartheta)" in ob.detail
+
+
+def _set(path, value):
+    def edit(p):
+        *head, last = path
+        target = p
+        for k in head:
+            target = target[k]
+        target[last] = value
+    return edit
+
+
+@pytest.mark.parametrize("path,value,key", [
+    (("classes", "G1.odd", "varpi"), "0.8", "classes.G1.odd.varpi"),
+    (("classes", "G1.odd", "phi", "G1.even"), "x", "classes.G1.odd.phi.G1.even"),
+    (("classes", "G1.odd", "phi"), [], "classes.G1.odd.phi"),
+    (("classes", "G1.odd"), [], "classes.G1.odd"),
+    (("classes", "G1.odd", "bogus"), "1", "classes.G1.odd"),
+    (("classes",), [], "classes"),
+    (("small_gain", 0, "lambda"), "0.5", "small_gain[0].lambda"),
+    (("small_gain", 0, "sigma", "G4.odd"), "one", "small_gain[0].sigma.G4.odd"),
+    (("small_gain", 0, "sigma"), {"G4.odd": "1"}, "small_gain[0].sigma"),
+    (("small_gain", 0, "bogus"), 1, "small_gain[0]"),
+    (("small_gain", 0, "scc"), ["G4.odd", "G4.odd"], "small_gain[0].scc"),
+    (("small_gain", 1, "scc"), ["G4.odd", "G4.even"], "small_gain[1].scc"),
+    (("small_gain",), {}, "small_gain"),
+    (("precision",), "0.8", "precision"),
+    (("epsilon",), "0.8", "epsilon"),
+])
+def test_bad_parameters_name_their_key(path, value, key):
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(path, value))
+    assert info.value.key == key
+    assert info.value.message
+
+
+def test_object_errors_show_the_value_and_key_errors_the_fix():
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("classes", "G1.odd"), [1]))
+    assert info.value.message == "expected an object" and info.value.value == "[1]"
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("small_gain", 0, "bogus"), 1))
+    assert info.value.fix == "give exactly ['lambda', 'scc', 'sigma']"
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("small_gain", 1, "scc"), ["G4.odd", "G4.even"]))
+    assert info.value.value == ["G4.odd", "G4.even"]
