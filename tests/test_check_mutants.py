@@ -8,6 +8,7 @@ the exact bound of a refusal, and arguments handed on unchanged.
 import copy
 import hashlib
 import importlib.util
+import json
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -417,3 +418,55 @@ def test_object_errors_show_the_value_and_key_errors_the_fix():
     with pytest.raises(FormatError) as info:
         _check(payload_edit=_set(("small_gain", 1, "scc"), ["G4.odd", "G4.even"]))
     assert info.value.value == ["G4.odd", "G4.even"]
+
+
+# --- envelope.load_public_key, _b64 and verify._shape --------------------
+
+
+def _pem_lines():
+    return SIGNER_PUB.decode().strip().splitlines()
+
+
+@pytest.mark.parametrize("pem", [
+    b"\xff\xfe not ascii",
+    "\n".join(["-----BEGIN PRIVATE KEY-----", *_pem_lines()[1:]]).encode(),
+    "\n".join([_pem_lines()[0], _pem_lines()[1][:-4] + "!!!!", _pem_lines()[-1]]).encode(),
+    "\n".join([_pem_lines()[0], "MCowBQYDK2VxAyEA"
+               + _pem_lines()[1][16:], _pem_lines()[-1]]).encode(),
+])
+def test_load_public_key_refuses_near_misses(pem):
+    with pytest.raises(FormatError) as info:
+        envelope.load_public_key(pem)
+    assert info.value.fix == "pass the certify.pub that certify keygen wrote"
+
+
+def test_url_safe_base64_is_accepted():
+    body = b'{"format": "certify/1"}' + b"\xfb\xff"   # bytes whose base64 has + and /
+    cert = envelope.read_json(build.sign_bytes(body, "signer"))
+    cert["payload"] = cert["payload"].replace("+", "-").replace("/", "_")
+    for s in cert["signatures"]:
+        s["sig"] = s["sig"].replace("+", "-").replace("/", "_")
+    assert "-" in cert["payload"] or "_" in cert["payload"]
+    env = envelope.read_envelope(json.dumps(cert).encode())
+    assert env.payload == body
+
+
+def test_a_signature_that_is_not_a_string_is_refused():
+    cert = envelope.read_json(build.sign_bytes(b"{}", "signer"))
+    cert["signatures"][0]["sig"] = 5
+    with pytest.raises(FormatError) as info:
+        envelope.read_envelope(json.dumps(cert).encode())
+    assert info.value.key == "signatures[0].sig" and info.value.message == "expected a base64 string"
+
+
+@pytest.mark.parametrize("edit,says", [
+    (lambda p: p.pop("epsilon"), "missing key 'epsilon'"),
+    (lambda p: p.update(obligations={}), "obligations must be a list and design an object"),
+    (lambda p: p.update(network_sha256=5), "network_sha256 must be a hex string"),
+])
+def test_payload_shape_errors(edit, says):
+    p = build.case_study_payload()
+    edit(p)
+    with pytest.raises(FormatError) as info:
+        verify.check_certificate(build.sign(p), SIGNER_PUB)
+    assert info.value.message == says
