@@ -5,7 +5,6 @@ unchecked: the structured fields of an error (file, key, value, fix),
 the exact bound of a refusal, and arguments handed on unchanged.
 """
 
-import copy
 import hashlib
 import importlib.util
 import json
