@@ -430,6 +430,8 @@ def _pem_lines():
     b"\xff\xfe not ascii",
     "\n".join(["-----BEGIN PRIVATE KEY-----", *_pem_lines()[1:]]).encode(),
     "\n".join([_pem_lines()[0], _pem_lines()[1][:-4] + "!!!!", _pem_lines()[-1]]).encode(),
+    "\n".join([_pem_lines()[0], _pem_lines()[1][:8] + "!" + _pem_lines()[1][8:],
+               _pem_lines()[-1]]).encode(),   # a lax decoder would skip the "!"
     "\n".join([_pem_lines()[0], "MCowBQYDK2VxAyEA"
                + _pem_lines()[1][16:], _pem_lines()[-1]]).encode(),
 ])
