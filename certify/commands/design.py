@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import sys
-from fractions import Fraction
 from fractions import Fraction as F
 
 from certify.check.errors import DesignError
@@ -74,7 +73,7 @@ def _build(args):
         raise DesignError("--optimize grid needs --precision", key="--precision",
                           fix="give the desired ϖ, e.g. --precision 4/5")
     # σ_k, λ_k do not depend on the precision: take them from Algorithm 1's run.
-    base = design(network, precision or Fraction(1), None, eta_u, args.cells)
+    base = design(network, precision or F(1), None, eta_u, args.cells)
     fragments = optimize(network, args.optimize, precision=precision, eta_x=eta_x,
                          eta_u=eta_u, cost=args.cost, cells=args.cells)
     payload = base.payload()
