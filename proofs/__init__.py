@@ -6,9 +6,10 @@ One module per result: `theorem2` (local abstraction), `theorem3`
 (the finite quotient checks the infinite network). Each states its
 hypotheses and conclusions as sympy relations with the paper's equation
 numbers; `derivation` checks the derivations. A hypothesis with a
-``kind`` is an obligation ``certify check`` discharges: `obligation_pairs`
-is the set the drift test compares with
-``certify.check.obligations.KINDS``.
+``kind`` is an obligation a checker discharges: `obligation_pairs` is
+the set the drift test compares with ``certify.check.obligations.KINDS``
+(``certify check``) or ``certify.check.controller.KINDS``
+(``certify check-controller``).
 """
 
 from __future__ import annotations
@@ -24,9 +25,10 @@ MODULES = (theorem2, theorem3, theorem4, controller, accuracy, quotient)
 RESULTS = tuple(r for m in MODULES for r in m.RESULTS)
 
 
-def obligation_pairs(results=RESULTS):
-    """Return the set of (kind, equation) the hypotheses carry."""
-    return {(h.kind, h.equation) for r in results for h in r.hypotheses if h.kind}
+def obligation_pairs(results=RESULTS, checker="check"):
+    """Return the (kind, equation) pairs one checker discharges."""
+    return {(h.kind, h.equation) for r in results for h in r.hypotheses
+            if h.kind and h.checker == checker}
 
 
 def run(results=RESULTS):

@@ -24,6 +24,9 @@ from .derivation import Verdict
 __all__ = ["Propositional", "CONTROLLER", "RESULTS", "MAX_NEIGHBOURS"]
 
 MAX_NEIGHBOURS = 4
+# The local hypotheses (i) and (ii) are what `certify check-controller`
+# discharges, one offence kind each (certify.check.controller.KINDS).
+_CHECKER = "check-controller"
 
 
 @dataclass(frozen=True)
@@ -59,11 +62,11 @@ def _controller(m):
     DC, UC, X1 = (sp.Symbol(n) for n in ("x_in_domC", "u_in_Cx", "xn_in_fxu"))
     hyps = (
         H("(i) local", sp.And(*(sp.Implies(D[c], S[c]) for c in D)), "Def. safety controller",
-          None, "dom(C_c) ⊆ S_c for every cell"),
-        H("(i) local x'", sp.Implies(Dn, Sn), "Def. safety controller", None,
-          "dom(C_i) ⊆ S_i at the successor"),
-        H("(ii) local", sp.Implies(sp.And(D["i"], U, W, P), Dn), "Def. safety controller", None,
-          "f_i(x_i, u_i, w_i) ⊆ dom(C_i) for all w_i ∈ W_i"),
+          "safe_set", "dom(C_c) ⊆ S_c for every cell", checker=_CHECKER),
+        H("(i) local x'", sp.Implies(Dn, Sn), "Def. safety controller", "safe_set",
+          "dom(C_i) ⊆ S_i at the successor", checker=_CHECKER),
+        H("(ii) local", sp.Implies(sp.And(D["i"], U, W, P), Dn), "Def. safety controller",
+          "image", "f_i(x_i, u_i, w_i) ⊆ dom(C_i) for all w_i ∈ W_i", checker=_CHECKER),
         H("W_i", sp.Implies(sp.And(*(S[c] for c in D if c != "i")), W), "(6)", None,
           "w_ij = h_ji(x_j) ∈ h_ji(S_j) when x_j ∈ S_j (assume-guarantee)"),
         H("(30)", sp.Implies(X1, P), "(30)", None,

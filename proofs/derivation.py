@@ -68,12 +68,15 @@ class Hypothesis:
     equation : str
         The paper's equation (``"(19)"``), as in docs/certificate.md.
     kind : str or None
-        The obligation kind ``certify check`` discharges for it, or None
-        for a definition or a premise no checker obligation covers.
+        The obligation kind a checker discharges for it, or None for a
+        definition or a premise no checker obligation covers.
     text : str
         The hypothesis in words.
     bound : tuple of Symbol
         The universally quantified symbols.
+    checker : str
+        The command that discharges `kind`: ``"check"`` (certificates)
+        or ``"check-controller"`` (local controllers).
     """
 
     label: str
@@ -82,6 +85,7 @@ class Hypothesis:
     kind: str | None = None
     text: str = ""
     bound: tuple = ()
+    checker: str = "check"
 
 
 @dataclass(frozen=True)

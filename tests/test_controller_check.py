@@ -62,6 +62,9 @@ def test_known_bad_controllers_are_rejected_naming_the_cell(capsys, name):
     if want["exit"] == 1:
         assert report["offence"]["kind"] == want["kind"]
         assert report["offence"]["cell"] == want["offending"]
+        assert report["offence"]["equation"] == ("Def. safety controller"
+                                                 if want["kind"] in ("safe_set", "image")
+                                                 else None)
 
 
 def test_known_bad_files_equal_a_fresh_build():

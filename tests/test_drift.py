@@ -78,3 +78,41 @@ def test_what_the_checker_discharges_is_stated_in_proofs():
                                 (data / "signer.pub").read_bytes())
     emitted = {(o.kind, o.equation) for o in verdict.obligations if o.kind != "optimality"}
     assert emitted == proofs.obligation_pairs()
+
+
+# check-controller: its offence kinds are the Proposition's local hypotheses.
+from certify.check import controller  # noqa: E402
+
+CONTROLLER = "check-controller"
+
+
+def test_controller_checker_and_proposition_state_the_same_obligations():
+    pairs = proofs.obligation_pairs(checker=CONTROLLER)
+    assert pairs == set(controller.KINDS.items()) == {("safe_set", "Def. safety controller"),
+                                                     ("image", "Def. safety controller")}
+    # The certificate checker's pairs exclude them, and the reverse.
+    assert not pairs & proofs.obligation_pairs()
+
+
+@pytest.mark.parametrize("kind", sorted(controller.KINDS))
+def test_removing_a_controller_obligation_is_caught(kind, monkeypatch):
+    monkeypatch.setattr(proofs, "RESULTS", _without_kind(kind))
+    only_checker, only_proofs = drift(controller.KINDS,
+                                      proofs.obligation_pairs(proofs.RESULTS, CONTROLLER))
+    assert only_checker == {(kind, controller.KINDS[kind])} and not only_proofs
+    monkeypatch.undo()
+    reduced = {k: v for k, v in controller.KINDS.items() if k != kind}
+    only_checker, only_proofs = drift(reduced, proofs.obligation_pairs(checker=CONTROLLER))
+    assert not only_checker and only_proofs == {(kind, controller.KINDS[kind])}
+
+
+def test_what_the_controller_checker_refutes_is_stated_in_proofs():
+    """The known-bad controllers hit every obligation kind, and only those."""
+    import json
+    from pathlib import Path
+    expected = json.loads((Path(__file__).parent / "data" / "controllers"
+                           / "expected.json").read_text())
+    refuted = {v["kind"] for v in expected.values() if v["exit"] == 1}
+    assert set(controller.KINDS) <= refuted
+    stated = {k for k, _ in proofs.obligation_pairs(checker=CONTROLLER)}
+    assert refuted - stated <= {"node", "class", "grid", "input"}

@@ -132,7 +132,13 @@ def test_case_study_accuracy_is_4_5():
 
 
 def test_every_kind_is_the_checkers_table():
-    kinds = {h.kind for r in proofs.RESULTS for h in r.hypotheses} - {None}
+    kinds = {h.kind for r in proofs.RESULTS for h in r.hypotheses
+             if h.checker == "check"} - {None}
+    controller = {h.kind for r in proofs.RESULTS for h in r.hypotheses
+                  if h.checker == "check-controller"} - {None}
+    assert controller == {"safe_set", "image"}
+    assert {h.checker for r in proofs.RESULTS for h in r.hypotheses} == {
+        "check", "check-controller"}
     assert kinds == {"gain_kinf", "kappa_below_id", "gains_dominate_dynamics", "grid_span",
                      "quantization", "compositional", "uniform_alpha", "uniform_varpi",
                      "accuracy", "small_gain"}

@@ -47,14 +47,18 @@ from .rational import read_rational
 
 __all__ = ["Grid", "Controller", "Offence", "ControllerVerdict", "read_controller",
            "parse_certify", "parse_scots", "shortest_decimal", "internal_box",
-           "image_box", "check_controller", "FORMAT", "MAX_BYTES", "MAX_GRID",
-           "MAX_INPUTS"]
+           "image_box", "check_controller", "FORMAT", "KINDS", "MAX_BYTES",
+           "MAX_GRID", "MAX_INPUTS"]
 
 FORMAT = "certify-controller/1"
 MAX_BYTES = 256 << 20      # a controller file
 MAX_GRID = 10_000_000      # grid points of one controller
 MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
+# Offence kind -> the hypothesis of the controller Proposition it refutes
+# (proofs/controller.py; the drift test keeps the two equal). The other
+# kinds (node, class, grid, input) reject a controller before the check.
+KINDS = {"safe_set": "Def. safety controller", "image": "Def. safety controller"}
 
 
 # -- numbers ----------------------------------------------------------------
@@ -202,8 +206,10 @@ class Offence:
             if isinstance(v, tuple):
                 return [text(x) for x in v]
             return v
-        return {k: text(getattr(self, k)) for k in
-                ("kind", "message", "cell", "point", "input", "image", "reaches")}
+        out = {k: text(getattr(self, k)) for k in
+               ("kind", "message", "cell", "point", "input", "image", "reaches")}
+        out["equation"] = KINDS.get(self.kind)
+        return out
 
 
 @dataclass(frozen=True)
