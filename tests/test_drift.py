@@ -116,3 +116,12 @@ def test_what_the_controller_checker_refutes_is_stated_in_proofs():
     assert set(controller.KINDS) <= refuted
     stated = {k for k, _ in proofs.obligation_pairs(checker=CONTROLLER)}
     assert refuted - stated <= {"node", "class", "grid", "input"}
+
+
+def test_controller_kinds_are_the_table_of_the_contract():
+    import re
+    from pathlib import Path
+    text = (Path(__file__).parent.parent / "docs" / "certificate.md").read_text(encoding="utf-8")
+    table = text[text.index("## Controller obligation kinds"):].split("\n## ")[0]
+    rows = re.findall(r"^\| `(\w+)` \| ([^|]+?) \|", table, flags=re.M)
+    assert dict(rows) == controller.KINDS
