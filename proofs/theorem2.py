@@ -80,6 +80,8 @@ LINEAR = Result(
 
 _a, _b = sp.symbols("a b", real=True)
 kf, pwf, puf, gf = (sp.Function(n) for n in ("kappa_i", "rho_wi", "rho_ui", "gammahat_i"))
+psf, psuf, ellf, ellinv = (sp.Function(n) for n in
+                           ("psi_lower_i", "psi_upper_i", "ell_i", "ell_i^-1"))
 
 
 def _monotone(label, f, name):
@@ -89,12 +91,21 @@ def _monotone(label, f, name):
 
 KINF = Result(
     "Theorem 2 (K∞ gains)",
-    "(16)–(19) ⇒ local ASF step (11) for K∞ gains κ_i, ρ_wi, ρ_ui, γ̂_i, by monotonicity",
+    "(16)–(19) ⇒ local ASF (10)–(11) for K∞ gains, α̲_i = ψ̲_i ∘ ℓ_i⁻¹, by monotonicity",
     (
         _monotone("kappa mono", kf, "κ_i"),
         _monotone("rho_w mono", pwf, "ρ_wi"),
         _monotone("rho_u mono", puf, "ρ_ui"),
         _monotone("gamma mono", gf, "γ̂_i"),
+        _monotone("psi mono", psf, "ψ̲_i"),
+        _monotone("ell^-1 mono", ellinv, "ℓ_i⁻¹"),
+        H("ell^-1 >= 0", sp.Implies(le(0, _a), le(0, ellinv(_a))), "(16)–(18)", "gain_kinf",
+          "ℓ_i⁻¹ ∈ K∞ maps R≥0 into R≥0", (_a,)),
+        H("ell^-1 ell", sp.Implies(le(0, _a), le(ellinv(ellf(_a)), _a)), "(12)", None,
+          "ℓ_i⁻¹ is the inverse of ℓ_i ∈ K∞", (_a,)),
+        H("(16)l", le(psf(d), V), "(16)–(18)", _GD, "ψ̲_i(|x − x̂|) ≤ V_i"),
+        H("(16)u", le(V, psuf(d)), "(16)–(18)", _GD, "V_i ≤ ψ̄_i(|x − x̂|)"),
+        H("ell", le(e, ellf(d)), "(16)–(18)", _GD, "|h(x) − h(x̂)| ≤ ℓ_i(|x − x̂|)"),
         H("(17)", le(Vm, kf(V) + pwf(dw) + puf(du)), "(16)–(18)", _GD, "decrease (17)"),
         H("(18)", le(Vp, Vm + gf(dx)), "(16)–(18)", _GD, "triangle-type bound (18)"),
         H("grid x", le(dx, eta_x), "Def. symbolic model", "grid_span", "x̂⁺ within η^x_i"),
@@ -107,12 +118,24 @@ KINF = Result(
         H("0<=dw", le(0, dw), "(5)", None, "a norm is nonnegative"),
         H("0<=du", le(0, du), "(5)", None, "a norm is nonnegative"),
         H("0<=dx", le(0, dx), "(5)", None, "a norm is nonnegative"),
+        H("0<=d", le(0, d), "(5)", None, "a norm is nonnegative"),
+        H("0<=e", le(0, e), "(5)", None, "a norm is nonnegative"),
     ),
     (
+        ("(10) lower", le(psf(ellinv(e)), V)),
+        ("(10) upper", le(V, psuf(d))),
         ("(21)", le(Vp, kf(V) + pwf(dw) + puf(du) + gf(dx))),
         ("(11)", le(Vp, varpi)),
     ),
     (
+        # (10) with α̲_i = ψ̲_i ∘ ℓ_i⁻¹: |h − ĥ| ≤ ℓ_i(d) gives ℓ_i⁻¹(|h − ĥ|) ≤ d.
+        apply("l1", le(ellinv(e), ellinv(ellf(d))), "ell^-1 mono", {_a: e, _b: ellf(d)}),
+        apply("l2", le(ellinv(ellf(d)), d), "ell^-1 ell", {_a: d}),
+        combine("l", le(ellinv(e), d), (1, "l1"), (1, "l2")),
+        apply("l0", le(0, ellinv(e)), "ell^-1 >= 0", {_a: e}),
+        apply("ps", le(psf(ellinv(e)), psf(d)), "psi mono", {_a: ellinv(e), _b: d}),
+        combine("(10) lower", le(psf(ellinv(e)), V), (1, "ps"), (1, "(16)l")),
+        combine("(10) upper", le(V, psuf(d)), (1, "(16)u")),
         combine("(21)", le(Vp, kf(V) + pwf(dw) + puf(du) + gf(dx)), (1, "(18)"), (1, "(17)")),
         apply("kV", le(kf(V), kf(varpi)), "kappa mono", {_a: V, _b: varpi}),
         apply("pw", le(pwf(dw), pwf(vartheta)), "rho_w mono", {_a: dw, _b: vartheta}),
