@@ -1,0 +1,644 @@
+"""Tests that kill mutants of the network model and the LP dual check.
+
+Every refusal of ``certify/check/network.py`` is pinned by its whole
+rendered message (file, key, class, value, equation, fix), every size
+bound at the bound and one past it, and the fold by exact node names,
+edges and boundaries. Every refusal path of
+``certify/check/optimality.py`` is exercised by a certificate tampered
+in one field, and each numeric comparison at its boundary, on small
+networks whose LP optimum and dual are known by hand.
+"""
+
+import copy
+import dataclasses
+from fractions import Fraction as F
+from pathlib import Path
+
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from certify.check.errors import SpecError
+from certify.check.network import load_network
+from certify.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
+BASE = CASE.to_json()
+LONG = "x" * 50
+
+
+def S(path, value):
+    """Return an edit that sets one key of the network."""
+    def edit(d):
+        *head, last = path
+        for k in head:
+            d = d[k]
+        d[last] = value
+    return edit
+
+
+def D(path):
+    """Return an edit that deletes one key of the network."""
+    def edit(d):
+        *head, last = path
+        for k in head:
+            d = d[k]
+        del d[last]
+    return edit
+
+
+def edited(edit):
+    """Return a deep copy of the case study after `edit` (or its result)."""
+    d = copy.deepcopy(BASE)
+    out = edit(d)
+    return d if out is None else out
+
+
+def refusal(data, file="net.json"):
+    """Return the SpecError that loading and folding `data` raises."""
+    with pytest.raises(SpecError) as info:
+        load_network(data, file=file).quotient()
+    return info.value
+
+
+C = ["classes", "single"]
+G = ["subnetworks", "G1"]
+
+
+def _two_outputs(d):
+    c = copy.deepcopy(d["classes"]["single"])
+    c["outputs"], c["output_map"] = ["y", "z"], {"y": "x", "z": "x"}
+    d["classes"]["two"] = c
+
+
+def _other_states(d):
+    c = copy.deepcopy(d["classes"]["odd"])
+    c.update(states=["z"], dynamics={"z": "z"}, output_map={"y": "z"},
+             state_set={"z": ["0", "1"]}, safe_set={"z": ["0", "1"]})
+    d["classes"]["two"] = c
+    g3 = d["subnetworks"]["G3"]
+    g3["residues"][0] = "two"
+    g3["offsets"]["two"] = g3["offsets"].pop("odd")
+
+
+def _class_named_cell2(d):
+    d["classes"]["cell2"] = d["classes"].pop("odd")
+    for s in d["subnetworks"].values():
+        s["residues"][0] = "cell2"
+        s["offsets"]["cell2"] = s["offsets"].pop("odd")
+
+
+def _mixed_slot(d):
+    _two_outputs(d)
+    d["subnetworks"]["G1"]["exceptions"]["2"]["class"] = "two"
+
+
+REFUSALS = [
+    pytest.param(lambda d: ["n"] * 30,
+                 "net.json: key 'network': expected a table (value: ['n', 'n', 'n', 'n', 'n', 'n', 'n', 'n',)", id="net_not_table"),
+    pytest.param(S(["zzz"], 1),
+                 "net.json: key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes and links", id="net_extra"),
+    pytest.param(S(["classes"], [LONG]),
+                 "net.json: key 'classes': expected a table (value: ['xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx)", id="classes_not_table"),
+    pytest.param(S(["classes"], {}),
+                 "net.json: key 'classes': a network needs 1 to 256 classes", id="classes_empty"),
+    pytest.param(lambda d: d["classes"].update({"9bad": d["classes"]["single"]}),
+                 "net.json: key 'classes': not a valid class name (value: 9bad)", id="class_name"),
+    pytest.param(S(C, LONG),
+                 "net.json: key 'classes.single': class single: expected a table (value: 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx)", id="class_not_table"),
+    pytest.param(S(C + ["zz"], 1),
+                 "net.json: key 'classes.single': class single: unknown key 'zz'. Fix: use only ['dynamics', 'gains', 'input_set', 'inputs', 'internal', 'lyapunov', 'output_map', 'outputs', 'safe_set', 'state_set', 'states']", id="class_extra"),
+    pytest.param(D(C + ["safe_set"]),
+                 "net.json: key 'classes.single': class single: missing key 'safe_set'", id="class_missing"),
+    pytest.param(S(C + ["states"], LONG),
+                 "net.json: key 'classes.single.states': class single: expected a list of at most 32 names (value: 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx)", id="names_not_list"),
+    pytest.param(S(C + ["states"], [f"s{i}" for i in range(33)]),
+                 "net.json: key 'classes.single.states': class single: expected a list of at most 32 names (value: ['s0', 's1', 's2', 's3', 's4', 's5', 's6)", id="names_too_many"),
+    pytest.param(S(C + ["inputs"], ["u", "9" + LONG]),
+                 "net.json: key 'classes.single.inputs': class single: not a valid variable name (value: '9xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx). Fix: use letters, digits and _ ('r' is reserved for gains)", id="names_bad"),
+    pytest.param(S(C + ["inputs"], ["r"]),
+                 "net.json: key 'classes.single.inputs': class single: not a valid variable name (value: 'r'). Fix: use letters, digits and _ ('r' is reserved for gains)", id="names_r"),
+    pytest.param(S(C + ["outputs"], [3]),
+                 "net.json: key 'classes.single.outputs': class single: not a valid variable name (value: 3). Fix: use letters, digits and _ ('r' is reserved for gains)", id="names_nonstr"),
+    pytest.param(S(C + ["internal"], ["w", "w"]),
+                 "net.json: key 'classes.single.internal': class single: duplicate name (value: ['w', 'w'])", id="names_dup"),
+    pytest.param(S(C + ["states"], []),
+                 "net.json: key 'classes.single': class single: state, input and internal names must be distinct and states non-empty", id="states_empty"),
+    pytest.param(S(C + ["internal"], ["x"]),
+                 "net.json: key 'classes.single': class single: state, input and internal names must be distinct and states non-empty", id="names_clash"),
+    pytest.param(S(C + ["dynamics"], "x"),
+                 "net.json: key 'classes.single.dynamics': class single: expected a table (value: 'x')", id="dyn_not_table"),
+    pytest.param(S(C + ["dynamics"], {"z": "x"}),
+                 "net.json: key 'classes.single.dynamics': class single: dynamics must give exactly ['x'] (value: ['z'])", id="dyn_keys"),
+    pytest.param(S(C + ["dynamics", "x"], "x +"),
+                 "net.json: key 'classes.single.dynamics.x': class single: unexpected end in expression 'x +'. Fix: write e.g. '17/30*x + 3/20*w1 + 5*u'", id="dyn_parse"),
+    pytest.param(S(C + ["dynamics", "x"], "x + y"),
+                 "net.json: key 'classes.single.dynamics.x': class single: unknown name 'y' (value: x + y). Fix: use only ['u', 'w', 'x']", id="dyn_unknown"),
+    pytest.param(S(C + ["output_map"], {}),
+                 "net.json: key 'classes.single.output_map': class single: output_map must give exactly ['y'] (value: [])", id="out_keys"),
+    pytest.param(S(C + ["output_map", "y"], "u"),
+                 "net.json: key 'classes.single.output_map.y': class single: unknown name 'u' (value: u). Fix: use only ['x']", id="out_unknown"),
+    pytest.param(S(C + ["state_set"], {"z": ["0", "1"]}),
+                 "net.json: key 'classes.single.state_set': class single: expected bounds for exactly ['x'] (value: ['z'])", id="box_keys"),
+    pytest.param(S(C + ["state_set", "x"], ["0", "1", "2" * 40]),
+                 "net.json: key 'classes.single.state_set.x': class single: an interval is [lo, hi] (value: ['0', '1', '2222222222222222222222222222)", id="box_shape"),
+    pytest.param(S(C + ["safe_set", "x"], ["3", "2.5"]),
+                 "net.json: key 'classes.single.safe_set.x': class single: empty interval (lo > hi) (value: [3, 5/2]). Fix: swap the bounds", id="box_empty"),
+    pytest.param(S(C + ["safe_set", "x"], ["3", "x"]),
+                 'net.json: key \'classes.single.safe_set.x\': not an exact number (value: x). Fix: write "p/q" or an integer or a decimal', id="box_bad_number"),
+    pytest.param(S(C + ["input_set", "u"], {"set": []}),
+                 "net.json: key 'classes.single.input_set.u': class single: a finite set is {set = [v1, v2, ...]}", id="set_shape"),
+    pytest.param(S(C + ["input_set", "u"], {"set": ["1"], "z": 1}),
+                 "net.json: key 'classes.single.input_set.u': class single: a finite set is {set = [v1, v2, ...]}", id="set_extra"),
+    pytest.param(S(C + ["input_set", "u"], {"set": [str(i) for i in range(4097)]}),
+                 "net.json: key 'classes.single.input_set.u': class single: a finite set is {set = [v1, v2, ...]}", id="set_too_big"),
+    pytest.param(S(C + ["input_set", "u"], {"set": "1"}),
+                 "net.json: key 'classes.single.input_set.u': class single: a finite set is {set = [v1, v2, ...]}", id="set_not_list"),
+    pytest.param(S(C + ["state_set", "x"], {"set": ["1"]}),
+                 "net.json: key 'classes.single.state_set.x': class single: an interval is [lo, hi] (value: {'set': ['1']})", id="state_set_finite"),
+    pytest.param(S(C + ["lyapunov"], "abs(x - z')"),
+                 'net.json: key \'classes.single.lyapunov\': class single: unknown name "z\'" (value: abs(x - z\')). Fix: use only [\'x\', "x\'"]', id="lyap_unknown"),
+    pytest.param(D(C + ["gains", "ell"]),
+                 "net.json: key 'classes.single.gains': class single: gains must be exactly ['psi_lower', 'psi_upper', 'kappa', 'rho_w', 'rho_u', 'gamma_hat', 'ell']; check 'ell'; breaks (16)–(18)", id="gains_keys"),
+    pytest.param(S(C + ["gains", "aaa"], "r"),
+                 "net.json: key 'classes.single.gains': class single: gains must be exactly ['psi_lower', 'psi_upper', 'kappa', 'rho_w', 'rho_u', 'gamma_hat', 'ell']; check 'aaa'; breaks (16)–(18)", id="gains_extra"),
+    pytest.param(S(C + ["gains", "kappa"], "x*r"),
+                 "net.json: key 'classes.single.gains.kappa': class single: unknown name 'x' (value: x*r). Fix: use only ['r']", id="gain_unknown"),
+    pytest.param(S(["subnetworks"], 5),
+                 "net.json: key 'subnetworks': expected a table (value: 5)", id="subnets_not_table"),
+    pytest.param(lambda d: d["subnetworks"].update({"9G": d["subnetworks"]["G1"]}),
+                 "net.json: key 'subnetworks': not a valid sub-network name (value: 9G)", id="subnet_name"),
+    pytest.param(S(G, [1]),
+                 "net.json: key 'subnetworks.G1': expected a table (value: [1])", id="subnet_not_table"),
+    pytest.param(S(G + ["zz"], 1),
+                 "net.json: key 'subnetworks.G1': unknown key 'zz'. Fix: use period, residues, offsets, exceptions, safe_set", id="subnet_extra"),
+    pytest.param(D(G + ["period"]),
+                 "net.json: key 'subnetworks.G1.period': expected an integer in [1, 256] (value: None)", id="period_missing"),
+    pytest.param(S(G + ["period"], 0),
+                 "net.json: key 'subnetworks.G1.period': expected an integer in [1, 256] (value: 0)", id="period_zero"),
+    pytest.param(S(G + ["period"], 257),
+                 "net.json: key 'subnetworks.G1.period': expected an integer in [1, 256] (value: 257)", id="period_257"),
+    pytest.param(S(G + ["period"], True),
+                 "net.json: key 'subnetworks.G1.period': expected an integer in [1, 256] (value: True)", id="period_bool"),
+    pytest.param(S(G + ["period"], "2" * 50),
+                 "net.json: key 'subnetworks.G1.period': expected an integer in [1, 256] (value: '222222222222222222222222222222222222222)", id="period_str"),
+    pytest.param(S(G + ["residues"], ["odd"] * 30),
+                 "net.json: key 'subnetworks.G1.residues': residues must list the class of each of the 2 residues (value: ['odd', 'odd', 'odd', 'odd', 'odd', 'odd', 'odd', 'odd', 'od)", id="residues_len"),
+    pytest.param(S(G + ["residues"], ["odd", "z" * 50]),
+                 "net.json: key 'subnetworks.G1.residues': unknown class 'zzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzz. Fix: use one of ['even', 'odd', 'single']", id="residues_class"),
+    pytest.param(S(G + ["residues"], ["odd", 3]),
+                 "net.json: key 'subnetworks.G1.residues': unknown class 3. Fix: use one of ['even', 'odd', 'single']", id="residues_nonstr"),
+    pytest.param(S(G + ["offsets"], {"odd": [1]}),
+                 "net.json: key 'subnetworks.G1.offsets': offsets must give the in-neighbour offsets of each class in residues (value: ['odd']). Fix: give offsets for exactly ['even', 'odd']", id="offsets_keys"),
+    pytest.param(S(G + ["offsets", "odd"], "1" * 50),
+                 "net.json: key 'subnetworks.G1.offsets.odd': expected a list of integer offsets (value: '111111111111111111111111111111111111111)", id="offsets_not_list"),
+    pytest.param(S(G + ["offsets", "odd"], list(range(1, 34))),
+                 "net.json: key 'subnetworks.G1.offsets.odd': expected a list of integer offsets (value: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, )", id="offsets_too_many"),
+    pytest.param(S(G + ["offsets", "odd"], [1, 0]),
+                 "net.json: key 'subnetworks.G1.offsets.odd': offset 0 would make a cell its own in-neighbour (value: 0). Fix: N_i excludes i: remove the 0", id="offset_zero"),
+    pytest.param(S(G + ["offsets", "odd"], [10001]),
+                 "net.json: key 'subnetworks.G1.offsets.odd': expected an integer in [-10000, 10000] (value: 10001)", id="offset_big"),
+    pytest.param(S(G + ["offsets", "odd"], [-10001]),
+                 "net.json: key 'subnetworks.G1.offsets.odd': expected an integer in [-10000, 10000] (value: -10001)", id="offset_small"),
+    pytest.param(S(G + ["exceptions"], []),
+                 "net.json: key 'subnetworks.G1.exceptions': expected a table (value: [])", id="exc_not_table"),
+    pytest.param(S(G + ["exceptions"], {str(i): {"class": "single", "offsets": [-1]} for i in range(1, 258)}),
+                 "net.json: key 'subnetworks.G1.exceptions': too many exceptional cells", id="exc_too_many"),
+    pytest.param(S(G + ["exceptions"], {"0": {"class": "single", "offsets": [1]}}),
+                 "net.json: key 'subnetworks.G1.exceptions.0': an exceptional cell is a positive integer index (value: 0)", id="exc_cell_zero"),
+    pytest.param(S(G + ["exceptions"], {"12345678": {"class": "single", "offsets": [1]}}),
+                 "net.json: key 'subnetworks.G1.exceptions.12345678': an exceptional cell is a positive integer index (value: 12345678)", id="exc_cell_big"),
+    pytest.param(S(G + ["exceptions", "2"], {"class": "single"}),
+                 "net.json: key 'subnetworks.G1.exceptions.2': an exceptional cell has exactly class and offsets (value: ['class'])", id="exc_keys"),
+    pytest.param(S(G + ["exceptions", "2", "class"], "nope"),
+                 "net.json: key 'subnetworks.G1.exceptions.2.class': unknown class 'nope'. Fix: use one of ['even', 'odd', 'single']", id="exc_class"),
+    pytest.param(S(G + ["exceptions", "2", "offsets"], [0]),
+                 "net.json: key 'subnetworks.G1.exceptions.2.offsets': offset 0 would make a cell its own in-neighbour (value: 0). Fix: N_i excludes i: remove the 0", id="exc_offsets"),
+    pytest.param(S(["nodes"], []),
+                 "net.json: key 'nodes': expected a table (value: [])", id="nodes_not_table"),
+    pytest.param(S(["nodes", "9n"], {"class": "single"}),
+                 "net.json: key 'nodes': not a valid node name (or it clashes with a sub-network) (value: 9n)", id="node_name"),
+    pytest.param(S(["nodes", "G1"], {"class": "single"}),
+                 "net.json: key 'nodes': not a valid node name (or it clashes with a sub-network) (value: G1)", id="node_clash"),
+    pytest.param(S(["nodes", "n"], 3),
+                 "net.json: key 'nodes.n': expected a table (value: 3)", id="node_not_table"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "zz": 1}),
+                 "net.json: key 'nodes.n': a node has class, neighbours and optionally safe_set (value: ['class', 'zz'])", id="node_keys"),
+    pytest.param(S(["nodes", "n"], {"neighbours": []}),
+                 "net.json: key 'nodes.n': a node has class, neighbours and optionally safe_set (value: ['neighbours'])", id="node_no_class"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": "G1:1"}),
+                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: 'G1:1')", id="node_neigh_not_list"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G" * 80]}),
+                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['GGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGG)", id="node_neigh_long"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": [1]}),
+                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: [1])", id="node_neigh_nonstr"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"] * 33}),
+                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1)", id="node_neigh_many"),
+    pytest.param(S(["nodes", "n"], {"class": "nope", "neighbours": ["G1:1"]}),
+                 "net.json: key 'nodes.n.class': unknown class 'nope'. Fix: use one of ['even', 'odd', 'single']", id="node_class"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["n"]}),
+                 "net.json: key 'nodes.n.neighbours': node n lists itself as an in-neighbour (value: n). Fix: N_i excludes i: remove it", id="node_self"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G9:1"]}),
+                 "net.json: unknown cell reference 'G9:1'. Fix: write SUBNET:INDEX (e.g. G1:3) or a node name", id="node_unknown_ref"),
+    pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"], "safe_set": {"x": ["2", "1"]}}),
+                 "net.json: key 'nodes.n.safe_set.x': class single: empty interval (lo > hi) (value: [2, 1]). Fix: swap the bounds", id="node_safe"),
+    pytest.param(S(["links"], {}),
+                 "net.json: key 'links': links is a list of tables", id="links_not_list"),
+    pytest.param(S(["links"], [{"source": "G1:1", "target": "G3", "cell": -i} for i in range(1025)]),
+                 "net.json: key 'links': links is a list of tables", id="links_too_many"),
+    pytest.param(S(["links", 0], "G"),
+                 "net.json: key 'links[0]': expected a table (value: 'G')", id="link_not_table"),
+    pytest.param(S(["links", 0], {"source": "G2:1", "target": "G3"}),
+                 'net.json: key \'links[0]\': a link has exactly source, target and cell (value: [\'source\', \'target\']). Fix: e.g. {source = "G2:7", target = "G3", cell = 0}', id="link_keys"),
+    pytest.param(S(["links", 0, "target"], "G9" * 30),
+                 "net.json: key 'links[0].target': unknown target sub-network (value: 'G9G9G9G9G9G9G9G9G9G9G9G9G9G9G9G9G9G9G9G)", id="link_target"),
+    pytest.param(S(["links", 0, "target"], 3),
+                 "net.json: key 'links[0].target': unknown target sub-network (value: 3)", id="link_target_nonstr"),
+    pytest.param(S(["links", 0, "cell"], 1),
+                 "net.json: key 'links[0].cell': expected an integer in [-10000, 0] (value: 1)", id="link_cell_pos"),
+    pytest.param(S(["links", 0, "cell"], -10001),
+                 "net.json: key 'links[0].cell': expected an integer in [-10000, 0] (value: -10001)", id="link_cell_low"),
+    pytest.param(S(["links", 0, "source"], 1),
+                 "net.json: key 'links[0].source': source is SUBNET:INDEX or a node name", id="link_source_nonstr"),
+    pytest.param(S(["links", 0, "source"], "G" * 81),
+                 "net.json: key 'links[0].source': source is SUBNET:INDEX or a node name", id="link_source_long"),
+    pytest.param(lambda d: d["links"].append({"source": "G1:1", "target": "G3", "cell": 0}),
+                 "net.json: key 'links[2]': two links feed the same virtual cell (value: 0)", id="link_dup"),
+    pytest.param(lambda d: d["links"].append({"source": "G3:0", "target": "G4", "cell": -1}),
+                 "net.json: key 'links': a link's source must be a real cell (index >= 1) (value: G3:0)", id="link_source_virtual"),
+    pytest.param(S(["links", 0, "source"], "G9:1"),
+                 "net.json: unknown cell reference 'G9:1'. Fix: write SUBNET:INDEX (e.g. G1:3) or a node name", id="link_source_unknown"),
+    pytest.param(lambda d: d.update(subnetworks={}, nodes={}, links=[]),
+                 "net.json: key 'network': a network needs at least one sub-network or node", id="empty_net"),
+    pytest.param(_other_states,
+                 "net.json: key 'subnetworks.G3.safe_set': a sub-network safe_set needs all its "
+                 "classes to share state names", id="subnet_safe_states"),
+    pytest.param(_class_named_cell2,
+                 "key 'classes': quotient node G1.cell2 would stand for class cell2 "
+                 "(G1 cells n = 1 mod 2) and class single (G1 cell 2) (value: G1.cell2). Fix: "
+                 "rename the class: SUBNET.cellN names the exceptional cell N", id="cellN_class"),
+    pytest.param(S(G + ["exceptions", "2", "offsets"], [-1, 1]),
+                 "key 'classes.single.internal': class single: G1.cell2 has 1 internal inputs "
+                 "but its in-neighbours provide 2 outputs (value: 1); breaks (2). Fix: give one "
+                 "internal input per in-neighbour output", id="slots_total"),
+    pytest.param(_mixed_slot,
+                 "key 'G1.even': class even: slot 0 of G1.even is fed by nodes with different "
+                 "output dimensions (value: ['G1.cell2', 'G1.even'])", id="slots_dims"),
+]
+
+
+@pytest.mark.parametrize("edit, message", REFUSALS)
+def test_every_refusal_of_the_network_names_key_class_value_and_fix(edit, message):
+    assert str(refusal(edited(edit))) == message
+
+
+def test_a_refusal_without_a_file_names_none():
+    err = refusal(edited(S(["zzz"], 1)), file=None)
+    assert (err.file, err.key, err.value) == (None, "network", None)
+    assert str(err) == "key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes and links"
+
+
+# --- size bounds: accepted at the bound, refused one past it -------------
+
+
+def _many_classes(n):
+    return {"classes": {f"c{k}": copy.deepcopy(BASE["classes"]["single"]) for k in range(n)},
+            "nodes": {"n": {"class": "c0"}}}
+
+
+def _many_subnets(n):
+    sub = {"period": 1, "residues": ["single"], "offsets": {"single": [-1]}}
+    return {"classes": {"single": BASE["classes"]["single"]},
+            "subnetworks": {f"S{k}": copy.deepcopy(sub) for k in range(n)}}
+
+
+def _many_nodes(n):
+    return {"classes": {"single": BASE["classes"]["single"]},
+            "nodes": {f"n{k}": {"class": "single"} for k in range(n)}}
+
+
+def _many_links(n):
+    d = copy.deepcopy(BASE)
+    d["links"] = [{"source": "G1:1", "target": "G3", "cell": -k} for k in range(n)]
+    return d
+
+
+@pytest.mark.parametrize("make, n, field, message", [
+    (_many_classes, 256, "classes", "key 'classes': a network needs 1 to 256 classes"),
+    (_many_subnets, 256, "subnetworks", "key 'subnetworks': too many sub-networks (value: 257)"),
+    (_many_nodes, 4096, "nodes", "key 'nodes': too many finite nodes (value: 4097)"),
+    (_many_links, 1024, "links", "key 'links': links is a list of tables"),
+])
+def test_collection_sizes_are_bounded_exactly(make, n, field, message):
+    assert len(getattr(load_network(make(n)), field)) == n
+    assert str(refusal(make(n + 1), file=None)) == message
+
+
+def _period(n):
+    def edit(d):
+        g1 = d["subnetworks"]["G1"]
+        g1.update(period=n, residues=["odd", "even"] * (n // 2) + ["odd"] * (n % 2))
+        if n == 1:
+            del g1["offsets"]["even"]
+    return edit
+
+
+@pytest.mark.parametrize("edit, ok", [
+    (S(C + ["internal"], ["w"] + [f"w{k}" for k in range(31)]), True),
+    (S(C + ["internal"], ["w"] + [f"w{k}" for k in range(32)]), False),
+    (S(C + ["internal"], ["w", "w" * 64]), True),
+    (S(C + ["internal"], ["w", "w" * 65]), False),
+    (S(C + ["input_set", "u"], {"set": [str(k) for k in range(4096)]}), True),
+    (S(C + ["input_set", "u"], {"set": [str(k) for k in range(4097)]}), False),
+    (S(C + ["input_set", "u"], {"set": ["1/2"]}), True),
+    (S(C + ["input_set", "u"], {"set": []}), False),
+    (_period(1), True),
+    (S(G + ["period"], 0), False),
+    (_period(256), True),
+    (_period(257), False),
+    (S(G + ["offsets", "odd"], list(range(1, 33))), True),
+    (S(G + ["offsets", "odd"], list(range(1, 34))), False),
+    (S(G + ["offsets", "odd"], [10000, -10000]), True),
+    (S(G + ["offsets", "odd"], [10001]), False),
+    (S(G + ["offsets", "odd"], [-10001]), False),
+    (S(G + ["exceptions"], {str(k): {"class": "single", "offsets": [-1]}
+                            for k in range(1, 257)}), True),
+    (S(G + ["exceptions"], {str(k): {"class": "single", "offsets": [-1]}
+                            for k in range(1, 258)}), False),
+    (S(G + ["exceptions"], {"9999999": {"class": "single", "offsets": [-1]}}), True),
+    (S(G + ["exceptions"], {"12345678": {"class": "single", "offsets": [-1]}}), False),
+    (S(G + ["exceptions"], {"1": {"class": "single", "offsets": [-1]}}), True),
+    (S(G + ["exceptions"], {"01": {"class": "single", "offsets": [-1]}}), False),
+    (S(["nodes", "n"], {"class": "odd", "neighbours": ["G1:1"] * 32}), True),
+    (S(["nodes", "n"], {"class": "odd", "neighbours": ["G1:1"] * 33}), False),
+    (S(["links", 0, "cell"], -10000), True),
+    (S(["links", 0, "cell"], -10001), False),
+    (S(["links", 0, "cell"], 1), False),
+])
+def test_item_bounds_are_exact(edit, ok):
+    data = edited(edit)
+    if ok:
+        assert load_network(data).to_json() == load_network(load_network(data).to_json()).to_json()
+    else:
+        with pytest.raises(SpecError):
+            load_network(data)
+
+
+@pytest.mark.parametrize("length, message", [
+    (79, "key 'nodes.n': unknown cell reference 'GGG"),
+    (80, "key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells"),
+])
+def test_a_neighbour_reference_is_bounded_at_80_characters(length, message):
+    ref = "G" * length
+    data = edited(S(["nodes", "n"], {"class": "single", "neighbours": [ref]}))
+    with pytest.raises(SpecError) as info:
+        load_network(data)
+    assert str(info.value).replace("net.json: ", "").startswith(message.replace("key 'nodes.n': ", "")) \
+        if length == 79 else str(info.value).startswith(message)
+
+
+@pytest.mark.parametrize("length, message", [
+    (80, "unknown cell reference 'GGGG"),
+    (81, "key 'links[0].source': source is SUBNET:INDEX or a node name"),
+])
+def test_a_link_source_is_bounded_at_80_characters(length, message):
+    with pytest.raises(SpecError) as info:
+        load_network(edited(S(["links", 0, "source"], "G" * length)))
+    assert str(info.value).startswith(message)
+
+
+# --- the normalized form -------------------------------------------------
+
+
+def test_the_normalized_form_sorts_and_writes_exact_numbers():
+    d = copy.deepcopy(BASE)
+    d["classes"]["single"]["input_set"] = {"u": {"set": ["1", "0.5", "1", "2/4"]}}
+    d["classes"]["single"]["state_set"] = {"x": ["0.0", "100/2"]}
+    d["classes"]["single"]["lyapunov"] = "abs(x - x')"
+    d["classes"]["single"]["dynamics"] = {"x": "17/30*x+3/10*w+5*u"}
+    d["subnetworks"]["G1"]["exceptions"] = {
+        "10": {"class": "single", "offsets": [-1]}, "9": {"class": "single", "offsets": [-1]},
+        "2": {"class": "single", "offsets": [-1]}}
+    d["links"] = [{"source": "G3:1", "target": "G4", "cell": 0},
+                  {"source": "G1:1", "target": "G3", "cell": -1},
+                  {"source": "G2:1", "target": "G3", "cell": 0}]
+    d["nodes"] = {"n": {"class": "single", "neighbours": ["G1:1"], "safe_set": {"x": ["1", "2"]}},
+                  "m": {"class": "single", "neighbours": ["n"]}}
+    net = load_network(d)
+    out = net.to_json()
+    single = out["classes"]["single"]
+    assert single["input_set"] == {"u": {"set": ["1/2", "1"]}}
+    assert single["state_set"] == {"x": ["0", "50"]}
+    assert single["lyapunov"] == "abs(x - x')"
+    assert single["dynamics"] == {"x": "(17/30)*x + (3/10)*w + 5*u"}
+    assert list(out["subnetworks"]["G1"]["exceptions"]) == ["2", "9", "10"]
+    assert "safe_set" not in out["subnetworks"]["G1"]
+    assert out["subnetworks"]["G3"]["safe_set"] == {"x": ["10", "25"]}
+    assert out["links"] == [{"source": "G1:1", "target": "G3", "cell": -1},
+                            {"source": "G2:1", "target": "G3", "cell": 0},
+                            {"source": "G3:1", "target": "G4", "cell": 0}]
+    assert out["nodes"] == {"n": {"class": "single", "neighbours": ["G1:1"],
+                                  "safe_set": {"x": ["1", "2"]}},
+                            "m": {"class": "single", "neighbours": ["n"]}}
+    assert net.nodes["n"]["safe_set"] == ((F(1), F(2)),)
+    assert net.nodes["m"] == {"class": "single", "neighbours": ["n"], "safe_set": None}
+    assert net.classes["single"].input_set == (("set", (F(1, 2), F(1))),)
+    assert net.classes["odd"].input_set == (("set", (F(0), F(1))),)
+    assert net.classes["single"].state_set == ((F(0), F(50)),)
+    assert net.subnetworks["G1"]["exceptions"][9] == {"class": "single", "offsets": [-1]}
+    assert net.subnetworks["G1"]["safe_set"] is None
+    assert net.subnetworks["G3"]["safe_set"] == ((F(10), F(25)),)
+    assert net.links == (("G4", 0, "G3:1"), ("G3", -1, "G1:1"), ("G3", 0, "G2:1"))
+    assert load_network(out).to_json() == out
+
+
+def test_a_class_is_read_field_by_field():
+    c = CASE.classes["odd"]
+    assert (c.name, c.states, c.inputs, c.internal, c.outputs) == \
+        ("odd", ("x",), ("u",), ("w1", "w2"), ("y",))
+    assert c.safe_set == ((F(5), F(15)),) and c.lyapunov == "inf_norm"
+    assert sorted(c.gains) == sorted(["psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
+                                      "gamma_hat", "ell"])
+    box = load_network(edited(S(C + ["input_set"], {"u": ["-1", "1/3"]}))).classes["single"]
+    assert box.input_set == (("box", F(-1), F(1, 3)),)
+    assert load_network(edited(S(C + ["input_set"], {"u": ["-1", "1/3"]}))).to_json()[
+        "classes"]["single"]["input_set"] == {"u": ["-1", "1/3"]}
+    lyap = load_network(edited(S(C + ["lyapunov"], "abs(x - x')"))).classes["single"].lyapunov
+    assert lyap != "inf_norm" and not isinstance(lyap, str)
+
+
+def test_a_link_may_come_from_a_finite_node():
+    d = edited(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"]}))
+    d["links"][0]["source"] = "n"
+    net = load_network(d)
+    assert net.node_of("G3:0") == "n"
+    assert ("G3.even", "n", 0) in {(e.target, e.source, e.slot) for e in net.quotient().edges}
+
+
+# --- cell references -----------------------------------------------------
+
+
+def _period3():
+    """A period-3 sub-network A (classes a, b, c) with exceptional cell 5."""
+    cls = copy.deepcopy(BASE["classes"]["single"])
+    return {"classes": {"a": cls, "b": cls, "c": cls, "e": cls},
+            "subnetworks": {"A": {"period": 3, "residues": ["a", "b", "c"],
+                                  "offsets": {"a": [1], "b": [-1], "c": [-2]},
+                                  "exceptions": {"5": {"class": "e", "offsets": [-4]}}}},
+            "links": [{"source": "A:2", "target": "A", "cell": 0},
+                      {"source": "A:3", "target": "A", "cell": -1}]}
+
+
+@pytest.mark.parametrize("ref, node", [
+    ("G1:1", "G1.odd"), ("G1:2", "G1.cell2"), ("G1:3", "G1.odd"), ("G1:4", "G1.even"),
+    ("G1:1234567", "G1.odd"), (("G1", 1234568), "G1.even"), ("G3:2", "G3.even"),
+    ("G3:0", "G2.odd"), ("G4:0", "G3.odd"), ("G3:-0", "G2.odd"), (("G4", 0), "G3.odd"),
+])
+def test_node_of_maps_a_cell_to_its_quotient_node(ref, node):
+    assert CASE.node_of(ref) == node
+
+
+@pytest.mark.parametrize("cell, node", [
+    (1, "A.a"), (2, "A.b"), (3, "A.c"), (4, "A.a"), (5, "A.cell5"), (6, "A.c"), (7, "A.a"),
+    (0, "A.b"), (-1, "A.c"),
+])
+def test_node_of_follows_the_residue_of_a_period_three_network(cell, node):
+    assert load_network(_period3()).node_of(("A", cell)) == node
+    assert load_network(_period3()).node_of(f"A:{cell}") == node
+
+
+@pytest.mark.parametrize("ref", ["G1", "G1:", "G1:x", "G9:1", "G1:12345678", "G1:1.5",
+                                 ":1", "G1:+1", "G1:1:2"])
+def test_a_bad_cell_reference_is_refused(ref):
+    with pytest.raises(SpecError) as info:
+        CASE.node_of(ref)
+    assert str(info.value) == (f"unknown cell reference {ref!r}. Fix: write SUBNET:INDEX "
+                               "(e.g. G1:3) or a node name")
+
+
+def test_a_cell_no_link_feeds_is_refused_naming_the_link_to_add():
+    with pytest.raises(SpecError) as info:
+        CASE.node_of("G3:-1")
+    err = info.value
+    assert (err.key, err.value) == ("subnetworks.G3", -1)
+    assert str(err) == ("key 'subnetworks.G3': cell -1 of sub-network G3 does not exist and no "
+                        "link feeds it (value: -1). Fix: add a [[links]] entry with target = "
+                        "\"G3\" and cell = -1, or change the offsets")
+    with pytest.raises(SpecError, match="^key 'subnetworks.G1': cell 0 of sub-network G1 "):
+        CASE.node_of(("G1", 0))
+
+
+def test_a_finite_node_name_is_its_own_reference():
+    net = load_network(edited(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"]})))
+    assert net.node_of("n") == "n"
+    assert net.quotient().nodes["n"].where == "node n"
+
+
+def test_links_are_followed_at_most_four_deep():
+    # load_network refuses a link from a virtual cell, so build the chain
+    # A:0 <- A:-1 <- A:-2 <- A:-3 <- A:-4 <- A:1 on the validated network.
+    net = load_network(_period3())
+    chain = tuple(("A", -k, f"A:{-k - 1}") for k in range(4)) + (("A", -4, "A:1"),)
+    deep = dataclasses.replace(net, links=chain)
+    assert deep.node_of("A:-1") == "A.a"
+    with pytest.raises(SpecError, match="cell -4 of sub-network A does not exist"):
+        deep.node_of("A:0")
+
+
+def test_neighbours_of_lists_one_reference_per_slot():
+    assert CASE.neighbours_of("G1", 3) == [("G1", 4), ("G1", 5)]
+    assert CASE.neighbours_of("G1", 4) == [("G1", 2), ("G1", 3)]
+    assert CASE.neighbours_of("G1", 2) == [("G1", 1)]
+    net = load_network(_period3())
+    assert [net.neighbours_of("A", n) for n in (1, 2, 3, 4, 5, 6)] == [
+        [("A", 2)], [("A", 1)], [("A", 1)], [("A", 5)], [("A", 1)], [("A", 4)]]
+
+
+# --- the fold --------------------------------------------------------------
+
+
+def test_fold_size_counts_exceptions_offsets_and_one_period():
+    # G1, G2: last exception 2 + span 2 + period 2; G3, G4: 0 + 2 + 2.
+    assert CASE.fold_size() == 20
+    # 5 (exception) + 4 (its offset -4) + 3 (period).
+    assert load_network(_period3()).fold_size() == 12
+    d = _period3()
+    d["subnetworks"]["A"]["exceptions"] = {}
+    d["subnetworks"]["A"]["offsets"]["c"] = [-2, 7]
+    assert load_network(d).fold_size() == 10
+    alone = {"classes": {"z": dict(copy.deepcopy(BASE["classes"]["single"]), internal=[],
+                                   dynamics={"x": "x"})},
+             "subnetworks": {"Z": {"period": 1, "residues": ["z"], "offsets": {"z": []}}}}
+    assert load_network(alone).fold_size() == 1
+    q = load_network(alone).quotient()
+    assert list(q.nodes) == ["Z.z"] and q.edges == ()
+
+
+def test_the_case_study_folds_to_ten_nodes_and_24_edges():
+    q = CASE.quotient()
+    assert list(q.nodes) == ["G1.cell2", "G1.even", "G1.odd", "G2.cell2", "G2.even", "G2.odd",
+                             "G3.even", "G3.odd", "G4.even", "G4.odd"]
+    assert len(q.edges) == 24 and list(q.edges) == sorted(q.edges)
+    assert {n: q.slot_sources(n) for n in ("G1.cell2", "G1.even", "G3.even", "G4.odd")} == {
+        "G1.cell2": [["G1.odd"]], "G1.even": [["G1.cell2", "G1.even"], ["G1.odd"]],
+        "G3.even": [["G2.odd", "G3.even"], ["G3.odd"]], "G4.odd": [["G4.even"], ["G4.odd"]]}
+    assert q.sources("G1.even") == ["G1.cell2", "G1.even", "G1.odd"]
+    assert q.sources("G1.cell2") == ["G1.odd"]
+    where = {n: node.where for n, node in q.nodes.items()}
+    assert where["G1.cell2"] == "G1 cell 2"
+    assert where["G1.even"] == "G1 cells n = 0 mod 2"
+    assert where["G3.odd"] == "G3 cells n = 1 mod 2"
+    assert q.nodes["G3.odd"].safe_set == ((F(10), F(25)),)
+    assert q.nodes["G1.odd"].safe_set == ((F(5), F(15)),)
+    assert q.nodes["G1.odd"].cls is CASE.classes["odd"]
+    assert q.nodes["G1.cell2"].cls is CASE.classes["single"]
+
+
+def test_a_period_three_fold_names_each_residue():
+    q = load_network(_period3()).quotient()
+    assert {n: node.where for n, node in q.nodes.items()} == {
+        "A.a": "A cells n = 1 mod 3", "A.b": "A cells n = 2 mod 3",
+        "A.c": "A cells n = 0 mod 3", "A.cell5": "A cell 5"}
+    assert [(e.target, e.source, e.slot) for e in q.edges] == [
+        ("A.a", "A.b", 0), ("A.a", "A.cell5", 0), ("A.b", "A.a", 0), ("A.c", "A.a", 0),
+        ("A.cell5", "A.a", 0)]
+
+
+def test_a_node_safe_set_overrides_its_class():
+    d = edited(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"],
+                                  "safe_set": {"x": ["1", "2"]}}))
+    d["nodes"]["m"] = {"class": "single", "neighbours": ["n"]}
+    q = load_network(d).quotient()
+    assert q.nodes["n"].safe_set == ((F(1), F(2)),)
+    assert q.nodes["m"].safe_set == ((F(5), F(15)),)
+    assert [(e.target, e.source, e.slot) for e in q.edges if e.target in "mn"] == [
+        ("m", "n", 0), ("n", "G1.odd", 0)]
+
+
+@pytest.mark.parametrize("cells, nodes, edges", [
+    (1, ["G1.odd", "G2.odd", "G3.odd", "G4.odd"], []),
+    (2, ["G1.cell2", "G1.odd", "G2.cell2", "G2.odd", "G3.even", "G3.odd", "G4.even",
+         "G4.odd"],
+     [("G1.cell2", "G1.odd", 0), ("G1.odd", "G1.cell2", 0), ("G2.cell2", "G2.odd", 0),
+      ("G2.odd", "G2.cell2", 0), ("G3.even", "G2.odd", 0), ("G3.even", "G3.odd", 1),
+      ("G3.odd", "G3.even", 0), ("G4.even", "G3.odd", 0), ("G4.even", "G4.odd", 1),
+      ("G4.odd", "G4.even", 0)]),
+])
+def test_a_truncation_drops_the_neighbours_past_its_last_cell(cells, nodes, edges):
+    q = CASE.quotient(cells=cells)
+    assert list(q.nodes) == nodes
+    assert [(e.target, e.source, e.slot) for e in q.edges] == edges
+
+
+def test_a_long_truncation_folds_like_the_infinite_network():
+    assert CASE.quotient(cells=10 ** 6) == CASE.quotient()
+    assert CASE.quotient(cells=6).nodes.keys() == CASE.quotient().nodes.keys()
+
+
+@given(st.integers(1, 40), st.integers(0, 6))
+@example(1, 6)
+@example(7, 0)
+def test_cells_past_the_fold_repeat_with_the_period(cell, periods):
+    net = load_network(_period3())
+    assert net.node_of(("A", cell + 12 + 3 * periods)) == net.node_of(("A", (cell - 1) % 3 + 7))
