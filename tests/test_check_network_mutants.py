@@ -18,8 +18,9 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from certify.check.errors import SpecError
-from certify.check.network import load_network
+from certify.check import optimality as opt
+from certify.check.errors import FormatError, SpecError
+from certify.check.network import Quotient, load_network
 from certify.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -642,3 +643,521 @@ def test_a_long_truncation_folds_like_the_infinite_network():
 def test_cells_past_the_fold_repeat_with_the_period(cell, periods):
     net = load_network(_period3())
     assert net.node_of(("A", cell + 12 + 3 * periods)) == net.node_of(("A", (cell - 1) % 3 + 7))
+
+
+# --- optimality: small LPs solved by hand -----------------------------------
+
+
+def _lin(states=("x",), box=None, kappa="1/2", rho_w="1/8", rho_u="1", gamma="2", psi="1",
+         ell="2", state_set=None):
+    """Return a class with linear gains c·r (the dynamics do not matter here)."""
+    states = list(states)
+    box_set = state_set or {s: ["0", "50"] for s in states}
+    return {"states": states, "inputs": ["u"], "internal": ["w"], "outputs": ["y"],
+            "dynamics": {s: s for s in states}, "output_map": {"y": states[0]},
+            "state_set": box_set, "input_set": {"u": box or {"set": ["0", "1"]}},
+            "safe_set": box_set, "lyapunov": "inf_norm",
+            "gains": {"psi_lower": f"{psi}*r", "psi_upper": "r", "kappa": f"{kappa}*r",
+                      "rho_w": f"{rho_w}*r", "rho_u": f"{rho_u}*r", "gamma_hat": f"{gamma}*r",
+                      "ell": f"{ell}*r"}}
+
+
+# S.c reads itself (κ = 1/2, ρ_w = 1/8, ρ_u = 1, γ̂ = 2, α̲⁻¹ = 2, box input);
+# node n (κ = 1/2, ρ_w = 1/8, ρ_u = 5, γ̂ = 1, α̲⁻¹ = 1, finite input) reads S.c.
+# At η^x = η^u = 1/10 the least ϖ of S.c solves −ϖ/2 + 2ϖ/8 = −3/10: ϖ = 6/5,
+# ϑ = 2ϖ = 12/5; y = (1/2, 4, 1) on S.c's rows proves it: −yᵀb = 4·3/10.
+TWO_NET = load_network({
+    "classes": {"c": _lin(box=["0", "1"]), "f": _lin(gamma="1", ell="1", rho_u="5")},
+    "subnetworks": {"S": {"period": 1, "residues": ["c"], "offsets": {"c": [1]}}},
+    "nodes": {"n": {"class": "f", "neighbours": ["S:1"]}}})
+TWO = TWO_NET.quotient()
+
+
+def _entry(varpi, vartheta, eta_x, eta_u, source="S.c"):
+    return {"varpi": varpi, "vartheta": vartheta, "eta_x": eta_x, "eta_u": eta_u,
+            "phi": {source: "0"}}
+
+
+PRECISION = {
+    "network": TWO_NET.to_json(), "precision": "6/5",
+    "classes": {"S.c": _entry("6/5", "12/5", "1/10", "1/10"),
+                "n": _entry("6/5", "12/5", "1/10", "0")},
+    "optimality": {"objective": "precision", "eta_x": "1/10", "eta_u": "1/10", "value": "6/5",
+                   "multipliers": {"compositional:S.c<-S.c": "1/2", "quantization:S.c": "4",
+                                   "uniform_varpi:S.c": "1"}}}
+
+# The same network at ϖ ≤ 6/5: S.c's grid is at most (6/5·1/4 − 1/10)/2 = 1/10;
+# y(min_grid) = 1, y(quantization) = 1/2, y(compositional) = 1/16,
+# y(uniform_varpi) = 1/8 give yᵀb = 1/10.
+GRID = copy.deepcopy(PRECISION)
+GRID["classes"]["n"]["eta_x"] = "3/10"
+GRID["optimality"] = {"objective": "grid", "precision": "6/5", "eta_u": "1/10", "value": "1/10",
+                      "multipliers": {"compositional:S.c<-S.c": "1/16",
+                                      "quantization:S.c": "1/2", "uniform_varpi:S.c": "1/8",
+                                      "min_grid:S.c": "1"}}
+
+# Cells: P.p is two-dimensional (box 2 × 3, two residues: a = 12), n one-
+# dimensional (width 4: a = 4). At ϖ ≤ 1 both grids are 1/4: 12·16 + 4·4 = 208.
+# The multipliers leave reduced costs r = 3 on η^x of P.p and 1 on η^x of n,
+# so q = 3 (3³ = 12·(3/2)²) and q = 2 (2² = 4·1) are exact roots; the bound is
+# −(1/2 + 1/2) + 3·3 + 2·2 = 12.
+CELLS_NET = load_network({
+    "classes": {"p": _lin(states=("x1", "x2"), rho_w="1/4", gamma="1", ell="1",
+                          state_set={"x1": ["0", "2"], "x2": ["0", "3"]}),
+                "c1": _lin(rho_w="1/4", gamma="1", ell="1", state_set={"x": ["0", "4"]})},
+    "subnetworks": {"P": {"period": 2, "residues": ["p", "p"], "offsets": {"p": [1]}}},
+    "nodes": {"n": {"class": "c1", "neighbours": ["P:1"]}}})
+CELLSQ = CELLS_NET.quotient()
+CELLS = {
+    "network": CELLS_NET.to_json(), "precision": "1",
+    "classes": {"P.p": _entry("1", "1", "1/4", "0", "P.p"), "n": _entry("1", "1", "1/4", "0", "P.p")},
+    "optimality": {"objective": "cells", "precision": "1", "eta_u": "0", "value": "208",
+                   "multipliers": {"quantization:P.p": "3", "compositional:P.p<-P.p": "3/4",
+                                   "quantization:n": "1", "uniform_varpi:n": "1/2",
+                                   "compositional:n<-P.p": "1/4", "uniform_varpi:P.p": "1/2"},
+                   "roots": {"P.p": "3", "n": "2"}}}
+
+
+def _check(payload, change=None, quotient=None):
+    p = copy.deepcopy(payload)
+    if change:
+        change(p)
+    if quotient is None:
+        quotient = CELLSQ if payload is CELLS else TWO
+    return {o.id: (o.holds, o.detail) for o in opt.check_optimality(p, quotient)}
+
+
+def test_the_hand_solved_precision_lp_is_certified_optimal():
+    obs = opt.check_optimality(copy.deepcopy(PRECISION), TWO)
+    assert [(o.id, o.kind, o.equation, o.holds) for o in obs] == [
+        ("optimality:design", "optimality", "LP duality", True),
+        ("optimality:dual", "optimality", "LP duality", True),
+        ("optimality:bound", "optimality", "LP duality", True)]
+    assert [o.detail for o in obs] == [
+        "the design is feasible with η^x = 1/10, η^u = 1/10; its ϖ is 6/5",
+        "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)",
+        "optimal among class-uniform parameters: no class-uniform design with η^x = 1/10, "
+        "η^u = 1/10 has ϖ below 6/5"]
+
+
+def test_the_hand_solved_grid_lp_is_certified_optimal():
+    assert _check(GRID) == {
+        "optimality:design": (True, "the design is feasible with ϖ ≤ 6/5, η^u = 1/10; its "
+                                    "min η^x_i is 1/10"),
+        "optimality:dual": (True, "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)"),
+        "optimality:bound": (True, "optimal among class-uniform parameters: no class-uniform "
+                                   "design with ϖ ≤ 6/5, η^u = 1/10 has min η^x_i above 1/10")}
+
+
+def test_the_hand_solved_cells_bound_is_twelve():
+    assert _check(CELLS) == {
+        "optimality:design": (True, "the design is feasible with ϖ ≤ 1, η^u = 0; its cells "
+                                    "per period is 208"),
+        "optimality:dual": (True, "y ≥ 0 and every reduced cost of a non-grid variable ≥ 0"),
+        "optimality:bound": (True, "no class-uniform design with ϖ ≤ 1, η^u = 0 has fewer "
+                                   "than 12 cells per period (this one: 208, gap 196)")}
+
+
+def test_the_lp_is_written_row_by_row():
+    lp = opt.build_lp(TWO, "precision", eta_x=F(1, 10), eta_u=F(1, 10))
+    assert lp.variables == ("varpi", "varpi:S.c", "vartheta:S.c", "varpi:n", "vartheta:n",
+                            "phi:S.c<-S.c", "phi:n<-S.c")
+    assert [(r.id, r.coeffs, r.rhs, r.equation) for r in lp.rows] == [
+        ("compositional:S.c<-S.c", (("phi:S.c<-S.c", 1), ("varpi:S.c", 2), ("vartheta:S.c", -1)),
+         0, "(14)"),
+        ("compositional:n<-S.c", (("phi:n<-S.c", 1), ("varpi:S.c", 2), ("vartheta:n", -1)),
+         0, "(14)"),
+        ("quantization:S.c", (("varpi:S.c", F(-1, 2)), ("vartheta:S.c", F(1, 8))), F(-3, 10),
+         "(19)"),
+        ("uniform_varpi:S.c", (("varpi", -1), ("varpi:S.c", 1)), 0, "(13)"),
+        ("quantization:n", (("varpi:n", F(-1, 2)), ("vartheta:n", F(1, 8))), F(-1, 10), "(19)"),
+        ("uniform_varpi:n", (("varpi", -1), ("varpi:n", 1)), 0, "(13)")]
+    assert lp.objective == {"varpi": 1}
+    assert lp.eta_x == {"S.c": F(1, 10), "n": F(1, 10)}
+    assert lp.eta_u == {"S.c": F(1, 10), "n": 0}
+    assert lp.precision is None
+    grid = opt.build_lp(TWO, "grid", eta_u=F(1, 10), precision=F(6, 5))
+    assert grid.variables == ("varpi:S.c", "vartheta:S.c", "eta_x:S.c", "varpi:n", "vartheta:n",
+                              "eta_x:n", "phi:S.c<-S.c", "phi:n<-S.c", "t")
+    assert [(r.id, r.coeffs, r.rhs, r.equation) for r in grid.rows][2:7] == [
+        ("quantization:S.c", (("eta_x:S.c", 2), ("varpi:S.c", F(-1, 2)), ("vartheta:S.c", F(1, 8))),
+         F(-1, 10), "(19)"),
+        ("uniform_varpi:S.c", (("varpi:S.c", 1),), F(6, 5), "(13)"),
+        ("grid_span:S.c", (("eta_x:S.c", 1),), 50, "Def. symbolic model"),
+        ("min_grid:S.c", (("eta_x:S.c", -1), ("t", 1)), 0, "t ≤ η^x_i"),
+        ("quantization:n", (("eta_x:n", 1), ("varpi:n", F(-1, 2)), ("vartheta:n", F(1, 8))),
+         0, "(19)")]
+    assert grid.objective == {"t": -1} and grid.eta_x == {} and grid.precision == F(6, 5)
+    cells = opt.build_lp(CELLSQ, "cells", precision=F(1))
+    assert cells.objective == {} and "t" not in cells.variables
+    assert [r.id for r in cells.rows] == [
+        "compositional:P.p<-P.p", "compositional:n<-P.p", "quantization:P.p",
+        "uniform_varpi:P.p", "grid_span:P.p", "quantization:n", "uniform_varpi:n", "grid_span:n"]
+    assert [r.rhs for r in cells.rows if r.id.startswith("grid_span")] == [2, 4]
+
+
+def test_one_phi_and_one_row_per_pair_of_several_slots():
+    d = copy.deepcopy(BASE)
+    lp = opt.build_lp(load_network(d).quotient(), "precision", eta_x=F(1, 10))
+    rows = [r.id for r in lp.rows if r.id.startswith("compositional:G1.even")]
+    assert rows == ["compositional:G1.even<-G1.cell2", "compositional:G1.even<-G1.even",
+                    "compositional:G1.even<-G1.odd"]
+    assert len(lp.variables) == 1 + 2 * 10 + 24 and len(lp.rows) == 24 + 20
+
+
+@pytest.mark.parametrize("gains, slopes", [
+    ({}, (F(1, 2), F(1, 8), F(1), F(2), F(2))),
+    ({"kappa": "0*r"}, (F(0), F(1, 8), F(1), F(2), F(2))),
+    ({"kappa": "1*r"}, None),
+    ({"kappa": "r^2"}, None),
+    ({"rho_w": "0"}, (F(1, 2), F(0), F(1), F(2), F(2))),
+    ({"rho_w": "-1/8*r"}, None),
+    ({"rho_u": "0"}, (F(1, 2), F(1, 8), F(0), F(2), F(2))),
+    ({"rho_u": "-1*r"}, None),
+    ({"gamma_hat": "0"}, None),
+    ({"psi_lower": "0"}, None),
+    ({"ell": "0"}, None),
+    ({"psi_lower": "4*r", "ell": "3*r"}, (F(1, 2), F(1, 8), F(1), F(2), F(3, 4))),
+    ({"gamma_hat": "r + 1"}, None),
+])
+def test_coefficients_are_the_slopes_of_linear_gains(gains, slopes):
+    spec = _lin()
+    spec["gains"].update(gains)
+    got = opt.coefficients(load_network({"classes": {"c": spec},
+                                         "nodes": {"n": {"class": "c"}}}).classes["c"])
+    assert (got if got is None else (got.kappa, got.rho_w, got.rho_u, got.gamma_hat,
+                                     got.alpha_inv)) == slopes
+
+
+def test_state_span_counts_and_factors():
+    assert opt.state_span(CELLS_NET.classes["p"]) == 2
+    assert opt.cell_counts(CELLSQ, CELLS_NET.to_json()) == {"P.p": 2, "n": 1}
+    assert opt.cell_counts(CELLSQ, None) == {"P.p": 1, "n": 1}
+    assert opt.cell_factors(CELLSQ, {"P.p": 2, "n": 1}) == {"P.p": 12, "n": 4}
+    q = load_network(_period3()).quotient()
+    d = _period3()
+    d["subnetworks"]["A"]["residues"] = ["a", "a", "c"]
+    d["subnetworks"]["A"]["offsets"] = {"a": [1], "c": [-2]}
+    assert opt.cell_counts(load_network(d).quotient(), d) == {"A.a": 2, "A.c": 1, "A.cell5": 1}
+    assert opt.cell_counts(q, _period3()) == {"A.a": 1, "A.b": 1, "A.c": 1, "A.cell5": 1}
+    assert opt.cell_counts(CASE.quotient(), BASE)["G1.odd"] == 1
+
+
+def test_cells_cost_divides_by_the_grid_to_the_dimension():
+    counts = {"P.p": 2, "n": 1}
+    assert opt.cells_cost(CELLSQ, counts, {"P.p": F(1, 4), "n": F(1, 4)}) == 208
+    assert opt.cells_cost(CELLSQ, counts, {"P.p": F(1, 2), "n": F(2)}) == 50
+    empty = opt.cells_cost(Quotient({}, ()), {}, {})
+    assert empty == 0 and isinstance(empty, F)
+
+
+def test_reduced_costs_and_the_dual_bound_are_exact():
+    lp = opt.build_lp(TWO, "precision", eta_x=F(1, 10), eta_u=F(1, 10))
+    y = {"compositional:S.c<-S.c": F(1, 2), "quantization:S.c": F(4), "uniform_varpi:S.c": F(1)}
+    assert opt.reduced_costs(lp, y) == {"varpi": 0, "varpi:S.c": 0, "vartheta:S.c": 0,
+                                        "varpi:n": 0, "vartheta:n": 0,
+                                        "phi:S.c<-S.c": F(1, 2), "phi:n<-S.c": 0}
+    assert opt.dual_bound(lp, y) == F(6, 5)
+    assert opt.reduced_costs(lp, {})["varpi"] == 1
+    empty = opt.dual_bound(lp, {})
+    assert empty == 0 and isinstance(empty, F)
+    y["uniform_varpi:n"] = F(1, 3)
+    assert opt.reduced_costs(lp, y)["varpi"] == F(-1, 3)
+    assert opt.reduced_costs(lp, y)["varpi:n"] == F(1, 3)
+
+
+# Refusals of check_optimality: each a tampered copy of a valid certificate.
+
+def _set(path, value):
+    def change(p):
+        *head, last = path
+        for k in head:
+            p = p[k]
+        p[last] = value
+    return change
+
+
+def _del(path):
+    def change(p):
+        *head, last = path
+        for k in head:
+            p = p[k]
+        del p[last]
+    return change
+
+
+O, M = ["optimality"], ["optimality", "multipliers"]
+
+
+@pytest.mark.parametrize("base, change, design", [
+    (PRECISION, _set(["classes", "n", "eta_u"], "1/10"),
+     "eta_u of n is 1/10, the LP fixes 0"),
+    (PRECISION, _set(["classes", "S.c", "eta_u"], "0"),
+     "eta_u of S.c is 0, the LP fixes 1/10"),
+    (PRECISION, _set(["classes", "n", "eta_x"], "1/20"),
+     "eta_x of n is 1/20, the LP fixes 1/10"),
+    (PRECISION, _set(["classes", "S.c", "phi", "n"], "0"),
+     "phi:S.c<-n is not a quotient edge"),
+    (PRECISION, _set(["classes", "n", "phi", "S.c"], "-1/2"),
+     "phi:n<-S.c = -1/2 < 0"),
+    (PRECISION, _set(["classes", "S.c", "vartheta"], "-1"),
+     "vartheta:S.c = -1 < 0"),
+    (PRECISION, _set(["classes", "S.c", "vartheta"], "23/10"),
+     "compositional:S.c<-S.c (14): 1/10 > 0"),
+    (PRECISION, _set(["classes", "n", "varpi"], "13/10"),
+     "uniform_varpi:n (13): 1/10 > 0"),
+    (PRECISION, _set(["classes", "n", "vartheta"], "23/10"),
+     "compositional:n<-S.c (14): 1/10 > 0"),
+    (PRECISION, _set(["classes", "S.c", "vartheta"], "5/2"),
+     "quantization:S.c (19): -23/80 > -3/10"),
+    (PRECISION, _set(["optimality", "value"], "5/4"),
+     "the design's ϖ is 6/5, the certificate claims 5/4"),
+    (GRID, _set(["optimality", "value"], "3/10"),
+     "the design's min η^x_i is 1/10, the certificate claims 3/10"),
+    (GRID, _set(["precision"], "1"),
+     "the payload's precision is not the optimality's 6/5"),
+    (GRID, _set(["classes", "S.c", "eta_x"], "11/100"),
+     "quantization:S.c (19): -2/25 > -1/10"),
+    (GRID, lambda p: (p.update(precision="1000"), p["optimality"].update(precision="1000"),
+                      p["classes"]["n"].update(varpi="1000", eta_x="51")),
+     "grid_span:n Def. symbolic model: 51 > 50"),
+    (CELLS, _set(["classes", "n", "eta_x"], "0"),
+     "the design's cells per period is None, the certificate claims 208"),
+    (CELLS, _set(["optimality", "value"], "209"),
+     "the design's cells per period is 208, the certificate claims 209"),
+])
+def test_a_tampered_design_is_refused_with_its_reason(base, change, design):
+    verdicts = _check(base, change)
+    assert verdicts["optimality:design"] == (False, design)
+    if base is not CELLS:
+        assert verdicts["optimality:bound"] == (False, "not certified: " + design)
+
+
+@pytest.mark.parametrize("eta_x, span_ok", [("50", True), ("0", False), ("51", False)])
+def test_the_fixed_grid_must_lie_in_the_state_box(eta_x, span_ok):
+    def change(p):
+        p["optimality"]["eta_x"] = eta_x
+        for c in p["classes"].values():
+            c["eta_x"] = eta_x
+    design = _check(PRECISION, change)["optimality:design"]
+    if span_ok:   # feasible but ϖ = 6/5 is now too small for η^x = 50
+        assert design == (False, "quantization:S.c (19): -3/10 > -1001/10")
+    else:
+        assert design == (False, "eta_x of S.c is outside (0, span(X)]")
+
+
+def test_a_design_exactly_on_its_constraints_is_feasible():
+    # Every S.c row is tight at the optimum; n's ϑ = 12/5 is tight in (14).
+    assert _check(PRECISION)["optimality:design"][0] is True
+    lp = opt.build_lp(TWO, "precision", eta_x=F(1, 10), eta_u=F(1, 10))
+    x = opt._design_point(copy.deepcopy(PRECISION), TWO, lp, "precision")
+    assert [sum((a * x.get(v, 0) for v, a in r.coeffs), F(0)) - r.rhs for r in lp.rows] == [
+        0, 0, 0, 0, F(-1, 5), 0]
+
+
+@pytest.mark.parametrize("base, change, dual, bound", [
+    (PRECISION, _set(M + ["made_up"], "1"), "unknown row 'made_up'", None),
+    (PRECISION, _set(M + ["quantization:n"], "-1"), "multiplier of quantization:n is -1 < 0",
+     None),
+    (PRECISION, lambda p: p["optimality"].update(multipliers={"made_up": "-1", "zz": "1"}),
+     "unknown row 'made_up'", None),
+    (PRECISION, lambda p: p["optimality"].update(multipliers={
+        "quantization:n": "-1", "made_up": "1"}), "multiplier of quantization:n is -1 < 0", None),
+    (PRECISION, _set(M + ["uniform_varpi:S.c"], "2"), "reduced cost of varpi is -1 < 0", None),
+    (PRECISION, _set(M + ["uniform_varpi:S.c"], "1/2"),
+     "reduced cost of varpi:S.c is -1/2 < 0", None),
+    (PRECISION, _set(M + ["compositional:S.c<-S.c"], "1"),
+     "reduced cost of vartheta:S.c is -1/2 < 0", None),
+    (PRECISION, _set(M, {}), "", "the dual bound is 0, the claimed value 6/5"),
+    (PRECISION, _set(M, {"compositional:S.c<-S.c": "1/4", "quantization:S.c": "2",
+                         "uniform_varpi:S.c": "1/2"}),
+     "", "the dual bound is 3/5, the claimed value 6/5"),
+    (GRID, _set(M + ["min_grid:S.c"], "1/2"), "reduced cost of t is -1/2 < 0", None),
+    (GRID, _set(M, {k: str(2 * F(v)) for k, v in GRID["optimality"]["multipliers"].items()}),
+     "", "the dual bound is 1/5, the claimed value 1/10"),
+])
+def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
+    verdicts = _check(base, change)
+    assert verdicts["optimality:design"][0] is True
+    if dual:
+        assert verdicts["optimality:dual"] == (False, dual)
+        assert verdicts["optimality:bound"] == (False, "not certified: " + dual)
+    else:
+        assert verdicts["optimality:dual"] == (True, "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)")
+        assert verdicts["optimality:bound"] == (False, bound)
+
+
+def test_a_zero_multiplier_is_allowed_and_an_absent_row_is_zero():
+    extra = _check(PRECISION, _set(M + ["quantization:n"], "0"))
+    assert all(v[0] is True for v in extra.values())
+
+
+@pytest.mark.parametrize("rows", [6, 7])
+def test_multipliers_are_bounded_by_the_number_of_rows(rows):
+    ids = [r.id for r in opt.build_lp(TWO, "precision", eta_x=F(1, 10)).rows]
+    y = dict(PRECISION["optimality"]["multipliers"])
+    y.update({i: "0" for i in ids if i not in y})
+    if rows == 7:
+        y["extra"] = "0"
+    change = _set(M, y)
+    if rows == 6:
+        assert all(v[0] is True for v in _check(PRECISION, change).values())
+    else:
+        with pytest.raises(FormatError) as info:
+            _check(PRECISION, change)
+        assert str(info.value) == ("key 'optimality.multipliers': multipliers maps LP row ids "
+                                   "to \"p/q\" values (value: dict)")
+
+
+@pytest.mark.parametrize("base, change, message", [
+    (PRECISION, _set(O, None),
+     "key 'optimality.objective': optimality needs an objective in ['precision', 'grid', "
+     "'cells']"),
+    (PRECISION, _set(O + ["objective"], "fast"),
+     "key 'optimality.objective': optimality needs an objective in ['precision', 'grid', "
+     "'cells'] (value: fast)"),
+    (PRECISION, _del(O + ["objective"]),
+     "key 'optimality.objective': optimality needs an objective in ['precision', 'grid', "
+     "'cells']"),
+    (PRECISION, _set(O + ["eta_u"], 0.1), "key 'optimality.eta_u': "),
+    (PRECISION, _set(O + ["eta_x"], None), "key 'optimality.eta_x': "),
+    (GRID, _set(O + ["precision"], None), "key 'optimality.precision': "),
+    (PRECISION, _set(O + ["value"], None), "key 'optimality.value': "),
+    (PRECISION, _set(M, ["1"]),
+     "key 'optimality.multipliers': multipliers maps LP row ids to \"p/q\" values (value: list)"),
+    (PRECISION, _del(M),
+     "key 'optimality.multipliers': multipliers maps LP row ids to \"p/q\" values (value: "
+     "NoneType)"),
+    (PRECISION, _set(M + ["quantization:n"], "x"), "key 'optimality.multipliers.quantization:n': "),
+    (PRECISION, _set(["classes"], []), "key 'classes': classes must give exactly the quotient nodes"),
+    (PRECISION, _del(["classes", "n"]),
+     "key 'classes': classes must give exactly the quotient nodes (value: ['S.c'])"),
+    (PRECISION, _set(["classes", "m"], {}),
+     "key 'classes': classes must give exactly the quotient nodes (value: ['S.c', 'm', 'n'])"),
+    (PRECISION, _set(["classes", "n"], "x"),
+     "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
+    (PRECISION, _set(["classes", "n", "phi"], ["S.c"]),
+     "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
+    (PRECISION, _del(["classes", "n", "varpi"]), "key 'classes.n.varpi': "),
+    (PRECISION, _del(["classes", "n", "vartheta"]), "key 'classes.n.vartheta': "),
+    (PRECISION, _del(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
+    (GRID, _del(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
+    (PRECISION, _del(["classes", "n", "eta_u"]), "key 'classes.n.eta_u': "),
+    (PRECISION, _set(["classes", "n", "phi", "S.c"], "1/0"), "key 'classes.n.phi.S.c': "),
+    (PRECISION, _del(["precision"]), "key 'precision': "),
+    (GRID, _set(["precision"], "0.5"), "key 'precision': "),
+    (CELLS, _del(O + ["roots"]),
+     "key 'optimality.roots': roots maps node names to \"p/q\" values"),
+    (CELLS, _set(O + ["roots"], ["3"]),
+     "key 'optimality.roots': roots maps node names to \"p/q\" values"),
+    (CELLS, _set(O + ["roots", "m"], "0"),
+     "key 'optimality.roots': roots maps node names to \"p/q\" values"),
+    (CELLS, _set(O + ["roots", "n"], "2.0"), "key 'optimality.roots.n': "),
+])
+def test_a_malformed_optimality_object_is_a_format_error(base, change, message):
+    with pytest.raises(FormatError) as info:
+        _check(base, change)
+    assert str(info.value).startswith(message)
+
+
+def test_the_eta_u_defaults_to_zero_and_eta_x_is_ignored_for_grid():
+    def no_eta_u(p):
+        del p["optimality"]["eta_u"]
+        p["classes"]["S.c"]["eta_u"] = "0"
+    v = _check(PRECISION, no_eta_u)
+    assert v["optimality:design"] == (
+        True, "the design is feasible with η^x = 1/10, η^u = 0; its ϖ is 6/5")
+    assert v["optimality:bound"] == (False, "the dual bound is 4/5, the claimed value 6/5")
+    assert all(h for h, _ in _check(GRID, _set(O + ["eta_x"], "not a number")).values())
+
+
+def test_nonlinear_gains_leave_no_lp():
+    spec = _lin()
+    spec.update(internal=[], dynamics={"x": "x"})
+    spec["gains"]["kappa"] = "1/2*r + r^2"
+    net = load_network({"classes": {"c": spec}, "nodes": {"n": {"class": "c"}}})
+    p = {"network": net.to_json(), "precision": "1", "classes": {},
+         "optimality": {"objective": "precision", "eta_x": "1/10", "value": "x"}}
+    obs = opt.check_optimality(p, net.quotient())
+    assert [(o.id, o.holds, o.detail) for o in obs] == [
+        ("optimality:design", False, "some class has a gain that is not c·r: no LP")]
+
+
+# The cells bound at its boundaries.
+
+@pytest.mark.parametrize("roots, holds, detail", [
+    ({"P.p": "3", "n": "2"}, True, "12"),
+    ({"P.p": "3"}, True, "8"),
+    ({}, True, "-1"),
+    ({"P.p": "0", "n": "0"}, True, "-1"),
+    ({"P.p": "1/2", "n": "1/2"}, True, "3/2"),
+    ({"P.p": "3001/1000", "n": "2"}, False, "root for P.p is too large: 3001/1000^3 > a·(r/d)^d"),
+    ({"P.p": "3", "n": "2001/1000"}, False, "root for n is too large: 2001/1000^2 > a·(r/d)^d"),
+    ({"P.p": "-1", "n": "2"}, False, "root for P.p is too large: -1^3 > a·(r/d)^d"),
+])
+def test_each_root_is_checked_against_its_reduced_cost(roots, holds, detail):
+    v = _check(CELLS, _set(O + ["roots"], roots))
+    if holds:
+        assert v["optimality:dual"] == (True, "y ≥ 0 and every reduced cost of a non-grid "
+                                              "variable ≥ 0")
+        assert v["optimality:bound"][0] is True
+        assert v["optimality:bound"][1].startswith(
+            f"no class-uniform design with ϖ ≤ 1, η^u = 0 has fewer than {detail} cells")
+    else:
+        assert v["optimality:dual"] == (False, detail)
+        assert v["optimality:bound"] == (
+            False, "no lower bound: the multipliers do not form a dual certificate")
+
+
+@pytest.mark.parametrize("value, holds", [("12", True), ("11", False)])
+def test_the_cells_bound_may_equal_the_value_but_not_exceed_it(value, holds):
+    v = _check(CELLS, _set(O + ["value"], value))
+    assert v["optimality:design"][0] is False
+    assert v["optimality:bound"][0] is holds
+
+
+@pytest.mark.parametrize("change, dual", [
+    (_set(M + ["made_up"], "1"), "unknown row 'made_up'"),
+    (_set(M + ["quantization:n"], "-1"), "multiplier of quantization:n is -1 < 0"),
+    (_set(M + ["uniform_varpi:n"], "1/4"), "reduced cost of varpi:n is -1/4 < 0"),
+    (_set(M + ["compositional:n<-P.p"], "1/2"), "reduced cost of vartheta:n is -1/4 < 0"),
+])
+def test_a_tampered_cells_dual_is_refused(change, dual):
+    v = _check(CELLS, change)
+    assert v["optimality:dual"] == (False, dual)
+    assert v["optimality:bound"] == (
+        False, "no lower bound: the multipliers do not form a dual certificate")
+
+
+def test_a_zero_reduced_cost_on_a_grid_column_allows_only_a_zero_root():
+    # Without n's (19) multiplier, η^x of n has reduced cost 0: q_n = 0 only,
+    # and n's other columns need their multipliers gone too.
+    y = {"quantization:P.p": "3", "compositional:P.p<-P.p": "3/4", "uniform_varpi:P.p": "3/4"}
+    v = _check(CELLS, lambda p: p["optimality"].update(multipliers=y, roots={"P.p": "3"}))
+    assert v["optimality:bound"][1].startswith("no class-uniform design with ϖ ≤ 1, η^u = 0 "
+                                                "has fewer than 33/4 cells")
+    lp = opt.build_lp(CELLSQ, "cells", precision=F(1))
+    ys = {k: F(w) for k, w in y.items()}
+    assert opt.reduced_costs(lp, ys)["eta_x:n"] == 0
+    assert opt.cells_bound(CELLSQ, {"P.p": 2, "n": 1}, lp, ys, {"P.p": F(3), "n": F(0)}) == \
+        (F(33, 4), "")
+    assert opt.cells_bound(CELLSQ, {"P.p": 2, "n": 1}, lp, ys, {"P.p": F(3), "n": F(1, 100)}) \
+        == (None, "root for n is too large: 1/100^2 > a·(r/d)^d")
+    half = dict(ys, **{"quantization:n": F(1, 2), "uniform_varpi:n": F(1, 4),
+                       "compositional:n<-P.p": F(1, 8)})
+    assert opt.reduced_costs(lp, half)["eta_x:n"] == F(1, 2)
+    assert opt.cells_bound(CELLSQ, {"P.p": 2, "n": 1}, lp, half,
+                           {"P.p": F(3), "n": F(1)})[1] == ""
+
+
+def test_a_negative_grid_reduced_cost_is_refused_after_the_other_columns():
+    # Outside check_optimality y may be negative: η^x of P.p then has reduced
+    # cost −1, and the non-grid columns are reported first.
+    lp = opt.build_lp(CELLSQ, "cells", precision=F(1))
+    counts = {"P.p": 2, "n": 1}
+    y = {"quantization:P.p": F(-1)}
+    assert opt.cells_bound(CELLSQ, counts, lp, y, {}) == (
+        None, "reduced cost of vartheta:P.p is -1/4 < 0")
+    y = {"grid_span:P.p": F(-1)}
+    assert opt.cells_bound(CELLSQ, counts, lp, y, {}) == (
+        None, "reduced cost of eta_x:P.p is -1 < 0")
