@@ -244,3 +244,223 @@ def test_many_unknown_keys_show_twelve():
     data = dict(BASE, **{f"k{i}": 0 for i in range(6)})
     err = refusal(data)
     assert err.value == sorted(data)[:12] and len(err.value) == 12
+
+
+# -- SCOTS v0.2 --------------------------------------------------------------
+
+def _grid_lines(eta, lower, upper):
+    out = ["#TYPE:UNIFORMGRID", "#MEMBER:DIM", str(len(eta))]
+    for tag, values in (("ETA", eta), ("LOWER_LEFT", lower), ("UPPER_RIGHT", upper)):
+        out += [f"#VECTOR:{tag}", f"#BEGIN:{len(values)}"] + list(values) + ["#END"]
+    return out
+
+
+def scots_lines(eta=("0.5",), lower=("1",), upper=("3",), ueta=("1",), ulower=("0",),
+                uupper=("2",), rows=("0 0 1", "2 2", "4"), begin="#BEGIN:5 3"):
+    """Return the lines of a small SCOTS file: cells 2..6 of 1/2, inputs 0, 1, 2."""
+    return (["#SCOTS:v0.2", "#TYPE:STATICCONTROLLER", "#SCOTS:STATE_SPACE"]
+            + _grid_lines(eta, lower, upper) + ["#SCOTS:INPUT_SPACE"]
+            + _grid_lines(ueta, ulower, uupper)
+            + ["#TYPE:WINNINGDOMAIN", "#SCOTS:i (state) j_0 ... j_n (valid inputs)",
+               "#MATRIX:DATA", begin] + list(rows) + ["#END"])
+
+
+def scots_refusal(lines):
+    text = "\n".join(lines) + "\n"
+    with pytest.raises(FormatError) as info:
+        read_controller(text.encode(), "c.scs")
+    return str(info.value)
+
+
+def test_a_small_scots_file_reads_exactly():
+    c = read_controller(("\n".join(scots_lines()) + "\n").encode(), "c.scs")
+    assert (c.source, c.node, c.cls, c.payload_sha256) == ("scots", None, None, None)
+    assert c.grid.eta == (F(1, 2),) and c.grid.first == (2,) and c.grid.count == (5,)
+    assert c.inputs == ((F(0),), (F(1),), (F(2),))
+    assert c.winning == {0: (0, 1), 2: (2,)}       # state 4 allows nothing: not winning
+
+
+def test_scots_in_two_dimensions_with_comments_and_blank_lines():
+    lines = scots_lines(eta=("0.25", "1"), lower=("-0.5", "2"), upper=("0.5", "3"),
+                        ueta=("0.5", "1"), ulower=("0", "-1"), uupper=("0.5", "-1"),
+                        rows=("5 1 0", "0 1"), begin="#BEGIN:10 2")
+    at = lines.index("#MATRIX:DATA")
+    lines[at:at] = ["#SCOTS:another comment", "", "   "]
+    c = read_controller(("\n".join(lines) + "\n").encode())
+    assert c.grid.first == (-2, 2) and c.grid.count == (5, 2)
+    assert c.inputs == ((F(0), F(-1)), (F(1, 2), F(-1)))
+    assert c.winning == {5: (0, 1), 0: (1,)}
+    assert c.grid.point(5) == (F(-1, 2), F(3)) and c.grid.unravel(9) == (2, 3)
+
+
+# (id, line index, new text or None to delete, whole message)
+SCOTS_CASES = [
+    ("header", 0, "#SCOTS:v0.3", "c.scs: line 1: expected '#SCOTS:v0.2' (value: #SCOTS:v0.3)"),
+    ("type", 1, "#TYPE:X" + "y" * 50,
+     f"c.scs: line 2: expected '#TYPE:STATICCONTROLLER' (value: {('#TYPE:X' + 'y' * 50)[:40]})"),
+    ("state-space", 2, "#SCOTS:STATE", "c.scs: line 3: expected '#SCOTS:STATE_SPACE' "
+     "(value: #SCOTS:STATE)"),
+    ("grid-type", 3, "#TYPE:GRID", "c.scs: line 4: expected '#TYPE:UNIFORMGRID' "
+     "(value: #TYPE:GRID)"),
+    ("dim-tag", 4, "#MEMBER:DIMS", "c.scs: line 5: expected '#MEMBER:DIM' (value: #MEMBER:DIMS)"),
+    ("dim-0", 5, "0", "c.scs: line 6: state space dimension must be 1..8 (value: 0)"),
+    ("dim-9", 5, "9", "c.scs: line 6: state space dimension must be 1..8 (value: 9)"),
+    ("dim-long", 5, "1" * 30, f"c.scs: line 6: state space dimension must be 1..8 "
+     f"(value: {'1' * 20})"),
+    ("dim-2", 5, "2", "c.scs: state space: ETA, LOWER_LEFT and UPPER_RIGHT need 2 entries"),
+    ("eta-tag", 6, "#VECTOR:ETAS", "c.scs: line 7: expected '#VECTOR:ETA' (value: #VECTOR:ETAS)"),
+    ("begin", 7, "#BEGIN:x", "c.scs: line 8: expected #BEGIN:n after #VECTOR:ETA "
+     "(value: #BEGIN:x)"),
+    ("begin-3-digits", 7, "#BEGIN:100", "c.scs: line 8: expected #BEGIN:n after #VECTOR:ETA "
+     "(value: #BEGIN:100)"),
+    ("begin-long", 7, "#BEGIN:" + "z" * 50, "c.scs: line 8: expected #BEGIN:n after "
+     f"#VECTOR:ETA (value: {('#BEGIN:' + 'z' * 50)[:40]})"),
+    ("number", 8, "one", "c.scs: not a decimal number (value: one)"),
+    ("end", 9, "#ENDS", "c.scs: line 10: expected '#END' (value: #ENDS)"),
+    ("eta-0", 8, "0", "c.scs: state space: grid spacing must be positive (value: 0)"),
+    ("eta-negative", 8, "-0.5", "c.scs: state space: grid spacing must be positive "
+     "(value: -1/2)"),
+    ("lower-off-grid", 12, "1.25", "c.scs: state space: LOWER_LEFT and UPPER_RIGHT must be "
+     "grid points (multiples of ETA) (value: 5/4, 3, eta 1/2)"),
+    ("upper-off-grid", 16, "2.75", "c.scs: state space: LOWER_LEFT and UPPER_RIGHT must be "
+     "grid points (multiples of ETA) (value: 1, 11/4, eta 1/2)"),
+    ("empty", 16, "0.5", "c.scs: state space: empty or too large grid (value: 1..1/2)"),
+    ("input-space", 18, "#SCOTS:INPUT", "c.scs: line 19: expected '#SCOTS:INPUT_SPACE' "
+     "(value: #SCOTS:INPUT)"),
+    ("input-dim", 21, "9", "c.scs: line 22: input space dimension must be 1..8 (value: 9)"),
+    ("input-eta", 24, "-1", "c.scs: input space: grid spacing must be positive (value: -1)"),
+    ("winning-tag", 34, "#TYPE:WINNING", "c.scs: line 35: expected '#TYPE:WINNINGDOMAIN' "
+     "(value: #TYPE:WINNING)"),
+    ("matrix", 36, "#MATRIX:DAT", "c.scs: line 37: expected '#MATRIX:DATA' "
+     "(value: #MATRIX:DAT)"),
+    ("matrix-long", 36, "#MATRIX:" + "q" * 50, "c.scs: line 37: expected '#MATRIX:DATA' "
+     f"(value: {('#MATRIX:' + 'q' * 50)[:40]})"),
+    ("n-m", 37, "#BEGIN:5 4", "c.scs: line 38: expected #BEGIN:5 3 (grid points and inputs) "
+     "(value: #BEGIN:5 4)"),
+    ("n-m-n", 37, "#BEGIN:6 3", "c.scs: line 38: expected #BEGIN:5 3 (grid points and inputs) "
+     "(value: #BEGIN:6 3)"),
+    ("n-m-form", 37, "#BEGIN:5,3", "c.scs: line 38: expected #BEGIN:5 3 (grid points and "
+     "inputs) (value: #BEGIN:5,3)"),
+    ("row-text", 38, "0 a", "c.scs: line 39: expected 'state input input ...' indices "
+     "(value: 0 a)"),
+    ("row-negative", 38, "0 -1", "c.scs: line 39: expected 'state input input ...' indices "
+     "(value: 0 -1)"),
+    ("row-too-many", 38, "0 0 1 2 0", "c.scs: line 39: expected 'state input input ...' "
+     "indices (value: 0 0 1 2 0)"),
+    ("row-ten-digits", 38, "0 0123456789", "c.scs: line 39: expected 'state input input ...' "
+     "indices (value: 0 0123456789)"),
+    ("row-state-past", 38, "5 0", "c.scs: line 39: state index out of range, repeated, or bad "
+     "inputs (value: 5 0)"),
+    ("row-repeated", 39, "0 2", "c.scs: line 40: state index out of range, repeated, or bad "
+     "inputs (value: 0 2)"),
+    ("row-input-past", 38, "0 3", "c.scs: line 39: state index out of range, repeated, or bad "
+     "inputs (value: 0 3)"),
+    ("row-input-twice", 38, "0 1 1", "c.scs: line 39: state index out of range, repeated, or "
+     "bad inputs (value: 0 1 1)"),
+    ("row-long", 38, "0 " + "1 " * 30, "c.scs: line 39: expected 'state input input ...' "
+     f"indices (value: {('0 ' + '1 ' * 30).strip()[:40]})"),
+    ("after-end", 41, "#END\nmore", "c.scs: line 43: unexpected text after #END (value: more)"),
+    ("after-end-long", 41, "#END\n" + "m" * 50,
+     f"c.scs: line 43: unexpected text after #END (value: {'m' * 40})"),
+]
+
+
+@pytest.mark.parametrize("at, text, message", [c[1:] for c in SCOTS_CASES],
+                         ids=[c[0] for c in SCOTS_CASES])
+def test_a_bad_scots_line_is_refused_with_its_line_number(at, text, message):
+    lines = scots_lines()
+    lines[at:at + 1] = text.split("\n")
+    assert scots_refusal(lines) == message
+
+
+@pytest.mark.parametrize("cut, what", [
+    (1, "'#TYPE:STATICCONTROLLER'"), (5, "the dimension"), (7, "#BEGIN:n"), (8, "a number"),
+    (9, "'#END'"), (36, "#MATRIX:DATA"), (37, "#BEGIN:N M"), (38, "#END"), (40, "#END"),
+    (41, "#END")])
+def test_a_truncated_scots_file_names_what_it_expected(cut, what):
+    assert scots_refusal(scots_lines()[:cut]) == (f"c.scs: unexpected end of file, "
+                                                  f"expected {what.strip(chr(39))}")
+
+
+def test_scots_line_numbers_count_blank_lines():
+    lines = scots_lines()
+    lines[1:1] = ["", "  "]
+    lines[4] = "#SCOTS:STATE"
+    assert scots_refusal(lines) == ("c.scs: line 5: expected '#SCOTS:STATE_SPACE' "
+                                    "(value: #SCOTS:STATE)")
+
+
+def test_scots_grid_bounds():
+    # 8 dimensions are accepted, the grid point snap allows doubles' error only.
+    lines = scots_lines(eta=("1",) * 8, lower=("0",) * 8, upper=("1",) * 7 + ("0",),
+                        rows=("0 0",), begin="#BEGIN:128 3")
+    c = read_controller(("\n".join(lines) + "\n").encode())
+    assert c.grid.count == (2,) * 7 + (1,) and c.winning == {0: (0,)}
+    # 2^-20 off a grid point is snapped, anything more is not (both ends).
+    tiny, more = "9.5367431640625e-07", "9.5367431640626e-07"      # 2^-20 exactly, and above
+    lines = scots_lines(eta=("1",), lower=(tiny,), upper=("4",), begin="#BEGIN:5 3")
+    assert read_controller(("\n".join(lines) + "\n").encode()).grid.first == (0,)
+    lines = scots_lines(eta=("1",), lower=("0",), upper=(tiny,), rows=(), begin="#BEGIN:1 3")
+    assert read_controller(("\n".join(lines) + "\n").encode()).grid.count == (1,)
+    lines = scots_lines(eta=("1",), lower=(more,), upper=("4",), begin="#BEGIN:5 3")
+    assert scots_refusal(lines) == ("c.scs: state space: LOWER_LEFT and UPPER_RIGHT must be "
+                                    "grid points (multiples of ETA) (value: 9.5367431640626e-07"
+                                    ", 4, eta 1)".replace("9.5367431640626e-07",
+                                                          str(F(more))))
+    lines = scots_lines(eta=("1",), lower=("0",), upper=(more,), rows=(), begin="#BEGIN:1 3")
+    assert "must be grid points" in scots_refusal(lines)
+    # MAX_GRID points in one dimension: accepted; one more: refused.
+    lines = scots_lines(eta=("1",), lower=("0",), upper=(str(MAX_GRID - 1),), rows=(),
+                        begin=f"#BEGIN:{MAX_GRID} 3")
+    c = read_controller(("\n".join(lines) + "\n").encode())
+    assert c.grid.count == (MAX_GRID,) and c.winning == {}
+    lines = scots_lines(eta=("1",), lower=("0",), upper=(str(MAX_GRID),), rows=(),
+                        begin=f"#BEGIN:{MAX_GRID + 1} 3")
+    assert scots_refusal(lines) == (f"c.scs: state space: empty or too large grid "
+                                    f"(value: 0..{MAX_GRID})")
+    # A one-point grid: first == last.
+    lines = scots_lines(upper=("1",), rows=("0 1",), begin="#BEGIN:1 3")
+    assert read_controller(("\n".join(lines) + "\n").encode()).grid.count == (1,)
+
+
+def test_scots_input_alphabet_bound():
+    lines = scots_lines(uupper=(str(MAX_INPUTS - 1),), rows=(f"0 {MAX_INPUTS - 1}",),
+                        begin=f"#BEGIN:5 {MAX_INPUTS}")
+    c = read_controller(("\n".join(lines) + "\n").encode())
+    assert len(c.inputs) == MAX_INPUTS and c.winning == {0: (MAX_INPUTS - 1,)}
+    lines = scots_lines(uupper=(str(MAX_INPUTS),), begin=f"#BEGIN:5 {MAX_INPUTS + 1}")
+    assert scots_refusal(lines) == f"c.scs: more than {MAX_INPUTS} inputs (value: 4097)"
+
+
+def test_neither_format_is_refused():
+    err = refusal("SCOTS\n")
+    assert str(err) == ("c.json: neither a certify controller (JSON) nor a SCOTS v0.2 file. "
+                        "Fix: give a file written by certify synthesize or SCOTS v0.2")
+    with pytest.raises(FormatError) as info:
+        read_controller(b"\xff{}", "c.json")
+    assert str(info.value) == "c.json: controller file is not UTF-8 text"
+
+
+class _Sized:
+    """Stand in for a file of a given length, cheaply."""
+
+    def __init__(self, n):
+        self.n = n
+
+    def __len__(self):
+        return self.n
+
+    def decode(self, encoding):
+        assert encoding == "utf-8"
+        return "x"
+
+
+def test_the_file_size_bound():
+    from certify.check.controller import MAX_BYTES
+    assert MAX_BYTES == 256 << 20
+    with pytest.raises(FormatError) as info:
+        read_controller(_Sized(MAX_BYTES + 1), "big.json")
+    assert str(info.value) == f"big.json: controller file larger than {MAX_BYTES} bytes"
+    with pytest.raises(FormatError) as info:
+        read_controller(_Sized(MAX_BYTES), "big.json")
+    assert info.value.message.startswith("neither a certify controller")
