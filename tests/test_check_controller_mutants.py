@@ -464,3 +464,172 @@ def test_the_file_size_bound():
     with pytest.raises(FormatError) as info:
         read_controller(_Sized(MAX_BYTES), "big.json")
     assert info.value.message.startswith("neither a certify controller")
+
+
+# -- the exact check -----------------------------------------------------------
+
+from certify.check.controller import (Controller, Grid, check_controller,  # noqa: E402
+                                      image_box, internal_box)
+from certify.check.network import load_network  # noqa: E402
+
+GAINS = {g: "r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat",
+                          "ell")}
+
+
+def network(dynamics=None, safe=None, state_set=None, input_set=None, states=("x",),
+            output="x", internal=("w",), offsets=(1,), name="c"):
+    """Return a one-class network; by default x⁺ = x/2 + w/4 + 1/2 + u, x, w ∈ [0, 4]."""
+    safe = safe or {s: ["0", "4"] for s in states}
+    cls = {"states": list(states), "inputs": ["u"], "internal": list(internal),
+           "outputs": ["y"], "dynamics": dynamics or {"x": "1/2*x + 1/4*w + 1/2 + u"},
+           "output_map": {"y": output}, "state_set": state_set or safe,
+           "input_set": input_set or {"u": {"set": ["0", "1"]}}, "safe_set": safe,
+           "lyapunov": "inf_norm", "gains": GAINS}
+    return load_network({"classes": {name: cls},
+                         "subnetworks": {"G": {"period": 1, "residues": [name],
+                                               "offsets": {name: list(offsets)}}}})
+
+
+NODE = "G.c"
+HALF = {NODE: {"eta_x": "1/2"}}
+
+
+def ctrl(winning, eta=(F(1, 2),), first=(1,), count=(7,), inputs=((F(0),), (F(1),)),
+         node=None, cls=None):
+    return Controller("certify", node, cls, None, Grid(tuple(eta), tuple(first), tuple(count)),
+                      tuple(inputs), dict(winning))
+
+
+ALL0 = {i: (0,) for i in range(7)}      # cells 1/2 .. 7/2, each allowing u = 0
+
+
+def test_the_default_controller_is_safe_with_exact_counts():
+    v = check_controller(network(), NODE, HALF, ctrl(ALL0))
+    assert v.safe and (v.node, v.cells, v.pairs, v.notes) == (NODE, 7, 7, ())
+    both = {**ALL0, 0: (0, 1), 1: (0, 1)}
+    v = check_controller(network(), NODE, HALF, ctrl(both))
+    assert v.safe and (v.cells, v.pairs) == (7, 9)
+
+
+def test_the_internal_box_and_images_are_exact():
+    net = network()
+    q = net.quotient()
+    assert internal_box(q, NODE) == ((F(0), F(4)),)
+    cls = q.nodes[NODE].cls
+    # x ∈ [1/4, 3/4], w ∈ [0, 4], u = 1: [1/8 + 3/2, 3/8 + 5/2].
+    assert image_box(cls, ((F(1, 4), F(3, 4)),), (F(1),), ((F(0), F(4)),)) == \
+        ((F(13, 8), F(23, 8)),)
+    # A negative coefficient swaps the ends, of x and of w.
+    neg = network({"x": "2 - 1/2*x - 1/4*w + u"}).quotient().nodes[NODE].cls
+    assert image_box(neg, ((F(1, 4), F(3, 4)),), (F(0),), ((F(0), F(4)),)) == \
+        ((F(2) - F(3, 8) - 1, F(2) - F(1, 8)),)
+    # Non-affine f: the interval enclosure.
+    sq = network({"x": "x*x/4 + w/8 + u"}).quotient().nodes[NODE].cls
+    assert image_box(sq, ((F(1), F(2)),), (F(1),), ((F(0), F(4)),)) == ((F(5, 4), F(5, 2)),)
+    # Two sources feeding one slot: the hull of their output ranges.
+    two = network(output="x/2 + 1", offsets=(1, 2), internal=("w1", "w2"),
+                  dynamics={"x": "1/2*x + 1/8*w1 + 1/8*w2"})
+    assert internal_box(two.quotient(), NODE) == ((F(1), F(3)), (F(1), F(3)))
+    neg_out = network(output="4 - x")
+    assert internal_box(neg_out.quotient(), NODE) == ((F(0), F(4)),)
+    sq_out = network(output="x*x", safe={"x": ["1", "2"]})
+    assert internal_box(sq_out.quotient(), NODE) == ((F(1), F(4)),)
+
+
+def offence(v):
+    assert not v.safe
+    return v.offence
+
+
+def test_wrong_node_class_and_parameters_are_named():
+    net = network()
+    o = offence(check_controller(net, "G.x", HALF, ctrl(ALL0)))
+    assert (o.kind, o.message) == ("node", "the network has no node 'G.x'")
+    o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, node="G.d")))
+    assert (o.kind, o.message) == ("node", "the controller is for G.d, not G.c")
+    assert check_controller(net, NODE, HALF, ctrl(ALL0, node=NODE, cls="c")).safe
+    o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, cls="k")))
+    assert (o.kind, o.message) == ("class", "the controller is for class k, but G.c has class c")
+    for classes in ({}, {NODE: "1/2"}, {"G.d": {"eta_x": "1/2"}}):
+        v = check_controller(net, NODE, classes, ctrl(ALL0))
+        assert (v.node, v.cells, v.pairs) == (NODE, 7, 0)
+        o = offence(v)
+        assert (o.kind, o.message) == ("node", "the certificate has no parameters for G.c")
+    with pytest.raises(FormatError) as info:
+        check_controller(net, NODE, {NODE: {"eta_x": 0.5}}, ctrl(ALL0))
+    assert info.value.key == "classes.G.c.eta_x"
+    o = offence(check_controller(net, NODE, HALF, ctrl({}, eta=(F(1, 2),) * 2, first=(1, 1),
+                                                       count=(7, 7))))
+    assert (o.kind, o.message) == ("class", "the controller has 2 state dimensions, "
+                                            "class c has 1")
+    o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, inputs=((F(0),), (F(0), F(1))))))
+    assert (o.kind, o.message) == ("class", "the controller's inputs do not have the 1 "
+                                            "components of class c")
+    assert o.to_json() == {"kind": "class", "message": o.message, "cell": None, "point": None,
+                           "input": None, "image": None, "reaches": None, "equation": None}
+
+
+def test_a_grid_coarser_than_eta_x_is_named_at_its_first_cell():
+    net = network()
+    assert check_controller(net, NODE, HALF, ctrl(ALL0)).safe            # η = η^x: fine
+    o = offence(check_controller(net, NODE, {NODE: {"eta_x": "49/100"}}, ctrl(ALL0)))
+    assert (o.kind, o.cell, o.point) == ("grid", 0, (F(1, 2),))
+    assert o.message == ("cell 0 at (1/2): grid spacing 1/2 in dimension x is coarser than "
+                         "the certificate's eta_x = 49/100 for G.c (19)")
+    o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}},
+                                 ctrl({3: (0,), 5: (0,)})))
+    assert o.cell == 3 and o.message.startswith("cell 3 at (2): grid spacing 1/2")
+    o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}}, ctrl({})))
+    assert (o.cell, o.point) == (None, None)
+    assert o.message == ("grid spacing 1/2 in dimension x is coarser than the certificate's "
+                         "eta_x = 1/3 for G.c (19)")
+    # In two dimensions the coarse one is named.
+    net2 = network({"x": "1/2*x + 1/4*w + 1/2 + u", "z": "1/2*z + 1"}, states=("x", "z"))
+    c2 = ctrl({}, eta=(F(1, 4), F(1, 2)), first=(1, 1), count=(7, 7))
+    o = offence(check_controller(net2, NODE, {NODE: {"eta_x": "1/4"}}, c2))
+    assert o.message.startswith("grid spacing 1/2 in dimension z is coarser")
+
+
+def test_an_inadmissible_input_is_named_only_where_used():
+    net = network()
+    bad = ((F(0),), (F(1, 2),))
+    assert check_controller(net, NODE, HALF, ctrl(ALL0, inputs=bad)).safe     # never allowed
+    o = offence(check_controller(net, NODE, HALF, ctrl({**ALL0, 4: (0, 1), 2: (1,)},
+                                                        inputs=bad)))
+    assert (o.kind, o.cell, o.point, o.input) == ("input", 2, (F(3, 2),), (F(1, 2),))
+    assert o.message == ("cell 2 at (3/2) allows input (1/2), which is outside the input set "
+                         "of class c")
+    assert o.to_json()["input"] == ["1/2"] and o.to_json()["equation"] is None
+    # A box input set: its ends are admissible, beyond them not.
+    boxed = network(input_set={"u": ["0", "1"]})
+    assert check_controller(boxed, NODE, HALF, ctrl(ALL0)).safe
+    for u in (F(-1, 10), F(11, 10)):
+        o = offence(check_controller(boxed, NODE, HALF,
+                                     ctrl({0: (1,)}, inputs=((F(0),), (u,)))))
+        assert (o.kind, o.input) == ("input", (u,))
+    inside = ctrl({0: (0, 1)}, inputs=((F(0),), (F(1, 10),)))
+    o = offence(check_controller(boxed, NODE, HALF, inside))   # 1/10 is admissible
+    assert (o.kind, o.cell, o.input, o.reaches) == ("image", 0, (F(0),), 1)
+
+
+def test_a_cell_outside_the_safe_or_state_set_is_named():
+    net = network(safe={"x": ["1/4", "15/4"]}, state_set={"x": ["0", "4"]})
+    assert check_controller(net, NODE, HALF, ctrl(ALL0)).safe   # the cells touch the faces
+    tight = network(safe={"x": ["1/4", "7/2"]}, state_set={"x": ["0", "4"]})
+    o = offence(check_controller(tight, NODE, HALF, ctrl(ALL0)))
+    assert (o.kind, o.cell, o.point) == ("safe_set", 6, (F(7, 2),))
+    assert o.image == ((F(13, 4), F(15, 4)),)
+    assert o.message == "cell 6 at (7/2) is [(13/4), (15/4)], not inside the safe set of G.c"
+    assert o.to_json()["equation"] == "Def. safety controller"
+    assert o.to_json()["image"] == [["13/4", "15/4"]]
+    low = network(safe={"x": ["1/2", "4"]}, state_set={"x": ["0", "4"]})
+    o = offence(check_controller(low, NODE, HALF, ctrl(ALL0)))
+    assert (o.kind, o.cell) == ("safe_set", 0)
+    assert o.message == "cell 0 at (1/2) is [(1/4), (3/4)], not inside the safe set of G.c"
+    # Safe set wider than the state set (the spec's promise broken): refused all the same.
+    wide = network(safe={"x": ["0", "4"]}, state_set={"x": ["1/2", "7/2"]})
+    for cells, at in (({1: (0,), 0: (0,)}, 0), ({6: (0,)}, 6)):
+        o = offence(check_controller(wide, NODE, HALF, ctrl(cells)))
+        assert (o.kind, o.cell, o.image) == ("safe_set", at, ctrl({}).grid.cell(at))
+        assert o.message == (f"cell {at} at ({F(at + 1, 2)}) is not inside the state set "
+                             "of class c")
