@@ -633,3 +633,83 @@ def test_a_cell_outside_the_safe_or_state_set_is_named():
         assert (o.kind, o.cell, o.image) == ("safe_set", at, ctrl({}).grid.cell(at))
         assert o.message == (f"cell {at} at ({F(at + 1, 2)}) is not inside the state set "
                              "of class c")
+
+
+def test_an_image_outside_the_grid_is_named():
+    o = offence(check_controller(network(), NODE, HALF, ctrl({**ALL0, 6: (0, 1)})))
+    assert (o.kind, o.cell, o.point, o.input, o.reaches) == \
+        ("image", 6, (F(7, 2),), (F(1),), "outside the grid")
+    assert o.image == ((F(25, 8), F(35, 8)),)
+    assert o.message == ("cell 6 at (7/2) with input (1) reaches [(25/8), (35/8)], "
+                         "outside the grid")
+    j = o.to_json()
+    assert (j["image"], j["reaches"], j["point"], j["equation"]) == \
+        ([["25/8", "35/8"]], "outside the grid", ["7/2"], "Def. safety controller")
+    down = network({"x": "x - 1/2 + u"})
+    o = offence(check_controller(down, NODE, HALF, ctrl(ALL0)))
+    assert (o.cell, o.reaches, o.image) == (0, "outside the grid", ((F(-1, 4), F(1, 4)),))
+
+
+def test_a_hole_is_named_by_the_first_cell_reaching_it():
+    holed = {i: js for i, js in ALL0.items() if i != 3}
+    v = check_controller(network(), NODE, HALF, ctrl(holed))
+    o = offence(v)
+    assert (v.cells, v.pairs) == (6, 0)
+    assert (o.kind, o.cell, o.input, o.reaches) == ("image", 0, (F(0),), 3)
+    assert o.message == ("cell 0 at (1/2) with input (0) reaches [(5/8), (15/8)], which meets "
+                         "cell 3 at (2), not winning")
+    assert o.to_json()["reaches"] == 3 and o.to_json()["cell"] == 0
+    # Two holes: the lower one is named.
+    o = offence(check_controller(network(), NODE, HALF,
+                                 ctrl({i: js for i, js in ALL0.items() if i not in (2, 3)})))
+    assert (o.cell, o.reaches) == (0, 2)
+    o = offence(check_controller(network(), NODE, HALF,
+                                 ctrl({i: js for i, js in ALL0.items() if i not in (1, 3)})))
+    assert (o.cell, o.reaches) == (0, 1)
+
+
+BOX = {"u": ["0", "1"]}
+# Cells 5/2, 3, 7/2 (indices 4, 5, 6): input j takes cell 4 + j to the same image.
+FACE_LO = ((F(5, 8),), (F(3, 8),), (F(1, 8),))      # image [9/4, 7/2]: lower face of 5/2
+FACE_HI = ((F(7, 8),), (F(5, 8),), (F(3, 8),))      # image [5/2, 15/4]: top face of the grid
+
+
+def test_an_image_on_a_cell_face_does_not_need_the_cell_beyond():
+    net = network(input_set=BOX)
+    for inputs, image in ((FACE_LO, (F(9, 4), F(7, 2))), (FACE_HI, (F(5, 2), F(15, 4)))):
+        c = ctrl({4: (0,), 5: (1,), 6: (2,)}, inputs=inputs)
+        v = check_controller(net, NODE, HALF, c)
+        assert v.safe and (v.cells, v.pairs) == (3, 3)
+        assert image_box(net.quotient().nodes[NODE].cls, c.grid.cell(6), inputs[2],
+                         ((F(0), F(4)),)) == (image,)
+    # Just past the face, the cell beyond is needed.
+    c = ctrl({4: (0,), 5: (1,), 6: (2,)}, inputs=((F(5, 8),), (F(3, 8),), (F(1, 9),)))
+    o = offence(check_controller(net, NODE, HALF, c))
+    assert (o.cell, o.reaches) == (6, 3)
+    c = ctrl({4: (0,), 5: (1,), 6: (2,)}, inputs=((F(7, 8),), (F(5, 8),), (F(2, 5),)))
+    o = offence(check_controller(net, NODE, HALF, c))
+    assert (o.cell, o.reaches) == (6, "outside the grid")
+
+
+def test_a_flat_image_on_a_face_needs_both_cells():
+    net = network({"x": "9/4 + u"})
+    assert check_controller(net, NODE, HALF, ctrl({3: (0,), 4: (0,)})).safe
+    for alone, other in ((4, 3), (3, 4)):
+        o = offence(check_controller(net, NODE, HALF, ctrl({alone: (0,)})))
+        assert (o.cell, o.reaches, o.image) == (alone, other, ((F(9, 4), F(9, 4)),))
+    # Flat inside a cell: that cell only.
+    net = network({"x": "2 + u"})
+    assert check_controller(net, NODE, HALF, ctrl({3: (0,)})).safe
+
+
+def test_f_that_cannot_be_enclosed_is_named():
+    net = network({"x": "1/(x - 1) + 2 + u"}, safe={"x": ["0", "4"]})
+    o = offence(check_controller(net, NODE, HALF, ctrl({1: (1,), 2: (0,)})))
+    assert (o.kind, o.cell, o.point, o.input) == ("image", 1, (F(1),), (F(1),))
+    assert o.message == "cell 1: f cannot be enclosed (a divisor may be 0)"
+    assert o.to_json()["equation"] == "Def. safety controller"
+
+
+def test_an_empty_domain_is_safe_with_a_note():
+    v = check_controller(network(), NODE, HALF, ctrl({}))
+    assert v.safe and (v.cells, v.pairs, v.notes) == (0, 0, ("the controller's domain is empty",))
