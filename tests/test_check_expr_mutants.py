@@ -1,0 +1,676 @@
+"""Kill the mutants of the expression language, rationals and errors.
+
+Every test pins an exact answer a mutant of certify/check/expr.py,
+rational.py or errors.py changes: a rendered message, a bound at its
+limit and one past it, an exact interval, polynomial or printed text.
+Interval arithmetic is checked against brute force at the corners of
+the box and at points inside it.
+"""
+
+import itertools
+from fractions import Fraction as F
+
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from certify.check import expr
+from certify.check.errors import CertifyError, DesignError, FormatError, SpecError
+from certify.check.rational import MAX_DIGITS, read_rational, write_rational
+
+PARSER_FIX = "write e.g. '17/30*x + 3/20*w1 + 5*u'"
+DEEP = "nesting deeper than 64 in expression "
+
+
+def refused(fn, *args, error=CertifyError, **kwargs):
+    """Call fn, which must raise `error`; return the error."""
+    with pytest.raises(error) as info:
+        fn(*args, **kwargs)
+    return info.value
+
+
+def parse_error(text):
+    """Return the SpecError that parsing `text` raises."""
+    return refused(expr.parse, text, error=SpecError)
+
+
+def x(name="x"):
+    return ("var", name)
+
+
+def n(value):
+    return ("num", F(value))
+
+
+# ------------------------------------------------------------------ errors
+
+def test_an_error_renders_every_field_in_order():
+    err = SpecError("gain too large", file="net.toml", key="gains.kappa", cls="odd",
+                    value="2*r", equation="(19)", fix="lower kappa")
+    assert err.render() == ("net.toml: key 'gains.kappa': class odd: gain too large "
+                            "(value: 2*r); breaks (19). Fix: lower kappa")
+    assert str(err) == err.render() and err.args == (err.render(),)
+    assert (err.message, err.file, err.key, err.cls, err.value, err.equation, err.fix) == (
+        "gain too large", "net.toml", "gains.kappa", "odd", "2*r", "(19)", "lower kappa")
+
+
+def test_an_error_without_context_is_its_message():
+    err = FormatError("bad")
+    assert str(err) == "bad"
+    assert (err.file, err.key, err.cls, err.value, err.equation, err.fix) == (None,) * 6
+
+
+@pytest.mark.parametrize("kwargs, text", [
+    ({"key": "k"}, "key 'k': m"),
+    ({"cls": "C"}, "class C: m"),
+    ({"file": "f"}, "f: m"),
+    ({"value": 0}, "m (value: 0)"),          # a falsy value is still shown
+    ({"value": ""}, "m (value: )"),
+    ({"equation": "(8)"}, "m; breaks (8)"),
+    ({"fix": "do"}, "m. Fix: do"),
+    ({"key": "k", "cls": "C"}, "key 'k': class C: m"),
+])
+def test_each_field_renders_alone(kwargs, text):
+    assert str(CertifyError("m", **kwargs)) == text
+
+
+def test_in_file_names_the_file_once():
+    err = SpecError("m", key="k")
+    assert err.in_file("a.toml") is err
+    assert err.file == "a.toml" and str(err) == "a.toml: key 'k': m"
+    assert err.in_file("b.toml") is err
+    assert err.file == "a.toml" and str(err) == "a.toml: key 'k': m"
+    plain = SpecError("m")
+    assert plain.in_file(None) is plain and plain.file is None and str(plain) == "m"
+    assert plain.in_file("") is plain and plain.file is None and str(plain) == "m"
+
+
+def test_error_classes_and_exit_codes():
+    assert [c.exit_code for c in (CertifyError, SpecError, FormatError, DesignError)] == [2, 2, 2, 1]
+    assert all(issubclass(c, ValueError) for c in (SpecError, FormatError, DesignError))
+
+
+# --------------------------------------------------------------- rationals
+
+@pytest.mark.parametrize("value, want", [
+    ("4/5", F(4, 5)), (" 9/13 ", F(9, 13)), ("-2/6", F(-1, 3)), (7, F(7)), (-3, F(-3)),
+    ("0/5", F(0)), ("12", F(12)), ("-0", F(0)), ("8/75", F(8, 75)),
+])
+def test_read_rational_reads_exactly(value, want):
+    got = read_rational(value)
+    assert got == want and type(got) is F
+
+
+@pytest.mark.parametrize("value", [True, False, 0.5, None, [1], b"1"])
+def test_read_rational_refuses_non_numbers(value):
+    err = refused(read_rational, value, key="eta", error=FormatError)
+    assert err.message == 'expected an exact number as a "p/q" string'
+    assert err.key == "eta" and err.value == repr(value)[:40]
+    assert err.fix == 'write rationals as strings such as "4/5"'
+
+
+def test_read_rational_cuts_a_long_repr_at_forty():
+    err = refused(read_rational, list(range(100)), error=FormatError)
+    assert err.value == repr(list(range(100)))[:40] and len(err.value) == 40
+
+
+def test_read_rational_uses_the_error_class_given():
+    err = refused(lambda: read_rational("x", key="k", error=SpecError), error=SpecError)
+    assert type(err) is SpecError and err.key == "k"
+
+
+def test_the_text_bound_is_inclusive():
+    ok = "1" * MAX_DIGITS + "/" + "1" * (MAX_DIGITS + 1)            # 802 characters
+    assert len(ok) == 2 * MAX_DIGITS + 2
+    assert read_rational(ok) == F(int("1" * MAX_DIGITS), int("1" * (MAX_DIGITS + 1)))
+    long = "1" * (MAX_DIGITS + 1) + "/" + "1" * (MAX_DIGITS + 1)   # 803: only the length check
+    err = refused(read_rational, long, key="k", error=FormatError)
+    assert err.message == "number with more than 400 digits"
+    assert err.value == long[:24] + "..." and err.key == "k"
+    assert err.fix == "use a smaller numerator and denominator"
+    decimal = "0." + "5" * (2 * MAX_DIGITS)                          # 802 characters
+    assert read_rational(decimal, decimals=True) == F(decimal)
+    err = refused(read_rational, decimal + "5", decimals=True, error=FormatError)
+    assert err.message == "number with more than 400 digits"
+
+
+def test_the_digit_bound_allows_a_sign():
+    assert read_rational("-" + "9" * MAX_DIGITS) == -F(10 ** MAX_DIGITS - 1)
+    assert read_rational("1/" + "9" * (MAX_DIGITS + 1)) == F(1, 10 ** (MAX_DIGITS + 1) - 1)
+    for text in ["9" * (MAX_DIGITS + 2), "1/" + "9" * (MAX_DIGITS + 2)]:
+        err = refused(read_rational, text, key="k", error=FormatError)
+        assert err.message == "number with more than 400 digits"
+        assert err.value == text[:24] + "..." and err.key == "k"
+        assert err.fix == "use a smaller numerator and denominator"
+
+
+@pytest.mark.parametrize("text", ["1/0", "-3/000"])
+def test_a_zero_denominator_is_refused(text):
+    err = refused(read_rational, text, key="k", error=FormatError)
+    assert str(err) == f"key 'k': zero denominator (value: {text})"
+
+
+@pytest.mark.parametrize("text, want", [
+    ("0.1", F(1, 10)), ("-.5", F(-1, 2)), ("1e3", F(1000)), ("1.5E-2", F(3, 200)), ("2.", F(2)),
+])
+def test_decimals_are_read_only_where_allowed(text, want):
+    assert read_rational(text, decimals=True) == want
+    err = refused(read_rational, text, key="k", error=FormatError)
+    assert err.message == "not an exact number" and err.value == text
+    assert err.fix == 'write "p/q" or an integer'
+
+
+def test_not_a_number_names_value_and_fix():
+    err = refused(read_rational, "x" * 50, decimals=True, key="k", error=FormatError)
+    assert err.message == "not an exact number" and err.value == "x" * 40
+    assert err.fix == 'write "p/q" or an integer or a decimal'
+    assert refused(read_rational, "1/2/3", error=FormatError).message == "not an exact number"
+
+
+@pytest.mark.parametrize("value, text", [
+    (F(4, 5), "4/5"), (F(-2, 6), "-1/3"), (3, "3"), (F(0), "0"), (F(-7), "-7"), ("9/13", "9/13"),
+])
+def test_write_rational(value, text):
+    assert write_rational(value) == text
+
+
+@given(st.fractions(max_denominator=10 ** 6))
+def test_rationals_round_trip(value):
+    assert read_rational(write_rational(value)) == value
+
+
+# ------------------------------------------------------------------ tokens
+
+@pytest.mark.parametrize("text, tree", [
+    ("1.5e3", n(1500)), (".5", n(F(1, 2))), ("2e-3", n(F(1, 500))), ("1.", n(1)),
+    ("x'", x("x'")), ("_a1", x("_a1")), ("  x  ", x()), ("x**2", ("pow", x(), 2)),
+    ("17/30", n(F(17, 30))), ("1/2/3", n(F(1, 6))), ("(1/2)", n(F(1, 2))),
+    ("2*3", ("mul", n(2), n(3))), ("x/0", ("div", x(), n(0))), ("2/0", ("div", n(2), n(0))),
+    ("x/2", ("div", x(), n(2))), ("2/x", ("div", n(2), x())), ("-1/2", ("div", ("neg", n(1)), n(2))),
+    ("(1/2)/x", ("div", n(F(1, 2)), x())),
+    ("-x^2", ("neg", ("pow", x(), 2))), ("+x", x()), ("- +x", ("neg", x())),
+    ("x - y + z", ("add", ("sub", x(), x("y")), x("z"))),
+    ("x*y/z", ("div", ("mul", x(), x("y")), x("z"))),
+    ("x + y*z", ("add", x(), ("mul", x("y"), x("z")))),
+    ("x - y*z", ("sub", x(), ("mul", x("y"), x("z")))),
+    ("x^0", ("pow", x(), 0)), ("x^16", ("pow", x(), 16)), ("x^2.0", ("pow", x(), 2)),
+    ("x^1e1", ("pow", x(), 10)),
+    ("abs(x)", ("call", "abs", (x(),))), ("max(x)", ("call", "max", (x(),))),
+    ("min(x, 1, y)", ("call", "min", (x(), n(1), x("y")))),
+    ("17/30*x + 3/20*w1 + 3/20*w2 + 5*u",
+     ("add", ("add", ("add", ("mul", n(F(17, 30)), x()), ("mul", n(F(3, 20)), x("w1"))),
+                     ("mul", n(F(3, 20)), x("w2"))), ("mul", n(5), x("u")))),
+])
+def test_parse_builds_the_tree(text, tree):
+    assert expr.parse(text) == tree
+
+
+def test_unexpected_character_names_it_and_its_position():
+    err = parse_error("x $ ")
+    assert err.message == "unexpected character '$' at position 1 in expression 'x $'"
+    assert err.fix == "use numbers, names, + - * / ^, abs, max, min"
+    assert parse_error("ab;c").message == "unexpected character ';' at position 2 in expression 'ab;c'"
+    assert parse_error("'x").message == "unexpected character \"'\" at position 0 in expression \"'x\""
+
+
+def test_number_literal_length_bound():
+    assert expr.parse("1" * 200) == n(int("1" * 200))
+    err = parse_error("1" * 201)
+    assert err.message == "number literal longer than 200 characters"
+    assert err.value == "1" * 20 + "..."
+    assert expr.parse("0." + "0" * 197 + "1") == n(F(1, 10 ** 198))
+
+
+# ------------------------------------------------------------------ parser
+
+def test_parse_refuses_a_non_string():
+    err = refused(expr.parse, ["x"] * 20, error=SpecError)
+    assert err.message == "an expression must be a string"
+    assert err.value == repr(["x"] * 20)[:40]
+
+
+def test_text_length_bound():
+    assert expr.parse("x" + " " * (expr.MAX_TEXT - 1)) == x()
+    text = "x" + " " * expr.MAX_TEXT
+    err = parse_error(text)
+    assert err.message == "expression longer than 4000 characters"
+    assert err.value == text[:30] + "..."
+
+
+@pytest.mark.parametrize("text, what", [
+    ("(x", "expected ')'"), ("abs(x", "expected ')'"), ("max(x, y", "expected ')'"),
+    ("x^-1", "negative exponents are not supported"),
+    ("x^17", "exponent must be an integer 0..16"), ("x^1.5", "exponent must be an integer 0..16"),
+    ("x^y", "exponent must be an integer 0..16"), ("x^(2)", "exponent must be an integer 0..16"),
+    ("x^", "exponent must be an integer 0..16"),
+    ("foo(x)", "unknown function 'foo' (allowed: abs, max, min)"),
+    ("abs(x, y)", "abs takes 1 argument"),
+    ("abs", "function 'abs' needs arguments"), ("max + 1", "function 'max' needs arguments"),
+    (")", "expected a number, a name or '('"), ("x * ,", "expected a number, a name or '('"),
+    ("", "unexpected end"), ("x +", "unexpected end"), ("-", "unexpected end"),
+    ("x y", "unexpected 'y'"), ("x 3", "unexpected '3'"), ("x )", "unexpected ')'"),
+    ("x^2^3", "unexpected '^'"), ("x, y", "unexpected ','"),
+])
+def test_parser_errors_say_what_and_where(text, what):
+    err = parse_error(text)
+    assert err.message == f"{what} in expression {text!r}"
+    assert err.fix == PARSER_FIX
+    assert str(err) == f"{what} in expression {text!r}. Fix: {PARSER_FIX}"
+
+
+def test_parenthesis_depth_bound():
+    ok = "(" * 12 + "x" + ")" * 12        # innermost atom at depth 64
+    assert expr.parse(ok) == x()
+    deep = "(" * 13 + "x" + ")" * 13
+    assert parse_error(deep).message == DEEP + repr(deep)
+    calls = "abs(" * 12 + "x" + ")" * 12
+    assert expr.parse(calls)[0] == "call"
+    assert parse_error("abs(" * 13 + "x" + ")" * 13).message.startswith(DEEP)
+
+
+def test_sign_depth_bound():
+    ok = "-" * 60 + "x"                   # atom at depth 64
+    tree = expr.parse(ok)
+    for _ in range(60):
+        assert tree[0] == "neg"
+        tree = tree[1]
+    assert tree == x()
+    for k in (61, 62, 63, 200, 3000):      # 3000 signs: a clear error, not a RecursionError
+        text = "-" * k + "x"
+        assert parse_error(text).message == DEEP + repr(text)
+    assert expr.parse("+" * 60 + "x") == x()
+    assert parse_error("+" * 61 + "x").message.startswith(DEEP)
+    assert parse_error("+" * 300 + "x").message.startswith(DEEP)
+
+
+def test_depth_bound_with_signs_and_parentheses():
+    # Each "-(" costs 6 levels: expr, term, unary, unary, power, atom.
+    ok = "-(" * 10 + "x" + ")" * 10
+    assert expr.parse(ok) is not None
+    deep = "-(" * 11 + "x" + ")" * 11
+    assert parse_error(deep).message == DEEP + repr(deep)
+
+
+def test_height_bound():
+    ok = "+".join(["x"] * 200)            # 199 additions and a leaf: height 200
+    assert expr.parse(ok)[0] == "add"
+    tall = "+".join(["x"] * 201)
+    err = parse_error(tall)
+    assert err.message == f"tree deeper than 200 (split a long sum or product) in expression {tall!r}"
+    assert err.fix == PARSER_FIX
+    # A call adds one level above its arguments.
+    assert expr.parse("abs(" + "+".join(["x"] * 199) + ")")[0] == "call"
+    assert parse_error("abs(" + "+".join(["x"] * 200) + ")").message.startswith("tree deeper than 200")
+    assert expr.parse("max(1, " + "+".join(["x"] * 199) + ")")[0] == "call"
+    assert parse_error("max(" + "+".join(["x"] * 200) + ", 1)").message.startswith("tree deeper")
+    # Signs and powers are levels too; a power's exponent is not.
+    assert expr.parse("-(" + "+".join(["x"] * 199) + ")")[0] == "neg"
+    assert parse_error("-(" + "+".join(["x"] * 200) + ")").message.startswith("tree deeper")
+    assert expr.parse("x^2+" + "+".join(["x"] * 198))[0] == "add"
+    assert parse_error("x^2+" + "+".join(["x"] * 199)).message.startswith("tree deeper")
+    assert expr.parse("*".join(["x"] * 64)) is not None
+    assert parse_error("x" + "+1" * 200).message.startswith("tree deeper")
+
+
+BIG = str(2 ** 623)   # 624 bits, so a BIG^16 is bounded by 16*(624 + 1) = 10000 bits
+
+
+def too_large(degree, bits):
+    return (f"expression too large (degree bound {degree} > 64 or constants of "
+            f"~{bits} bits > 20000)")
+
+
+X65 = "x^16*x^16*x^16*x^16*x"
+
+
+@pytest.mark.parametrize("text, degree, bits", [
+    (X65, 65, 65),
+    ("-(" + X65 + ")", 65, 65),
+    (X65 + " + 1", 65, 66),
+    ("1 - " + X65, 65, 66),
+    (X65 + "*(1/3)", 65, 68),
+    (X65 + "*(5/4)", 65, 71),
+    ("(1/3)*" + X65, 65, 68),
+    ("x^16*x^16*x^16*x^16/x", 65, 65),
+    ("max(" + X65 + ", 3)", 65, 66),
+    ("min(3, " + X65 + ")", 65, 66),
+    ("abs(" + X65 + ")", 65, 66),
+    ("(x^13)^5", 65, 65),
+    ("(2*x^5)^13", 65, 13 * (3 + 5)),
+    (f"{BIG}^16*{BIG}^16*(x^0)", 0, 20001),
+    (f"{BIG}^16*(x^5)^0*{BIG}^16", 0, 20005),
+    ("x^16*x^16*x^16*x^16*x^1", 65, 65),
+    (f"{BIG}^16*{BIG}^16*x", 1, 20001),
+    (f"{BIG}^16*{BIG}^16*1^0", 0, 20002),
+    (f"{BIG}^16*{BIG}^16 + 1", 0, 20001),
+    (f"{BIG}^16*{BIG}^16 - x", 1, 20001),
+    (f"-({BIG}^16*{BIG}^16*x)", 1, 20001),
+    (f"{BIG}^16*({BIG}^16/x)", 1, 20001),
+    (f"abs({BIG}^16*{BIG}^16)", 0, 20001),
+    (f"max({BIG}^16*{BIG}^16, x)", 1, 20001),
+])
+def test_size_bound_reports_its_degree_and_bits(text, degree, bits):
+    err = parse_error(text)
+    assert err.message == f"{too_large(degree, bits)} in expression {text!r}"
+    assert err.fix == PARSER_FIX
+
+
+@pytest.mark.parametrize("text", [
+    "x^16*x^16*x^16*x^16", "x^16*x^16*x^16*x^16*x^0", "(x^8)^8", "(x^16*x^16*x^16*x^16 + 1)",
+    "max(x^16*x^16*x^16*x^16, x)", "x^16*x^16*x^16*x^16/3",
+    f"{BIG}^16*{BIG}^16", f"{BIG}^8*{BIG}^16*{BIG}^8",
+    f"-({BIG}^16*{BIG}^16)",
+])
+def test_size_bound_is_inclusive(text):
+    assert expr.parse(text) is not None
+
+
+# ----------------------------------------------------------------- to_text
+
+@pytest.mark.parametrize("tree, text", [
+    (n(3), "3"), (n(0), "0"), (n(-3), "(-3)"), (n(F(1, 3)), "(1/3)"), (n(F(-1, 3)), "(-1/3)"),
+    (x("x'"), "x'"),
+    (("call", "max", (x(), n(1), x("y"))), "max(x, 1, y)"),
+    (("call", "abs", (("add", x(), n(1)),)), "abs(x + 1)"),
+    (("neg", x()), "-x"), (("neg", n(3)), "-3"), (("neg", ("neg", x())), "-(-x)"),
+    (("neg", ("pow", x(), 2)), "-x^2"), (("neg", ("mul", x(), x("y"))), "-(x*y)"),
+    (("neg", ("add", x(), x("y"))), "-(x + y)"), (("neg", ("call", "abs", (x(),))), "-abs(x)"),
+    (("pow", x(), 2), "x^2"), (("pow", n(2), 3), "2^3"), (("pow", n(-2), 3), "(-2)^3"),
+    (("pow", n(F(1, 2)), 3), "(1/2)^3"), (("pow", ("pow", x(), 2), 3), "(x^2)^3"),
+    (("pow", ("neg", x()), 2), "(-x)^2"), (("pow", ("mul", x(), x("y")), 2), "(x*y)^2"),
+    (("pow", ("call", "abs", (x(),)), 2), "abs(x)^2"),
+    (("add", x(), x("y")), "x + y"), (("sub", x(), x("y")), "x - y"),
+    (("mul", x(), x("y")), "x*y"), (("div", x(), x("y")), "x/y"),
+    (("sub", ("sub", x(), x("y")), x("z")), "x - y - z"),
+    (("sub", x(), ("sub", x("y"), x("z"))), "x - (y - z)"),
+    (("add", x(), ("add", x("y"), x("z"))), "x + (y + z)"),
+    (("mul", ("add", x(), x("y")), x("z")), "(x + y)*z"),
+    (("mul", x("z"), ("add", x(), x("y"))), "z*(x + y)"),
+    (("add", ("mul", x(), x("y")), x("z")), "x*y + z"),
+    (("add", x("z"), ("mul", x(), x("y"))), "z + x*y"),
+    (("mul", x(), ("div", x("y"), x("z"))), "x*(y/z)"),
+    (("div", ("mul", x(), x("y")), x("z")), "x*y/z"),
+    (("mul", ("neg", x()), x("y")), "-x*y"), (("mul", x("y"), ("neg", x())), "y*-x"),
+    (("add", x(), ("neg", x("y"))), "x + -y"),
+    (("mul", ("pow", x(), 2), x("y")), "x^2*y"), (("mul", x("y"), ("pow", x(), 2)), "y*x^2"),
+    (("mul", n(F(1, 2)), x()), "(1/2)*x"),
+    (("div", n(1), n(2)), "1/2"),
+])
+def test_to_text_is_canonical(tree, text):
+    assert expr.to_text(tree) == text
+
+
+# ------------------------------------------------------- evaluate and names
+
+@pytest.mark.parametrize("text, names", [
+    ("x*y + abs(z) + 3 + w^2", {"x", "y", "z", "w"}), ("3", set()), ("max(a, b, 1)", {"a", "b"}),
+    ("-x'", {"x'"}), ("x/y - x", {"x", "y"}), ("min(2)", set()),
+])
+def test_free_names(text, names):
+    assert expr.free_names(expr.parse(text)) == names
+
+
+ENV = {"x": F(2), "y": F(-3), "z": F(1, 2)}
+
+
+@pytest.mark.parametrize("text, value", [
+    ("x - y", F(5)), ("y - x", F(-5)), ("x/y", F(-2, 3)), ("y/x", F(-3, 2)), ("x*y", F(-6)),
+    ("x + y", F(-1)), ("-y", F(3)), ("y^3", F(-27)), ("z^0", F(1)), ("abs(y)", F(3)),
+    ("abs(x)", F(2)), ("max(x, y, z)", F(2)), ("min(x, y, z)", F(-3)), ("max(y)", F(-3)),
+    ("17/30*x + 3/20*y + 3/20*z + 5*z", F(17, 15) - F(9, 20) + F(3, 40) + F(5, 2)),
+    ("(x + y)*z - x/z", F(-1, 2) - 4),
+])
+def test_evaluate_exactly(text, value):
+    got = expr.evaluate(expr.parse(text), ENV)
+    assert got == value and type(got) is F
+
+
+def test_evaluate_refuses_a_zero_divisor():
+    with pytest.raises(ZeroDivisionError, match="^division by zero in expression$"):
+        expr.evaluate(expr.parse("x/(y + 3)"), ENV)
+
+
+# -------------------------------------------------------------- polynomials
+
+XY = (("x", 1), ("y", 1))
+
+
+@pytest.mark.parametrize("text, poly", [
+    ("0", {}), ("3", {(): F(3)}), ("x", {(("x", 1),): F(1)}), ("-x", {(("x", 1),): F(-1)}),
+    ("x*y + 2*x - 3", {XY: F(1), (("x", 1),): F(2), (): F(-3)}),
+    ("y*x", {XY: F(1)}), ("x*y - y*x", {}), ("x - x", {}), ("x + 1 - 1", {(("x", 1),): F(1)}),
+    ("x - 1 + 1", {(("x", 1),): F(1)}), ("1 - x", {(): F(1), (("x", 1),): F(-1)}),
+    ("(x + 1)^2", {(("x", 2),): F(1), (("x", 1),): F(2), (): F(1)}),
+    ("(x + 1)*(x - 1)", {(("x", 2),): F(1), (): F(-1)}),
+    ("(x + y)*(x - y)", {(("x", 2),): F(1), (("y", 2),): F(-1)}),
+    ("x*x*y", {(("x", 2), ("y", 1)): F(1)}), ("y*x^2*y", {(("x", 2), ("y", 2)): F(1)}),
+    ("x^0", {(): F(1)}), ("(x - x)^0", {(): F(1)}), ("x*0", {}), ("0*x + 2", {(): F(2)}),
+    ("x/2", {(("x", 1),): F(1, 2)}), ("(x + 2)/(1 + 3)", {(("x", 1),): F(1, 4), (): F(1, 2)}),
+    ("3/(2 - 4)", {(): F(-3, 2)}), ("(2*x)^3", {(("x", 3),): F(8)}),
+])
+def test_polynomial_exactly(text, poly):
+    got = expr.polynomial(expr.parse(text))
+    assert got == poly
+    assert all(type(c) is F for c in got.values())
+
+
+@pytest.mark.parametrize("text", [
+    "x/y", "abs(x)", "x + abs(x)", "abs(x) + x", "max(x, 1)*2", "2*min(x)", "x/0", "x/(y - y)",
+    "x/(1 + x)", "-abs(x)", "abs(x)^2", "x - max(x)", "max(x) - x", "(x + 1)/max(2)",
+])
+def test_not_a_polynomial(text):
+    assert expr.polynomial(expr.parse(text)) is None
+
+
+@pytest.mark.parametrize("text, names, result", [
+    ("17/30*x + 3/20*w1 + 3/20*w2 + 5*u", ["x", "w1", "w2", "u"],
+     ({"x": F(17, 30), "w1": F(3, 20), "w2": F(3, 20), "u": F(5)}, F(0))),
+    ("2*x - 3*y + 5", ["x", "y", "z"], ({"x": F(2), "y": F(-3), "z": F(0)}, F(5))),
+    ("7", ["x"], ({"x": F(0)}, F(7))), ("0", [], ({}, F(0))),
+    ("x + 1/2", ["x"], ({"x": F(1)}, F(1, 2))),
+])
+def test_affine_exactly(text, names, result):
+    got = expr.affine(expr.parse(text), names)
+    assert got == result
+    assert type(got[1]) is F and all(type(c) is F for c in got[0].values())
+
+
+@pytest.mark.parametrize("text, names", [
+    ("x*y", ["x", "y"]), ("x^2", ["x"]), ("w", ["x"]), ("abs(x)", ["x"]), ("x + w", ["x"]),
+    ("x^2 - x^2 + y^3", ["y"]),
+])
+def test_not_affine(text, names):
+    assert expr.affine(expr.parse(text), names) is None
+
+
+# ---------------------------------------------------------------- intervals
+
+SMALL = st.fractions(min_value=-6, max_value=6, max_denominator=6)
+
+
+@st.composite
+def boxes(draw, names=("x", "y", "z")):
+    box = {}
+    for name in names:
+        a, b = draw(SMALL), draw(SMALL)
+        box[name] = (min(a, b), max(a, b))
+    return box
+
+
+def corners(box):
+    names = sorted(box)
+    for picks in itertools.product((0, 1), repeat=len(names)):
+        yield {v: box[v][p] for v, p in zip(names, picks)}
+
+
+def inside(box, ts):
+    """Points of the box at fractions ts in [0, 1] of each side."""
+    names = sorted(box)
+    for t in ts:
+        yield {v: box[v][0] + t * (box[v][1] - box[v][0]) for v in names}
+
+
+def hull(values):
+    values = list(values)
+    return min(values), max(values)
+
+
+UNITS = st.lists(st.fractions(min_value=0, max_value=1, max_denominator=9), max_size=4)
+
+
+@example("x*y", {"x": (F(-2), F(1)), "y": (F(-3), F(2))})
+@example("x/y", {"x": (F(-2), F(1)), "y": (F(1, 2), F(2))})
+@example("x/y", {"x": (F(-2), F(1)), "y": (F(-2), F(-1, 2))})
+@given(st.sampled_from(["x + y", "x - y", "y - x", "x*y", "-x", "max(x, y, z)", "min(x, y, z)",
+                        "max(x, y)", "min(y, x)", "x", "3", "2*x - 3*y + 1/2*z + 1",
+                        "x/y", "y/x", "x*y*z"]), boxes())
+def test_interval_is_the_exact_range_at_the_corners(text, box):
+    """For one occurrence of each name the range is taken at a corner."""
+    tree = expr.parse(text)
+    want = None
+    if "/" in text:
+        den = box[text[-1]]
+        if den[0] <= 0 <= den[1]:
+            with pytest.raises(ZeroDivisionError, match="^divisor interval contains zero$"):
+                expr.interval(tree, box)
+            return
+    want = hull(expr.evaluate(tree, env) for env in corners(box))
+    got = expr.interval(tree, box)
+    assert got == want and all(type(v) is F for v in got)
+
+
+@example(3, (F(-2), F(1)))
+@example(2, (F(-2), F(1)))
+@example(2, (F(-1), F(3)))
+@example(2, (F(1), F(3)))
+@example(2, (F(-3), F(-1)))
+@example(3, (F(-3), F(-1)))
+@example(0, (F(-3), F(1)))
+@example(1, (F(-3), F(1)))
+@given(st.integers(0, 16), st.tuples(SMALL, SMALL).map(sorted))
+def test_interval_of_a_power_is_exact(k, side):
+    """x^k ranges over its endpoints, and 0 when k is even and 0 is inside."""
+    lo, hi = side
+    points = [lo, hi] + ([F(0)] if lo <= 0 <= hi else [])
+    want = hull(p ** k for p in points)
+    assert expr.interval(("pow", x(), k), {"x": (lo, hi)}) == want
+
+
+@example((F(-2), F(1)))
+@example((F(-1), F(3)))
+@example((F(1), F(3)))
+@example((F(-3), F(-1)))
+@example((F(0), F(2)))
+@example((F(-2), F(0)))
+@given(st.tuples(SMALL, SMALL).map(sorted))
+def test_interval_of_abs_is_exact(side):
+    lo, hi = side
+    points = [lo, hi] + ([F(0)] if lo <= 0 <= hi else [])
+    want = hull(abs(p) for p in points)
+    got = expr.interval(expr.parse("abs(x)"), {"x": (lo, hi)})
+    assert got == want and got[0] >= 0
+
+
+@pytest.mark.parametrize("den", [(F(0), F(1)), (F(-1), F(0)), (F(-1), F(1)), (F(0), F(0))])
+def test_a_divisor_interval_with_zero_is_refused(den):
+    with pytest.raises(ZeroDivisionError, match="^divisor interval contains zero$"):
+        expr.interval(expr.parse("x/y"), {"x": (F(1), F(2)), "y": den})
+
+
+@pytest.mark.parametrize("text, box, want", [
+    ("x/y", {"x": (F(1), F(2)), "y": (F(1, 10), F(1))}, (F(1), F(20))),
+    ("x/y", {"x": (F(-1), F(2)), "y": (F(-4), F(-2))}, (F(-1), F(1, 2))),
+    ("x^2", {"x": (F(-1), F(3))}, (F(0), F(9))),
+    ("x^3", {"x": (F(-2), F(1))}, (F(-8), F(1))),
+    ("x^0", {"x": (F(-2), F(1))}, (F(1), F(1))),
+    ("abs(x)", {"x": (F(-3), F(1))}, (F(0), F(3))),
+    ("abs(x)", {"x": (F(-3), F(-1))}, (F(1), F(3))),
+    ("max(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(1), F(5))),
+    ("min(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(0), F(2))),
+    ("x - x", {"x": (F(0), F(1))}, (F(-1), F(1))),      # dependency: an enclosure, not the range
+    ("17/30*x + 3/20*w1 + 3/20*w2 + 5*u",
+     {"x": (F(0), F(100)), "w1": (F(0), F(100)), "w2": (F(0), F(100)), "u": (F(0), F(1))},
+     (F(0), F(260, 3) + 5)),
+])
+def test_interval_known_answers(text, box, want):
+    assert expr.interval(expr.parse(text), box) == want
+
+
+LEAVES = st.one_of(st.sampled_from([x(), x("y"), x("z")]),
+                   st.fractions(min_value=0, max_value=4, max_denominator=3).map(lambda v: ("num", v)))
+
+
+def _grow(kids):
+    positive = st.builds(lambda c, t: ("add", ("num", c), ("call", "abs", (t,))),
+                         st.fractions(min_value=F(1, 3), max_value=3, max_denominator=3), kids)
+    return st.one_of(
+        st.builds(lambda a: ("neg", a), kids),
+        st.builds(lambda op, a, b: (op, a, b), st.sampled_from(["add", "sub", "mul"]), kids, kids),
+        st.builds(lambda a, d: ("div", a, d), kids, positive),
+        st.builds(lambda a, k: ("pow", a, k), kids, st.integers(0, 4)),
+        st.builds(lambda a: ("call", "abs", (a,)), kids),
+        st.builds(lambda f, args: ("call", f, tuple(args)), st.sampled_from(["max", "min"]),
+                  st.lists(kids, min_size=1, max_size=3)),
+    )
+
+
+TREES = st.recursive(LEAVES, _grow, max_leaves=8)
+
+
+@example(("pow", ("sub", x(), x("y")), 3), {"x": (F(-1), F(1)), "y": (F(0), F(2))}, [F(1, 2)])
+@example(("call", "max", (("neg", x()), x("y"))), {"x": (F(-1), F(2)), "y": (F(-3), F(0))}, [])
+@given(TREES, boxes(), UNITS)
+def test_interval_encloses_every_value(tree, box, ts):
+    lo, hi = expr.interval(tree, box)
+    assert lo <= hi
+    for env in itertools.chain(corners(box), inside(box, ts)):
+        assert lo <= expr.evaluate(tree, env) <= hi
+
+
+def _poly_value(poly, env):
+    total = F(0)
+    for mono, c in poly.items():
+        term = c
+        for name, k in mono:
+            term *= env[name] ** k
+        total += term
+    return total
+
+
+POLY_TREES = st.recursive(
+    LEAVES,
+    lambda kids: st.one_of(
+        st.builds(lambda a: ("neg", a), kids),
+        st.builds(lambda op, a, b: (op, a, b), st.sampled_from(["add", "sub", "mul"]), kids, kids),
+        st.builds(lambda a, c: ("div", a, ("num", c)),
+                  kids, st.fractions(min_value=F(1, 3), max_value=3, max_denominator=3)),
+        st.builds(lambda a, k: ("pow", a, k), kids, st.integers(0, 3))),
+    max_leaves=8)
+POINT = st.fixed_dictionaries({v: SMALL for v in ("x", "y", "z")})
+
+
+@example(("sub", ("mul", x(), x("y")), ("mul", x("y"), x())), {"x": F(1), "y": F(2), "z": F(0)})
+@given(POLY_TREES, POINT)
+def test_polynomial_has_the_value_of_its_tree(tree, env):
+    poly = expr.polynomial(tree)
+    assert poly is not None
+    assert all(c != 0 for c in poly.values())
+    for mono in poly:
+        assert list(mono) == sorted(mono) and all(k >= 1 for _, k in mono)
+        assert len({name for name, _ in mono}) == len(mono)
+    assert _poly_value(poly, env) == expr.evaluate(tree, env)
+    fit = expr.affine(tree, ["x", "y", "z"])
+    if all(sum(k for _, k in mono) <= 1 for mono in poly):
+        coeffs, const = fit
+        assert sum(coeffs[v] * env[v] for v in coeffs) + const == expr.evaluate(tree, env)
+    else:
+        assert fit is None
+
+
+@given(TREES, POINT)
+def test_to_text_reads_back_with_its_value(tree, env):
+    text = expr.to_text(tree)
+    again = expr.parse(text)
+    assert expr.to_text(again) == text
+    assert expr.evaluate(again, env) == expr.evaluate(tree, env)
+    assert expr.free_names(again) == expr.free_names(tree)
