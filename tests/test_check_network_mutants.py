@@ -1161,3 +1161,8 @@ def test_a_negative_grid_reduced_cost_is_refused_after_the_other_columns():
     y = {"grid_span:P.p": F(-1)}
     assert opt.cells_bound(CELLSQ, counts, lp, y, {}) == (
         None, "reduced cost of eta_x:P.p is -1 < 0")
+    # η^x of P.p (−1) comes before ϑ of n (−1) in the LP, yet ϑ is named.
+    y = {"grid_span:P.p": F(-1), "compositional:n<-P.p": F(1)}
+    assert opt.reduced_costs(lp, y)["eta_x:P.p"] == -1
+    assert opt.cells_bound(CELLSQ, counts, lp, y, {}) == (
+        None, "reduced cost of vartheta:n is -1 < 0")
