@@ -713,3 +713,194 @@ def test_f_that_cannot_be_enclosed_is_named():
 def test_an_empty_domain_is_safe_with_a_note():
     v = check_controller(network(), NODE, HALF, ctrl({}))
     assert v.safe and (v.cells, v.pairs, v.notes) == (0, 0, ("the controller's domain is empty",))
+
+
+# -- grids, numbers, the summed-area table ------------------------------------
+
+from itertools import product  # noqa: E402
+
+from hypothesis import example, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from certify.check.controller import _Counts, _cover, shortest_decimal  # noqa: E402
+
+DIMS = "a grid needs 1 to 8 dimensions, equal in eta, first, count"
+
+
+@pytest.mark.parametrize("grid, key, message, shown", [
+    ({"eta": [], "first": [], "count": []}, "grid", DIMS, None),
+    ({"eta": ["1"], "first": [0, 0], "count": [1]}, "grid", DIMS, None),
+    ({"eta": ["1"], "first": [0], "count": [1, 1]}, "grid", DIMS, None),
+    ({"eta": ["1", "1"], "first": [0], "count": [1, 1]}, "grid", DIMS, None),
+    ({"eta": ["0"], "first": [0], "count": [1]}, "grid.eta", "grid spacing must be positive",
+     "['0']"),
+    ({"eta": ["1", "-1/2"], "first": [0, 0], "count": [1, 1]}, "grid.eta",
+     "grid spacing must be positive", "['1', '-1/2']"),
+    ({"eta": ["1", "1"], "first": [0, 0], "count": [MAX_GRID, 2]}, "grid.count",
+     f"a grid has 1 to {MAX_GRID} points", f"[{MAX_GRID}, 2]"),
+    ({"eta": ["1", "1"], "first": [0, 0], "count": [1, MAX_GRID]}, "grid.count",
+     f"a grid has 1 to {MAX_GRID} points", f"[1, {MAX_GRID}]"),
+])
+def test_a_bad_grid_is_refused(grid, key, message, shown):
+    data = edited(["grid"], grid)
+    data["states"] = ["x"] * len(grid["eta"])
+    data["winning"] = []
+    err = refusal(data)
+    value = None if err.value is None else str(err.value)
+    assert (err.key, err.message, value) == (key, message, shown)
+
+
+def test_grid_size_bounds_at_the_limit():
+    def read(count):
+        data = edited(["grid"], {"eta": ["1"] * len(count), "first": [0] * len(count),
+                                 "count": list(count)})
+        data["states"] = ["x"] * len(count)
+        data["winning"] = [[0, 0, [0]]]
+        return read_controller(json.dumps(data).encode())
+    assert read([MAX_GRID]).grid.size == MAX_GRID
+    # (1 + 1)·(MAX_GRID − 1 + 1) = 2·MAX_GRID table entries: the most allowed.
+    assert read([1, MAX_GRID - 1]).grid.size == MAX_GRID - 1
+    assert read([1] * 8).grid.size == 1
+    assert read([2] * 8).grid.size == 256
+
+
+def test_grid_indices_and_cells():
+    g = Grid((F(1, 2), F(1, 3)), (-2, 5), (3, 4))
+    assert g.size == 12
+    assert [g.unravel(i) for i in (0, 1, 2, 3, 11)] == [(-2, 5), (-1, 5), (0, 5), (-2, 6),
+                                                        (0, 8)]
+    assert g.ravel((0, 8)) == 11 and g.ravel((-2, 5)) == 0 and g.ravel((-1, 6)) == 4
+    for ks in ((-3, 5), (1, 5), (0, 4), (0, 9)):
+        assert g.ravel(ks) is None
+    assert g.point(4) == (F(-1, 2), F(2))
+    assert g.cell(4) == ((F(-3, 4), F(-1, 4)), (F(11, 6), F(13, 6)))
+    assert all(g.ravel(g.unravel(i)) == i for i in range(g.size))
+
+
+def test_cover_is_the_range_of_cells_a_box_meets():
+    e = (F(1, 2),)
+    assert _cover(((F(5, 8), F(15, 8)),), e) == [(1, 4)]
+    assert _cover(((F(1, 4), F(3, 4)),), e) == [(1, 1)]      # exactly one cell
+    assert _cover(((F(1, 4), F(1, 4)),), e) == [(0, 1)]      # flat on a face: both
+    assert _cover(((F(-1, 4), F(1, 4)),), e) == [(0, 0)]
+    assert _cover(((F(-3, 4), F(-1, 5)),), e) == [(-1, 0)]
+    assert _cover(((F(0), F(0)),), e) == [(0, 0)]
+    assert _cover(((F(1, 3), F(2)), (F(-1), F(-1, 2))), (F(1), F(1, 4))) == [(0, 2), (-4, -2)]
+
+
+@settings(max_examples=60)
+@given(st.lists(st.fractions(F(-5), F(5), max_denominator=12), min_size=2, max_size=2),
+       st.sampled_from([F(1, 2), F(1, 3), F(2, 5), F(1)]))
+@example([F(1, 4), F(1, 4)], F(1, 2))
+def test_cover_meets_exactly_the_cells_whose_interior_the_box_meets(ends, eta):
+    lo, hi = sorted(ends)
+    (k_lo, k_hi), = _cover(((lo, hi),), (eta,))
+    for k in range(-30, 31):
+        a, b = k * eta - eta / 2, k * eta + eta / 2
+        meets = (lo < b and hi > a) or (lo == hi and a <= lo <= b)
+        assert (k_lo <= k <= k_hi) == meets, k
+
+
+@settings(max_examples=60)
+@given(st.integers(1, 3).flatmap(lambda d: st.tuples(
+    st.lists(st.integers(1, 4), min_size=d, max_size=d),
+    st.lists(st.integers(-3, 3), min_size=d, max_size=d))), st.data())
+def test_counts_and_losing_agree_with_brute_force(shape, data):
+    count, first = shape
+    grid = Grid((F(1),) * len(count), tuple(first), tuple(count))
+    winning = {i: (0,) for i in range(grid.size) if data.draw(st.booleans())}
+    table = _Counts(grid, winning)
+    box = []
+    for f, c in zip(first, count):
+        a, b = sorted((data.draw(st.integers(f, f + c - 1)), data.draw(st.integers(f, f + c - 1))))
+        box.append((a, b))
+    cells = list(product(*[range(a, b + 1) for a, b in box]))
+    inside = [ks for ks in cells if grid.ravel(ks) in winning]
+    assert table.count(box) == len(inside)
+    bad = table.losing(list(box))
+    if len(inside) == len(cells):
+        assert bad is None
+    else:
+        assert bad in cells and grid.ravel(bad) not in winning
+        if len(box) == 1:                       # in 1-D, the lowest losing cell
+            assert bad == min(ks for ks in cells if grid.ravel(ks) not in winning)
+
+
+def test_losing_bisects_the_longest_side_lower_half_first():
+    grid = Grid((F(1), F(1)), (0, 10), (4, 2))
+    full = {i: (0,) for i in range(grid.size)}
+    table = _Counts(grid, full)
+    assert table.losing([(0, 3), (10, 11)]) is None and table.count([(0, 3), (10, 11)]) == 8
+    # Losers at (3, 10) and (0, 11): the x side is longer, its lower half holds (0, 11).
+    holed = {i: js for i, js in full.items() if grid.unravel(i) not in ((3, 10), (0, 11))}
+    assert _Counts(grid, holed).losing([(0, 3), (10, 11)]) == (0, 11)
+    # Losers at (2, 10) and (1, 11): x splits into 0..1 and 2..3, then 0..1 into 0 and 1.
+    holed = {i: js for i, js in full.items() if grid.unravel(i) not in ((2, 10), (1, 11))}
+    assert _Counts(grid, holed).losing([(0, 3), (10, 11)]) == (1, 11)
+    # A square: the first axis is split first; losers (1, 10) and (0, 11).
+    sq = Grid((F(1), F(1)), (0, 10), (2, 2))
+    holed = {i: (0,) for i in range(4) if sq.unravel(i) not in ((1, 10), (0, 11))}
+    assert _Counts(sq, holed).losing([(0, 1), (10, 11)]) == (0, 11)
+    holed = {i: (0,) for i in range(4) if sq.unravel(i) != (1, 11)}
+    assert _Counts(sq, holed).losing([(0, 1), (10, 11)]) == (1, 11)
+    assert _Counts(sq, holed).count([(0, 1), (10, 11)]) == 3
+
+
+@pytest.mark.parametrize("text, value", [
+    ("0.10000000000000001", F(1, 10)), ("-0.10000000000000001", F(-1, 10)),
+    ("+2.5", F(5, 2)), (".5", F(1, 2)), ("5.", F(5)), ("1E2", F(100)), ("1e-2", F(1, 100)),
+    ("  7  ", F(7)), ("0", F(0)), ("-0.0", F(0)),
+    ("9007199254740993", F(9007199254740992)),            # a tie: to even
+    ("9007199254740995", F(9007199254740996)),
+    ("9007199254740993.000001", F(9007199254740994)),     # past the tie: up
+    ("1.7976931348623158e308", F(17976931348623157) * 10 ** 292),
+    ("-1.7976931348623158e308", -F(17976931348623157) * 10 ** 292),
+    ("2e-324", F(0)), ("3e-324", F(5, 10 ** 324)), ("2.4e-324", F(0)), ("2.5e-324", F(5, 10 ** 324)),
+    ("2.4703282292062328e-324", F(5, 10 ** 324)),
+    ("2.2250738585072011e-308", F(2225073858507201, 10 ** 323)),     # the largest subnormal
+    ("2.2250738585072014e-308", F(22250738585072014, 10 ** 324)),    # the smallest normal
+    ("1" * 40, F(11111111111111112) * 10 ** 23),        # 40 characters: the most read
+])
+def test_shortest_decimal_known_answers(text, value):
+    assert shortest_decimal(text) == value
+
+
+@pytest.mark.parametrize("text, shown", [
+    ("1" * 41, "1" * 40), ("0x10", "0x10"), ("1e", "1e"), ("1e12345", "1e12345"),
+    ("--1", "--1"), ("1.2.3", "1.2.3"), ("", ""), ("e5", "e5"), ("1_0", "1_0")])
+def test_shortest_decimal_refuses_what_is_not_a_decimal(text, shown):
+    with pytest.raises(FormatError) as info:
+        shortest_decimal(text)
+    assert str(info.value) == f"not a decimal number (value: {shown})"
+
+
+@pytest.mark.parametrize("text, shown", [
+    ("1.7976931348623159e308", "17976931348623159" + "0" * 13),
+    ("-1e309", "1" + "0" * 29), ("1e400", "1" + "0" * 29)])
+def test_numbers_beyond_the_doubles_are_refused(text, shown):
+    with pytest.raises(FormatError) as info:
+        shortest_decimal(text)
+    assert str(info.value) == f"number too large for a double (value: {shown})"
+
+
+@settings(max_examples=100)
+@given(st.integers(-10 ** 20, 10 ** 20), st.integers(-340, 310))
+@example(5, -324)
+@example(123456789012345678901, -30)
+@example(1, 23)
+def test_shortest_decimal_is_the_repr_of_the_nearest_double(mantissa, exponent):
+    text = f"{mantissa}e{exponent}"
+    x = float(text)
+    if x in (float("inf"), float("-inf")):
+        with pytest.raises(FormatError, match="too large"):
+            shortest_decimal(text)
+    else:
+        assert shortest_decimal(text) == F(repr(x))
+
+
+@pytest.mark.xfail(strict=True, raises=ValueError,
+                   reason="BUG: the 'too large' FormatError shows str() of a 10^9999 integer, "
+                          "which Python refuses (4300-digit limit): a ValueError escapes")
+def test_a_huge_exponent_is_a_format_error():
+    with pytest.raises(FormatError, match="number too large for a double"):
+        shortest_decimal("1e9999")
