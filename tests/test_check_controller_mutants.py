@@ -904,3 +904,187 @@ def test_shortest_decimal_is_the_repr_of_the_nearest_double(mantissa, exponent):
 def test_a_huge_exponent_is_a_format_error():
     with pytest.raises(FormatError, match="number too large for a double"):
         shortest_decimal("1e9999")
+
+
+# -- certify check-controller --------------------------------------------------
+
+import argparse  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from certify.check import controller_cli  # noqa: E402
+from certify.cli import main  # noqa: E402
+
+ROOT = Path(__file__).parent.parent
+CERTS = ROOT / "tests" / "data" / "certificates"
+GOOD, SIGNER, LIAR = CERTS / "good.cert", CERTS / "signer.pub", CERTS / "liar.pub"
+SCS = ROOT / "tests" / "data" / "controllers" / "traffic_g1_odd_eta0.1.scs"
+SHA = "88c9b16ccd673653cae02538f9f02ad4009fa113cc86194d632c45d64c8df635"
+
+
+def cli(capsys, controller, *extra, cert=GOOD, pub=SIGNER):
+    argv = ["check-controller", str(cert), str(controller), "--pub", str(pub), *extra]
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def certify_json(path, sha="", node="G1.odd", winning=None):
+    """Write the real SCOTS controller of G1.odd in certify's format."""
+    c = read_controller(SCS.read_bytes())
+    rows = sorted((winning if winning is not None else c.winning).items())
+    data = {"format": "certify-controller/1", "node": node, "class": "odd",
+            "payload_sha256": sha, "states": ["x"], "inputs": ["u"],
+            "grid": {"eta": [str(e) for e in c.grid.eta], "first": list(c.grid.first),
+                     "count": list(c.grid.count)},
+            "input_values": [[str(v) for v in u] for u in c.inputs],
+            "winning": [[i, i, list(js)] for i, js in rows]}
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_cli_safe_text_and_json(capsys):
+    code, out, err = cli(capsys, SCS, "--cell", "G1:3")
+    assert (code, err) == (0, "")
+    assert out == (f"SAFE: 99 winning cells and 131 (cell, input) pairs of G1.odd are exactly "
+                   f"invariant under the certificate {SHA[:16]}...\n")
+    code, out, err = cli(capsys, SCS, "--cell", "G1:3", "--json")
+    assert (code, err) == (0, "")
+    assert json.loads(out) == {"certificate": str(GOOD), "controller": str(SCS), "safe": True,
+                               "node": "G1.odd", "cells": 99, "pairs": 131,
+                               "payload_sha256": SHA, "notes": []}
+    assert out.startswith('{\n "certificate"')          # indented by one
+
+
+def test_cli_notes_another_certificate_and_an_empty_domain(capsys, tmp_path):
+    for sha in ("", SHA):
+        code, out, err = cli(capsys, certify_json(tmp_path / "a.json", sha))
+        assert (code, err) == (0, "") and "note" not in out and out.startswith("SAFE: 99 ")
+    other = "f00d" * 16
+    code, out, err = cli(capsys, certify_json(tmp_path / "b.json", other))
+    assert code == 0
+    assert out.endswith("...\n  note: the controller was synthesized for another certificate "
+                        "(payload sha256 f00df00df00df00d...)\n")
+    code, out, _ = cli(capsys, tmp_path / "b.json", "--json")
+    assert json.loads(out)["notes"] == ["the controller was synthesized for another "
+                                        "certificate (payload sha256 f00df00df00df00d...)"]
+    code, out, _ = cli(capsys, certify_json(tmp_path / "c.json", other, winning={}))
+    assert code == 0 and out == (
+        f"SAFE: 0 winning cells and 0 (cell, input) pairs of G1.odd are exactly invariant under "
+        f"the certificate {SHA[:16]}...\n  note: the controller's domain is empty\n"
+        "  note: the controller was synthesized for another certificate "
+        "(payload sha256 f00df00df00df00d...)\n")
+    # --cell picks the node to check, and the file must be for it.
+    code, out, _ = cli(capsys, certify_json(tmp_path / "d.json", node="G1.even"), "--cell", "G1:3")
+    assert code == 1 and out == "UNSAFE (G1.odd): the controller is for G1.even, not G1.odd\n"
+    code, out, _ = cli(capsys, tmp_path / "d.json")
+    assert code == 1 and out == ("UNSAFE (G1.even): the controller is for class odd, but "
+                                 "G1.even has class even\n")
+
+
+def test_cli_unsafe_text_and_json(capsys, tmp_path):
+    c = read_controller(SCS.read_bytes())
+    path = certify_json(tmp_path / "u.json", winning={i: js for i, js in c.winning.items()
+                                                      if i != 50})
+    code, out, err = cli(capsys, path)
+    assert (code, err) == (1, "")
+    assert out == ("UNSAFE (G1.odd): cell 1 at (51/10) with input (1) reaches "
+                   "[(5617/600), (7451/600)], which meets cell 50 at (10), not winning\n")
+    code, out, err = cli(capsys, path, "--json")
+    report = json.loads(out)
+    assert (code, err, report["safe"], report["cells"], report["pairs"]) == (1, "", False, 98, 0)
+    message = ("cell 1 at (51/10) with input (1) reaches [(5617/600), (7451/600)], which "
+               "meets cell 50 at (10), not winning")
+    assert report["offence"] == {"kind": "image", "message": message, "cell": 1, "point": ["51/10"], "input": ["1"],
+                                 "image": [["5617/600", "7451/600"]], "reaches": 50,
+                                 "equation": "Def. safety controller"}
+
+
+def test_cli_a_certificate_that_does_not_verify(capsys):
+    code, out, err = cli(capsys, SCS, "--cell", "G1:3", pub=LIAR)
+    assert (code, err) == (1, "")
+    assert out == ("UNSAFE: the certificate does not verify: the signature does not verify "
+                   "against the given public key (the payload was altered, or it was signed by "
+                   "another key)\n")
+    code, out, err = cli(capsys, SCS, "--cell", "G1:3", "--json", cert=CERTS /
+                         "eta_x_one_fifth.cert", pub=LIAR)
+    reason = ("quantization:G3.odd: gamma_hat(eta_x) = 1/5 > 8/75 = varpi - kappa(varpi) - "
+              "rho_w(vartheta) - rho_u(eta_u) = 4/5 - 34/75 - 6/25 - 0")
+    assert (code, err) == (1, "")
+    assert json.loads(out) == {"certificate": str(CERTS / "eta_x_one_fifth.cert"),
+                               "controller": str(SCS), "safe": False,
+                               "error": "the certificate does not verify", "reasons": [reason]}
+    code, out, err = cli(capsys, SCS, "--cell", "G1:3", cert=CERTS / "eta_x_one_fifth.cert",
+                         pub=LIAR)
+    assert out == f"UNSAFE: the certificate does not verify: {reason}\n"
+
+
+def test_cli_unreadable_input_exits_2_on_stderr(capsys, tmp_path):
+    code, out, err = cli(capsys, SCS)
+    assert (code, out) == (2, "")
+    assert err == ("certify check-controller: a SCOTS file names no node: give --cell "
+                   "SUBNET:INDEX (e.g. --cell G1:3)\n")
+    code, out, err = cli(capsys, SCS, "--json")
+    assert (code, err) == (2, "")
+    assert json.loads(out) == {"certificate": str(GOOD), "controller": str(SCS), "safe": False,
+                               "error": "a SCOTS file needs --cell"}
+    # An error that names no file is put on the controller.
+    code, out, err = cli(capsys, SCS, "--cell", "G9:3")
+    assert (code, out) == (2, "")
+    assert err == (f"certify check-controller: cannot read: {SCS}: unknown cell reference "
+                   "'G9:3'. Fix: write SUBNET:INDEX (e.g. G1:3) or a node name\n")
+    code, out, err = cli(capsys, SCS, "--cell", "G9:3", "--json")
+    assert json.loads(out)["error"] == (f"{SCS}: unknown cell reference 'G9:3'. Fix: write "
+                                        "SUBNET:INDEX (e.g. G1:3) or a node name")
+    bad = tmp_path / "bad.scs"
+    bad.write_text("#SCOTS:v0.2\nnope\n")
+    code, out, err = cli(capsys, bad, "--cell", "G1:3")
+    assert (code, out) == (2, "")
+    assert err == (f"certify check-controller: cannot read: {bad}: line 2: expected "
+                   "'#TYPE:STATICCONTROLLER' (value: nope)\n")
+
+
+def test_cli_other_read_failures_are_cut_to_200_characters(capsys, monkeypatch):
+    for kind in (RecursionError, MemoryError, OverflowError, ValueError):
+        def boom(data, name, kind=kind):
+            raise kind("y" * 300)
+        monkeypatch.setattr(controller_cli, "read_controller", boom)
+        code, out, err = cli(capsys, SCS, "--cell", "G1:3")
+        assert (code, out, err) == (2, "", f"certify check-controller: cannot read: "
+                                           f"{'y' * 200}\n")
+        code, out, err = cli(capsys, SCS, "--cell", "G1:3", "--json")
+        assert (code, err) == (2, "")
+        assert json.loads(out) == {"certificate": str(GOOD), "controller": str(SCS),
+                                   "safe": False, "error": "y" * 200}
+
+
+def test_cli_arguments():
+    parser = argparse.ArgumentParser()
+    controller_cli.add_arguments(parser)
+    args = parser.parse_args(["c", "k", "--pub", "p"])
+    assert (args.cert, args.controller, args.pub, args.cell, args.json) == ("c", "k", "p", None,
+                                                                            False)
+    assert parser.parse_args(["c", "k", "--pub", "p", "--json", "--cell", "G1:3"]).json
+    with pytest.raises(SystemExit):
+        parser.parse_args(["c", "k"])                      # --pub is required
+    helps = {a.dest: (a.help, a.required) for a in parser._actions if a.dest != "help"}
+    assert helps == {
+        "cert": ("the certificate (a DSSE envelope)", True),
+        "controller": ("a certify controller (.json) or SCOTS v0.2 file", True),
+        "cell": ("the cell it is for, e.g. G1:3 (required for SCOTS)", False),
+        "pub": ("the signer's Ed25519 public key (PEM)", True),
+        "json": ("print the verdict as JSON", False)}
+
+
+def test_cli_output_that_the_terminal_cannot_encode_is_escaped(tmp_path):
+    import os
+    import subprocess
+    import sys
+    path = certify_json(tmp_path / "e.json", "é" * 20)
+    env = dict(os.environ, PYTHONIOENCODING="ascii")
+    run = subprocess.run([sys.executable, "-c", "import sys; from certify.cli import main; "
+                          "sys.exit(main(sys.argv[1:]))", "check-controller", str(GOOD),
+                          str(path), "--pub", str(SIGNER)], capture_output=True, env=env,
+                         cwd=ROOT, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.decode("ascii").endswith(
+        "(payload sha256 " + "\\xe9" * 16 + "...)\n")
