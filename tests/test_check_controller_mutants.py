@@ -994,7 +994,8 @@ def test_cli_unsafe_text_and_json(capsys, tmp_path):
     assert (code, err, report["safe"], report["cells"], report["pairs"]) == (1, "", False, 98, 0)
     message = ("cell 1 at (51/10) with input (1) reaches [(5617/600), (7451/600)], which "
                "meets cell 50 at (10), not winning")
-    assert report["offence"] == {"kind": "image", "message": message, "cell": 1, "point": ["51/10"], "input": ["1"],
+    assert report["offence"] == {"kind": "image", "message": message, "cell": 1,
+                                 "point": ["51/10"], "input": ["1"],
                                  "image": [["5617/600", "7451/600"]], "reaches": 50,
                                  "equation": "Def. safety controller"}
 
@@ -1088,3 +1089,22 @@ def test_cli_output_that_the_terminal_cannot_encode_is_escaped(tmp_path):
     assert run.returncode == 0, run.stderr
     assert run.stdout.decode("ascii").endswith(
         "(payload sha256 " + "\\xe9" * 16 + "...)\n")
+
+
+def test_the_case_study_internal_boxes():
+    from certify.spec import load_spec
+    q = load_spec(ROOT / "examples" / "road_traffic" / "network.toml").quotient()
+    low, high = (F(5), F(15)), (F(10), F(25))
+    assert internal_box(q, "G1.cell2") == (low,)
+    assert internal_box(q, "G1.odd") == internal_box(q, "G2.even") == (low, low)
+    # G3's second cell reads y_0 = G2's first cell: the hull of [5, 15] and [10, 25].
+    assert internal_box(q, "G3.even") == ((F(5), F(25)), high)
+    assert internal_box(q, "G3.odd") == internal_box(q, "G4.even") == (high, high)
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: an unreadable certificate is blamed on the "
+                                       "controller file (err.file is set to args.controller)")
+def test_an_unreadable_certificate_is_named(capsys):
+    bad = CERTS / "not_json.cert"
+    code, out, err = cli(capsys, SCS, "--cell", "G1:3", cert=bad)
+    assert code == 2 and err.startswith(f"certify check-controller: cannot read: {bad}: ")
