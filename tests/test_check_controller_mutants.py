@@ -1108,3 +1108,87 @@ def test_an_unreadable_certificate_is_named(capsys):
     bad = CERTS / "not_json.cert"
     code, out, err = cli(capsys, SCS, "--cell", "G1:3", cert=bad)
     assert code == 2 and err.startswith(f"certify check-controller: cannot read: {bad}: ")
+
+
+# -- the check agrees with a brute-force reference ----------------------------
+
+def _met(lo, hi, eta, ks):
+    """Return the grid indices k whose closed cell's interior the interval meets."""
+    out = []
+    for k in ks:
+        a, b = k * eta - eta / 2, k * eta + eta / 2
+        if (lo < b and hi > a) or (lo == hi and a <= lo <= b):
+            out.append(k)
+    return out
+
+
+def reference(net, ctrl_, eta):
+    """Return (kind, cell, input) of the first offence by brute force, or None."""
+    from certify.check import expr
+    q = net.quotient()
+    node = q.nodes[NODE]
+    cls = node.cls
+    wbox = internal_box(q, NODE)
+    g = ctrl_.grid
+    for i in sorted(ctrl_.winning):
+        if any(lo < s_lo or hi > s_hi for (lo, hi), (s_lo, s_hi) in zip(g.cell(i), node.safe_set)):
+            return ("safe_set", i, None), None
+    for i in sorted(ctrl_.winning):
+        for j in ctrl_.winning[i]:
+            u = ctrl_.inputs[j]
+            corners = []
+            for x in product(*g.cell(i)):
+                for w in product(*wbox):
+                    env = dict(zip(cls.states, x))
+                    env.update(zip(cls.inputs, u))
+                    env.update(zip(cls.internal, w))
+                    corners.append([expr.evaluate(t, env) for t in cls.dynamics])
+            hull = [(min(c[d] for c in corners), max(c[d] for c in corners))
+                    for d in range(len(cls.states))]
+            met = [_met(lo, hi, eta, range(-200, 201)) for lo, hi in hull]
+            if any(k < f or k >= f + c for ks, f, c in zip(met, g.first, g.count) for k in ks):
+                return ("image", i, u), "outside the grid"
+            losing = [ks for ks in product(*met) if g.ravel(ks) not in ctrl_.winning]
+            if losing:
+                return ("image", i, u), losing
+    return None, None
+
+
+COEF = st.sampled_from([F(0), F(1, 2), F(-1, 2), F(1, 3), F(3, 4), F(1, 4), F(-1, 4)])
+
+
+@settings(max_examples=40)
+@given(st.booleans(), st.lists(COEF, min_size=5, max_size=5),
+       st.sampled_from([F(0), F(1, 2), F(1), F(3, 2)]),
+       st.lists(st.tuples(st.integers(0, 48), st.sampled_from([(0,), (1,), (0, 1)])),
+                max_size=49))
+@example(False, [F(1, 2), F(1, 4), F(0), F(0), F(0)], F(1, 2),
+         [(i, (0,)) for i in range(7)])
+@example(True, [F(1, 2), F(1, 4), F(1, 4), F(1, 2), F(0)], F(1),
+         [(i, (0,)) for i in range(49)])
+def test_the_verdict_is_that_of_a_brute_force_check(two_d, coef, c0, cells):
+    a, d, b, e, f = coef
+    if two_d:
+        net = network({"x": f"{a}*x + {d}*w + {b}*z + {c0} + u", "z": f"{e}*z + {f}*x + 1"},
+                      states=("x", "z"))
+        grid = dict(eta=(F(1, 2),) * 2, first=(1, 1), count=(7, 7))
+    else:
+        net = network({"x": f"{a}*x + {d}*w + {c0} + u"})
+        grid = dict(eta=(F(1, 2),), first=(1,), count=(7,))
+        cells = [(i % 7, js) for i, js in cells]
+    c = ctrl(dict(cells), **grid)
+    v = check_controller(net, NODE, HALF, c)
+    want, reaches = reference(net, c, F(1, 2))
+    pairs = sum(len(js) for js in c.winning.values())
+    if want is None:
+        assert v.safe and (v.cells, v.pairs) == (len(c.winning), pairs)
+        assert v.notes == (() if c.winning else ("the controller's domain is empty",))
+    else:
+        o = offence(v)
+        assert (o.kind, o.cell, o.input) == want
+        if reaches == "outside the grid":
+            assert o.reaches == reaches
+        elif reaches is not None:
+            assert c.grid.unravel(o.reaches) in reaches
+            if not two_d:
+                assert c.grid.unravel(o.reaches) == min(reaches)
