@@ -1192,3 +1192,15 @@ def test_the_verdict_is_that_of_a_brute_force_check(two_d, coef, c0, cells):
             assert c.grid.unravel(o.reaches) in reaches
             if not two_d:
                 assert c.grid.unravel(o.reaches) == min(reaches)
+
+
+def test_a_scots_grid_far_from_the_origin_counts_its_own_points():
+    lines = scots_lines(eta=("1",), lower=("6000000",), upper=("6000010",), rows=("10 2",),
+                        begin="#BEGIN:11 3")
+    c = read_controller(("\n".join(lines) + "\n").encode())
+    assert (c.grid.first, c.grid.count, c.winning) == ((6000000,), (11,), {10: (2,)})
+    half = MAX_GRID // 2
+    lines = scots_lines(eta=("1",), lower=(str(-half),), upper=(str(half),), rows=(),
+                        begin=f"#BEGIN:{MAX_GRID + 1} 3")
+    assert scots_refusal(lines) == (f"c.scs: state space: empty or too large grid "
+                                    f"(value: {-half}..{half})")
