@@ -1204,3 +1204,15 @@ def test_a_scots_grid_far_from_the_origin_counts_its_own_points():
                         begin=f"#BEGIN:{MAX_GRID + 1} 3")
     assert scots_refusal(lines) == (f"c.scs: state space: empty or too large grid "
                                     f"(value: {-half}..{half})")
+
+
+def test_scots_indices_may_carry_leading_zeros_up_to_their_width():
+    lines = scots_lines(rows=("000000002 000000001",), begin="#BEGIN:000000005 00003")
+    c = read_controller(("\n".join(lines) + "\n").encode())
+    assert c.winning == {2: (1,)}
+    lines = scots_lines(rows=(), begin="#BEGIN:0000000005 3")
+    assert scots_refusal(lines).startswith("c.scs: line 38: expected #BEGIN:5 3")
+    lines = scots_lines(rows=(), begin="#BEGIN:5 000003")
+    assert scots_refusal(lines).startswith("c.scs: line 38: expected #BEGIN:5 3")
+    lines = scots_lines(rows=("0000000002 1",))
+    assert scots_refusal(lines).startswith("c.scs: line 39: expected 'state input input")
