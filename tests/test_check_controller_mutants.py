@@ -6,14 +6,29 @@ word, key, bound or truncation shows. Bounds are tested at the bound and
 one past it.
 """
 
+import argparse
 import copy
 import json
+import os
+import subprocess
+import sys
 from fractions import Fraction
+from itertools import product
+from pathlib import Path
 
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
-from certify.check.controller import (MAX_GRID, MAX_INPUTS, parse_certify, read_controller)
+from certify.check import controller_cli, expr
+from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controller, Grid,
+                                      _Counts, _cover, check_controller, image_box,
+                                      internal_box, parse_certify, read_controller,
+                                      shortest_decimal)
 from certify.check.errors import FormatError
+from certify.check.network import load_network
+from certify.cli import main
+from certify.spec import load_spec
 
 F = Fraction
 LONG = "x" * 50                       # repr longer than the 40 characters shown
@@ -456,7 +471,6 @@ class _Sized:
 
 
 def test_the_file_size_bound():
-    from certify.check.controller import MAX_BYTES
     assert MAX_BYTES == 256 << 20
     with pytest.raises(FormatError) as info:
         read_controller(_Sized(MAX_BYTES + 1), "big.json")
@@ -468,9 +482,6 @@ def test_the_file_size_bound():
 
 # -- the exact check -----------------------------------------------------------
 
-from certify.check.controller import (Controller, Grid, check_controller,  # noqa: E402
-                                      image_box, internal_box)
-from certify.check.network import load_network  # noqa: E402
 
 GAINS = {g: "r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat",
                           "ell")}
@@ -717,12 +728,6 @@ def test_an_empty_domain_is_safe_with_a_note():
 
 # -- grids, numbers, the summed-area table ------------------------------------
 
-from itertools import product  # noqa: E402
-
-from hypothesis import example, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-from certify.check.controller import _Counts, _cover, shortest_decimal  # noqa: E402
 
 DIMS = "a grid needs 1 to 8 dimensions, equal in eta, first, count"
 
@@ -908,11 +913,6 @@ def test_a_huge_exponent_is_a_format_error():
 
 # -- certify check-controller --------------------------------------------------
 
-import argparse  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-from certify.check import controller_cli  # noqa: E402
-from certify.cli import main  # noqa: E402
 
 ROOT = Path(__file__).parent.parent
 CERTS = ROOT / "tests" / "data" / "certificates"
@@ -1077,9 +1077,6 @@ def test_cli_arguments():
 
 
 def test_cli_output_that_the_terminal_cannot_encode_is_escaped(tmp_path):
-    import os
-    import subprocess
-    import sys
     path = certify_json(tmp_path / "e.json", "é" * 20)
     env = dict(os.environ, PYTHONIOENCODING="ascii")
     run = subprocess.run([sys.executable, "-c", "import sys; from certify.cli import main; "
@@ -1092,7 +1089,6 @@ def test_cli_output_that_the_terminal_cannot_encode_is_escaped(tmp_path):
 
 
 def test_the_case_study_internal_boxes():
-    from certify.spec import load_spec
     q = load_spec(ROOT / "examples" / "road_traffic" / "network.toml").quotient()
     low, high = (F(5), F(15)), (F(10), F(25))
     assert internal_box(q, "G1.cell2") == (low,)
@@ -1124,7 +1120,6 @@ def _met(lo, hi, eta, ks):
 
 def reference(net, ctrl_, eta):
     """Return (kind, cell, input) of the first offence by brute force, or None."""
-    from certify.check import expr
     q = net.quotient()
     node = q.nodes[NODE]
     cls = node.cls
