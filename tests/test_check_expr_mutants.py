@@ -291,6 +291,19 @@ def test_depth_bound_with_signs_and_parentheses():
     assert parse_error(deep).message == DEEP + repr(deep)
 
 
+@pytest.mark.parametrize("before, after, room", [
+    ("", "", 60), ("x + ", "", 60), ("x - ", "", 60), ("x - y + ", "", 60), ("x*", "", 60),
+    ("x/", "", 60), ("x*y/", "", 60), ("", "*x", 60), ("", " + x", 60), ("", "^2", 60),
+    ("(", ")", 55), ("abs(", ")", 55), ("max(", ", y)", 55), ("max(y, ", ")", 55),
+    ("min(y, z, ", ")", 55), ("(x + ", ")", 55), ("(x*", ")", 55),
+])
+def test_every_operand_has_the_same_depth_room(before, after, room):
+    """A chain of signs has the same room wherever it stands."""
+    assert expr.parse(before + "-" * room + "x" + after) is not None
+    deep = before + "-" * (room + 1) + "x" + after
+    assert parse_error(deep).message == DEEP + repr(deep)
+
+
 def test_height_bound():
     ok = "+".join(["x"] * 200)            # 199 additions and a leaf: height 200
     assert expr.parse(ok)[0] == "add"
