@@ -272,6 +272,9 @@ REFUSALS = [
                  "net.json: unknown cell reference 'G9:1'. Fix: write SUBNET:INDEX (e.g. G1:3) or a node name", id="link_source_unknown"),
     pytest.param(lambda d: d.update(subnetworks={}, nodes={}, links=[]),
                  "net.json: key 'network': a network needs at least one sub-network or node", id="empty_net"),
+    pytest.param(S(C + ["state_set"], "x"),
+                 "net.json: key 'classes.single.state_set': class single: expected a table "
+                 "(value: 'x')", id="box_not_table"),
     pytest.param(_other_states,
                  "net.json: key 'subnetworks.G3.safe_set': a sub-network safe_set needs all its "
                  "classes to share state names", id="subnet_safe_states"),
@@ -831,6 +834,9 @@ def test_coefficients_are_the_slopes_of_linear_gains(gains, slopes):
 
 def test_state_span_counts_and_factors():
     assert opt.state_span(CELLS_NET.classes["p"]) == 2
+    off = load_network({"classes": {"c": _lin(states=("a", "b"), state_set={
+        "a": ["1", "4"], "b": ["-1", "5"]})}, "nodes": {"n": {"class": "c"}}})
+    assert opt.state_span(off.classes["c"]) == 3
     assert opt.cell_counts(CELLSQ, CELLS_NET.to_json()) == {"P.p": 2, "n": 1}
     assert opt.cell_counts(CELLSQ, None) == {"P.p": 1, "n": 1}
     assert opt.cell_factors(CELLSQ, {"P.p": 2, "n": 1}) == {"P.p": 12, "n": 4}
