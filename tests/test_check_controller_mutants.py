@@ -1211,3 +1211,12 @@ def test_scots_indices_may_carry_leading_zeros_up_to_their_width():
     assert scots_refusal(lines).startswith("c.scs: line 38: expected #BEGIN:5 3")
     lines = scots_lines(rows=("0000000002 1",))
     assert scots_refusal(lines).startswith("c.scs: line 39: expected 'state input input")
+
+
+def test_an_unsorted_run_shows_forty_characters_of_itself():
+    data = edited(["input_values"], [[str(k)] for k in range(12)])
+    run = [1, 3, list(range(11, -1, -1))]
+    data["winning"] = [run]
+    err = refusal(data)
+    assert len(repr(run)) > 41
+    assert (err.key, err.message, err.value) == ("winning", SET, repr(run)[:40])
