@@ -275,6 +275,9 @@ REFUSALS = [
     pytest.param(S(C + ["state_set"], "x"),
                  "net.json: key 'classes.single.state_set': class single: expected a table "
                  "(value: 'x')", id="box_not_table"),
+    pytest.param(S(C + ["output_map"], "y"),
+                 "net.json: key 'classes.single.output_map': class single: expected a table "
+                 "(value: 'y')", id="out_not_table"),
     pytest.param(_other_states,
                  "net.json: key 'subnetworks.G3.safe_set': a sub-network safe_set needs all its "
                  "classes to share state names", id="subnet_safe_states"),
@@ -991,6 +994,13 @@ def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
     else:
         assert verdicts["optimality:dual"] == (True, "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)")
         assert verdicts["optimality:bound"] == (False, bound)
+
+
+def test_an_absent_phi_is_zero():
+    # φ_ij of the payload may be left out: the LP reads it as 0, as written.
+    v = _check(PRECISION, _set(["classes", "n", "phi"], {}))
+    assert v == _check(PRECISION)
+    assert all(h is True for h, _ in v.values())
 
 
 def test_a_zero_multiplier_is_allowed_and_an_absent_row_is_zero():
