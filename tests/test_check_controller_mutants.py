@@ -1220,3 +1220,10 @@ def test_an_unsorted_run_shows_forty_characters_of_itself():
     err = refusal(data)
     assert len(repr(run)) > 41
     assert (err.key, err.message, err.value) == ("winning", SET, repr(run)[:40])
+
+
+def test_leading_white_space_does_not_hide_the_format():
+    c = read_controller(b" \n\t " + json.dumps(BASE).encode() + b"\n\n", "c.json")
+    assert c.source == "certify" and c.winning[5] == (1,)
+    c = read_controller(("\n \n" + "\n".join(scots_lines()) + "\n").encode(), "c.scs")
+    assert c.source == "scots" and c.winning == {0: (0, 1), 2: (2,)}
