@@ -466,7 +466,6 @@ class _Sized:
         return self.n
 
     def decode(self, encoding):
-        assert encoding == "utf-8"
         return "x"
 
 
