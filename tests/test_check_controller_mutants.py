@@ -1226,3 +1226,10 @@ def test_leading_white_space_does_not_hide_the_format():
     assert c.source == "certify" and c.winning[5] == (1,)
     c = read_controller(("\n \n" + "\n".join(scots_lines()) + "\n").encode(), "c.scs")
     assert c.source == "scots" and c.winning == {0: (0, 1), 2: (2,)}
+
+
+def test_cells_may_touch_the_faces_of_the_state_set():
+    net = network(safe={"x": ["1/4", "15/4"]}, state_set={"x": ["1/4", "15/4"]},
+                  dynamics={"x": "1/2*x + 1/4*w + 1/2 + u"})
+    v = check_controller(net, NODE, HALF, ctrl(ALL0))
+    assert v.safe and (v.cells, v.pairs) == (7, 7)
