@@ -1233,3 +1233,9 @@ def test_cells_may_touch_the_faces_of_the_state_set():
                   dynamics={"x": "1/2*x + 1/4*w + 1/2 + u"})
     v = check_controller(net, NODE, HALF, ctrl(ALL0))
     assert v.safe and (v.cells, v.pairs) == (7, 7)
+
+
+def test_a_scots_row_may_allow_the_whole_alphabet():
+    lines = scots_lines(rows=("1 2 0 1", "3 0"))
+    c = read_controller(("\n".join(lines) + "\n").encode())
+    assert c.winning == {1: (0, 1, 2), 3: (0,)}
