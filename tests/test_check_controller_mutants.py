@@ -1239,3 +1239,10 @@ def test_a_scots_row_may_allow_the_whole_alphabet():
     lines = scots_lines(rows=("1 2 0 1", "3 0"))
     c = read_controller(("\n".join(lines) + "\n").encode())
     assert c.winning == {1: (0, 1, 2), 3: (0,)}
+
+
+def test_both_ends_of_a_box_input_set_are_admissible():
+    boxed = network(input_set={"u": ["0", "1"]})
+    for j, image in ((0, ((F(5, 8), F(15, 8)),)), (1, ((F(13, 8), F(23, 8)),))):
+        o = offence(check_controller(boxed, NODE, HALF, ctrl({0: (j,)})))
+        assert (o.kind, o.input, o.image) == ("image", (F(j),), image)
