@@ -471,3 +471,167 @@ def test_payload_shape_errors(edit, says):
     with pytest.raises(FormatError) as info:
         verify.check_certificate(build.sign(p), SIGNER_PUB)
     assert info.value.message == says
+
+
+# --- a sampled mutmut run (issue 5): envelope, gains, obligations, verify ---
+
+
+def test_a_lone_surrogate_has_no_canonical_form():
+    with pytest.raises(FormatError) as info:
+        envelope.canonical_json({"a": "\ud800"})
+    assert info.value.message == "string with a lone surrogate has no UTF-8 form"
+
+
+def _envelope_error(env):
+    with pytest.raises(FormatError) as info:
+        envelope.read_envelope(json.dumps(env).encode())
+    return info.value
+
+
+_GOOD_ENV = {"payloadType": envelope.PAYLOAD_TYPE, "payload": "e30=",
+             "signatures": [{"keyid": "k", "sig": "AAAA"}]}
+
+
+@pytest.mark.parametrize("edit,message,key", [
+    ({"payload": "not base64!"}, "not valid base64", "payload"),
+    ({"payloadType": "text/plain"}, "not a certify certificate", "payloadType"),
+    ({"signatures": [{"sig": "AAAA", "other": 1}]}, "a signature is {keyid, sig}",
+     "signatures[0]"),
+    ({"signatures": [{"keyid": 7, "sig": "AAAA"}]}, "keyid must be a string",
+     "signatures[0].keyid"),
+])
+def test_envelope_errors_name_their_key(edit, message, key):
+    err = _envelope_error({**_GOOD_ENV, **edit})
+    assert (err.message, err.key) == (message, key)
+
+
+def test_the_depth_count_goes_down_by_one_per_closing_bracket():
+    # Five closed pairs, then 32 open levels inside the outer list: 33 deep.
+    deep = "[" + "[]," * 5 + "[" * envelope.MAX_DEPTH + "]" * (envelope.MAX_DEPTH + 1)
+    err = _refusal(deep.encode())
+    assert err.message == f"certificate nests deeper than {envelope.MAX_DEPTH} levels"
+    ok = "[" + "[]," * 5 + "[" * (envelope.MAX_DEPTH - 1) + "]" * envelope.MAX_DEPTH
+    assert envelope.read_json(ok.encode())[:5] == [[]] * 5
+
+
+@pytest.mark.parametrize("text,want", [
+    ("2*r - 1", (None, 2)),                   # affine with c0 < 0: only the upper line
+    ("abs(r - 1)", (0, None)),                # abs of a sign-changing argument
+    ("abs(-r - r^2)", (1, None)),             # abs of a negative one: |.| >= r
+    ("-max(r, r^2)", (None, -1)),             # negation swaps and negates
+    ("max(r, r^2) + r", (2, None)),           # a sum with one unknown upper line
+    ("2*(-max(r, r^2))", (None, -2)),         # a scaling with an unknown lower line
+])
+def test_slopes_are_the_tightest_lines_certify_derives(text, want):
+    assert gains.slopes(expr.parse(text)) == want
+
+
+def test_max_of_constants_is_a_constant_factor():
+    assert gains.linear(expr.parse("max(1, 2)*r")) == 2
+    assert gains.linear(expr.parse("min(1, 2)*r")) == 1
+
+
+def test_the_size_guard_is_inclusive():
+    at = " + ".join(["(r^16)^4"] * 16)
+    assert gains.weight(expr.parse(at)) == gains.MAX_WEIGHT
+    assert gains.slopes(expr.parse(at)) == (0, None)
+    assert gains.slopes(expr.parse(at + " + (r^16)^4")) == (None, None)
+
+
+_UNDECIDED = ("cannot decide exactly that {} is K_inf (certify decides polynomials with "
+              "nonnegative coefficients and zero constant, positive scalings, sums, products, "
+              "powers, max, min, abs of those)")
+
+
+@pytest.mark.parametrize("text", ["0*max(r, r^2)", "max(r, r)*(-1)", "min(r, -r)*max(r, r^2)",
+                                  "max(r, r^2)/(-2)"])
+def test_scaling_by_a_nonpositive_constant_is_not_kinf(text):
+    d = gains.kinf(expr.parse(text))
+    assert d.holds is False
+    assert d.reason == _UNDECIDED.format(expr.to_text(expr.parse(text)))
+
+
+def test_a_product_of_kinf_gains_is_kinf():
+    assert gains.kinf(expr.parse("max(r, r^2)*max(r, r^2)")) == gains.Decision(
+        True, "max(r, r^2)*max(r, r^2) is K_inf")
+
+
+def _gain_class(internal, inputs, **changed):
+    from types import SimpleNamespace
+    g = {n: "r" for n in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat",
+                          "ell")}
+    g.update(changed)
+    return SimpleNamespace(cls=SimpleNamespace(
+        name="c", internal=internal, inputs=inputs,
+        gains={n: expr.parse(t) for n, t in g.items()}))
+
+
+def test_a_zero_rho_is_allowed_only_without_those_inputs():
+    from certify.check import obligations
+    ob = obligations._gain_kinf(_gain_class((), ("u",), rho_w="0*r"))
+    assert ob.holds is True and ob.detail == "all seven gains are K_inf"
+    ob = obligations._gain_kinf(_gain_class(("w",), (), rho_u="0*r"))
+    assert ob.holds is True
+    ob = obligations._gain_kinf(_gain_class(("w",), (), rho_w="0*r"))
+    assert ob.holds is False and ob.detail == "rho_w: the zero gain is not K_inf"
+
+
+def test_the_case_study_details_of_kappa_and_small_gain():
+    obs = _check()
+    assert obs["kappa_below_id:odd"].detail == "kappa = 17/30*r < r for r > 0"
+    # All four edges of the G4 SCC are tight: the first in order is named.
+    assert obs["small_gain:G4.even+G4.odd"].detail.endswith(
+        "; tightest G4.even<-G4.even: 9/13*1 <= 9/13*1")
+
+
+def test_an_scc_without_internal_edges_names_no_tightest_edge():
+    from fractions import Fraction
+
+    from certify.check import obligations
+    ob = obligations._small_gain(("n",), Fraction(1, 2), {"n": Fraction(1)}, [], {}, None)
+    assert ob.holds is True and ob.detail == (
+        "lambda = 1/2 in (0, 1), sigma > 0, 0 edges with gamma_ij*sigma_j <= lambda*sigma_i, "
+        "gamma_ij = rho_w/((1-kappa)*alpha_j)")
+
+
+def test_a_side_bound_uses_the_slope_of_its_side():
+    # max(r/2, 2r - 1): lower slope 1/2 but upper slope 2, so not <= id.
+    ob = _with_gains(psi_lower="max(1/2*r, 2*r - 1)")["gains_dominate_dynamics:odd"]
+    assert ob.holds is False
+    assert ob.detail == "cannot decide psi_lower <= 1*r (id): only the slope bound 2"
+    ob = _with_gains(psi_upper="1/2*r")["gains_dominate_dynamics:odd"]
+    assert ob.holds is False and ob.detail == "psi_upper = 1/2*r but 1*r (id) is needed"
+    ob = _with_gains(kappa="r^3 - r^2 + r")["gains_dominate_dynamics:odd"]
+    assert ob.detail == "cannot decide kappa >= 17/30*r (|A|_inf): no slope bound"
+
+
+def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
+    def eta_u(p):
+        p["classes"]["G1.odd"]["eta_u"] = "1/500"
+
+    ob = _check(payload_edit=eta_u)["quantization:G1.odd"]
+    assert ob.holds is False and ob.detail.startswith("gamma_hat(eta_x) = 1/10 > 29/300 = ")
+    ob = _with_gains(rho_w="r/(r - 4/5)")["quantization:G1.odd"]
+    assert ob.detail == "cannot evaluate rho_w exactly: division by zero at r = 4/5"
+
+
+def test_small_gain_names_what_22_needs():
+    ob = _with_gains(rho_w="r^2")["small_gain:G4.even+G4.odd"]
+    assert ob.holds is False and ob.detail == (
+        "cannot decide the gain of G4.even<-G4.even exactly: (22) needs linear kappa, "
+        "rho_w, psi_lower and ell")
+
+
+def test_an_scc_given_as_a_string_is_refused_as_an_scc():
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("small_gain", 0, "scc"), "abc"))
+    assert (info.value.key, info.value.message) == (
+        "small_gain[0].scc", "scc must be a list of distinct node names")
+
+
+def test_an_unknown_format_says_which_the_checker_reads():
+    p = build.case_study_payload()
+    p["format"] = "certify/2"
+    with pytest.raises(FormatError) as info:
+        verify.check_certificate(build.sign(p), SIGNER_PUB)
+    assert info.value.key == "format" and info.value.fix == "this checker reads 'certify/1'"
