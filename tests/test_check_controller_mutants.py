@@ -1246,3 +1246,14 @@ def test_both_ends_of_a_box_input_set_are_admissible():
     for j, image in ((0, ((F(5, 8), F(15, 8)),)), (1, ((F(13, 8), F(23, 8)),))):
         o = offence(check_controller(boxed, NODE, HALF, ctrl({0: (j,)})))
         assert (o.kind, o.input, o.image) == ("image", (F(j),), image)
+
+
+def test_affine_maps_are_hulled_exactly_even_when_a_name_repeats():
+    # Interval arithmetic would widen x − x/2 on [1/4, 3/4] to [−1/8, 5/8].
+    twice = network({"x": "x - 1/2*x + 1/4*w + 1/2 + u"}).quotient().nodes[NODE].cls
+    assert image_box(twice, ((F(1, 4), F(3, 4)),), (F(1),), ((F(0), F(4)),)) == \
+        ((F(13, 8), F(23, 8)),)
+    v = check_controller(network({"x": "x - 1/2*x + 1/4*w + 1/2 + u"}), NODE, HALF, ctrl(ALL0))
+    assert v.safe and v.pairs == 7
+    again = network(output="2*x - x")
+    assert internal_box(again.quotient(), NODE) == ((F(0), F(4)),)
