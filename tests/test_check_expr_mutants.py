@@ -498,6 +498,38 @@ def test_not_affine(text, names):
 
 # ---------------------------------------------------------------- intervals
 
+@pytest.mark.parametrize("den", [(F(0), F(1)), (F(-1), F(0)), (F(-1), F(1)), (F(0), F(0))])
+def test_a_divisor_interval_with_zero_is_refused(den):
+    with pytest.raises(ZeroDivisionError, match="^divisor interval contains zero$"):
+        expr.interval(expr.parse("x/y"), {"x": (F(1), F(2)), "y": den})
+
+
+@pytest.mark.parametrize("text, box, want", [
+    ("x/y", {"x": (F(1), F(2)), "y": (F(1, 10), F(1))}, (F(1), F(20))),
+    ("x/y", {"x": (F(-1), F(2)), "y": (F(-4), F(-2))}, (F(-1), F(1, 2))),
+    ("x^2", {"x": (F(-1), F(3))}, (F(0), F(9))),
+    ("x^3", {"x": (F(-2), F(1))}, (F(-8), F(1))),
+    ("x^0", {"x": (F(-2), F(1))}, (F(1), F(1))),
+    ("abs(x)", {"x": (F(-3), F(1))}, (F(0), F(3))),
+    ("abs(x)", {"x": (F(-3), F(-1))}, (F(1), F(3))),
+    ("max(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(1), F(5))),
+    ("min(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(0), F(2))),
+    ("max(x, y, z)", {"x": (F(0), F(5)), "y": (F(1), F(2)), "z": (F(-1), F(7))}, (F(1), F(7))),
+    ("min(x, y, z)", {"x": (F(0), F(5)), "y": (F(1), F(2)), "z": (F(-1), F(7))}, (F(-1), F(2))),
+    ("-x", {"x": (F(-1), F(3))}, (F(-3), F(1))),
+    ("x*y", {"x": (F(-1), F(3)), "y": (F(-2), F(5))}, (F(-6), F(15))),
+    ("x - y", {"x": (F(-1), F(3)), "y": (F(-2), F(5))}, (F(-6), F(5))),
+    ("x + y", {"x": (F(-1), F(3)), "y": (F(-2), F(5))}, (F(-3), F(8))),
+    ("7/2", {}, (F(7, 2), F(7, 2))),
+    ("x - x", {"x": (F(0), F(1))}, (F(-1), F(1))),      # dependency: an enclosure, not the range
+    ("17/30*x + 3/20*w1 + 3/20*w2 + 5*u",
+     {"x": (F(0), F(100)), "w1": (F(0), F(100)), "w2": (F(0), F(100)), "u": (F(0), F(1))},
+     (F(0), F(260, 3) + 5)),
+])
+def test_interval_known_answers(text, box, want):
+    assert expr.interval(expr.parse(text), box) == want
+
+
 SMALL = st.fractions(min_value=-6, max_value=6, max_denominator=6)
 
 
@@ -582,31 +614,6 @@ def test_interval_of_abs_is_exact(side):
     want = hull(abs(p) for p in points)
     got = expr.interval(expr.parse("abs(x)"), {"x": (lo, hi)})
     assert got == want and got[0] >= 0
-
-
-@pytest.mark.parametrize("den", [(F(0), F(1)), (F(-1), F(0)), (F(-1), F(1)), (F(0), F(0))])
-def test_a_divisor_interval_with_zero_is_refused(den):
-    with pytest.raises(ZeroDivisionError, match="^divisor interval contains zero$"):
-        expr.interval(expr.parse("x/y"), {"x": (F(1), F(2)), "y": den})
-
-
-@pytest.mark.parametrize("text, box, want", [
-    ("x/y", {"x": (F(1), F(2)), "y": (F(1, 10), F(1))}, (F(1), F(20))),
-    ("x/y", {"x": (F(-1), F(2)), "y": (F(-4), F(-2))}, (F(-1), F(1, 2))),
-    ("x^2", {"x": (F(-1), F(3))}, (F(0), F(9))),
-    ("x^3", {"x": (F(-2), F(1))}, (F(-8), F(1))),
-    ("x^0", {"x": (F(-2), F(1))}, (F(1), F(1))),
-    ("abs(x)", {"x": (F(-3), F(1))}, (F(0), F(3))),
-    ("abs(x)", {"x": (F(-3), F(-1))}, (F(1), F(3))),
-    ("max(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(1), F(5))),
-    ("min(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(0), F(2))),
-    ("x - x", {"x": (F(0), F(1))}, (F(-1), F(1))),      # dependency: an enclosure, not the range
-    ("17/30*x + 3/20*w1 + 3/20*w2 + 5*u",
-     {"x": (F(0), F(100)), "w1": (F(0), F(100)), "w2": (F(0), F(100)), "u": (F(0), F(1))},
-     (F(0), F(260, 3) + 5)),
-])
-def test_interval_known_answers(text, box, want):
-    assert expr.interval(expr.parse(text), box) == want
 
 
 LEAVES = st.one_of(st.sampled_from([x(), x("y"), x("z")]),
