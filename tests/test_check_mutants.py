@@ -635,3 +635,12 @@ def test_an_unknown_format_says_which_the_checker_reads():
     with pytest.raises(FormatError) as info:
         verify.check_certificate(build.sign(p), SIGNER_PUB)
     assert info.value.key == "format" and info.value.fix == "this checker reads 'certify/1'"
+
+
+def test_describe_words_an_unverified_obligation():
+    from certify.check.cli import describe
+    from certify.check.obligations import Obligation
+    ob = Obligation("gains_dominate_dynamics:odd", "gains_dominate_dynamics", "(16)–(18)",
+                    None, "V is not the inf-norm distance")
+    assert describe(ob) == ("(16)–(18) is unverified for subsystem class odd: "
+                            "V is not the inf-norm distance")
