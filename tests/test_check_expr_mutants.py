@@ -512,6 +512,11 @@ def test_a_divisor_interval_with_zero_is_refused(den):
     ("x^0", {"x": (F(-2), F(1))}, (F(1), F(1))),
     ("abs(x)", {"x": (F(-3), F(1))}, (F(0), F(3))),
     ("abs(x)", {"x": (F(-3), F(-1))}, (F(1), F(3))),
+    ("abs(x)", {"x": (F(1, 2), F(3))}, (F(1, 2), F(3))),
+    ("abs(x)", {"x": (F(-3), F(-1, 2))}, (F(1, 2), F(3))),
+    ("abs(x)", {"x": (F(-1, 2), F(1, 3))}, (F(0), F(1, 2))),
+    ("x^2", {"x": (F(1, 2), F(3))}, (F(1, 4), F(9))),
+    ("x^2", {"x": (F(-1, 2), F(1, 3))}, (F(0), F(1, 4))),
     ("max(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(1), F(5))),
     ("min(x, y)", {"x": (F(0), F(5)), "y": (F(1), F(2))}, (F(0), F(2))),
     ("max(x, y, z)", {"x": (F(0), F(5)), "y": (F(1), F(2)), "z": (F(-1), F(7))}, (F(1), F(7))),
@@ -607,6 +612,8 @@ def test_interval_of_a_power_is_exact(k, side):
 @example((F(-3), F(-1)))
 @example((F(0), F(2)))
 @example((F(-2), F(0)))
+@example((F(1, 2), F(2)))
+@example((F(-2), F(-1, 2)))
 @given(st.tuples(SMALL, SMALL).map(sorted))
 def test_interval_of_abs_is_exact(side):
     lo, hi = side
