@@ -1033,8 +1033,10 @@ def test_cli_unreadable_input_exits_2_on_stderr(capsys, tmp_path):
     assert err == (f"certify check-controller: cannot read: {SCS}: unknown cell reference "
                    "'G9:3'. Fix: write SUBNET:INDEX (e.g. G1:3) or a node name\n")
     code, out, err = cli(capsys, SCS, "--cell", "G9:3", "--json")
-    assert json.loads(out)["error"] == (f"{SCS}: unknown cell reference 'G9:3'. Fix: write "
-                                        "SUBNET:INDEX (e.g. G1:3) or a node name")
+    assert (code, err) == (2, "")
+    assert json.loads(out) == {"certificate": str(GOOD), "controller": str(SCS), "safe": False,
+                               "error": f"{SCS}: unknown cell reference 'G9:3'. Fix: write "
+                                        "SUBNET:INDEX (e.g. G1:3) or a node name"}
     bad = tmp_path / "bad.scs"
     bad.write_text("#SCOTS:v0.2\nnope\n")
     code, out, err = cli(capsys, bad, "--cell", "G1:3")
