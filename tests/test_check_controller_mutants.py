@@ -879,12 +879,13 @@ def test_shortest_decimal_refuses_what_is_not_a_decimal(text, shown):
 
 
 @pytest.mark.parametrize("text, shown", [
-    ("1.7976931348623159e308", "17976931348623159" + "0" * 13),
-    ("-1e309", "1" + "0" * 29), ("1e400", "1" + "0" * 29)])
+    ("1.7976931348623159e308", "about 2^1023"),   # rounds up to 2^1024
+    ("-1e309", "about 2^1026"), ("1e400", "about 2^1328")])
 def test_numbers_beyond_the_doubles_are_refused(text, shown):
     with pytest.raises(FormatError) as info:
         shortest_decimal(text)
-    assert str(info.value) == f"number too large for a double (value: {shown})"
+    assert str(info.value) == (f"number too large for a double (value: {shown}). "
+                               "Fix: a double is below 2^1024 (about 1.8e308)")
 
 
 @settings(max_examples=100)
@@ -902,12 +903,11 @@ def test_shortest_decimal_is_the_repr_of_the_nearest_double(mantissa, exponent):
         assert shortest_decimal(text) == F(repr(x))
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="BUG: the 'too large' FormatError shows str() of a 10^9999 integer, "
-                          "which Python refuses (4300-digit limit): a ValueError escapes")
 def test_a_huge_exponent_is_a_format_error():
-    with pytest.raises(FormatError, match="number too large for a double"):
+    # Found by the mutation work: str() of 10^9999 passed Python's 4300-digit limit.
+    with pytest.raises(FormatError, match="number too large for a double") as info:
         shortest_decimal("1e9999")
+    assert info.value.value == "about 2^33215"
 
 
 # -- certify check-controller --------------------------------------------------
@@ -1099,9 +1099,8 @@ def test_the_case_study_internal_boxes():
     assert internal_box(q, "G3.odd") == internal_box(q, "G4.even") == (high, high)
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: an unreadable certificate is blamed on the "
-                                       "controller file (err.file is set to args.controller)")
 def test_an_unreadable_certificate_is_named(capsys):
+    # Found by the mutation work: the error used to name the controller file.
     bad = CERTS / "not_json.cert"
     code, out, err = cli(capsys, SCS, "--cell", "G1:3", cert=bad)
     assert code == 2 and err.startswith(f"certify check-controller: cannot read: {bad}: ")

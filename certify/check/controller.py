@@ -94,7 +94,9 @@ def _nearest_double(q):
     scale = Fraction(2) ** (e - 52)
     value = _round_half_even(q / scale) * scale
     if value >= Fraction(2) ** 1024:
-        raise FormatError("number too large for a double", value=str(q)[:30])
+        # str() of the rational could pass Python's 4300-digit limit: give its size.
+        raise FormatError("number too large for a double", value=f"about 2^{e}",
+                          fix="a double is below 2^1024 (about 1.8e308)")
     return sign * value
 
 

@@ -45,8 +45,13 @@ def run(args):
         sys.stdout.reconfigure(errors="backslashreplace")
     base = {"certificate": args.cert, "controller": args.controller}
     try:
-        verdict = check_certificate(read_file(args.cert, MAX_ENVELOPE_BYTES),
-                                    read_file(args.pub, MAX_KEY_BYTES))
+        try:
+            verdict = check_certificate(read_file(args.cert, MAX_ENVELOPE_BYTES),
+                                        read_file(args.pub, MAX_KEY_BYTES))
+        except CertifyError as err:
+            if err.file is None:
+                err.file = args.cert      # the certificate, not the controller, is unreadable
+            raise
         controller = read_controller(read_file(args.controller, MAX_BYTES), args.controller)
         if not verdict.valid:
             why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.failed]
