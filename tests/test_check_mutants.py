@@ -644,3 +644,38 @@ def test_describe_words_an_unverified_obligation():
                     None, "V is not the inf-norm distance")
     assert describe(ob) == ("(16)–(18) is unverified for subsystem class odd: "
                             "V is not the inf-norm distance")
+
+
+# --- the command lines, in process (mutmut leaves the subprocess tests out) ---
+
+CERTS = ROOT / "tests" / "data" / "certificates"
+SCS = ROOT / "tests" / "data" / "controllers" / "traffic_g1_odd_eta0.1.scs"
+
+
+def test_check_json_in_process(capsys):
+    from certify.cli import main
+    code = main(["check", str(CERTS / "good.cert"), "--pub", str(CERTS / "signer.pub"),
+                 "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["valid"] is True and len(report["obligations"]) == 71
+    assert report["certificate"] == str(CERTS / "good.cert") and report["problems"] == []
+    assert report["payload_sha256"] == verify.check_certificate(
+        (CERTS / "good.cert").read_bytes(), (CERTS / "signer.pub").read_bytes()).payload_sha256
+
+
+def test_check_controller_escapes_what_stdout_cannot_encode(monkeypatch):
+    import io
+
+    from certify.check import controller_cli
+    from certify.cli import main
+    # Optimality details carry ϖ and η; a stdout in ASCII must not crash on them.
+    lie = verify.Verdict(False, (), None, "0" * 64, (), ("ϖ ≤ 4/5 fails",))
+    monkeypatch.setattr(controller_cli, "check_certificate", lambda cert, pub: lie)
+    out = io.TextIOWrapper(io.BytesIO(), encoding="ascii")
+    monkeypatch.setattr(sys, "stdout", out)
+    code = main(["check-controller", str(CERTS / "good.cert"), str(SCS), "--pub",
+                 str(CERTS / "signer.pub"), "--cell", "G1:3"])
+    out.flush()
+    text = out.buffer.getvalue().decode("ascii")
+    assert code == 1
+    assert text == "UNSAFE: the certificate does not verify: \\u03d6 \\u2264 4/5 fails\n"
