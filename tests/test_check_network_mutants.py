@@ -30,7 +30,7 @@ LONG = "x" * 50
 
 
 def S(path, value):
-    """Return an edit that sets one key of the network."""
+    """Return an edit that sets one key of a nested dict."""
     def edit(d):
         *head, last = path
         for k in head:
@@ -40,7 +40,7 @@ def S(path, value):
 
 
 def D(path):
-    """Return an edit that deletes one key of the network."""
+    """Return an edit that deletes one key of a nested dict."""
     def edit(d):
         *head, last = path
         for k in head:
@@ -877,62 +877,44 @@ def test_reduced_costs_and_the_dual_bound_are_exact():
 
 # Refusals of check_optimality: each a tampered copy of a valid certificate.
 
-def _set(path, value):
-    def change(p):
-        *head, last = path
-        for k in head:
-            p = p[k]
-        p[last] = value
-    return change
-
-
-def _del(path):
-    def change(p):
-        *head, last = path
-        for k in head:
-            p = p[k]
-        del p[last]
-    return change
-
-
 O, M = ["optimality"], ["optimality", "multipliers"]
 
 
 @pytest.mark.parametrize("base, change, design", [
-    (PRECISION, _set(["classes", "n", "eta_u"], "1/10"),
+    (PRECISION, S(["classes", "n", "eta_u"], "1/10"),
      "eta_u of n is 1/10, the LP fixes 0"),
-    (PRECISION, _set(["classes", "S.c", "eta_u"], "0"),
+    (PRECISION, S(["classes", "S.c", "eta_u"], "0"),
      "eta_u of S.c is 0, the LP fixes 1/10"),
-    (PRECISION, _set(["classes", "n", "eta_x"], "1/20"),
+    (PRECISION, S(["classes", "n", "eta_x"], "1/20"),
      "eta_x of n is 1/20, the LP fixes 1/10"),
-    (PRECISION, _set(["classes", "S.c", "phi", "n"], "0"),
+    (PRECISION, S(["classes", "S.c", "phi", "n"], "0"),
      "phi:S.c<-n is not a quotient edge"),
-    (PRECISION, _set(["classes", "n", "phi", "S.c"], "-1/2"),
+    (PRECISION, S(["classes", "n", "phi", "S.c"], "-1/2"),
      "phi:n<-S.c = -1/2 < 0"),
-    (PRECISION, _set(["classes", "S.c", "vartheta"], "-1"),
+    (PRECISION, S(["classes", "S.c", "vartheta"], "-1"),
      "vartheta:S.c = -1 < 0"),
-    (PRECISION, _set(["classes", "S.c", "vartheta"], "23/10"),
+    (PRECISION, S(["classes", "S.c", "vartheta"], "23/10"),
      "compositional:S.c<-S.c (14): 1/10 > 0"),
-    (PRECISION, _set(["classes", "n", "varpi"], "13/10"),
+    (PRECISION, S(["classes", "n", "varpi"], "13/10"),
      "uniform_varpi:n (13): 1/10 > 0"),
-    (PRECISION, _set(["classes", "n", "vartheta"], "23/10"),
+    (PRECISION, S(["classes", "n", "vartheta"], "23/10"),
      "compositional:n<-S.c (14): 1/10 > 0"),
-    (PRECISION, _set(["classes", "S.c", "vartheta"], "5/2"),
+    (PRECISION, S(["classes", "S.c", "vartheta"], "5/2"),
      "quantization:S.c (19): -23/80 > -3/10"),
-    (PRECISION, _set(["optimality", "value"], "5/4"),
+    (PRECISION, S(["optimality", "value"], "5/4"),
      "the design's ϖ is 6/5, the certificate claims 5/4"),
-    (GRID, _set(["optimality", "value"], "3/10"),
+    (GRID, S(["optimality", "value"], "3/10"),
      "the design's min η^x_i is 1/10, the certificate claims 3/10"),
-    (GRID, _set(["precision"], "1"),
+    (GRID, S(["precision"], "1"),
      "the payload's precision is not the optimality's 6/5"),
-    (GRID, _set(["classes", "S.c", "eta_x"], "11/100"),
+    (GRID, S(["classes", "S.c", "eta_x"], "11/100"),
      "quantization:S.c (19): -2/25 > -1/10"),
     (GRID, lambda p: (p.update(precision="1000"), p["optimality"].update(precision="1000"),
                       p["classes"]["n"].update(varpi="1000", eta_x="51")),
      "grid_span:n Def. symbolic model: 51 > 50"),
-    (CELLS, _set(["classes", "n", "eta_x"], "0"),
+    (CELLS, S(["classes", "n", "eta_x"], "0"),
      "the design's cells per period is None, the certificate claims 208"),
-    (CELLS, _set(["optimality", "value"], "209"),
+    (CELLS, S(["optimality", "value"], "209"),
      "the design's cells per period is 208, the certificate claims 209"),
 ])
 def test_a_tampered_design_is_refused_with_its_reason(base, change, design):
@@ -965,24 +947,24 @@ def test_a_design_exactly_on_its_constraints_is_feasible():
 
 
 @pytest.mark.parametrize("base, change, dual, bound", [
-    (PRECISION, _set(M + ["made_up"], "1"), "unknown row 'made_up'", None),
-    (PRECISION, _set(M + ["quantization:n"], "-1"), "multiplier of quantization:n is -1 < 0",
+    (PRECISION, S(M + ["made_up"], "1"), "unknown row 'made_up'", None),
+    (PRECISION, S(M + ["quantization:n"], "-1"), "multiplier of quantization:n is -1 < 0",
      None),
     (PRECISION, lambda p: p["optimality"].update(multipliers={"made_up": "-1", "zz": "1"}),
      "unknown row 'made_up'", None),
     (PRECISION, lambda p: p["optimality"].update(multipliers={
         "quantization:n": "-1", "made_up": "1"}), "multiplier of quantization:n is -1 < 0", None),
-    (PRECISION, _set(M + ["uniform_varpi:S.c"], "2"), "reduced cost of varpi is -1 < 0", None),
-    (PRECISION, _set(M + ["uniform_varpi:S.c"], "1/2"),
+    (PRECISION, S(M + ["uniform_varpi:S.c"], "2"), "reduced cost of varpi is -1 < 0", None),
+    (PRECISION, S(M + ["uniform_varpi:S.c"], "1/2"),
      "reduced cost of varpi:S.c is -1/2 < 0", None),
-    (PRECISION, _set(M + ["compositional:S.c<-S.c"], "1"),
+    (PRECISION, S(M + ["compositional:S.c<-S.c"], "1"),
      "reduced cost of vartheta:S.c is -1/2 < 0", None),
-    (PRECISION, _set(M, {}), "", "the dual bound is 0, the claimed value 6/5"),
-    (PRECISION, _set(M, {"compositional:S.c<-S.c": "1/4", "quantization:S.c": "2",
+    (PRECISION, S(M, {}), "", "the dual bound is 0, the claimed value 6/5"),
+    (PRECISION, S(M, {"compositional:S.c<-S.c": "1/4", "quantization:S.c": "2",
                          "uniform_varpi:S.c": "1/2"}),
      "", "the dual bound is 3/5, the claimed value 6/5"),
-    (GRID, _set(M + ["min_grid:S.c"], "1/2"), "reduced cost of t is -1/2 < 0", None),
-    (GRID, _set(M, {k: str(2 * F(v)) for k, v in GRID["optimality"]["multipliers"].items()}),
+    (GRID, S(M + ["min_grid:S.c"], "1/2"), "reduced cost of t is -1/2 < 0", None),
+    (GRID, S(M, {k: str(2 * F(v)) for k, v in GRID["optimality"]["multipliers"].items()}),
      "", "the dual bound is 1/5, the claimed value 1/10"),
 ])
 def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
@@ -998,13 +980,13 @@ def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
 
 def test_an_absent_phi_is_zero():
     # φ_ij of the payload may be left out: the LP reads it as 0, as written.
-    v = _check(PRECISION, _set(["classes", "n", "phi"], {}))
+    v = _check(PRECISION, S(["classes", "n", "phi"], {}))
     assert v == _check(PRECISION)
     assert all(h is True for h, _ in v.values())
 
 
 def test_a_zero_multiplier_is_allowed_and_an_absent_row_is_zero():
-    extra = _check(PRECISION, _set(M + ["quantization:n"], "0"))
+    extra = _check(PRECISION, S(M + ["quantization:n"], "0"))
     assert all(v[0] is True for v in extra.values())
 
 
@@ -1015,7 +997,7 @@ def test_multipliers_are_bounded_by_the_number_of_rows(rows):
     y.update({i: "0" for i in ids if i not in y})
     if rows == 7:
         y["extra"] = "0"
-    change = _set(M, y)
+    change = S(M, y)
     if rows == 6:
         assert all(v[0] is True for v in _check(PRECISION, change).values())
     else:
@@ -1026,49 +1008,49 @@ def test_multipliers_are_bounded_by_the_number_of_rows(rows):
 
 
 @pytest.mark.parametrize("base, change, message", [
-    (PRECISION, _set(O, None),
+    (PRECISION, S(O, None),
      "key 'optimality.objective': optimality needs an objective in ['precision', 'grid', "
      "'cells']"),
-    (PRECISION, _set(O + ["objective"], "fast"),
+    (PRECISION, S(O + ["objective"], "fast"),
      "key 'optimality.objective': optimality needs an objective in ['precision', 'grid', "
      "'cells'] (value: fast)"),
-    (PRECISION, _del(O + ["objective"]),
+    (PRECISION, D(O + ["objective"]),
      "key 'optimality.objective': optimality needs an objective in ['precision', 'grid', "
      "'cells']"),
-    (PRECISION, _set(O + ["eta_u"], 0.1), "key 'optimality.eta_u': "),
-    (PRECISION, _set(O + ["eta_x"], None), "key 'optimality.eta_x': "),
-    (GRID, _set(O + ["precision"], None), "key 'optimality.precision': "),
-    (PRECISION, _set(O + ["value"], None), "key 'optimality.value': "),
-    (PRECISION, _set(M, ["1"]),
+    (PRECISION, S(O + ["eta_u"], 0.1), "key 'optimality.eta_u': "),
+    (PRECISION, S(O + ["eta_x"], None), "key 'optimality.eta_x': "),
+    (GRID, S(O + ["precision"], None), "key 'optimality.precision': "),
+    (PRECISION, S(O + ["value"], None), "key 'optimality.value': "),
+    (PRECISION, S(M, ["1"]),
      "key 'optimality.multipliers': multipliers maps LP row ids to \"p/q\" values (value: list)"),
-    (PRECISION, _del(M),
+    (PRECISION, D(M),
      "key 'optimality.multipliers': multipliers maps LP row ids to \"p/q\" values (value: "
      "NoneType)"),
-    (PRECISION, _set(M + ["quantization:n"], "x"), "key 'optimality.multipliers.quantization:n': "),
-    (PRECISION, _set(["classes"], []), "key 'classes': classes must give exactly the quotient nodes"),
-    (PRECISION, _del(["classes", "n"]),
+    (PRECISION, S(M + ["quantization:n"], "x"), "key 'optimality.multipliers.quantization:n': "),
+    (PRECISION, S(["classes"], []), "key 'classes': classes must give exactly the quotient nodes"),
+    (PRECISION, D(["classes", "n"]),
      "key 'classes': classes must give exactly the quotient nodes (value: ['S.c'])"),
-    (PRECISION, _set(["classes", "m"], {}),
+    (PRECISION, S(["classes", "m"], {}),
      "key 'classes': classes must give exactly the quotient nodes (value: ['S.c', 'm', 'n'])"),
-    (PRECISION, _set(["classes", "n"], "x"),
+    (PRECISION, S(["classes", "n"], "x"),
      "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
-    (PRECISION, _set(["classes", "n", "phi"], ["S.c"]),
+    (PRECISION, S(["classes", "n", "phi"], ["S.c"]),
      "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
-    (PRECISION, _del(["classes", "n", "varpi"]), "key 'classes.n.varpi': "),
-    (PRECISION, _del(["classes", "n", "vartheta"]), "key 'classes.n.vartheta': "),
-    (PRECISION, _del(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
-    (GRID, _del(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
-    (PRECISION, _del(["classes", "n", "eta_u"]), "key 'classes.n.eta_u': "),
-    (PRECISION, _set(["classes", "n", "phi", "S.c"], "1/0"), "key 'classes.n.phi.S.c': "),
-    (PRECISION, _del(["precision"]), "key 'precision': "),
-    (GRID, _set(["precision"], "0.5"), "key 'precision': "),
-    (CELLS, _del(O + ["roots"]),
+    (PRECISION, D(["classes", "n", "varpi"]), "key 'classes.n.varpi': "),
+    (PRECISION, D(["classes", "n", "vartheta"]), "key 'classes.n.vartheta': "),
+    (PRECISION, D(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
+    (GRID, D(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
+    (PRECISION, D(["classes", "n", "eta_u"]), "key 'classes.n.eta_u': "),
+    (PRECISION, S(["classes", "n", "phi", "S.c"], "1/0"), "key 'classes.n.phi.S.c': "),
+    (PRECISION, D(["precision"]), "key 'precision': "),
+    (GRID, S(["precision"], "0.5"), "key 'precision': "),
+    (CELLS, D(O + ["roots"]),
      "key 'optimality.roots': roots maps node names to \"p/q\" values"),
-    (CELLS, _set(O + ["roots"], ["3"]),
+    (CELLS, S(O + ["roots"], ["3"]),
      "key 'optimality.roots': roots maps node names to \"p/q\" values"),
-    (CELLS, _set(O + ["roots", "m"], "0"),
+    (CELLS, S(O + ["roots", "m"], "0"),
      "key 'optimality.roots': roots maps node names to \"p/q\" values"),
-    (CELLS, _set(O + ["roots", "n"], "2.0"), "key 'optimality.roots.n': "),
+    (CELLS, S(O + ["roots", "n"], "2.0"), "key 'optimality.roots.n': "),
 ])
 def test_a_malformed_optimality_object_is_a_format_error(base, change, message):
     with pytest.raises(FormatError) as info:
@@ -1084,7 +1066,7 @@ def test_the_eta_u_defaults_to_zero_and_eta_x_is_ignored_for_grid():
     assert v["optimality:design"] == (
         True, "the design is feasible with η^x = 1/10, η^u = 0; its ϖ is 6/5")
     assert v["optimality:bound"] == (False, "the dual bound is 4/5, the claimed value 6/5")
-    assert all(h for h, _ in _check(GRID, _set(O + ["eta_x"], "not a number")).values())
+    assert all(h for h, _ in _check(GRID, S(O + ["eta_x"], "not a number")).values())
 
 
 def test_nonlinear_gains_leave_no_lp():
@@ -1112,7 +1094,7 @@ def test_nonlinear_gains_leave_no_lp():
     ({"P.p": "-1", "n": "2"}, False, "root for P.p is too large: -1^3 > a·(r/d)^d"),
 ])
 def test_each_root_is_checked_against_its_reduced_cost(roots, holds, detail):
-    v = _check(CELLS, _set(O + ["roots"], roots))
+    v = _check(CELLS, S(O + ["roots"], roots))
     if holds:
         assert v["optimality:dual"] == (True, "y ≥ 0 and every reduced cost of a non-grid "
                                               "variable ≥ 0")
@@ -1127,16 +1109,16 @@ def test_each_root_is_checked_against_its_reduced_cost(roots, holds, detail):
 
 @pytest.mark.parametrize("value, holds", [("12", True), ("11", False)])
 def test_the_cells_bound_may_equal_the_value_but_not_exceed_it(value, holds):
-    v = _check(CELLS, _set(O + ["value"], value))
+    v = _check(CELLS, S(O + ["value"], value))
     assert v["optimality:design"][0] is False
     assert v["optimality:bound"][0] is holds
 
 
 @pytest.mark.parametrize("change, dual", [
-    (_set(M + ["made_up"], "1"), "unknown row 'made_up'"),
-    (_set(M + ["quantization:n"], "-1"), "multiplier of quantization:n is -1 < 0"),
-    (_set(M + ["uniform_varpi:n"], "1/4"), "reduced cost of varpi:n is -1/4 < 0"),
-    (_set(M + ["compositional:n<-P.p"], "1/2"), "reduced cost of vartheta:n is -1/4 < 0"),
+    (S(M + ["made_up"], "1"), "unknown row 'made_up'"),
+    (S(M + ["quantization:n"], "-1"), "multiplier of quantization:n is -1 < 0"),
+    (S(M + ["uniform_varpi:n"], "1/4"), "reduced cost of varpi:n is -1/4 < 0"),
+    (S(M + ["compositional:n<-P.p"], "1/2"), "reduced cost of vartheta:n is -1/4 < 0"),
 ])
 def test_a_tampered_cells_dual_is_refused(change, dual):
     v = _check(CELLS, change)
