@@ -208,10 +208,7 @@ def algorithm1(prepared, small_gains, precision, eta_u=None):
     Parameters
     """
     q, lin = prepared.quotient, prepared.linear
-    sources = {i: set() for i in q.nodes}
-    for e in q.edges:
-        sources[e.target].add(e.source)
-    sources = {i: sorted(s) for i, s in sources.items()}
+    sources = q.in_neighbours()
     varpi, vartheta, phi = {}, {}, {}
     for sg in small_gains:
         members = set(sg.scc)

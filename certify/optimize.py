@@ -526,7 +526,7 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
     coef = {n: optimality.coefficients(node.cls) for n, node in quotient.nodes.items()}
     if kind == "precision":
         precision = value
-    classes = {}
+    classes, sources = {}, quotient.in_neighbours()
     for n in quotient.nodes:
         c = coef[n]
         varpi, vartheta = x[f"varpi:{n}"], x[f"vartheta:{n}"]
@@ -534,7 +534,7 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
         slack = (1 - c.kappa) * varpi - c.rho_w * vartheta - c.rho_u * lp.eta_u[n]
         classes[n] = {"varpi": w(varpi), "vartheta": w(vartheta), "eta_x": w(eta),
                       "eta_x_max": w(slack / c.gamma_hat), "eta_u": w(lp.eta_u[n]),
-                      "phi": {j: w(x[f"phi:{n}<-{j}"]) for j in quotient.sources(n)}}
+                      "phi": {j: w(x[f"phi:{n}<-{j}"]) for j in sources[n]}}
     epsilon = precision * max(c.alpha_inv for c in coef.values())
     opt = {"objective": kind, "eta_u": w(eta_u), "value": w(value),
            "multipliers": {k: w(v) for k, v in sorted(y.items())}}

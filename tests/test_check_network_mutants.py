@@ -590,8 +590,10 @@ def test_the_case_study_folds_to_ten_nodes_and_24_edges():
     assert {n: q.slot_sources(n) for n in ("G1.cell2", "G1.even", "G3.even", "G4.odd")} == {
         "G1.cell2": [["G1.odd"]], "G1.even": [["G1.cell2", "G1.even"], ["G1.odd"]],
         "G3.even": [["G2.odd", "G3.even"], ["G3.odd"]], "G4.odd": [["G4.even"], ["G4.odd"]]}
-    assert q.sources("G1.even") == ["G1.cell2", "G1.even", "G1.odd"]
-    assert q.sources("G1.cell2") == ["G1.odd"]
+    assert q.in_neighbours()["G1.even"] == ["G1.cell2", "G1.even", "G1.odd"]
+    assert q.in_neighbours()["G1.cell2"] == ["G1.odd"]
+    assert q.in_neighbours() == {n: sorted({e.source for e in q.edges if e.target == n})
+                                 for n in q.nodes}
     where = {n: node.where for n, node in q.nodes.items()}
     assert where["G1.cell2"] == "G1 cell 2"
     assert where["G1.even"] == "G1 cells n = 0 mod 2"

@@ -104,7 +104,7 @@ def test_case_study_classes_carry_every_in_neighbour(best_precision, case):
     q = case.quotient()
     assert set(best_precision["classes"]) == set(q.nodes)
     for n, c in best_precision["classes"].items():
-        assert set(c["phi"]) == set(q.sources(n))
+        assert set(c["phi"]) == set(q.in_neighbours()[n])
         assert set(c) == {"varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi"}
 
 
@@ -285,7 +285,7 @@ def _least_fixed_point(net, eta_x):
     """Smallest ϖ by value iteration in floats: independent of the LP."""
     q = net.quotient()
     co = {n: coefficients(node.cls) for n, node in q.nodes.items()}
-    src = {n: [(j, float(co[j].alpha_inv)) for j in q.sources(n)] for n in q.nodes}
+    src = {n: [(j, float(co[j].alpha_inv)) for j in js] for n, js in q.in_neighbours().items()}
     base = {n: float(co[n].gamma_hat * eta_x / (1 - co[n].kappa)) for n in q.nodes}
     gain = {n: float(co[n].rho_w / (1 - co[n].kappa)) for n in q.nodes}
     v = {n: 0.0 for n in q.nodes}

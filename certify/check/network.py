@@ -83,9 +83,12 @@ class Quotient:
     nodes: dict
     edges: tuple
 
-    def sources(self, target):
-        """Return the sorted in-neighbour node names of a node."""
-        return sorted({e.source for e in self.edges if e.target == target})
+    def in_neighbours(self):
+        """Return every node's sorted in-neighbour names, in one pass."""
+        out = {n: set() for n in self.nodes}
+        for e in self.edges:   # quotients may have many edges: never one pass per node
+            out[e.target].add(e.source)
+        return {n: sorted(s) for n, s in out.items()}
 
     def slot_sources(self, target):
         """Return, per internal-input slot, the sorted source names."""

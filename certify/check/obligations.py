@@ -107,9 +107,7 @@ def read_parameters(payload, quotient):
         If a number is not exact, or ``classes`` or a ``phi`` does not
         list exactly the quotient's nodes or in-neighbours.
     """
-    sources = {n: set() for n in quotient.nodes}
-    for e in quotient.edges:   # one pass: quotients may have many edges
-        sources[e.target].add(e.source)
+    sources = quotient.in_neighbours()
     classes = {}
     for node, raw in _dict(payload["classes"], "classes", quotient.nodes).items():
         key = f"classes.{node}"
