@@ -9,8 +9,9 @@ hypotheses and earlier steps by one of three rules.
     (``rhs - lhs``) minus a sum of terms ``c * s1 * s2 * ...`` over the
     slacks of known facts (``c`` a positive rational) must cancel to
     zero (or to a nonnegative rational). An equation may appear alone in
-    a term with any coefficient that divides only by facts ``0 < s``. A strict claim needs one term whose
-    facts are all strict, or a positive remainder.
+    a term with any coefficient that divides only by facts ``0 < s``. A
+    strict claim needs one term whose facts are all strict, or a
+    positive remainder.
 ``apply``
     Instantiate a universally quantified hypothesis (a relation, or an
     ``Implies(antecedent, consequent)``) at given values; every conjunct
