@@ -19,8 +19,8 @@ from pathlib import Path
 
 from certify.check.network import load_network
 from certify.check.optimality import build_lp
-from certify.design import design
-from certify.optimize import _matrix, exact_simplex, solve
+from certify.algorithm1 import design
+from certify.optimal import _matrix, exact_simplex, solve
 from certify.spec import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent

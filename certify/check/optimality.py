@@ -4,7 +4,7 @@ With linear gains, (13), (14) and (19) are linear in the class-uniform
 parameters, so the best design is a linear program over the quotient:
 one ϖ_i, ϑ_i (and η^x_i) per quotient node, one φ_ij per quotient edge,
 every variable ≥ 0. `build_lp` writes that program down, in `Fraction`,
-from the network alone; the search (``certify.optimize``) solves it and
+from the network alone; the search (``certify.optimal``) solves it and
 the certificate carries rational multipliers y ≥ 0, one per row.
 
 Weak duality is the whole proof. For ``min c·x`` over ``A x ≤ b, x ≥ 0``

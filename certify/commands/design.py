@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import sys
-from fractions import Fraction as F
-
 from certify.check.errors import DesignError
 from certify.check.rational import read_rational
 
@@ -52,7 +50,7 @@ def build_payload(args):
 
 
 def _build(args):
-    from certify.design import canonical_sha256, describe_obligations, design
+    from certify.algorithm1 import design
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
@@ -64,30 +62,10 @@ def _build(args):
             raise DesignError("--precision is required", key="--precision",
                               fix="give the desired ϖ, e.g. --precision 4/5")
         return design(network, precision, eta_x, eta_u, args.cells).payload()
-    from certify.optimize import optimize
+    from certify.optimal import optimal_payload
 
-    if args.optimize == "precision" and eta_x is None:
-        raise DesignError("--optimize precision needs --eta-x", key="--eta-x",
-                          fix="give the grid, e.g. --eta-x 1/10")
-    if args.optimize == "grid" and precision is None:
-        raise DesignError("--optimize grid needs --precision", key="--precision",
-                          fix="give the desired ϖ, e.g. --precision 4/5")
-    # σ_k, λ_k do not depend on the precision: take them from Algorithm 1's run.
-    base = design(network, precision or F(1), None, eta_u, args.cells)
-    fragments = optimize(network, args.optimize, precision=precision, eta_x=eta_x,
-                         eta_u=eta_u, cost=args.cost, cells=args.cells)
-    payload = base.payload()
-    payload.update({k: v for k, v in fragments.items() if k != "design"})
-    payload["design"] = {**payload["design"], **fragments["design"]}
-    payload["network_sha256"] = canonical_sha256(payload["network"])
-    classes = {i: {"varpi": F(c["varpi"]), "vartheta": F(c["vartheta"]),
-                   "eta_x": F(c["eta_x"]), "eta_u": F(c["eta_u"]),
-                   "phi": {j: F(v) for j, v in c["phi"].items()}}
-               for i, c in payload["classes"].items()}
-    payload["obligations"] = describe_obligations(
-        base.prepared, classes, F(payload["precision"]), F(payload["epsilon"]),
-        [(sg.scc, sg.lam) for sg in base.small_gain])
-    return payload
+    return optimal_payload(network, args.optimize, precision=precision, eta_x=eta_x,
+                           eta_u=eta_u, cost=args.cost, cells=args.cells)
 
 
 def _table(payload):

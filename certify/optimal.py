@@ -29,7 +29,7 @@ from .check import optimality
 from .check.errors import CertifyError, DesignError
 from .check.rational import write_rational
 
-__all__ = ["Solution", "exact_simplex", "solve", "optimize", "COSTS"]
+__all__ = ["Solution", "exact_simplex", "solve", "optimize", "optimal_payload", "COSTS"]
 
 COSTS = ("min-eta", "cells")
 _ZERO, _ONE = Fraction(0), Fraction(1)
@@ -381,7 +381,7 @@ def _grid_vertex(quotient, precision, eta_u):
 def _algorithm1_point(network, quotient, precision, eta_u, cells):
     """Algorithm 1's design as LP variables, or None without it."""
     try:
-        from .design import design_payload
+        from .algorithm1 import design_payload
         classes = design_payload(network, precision, eta_u=eta_u, cells=cells)["classes"]
     except (ImportError, CertifyError):
         return None
@@ -396,7 +396,7 @@ def _algorithm1_point(network, quotient, precision, eta_u, cells):
 def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient, cells):
     """Algorithm 1's figures for the same question, or None."""
     try:
-        from .design import design_payload
+        from .algorithm1 import design_payload
     except ImportError:
         return None
     w = write_rational
@@ -631,3 +631,50 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost
     """
     return solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u,
                  cost=cost, cells=cells).fragments
+
+
+def optimal_payload(network, objective, *, precision=None, eta_x=None, eta_u=None,
+                    cost="min-eta", cells=None):
+    """Return the whole certificate payload of the optimal design.
+
+    σ_k and λ_k do not depend on the precision, so they come from a run of
+    Algorithm 1; the LP's fragments replace its parameters, and the
+    obligations are described for the optimal parameters.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    objective : {"precision", "grid"}
+    precision, eta_x, eta_u : Fraction, optional
+        ``"precision"`` needs `eta_x`, ``"grid"`` needs `precision`.
+    cost, cells
+        As in `solve`.
+
+    Returns
+    -------
+    dict
+    """
+    from .algorithm1 import canonical_sha256, describe_obligations, design
+
+    if objective == "precision" and eta_x is None:
+        raise DesignError("--optimize precision needs --eta-x", key="--eta-x",
+                          fix="give the grid, e.g. --eta-x 1/10")
+    if objective == "grid" and precision is None:
+        raise DesignError("--optimize grid needs --precision", key="--precision",
+                          fix="give the desired ϖ, e.g. --precision 4/5")
+    base = design(network, precision or _ONE, None, eta_u, cells)
+    fragments = optimize(network, objective, precision=precision, eta_x=eta_x,
+                         eta_u=eta_u, cost=cost, cells=cells)
+    payload = base.payload()
+    payload.update({k: v for k, v in fragments.items() if k != "design"})
+    payload["design"] = {**payload["design"], **fragments["design"]}
+    payload["network_sha256"] = canonical_sha256(payload["network"])
+    F = Fraction
+    classes = {i: {"varpi": F(c["varpi"]), "vartheta": F(c["vartheta"]),
+                   "eta_x": F(c["eta_x"]), "eta_u": F(c["eta_u"]),
+                   "phi": {j: F(v) for j, v in c["phi"].items()}}
+               for i, c in payload["classes"].items()}
+    payload["obligations"] = describe_obligations(
+        base.prepared, classes, F(payload["precision"]), F(payload["epsilon"]),
+        [(sg.scc, sg.lam) for sg in base.small_gain])
+    return payload

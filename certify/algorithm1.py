@@ -10,7 +10,7 @@ Each stage is a function from one frozen record to the next:
 certificate signs).
 
 Algorithm 1 is run with the slips of the paper's text corrected (see
-``../shared/paper/README.md``): SCCs are processed downstream first, each
+``docs/paper.md``): SCCs are processed downstream first, each
 SCC's r capped by the precision and by what its downstream out-neighbours
 tolerate, (ϑ_i − φ_ij)·α̲_j / σ_j, and φ uses (1 − κ_i), as in (29).
 """
