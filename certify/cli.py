@@ -26,7 +26,7 @@ COMMANDS = {
 
 
 def _usage():
-    lines = ["usage: certify COMMAND [options]", "", "commands:"]
+    lines = ["usage: certify COMMAND [options]   (certify --version)", "", "commands:"]
     lines += [f"  {name:<17} {help_}" for name, (_, help_) in COMMANDS.items()]
     return "\n".join(lines)
 
@@ -37,6 +37,10 @@ def main(argv=None):
     if not argv or argv[0] in ("-h", "--help"):
         print(_usage())
         return 0 if argv else 2
+    if argv[0] == "--version":
+        from certify import __version__
+        print(f"certify {__version__}")
+        return 0
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
         print(f"certify: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)

@@ -16,7 +16,7 @@ from pathlib import Path
 from .check.envelope import PAYLOAD_TYPE, keyid, pae
 from .check.errors import CertifyError, DesignError
 
-__all__ = ["keygen", "sign_payload", "load_private_key", "KEY_NAME", "PUB_NAME"]
+__all__ = ["keygen", "sign_payload", "sign_with", "load_private_key", "KEY_NAME", "PUB_NAME"]
 
 KEY_NAME, PUB_NAME = "certify.key", "certify.pub"
 _MAX_KEY_BYTES = 16 << 10
@@ -76,21 +76,26 @@ def keygen(directory):
 
 def load_private_key(path):
     """Load an Ed25519 private key from a PEM PKCS8 file."""
-    from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
-    from cryptography.hazmat.primitives.serialization import load_pem_private_key
     try:
         with open(path, "rb") as fh:
             data = fh.read(_MAX_KEY_BYTES + 1)
     except OSError as err:
         raise CertifyError(f"cannot read the key: {err.strerror}", file=str(path)) from None
+    return _from_pem(data, file=str(path))
+
+
+def _from_pem(data, file=None, key=None):
+    """Return the Ed25519 private key in PEM PKCS8 bytes."""
+    from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
+    from cryptography.hazmat.primitives.serialization import load_pem_private_key
     try:
-        key = load_pem_private_key(data, password=None)
+        loaded = load_pem_private_key(data, password=None)
     except (ValueError, TypeError):
-        raise CertifyError("not an unencrypted PEM private key", file=str(path),
+        raise CertifyError("not an unencrypted PEM private key", file=file, key=key,
                            fix="pass the certify.key that certify keygen wrote") from None
-    if not isinstance(key, Ed25519PrivateKey):
-        raise CertifyError("the key is not Ed25519", file=str(path))
-    return key
+    if not isinstance(loaded, Ed25519PrivateKey):
+        raise CertifyError("the key is not Ed25519", file=file, key=key)
+    return loaded
 
 
 def _no_floats(value, key="payload"):
@@ -103,6 +108,43 @@ def _no_floats(value, key="payload"):
     elif isinstance(value, (list, tuple)):
         for k, v in enumerate(value):
             _no_floats(v, f"{key}[{k}]")
+
+
+def _private_key(key):
+    """Return an Ed25519 private key from an object, PEM bytes or a path."""
+    from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
+    if isinstance(key, Ed25519PrivateKey):
+        return key
+    if isinstance(key, (bytes, bytearray)):
+        return _from_pem(bytes(key), key="private_key")
+    return load_private_key(key)
+
+
+def sign_with(payload, key):
+    """Sign a payload with a key object, PEM bytes or a key file.
+
+    Parameters
+    ----------
+    payload : dict
+        A payload (no floats).
+    key : Ed25519PrivateKey, bytes, str or Path
+
+    Returns
+    -------
+    bytes
+        The DSSE envelope (see `sign_payload`).
+    """
+    import rfc8785
+
+    _no_floats(payload)
+    key = _private_key(key)
+    body = rfc8785.dumps(payload)
+    sig = key.sign(pae(PAYLOAD_TYPE, body))
+    envelope = {"payloadType": PAYLOAD_TYPE,
+                "payload": base64.b64encode(body).decode("ascii"),
+                "signatures": [{"keyid": keyid(key.public_key()),
+                                "sig": base64.b64encode(sig).decode("ascii")}]}
+    return (json.dumps(envelope) + "\n").encode("ascii")
 
 
 def sign_payload(payload, key_path):
@@ -121,14 +163,4 @@ def sign_payload(payload, key_path):
         The envelope, JSON, one line plus a newline. Ed25519 is
         deterministic, so the same payload and key give the same bytes.
     """
-    import rfc8785
-
-    _no_floats(payload)
-    key = load_private_key(key_path)
-    body = rfc8785.dumps(payload)
-    sig = key.sign(pae(PAYLOAD_TYPE, body))
-    envelope = {"payloadType": PAYLOAD_TYPE,
-                "payload": base64.b64encode(body).decode("ascii"),
-                "signatures": [{"keyid": keyid(key.public_key()),
-                                "sig": base64.b64encode(sig).decode("ascii")}]}
-    return (json.dumps(envelope) + "\n").encode("ascii")
+    return sign_with(payload, load_private_key(key_path))
