@@ -103,7 +103,7 @@ def test_keygen_cli_refuses_to_overwrite(tmp_path):
 
 def test_strict_turns_an_unverified_claim_into_a_failure(tmp_path):
     from certify.check.network import load_network
-    from certify.design import design_payload
+    from certify.algorithm1 import design_payload
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
 

@@ -95,7 +95,7 @@ def test_a_scots_file_needs_a_cell_and_unreadable_input_exits_2(capsys, tmp_path
 
 
 def test_keygen_design_synthesize_check_flow(capsys, tmp_path):
-    from certify.design import design_payload
+    from certify.algorithm1 import design_payload
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
 

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from certify.check.errors import DesignError
 from certify.check.network import load_network
-from certify.design import design, design_payload
+from certify.algorithm1 import design, design_payload
 from certify.gains import linear_gains
 from certify.smallgain import edge_gains, max_cycle_mean_exact, scc_order, small_gain
 from certify.spec import load_spec

@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from certify.check.errors import DesignError, FormatError
 from certify.check.network import load_network
 from certify.check.optimality import build_lp, check_optimality, coefficients
-from certify.design import design_payload
-from certify.optimize import exact_simplex, optimize, solve
+from certify.algorithm1 import design_payload
+from certify.optimal import exact_simplex, optimize, solve
 from certify.spec import load_spec
 from tests.strategies import class_spec, networks
 

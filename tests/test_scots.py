@@ -52,11 +52,12 @@ def test_scots_doubles_read_exactly():
             shortest_decimal(bad)
 
 
-def test_the_copy_is_the_file_scots_wrote():
-    shared = ROOT.parent / "shared" / "scots" / SCOTS.name
-    if not shared.exists():
-        pytest.skip("../shared/scots is not here")
-    assert shared.read_bytes() == SCOTS.read_bytes()
+def test_the_sample_is_byte_for_byte_the_file_scots_wrote():
+    import hashlib
+    import re
+    provenance = (SCOTS.parent / "PROVENANCE.md").read_text(encoding="utf-8")
+    stated = re.search(r"sha256 ([0-9a-f]{64})", provenance).group(1)
+    assert hashlib.sha256(SCOTS.read_bytes()).hexdigest() == stated
 
 
 def test_the_real_scots_file(scots):

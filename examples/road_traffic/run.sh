@@ -19,7 +19,7 @@ echo "== check every controller against the certificate"
 for f in "$OUT"/controllers/*; do
   certify check-controller "$OUT/case.cert" "$f" --pub "$OUT/keys/certify.pub"
 done
-SCOTS=../shared/scots/traffic_g1_odd_eta0.1.scs
+SCOTS=tests/data/controllers/traffic_g1_odd_eta0.1.scs   # written by SCOTS v0.2
 if [ -f "$SCOTS" ]; then
   echo "== check the controller SCOTS wrote for a G1 odd cell"
   certify check-controller "$OUT/case.cert" --cell G1:3 "$SCOTS" --pub "$OUT/keys/certify.pub"

@@ -1,8 +1,8 @@
 """Build the known-bad controllers the controller-check tests use.
 
 Run ``python tests/data/controllers/build.py`` to (re)write every file
-here from SCOTS's real controller (``traffic_g1_odd_eta0.1.scs``, a copy
-of ``../shared/scots``) and from certify's own synthesis;
+here from SCOTS's real controller (``traffic_g1_odd_eta0.1.scs``, as SCOTS
+v0.2 wrote it: see ``PROVENANCE.md``) and from certify's own synthesis;
 ``tests/test_controller_check.py`` checks that
 the committed files equal a fresh build and that ``certify
 check-controller`` gives each the verdict in ``expected.json``: the exit
@@ -18,7 +18,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
-SCOTS = HERE / "traffic_g1_odd_eta0.1.scs"   # a copy of ../shared/scots/, as SCOTS wrote it
+SCOTS = HERE / "traffic_g1_odd_eta0.1.scs"   # as SCOTS v0.2 wrote it (PROVENANCE.md)
 SPEC = ROOT / "examples" / "road_traffic" / "network.toml"
 
 
