@@ -164,44 +164,102 @@ def _lcm(values):
     return out
 
 
-def _affine_boxes(cls, grid, inputs, wbox, rel):
-    """Return exact (lo, hi) int boxes for affine f, or None if not affine."""
-    names = cls.states + cls.inputs + cls.internal
-    forms = [expr.affine(t, names) for t in cls.dynamics]
-    if any(f is None for f in forms):
+class _Dynamics:
+    """A class's dynamics translated once: affine forms and interval closures."""
+
+    def __init__(self, cls):
+        names = cls.states + cls.inputs + cls.internal
+        self.forms = []
+        for tree in cls.dynamics:
+            aff = expr.affine(tree, names)
+            if aff is None:
+                self.forms = None
+                break
+            coeffs, const = aff
+            # Internal inputs enter with a sign: pick the bound each end needs once.
+            self.forms.append((tuple(coeffs[s] for s in cls.states),
+                               tuple(coeffs[m] for m in cls.inputs),
+                               tuple(coeffs[w] for w in cls.internal), const))
+        self.intervals = tuple(_compile_iv(tree) for tree in cls.dynamics)
+        self.outputs = tuple(expr.affine(t, cls.states) for t in cls.output_map)
+
+
+_COMPILED = {}
+
+
+def compiled(cls):
+    """Return the translation of a class's dynamics, made once per dynamics."""
+    key = (cls.states, cls.inputs, cls.internal, cls.dynamics, cls.output_map)
+    hit = _COMPILED.get(key)
+    if hit is None:
+        if len(_COMPILED) >= 256:
+            _COMPILED.clear()
+        hit = _COMPILED[key] = _Dynamics(cls)
+    return hit
+
+
+def affine_rows(dyn, grid, inputs, wbox):
+    """Return the exact integer constants of the affine successor boxes.
+
+    Per state dimension d, relative grid coordinates r give
+    ``k_lo = (Σ ip·r + lo[t]) // scale`` and ``k_hi = (Σ ip·r + hi[t]) // scale``
+    (relative to ``grid.first``) for input t.
+
+    Returns
+    -------
+    list of (ip, lo, hi, scale, flat) or None
+        None if f is not affine or int64 could overflow.
+    """
+    if dyn.forms is None:
         return None
-    cells, n_in, dims = grid.size, len(inputs), len(cls.states)
-    lo = np.empty((cells, n_in, dims), dtype=np.int32)
-    hi = np.empty((cells, n_in, dims), dtype=np.int32)
-    for d, (coeffs, const) in enumerate(forms):
+    half_f = Fraction(1, 2)
+    rows = []
+    for d, (xs, us, ws, const) in enumerate(dyn.forms):
         e_d = grid.eta[d]
-        p = [coeffs[s] * e / e_d for s, e in zip(cls.states, grid.eta)]
-        half = sum(abs(coeffs[s]) * e / 2 for s, e in zip(cls.states, grid.eta))
-        w_lo = sum(min(coeffs[w] * a, coeffs[w] * b) for w, (a, b) in zip(cls.internal, wbox))
-        w_hi = sum(max(coeffs[w] * a, coeffs[w] * b) for w, (a, b) in zip(cls.internal, wbox))
-        shift = sum(pj * f for pj, f in zip(p, grid.first))     # absolute k = first + rel
+        p = [a * e / e_d for a, e in zip(xs, grid.eta)]
+        half = sum(abs(x) for x in p) / 2
+        w_lo, w_hi = const, const
+        for c, (a, b) in zip(ws, wbox):
+            if c:
+                w_lo, w_hi = (w_lo + c * a, w_hi + c * b) if c > 0 else (w_lo + c * b, w_hi + c * a)
+        # Absolute k = first + r: fold first into the constants (then subtract first_d).
+        shift = sum(pj * f for pj, f in zip(p, grid.first)) - grid.first[d]
+        base_lo = (w_lo / e_d) - half + half_f + shift
+        base_hi = (w_hi / e_d) + half - half_f + shift
         q_lo, q_hi = [], []
         for u in inputs:
-            base = const + sum(coeffs[m] * v for m, v in zip(cls.inputs, u))
-            q_lo.append((base - half + w_lo) / e_d + Fraction(1, 2) + shift)
-            q_hi.append((base + half + w_hi) / e_d - Fraction(1, 2) + shift)
+            bu = sum(b * v for b, v in zip(us, u) if b) / e_d if us else 0
+            q_lo.append(base_lo + bu)
+            q_hi.append(base_hi + bu)
         scale = _lcm(p + q_lo + q_hi)
         ip = [int(x * scale) for x in p]
-        bound = sum(abs(a) * c for a, c in zip(ip, grid.count)) + \
-            max(abs(int(x * scale)) for x in q_lo + q_hi) + (abs(grid.first[d]) + 1) * scale
+        lo = [int(x * scale) for x in q_lo]
+        hi = [int(x * scale) + scale - 1 for x in q_hi]
+        bound = sum(abs(a) * c for a, c in zip(ip, grid.count)) + max(map(abs, lo + hi)) + scale
         if bound >= 1 << 62:
             return None
+        # The image width does not depend on the cell: flat only if it is 0.
+        rows.append((ip, lo, hi, scale, half == 0 and w_hi == w_lo))
+    return rows
+
+
+def _affine_boxes(dyn, grid, inputs, wbox, rel):
+    """Return exact (lo, hi) int boxes for affine f, or None if not affine."""
+    rows = affine_rows(dyn, grid, inputs, wbox)
+    if rows is None:
+        return None
+    cells, n_in, dims = grid.size, len(inputs), len(grid.count)
+    lo = np.empty((cells, n_in, dims), dtype=np.int32)
+    hi = np.empty((cells, n_in, dims), dtype=np.int32)
+    for d, (ip, q_lo, q_hi, scale, flat) in enumerate(rows):
         num = np.zeros(cells, dtype=np.int64)
         for a, r in zip(ip, rel):
             if a:
                 num += a * r
-        f_d, c_d = grid.first[d], grid.count[d]
-        # The image width does not depend on the cell: flat only if it is 0.
-        flat = 2 * half + (w_hi - w_lo) == 0
+        c_d = grid.count[d]
         for t in range(n_in):
-            # Relative k_lo = floor(n_lo / L) − first, k_hi = ceil(n_hi / L) − first.
-            k_lo = (num + (int(q_lo[t] * scale) - f_d * scale)) // scale
-            k_hi = (num + (int(q_hi[t] * scale) - f_d * scale + scale - 1)) // scale
+            k_lo = (num + q_lo[t]) // scale
+            k_hi = (num + q_hi[t]) // scale
             if flat:
                 k_lo, k_hi = np.minimum(k_lo, k_hi), np.maximum(k_lo, k_hi)
             np.clip(k_lo, -1, c_d, out=lo[:, t, d], casting="unsafe")
@@ -219,50 +277,80 @@ def _up(v):
     return v + (np.abs(v) * _REL + _TINY)
 
 
-def _iv(node, env):
+def _compile_iv(node):
+    """Translate a tree once into a closure: env of intervals -> interval.
+
+    Every rounded float result is widened outward (`_down`, `_up`).
+    """
     kind = node[0]
     if kind == "num":
         v = float(node[1])
-        return _down(np.float64(v)), _up(np.float64(v))
+        const = (_down(np.float64(v)), _up(np.float64(v)))
+        return lambda env: const
     if kind == "var":
-        return env[node[1]]
+        name = node[1]
+        return lambda env: env[name]
     if kind == "neg":
-        lo, hi = _iv(node[1], env)
-        return -hi, -lo
+        inner = _compile_iv(node[1])
+
+        def neg(env):
+            lo, hi = inner(env)
+            return -hi, -lo
+        return neg
     if kind == "call":
-        ivs = [_iv(a, env) for a in node[2]]
+        args = [_compile_iv(a) for a in node[2]]
         if node[1] == "abs":
-            lo, hi = ivs[0]
-            low = np.where(lo >= 0, lo, np.where(hi <= 0, -hi, 0.0))
-            return low, np.maximum(np.abs(lo), np.abs(hi))
+            def absolute(env):
+                lo, hi = args[0](env)
+                low = np.where(lo >= 0, lo, np.where(hi <= 0, -hi, 0.0))
+                return low, np.maximum(np.abs(lo), np.abs(hi))
+            return absolute
         pick = np.maximum if node[1] == "max" else np.minimum
-        lo, hi = ivs[0]
-        for a, b in ivs[1:]:
-            lo, hi = pick(lo, a), pick(hi, b)
-        return lo, hi
+
+        def extreme(env):
+            lo, hi = args[0](env)
+            for f in args[1:]:
+                a, b = f(env)
+                lo, hi = pick(lo, a), pick(hi, b)
+            return lo, hi
+        return extreme
     if kind == "pow":
-        base = _iv(node[1], env)
-        if node[2] == 0:
-            return np.float64(1.0), np.float64(1.0)
-        lo, hi = base
-        for _ in range(node[2] - 1):
-            lo, hi = _mul((lo, hi), base)
-        if node[2] % 2 == 0:
-            b_lo, b_hi = base
-            lo = np.where((b_lo <= 0) & (b_hi >= 0), 0.0, np.maximum(lo, 0.0))
-        return lo, hi
-    a, b = _iv(node[1], env), _iv(node[2], env)
+        base_of, k = _compile_iv(node[1]), node[2]
+
+        def power(env):
+            base = base_of(env)
+            if k == 0:
+                return np.float64(1.0), np.float64(1.0)
+            lo, hi = base
+            for _ in range(k - 1):
+                lo, hi = _mul((lo, hi), base)
+            if k % 2 == 0:
+                b_lo, b_hi = base
+                lo = np.where((b_lo <= 0) & (b_hi >= 0), 0.0, np.maximum(lo, 0.0))
+            return lo, hi
+        return power
+    left, right = _compile_iv(node[1]), _compile_iv(node[2])
     if kind == "add":
-        return _down(a[0] + b[0]), _up(a[1] + b[1])
+        def add(env):
+            a, b = left(env), right(env)
+            return _down(a[0] + b[0]), _up(a[1] + b[1])
+        return add
     if kind == "sub":
-        return _down(a[0] - b[1]), _up(a[1] - b[0])
+        def sub(env):
+            a, b = left(env), right(env)
+            return _down(a[0] - b[1]), _up(a[1] - b[0])
+        return sub
     if kind == "mul":
-        return _mul(a, b)
-    zero = (b[0] <= 0) & (b[1] >= 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = (_down(1.0 / b[1]), _up(1.0 / b[0]))
-    lo, hi = _mul(a, inv)
-    return np.where(zero, -np.inf, lo), np.where(zero, np.inf, hi)
+        return lambda env: _mul(left(env), right(env))
+
+    def div(env):
+        a, b = left(env), right(env)
+        zero = (b[0] <= 0) & (b[1] >= 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = (_down(1.0 / b[1]), _up(1.0 / b[0]))
+        lo, hi = _mul(a, inv)
+        return np.where(zero, -np.inf, lo), np.where(zero, np.inf, hi)
+    return div
 
 
 def _mul(a, b):
@@ -273,7 +361,7 @@ def _mul(a, b):
     return _down(lo), _up(hi)
 
 
-def _float_boxes(cls, grid, inputs, wbox, rel):
+def _float_boxes(cls, dyn, grid, inputs, wbox, rel):
     cells, n_in, dims = grid.size, len(inputs), len(cls.states)
     lo = np.empty((cells, n_in, dims), dtype=np.int32)
     hi = np.empty((cells, n_in, dims), dtype=np.int32)
@@ -287,9 +375,9 @@ def _float_boxes(cls, grid, inputs, wbox, rel):
     for t, u in enumerate(inputs):
         for m, v in zip(cls.inputs, u):
             env[m] = (_down(np.float64(float(v))), _up(np.float64(float(v))))
-        for d, tree in enumerate(cls.dynamics):
+        for d, iv in enumerate(dyn.intervals):
             with np.errstate(all="ignore"):
-                i_lo, i_hi = (np.broadcast_to(v, (cells,)) for v in _iv(tree, env))
+                i_lo, i_hi = (np.broadcast_to(v, (cells,)) for v in iv(env))
                 inv = 1.0 / float(grid.eta[d])
                 t_lo = np.minimum(i_lo * inv * (1 - _REL), i_lo * inv * (1 + _REL)) + 0.5
                 t_hi = np.maximum(i_hi * inv * (1 - _REL), i_hi * inv * (1 + _REL)) - 0.5
@@ -330,10 +418,11 @@ def abstract(quotient, node, eta_x, eta_u=0, exact=True):
     inputs = input_alphabet(cls, eta_u)
     wbox = internal_box(quotient, node)
     rel = _coords(grid)
-    boxes = _affine_boxes(cls, grid, inputs, wbox, rel) if exact else None
+    dyn = compiled(cls)
+    boxes = _affine_boxes(dyn, grid, inputs, wbox, rel) if exact else None
     is_exact = boxes is not None
     if boxes is None:
-        boxes = _float_boxes(cls, grid, inputs, wbox, rel)
+        boxes = _float_boxes(cls, dyn, grid, inputs, wbox, rel)
     # A winning cell must lie in S_i and in X_i (the checker refuses either).
     safe = _safe_mask(grid, n.safe_set, rel) & _safe_mask(grid, cls.state_set, rel)
     return Abstraction(node, cls, grid, inputs, wbox, safe, boxes[0], boxes[1], is_exact)

@@ -137,10 +137,10 @@ FINITE = st.floats(min_value=-1e150, max_value=1e150, allow_nan=False, allow_sub
 @example(0.1, 0.1, 0.2, 0.2, "add")
 @example(1 / 3, 1 / 3, 3.0, 3.0, "mul")
 def test_float_interval_operations_round_outward(a, b, c, d, op):
-    from certify.abstraction import _iv
+    from certify.abstraction import _compile_iv
     (a, b), (c, d) = sorted((a, b)), sorted((c, d))
     env = {"p": (np.float64(a), np.float64(b)), "q": (np.float64(c), np.float64(d))}
-    lo, hi = _iv((op, ("var", "p"), ("var", "q")), env)
+    lo, hi = _compile_iv((op, ("var", "p"), ("var", "q")))(env)
     if op == "div" and c <= 0 <= d:
         assert lo == -np.inf and hi == np.inf
         return
