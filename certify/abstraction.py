@@ -181,6 +181,12 @@ class _Dynamics:
                                tuple(coeffs[m] for m in cls.inputs),
                                tuple(coeffs[w] for w in cls.internal), const))
         self.intervals = tuple(_compile_iv(tree) for tree in cls.dynamics)
+        if self.forms is not None:
+            # The same forms as integers on one denominator, for `affine_rows`.
+            self.denominator = _lcm(v for xs, us, ws, c in self.forms for v in xs + us + ws + (c,))
+            self.int_forms = tuple(
+                tuple(tuple(int(v * self.denominator) for v in part) for part in (xs, us, ws))
+                + (int(c * self.denominator),) for xs, us, ws, c in self.forms)
         self.outputs = tuple(expr.affine(t, cls.states) for t in cls.output_map)
 
 
@@ -189,12 +195,16 @@ _COMPILED = {}
 
 def compiled(cls):
     """Return the translation of a class's dynamics, made once per dynamics."""
+    seen = _COMPILED.get(id(cls))       # the class object itself first: no hashing
+    if seen is not None and seen[0] is cls:
+        return seen[1]
     key = (cls.states, cls.inputs, cls.internal, cls.dynamics, cls.output_map)
     hit = _COMPILED.get(key)
     if hit is None:
-        if len(_COMPILED) >= 256:
+        if len(_COMPILED) >= 512:
             _COMPILED.clear()
         hit = _COMPILED[key] = _Dynamics(cls)
+    _COMPILED[id(cls)] = (cls, hit)
     return hit
 
 
@@ -203,7 +213,8 @@ def affine_rows(dyn, grid, inputs, wbox):
 
     Per state dimension d, relative grid coordinates r give
     ``k_lo = (Σ ip·r + lo[t]) // scale`` and ``k_hi = (Σ ip·r + hi[t]) // scale``
-    (relative to ``grid.first``) for input t.
+    (relative to ``grid.first``) for input t. Computed in Python integers
+    on one common denominator G (no Fraction in the loop).
 
     Returns
     -------
@@ -212,29 +223,40 @@ def affine_rows(dyn, grid, inputs, wbox):
     """
     if dyn.forms is None:
         return None
-    half_f = Fraction(1, 2)
+    dc = dyn.denominator
+    m_s = [e.denominator for e in grid.eta]
+    n_s = [e.numerator for e in grid.eta]
+    w_den = math.lcm(*(v.denominator for ab in wbox for v in ab),
+                     *(v.denominator for u in inputs for v in u))
+    g_all = 2 * dc * math.lcm(*m_s) * w_den      # every value below is an integer times 1/G
+    per_dc = g_all // dc
+    gx = [per_dc // m for m in m_s]
+    wbox_g = [(a.numerator * (per_dc // a.denominator), b.numerator * (per_dc // b.denominator))
+              for a, b in wbox]
+    inputs_g = [[v.numerator * (per_dc // v.denominator) for v in u] for u in inputs]
     rows = []
-    for d, (xs, us, ws, const) in enumerate(dyn.forms):
-        e_d = grid.eta[d]
-        p = [a * e / e_d for a, e in zip(xs, grid.eta)]
-        half = sum(abs(x) for x in p) / 2
-        w_lo, w_hi = const, const
-        for c, (a, b) in zip(ws, wbox):
-            if c:
-                w_lo, w_hi = (w_lo + c * a, w_hi + c * b) if c > 0 else (w_lo + c * b, w_hi + c * a)
-        # Absolute k = first + r: fold first into the constants (then subtract first_d).
-        shift = sum(pj * f for pj, f in zip(p, grid.first)) - grid.first[d]
-        base_lo = (w_lo / e_d) - half + half_f + shift
-        base_hi = (w_hi / e_d) + half - half_f + shift
-        q_lo, q_hi = [], []
-        for u in inputs:
-            bu = sum(b * v for b, v in zip(us, u) if b) / e_d if us else 0
-            q_lo.append(base_lo + bu)
-            q_hi.append(base_hi + bu)
-        scale = _lcm(p + q_lo + q_hi)
-        ip = [int(x * scale) for x in p]
-        lo = [int(x * scale) for x in q_lo]
-        hi = [int(x * scale) + scale - 1 for x in q_hi]
+    for d, (alpha, beta, gamma, kappa) in enumerate(dyn.int_forms):
+        a_g = [a * n * g for a, n, g in zip(alpha, n_s, gx)]      # a_s·η_s·G
+        half = sum(map(abs, a_g)) // 2                              # Σ|a_s|·η_s/2·G
+        base = kappa * per_dc + sum(a * f for a, f in zip(a_g, grid.first))
+        w_lo = w_hi = base
+        for c, (a, b) in zip(gamma, wbox_g):
+            w_lo, w_hi = (w_lo + c * a, w_hi + c * b) if c >= 0 else (w_lo + c * b, w_hi + c * a)
+        # k = floor(V·m_d/(G·n_d) + 1/2) − first_d, times 2·G·n_d throughout.
+        m_d, n_d, f_d = m_s[d], n_s[d], grid.first[d]
+        scale = 2 * g_all * n_d
+        off = g_all * n_d
+        ip = [2 * m_d * a for a in a_g]
+        lo, hi = [], []
+        for u in inputs_g:
+            bu = sum(b * v for b, v in zip(beta, u))
+            lo.append(2 * m_d * (w_lo - half + bu) + off - 2 * f_d * off)
+            hi.append(2 * m_d * (w_hi + half + bu) - off - 2 * f_d * off)
+        g = math.gcd(scale, *ip, *lo, *hi)
+        scale //= g
+        ip = [a // g for a in ip]
+        lo = [v // g for v in lo]
+        hi = [v // g + scale - 1 for v in hi]          # ceil(n / L) = (n + L − 1) // L
         bound = sum(abs(a) * c for a, c in zip(ip, grid.count)) + max(map(abs, lo + hi)) + scale
         if bound >= 1 << 62:
             return None

@@ -8,6 +8,11 @@ permissiveness). Each iteration is array arithmetic: a summed-area table
 of the losing cells answers "does this index box hold a losing cell?" in
 2^n lookups per (cell, input), so no transition list is ever formed.
 
+`synthesize_design` does the same for all nodes of a design at once:
+every one-dimensional affine node goes into one vectorized numpy batch
+(one array of cells, one prefix sum per iteration for all of them), so
+the per-call cost of numpy is paid once per design, not once per node.
+
 `ComposedController` is the controller (32) of the Proposition on
 composed controllers, C(x) = {u : u_i ∈ C_i(x_i) for all i}, C(Out) = ∅,
 with each C_i refined to the concrete subsystem by u = û: a concrete
@@ -21,9 +26,11 @@ from fractions import Fraction
 
 import numpy as np
 
+from . import abstraction as _abs
+from .check import expr
 from .check.controller import Controller, Grid
 
-__all__ = ["LocalController", "ComposedController", "synthesize_safety"]
+__all__ = ["LocalController", "ComposedController", "synthesize_safety", "synthesize_design"]
 
 
 @dataclass(frozen=True)
@@ -165,6 +172,173 @@ def synthesize_safety(abstraction, payload_sha256=None):
         win = new
     return LocalController(abstraction.node, abstraction.cls.name, grid,
                            abstraction.inputs, allowed, payload_sha256)
+
+
+BATCH_CELLS = 1 << 15     # cells per vectorized batch
+
+
+def _output_hull(node, dyn):
+    """Return the hull of a node's output map over its safe set."""
+    box = dict(zip(node.cls.states, node.safe_set))
+    out = []
+    for form, tree in zip(dyn.outputs, node.cls.output_map):
+        if form is None:
+            out.append(expr.interval(tree, box))
+            continue
+        coeffs, lo = form
+        hi = lo
+        for name, c in coeffs.items():
+            a, b = box[name]
+            lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
+        out.append((lo, hi))
+    return out
+
+
+def _internal_boxes(quotient, names):
+    """Return every node's internal-input box (as `internal_box`), in one pass."""
+    slots = {}
+    for e in quotient.edges:
+        slots.setdefault(e.target, {}).setdefault(e.slot, set()).add(e.source)
+    hulls, out = {}, {}
+    for name in names:
+        box = []
+        for slot in sorted(slots.get(name, {})):
+            hull = None
+            for s in sorted(slots[name][slot]):
+                if s not in hulls:
+                    hulls[s] = _output_hull(quotient.nodes[s], _abs.compiled(quotient.nodes[s].cls))
+                ivs = hulls[s]
+                hull = ivs if hull is None else [(min(a[0], b[0]), max(a[1], b[1]))
+                                                 for a, b in zip(hull, ivs)]
+            box.extend(hull)
+        out[name] = tuple(box)
+    return out
+
+
+def _prepare(node, eta_x, eta_u, wbox):
+    """Return the integer data of a 1-D exact batch member, or None."""
+    cls = node.cls
+    dyn = _abs.compiled(cls)
+    if len(cls.states) != 1 or dyn.forms is None:
+        return None
+    grid = _abs.state_grid(node.safe_set, eta_x)
+    inputs = _abs.input_alphabet(cls, eta_u)
+    rows = _abs.affine_rows(dyn, grid, inputs, wbox)
+    if rows is None:
+        return None
+    (ip,), lo, hi, scale, flat = rows[0]
+    # Safe: the whole cell in S_i and in X_i (as `abstract`), as a range of r.
+    (e,), (f,) = grid.eta, grid.first
+    k_min = max(_abs._ceil(b[0] / e + Fraction(1, 2)) for b in (node.safe_set[0], cls.state_set[0]))
+    k_max = min(_abs._floor(b[1] / e - Fraction(1, 2)) for b in (node.safe_set[0], cls.state_set[0]))
+    return grid, inputs, (ip, lo, hi, scale, flat, k_min - f, k_max - f)
+
+
+def _batch_1d(members):
+    """Solve many 1-D safety games in one array; return allowed per member."""
+    count = [m[0].count[0] for m in members]
+    data = [m[2] for m in members]
+    n_in, total = len(members[0][1]), sum(count)
+    counts = np.array(count, dtype=np.int64)
+
+    def per(values):
+        # One value per member, spread over its cells (a plain int when all agree).
+        if all(v == values[0] for v in values):
+            return values[0]
+        return np.repeat(np.array(values, dtype=np.int64), counts)
+
+    offset = [0] * len(count)
+    for k in range(1, len(count)):
+        offset[k] = offset[k - 1] + count[k - 1]
+    base = per(offset)
+    r = np.arange(total, dtype=np.int64) - base
+    num = per([d[0] for d in data]) * r
+    div, size = per([d[3] for d in data]), per(count)
+    flat = per([int(d[4]) for d in data])
+    lo = np.empty((n_in, total), dtype=np.int64)
+    hi = np.empty((n_in, total), dtype=np.int64)
+    inside = np.empty((n_in, total), dtype=bool)
+    for t in range(n_in):
+        k_lo = (num + per([d[1][t] for d in data])) // div
+        k_hi = (num + per([d[2][t] for d in data])) // div
+        if np.any(flat):                     # flat on a face: both sides
+            swap = np.asarray(flat, dtype=bool)
+            k_lo, k_hi = (np.where(swap, np.minimum(k_lo, k_hi), k_lo),
+                          np.where(swap, np.maximum(k_lo, k_hi), k_hi))
+        ok = inside[t]
+        np.greater_equal(k_lo, 0, out=ok)
+        ok &= k_hi < size
+        # Indices into one prefix sum of all members; a box off its grid is excluded.
+        np.add(k_lo, base, out=lo[t])
+        np.add(k_hi, base + 1, out=hi[t])
+        lo[t][~ok] = 0
+        hi[t][~ok] = 0
+    win = (r >= per([d[5] for d in data])) & (r <= per([d[6] for d in data]))
+    prefix = np.zeros(total + 1, dtype=np.int64)
+    while True:
+        np.cumsum(~win, out=prefix[1:])
+        allowed = (prefix.take(hi) == prefix.take(lo)) & inside & win
+        new = allowed[0].copy()
+        for row in allowed[1:]:
+            new |= row
+        if np.array_equal(new, win):
+            break
+        win = new
+    return [allowed[:, o:o + c].T for o, c in zip(offset, count)]
+
+
+def synthesize_design(quotient, etas, payload_sha256=None):
+    """Synthesize the safety controllers of many nodes in one batch.
+
+    Parameters
+    ----------
+    quotient : Quotient
+        The network's quotient graph.
+    etas : dict
+        Node name to ``(eta_x, eta_u)``; every node listed is synthesized.
+    payload_sha256 : str, optional
+        Recorded in every controller.
+
+    Returns
+    -------
+    dict
+        Node name to its LocalController, equal to
+        ``synthesize_safety(abstract(quotient, node, eta_x, eta_u))``.
+    """
+    wboxes = _internal_boxes(quotient, list(etas))
+    prepared, groups, out = [], {}, {}
+    for name, (eta_x, eta_u) in etas.items():
+        node = quotient.nodes[name]
+        # Nodes with the same class, sets, grid and internal box share their constants
+        # (found by equality, not hashing: a Fraction's hash costs a modular inverse).
+        key = (node.cls, node.safe_set, eta_x, eta_u, wboxes[name])
+        for k, member in prepared:
+            if k == key:
+                break
+        else:
+            member = _prepare(node, eta_x, eta_u, wboxes[name])
+            prepared.append((key, member))
+        if member is None:
+            out[name] = synthesize_safety(_abs.abstract(quotient, name, eta_x, eta_u),
+                                          payload_sha256)
+        else:
+            groups.setdefault(len(member[1]), []).append((name, member))
+    for group in groups.values():
+        # Small nodes share one batch (numpy's per-call cost is paid once); large
+        # ones go alone, so that the arrays of one batch stay in the cache.
+        chunks, size = [[]], 0
+        for item in group:
+            cells = item[1][0].size
+            if chunks[-1] and size + cells > BATCH_CELLS:
+                chunks.append([])
+                size = 0
+            chunks[-1].append(item)
+            size += cells
+        for chunk in chunks:
+            for (name, (grid, inputs, _)), allowed in zip(chunk, _batch_1d([m for _, m in chunk])):
+                out[name] = LocalController(name, quotient.nodes[name].cls.name, grid, inputs,
+                                            allowed, payload_sha256)
+    return {name: out[name] for name in etas}
 
 
 @dataclass(frozen=True)

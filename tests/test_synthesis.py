@@ -171,3 +171,32 @@ def test_refinement_u_equals_u_hat_on_cell_faces():
     assert ctrl.inputs_at([4.0]) == [] and ctrl.inputs_at([15.0]) == []
     for x, u in product([5.06, 9.5, 14.94], [0, 1]):
         assert (u in ctrl.inputs_at([x])) == bool(ctrl.allowed[ctrl.cell_of([x]), u])
+
+
+def _same(a, b):
+    return (a.grid == b.grid and a.inputs == b.inputs and a.node == b.node and a.cls == b.cls
+            and np.array_equal(a.allowed, b.allowed))
+
+
+def test_design_batch_equals_per_node_on_the_case_study():
+    from certify.synthesis import synthesize_design
+    q = load_spec(CASE).quotient()
+    for eta in (F(1, 10), F(1, 100), F(1, 1000)):
+        batch = synthesize_design(q, {n: (eta, 0) for n in q.nodes}, "sha")
+        assert sorted(batch) == sorted(q.nodes)
+        for n in q.nodes:
+            assert _same(batch[n], synthesize_safety(abstract(q, n, eta), "sha")), (n, eta)
+    g1 = synthesize_design(q, {"G1.odd": (F(1, 10), 0)})["G1.odd"]
+    rows = {i: tuple(np.flatnonzero(g1.allowed[i])) for i in np.flatnonzero(g1.winning)}
+    assert sorted(rows) == list(range(1, 100)) and rows[13] == (1,) and rows[14] == (0, 1) \
+        and rows[45] == (0, 1) and rows[46] == (0,)
+
+
+@given(affine_classes(), ETAS, st.booleans())
+@example((F(0), F(0), F(1), F(1, 4), (0, 1)), F(1, 2), False)   # image flat on a cell face
+def test_design_batch_equals_per_node(params, eta, two_d):
+    from certify.synthesis import synthesize_design
+    # Random affine classes: 1-D ones take the batch, 2-D ones the per-node path.
+    q = affine_network(*params, dims=2 if two_d else 1).quotient()
+    batch = synthesize_design(q, {NODE: (eta, 0)})
+    assert _same(batch[NODE], synthesize_safety(abstract(q, NODE, eta)))
