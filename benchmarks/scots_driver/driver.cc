@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <string>
 #include <sys/resource.h>
 #include <vector>
 
@@ -59,6 +60,20 @@ static Problem read_problem(std::istream& in) {
   in >> p.repeat;
   if (!in) throw std::runtime_error("driver: malformed problem on stdin");
   return p;
+}
+
+// Peak resident set of this process image, in kB: VmHWM starts afresh at exec,
+// unlike ru_maxrss, which keeps the high-water mark of the forking parent.
+static long peak_rss_kb() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  long value;
+  while (status >> key) {
+    if (key == "VmHWM:" && status >> value) return value;
+  }
+  struct rusage usage;
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss;
 }
 
 static double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -136,11 +151,9 @@ static int run(const Problem& p, const char* out_path) {
     out << '\n';
   }
   out.close();
-  struct rusage usage;
-  getrusage(RUSAGE_SELF, &usage);
   std::printf("{\"abstraction_s\": %.9g, \"synthesis_s\": %.9g, \"transitions\": %llu, "
               "\"peak_rss_kb\": %ld, \"cells\": %llu, \"inputs\": %llu, \"winning\": %llu, "
-              "\"first\": [", best_abs, best_syn, transitions, usage.ru_maxrss,
+              "\"first\": [", best_abs, best_syn, transitions, peak_rss_kb(),
               (unsigned long long)ss.size(), (unsigned long long)is.size(),
               (unsigned long long)cells.size());
   for (int k = 0; k < D; k++) std::printf("%s%.17g", k ? ", " : "", ss.get_lower_left()[k]);

@@ -118,23 +118,33 @@ def run(args):
         raise DesignError("give --out DIR (or --cell with -o FILE)", key="--out")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} {'seconds':>8} "
-          "self-check")
-    empty = []
+    from certify.synthesis import synthesize_design
+
+    etas = {}
     for node in sorted(payload["classes"]):
-        if node not in quotient.nodes:
-            continue
-        start = time.perf_counter()
-        model, ctrl = controller_for(quotient, node, payload, sha)
-        seconds = time.perf_counter() - start
+        if node in quotient.nodes:
+            entry = payload["classes"][node]
+            if not isinstance(entry, dict):
+                raise DesignError(f"the certificate has no parameters for {node}",
+                                  key="classes", value=node)
+            etas[node] = (read_rational(entry["eta_x"], key=f"classes.{node}.eta_x"),
+                          read_rational(entry.get("eta_u", 0), key=f"classes.{node}.eta_u"))
+    # All nodes in one vectorized batch (certify.synthesis.synthesize_design).
+    start = time.perf_counter()
+    ctrls = synthesize_design(quotient, etas, sha)
+    seconds = time.perf_counter() - start
+    print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} self-check")
+    empty = []
+    for node, ctrl in ctrls.items():
         checked = self_check(network, node, payload, ctrl)
         cls = quotient.nodes[node].cls
         write_certify(ctrl, out / f"{node}.json", cls.states, cls.inputs)
         wins = int(ctrl.winning.sum())
         multi = int((ctrl.allowed.sum(axis=1) > 1).sum())
-        print(f"{node:<14} {model.grid.size:>9} {wins:>9} {multi:>11} {seconds:>8.4f} {checked}")
+        print(f"{node:<14} {ctrl.grid.size:>9} {wins:>9} {multi:>11} {checked}")
         if not wins:
             empty.append(node)
+    print(f"synthesized {len(ctrls)} nodes in {seconds:.4f} s (one batch)")
     if empty:
         print(f"warning: no safety controller exists for {', '.join(empty)} "
               "(the winning domain is empty)", file=sys.stderr)
