@@ -17,7 +17,8 @@ runs of consecutive cell indices [first, last] that allow the same input
 indices (into ``input_values``). Every number is an integer or a "p/q"
 string; the file never holds a float.
 
-SCOTS v0.2 StaticController files (``../shared/scots/README.md``) carry
+SCOTS v0.2 StaticController files (the layout is in
+``certify.check.controller``) carry
 doubles printed at 17 significant digits. Reading takes each as the
 shortest decimal that rounds to the same double (``0.10000000000000001``
 is read as ``0.1``, i.e. exactly 1/10), which is what the value was meant
