@@ -166,9 +166,7 @@ def read_local(path, node=None):
     node : str, optional
         The node to record for a SCOTS file (which names none).
     """
-    path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise FormatError(f"cannot read: {err.strerror}", file=str(path)) from None
-    return LocalController.from_check(read_controller(data, str(path)), node)
+    from .check.verify import open_input
+
+    with open_input(path) as fh:      # streamed: a SCOTS file is read line by line
+        return LocalController.from_check(read_controller(fh, str(path)), node)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import base64
 import json
 import os
+import sys
 from pathlib import Path
 
 from .check.envelope import PAYLOAD_TYPE, keyid, pae
@@ -53,6 +54,10 @@ def keygen(directory):
 
     directory = Path(directory)
     key_path, pub_path = directory / KEY_NAME, directory / PUB_NAME
+    if directory.exists() and not directory.is_dir():
+        raise CertifyError("not a directory: keygen writes certify.key and certify.pub "
+                           "into a directory", file=str(directory),
+                           fix="give a new or existing directory, e.g. keys/")
     for path in (key_path, pub_path):
         if path.exists():
             raise CertifyError("refusing to overwrite an existing key", file=str(path),
@@ -78,11 +83,14 @@ def load_private_key(path):
     """Load an Ed25519 private key from a PEM PKCS8 file."""
     from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
     from cryptography.hazmat.primitives.serialization import load_pem_private_key
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read(_MAX_KEY_BYTES + 1)
-    except OSError as err:
-        raise CertifyError(f"cannot read the key: {err.strerror}", file=str(path)) from None
+    from .check.verify import open_input
+
+    with open_input(path, CertifyError) as fh:
+        mode = os.fstat(fh.fileno()).st_mode
+        data = fh.read(_MAX_KEY_BYTES + 1)
+    if mode & 0o077:     # as ssh does: a private key must be private
+        print(f"warning: the private key {path} is readable or writable by group or others "
+              f"(mode {mode & 0o777:o}); run chmod 600 {path}", file=sys.stderr)
     try:
         key = load_pem_private_key(data, password=None)
     except (ValueError, TypeError):

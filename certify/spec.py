@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .check.errors import SpecError
 from .check.network import load_network
+from .check.verify import read_file
 
 __all__ = ["load_spec", "MAX_SPEC_BYTES"]
 
@@ -37,13 +38,8 @@ def load_spec(path):
         If the file is missing, too large, not TOML, or not a valid network.
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as err:
-        raise SpecError(f"cannot read the spec: {err.strerror}", file=str(path)) from None
-    if len(raw) > MAX_SPEC_BYTES:
-        raise SpecError(f"spec larger than {MAX_SPEC_BYTES} bytes", file=str(path),
-                        value=len(raw))
+    # A regular file only, read with a byte limit: /dev/zero or a FIFO is refused.
+    raw = read_file(path, MAX_SPEC_BYTES, error=SpecError)
     try:
         data = tomllib.loads(raw.decode("utf-8"), parse_float=str)
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:

@@ -227,22 +227,25 @@ def test_the_largest_alphabet_is_accepted_and_one_more_refused():
 LONG_FLOAT = "0.123456789012345678901234567890123"
 
 
-@pytest.mark.parametrize("literal, shown", [(LONG_FLOAT, LONG_FLOAT[:30]), ("NaN", "NaN"),
-                                            ("-Infinity", "-Infinity"), ("1e5", "1e5")])
-def test_floats_are_refused_with_the_literal(literal, shown):
+@pytest.mark.parametrize("literal, shown, says", [
+    (LONG_FLOAT, LONG_FLOAT[:40], "JSON floats are"), ("NaN", "NaN", "NaN or Infinity is"),
+    ("-Infinity", "-Infinity", "NaN or Infinity is"), ("1e5", "1e5", "JSON floats are")])
+def test_floats_are_refused_with_the_literal(literal, shown, says):
     text = json.dumps(BASE).replace('"1/10"', literal)
     err = refusal(text)
     assert (err.key, err.value) == (None, shown)
-    assert str(err) == (f"c.json: controller files carry no floats (value: {shown}). "
-                        'Fix: write rationals as "p/q" strings')
+    assert str(err) == (f"c.json: controller JSON: {says} refused (value: {shown}). "
+                        'Fix: write exact numbers as "p/q" strings')
 
 
 def test_unreadable_json_is_refused():
     err = refusal('{"a": ' + "[" * 100_000)
-    assert str(err) == "c.json: controller JSON nested too deeply"
+    assert str(err) == "c.json: controller JSON nests deeper than 32 levels"
     err = refusal('{"format": }')
-    assert str(err).startswith("c.json: not valid JSON: Expecting value: line 1 column 12")
-    assert err.message.startswith("not valid JSON: ")
+    assert str(err) == "c.json: controller JSON is not JSON: Expecting value at line 1 column 12"
+    err = refusal('{"format": "x", "format": "y"}')       # a duplicate key is refused
+    assert str(err) == ("c.json: controller JSON: duplicate key in JSON object (value: format). "
+                        "Fix: write each key once")
 
 
 def test_a_top_level_non_object_names_itself():
@@ -335,11 +338,11 @@ SCOTS_CASES = [
     ("eta-0", 8, "0", "c.scs: state space: grid spacing must be positive (value: 0)"),
     ("eta-negative", 8, "-0.5", "c.scs: state space: grid spacing must be positive "
      "(value: -1/2)"),
-    ("lower-off-grid", 12, "1.25", "c.scs: state space: LOWER_LEFT and UPPER_RIGHT must be "
-     "grid points (multiples of ETA) (value: 5/4, 3, eta 1/2)"),
-    ("upper-off-grid", 16, "2.75", "c.scs: state space: LOWER_LEFT and UPPER_RIGHT must be "
-     "grid points (multiples of ETA) (value: 1, 11/4, eta 1/2)"),
-    ("empty", 16, "0.5", "c.scs: state space: empty or too large grid (value: 1..1/2)"),
+    ("lower-off-grid", 12, "1.25", "c.scs: state space: LOWER_LEFT is not a grid point (a "
+     "multiple of ETA) as a double (value: 1.25). Fix: the nearest grid point is 2·1/2 = 1"),
+    ("upper-off-grid", 16, "2.75", "c.scs: state space: UPPER_RIGHT is not a grid point (a "
+     "multiple of ETA) as a double (value: 2.75). Fix: the nearest grid point is 6·1/2 = 3"),
+    ("empty", 16, "0.5", "c.scs: state space: empty or too large grid (value: 1..0.5)"),
     ("input-space", 18, "#SCOTS:INPUT", "c.scs: line 19: expected '#SCOTS:INPUT_SPACE' "
      "(value: #SCOTS:INPUT)"),
     ("input-dim", 21, "9", "c.scs: line 22: input space dimension must be 1..8 (value: 9)"),
@@ -411,19 +414,14 @@ def test_scots_grid_bounds():
                         rows=("0 0",), begin="#BEGIN:128 3")
     c = read_controller(("\n".join(lines) + "\n").encode())
     assert c.grid.count == (2,) * 7 + (1,) and c.winning == {0: (0,)}
-    # 2^-20 off a grid point is snapped, anything more is not (both ends).
-    tiny, more = "9.5367431640625e-07", "9.5367431640626e-07"      # 2^-20 exactly, and above
+    # Judged as written: 2^-20 off a grid point was snapped once; now refused (both ends).
+    tiny = "9.5367431640625e-07"      # 2^-20
     lines = scots_lines(eta=("1",), lower=(tiny,), upper=("4",), begin="#BEGIN:5 3")
-    assert read_controller(("\n".join(lines) + "\n").encode()).grid.first == (0,)
+    assert scots_refusal(lines) == ("c.scs: state space: LOWER_LEFT is not a grid point (a "
+                                    f"multiple of ETA) as a double (value: {tiny}). Fix: the "
+                                    "nearest grid point is 0·1 = 0")
     lines = scots_lines(eta=("1",), lower=("0",), upper=(tiny,), rows=(), begin="#BEGIN:1 3")
-    assert read_controller(("\n".join(lines) + "\n").encode()).grid.count == (1,)
-    lines = scots_lines(eta=("1",), lower=(more,), upper=("4",), begin="#BEGIN:5 3")
-    assert scots_refusal(lines) == ("c.scs: state space: LOWER_LEFT and UPPER_RIGHT must be "
-                                    "grid points (multiples of ETA) (value: 9.5367431640626e-07"
-                                    ", 4, eta 1)".replace("9.5367431640626e-07",
-                                                          str(F(more))))
-    lines = scots_lines(eta=("1",), lower=("0",), upper=(more,), rows=(), begin="#BEGIN:1 3")
-    assert "must be grid points" in scots_refusal(lines)
+    assert "UPPER_RIGHT is not a grid point" in scots_refusal(lines)
     # MAX_GRID points in one dimension: accepted; one more: refused.
     lines = scots_lines(eta=("1",), lower=("0",), upper=(str(MAX_GRID - 1),), rows=(),
                         begin=f"#BEGIN:{MAX_GRID} 3")
@@ -453,7 +451,10 @@ def test_neither_format_is_refused():
                         "Fix: give a file written by certify synthesize or SCOTS v0.2")
     with pytest.raises(FormatError) as info:
         read_controller(b"\xff{}", "c.json")
-    assert str(info.value) == "c.json: controller file is not UTF-8 text"
+    assert info.value.message.startswith("neither a certify controller")
+    with pytest.raises(FormatError) as info:
+        read_controller(b'{"\xff": 1}', "c.json")
+    assert str(info.value) == "c.json: controller JSON is not UTF-8 text (byte 2)"
 
 
 class _Sized:
@@ -474,9 +475,7 @@ def test_the_file_size_bound():
     with pytest.raises(FormatError) as info:
         read_controller(_Sized(MAX_BYTES + 1), "big.json")
     assert str(info.value) == f"big.json: controller file larger than {MAX_BYTES} bytes"
-    with pytest.raises(FormatError) as info:
-        read_controller(_Sized(MAX_BYTES), "big.json")
-    assert info.value.message.startswith("neither a certify controller")
+
 
 
 # -- the exact check -----------------------------------------------------------
@@ -853,7 +852,7 @@ def test_losing_bisects_the_longest_side_lower_half_first():
 @pytest.mark.parametrize("text, value", [
     ("0.10000000000000001", F(1, 10)), ("-0.10000000000000001", F(-1, 10)),
     ("+2.5", F(5, 2)), (".5", F(1, 2)), ("5.", F(5)), ("1E2", F(100)), ("1e-2", F(1, 100)),
-    ("  7  ", F(7)), ("0", F(0)), ("-0.0", F(0)),
+    ("0", F(0)), ("-0.0", F(0)),
     ("9007199254740993", F(9007199254740992)),            # a tie: to even
     ("9007199254740995", F(9007199254740996)),
     ("9007199254740993.000001", F(9007199254740994)),     # past the tie: up
@@ -1027,16 +1026,16 @@ def test_cli_unreadable_input_exits_2_on_stderr(capsys, tmp_path):
     assert (code, err) == (2, "")
     assert json.loads(out) == {"certificate": str(GOOD), "controller": str(SCS), "safe": False,
                                "error": "a SCOTS file needs --cell"}
-    # An error that names no file is put on the controller.
+    # A bad --cell is blamed on the argument, not on the controller file.
     code, out, err = cli(capsys, SCS, "--cell", "G9:3")
     assert (code, out) == (2, "")
-    assert err == (f"certify check-controller: cannot read: {SCS}: unknown cell reference "
-                   "'G9:3'. Fix: write SUBNET:INDEX (e.g. G1:3) or a node name\n")
+    assert err == ("certify check-controller: cannot read: argument --cell: unknown cell "
+                   "reference 'G9:3'. Fix: write SUBNET:INDEX (e.g. G1:3) or a node name\n")
     code, out, err = cli(capsys, SCS, "--cell", "G9:3", "--json")
     assert (code, err) == (2, "")
     assert json.loads(out) == {"certificate": str(GOOD), "controller": str(SCS), "safe": False,
-                               "error": f"{SCS}: unknown cell reference 'G9:3'. Fix: write "
-                                        "SUBNET:INDEX (e.g. G1:3) or a node name"}
+                               "error": "argument --cell: unknown cell reference 'G9:3'. Fix: "
+                                        "write SUBNET:INDEX (e.g. G1:3) or a node name"}
     bad = tmp_path / "bad.scs"
     bad.write_text("#SCOTS:v0.2\nnope\n")
     code, out, err = cli(capsys, bad, "--cell", "G1:3")
@@ -1047,7 +1046,7 @@ def test_cli_unreadable_input_exits_2_on_stderr(capsys, tmp_path):
 
 def test_cli_other_read_failures_are_cut_to_200_characters(capsys, monkeypatch):
     for kind in (RecursionError, MemoryError, OverflowError, ValueError):
-        def boom(data, name, kind=kind):
+        def boom(data, name, limit, kind=kind):
             raise kind("y" * 300)
         monkeypatch.setattr(controller_cli, "read_controller", boom)
         code, out, err = cli(capsys, SCS, "--cell", "G1:3")

@@ -91,7 +91,7 @@ def test_a_scots_file_needs_a_cell_and_unreadable_input_exits_2(capsys, tmp_path
     assert code == 2 and "unknown cell reference" in out
     (tmp_path / "bin").write_bytes(b"\xff\xfe")
     code, out = check(capsys, tmp_path / "bin", "G1:3")
-    assert code == 2 and "UTF-8" in out
+    assert code == 2 and "neither a certify controller" in out
 
 
 def test_keygen_design_synthesize_check_flow(capsys, tmp_path):

@@ -111,7 +111,7 @@ def test_scots_eta_is_never_coarser(eta):
     (lambda t: t.replace("\n99 0 \n", "\n99 0 \n101 0 \n"), "out of range"),
     (lambda t: t.replace("\n98 0 \n", "\n98 0 \n98 0 \n"), "repeated"),
     (lambda t: t.replace("\n98 0 \n", "\n98 0 7 \n"), "bad inputs"),
-    (lambda t: t.replace("\n15\n", "\n15.05\n", 1), "grid points"),
+    (lambda t: t.replace("\n15\n", "\n15.05\n", 1), "not a grid point"),
     (lambda t: t.replace("0.10000000000000001", "-0.1"), "positive"),
     (lambda t: t + "extra\n", "after #END"),
     (lambda t: t.replace("#MEMBER:DIM\n1", "#MEMBER:DIM\n12", 1), "dimension"),

@@ -56,7 +56,7 @@ def test_sign_payload_refuses_floats_and_bad_keys(tmp_path):
     key, _ = keygen(tmp_path)
     with pytest.raises(DesignError, match="payload.classes.G1.odd.eta_x"):
         sign_payload({"classes": {"G1.odd": {"eta_x": 0.1}}}, key)
-    with pytest.raises(CertifyError, match="cannot read the key"):
+    with pytest.raises(CertifyError, match="missing.key: cannot read: No such file"):
         sign_payload(PAYLOAD, tmp_path / "missing.key")
     (tmp_path / "bad.key").write_bytes(b"not a key")
     with pytest.raises(CertifyError, match="not an unencrypted PEM private key"):

@@ -9,13 +9,11 @@ from __future__ import annotations
 import json
 import sys
 
-from .envelope import MAX_ENVELOPE_BYTES
 from .errors import CertifyError
-from .verify import check_certificate, read_file
+from .verify import check_files
 
-__all__ = ["add_arguments", "run", "describe", "MAX_KEY_BYTES"]
+__all__ = ["add_arguments", "run", "describe"]
 
-MAX_KEY_BYTES = 16 << 10
 _SUBJECT = {"gain_kinf": "subsystem class", "kappa_below_id": "subsystem class",
             "gains_dominate_dynamics": "subsystem class", "uniform_alpha": "subsystem class",
             "grid_span": "class", "quantization": "class", "uniform_varpi": "class",
@@ -45,17 +43,14 @@ def run(args):
     if hasattr(sys.stdout, "reconfigure"):
         sys.stdout.reconfigure(errors="backslashreplace")
     try:
-        cert = read_file(args.cert, MAX_ENVELOPE_BYTES)
-        pub = read_file(args.pub, MAX_KEY_BYTES)
-        verdict = check_certificate(cert, pub)
+        verdict = check_files(args.cert, args.pub)
     except CertifyError as err:
-        if err.file is None:
-            err.file = args.cert
         message = err.render()
+        what = "the public key" if err.file == args.pub else "the certificate"
         if args.json:
             print(json.dumps({"valid": False, "error": message, "certificate": args.cert}))
         else:
-            print(f"certify check: cannot read the certificate: {message}", file=sys.stderr)
+            print(f"certify check: cannot read {what}: {message}", file=sys.stderr)
         return 2
     strict_fail = args.strict and verdict.valid and bool(verdict.unverified)
     if args.json:

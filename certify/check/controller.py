@@ -35,26 +35,31 @@ float is ever formed.
 
 from __future__ import annotations
 
-import json
+import io
 import re
 from array import array
 from dataclasses import dataclass
 from fractions import Fraction
 
 from . import expr
+from .envelope import read_json
 from .errors import FormatError
 from .rational import read_rational
 
 __all__ = ["Grid", "Controller", "Offence", "ControllerVerdict", "read_controller",
            "parse_certify", "parse_scots", "shortest_decimal", "internal_box",
-           "image_box", "check_controller", "FORMAT", "KINDS", "MAX_BYTES",
+           "image_box", "check_controller", "grid_limit", "FORMAT", "KINDS", "MAX_BYTES",
            "MAX_GRID", "MAX_INPUTS"]
 
 FORMAT = "certify-controller/1"
-MAX_BYTES = 256 << 20      # a controller file
+MAX_BYTES = 256 << 20      # a SCOTS file, read line by line
+MAX_JSON_BYTES = 16 << 20  # a certify controller, parsed whole
+MAX_LINE = 1 << 16         # a line of a SCOTS file
+MAX_HEADER_LINES = 256     # lines of a SCOTS file besides one per grid point
 MAX_GRID = 10_000_000      # grid points of one controller
 MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
+REFINE = 16                # a controller's grid points per point of the certificate's
 # Offence kind -> the hypothesis of the controller Proposition it refutes
 # (proofs/controller.py; the drift test keeps the two equal). The other
 # kinds (node, class, grid, input) reject a controller before the check.
@@ -63,7 +68,7 @@ KINDS = {"safe_set": "Def. safety controller", "image": "Def. safety controller"
 
 # -- numbers ----------------------------------------------------------------
 
-_DECIMAL = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d{1,4})?")
+_DECIMAL = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,4})?")
 
 
 def _floor_log(q, base):
@@ -100,6 +105,13 @@ def _nearest_double(q):
     return sign * value
 
 
+def _double(text):
+    """Return the double nearest to a decimal, exactly."""
+    if len(text) > 40 or not _DECIMAL.fullmatch(text):
+        raise FormatError("not a decimal number", value=text[:40])
+    return _nearest_double(Fraction(text))
+
+
 def shortest_decimal(text):
     """Read a decimal as the shortest decimal of its nearest double.
 
@@ -114,10 +126,7 @@ def shortest_decimal(text):
         The shortest decimal that rounds to the same double (what Python's
         ``repr`` of the double prints), exactly: ``1/10`` for the example.
     """
-    text = text.strip()
-    if len(text) > 40 or not _DECIMAL.fullmatch(text):
-        raise FormatError("not a decimal number", value=text[:40])
-    double = _nearest_double(Fraction(text))
+    double = _double(text)
     if double == 0:
         return Fraction(0)
     sign, v = (1, double) if double > 0 else (-1, -double)
@@ -232,15 +241,18 @@ class ControllerVerdict:
 
 # -- reading ----------------------------------------------------------------
 
-def read_controller(data, name="controller"):
+def read_controller(data, name="controller", max_grid=MAX_GRID):
     """Read a controller file in certify's format or SCOTS v0.2.
 
     Parameters
     ----------
-    data : bytes
-        The file contents (at most `MAX_BYTES`).
+    data : bytes or binary file
+        The file contents, or the file open for reading (streamed).
     name : str
         The file name, for error messages.
+    max_grid : int
+        The most grid points accepted (`grid_limit`), checked before any
+        cell is read.
 
     Returns
     -------
@@ -251,28 +263,22 @@ def read_controller(data, name="controller"):
     FormatError
         If the file cannot be read; the message names the file and line.
     """
-    if len(data) > MAX_BYTES:
-        raise FormatError(f"controller file larger than {MAX_BYTES} bytes", file=name)
+    if isinstance(data, (bytes, bytearray)) or not hasattr(data, "read"):
+        if len(data) > MAX_BYTES:
+            raise FormatError(f"controller file larger than {MAX_BYTES} bytes", file=name)
+        data = io.BytesIO(data)
+    head = data.read(1024)
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        raise FormatError("controller file is not UTF-8 text", file=name) from None
-    try:
-        if text.lstrip().startswith("{"):
-            return parse_certify(text)
-        if text.lstrip().startswith("#SCOTS"):
-            return parse_scots(text)
+        if head.lstrip().startswith(b"{"):
+            return parse_certify(head + data.read(MAX_JSON_BYTES), max_grid)
+        if head.lstrip().startswith(b"#SCOTS:"):
+            return parse_scots(_Lines(data, head), max_grid)
     except FormatError as err:
         err.file = name
         err.args = (err.render(),)
         raise
     raise FormatError("neither a certify controller (JSON) nor a SCOTS v0.2 file",
                       file=name, fix="give a file written by certify synthesize or SCOTS v0.2")
-
-
-def _no_float(text):
-    raise FormatError("controller files carry no floats", value=text[:30],
-                      fix='write rationals as "p/q" strings')
 
 
 def _int(value, key, lo, hi):
@@ -288,7 +294,7 @@ def _list(value, key, most):
     return value
 
 
-def _check_grid(eta, first, count):
+def _check_grid(eta, first, count, most=MAX_GRID):
     if not 1 <= len(eta) <= MAX_DIM or not len(eta) == len(first) == len(count):
         raise FormatError(f"a grid needs 1 to {MAX_DIM} dimensions, equal in eta, first, count",
                           key="grid")
@@ -300,8 +306,10 @@ def _check_grid(eta, first, count):
     for c in count:
         table *= c + 1
     # The check keeps a summed-area table of (count + 1) per dimension: bound that too.
-    if any(c < 1 for c in count) or grid.size > MAX_GRID or table > 2 * MAX_GRID:
-        raise FormatError(f"a grid has 1 to {MAX_GRID} points", key="grid.count", value=list(count))
+    if any(c < 1 for c in count) or grid.size > min(most, MAX_GRID) or table > 2 * MAX_GRID:
+        raise FormatError(f"a grid has 1 to {min(most, MAX_GRID)} points" + (
+            "" if most >= MAX_GRID else " (the certificate's grid for the node)"),
+            key="grid.count", value=list(count))
     return grid
 
 
@@ -314,16 +322,10 @@ def _inputs_of(rows, width):
     return tuple(rows)
 
 
-def parse_certify(text):
+def parse_certify(text, max_grid=MAX_GRID):
     """Parse certify's JSON controller format (``certify-controller/1``)."""
-    try:
-        data = json.loads(text, parse_float=_no_float, parse_constant=_no_float)
-    except RecursionError:
-        raise FormatError("controller JSON nested too deeply") from None
-    except ValueError as err:
-        if isinstance(err, FormatError):
-            raise
-        raise FormatError(f"not valid JSON: {err}") from None
+    data = read_json(text.encode("utf-8", "replace") if isinstance(text, str) else text,
+                     "controller JSON", MAX_JSON_BYTES)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise FormatError(f"not a {FORMAT} file", key="format",
                           value=repr(data.get("format") if isinstance(data, dict) else data)[:40])
@@ -342,7 +344,7 @@ def parse_certify(text):
              for v in _list(grid_raw["first"], "grid.first", MAX_DIM)]
     count = [_int(v, "grid.count", 1, MAX_GRID)
              for v in _list(grid_raw["count"], "grid.count", MAX_DIM)]
-    grid = _check_grid(eta, first, count)
+    grid = _check_grid(eta, first, count, max_grid)
     rows = [tuple(read_rational(v, key="input_values") for v in _list(r, "input_values", 64))
             for r in _list(data["input_values"], "input_values", MAX_INPUTS)]
     inputs = _inputs_of(rows, len(_list(data["inputs"], "inputs", 64)))
@@ -368,15 +370,35 @@ def parse_certify(text):
 
 
 class _Lines:
-    def __init__(self, text):
-        self.lines = [(n + 1, l.strip()) for n, l in enumerate(text.splitlines()) if l.strip()]
-        self.i = 0
+    """The non-blank lines of a stream, stripped, bounded in length and number."""
+
+    def __init__(self, fh, head=b""):
+        self.fh, self.head, self.n, self.size, self.most = fh, io.BytesIO(head), 0, 0, \
+            MAX_HEADER_LINES
+
+    def read(self):
+        while True:
+            raw = self.head.readline(MAX_LINE + 1)    # the bytes already read, then the file
+            if not raw.endswith(b"\n"):
+                raw += self.fh.readline(MAX_LINE + 1 - len(raw))
+            if not raw:
+                return None
+            self.n, self.size = self.n + 1, self.size + len(raw)
+            if len(raw) > MAX_LINE or self.n > self.most or self.size > MAX_BYTES:
+                raise FormatError(f"line {self.n}: " + (
+                    f"longer than {MAX_LINE} bytes" if len(raw) > MAX_LINE else
+                    "more lines than the grid has points" if self.n > self.most else
+                    f"the file passes {MAX_BYTES} bytes"), fix="give the file SCOTS wrote")
+            if raw.strip():
+                if not raw.isascii():
+                    raise FormatError(f"line {self.n}: not ASCII text")
+                return self.n, raw.strip().decode("ascii")
 
     def next(self, what):
-        if self.i >= len(self.lines):
+        line = self.read()
+        if line is None:
             raise FormatError(f"unexpected end of file, expected {what}")
-        self.i += 1
-        return self.lines[self.i - 1]
+        return line
 
     def expect(self, tag):
         n, line = self.next(tag)
@@ -386,18 +408,23 @@ class _Lines:
     def block(self, tag):
         self.expect(tag)
         n, line = self.next("#BEGIN:n")
-        m = re.fullmatch(r"#BEGIN:(\d{1,2})", line)
+        m = re.fullmatch(r"#BEGIN:([0-9]{1,2})", line)
         if not m:
             raise FormatError(f"line {n}: expected #BEGIN:n after {tag}", value=line[:40])
-        values = []
-        for _ in range(int(m.group(1))):
-            n, line = self.next("a number")
-            values.append(shortest_decimal(line))
+        values = [self.next("a number")[1] for _ in range(int(m.group(1)))]
         self.expect("#END")
         return values
 
 
-def _scots_grid(lines, what):
+def _on_grid(what, tag, text, k, eta, doubles):
+    # Judged as written: the double nearest to the grid point k·η, or the one
+    # SCOTS computes for it in doubles; no tolerance beyond that.
+    if _double(text) not in {_nearest_double(v) for v in doubles}:
+        raise FormatError(f"{what}: {tag} is not a grid point (a multiple of ETA) as a double",
+                          value=text, fix=f"the nearest grid point is {k}·{eta} = {k * eta}")
+
+
+def _scots_grid(lines, what, most=MAX_GRID):
     lines.expect("#TYPE:UNIFORMGRID")
     lines.expect("#MEMBER:DIM")
     n, line = lines.next("the dimension")
@@ -408,29 +435,31 @@ def _scots_grid(lines, what):
                          ("#VECTOR:ETA", "#VECTOR:LOWER_LEFT", "#VECTOR:UPPER_RIGHT"))
     if not len(eta) == len(lower) == len(upper) == dim:
         raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {dim} entries")
-    first, count = [], []
-    for e, lo, hi in zip(eta, lower, upper):
+    etas, first, count = [], [], []
+    for e_text, lo, hi in zip(eta, lower, upper):
+        e, d_e = shortest_decimal(e_text), _double(e_text)
         if e <= 0:
             raise FormatError(f"{what}: grid spacing must be positive", value=str(e))
-        # SCOTS prints k·η computed in doubles: snap to the grid point it meant.
-        k0, k1 = _round_half_even(lo / e), _round_half_even(hi / e)
-        if abs(lo / e - k0) > Fraction(1, 1 << 20) or abs(hi / e - k1) > Fraction(1, 1 << 20):
-            raise FormatError(f"{what}: LOWER_LEFT and UPPER_RIGHT must be grid points "
-                              "(multiples of ETA)", value=f"{lo}, {hi}, eta {e}")
+        k0, k1 = _round_half_even(_double(lo) / e), _round_half_even(_double(hi) / e)
+        _on_grid(what, "LOWER_LEFT", lo, k0, e, (k0 * e, k0 * d_e))
+        _on_grid(what, "UPPER_RIGHT", hi, k1, e, (k1 * e, k1 * d_e,
+                                                  _double(lo) + _nearest_double((k1 - k0) * d_e)))
         if k1 < k0 or k1 - k0 + 1 > MAX_GRID:
             raise FormatError(f"{what}: empty or too large grid", value=f"{lo}..{hi}")
+        etas.append(e)
         first.append(k0)
         count.append(k1 - k0 + 1)
-    return _check_grid(eta, first, count)
+    return _check_grid(etas, first, count, most)
 
 
-def parse_scots(text):
-    """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``)."""
-    lines = _Lines(text)
+def parse_scots(text, max_grid=MAX_GRID):
+    """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
+    lines = text if isinstance(text, _Lines) else _Lines(io.BytesIO(text.encode("utf-8",
+                                                                              "replace")))
     lines.expect("#SCOTS:v0.2")
     lines.expect("#TYPE:STATICCONTROLLER")
     lines.expect("#SCOTS:STATE_SPACE")
-    grid = _scots_grid(lines, "state space")
+    grid = _scots_grid(lines, "state space", max_grid)
     lines.expect("#SCOTS:INPUT_SPACE")
     ugrid = _scots_grid(lines, "input space")
     if ugrid.size > MAX_INPUTS:
@@ -443,17 +472,18 @@ def parse_scots(text):
     if line != "#MATRIX:DATA":
         raise FormatError(f"line {n}: expected '#MATRIX:DATA'", value=line[:40])
     n, line = lines.next("#BEGIN:N M")
-    m = re.fullmatch(r"#BEGIN:(\d{1,9})\s+(\d{1,5})", line)
+    m = re.fullmatch(r"#BEGIN:([0-9]{1,9})\s+([0-9]{1,5})", line)
     if not m or int(m.group(1)) != grid.size or int(m.group(2)) != ugrid.size:
         raise FormatError(f"line {n}: expected #BEGIN:{grid.size} {ugrid.size} "
                           "(grid points and inputs)", value=line[:40])
+    lines.most = n + grid.size + MAX_HEADER_LINES      # one line per grid point at most
     winning = {}
     while True:
         n, line = lines.next("#END")
         if line == "#END":
             break
         fields = line.split()
-        if not all(re.fullmatch(r"\d{1,9}", f) for f in fields) or len(fields) > ugrid.size + 1:
+        if not all(re.fullmatch(r"[0-9]{1,9}", f) for f in fields) or len(fields) > ugrid.size + 1:
             raise FormatError(f"line {n}: expected 'state input input ...' indices",
                               value=line[:40])
         i, allowed = int(fields[0]), sorted({int(f) for f in fields[1:]})
@@ -463,9 +493,9 @@ def parse_scots(text):
                               value=line[:40])
         if allowed:
             winning[i] = tuple(allowed)
-    if lines.i != len(lines.lines):
-        n, line = lines.lines[lines.i]
-        raise FormatError(f"line {n}: unexpected text after #END", value=line[:40])
+    extra = lines.read()
+    if extra is not None:
+        raise FormatError(f"line {extra[0]}: unexpected text after #END", value=extra[1][:40])
     return Controller("scots", None, None, None, grid, inputs, winning)
 
 
@@ -649,6 +679,25 @@ def _show(v):
     return "(" + ", ".join(str(x) for x in v) + ")"
 
 
+def grid_limit(quotient, classes, node=None):
+    """Return the most grid points a controller for a node may have.
+
+    `REFINE` times as many as the certificate's own grid (spacing η^x)
+    has over the class's state set, one more per dimension: a finer grid
+    is sound ((19) is monotone), a much finer one is work the certificate
+    did not ask for. For a node not certified (or None), the most over
+    the certified nodes.
+    """
+    if node not in quotient.nodes or not isinstance(classes.get(node), dict):
+        return max([grid_limit(quotient, classes, n) for n in quotient.nodes
+                    if isinstance(classes.get(n), dict)] or [1])
+    eta = read_rational(classes[node].get("eta_x"), key=f"classes.{node}.eta_x")
+    size = REFINE
+    for lo, hi in quotient.nodes[node].cls.state_set:
+        size *= _floor((hi - lo) / eta) + 2 if eta > 0 else 1
+    return min(size, MAX_GRID)
+
+
 def check_controller(network, node, classes, controller):
     """Check a local controller exactly against a certified node.
 
@@ -687,6 +736,7 @@ def check_controller(network, node, classes, controller):
         return fail("node", f"the certificate has no parameters for {node}")
     eta_x = read_rational(classes[node].get("eta_x"), key=f"classes.{node}.eta_x")
     grid = controller.grid
+    _check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, classes, node))
     if len(grid.eta) != len(cls.states):
         return fail("class", f"the controller has {len(grid.eta)} state dimensions, "
                     f"class {cls.name} has {len(cls.states)}")

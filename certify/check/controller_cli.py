@@ -11,15 +11,12 @@ from __future__ import annotations
 import json
 import sys
 
-from .controller import MAX_BYTES, check_controller, read_controller
-from .envelope import MAX_ENVELOPE_BYTES
+from .controller import check_controller, grid_limit, read_controller
 from .errors import CertifyError
 from .network import load_network
-from .verify import check_certificate, read_file
+from .verify import check_files, open_input
 
 __all__ = ["add_arguments", "run"]
-
-MAX_KEY_BYTES = 16 << 10
 
 
 def add_arguments(parser):
@@ -45,25 +42,23 @@ def run(args):
         sys.stdout.reconfigure(errors="backslashreplace")
     base = {"certificate": args.cert, "controller": args.controller}
     try:
-        try:
-            verdict = check_certificate(read_file(args.cert, MAX_ENVELOPE_BYTES),
-                                        read_file(args.pub, MAX_KEY_BYTES))
-        except CertifyError as err:
-            if err.file is None:
-                err.file = args.cert      # the certificate, not the controller, is unreadable
-            raise
-        controller = read_controller(read_file(args.controller, MAX_BYTES), args.controller)
+        verdict = check_files(args.cert, args.pub)
         if not verdict.valid:
             why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.failed]
             return _say(args, 1, dict(base, safe=False, error="the certificate does not verify",
                                       reasons=why),
                         "UNSAFE: the certificate does not verify: " + "; ".join(why))
         network = load_network(verdict.payload["network"])
-        if args.cell:
-            node = network.node_of(args.cell)
-        elif controller.node is not None:
-            node = controller.node
-        else:
+        try:
+            node = network.node_of(args.cell) if args.cell else None
+        except CertifyError as err:
+            raise err.in_file("argument --cell") from None
+        # Bound the grid by the certificate's before a cell of the file is read.
+        limit = grid_limit(network.quotient(), verdict.payload["classes"], node)
+        with open_input(args.controller) as fh:
+            controller = read_controller(fh, args.controller, limit)
+        node = controller.node if node is None else node
+        if node is None:
             return _say(args, 2, dict(base, safe=False, error="a SCOTS file needs --cell"),
                         "certify check-controller: a SCOTS file names no node: give --cell "
                         "SUBNET:INDEX (e.g. --cell G1:3)")

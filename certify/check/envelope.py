@@ -30,8 +30,9 @@ import base64
 import binascii
 import hashlib
 import json
-import re
 from dataclasses import dataclass
+from itertools import accumulate, repeat
+from operator import sub
 
 from .errors import FormatError
 from .rational import MAX_DIGITS
@@ -44,8 +45,8 @@ PAYLOAD_TYPE = "application/vnd.certify.certificate+json"
 MAX_ENVELOPE_BYTES = 4 << 20
 MAX_DEPTH = 32
 MAX_SIGNATURES = 16
-_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.DOTALL)
-_BRACKET = re.compile(r"[\[\]{}]")
+_STEP = bytes.maketrans(b"[{]}", b"\2\2\0\0")          # opening +1, closing -1 (after - 1)
+_NOT_BRACKET = bytes(sorted(set(range(256)) - set(b"[]{}")))
 _SPKI_ED25519 = bytes.fromhex("302a300506032b6570032100")   # RFC 8410 prefix
 _SAFE_INT = (1 << 53) - 1   # the safe integers of IEEE doubles
 
@@ -70,12 +71,13 @@ def _pairs(pairs):
 
 
 def _no_float(text):
-    raise FormatError("JSON float in a certificate", value=text[:40],
+    raise FormatError("JSON floats are refused", value=text[:40],
                       fix='write exact numbers as "p/q" strings')
 
 
 def _no_constant(text):
-    raise FormatError("NaN or Infinity in a certificate", value=text)
+    raise FormatError("NaN or Infinity is refused", value=text,
+                      fix='write exact numbers as "p/q" strings')
 
 
 def _int(text):
@@ -112,12 +114,13 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
         text = data.decode("utf-8")
     except UnicodeDecodeError as err:
         raise FormatError(f"{what} is not UTF-8 text (byte {err.start})") from None
-    depth = deepest = 0
-    for m in _BRACKET.finditer(_STRING.sub("", text)):
-        depth += 1 if m.group() in "[{" else -1
-        deepest = max(deepest, depth)
-        if deepest > MAX_DEPTH:
-            raise FormatError(f"{what} nests deeper than {MAX_DEPTH} levels")
+    # Nesting outside strings, in a few linear passes (no regex: one that
+    # skipped strings rescanned an unterminated one per quote). Dropping the
+    # escapes \\ then \" left to right leaves one quote per string boundary.
+    bare = data.replace(b"\\\\", b"").replace(b'\\"', b"")
+    steps = b"".join(bare.split(b'"')[::2]).translate(_STEP, _NOT_BRACKET)
+    if max(accumulate(map(sub, steps, repeat(1))), default=0) > MAX_DEPTH:
+        raise FormatError(f"{what} nests deeper than {MAX_DEPTH} levels")
     try:
         return json.loads(text, object_pairs_hook=_pairs, parse_float=_no_float,
                           parse_constant=_no_constant, parse_int=_int)

@@ -31,7 +31,7 @@ MAX_DEGREE = 64      # polynomial degree bound of a whole expression
 MAX_BITS = 20_000    # size bound of the constants an expression can build
 FUNCTIONS = {"abs": 1, "max": None, "min": None}
 
-_TOKEN = re.compile(r"\s*(?:(\d+(?:\.\d*)?(?:[eE][-+]?\d{1,3})?|\.\d+(?:[eE][-+]?\d{1,3})?)"
+_TOKEN = re.compile(r"\s*(?:([0-9]+(?:\.[0-9]*)?(?:[eE][-+]?[0-9]{1,3})?|\.[0-9]+(?:[eE][-+]?[0-9]{1,3})?)"
                     r"|([A-Za-z_][A-Za-z0-9_]*'?)|(\*\*|[-+*/^(),]))")
 
 

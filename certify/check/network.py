@@ -121,7 +121,7 @@ class Network:
             if ref in self.nodes:
                 return ref
             subnet, sep, cell = ref.partition(":")
-            if not sep or subnet not in self.subnetworks or not re.fullmatch(r"-?\d{1,7}", cell):
+            if not sep or subnet not in self.subnetworks or not re.fullmatch(r"-?[0-9]{1,7}", cell):
                 raise SpecError(f"unknown cell reference {ref!r}",
                                 fix="write SUBNET:INDEX (e.g. G1:3) or a node name")
             ref = (subnet, int(cell))
@@ -452,7 +452,7 @@ def _load(data):
         exceptions, norm_exc = {}, {}
         for cell_text, exc in exc_raw.items():
             ekey = f"{key}.exceptions.{cell_text}"
-            if not re.fullmatch(r"[1-9]\d{0,6}", str(cell_text)):
+            if not re.fullmatch(r"[1-9][0-9]{0,6}", str(cell_text)):
                 raise SpecError("an exceptional cell is a positive integer index", key=ekey,
                                 value=cell_text)
             exc = _table(exc, ekey)

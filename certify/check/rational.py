@@ -14,8 +14,9 @@ from .errors import FormatError
 __all__ = ["read_rational", "write_rational", "MAX_DIGITS"]
 
 MAX_DIGITS = 400   # digits in a numerator or denominator
-_RATIONAL = re.compile(r"-?\d+(?:/\d+)?")
-_DECIMAL = re.compile(r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d{1,3})?")
+# ASCII digits only: \d and int() also take every other script's digits.
+_RATIONAL = re.compile(r"-?[0-9]+(?:/[0-9]+)?")
+_DECIMAL = re.compile(r"-?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,3})?")
 
 
 def read_rational(value, *, key=None, decimals=False, error=FormatError):
@@ -40,7 +41,7 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
         raise error("expected an exact number as a \"p/q\" string", key=key,
                     value=repr(value)[:40],
                     fix='write rationals as strings such as "4/5"')
-    text = str(value).strip()
+    text = str(value)   # no strip: a number with spaces is refused
     if len(text) > 2 * MAX_DIGITS + 2:
         raise error(f"number with more than {MAX_DIGITS} digits", key=key,
                     value=text[:24] + "...", fix="use a smaller numerator and denominator")

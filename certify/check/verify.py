@@ -11,19 +11,23 @@ rationals. A verdict or derived number in the certificate is never read.
 from __future__ import annotations
 
 import importlib
+import os
+import stat
 from dataclasses import dataclass
 
 from . import envelope, obligations
 from .errors import CertifyError, FormatError
 from .network import load_network
 
-__all__ = ["Verdict", "check_certificate", "read_file", "FORMAT", "PAYLOAD_KEYS"]
+__all__ = ["Verdict", "check_certificate", "check_files", "open_input", "read_file", "FORMAT",
+           "PAYLOAD_KEYS", "MAX_KEY_BYTES"]
 
 FORMAT = "certify/1"
 PAYLOAD_KEYS = {"format", "network", "network_sha256", "precision", "epsilon",
                 "classes", "small_gain", "obligations", "design"}
 OPTIONAL_KEYS = {"optimality"}
-MAX_FOLD_CELLS = 100_000   # cells the quotient fold may visit, over all sub-networks
+MAX_FOLD_CELLS = 100_000
+MAX_KEY_BYTES = 16 << 10   # a PEM public key   # cells the quotient fold may visit, over all sub-networks
 
 
 @dataclass(frozen=True)
@@ -61,16 +65,56 @@ class Verdict:
         return tuple(o for o in self.obligations if o.holds is False)
 
 
-def read_file(path, limit):
-    """Read at most `limit` bytes of a file, or raise FormatError."""
+def open_input(path, error=FormatError):
+    """Open a regular file to read; refuse a FIFO, device or directory.
+
+    The stat before opening keeps a device from ever being opened; the
+    non-blocking open and the fstat after it catch a file swapped between
+    the two, so a FIFO can never block the reader.
+    """
     try:
-        with open(path, "rb") as fh:
-            data = fh.read(limit + 1)
+        fh = stat.S_ISREG(os.stat(path).st_mode) and open(
+            os.open(path, os.O_RDONLY | os.O_NONBLOCK), "rb")
+        if fh and not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+            fh = fh.close()
     except OSError as err:
-        raise FormatError(f"cannot read: {err.strerror}", file=str(path)) from None
+        raise error(f"cannot read: {err.strerror}", file=str(path)) from None
+    if not fh:
+        raise error("not a regular file (a FIFO, device or directory); refused",
+                    file=str(path), fix="give the path of a file")
+    return fh
+
+
+def read_file(path, limit, error=FormatError):
+    """Read at most `limit` bytes of a regular file, or raise `error`."""
+    with open_input(path, error) as fh:
+        data = fh.read(limit + 1)
     if len(data) > limit:
-        raise FormatError(f"file larger than {limit} bytes; refused", file=str(path))
+        raise error(f"file larger than {limit} bytes; refused", file=str(path))
     return data
+
+
+def check_files(cert, pub):
+    """Check a certificate file against a public-key file.
+
+    Returns
+    -------
+    Verdict
+
+    Raises
+    ------
+    FormatError
+        Naming the file that cannot be read: the key or the certificate.
+    """
+    pem = read_file(pub, MAX_KEY_BYTES)
+    try:
+        envelope.load_public_key(pem)
+    except CertifyError as err:
+        raise err.in_file(pub) from None
+    try:
+        return check_certificate(read_file(cert, envelope.MAX_ENVELOPE_BYTES), pem)
+    except CertifyError as err:
+        raise err.in_file(cert) from None
 
 
 def _shape(payload):
@@ -139,6 +183,9 @@ def check_certificate(envelope_bytes, public_key_pem):
                        ("the signature does not verify against the given public key "
                         "(the payload was altered, or it was signed by another key)",))
     payload = envelope.read_json(env.payload, "payload")
+    if envelope.canonical_json(payload) != env.payload:   # the signer writes RFC 8785 only
+        raise FormatError("the payload is not canonical JSON (RFC 8785)", key="payload",
+                          fix="sign the canonical form, as certify design does")
     _shape(payload)
     try:
         network = load_network(payload["network"])

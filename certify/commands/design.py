@@ -8,17 +8,29 @@ writes the signed certificate.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from fractions import Fraction as F
 
-from certify.check.errors import DesignError
+from certify.check.errors import CertifyError
 from certify.check.rational import read_rational
 
 __all__ = ["add_arguments", "run"]
 
 
-def _rational(text):
-    return read_rational(text, key="argument", decimals=True, error=DesignError)
+def _rational(args, option):
+    """Read an option's exact number; a bad one is bad input (exit 2)."""
+    text = getattr(args, option.lstrip("-").replace("-", "_"))
+    if text is None:
+        return None
+    try:
+        return read_rational(text, decimals=True, error=CertifyError)
+    except CertifyError as err:
+        raise err.in_file(f"argument {option}") from None
+
+
+def _usage(message, option, fix):
+    return CertifyError(message, file=f"argument {option}", fix=fix)
 
 
 def add_arguments(parser):
@@ -56,22 +68,20 @@ def _build(args):
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
-    precision = _rational(args.precision) if args.precision else None
-    eta_x = _rational(args.eta_x) if args.eta_x else None
-    eta_u = _rational(args.eta_u) if args.eta_u else None
+    precision, eta_x, eta_u = (_rational(args, o) for o in ("--precision", "--eta-x", "--eta-u"))
     if args.optimize is None:
         if precision is None:
-            raise DesignError("--precision is required", key="--precision",
-                              fix="give the desired ϖ, e.g. --precision 4/5")
+            raise _usage("--precision is required", "--precision",
+                         "give the desired ϖ, e.g. --precision 4/5")
         return design(network, precision, eta_x, eta_u, args.cells).payload()
     from certify.optimize import optimize
 
     if args.optimize == "precision" and eta_x is None:
-        raise DesignError("--optimize precision needs --eta-x", key="--eta-x",
-                          fix="give the grid, e.g. --eta-x 1/10")
+        raise _usage("--optimize precision needs --eta-x", "--eta-x",
+                     "give the grid, e.g. --eta-x 1/10")
     if args.optimize == "grid" and precision is None:
-        raise DesignError("--optimize grid needs --precision", key="--precision",
-                          fix="give the desired ϖ, e.g. --precision 4/5")
+        raise _usage("--optimize grid needs --precision", "--precision",
+                     "give the desired ϖ, e.g. --precision 4/5")
     # σ_k, λ_k do not depend on the precision: take them from Algorithm 1's run.
     base = design(network, precision or F(1), None, eta_u, args.cells)
     fragments = optimize(network, args.optimize, precision=precision, eta_x=eta_x,
@@ -116,16 +126,23 @@ def _table(payload):
 
 def run(args):
     """Run ``certify design``."""
+    if (args.key or args.output) and not (args.key and args.output):
+        raise _usage("signing needs both --key and -o", "--key" if args.output else "-o",
+                     "e.g. --key keys/certify.key -o case.cert")
+    if args.output and os.path.isdir(args.output):     # found out before designing
+        raise _usage(f"{args.output} is a directory", "-o", "name the certificate file to "
+                     "write, e.g. -o case.cert")
     payload = build_payload(args)
-    if args.key or args.output:
-        if not (args.key and args.output):
-            raise DesignError("signing needs both --key and -o", key="--key",
-                              fix="e.g. --key keys/certify.key -o case.cert")
+    if args.key:
         from certify.signing import sign_payload
 
         envelope = sign_payload(payload, args.key)
-        with open(args.output, "wb") as fh:
-            fh.write(envelope)
+        try:
+            with open(args.output, "wb") as fh:
+                fh.write(envelope)
+        except OSError as err:
+            raise CertifyError(f"cannot write the certificate: {err.strerror}",
+                               file=args.output) from None
     if args.json:
         json.dump(payload, sys.stdout, indent=2, ensure_ascii=False)
         print()

@@ -77,7 +77,7 @@ def files():
                            "says": "unexpected end of file"}),
         "float.json": (certify_text(coarse, ["x"], ["u"]).replace('"1/5"', "0.2"),
                        {"cell": None, "exit": 2, "kind": None, "offending": None,
-                        "says": "no floats"}),
+                        "says": "JSON floats are refused"}),
     }
     return out
 
