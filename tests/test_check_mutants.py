@@ -73,7 +73,7 @@ def test_read_file_never_reads_unbounded(monkeypatch, tmp_path):
                 raise AssertionError("unbounded read of an untrusted file")
             return b"\0" * n
 
-    monkeypatch.setattr(verify, "open", lambda path, mode: Endless(), raising=False)
+    monkeypatch.setattr(verify, "open_input", lambda path, error: Endless())
     with pytest.raises(FormatError, match="larger than 7 bytes"):
         verify.read_file(tmp_path / "zero", 7)
     assert asked and all(isinstance(n, int) for n in asked)
@@ -167,14 +167,14 @@ def test_duplicate_key_error_fields():
 
 def test_float_error_fields():
     err = _refusal(b"[0.125]", what="payload")
-    assert err.message == "payload: JSON float in a certificate"
+    assert err.message == "payload: JSON floats are refused"
     assert err.value == "0.125" and err.fix == 'write exact numbers as "p/q" strings'
     assert _refusal(b"[0." + b"1" * 60 + b"]").value == "0." + "1" * 38
 
 
 def test_constant_and_integer_error_fields():
     err = _refusal(b"[NaN]")
-    assert err.message == "certificate: NaN or Infinity in a certificate" and err.value == "NaN"
+    assert err.message == "certificate: NaN or Infinity is refused" and err.value == "NaN"
     err = _refusal(b"[" + b"7" * 401 + b"]")
     assert err.value == "7" * 24 + "..."
 
@@ -670,7 +670,7 @@ def test_check_controller_escapes_what_stdout_cannot_encode(monkeypatch):
     from certify.cli import main
     # Optimality details carry ϖ and η; a stdout in ASCII must not crash on them.
     lie = verify.Verdict(False, (), None, "0" * 64, (), ("ϖ ≤ 4/5 fails",))
-    monkeypatch.setattr(controller_cli, "check_certificate", lambda cert, pub: lie)
+    monkeypatch.setattr(controller_cli, "check_files", lambda cert, pub: lie)
     out = io.TextIOWrapper(io.BytesIO(), encoding="ascii")
     monkeypatch.setattr(sys, "stdout", out)
     code = main(["check-controller", str(CERTS / "good.cert"), str(SCS), "--pub",

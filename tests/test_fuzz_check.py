@@ -125,7 +125,8 @@ def test_check_arbitrary_bytes(raw, as_json):
     assert run_check(raw, as_json=as_json)[0] in (1, 2)
 
 
-PAYLOAD_TEXT = json.dumps(PAYLOAD)
+# Canonical (RFC 8785), as the signer writes: a non-canonical payload is refused first.
+PAYLOAD_TEXT = rfc8785.dumps(PAYLOAD).decode()
 
 
 @st.composite
