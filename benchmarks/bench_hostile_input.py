@@ -58,15 +58,21 @@ def inputs(tmp):
     claim.write_text(json.dumps(ctrl))
     ctrl["grid"]["count"], ctrl["winning"] = [101], "RUNS"
     head, tail = json.dumps(ctrl).split('"RUNS"')
-    runs = (16 << 20) // 10 - 40         # family 3: a controller JSON at 16 MiB, parsed
+    from certify.check.controller import MAX_JSON_BYTES
+    runs = MAX_JSON_BYTES // 10 - 40     # family 3: a controller JSON at its limit, parsed
     big = tmp / "big.json"
-    big.write_text(head + "[[0,0,[0]]" + ",[1,0,[0]]" * runs + "]" + tail)
+    with open(big, "w") as fh:          # in chunks: a big parent would inflate the peaks
+        fh.write(head + "[[0,0,[0]]")
+        for _ in range(runs // 10_000):
+            fh.write(",[1,0,[0]]" * 10_000)
+        fh.write("]" + tail)
     text = SCOTS.read_text()
     end = text.rindex("#END")
     blank = tmp / "blank.scs"            # family 3: 256 MiB of SCOTS, mostly blank lines
     with open(blank, "w") as fh:
         fh.write(text[:end])
-        fh.write("\n" * (256 << 20))
+        for _ in range(256):
+            fh.write("\n" * (1 << 20))
         fh.write(text[end:])
     fifo = tmp / "cert.fifo"             # family 3: a FIFO nobody writes
     os.mkfifo(fifo)
@@ -79,7 +85,7 @@ def inputs(tmp):
         "f1 show, 4 MiB of escaped quotes": ["show", escapes],
         "f1 check, 4 MiB of quotes": ["check", quotes, "--pub", pub],
         "f3 controller claiming 10^7 cells": ["check-controller", good, claim, "--pub", pub],
-        "f3 controller JSON at 16 MiB": ["check-controller", good, big, "--pub", pub],
+        "f3 controller JSON at its limit (8 MiB)": ["check-controller", good, big, "--pub", pub],
         "f3 SCOTS file of 256 MiB": ["check-controller", good, blank, "--cell", "G1:3",
                                      "--pub", pub],
         "f3 design /dev/zero": ["design", "/dev/zero", "--precision", "4/5"],

@@ -53,7 +53,7 @@ __all__ = ["Grid", "Controller", "Offence", "ControllerVerdict", "read_controlle
 
 FORMAT = "certify-controller/1"
 MAX_BYTES = 256 << 20      # a SCOTS file, read line by line
-MAX_JSON_BYTES = 16 << 20  # a certify controller, parsed whole
+MAX_JSON_BYTES = 8 << 20   # a certify controller, parsed whole
 MAX_LINE = 1 << 16         # a line of a SCOTS file
 MAX_HEADER_LINES = 256     # lines of a SCOTS file besides one per grid point
 MAX_GRID = 10_000_000      # grid points of one controller

@@ -30,6 +30,7 @@ import base64
 import binascii
 import hashlib
 import json
+import re
 from dataclasses import dataclass
 from itertools import accumulate, repeat
 from operator import sub
@@ -47,6 +48,7 @@ MAX_DEPTH = 32
 MAX_SIGNATURES = 16
 _STEP = bytes.maketrans(b"[{]}", b"\2\2\0\0")          # opening +1, closing -1 (after - 1)
 _NOT_BRACKET = bytes(sorted(set(range(256)) - set(b"[]{}")))
+_LONG_INT = re.compile(rb"[0-9]{%d}" % (MAX_DIGITS + 1))
 _SPKI_ED25519 = bytes.fromhex("302a300506032b6570032100")   # RFC 8410 prefix
 _SAFE_INT = (1 << 53) - 1   # the safe integers of IEEE doubles
 
@@ -80,13 +82,6 @@ def _no_constant(text):
                       fix='write exact numbers as "p/q" strings')
 
 
-def _int(text):
-    if len(text.lstrip("-")) > MAX_DIGITS:
-        raise FormatError(f"integer with more than {MAX_DIGITS} digits",
-                          value=text[:24] + "...")
-    return int(text)
-
-
 def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
     """Parse untrusted JSON bytes with bounded size, depth and numbers.
 
@@ -118,12 +113,17 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
     # skipped strings rescanned an unterminated one per quote). Dropping the
     # escapes \\ then \" left to right leaves one quote per string boundary.
     bare = data.replace(b"\\\\", b"").replace(b'\\"', b"")
-    steps = b"".join(bare.split(b'"')[::2]).translate(_STEP, _NOT_BRACKET)
+    outside = b"".join(bare.split(b'"')[::2])
+    steps = outside.translate(_STEP, _NOT_BRACKET)
     if max(accumulate(map(sub, steps, repeat(1))), default=0) > MAX_DEPTH:
         raise FormatError(f"{what} nests deeper than {MAX_DEPTH} levels")
+    digits = _LONG_INT.search(outside)     # found here, json's own int() is then cheap
+    if digits:
+        raise FormatError(f"{what}: integer with more than {MAX_DIGITS} digits",
+                          value=digits.group()[:24].decode() + "...")
     try:
         return json.loads(text, object_pairs_hook=_pairs, parse_float=_no_float,
-                          parse_constant=_no_constant, parse_int=_int)
+                          parse_constant=_no_constant)
     except json.JSONDecodeError as err:
         raise FormatError(f"{what} is not JSON: {err.msg} at line {err.lineno} "
                           f"column {err.colno}") from None
