@@ -270,7 +270,7 @@ def read_controller(data, name="controller", max_grid=MAX_GRID):
     head = data.read(1024)
     try:
         if head.lstrip().startswith(b"{"):
-            return parse_certify(head + data.read(MAX_JSON_BYTES), max_grid)
+            return parse_certify(head + data.read(MAX_JSON_BYTES + 1 - len(head)), max_grid)
         if head.lstrip().startswith(b"#SCOTS:"):
             return parse_scots(_Lines(data, head), max_grid)
     except FormatError as err:
