@@ -98,10 +98,11 @@ class Workspace:
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(head)
             size, i = len(head), 0
+            step = max(1, 1_000_000 // len(row))     # about 1 MB a chunk
             while size < megabytes * 1_000_000:
-                chunk = "".join(row.format(i=k % 101) for k in range(i, i + 100_000))
+                chunk = "".join(row.format(i=k % 101) for k in range(i, i + step))
                 fh.write(chunk)
-                size, i = size + len(chunk), i + 100_000
+                size, i = size + len(chunk), i + step
             fh.write(tail)
         return path
 
@@ -154,6 +155,12 @@ def cases(ws, big):
     for cmd in (("check", quotes, "--pub", pub), ("show", quotes),
                 ("check-controller", quotes, ws.ctrl, "--pub", pub)):
         yield 1, f"200 KB of escaped quotes: certify {cmd[0]}", certify(*cmd)
+    limit = 4 << 20     # the certificate limit of docs/limits.md
+    escapes = ws.file("escapes.cert", b'{"payloadType":"' + b'\\"' * (limit // 2 - 16))
+    yield 1, "4 MiB (the limit) of escaped quotes: certify check", certify(
+        "check", escapes, "--pub", pub)
+    yield 1, "4 MiB (the limit) of bare quotes: certify check", certify(
+        "check", ws.file("bare.cert", b'"' * limit), "--pub", pub)
     # 2. algebra without a cost guard
     inputs = ["u"] + [f"u{k}" for k in range(1, 12)]
     blowup = "(1/2)*x + 0*(x + " + " + ".join(inputs[1:]) + ")^16 + 5*u"
@@ -182,6 +189,14 @@ def cases(ws, big):
     yield 3, f"a {big} MB SCOTS file", certify(
         "check-controller", cert, "--cell", "G1:3",
         ws.stream("big.scs", head, "{i} 0\n", big, "#END\n"), "--pub", pub)
+    yield 3, "a controller JSON at its limit (8 MiB)", certify(
+        "check-controller", cert, ws.stream("limit.json", '{"winning":[', "[{i},{i},[0]],",
+                                            8.3, "[0,0,[0]]]}"), "--pub", pub)
+    text = SCOTS.read_text()
+    yield 3, "a SCOTS file of 256 MiB, mostly blank lines (the limit)", certify(
+        "check-controller", cert, "--cell", "G1:3",
+        ws.stream("blank.scs", text[:text.rindex("#END")], "\n" * 1000, 268.4,
+                  text[text.rindex("#END"):]), "--pub", pub)
     yield 3, "certify design /dev/zero", certify("design", "/dev/zero", "--precision", "4/5")
     fifo = ws.dir / "fifo.cert"
     os.mkfifo(fifo)
@@ -223,7 +238,9 @@ def cases(ws, big):
     yield 7, "--precision with a Bengali digit", certify(
         "design", SPEC, "--precision", "\u09ea/5")
     # 8. SCOTS grids judged as written
-    off = SCOTS.read_text().replace("5.0000000000000000", "5.0000000400000000", 1)
+    off = SCOTS.read_text().replace("#VECTOR:LOWER_LEFT\n#BEGIN:1\n5\n",
+                                    "#VECTOR:LOWER_LEFT\n#BEGIN:1\n5.00000004\n")
+    assert off != SCOTS.read_text()
     yield 8, "a SCOTS LOWER_LEFT 4e-8 off the grid", certify(
         "check-controller", cert, "--cell", "G1:3", ws.file("off.scs", off), "--pub", pub)
     # 9. errors name the right file and exit with the right code
