@@ -101,7 +101,7 @@ def test_keygen_cli_refuses_to_overwrite(tmp_path):
     assert (tmp_path / "keys/certify.key").read_bytes() == before
 
 
-def test_strict_turns_an_unverified_claim_into_a_failure(tmp_path):
+def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
     from certify.check.network import load_network
     from certify.design import design_payload
     from certify.signing import keygen, sign_payload
@@ -109,15 +109,20 @@ def test_strict_turns_an_unverified_claim_into_a_failure(tmp_path):
 
     data = load_spec(ROOT / "examples/road_traffic/network.toml").to_json()
     data = json.loads(json.dumps(data))
-    data["classes"]["odd"]["lyapunov"] = "abs(x - x')"      # a V certify cannot verify
+    data["classes"]["odd"]["lyapunov"] = "2*abs(x - x')"     # a V certify cannot verify
     payload = design_payload(load_network(data), "4/5", "1/10")
     key, pub = keygen(tmp_path / "keys")
     cert = tmp_path / "claim.cert"
     cert.write_bytes(sign_payload(payload, key))
-    lenient = certify("check", cert, "--pub", pub)
-    assert lenient.returncode == 0 and "unverified" in lenient.stdout.splitlines()[-1]
-    strict = certify("check", cert, "--pub", pub, "--strict")
-    assert strict.returncode == 1 and "INVALID (--strict)" in strict.stdout
-    assert "odd" in strict.stdout.splitlines()[-1]
-    as_json = json.loads(certify("check", cert, "--pub", pub, "--strict", "--json").stdout)
-    assert as_json["valid"] is False and as_json["unverified"]
+    default = certify("check", cert, "--pub", pub)
+    assert default.returncode == 1 and "INVALID:" in default.stdout
+    assert "is unverified for subsystem class odd" in default.stdout
+    assert certify("check", cert, "--pub", pub, "--strict").returncode == 1   # a no-op alias
+    lenient = certify("check", cert, "--pub", pub, "--allow-unverified")
+    assert lenient.returncode == 0
+    assert lenient.stdout.splitlines()[-1].startswith("VALID ONLY BY --allow-unverified:")
+    as_json = json.loads(certify("check", cert, "--pub", pub, "--json").stdout)
+    assert as_json["valid"] is False and as_json["unverified"] == ["gains_dominate_dynamics:odd"]
+    as_json = json.loads(certify("check", cert, "--pub", pub, "--allow-unverified", "--json").stdout)
+    assert as_json["valid"] is True and as_json["allow_unverified"] is True
+    assert as_json["warning"].startswith("valid only by --allow-unverified: 1 claim is unverified")

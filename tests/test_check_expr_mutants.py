@@ -128,10 +128,13 @@ def test_the_text_bound_is_inclusive():
     assert err.message == "number with more than 400 digits"
     assert err.value == long[:24] + "..." and err.key == "k"
     assert err.fix == "use a smaller numerator and denominator"
-    decimal = "0." + "5" * (2 * MAX_DIGITS)                          # 802 characters
+    decimal = "0." + "5" * MAX_DIGITS                                # its value has 400 digits
     assert read_rational(decimal, decimals=True) == F(decimal)
     err = refused(read_rational, decimal + "5", decimals=True, error=FormatError)
     assert err.message == "number with more than 400 digits"
+    # Short text, long value: 1e999 has 1000 digits, as the issue's --precision did.
+    assert refused(read_rational, "1e999", decimals=True, error=FormatError).message == \
+        "number with more than 400 digits"
 
 
 def test_the_digit_bound_allows_a_sign():
@@ -325,57 +328,56 @@ def test_height_bound():
     assert parse_error("x" + "+1" * 200).message.startswith("tree deeper")
 
 
-BIG = str(2 ** 623)   # 624 bits, so a BIG^16 is bounded by 16*(624 + 1) = 10000 bits
-
-
-def too_large(degree, bits):
-    return (f"expression too large (degree bound {degree} > 64 or constants of "
-            f"~{bits} bits > 20000)")
-
-
+COST_FIX = "use a lower power or fewer terms (docs/limits.md lists the limits)"
 X65 = "x^16*x^16*x^16*x^16*x"
+NINES = "9" * 200   # 10^200 - 1: its square has 400 digits, the bound counts 401
 
 
-@pytest.mark.parametrize("text, degree, bits", [
-    (X65, 65, 65),
-    ("-(" + X65 + ")", 65, 65),
-    (X65 + " + 1", 65, 66),
-    ("1 - " + X65, 65, 66),
-    (X65 + "*(1/3)", 65, 68),
-    (X65 + "*(5/4)", 65, 71),
-    ("(1/3)*" + X65, 65, 68),
-    ("x^16*x^16*x^16*x^16/x", 65, 65),
-    ("max(" + X65 + ", 3)", 65, 66),
-    ("min(3, " + X65 + ")", 65, 66),
-    ("abs(" + X65 + ")", 65, 66),
-    ("(x^13)^5", 65, 65),
-    ("(2*x^5)^13", 65, 13 * (3 + 5)),
-    (f"{BIG}^16*{BIG}^16*(x^0)", 0, 20001),
-    (f"{BIG}^16*(x^5)^0*{BIG}^16", 0, 20005),
-    ("x^16*x^16*x^16*x^16*x^1", 65, 65),
-    (f"{BIG}^16*{BIG}^16*x", 1, 20001),
-    (f"{BIG}^16*{BIG}^16*1^0", 0, 20002),
-    (f"{BIG}^16*{BIG}^16 + 1", 0, 20001),
-    (f"{BIG}^16*{BIG}^16 - x", 1, 20001),
-    (f"-({BIG}^16*{BIG}^16*x)", 1, 20001),
-    (f"{BIG}^16*({BIG}^16/x)", 1, 20001),
-    (f"abs({BIG}^16*{BIG}^16)", 0, 20001),
-    (f"max({BIG}^16*{BIG}^16, x)", 1, 20001),
+@pytest.mark.parametrize("text, why", [
+    (X65, "degree bound 65 exceeds 64"),
+    ("-(" + X65 + ")", "degree bound 65 exceeds 64"),
+    ("max(" + X65 + ", 3)", "degree bound 65 exceeds 64"),
+    ("(x^13)^5", "degree bound 65 exceeds 64"),
+    ("x^16*x^16*x^16*x^16/x", "degree bound 65 exceeds 64"),
+    (f"{NINES}^2*x", "coefficients of up to 401 digits, more than 400"),
+    (f"x/{NINES}^2", "coefficients of up to 401 digits, more than 400"),
+    ("((9^16)^16)^16", "coefficients of up to 6329 digits, more than 400"),
+    # 12 names to the 16th: the 600-byte spec that ran for minutes.
+    ("(1/2)*x + 0*(x + " + " + ".join(f"u{k}" for k in range(1, 12)) + ")^16",
+     "up to 510149512 monomial products, more than 100000"),
 ])
-def test_size_bound_reports_its_degree_and_bits(text, degree, bits):
+def test_the_cost_guard_names_the_bound_it_breaks(text, why):
     err = parse_error(text)
-    assert err.message == f"{too_large(degree, bits)} in expression {text!r}"
-    assert err.fix == PARSER_FIX
+    assert err.message == f"expression too costly to expand ({why}) in expression {text!r}"
+    assert err.fix == COST_FIX
 
 
 @pytest.mark.parametrize("text", [
-    "x^16*x^16*x^16*x^16", "x^16*x^16*x^16*x^16*x^0", "(x^8)^8", "(x^16*x^16*x^16*x^16 + 1)",
-    "max(x^16*x^16*x^16*x^16, x)", "x^16*x^16*x^16*x^16/3",
-    f"{BIG}^16*{BIG}^16", f"{BIG}^8*{BIG}^16*{BIG}^8",
-    f"-({BIG}^16*{BIG}^16)",
+    "x^16*x^16*x^16*x^16", "(x^8)^8", "max(x^16*x^16*x^16*x^16, x)", "x^16*x^16*x^16*x^16/3",
+    "9" * 190 + "^2*x", "(x + y + z)^16", "(x + y)^16*(x + y)^16",
 ])
-def test_size_bound_is_inclusive(text):
+def test_the_cost_guard_admits_what_is_within_it(text):
     assert expr.parse(text) is not None
+
+
+def test_the_cost_guard_bounds_the_expansion_it_admits():
+    # The bounds hold for what polynomial() then builds.
+    for text in ["(x + y + 1/3)^7", "(2*x - y/5)^3*(x + 1)^4", "(x + 1/7)*(y + 1/11)*(x - 1/13)"]:
+        tree = expr.parse(text)
+        degree, _, terms, _, h, b = expr._cost(tree, None)
+        p = expr.polynomial(tree)
+        den = 1
+        for c in p.values():
+            den = den * c.denominator // __import__("math").gcd(den, c.denominator)
+        assert len(p) <= terms and max(sum(k for _, k in m) for m in p) <= degree
+        assert den.bit_length() <= b and max(abs(c * den).numerator for c in p.values()).bit_length() <= h
+
+
+def test_polynomial_refuses_an_expansion_the_guard_rejects():
+    # A tree built without parse (as the search side may) is never expanded past the guard.
+    tree = ("pow", ("add", ("var", "x"), ("add", ("var", "y"), ("var", "z"))), 16)
+    assert expr.polynomial(("pow", tree, 16)) is None
+    assert expr.guard(("pow", tree, 16)) == "degree bound 256 exceeds 64"
 
 
 # ----------------------------------------------------------------- to_text

@@ -81,13 +81,21 @@ def test_value_exact_and_guarded():
     assert v is None and "exceeds" in why
 
 
-def test_affine_refuses_high_degree_without_expanding():
+def test_affine_refuses_a_costly_expansion_without_expanding():
     # (x+y+...)^16 would expand to millions of monomials; the guard refuses first.
     names = [f"x{k}" for k in range(20)]
-    big = tree("(" + " + ".join(names) + ")^16")
-    assert gains.affine(big, names) is None
-    coeffs, const = gains.affine(tree("17/30*x0 + 3/20*x1 + 5"), names)
+    with pytest.raises(SpecError, match="monomial products"):
+        tree("(" + " + ".join(names) + ")^16")
+    big = ("pow", ("add", ("var", "x0"), ("add", ("var", "x1"), ("var", "x2"))), 16)
+    assert expr.affine(("mul", ("num", F(0)), ("pow", big, 2)), names) is None
+    coeffs, const = expr.affine(tree("17/30*x0 + 3/20*x1 + 5"), names)
     assert coeffs["x0"] == F(17, 30) and coeffs["x1"] == F(3, 20) and const == 5
+
+
+def test_zero_terms_of_higher_degree_leave_an_affine_map():
+    # The false kappa hid behind "+ 0*x*x": exact expansion drops it.
+    coeffs, const = expr.affine(tree("x + 0*x*x + 1/2*w"), ["x", "w"])
+    assert coeffs == {"x": 1, "w": F(1, 2)} and const == 0
 
 
 # Random gain texts over r: the analyses must be sound at sampled points.
@@ -138,13 +146,13 @@ def test_nested_constant_powers_are_refused_not_computed():
     t = ("mul", g, ("var", "r"))
     with pytest.raises(SpecError):
         tree("(((((((9)^16)^16)^16)^16)^16)^16)^16*r")   # the parser refuses it first
-    assert gains.degree(t) == 1 and gains.weight(t) > gains.MAX_WEIGHT
-    assert not gains.kinf(t).holds and "size bound" in gains.kinf(t).reason
+    assert expr.guard(t).startswith("coefficients of up to")
+    assert not gains.kinf(t).holds and "coefficients of up to" in gains.kinf(t).reason
     assert gains.linear(t) is None and gains.slopes(t) == (None, None)
     assert gains.value(t, F(1))[0] is None
-    assert gains.affine(("mul", g, ("var", "x")), ["x"]) is None
+    assert expr.affine(("mul", g, ("var", "x")), ["x"]) is None
 
 
 def test_weight_allows_ordinary_gains():
     t = tree(" + ".join(f"{k}/7*r^{k}" for k in range(1, 17)))
-    assert gains.weight(t) <= gains.MAX_WEIGHT and gains.kinf(t).holds
+    assert expr.guard(t) is None and gains.kinf(t).holds

@@ -16,6 +16,7 @@ import pytest
 
 from certify.check import envelope, expr, gains, verify
 from certify.check.errors import FormatError
+from certify.check.limits import LIMITS
 from certify.check.network import load_network
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,12 +116,12 @@ def test_embedded_network_errors_keep_key_value_and_fix():
 def test_fold_bound_is_inclusive_and_names_its_key(monkeypatch):
     cert = _signed(lambda net: None)
     size = load_network(build.case_study_payload()["network"]).fold_size()
-    monkeypatch.setattr(verify, "MAX_FOLD_CELLS", size)
+    monkeypatch.setitem(LIMITS, "fold_cells", size)
     assert verify.check_certificate(cert, SIGNER_PUB).valid
-    monkeypatch.setattr(verify, "MAX_FOLD_CELLS", size - 1)
+    monkeypatch.setitem(LIMITS, "fold_cells", size - 1)
     with pytest.raises(FormatError) as info:
         verify.check_certificate(cert, SIGNER_PUB)
-    assert info.value.key == "network.subnetworks"
+    assert info.value.key == "subnetworks"
     assert info.value.fix == "number exceptional cells from 1 and keep offsets small"
 
 
@@ -301,8 +302,21 @@ def test_a_nonlinear_gain_too_small_is_undecided_with_its_slope():
     assert ob.detail == "cannot decide kappa >= 17/30*r (|A|_inf): only the slope bound 1/2"
 
 
+def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
+    # The issue's false gains hid behind V = abs(x - x'): it is the inf-norm, so checked.
+    for v in ["abs(x - x')", "abs(x' - x)", "max(abs(x - x'), abs(x' - x))"]:
+        assert _check(_set_class("lyapunov", v))["gains_dominate_dynamics:odd"].holds is True
+
+    def lie(net):
+        _set_class("lyapunov", "abs(x - x')")(net)
+        for cls in net["classes"].values():
+            cls["gains"]["kappa"] = "1/2*r"
+    ob = _check(lie)["gains_dominate_dynamics:odd"]
+    assert ob.holds is False and "kappa = 1/2*r but 17/30*r (|A|_inf) is needed" in ob.detail
+
+
 def test_unverified_parts_of_the_dynamics_are_named():
-    obs = _check(_set_class("lyapunov", "abs(x - x')"))
+    obs = _check(_set_class("lyapunov", "2*abs(x - x')"))
     ob = obs["gains_dominate_dynamics:odd"]
     assert ob.holds is None and ob.detail.startswith(
         "V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified): "
@@ -531,11 +545,11 @@ def test_max_of_constants_is_a_constant_factor():
     assert gains.linear(expr.parse("min(1, 2)*r")) == 1
 
 
-def test_the_size_guard_is_inclusive():
-    at = " + ".join(["(r^16)^4"] * 16)
-    assert gains.weight(expr.parse(at)) == gains.MAX_WEIGHT
-    assert gains.slopes(expr.parse(at)) == (0, None)
-    assert gains.slopes(expr.parse(at + " + (r^16)^4")) == (None, None)
+def test_the_cost_guard_is_inclusive():
+    at = ("pow", ("pow", ("var", "r"), 16), 4)     # degree 64, the limit
+    assert expr.guard(at) is None and gains.slopes(at) == (0, None)
+    past = ("mul", at, ("var", "r"))
+    assert expr.guard(past) == "degree bound 65 exceeds 64" and gains.slopes(past) == (None, None)
 
 
 _UNDECIDED = ("cannot decide exactly that {} is K_inf (certify decides polynomials with "

@@ -373,7 +373,9 @@ def _period(n):
                             for k in range(1, 257)}), True),
     (S(G + ["exceptions"], {str(k): {"class": "single", "offsets": [-1]}
                             for k in range(1, 258)}), False),
-    (S(G + ["exceptions"], {"9999999": {"class": "single", "offsets": [-1]}}), True),
+    # 9,999,999 is a well-formed index, but the fold bound refuses it (36 s to fold).
+    (S(G + ["exceptions"], {"9999999": {"class": "single", "offsets": [-1]}}), False),
+    (S(G + ["exceptions"], {"99000": {"class": "single", "offsets": [-1]}}), True),
     (S(G + ["exceptions"], {"12345678": {"class": "single", "offsets": [-1]}}), False),
     (S(G + ["exceptions"], {"1": {"class": "single", "offsets": [-1]}}), True),
     (S(G + ["exceptions"], {"01": {"class": "single", "offsets": [-1]}}), False),
@@ -471,7 +473,7 @@ def test_a_class_is_read_field_by_field():
     assert box.input_set == (("box", F(-1), F(1, 3)),)
     assert load_network(edited(S(C + ["input_set"], {"u": ["-1", "1/3"]}))).to_json()[
         "classes"]["single"]["input_set"] == {"u": ["-1", "1/3"]}
-    lyap = load_network(edited(S(C + ["lyapunov"], "abs(x - x')"))).classes["single"].lyapunov
+    lyap = load_network(edited(S(C + ["lyapunov"], "2*abs(x - x')"))).classes["single"].lyapunov
     assert lyap != "inf_norm" and not isinstance(lyap, str)
 
 

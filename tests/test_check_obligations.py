@@ -88,7 +88,7 @@ def _lyapunov_and_gain(payload, lyapunov=None, gain=None):
 
 
 def test_other_lyapunov_function_is_unverified_not_failed(case):
-    obs = obligations.discharge(*_lyapunov_and_gain(case[0], lyapunov="abs(x - x')"))
+    obs = obligations.discharge(*_lyapunov_and_gain(case[0], lyapunov="2*abs(x - x')"))
     by_id = {o.id: o for o in obs}
     assert by_id["gains_dominate_dynamics:odd"].holds is None
     assert "unverified" in by_id["gains_dominate_dynamics:odd"].detail

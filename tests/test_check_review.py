@@ -58,12 +58,12 @@ def check(tmp_path):
     """Sign a payload with a fresh trusted key and run ``certify check``."""
     key, pub = keygen(tmp_path / "keys")
 
-    def run(p):
+    def run(p, *flags):
         cert = tmp_path / "cert.json"
         cert.write_bytes(sign_payload(p, key))
         out, err = io.StringIO(), io.StringIO()
         with redirect_stdout(out), redirect_stderr(err):
-            rc = main(["check", str(cert), "--pub", str(pub)])
+            rc = main(["check", str(cert), "--pub", str(pub), *flags])
         return rc, out.getvalue() + err.getvalue()
     return run
 
@@ -155,7 +155,7 @@ def test_the_same_gain_at_a_small_argument_is_still_computed(check):
 
 
 @pytest.mark.parametrize("edit", [
-    {"output_map": {"y": "x + 0*x^2"}},                  # h affine, but not to the degree guard
+    {"output_map": {"y": "x + 0*x^2 + x^2/50"}},         # h not affine, written longer
     {"output_map": {"y": "x^2/50"}},                     # h not affine at all
 ])
 def test_a_nonlinear_h_does_not_hide_a_false_kappa(check, edit):
@@ -174,8 +174,9 @@ def test_a_nonlinear_h_leaves_only_ell_unverified(check):
     net = chain()
     net["classes"]["c"]["output_map"] = {"y": "x^2/50"}
     rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
-    assert rc == 0, text
+    assert rc == 1, text   # unverified is not valid
     assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in text and "ell unverified" in text
+    assert check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), "--allow-unverified")[0] == 0
 
 
 def test_a_nonlinear_f_still_checks_ell_against_h(check):
@@ -219,10 +220,10 @@ def test_valid_with_an_unverified_claim_does_not_say_all_obligations_hold(check)
     # "all 10 obligations hold; 1 claims unverified" counted the unverified
     # claim among those that hold.
     net = chain()
-    net["classes"]["c"]["lyapunov"] = "abs(x - x')"
-    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
+    net["classes"]["c"]["lyapunov"] = "2*abs(x - x')"
+    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), "--allow-unverified")
     last = text.strip().splitlines()[-1]
     assert rc == 0 and "??" in text
-    assert last == ("VALID: the signature verifies and all 9 verified obligations hold; "
-                    "1 claim is unverified (the certificate's word only): "
-                    "gains_dominate_dynamics:c"), last
+    assert last == ("VALID ONLY BY --allow-unverified: the signature verifies and all 9 "
+                    "verified obligations hold, but 1 claim is unverified (the certificate's "
+                    "word only): gains_dominate_dynamics:c"), last

@@ -70,12 +70,12 @@ def test_bad_signature_gives_no_payload():
     assert not v.valid and v.payload is None and v.obligations == ()
 
 
-def test_unverified_claim_is_reported_and_not_a_failure():
+def test_unverified_claim_is_reported_and_is_not_valid():
     p = build.case_study_payload()
-    p["network"]["classes"]["single"]["lyapunov"] = "abs(x - x')"
+    p["network"]["classes"]["single"]["lyapunov"] = "2*abs(x - x')"
     p["network_sha256"] = build.network_sha256(p["network"])
     v = check_certificate(build.sign(p), SIGNER_PUB)
-    assert v.valid and v.unverified == ("gains_dominate_dynamics:single",)
+    assert not v.valid and v.unverified == ("gains_dominate_dynamics:single",) and not v.failed
 
 
 def test_optimality_claim_without_its_checker_fails(monkeypatch):

@@ -1,7 +1,9 @@
 """``certify check CERT --pub PUB [--json]``: the trusted verdict.
 
-Exit 0 when the certificate is valid, 1 when it is not (a bad signature
-or a failing obligation, each named), 2 when it cannot be read.
+Exit 0 when the certificate is valid, 1 when it is not (a bad signature,
+an obligation that fails or that certify cannot decide, each named), 2
+when it cannot be read. ``--allow-unverified`` accepts undecided
+obligations, and says so on every verdict it changes.
 """
 
 from __future__ import annotations
@@ -27,8 +29,11 @@ def add_arguments(parser):
     parser.add_argument("cert", help="the certificate (a DSSE envelope)")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
     parser.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    parser.add_argument("--allow-unverified", action="store_true",
+                        help="accept obligations certify cannot decide (another V, nonlinear "
+                        "f): the certificate's word only")
     parser.add_argument("--strict", action="store_true",
-                        help="count an unverified claim (another V, nonlinear f) as a failure")
+                        help="no effect: unverified obligations fail by default")
 
 
 def describe(ob):
@@ -57,18 +62,26 @@ def run(args):
         else:
             print(f"certify check: cannot read the certificate: {message}", file=sys.stderr)
         return 2
-    strict_fail = args.strict and verdict.valid and bool(verdict.unverified)
+    lenient = args.allow_unverified and not verdict.problems and not verdict.failed \
+        and verdict.payload is not None
+    ok = verdict.valid or lenient
+    unverified = ", ".join(verdict.unverified)
+    n, k = len(verdict.obligations), len(verdict.unverified)
+    claims = "1 claim is" if k == 1 else f"{k} claims are"
     if args.json:
         print(json.dumps({
-            "valid": verdict.valid and not strict_fail,
+            "valid": ok,
+            "allow_unverified": bool(args.allow_unverified),
             "obligations": [{"id": o.id, "kind": o.kind, "equation": o.equation,
                              "holds": o.holds, "detail": o.detail} for o in verdict.obligations],
             "unverified": list(verdict.unverified),
             "problems": list(verdict.problems),
             "payload_sha256": verdict.payload_sha256,
             "certificate": args.cert,
+            **({"warning": f"valid only by --allow-unverified: {claims} unverified: {unverified}"}
+               if ok and not verdict.valid else {}),
         }, indent=1))
-        return 0 if verdict.valid and not strict_fail else 1
+        return 0 if ok else 1
     mark = {True: "ok  ", False: "FAIL", None: "??  "}
     print(f"certificate {args.cert} (payload sha256 {verdict.payload_sha256})")
     for ob in verdict.obligations:
@@ -76,20 +89,19 @@ def run(args):
     for problem in verdict.problems:
         print(f"  FAIL {problem}")
     if verdict.valid:
-        n, k = len(verdict.obligations), len(verdict.unverified)
-        if not k:
-            print(f"VALID: the signature verifies and all {n} obligations hold")
-            return 0
-        claims = "1 claim is" if k == 1 else f"{k} claims are"
-        if strict_fail:
-            print(f"INVALID (--strict): {claims} unverified: {', '.join(verdict.unverified)}")
-            return 1
-        print(f"VALID: the signature verifies and all {n - k} verified obligations hold; "
-              f"{claims} unverified (the certificate's word only): {', '.join(verdict.unverified)}")
+        print(f"VALID: the signature verifies and all {n} obligations hold")
+        return 0
+    if lenient:
+        print(f"VALID ONLY BY --allow-unverified: the signature verifies and all {n - k} "
+              f"verified obligations hold, but {claims} unverified (the certificate's word "
+              f"only): {unverified}")
         return 0
     print("INVALID:")
     for problem in verdict.problems:
         print(f"  {problem}")
-    for ob in verdict.failed:
-        print(f"  {describe(ob)}")
+    for ob in verdict.obligations:
+        if ob.holds is not True:
+            print(f"  {describe(ob)}")
+    if k:
+        print(f"  ({claims} unverified; --allow-unverified accepts the certificate's word)")
     return 1

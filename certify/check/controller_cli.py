@@ -54,7 +54,8 @@ def run(args):
             raise
         controller = read_controller(read_file(args.controller, MAX_BYTES), args.controller)
         if not verdict.valid:
-            why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.failed]
+            why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.obligations
+                                            if o.holds is not True]
             return _say(args, 1, dict(base, safe=False, error="the certificate does not verify",
                                       reasons=why),
                         "UNSAFE: the certificate does not verify: " + "; ".join(why))

@@ -16,19 +16,20 @@ from __future__ import annotations
 
 import re
 from fractions import Fraction
+from math import comb
 
 from .errors import SpecError
+from .limits import LIMITS
 
 __all__ = ["parse", "to_text", "evaluate", "free_names", "polynomial",
-           "affine", "interval", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT"]
+           "affine", "interval", "guard", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT"]
 
-MAX_TEXT = 4000      # characters in one expression
-MAX_DEPTH = 64       # nesting depth of the text (parentheses, signs)
-MAX_HEIGHT = 200     # height of the tree: a long sum is a tall tree
-MAX_DIGITS = 200     # digits in one number literal
-MAX_EXPONENT = 16    # largest integer power
-MAX_DEGREE = 64      # polynomial degree bound of a whole expression
-MAX_BITS = 20_000    # size bound of the constants an expression can build
+MAX_TEXT = LIMITS["expression_chars"]
+MAX_DEPTH = LIMITS["expression_depth"]
+MAX_HEIGHT = LIMITS["tree_height"]   # every walk recurses once per level
+MAX_DIGITS = LIMITS["literal_digits"]
+MAX_EXPONENT = LIMITS["exponent"]
+_COEFF_BITS = (10 ** LIMITS["digits"]).bit_length()
 FUNCTIONS = {"abs": 1, "max": None, "min": None}
 
 _TOKEN = re.compile(r"\s*(?:(\d+(?:\.\d*)?(?:[eE][-+]?\d{1,3})?|\.\d+(?:[eE][-+]?\d{1,3})?)"
@@ -180,12 +181,12 @@ def parse(text):
     node = p.expr(0)
     if p.peek()[0] != "end":
         p.fail(f"unexpected {str(p.peek()[1])!r}")
-    if _height(node) > MAX_HEIGHT:   # every walk below recurses once per level
+    if _height(node) > MAX_HEIGHT:
         p.fail(f"tree deeper than {MAX_HEIGHT} (split a long sum or product)")
-    degree, bits = _size(node)
-    if degree > MAX_DEGREE or bits > MAX_BITS:
-        p.fail(f"expression too large (degree bound {degree} > {MAX_DEGREE} or "
-               f"constants of ~{bits} bits > {MAX_BITS})")
+    why = guard(node)
+    if why:
+        raise SpecError(f"expression too costly to expand ({why}) in expression {text!r}",
+                        fix="use a lower power or fewer terms (docs/limits.md lists the limits)")
     return node
 
 
@@ -200,22 +201,81 @@ def _height(node):
     return height
 
 
-def _size(node):
-    """Bound the degree and the constant size a tree can reach."""
+def _cost(node, bits):
+    """Return (degree, names, terms, products, numerator bits, denominator bits).
+
+    Upper bounds for the expansion of a tree, its coefficients over one
+    common denominator (for its value, when `bits` is the size of every
+    variable's numerator and denominator).
+    """
     kind = node[0]
     if kind == "num":
-        return 0, node[1].numerator.bit_length() + node[1].denominator.bit_length()
+        return 0, frozenset(), 1, 1, node[1].numerator.bit_length(), node[1].denominator.bit_length()
     if kind == "var":
-        return 1, 1
+        return (1, frozenset([node[1]]), 1, 1, 1, 0) if bits is None else (0, frozenset(), 1, 1) + bits
     if kind == "neg":
-        return _size(node[1])
-    if kind == "pow":
-        d, b = _size(node[1])
-        return d * node[2], b * max(node[2], 1)
-    parts = [_size(a) for a in (node[2] if kind == "call" else node[1:])]
-    if kind in ("mul", "div"):
-        return sum(d for d, _ in parts), sum(b for _, b in parts)
-    return max(d for d, _ in parts), max(b for _, b in parts) + 1
+        return _cost(node[1], bits)
+    if kind == "call":   # not expanded; its value is one of its arguments'
+        parts = [_cost(a, bits) for a in node[2]]
+        return tuple(f(p[k] for p in parts) for k, f in enumerate(
+            (max, frozenset().union, max, sum, max, max)))
+    if kind == "pow":   # k products, as `_poly` forms them
+        base = _cost(node[1], bits)
+        out = (0, frozenset(), 1, base[3], 1, 0)   # the base is expanded once
+        for _ in range(node[2]):
+            out = _combine("mul", out, base[:3] + (0,) + base[4:])
+        return out
+    right = _cost(node[2], bits)
+    if kind == "div":   # by p/q: times q/p
+        right = right[:4] + (right[5], right[4])
+    return _combine(kind, _cost(node[1], bits), right)
+
+
+def _combine(kind, a, b):
+    d1, n1, t1, w1, h1, b1 = a
+    d2, n2, t2, w2, h2, b2 = b
+    names = n1 | n2
+    if kind in ("add", "sub"):
+        d, t, w, h = max(d1, d2), t1 + t2, w1 + w2 + t1 + t2, max(h1 + b2, h2 + b1) + 1
+    else:
+        d, t, w, h = d1 + d2, t1 * t2, w1 + w2 + t1 * t2, h1 + h2 + min(t1, t2).bit_length()
+    if d <= LIMITS["degree"]:   # no more monomials than there are of degree <= d
+        t = min(t, comb(len(names) + d, d))
+    return d, names, t, w, h, b1 + b2
+
+
+def guard(node, bits=None):
+    """Bound the cost of expanding (or evaluating) a tree, before it starts.
+
+    The one cost guard of certify: `parse` refuses what it rejects,
+    `polynomial` (hence `affine`) never expands past it, and the gain
+    analysis and the search side call it before their own work. Linear
+    in the tree (times the names it holds).
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+    bits : (int, int), optional
+        For an evaluation: the bits of every variable's numerator and
+        of its denominator. Omitted: a symbolic expansion.
+
+    Returns
+    -------
+    str or None
+        Why the work is refused, or None when it is bounded.
+    """
+    degree, _, _, work, h, b = _cost(node, bits)
+    if degree > LIMITS["degree"]:
+        return f"degree bound {degree} exceeds {LIMITS['degree']}"
+    if work > LIMITS["monomials"]:
+        return f"up to {work} monomial products, more than {LIMITS['monomials']}"
+    if bits is None and max(h, b) > _COEFF_BITS:
+        return (f"coefficients of up to {max(h, b) * 30103 // 100000} digits, more than "
+                f"{LIMITS['digits']}")
+    if bits is not None and h + b > LIMITS["value_bits"]:
+        return f"values of up to {h + b} bits, more than {LIMITS['value_bits']}"
+    return None
 
 
 _PREC = {"add": 1, "sub": 1, "mul": 2, "div": 2, "neg": 3, "pow": 4}
@@ -353,8 +413,13 @@ def polynomial(node):
     Returns
     -------
     dict or None
-        Monomial (sorted tuple of ``(name, power)``) to coefficient.
+        Monomial (sorted tuple of ``(name, power)``) to coefficient;
+        None also when `guard` refuses the expansion.
     """
+    return None if guard(node) else _poly(node)
+
+
+def _poly(node):
     kind = node[0]
     if kind == "num":
         return {(): node[1]} if node[1] else {}
@@ -363,18 +428,18 @@ def polynomial(node):
     if kind == "call":
         return None
     if kind == "neg":
-        p = polynomial(node[1])
+        p = _poly(node[1])
         return None if p is None else {m: -c for m, c in p.items()}
     if kind == "pow":
-        p = polynomial(node[1])
+        p = _poly(node[1])
         if p is None:
             return None
         out = {(): Fraction(1)}
         for _ in range(node[2]):
             out = _pmul(out, p)
         return out
-    p = polynomial(node[1])
-    q = None if p is None else polynomial(node[2])   # callers probe every subtree
+    p = _poly(node[1])
+    q = None if p is None else _poly(node[2])   # callers probe every subtree
     if q is None:
         return None
     if kind == "add":

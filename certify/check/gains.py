@@ -3,9 +3,9 @@
 Gains are trees from `certify.check.expr` over the one name ``r`` and
 are read on r ≥ 0. Every test here is sound and only sufficient: a gain
 it cannot decide gets ``holds=False`` with a reason that says so, never
-a pass. Before expanding or evaluating a tree, `degree` and `weight`
-bound its growth, so a hostile ``((r^16)^16)^16`` or ``((9^16)^16)^16``
-is refused instead of computed.
+a pass. Before expanding or evaluating a tree, `certify.check.expr.guard`
+bounds its growth, so a hostile ``((r^16)^16)^16`` is refused instead of
+computed.
 """
 
 from __future__ import annotations
@@ -15,12 +15,9 @@ from fractions import Fraction
 
 from . import expr
 
-__all__ = ["Decision", "MAX_DEGREE", "MAX_WEIGHT", "MAX_VALUE_BITS", "degree", "weight",
-           "value", "kinf", "linear", "slopes", "affine"]
+__all__ = ["Decision", "value", "kinf", "linear", "slopes"]
 
-MAX_DEGREE = 64
-MAX_WEIGHT = 1024
-MAX_VALUE_BITS = 1 << 17   # weight times the argument's bits, per evaluation
+_guard = expr.guard
 _ZERO, _ONE = Fraction(0), Fraction(1)
 
 
@@ -30,62 +27,6 @@ class Decision:
 
     holds: bool
     reason: str
-
-
-def degree(tree):
-    """Bound the growth degree of a tree (cost guard, not a proof).
-
-    Parameters
-    ----------
-    tree : tuple
-        An expression tree.
-
-    Returns
-    -------
-    int
-        An upper bound on the polynomial degree of every numerator and
-        denominator met while evaluating or expanding it.
-    """
-    kind = tree[0]
-    if kind == "num":
-        return 0
-    if kind == "var":
-        return 1
-    if kind == "pow":
-        return tree[2] * degree(tree[1])
-    if kind == "call":
-        return max(degree(a) for a in tree[2])
-    if kind == "neg":
-        return degree(tree[1])
-    a, b = degree(tree[1]), degree(tree[2])
-    return max(a, b) if kind in ("add", "sub") else a + b
-
-
-def weight(tree):
-    """Bound the size of the numbers a tree computes (cost guard).
-
-    Every intermediate value has at most ``weight(tree)`` times as many
-    bits as the largest literal or argument: sums and products add
-    sizes, a power multiplies them. Without powers the weight is linear
-    in the text; nested powers, even of constants, are what it catches.
-    """
-    kind = tree[0]
-    if kind in ("num", "var"):
-        return 1
-    if kind == "pow":
-        return max(1, tree[2] * weight(tree[1]))
-    if kind == "call":
-        return max(weight(a) for a in tree[2])
-    if kind == "neg":
-        return weight(tree[1])
-    return weight(tree[1]) + weight(tree[2])
-
-
-def _guard(tree):
-    d, w = degree(tree), weight(tree)
-    if d > MAX_DEGREE:
-        return f"degree bound {d} exceeds {MAX_DEGREE}"
-    return None if w <= MAX_WEIGHT else f"size bound {w} exceeds {MAX_WEIGHT}"
 
 
 def value(tree, r):
@@ -103,15 +44,11 @@ def value(tree, r):
     (Fraction or None, str)
         The value, or None and the reason.
     """
-    why = _guard(tree)
-    if why:
-        return None, why
     # Sizes grow with the argument's too: a costly gain at a 400-digit
     # argument, once per quotient edge, is a hang.
-    bits = max(abs(r.numerator).bit_length(), r.denominator.bit_length())
-    if weight(tree) * bits > MAX_VALUE_BITS:
-        return None, (f"size bound {weight(tree)} times the {bits} bits of r = ... exceeds "
-                      f"{MAX_VALUE_BITS} bits")
+    why = _guard(tree) or _guard(tree, (r.numerator.bit_length(), r.denominator.bit_length()))
+    if why:
+        return None, why
     try:
         return expr.evaluate(tree, {"r": r}), ""
     except ZeroDivisionError:
@@ -311,15 +248,3 @@ def _slopes(tree):
             lo, up = up, lo
         return (None if lo is None else c * lo), (None if up is None else c * up)
     return None, None
-
-
-def affine(tree, names):
-    """Return ``(coefficients, constant)`` of an affine tree, or None.
-
-    Wraps `certify.check.expr.affine` with the degree guard: a tree whose
-    syntactic degree exceeds 1, or whose numbers would be too large, is
-    not affine for certify (a sound refusal), and is never expanded.
-    """
-    if degree(tree) > 1 or weight(tree) > MAX_WEIGHT:
-        return None
-    return expr.affine(tree, names)

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 from . import expr
 from .errors import SpecError
+from .limits import LIMITS
 from .rational import read_rational, write_rational
 
 __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
@@ -34,9 +35,6 @@ GAIN_NAMES = ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
               "gamma_hat", "ell")
 INF_NORM = "inf_norm"
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
-LIMITS = {"classes": 256, "variables": 32, "subnetworks": 256, "period": 256,
-          "offsets": 32, "offset": 10_000, "exceptions": 256, "cell": 1_000_000,
-          "links": 1024, "nodes": 4096}
 
 
 @dataclass(frozen=True)
@@ -346,6 +344,7 @@ def _load_class(name, raw):
     else:
         lyapunov = _expr(lyap, f"{key}.lyapunov", name, states + tuple(s + "'" for s in states))
         norm["lyapunov"] = expr.to_text(lyapunov)
+        lyapunov = INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov
     gains_raw = _table(raw["gains"], f"{key}.gains", name)
     if set(gains_raw) != set(GAIN_NAMES):
         diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
@@ -356,6 +355,23 @@ def _load_class(name, raw):
     cls = SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map,
                          state_set, input_set, safe_set, lyapunov, gains)
     return cls, norm
+
+
+def _is_inf_norm(tree, states):
+    """Tell whether V is max over the states s of abs(s - s'), any order."""
+    seen, todo = set(), [tree]
+    while todo:
+        t = todo.pop()
+        if t[:2] == ("call", "max"):
+            todo += t[2]
+            continue
+        if t[:2] != ("call", "abs") or t[2][0][0] != "sub" or {a[0] for a in t[2][0][1:]} != {"var"}:
+            return False
+        s = t[2][0][1][1].rstrip("'")
+        if {a[1] for a in t[2][0][1:]} != {s, s + "'"}:
+            return False
+        seen.add(s)
+    return seen == set(states)
 
 
 def _int(value, key, lo, hi):
@@ -527,6 +543,10 @@ def _load(data):
     norm = {"classes": norm_classes, "subnetworks": norm_subnets, "nodes": norm_nodes,
             "links": sorted(norm_links, key=lambda l: (l["target"], l["cell"]))}
     net = Network(classes, subnets, nodes, tuple(links), norm)
+    if net.fold_size() > LIMITS["fold_cells"]:   # bound the fold before anyone does it
+        raise SpecError(f"the network needs {net.fold_size()} cells to fold, more than "
+                        f"{LIMITS['fold_cells']}", key="subnetworks",
+                        fix="number exceptional cells from 1 and keep offsets small")
     for _, _, source in links:   # every link source must resolve to a real cell
         net.node_of(source)
         if source not in nodes and int(source.partition(":")[2]) < 1:

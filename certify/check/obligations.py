@@ -21,12 +21,13 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from . import expr, gains
+from .controller import internal_box
 from .errors import FormatError
 from .network import INF_NORM
 from .rational import read_rational
 
 __all__ = ["KINDS", "Obligation", "Parameters", "read_parameters", "sccs",
-           "discharge"]
+           "undefined", "discharge"]
 
 # kind -> paper equation; exactly the table in docs/certificate.md.
 KINDS = {
@@ -235,8 +236,8 @@ def _norm(rows, names):
 
 def _gains_dominate(c):
     cls = c.cls
-    dyn = [gains.affine(t, cls.states + cls.internal + cls.inputs) for t in cls.dynamics]
-    out = [gains.affine(t, cls.states) for t in cls.output_map]
+    dyn = [expr.affine(t, cls.states + cls.internal + cls.inputs) for t in cls.dynamics]
+    out = [expr.affine(t, cls.states) for t in cls.output_map]
     # (gain, need lower (L >= bound) or upper (U <= bound), bound, what it
     # comes from). Each row is checked when what it needs is known, so a
     # nonlinear h cannot hide a false kappa, nor another V a false ell.
@@ -291,6 +292,30 @@ def _uniform_alpha(c, n_classes):
                f"min and max over the {n_classes} classes are K_inf")
 
 
+def undefined(node, quotient):
+    """Return what of f and h is undefined on X × U × W of a node, or None.
+
+    W is the node's internal-input box; a divisor whose interval
+    enclosure over the box contains 0 counts as undefined.
+    """
+    cls = node.cls
+    box = dict(zip(cls.states, cls.state_set))
+    box.update((n, s[1:] if s[0] == "box" else (s[1][0], s[1][-1]))
+               for n, s in zip(cls.inputs, cls.input_set))
+    rows = [(f"{y} = {expr.to_text(t)}", t) for y, t in zip(cls.outputs, cls.output_map)]
+    rows += [(f"{x}+ = {expr.to_text(t)}", t) for x, t in zip(cls.states, cls.dynamics)]
+    try:
+        box.update(zip(cls.internal, internal_box(quotient, node.name)))
+    except ZeroDivisionError:
+        return "the output map of an in-neighbour is undefined on its safe set"
+    for text, tree in rows:
+        try:
+            expr.interval(tree, box)
+        except ZeroDivisionError:
+            return f"{text} is undefined on X x U x W (a divisor's enclosure contains 0)"
+    return None
+
+
 def _span_states(cls):
     return min(hi - lo for lo, hi in cls.state_set)
 
@@ -300,12 +325,15 @@ def _span_inputs(cls):
     return min(spans, default=_ZERO)
 
 
-def _grid_span(node, cls, p):
+def _grid_span(node, cls, p, quotient):
     sx, su = _span_states(cls), _span_inputs(cls)
+    bad_f = undefined(quotient.nodes[node], quotient)
     ex, eu = p["eta_x"], p["eta_u"]
     bad_phi = [j for j, v in p["phi"].items() if v < 0]
-    ok = 0 < ex <= sx and 0 <= eu <= su and not bad_phi
+    ok = 0 < ex <= sx and 0 <= eu <= su and not bad_phi and not bad_f
     phis = ", ".join(f"{j}: {_q(v)}" for j, v in p["phi"].items()) or "none"
+    if bad_f:   # the symbolic model needs f on every cell of X
+        return _ob("grid_span", node, False, bad_f)
     return _ob("grid_span", node, ok,
                f"0 < eta_x = {_q(ex)} <= {_q(sx)} = span(X); 0 <= eta_u = {_q(eu)} <= "
                f"{_q(su)} = span(U); phi >= 0 ({phis})"
@@ -423,7 +451,7 @@ def discharge(payload, quotient):
     for node, p in params.classes.items():
         cls = quotient.nodes[node].cls
         c = facts[cls.name]
-        obs.append(_grid_span(node, cls, p))
+        obs.append(_grid_span(node, cls, p, quotient))
         obs.append(_quantization(node, c, p))
         ok = 0 < p["varpi"] <= params.precision
         obs.append(_ob("uniform_varpi", node, ok, f"0 < varpi_i = {_q(p['varpi'])} "

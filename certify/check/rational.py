@@ -10,10 +10,12 @@ import re
 from fractions import Fraction
 
 from .errors import FormatError
+from .limits import LIMITS
 
 __all__ = ["read_rational", "write_rational", "MAX_DIGITS"]
 
-MAX_DIGITS = 400   # digits in a numerator or denominator
+MAX_DIGITS = LIMITS["digits"]   # digits in a numerator or denominator
+_TOO_BIG = 10 ** (MAX_DIGITS + 1)
 _RATIONAL = re.compile(r"-?\d+(?:/\d+)?")
 _DECIMAL = re.compile(r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d{1,3})?")
 
@@ -40,7 +42,8 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
         raise error("expected an exact number as a \"p/q\" string", key=key,
                     value=repr(value)[:40],
                     fix='write rationals as strings such as "4/5"')
-    text = str(value).strip()
+    # str() of a huge int is slow and refused past 4300 digits: test it first.
+    text = str(value if not isinstance(value, int) or abs(value) < _TOO_BIG else _TOO_BIG).strip()
     if len(text) > 2 * MAX_DIGITS + 2:
         raise error(f"number with more than {MAX_DIGITS} digits", key=key,
                     value=text[:24] + "...", fix="use a smaller numerator and denominator")
@@ -52,13 +55,24 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
         if den and int(den) == 0:
             raise error("zero denominator", key=key, value=text)
         return Fraction(int(num), int(den) if den else 1)
-    if decimals and _DECIMAL.fullmatch(text):
-        return Fraction(text)
+    if decimals and _DECIMAL.fullmatch(text):   # 1e999 is short text but 1000 digits
+        value = Fraction(text)
+        if max(abs(value.numerator), value.denominator) < _TOO_BIG // 10:
+            return value
+        raise error(f"number with more than {MAX_DIGITS} digits", key=key,
+                    value=text[:24] + "...", fix="use a smaller numerator and denominator")
     raise error("not an exact number", key=key, value=text[:40],
                 fix='write "p/q" or an integer' + (' or a decimal' if decimals else ''))
 
 
 def write_rational(value):
-    """Write a rational as an integer or ``"p/q"`` string."""
+    """Write a rational as an integer or ``"p/q"`` string.
+
+    Raises FormatError for more than `MAX_DIGITS` digits: the reader
+    would refuse it, and str() fails past 4300.
+    """
     value = Fraction(value)
+    if max(abs(value.numerator), value.denominator) >= _TOO_BIG // 10:
+        raise FormatError(f"number with more than {MAX_DIGITS} digits",
+                          fix="use a smaller numerator and denominator")
     return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"

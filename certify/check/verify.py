@@ -17,13 +17,13 @@ from . import envelope, obligations
 from .errors import CertifyError, FormatError
 from .network import load_network
 
-__all__ = ["Verdict", "check_certificate", "read_file", "FORMAT", "PAYLOAD_KEYS"]
+__all__ = ["Verdict", "check_certificate", "check_payload", "read_file", "FORMAT",
+           "PAYLOAD_KEYS"]
 
 FORMAT = "certify/1"
 PAYLOAD_KEYS = {"format", "network", "network_sha256", "precision", "epsilon",
                 "classes", "small_gain", "obligations", "design"}
 OPTIONAL_KEYS = {"optimality"}
-MAX_FOLD_CELLS = 100_000   # cells the quotient fold may visit, over all sub-networks
 
 
 @dataclass(frozen=True)
@@ -33,8 +33,8 @@ class Verdict:
     Attributes
     ----------
     valid : bool
-        The signature verifies, `problems` is empty and no obligation
-        fails (``holds is False``).
+        The signature verifies, `problems` is empty and every obligation
+        holds: one that fails or is unverified makes it False.
     obligations : tuple of Obligation
         Every obligation discharged, in a stable order.
     payload : dict or None
@@ -92,16 +92,6 @@ def _shape(payload):
         raise FormatError("network_sha256 must be a hex string", key="network_sha256")
 
 
-def _fold_cells(network):
-    # A signed stranger's network could put an exceptional cell at index
-    # 10^6 in 256 sub-networks: bound the fold before doing it.
-    total = network.fold_size()
-    if total > MAX_FOLD_CELLS:
-        raise FormatError(f"the embedded network needs {total} cells to fold, more than "
-                          f"{MAX_FOLD_CELLS}", key="network.subnetworks",
-                          fix="number exceptional cells from 1 and keep offsets small")
-
-
 def _optimality(payload, quotient):
     try:
         module = importlib.import_module("certify.check.optimality")
@@ -139,11 +129,26 @@ def check_certificate(envelope_bytes, public_key_pem):
                        ("the signature does not verify against the given public key "
                         "(the payload was altered, or it was signed by another key)",))
     payload = envelope.read_json(env.payload, "payload")
+    obs, problems = check_payload(payload)
+    unverified = tuple(o.id for o in obs if o.holds is None)
+    valid = not problems and all(o.holds is True for o in obs)
+    return Verdict(valid, obs, payload, digest, unverified, problems)
+
+
+def check_payload(payload):
+    """Discharge every obligation of a payload, signature aside.
+
+    ``certify design`` runs it on what it is about to sign, so it never
+    signs what `check_certificate` would refuse.
+
+    Returns
+    -------
+    (tuple of Obligation, tuple of str)
+        The obligations and the problems that are not obligations.
+    """
     _shape(payload)
     try:
-        network = load_network(payload["network"])
-        _fold_cells(network)
-        quotient = network.quotient()
+        quotient = load_network(payload["network"]).quotient()
     except CertifyError as err:
         raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
                           fix=err.fix) from None
@@ -157,6 +162,4 @@ def check_certificate(envelope_bytes, public_key_pem):
     if "optimality" in payload:
         extra, trouble = _optimality(payload, quotient)
         obs, problems = obs + extra, problems + list(trouble)
-    unverified = tuple(o.id for o in obs if o.holds is None)
-    valid = not problems and all(o.holds is not False for o in obs)
-    return Verdict(valid, obs, payload, digest, unverified, tuple(problems))
+    return obs, tuple(problems)
