@@ -24,6 +24,7 @@ from fractions import Fraction
 import rfc8785
 
 from .check.errors import DesignError
+from .check.obligations import undefined
 from .check.rational import write_rational
 from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
@@ -173,6 +174,12 @@ def prepare(network, cells=None):
     if cells is not None and (not isinstance(cells, int) or cells < 1):
         raise DesignError("cells must be a positive integer", value=cells)
     quotient = network.quotient(cells)
+    for name, node in quotient.nodes.items():   # the kernel's own test, before any search
+        why = undefined(node, quotient)
+        if why:
+            raise DesignError(why, key=f"classes.{node.cls.name}", cls=node.cls.name, value=name,
+                              equation="(1)", fix="keep every divisor away from 0 on the "
+                              "state, input and internal-input sets")
     reports = tuple(validate_class(c) for c in network.classes.values())
     linear = {name: linear_gains(node.cls) for name, node in quotient.nodes.items()}
     return Prepared(network, quotient, linear, reports, cells)

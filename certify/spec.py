@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .check.errors import SpecError
 from .check.network import load_network
+from .check.rational import MAX_DIGITS
 
 __all__ = ["load_spec", "MAX_SPEC_BYTES"]
 
@@ -51,4 +52,20 @@ def load_spec(path):
     except RecursionError:   # tomllib recurses once per nested array or table
         raise SpecError("arrays or tables nested too deeply", file=str(path),
                         fix="a network spec needs only a few levels of nesting") from None
+    except ValueError:       # int() refuses more than 4300 digits
+        raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=str(path)) from None
+    _bounded_ints(data, str(path))
     return load_network(data, file=str(path))
+
+
+def _bounded_ints(data, path):
+    """Refuse an integer longer than a certificate may carry, as check does."""
+    todo = [data]
+    while todo:
+        item = todo.pop()
+        if isinstance(item, dict):
+            todo += item.values()
+        elif isinstance(item, list):
+            todo += item
+        elif isinstance(item, int) and abs(item) >= 10 ** MAX_DIGITS:
+            raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=path)

@@ -29,7 +29,6 @@ LIMITS = {
     "literal_digits": 200,      # characters of one number literal
     "exponent": 16,             # largest integer power
     "degree": 64,               # polynomial degree an expression may reach
-    "constant_bits": 20_000,    # bits of a coefficient an expansion may build
     "monomials": 100_000,       # monomial products an expansion may perform
     "value_bits": 1 << 17,      # bits of a number one gain evaluation may build
 }

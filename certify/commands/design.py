@@ -36,6 +36,9 @@ def add_arguments(parser):
     parser.add_argument("--cost", choices=["min-eta", "cells"], default="min-eta",
                         help="with --optimize grid: maximize the smallest η^x (default) or "
                         "minimize the abstract cells per period")
+    parser.add_argument("--allow-unverified", action="store_true",
+                        help="sign even if the checker cannot decide an obligation "
+                        "(certify check then needs --allow-unverified too)")
     parser.add_argument("--json", action="store_true", help="print the payload as JSON")
     parser.add_argument("--key", help="sign with this private key (certify keygen)")
     parser.add_argument("-o", "--output", help="write the signed certificate here")
@@ -46,9 +49,25 @@ def build_payload(args):
     from certify.check.errors import CertifyError
 
     try:
-        return _build(args)
+        payload = _build(args)
+        _as_check_would(payload, getattr(args, "allow_unverified", False))
+        return payload
     except CertifyError as err:
         raise err.in_file(args.spec)
+
+
+def _as_check_would(payload, allow_unverified):
+    """Refuse a payload that ``certify check`` would refuse, in its words."""
+    from certify.check.cli import describe
+    from certify.check.verify import check_payload
+
+    obs, problems = check_payload(payload)
+    bad = [o for o in obs if o.holds is False or (o.holds is None and not allow_unverified)]
+    if problems or bad:
+        raise DesignError("certify check would refuse this design: "
+                          + (problems[0] if problems else describe(bad[0])),
+                          fix="--allow-unverified signs what certify cannot decide"
+                          if not problems and bad[0].holds is None else None)
 
 
 def _build(args):

@@ -1,0 +1,144 @@
+"""One table of limits: documented, and refused alike by design and check.
+
+Each structural limit is passed by one, then refused by `certify design`
+(through the spec loader) and by `certify check` (through the embedded
+network) with the same message.
+"""
+
+import copy
+import importlib.util
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from certify.check import verify
+from certify.check.errors import CertifyError, FormatError
+from certify.check.limits import LIMITS
+from certify.commands.design import _rational
+from certify.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
+build = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(build)
+PUB = build.public_pem("signer")
+BASE = build.case_study_payload()["network"]
+
+
+def test_every_limit_is_documented_and_every_documented_limit_exists():
+    text = (ROOT / "docs/limits.md").read_text()
+    section = text[text.index("## Limits on numbers and structure"):]
+    section = section[:section.find("\n## ", 4)] if "\n## " in section[4:] else section
+    rows = dict(re.findall(r"^\| `(\w+)` \| (\d+) \|", section, re.M))
+    assert {k: int(v) for k, v in rows.items()} == LIMITS
+
+
+def _toml(value):
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    return json.dumps(value)
+
+
+def _name(k):
+    return f"c{k}"
+
+
+def _classes(net, n):
+    one = net["classes"]["single"]
+    net["classes"].update({_name(k): copy.deepcopy(one) for k in range(n - len(net["classes"]))})
+
+
+def _period(net, n):
+    sub = net["subnetworks"]["G1"]
+    sub["period"], sub["residues"] = n, ["odd", "even"] * (n // 2) + ["odd"] * (n % 2)
+
+
+def _variables(net, n):
+    cls = net["classes"]["single"]
+    cls["inputs"] = ["u"] + [f"u{k}" for k in range(n - 1)]
+    cls["input_set"] = {u: {"set": ["0", "1"]} for u in cls["inputs"]}
+
+
+def _fold(net, n):
+    # G1 folds to exceptional cell + widest offset (2) + period (2); the rest fold to 20 - 6 = 14.
+    cell = n - 14 - 4
+    net["subnetworks"]["G1"]["exceptions"] = {str(cell): {"class": "single", "offsets": [-1]}}
+
+
+def _offset(net, n):
+    net["links"][0]["cell"] = -n
+
+
+def _expression_chars(net, n):
+    net["classes"]["single"]["dynamics"]["x"] = "x" + " " * (n - 1)
+
+
+def _exponent(net, n):
+    net["classes"]["single"]["output_map"]["y"] = f"x^{n}"
+
+
+def _degree(net, n):
+    net["classes"]["single"]["output_map"]["y"] = "*".join(["x"] * n)
+
+
+def _digits(net, n):
+    net["classes"]["single"]["state_set"]["x"] = ["0", "9" * n]
+
+
+
+
+EDITS = {"classes": _classes, "period": _period, "variables": _variables,
+         "fold_cells": _fold, "offset": _offset, "expression_chars": _expression_chars,
+         "exponent": _exponent, "degree": _degree, "digits": _digits}
+
+
+def _design_error(net, tmp_path):
+    path = tmp_path / "spec.toml"
+    path.write_text("\n".join(f"{k} = {_toml(v)}" for k, v in net.items()) + "\n")
+    try:
+        load_spec(path)
+    except CertifyError as err:
+        return err.message
+    return None
+
+
+def _check_error(net):
+    p = build.case_study_payload()
+    p["network"] = net
+    p["network_sha256"] = build.network_sha256(net)
+    try:
+        verify.check_certificate(build.sign(p), PUB)
+    except FormatError as err:
+        return err.message.removeprefix("the embedded network: ")
+    return None
+
+
+@pytest.mark.parametrize("name", sorted(EDITS))
+def test_design_and_check_refuse_one_past_each_limit_alike(name, tmp_path):
+    at, past = copy.deepcopy(BASE), copy.deepcopy(BASE)
+    EDITS[name](at, LIMITS[name])
+    EDITS[name](past, LIMITS[name] + 1)
+    assert _design_error(at, tmp_path) is None, name
+    design, check = _design_error(past, tmp_path), _check_error(past)
+    assert design is not None and design == check, (design, check)
+
+
+def test_design_arguments_obey_the_digit_limit_as_check_does():
+    # --precision 1e999 was signed, then check refused it.
+    ok = "9" * LIMITS["digits"]
+    assert _rational(ok) == int(ok)
+    for text in ["1e999", ok + "99"]:
+        with pytest.raises(CertifyError, match=r"number with more than 400 digits"):
+            _rational(text)
+
+
+def test_a_toml_integer_past_the_digit_limit_is_refused_not_a_crash(tmp_path):
+    for digits in [401, 5000]:
+        path = tmp_path / "big.toml"
+        path.write_text(f"x = 1{'0' * digits}\n")
+        with pytest.raises(CertifyError, match="integer with more than 400 digits"):
+            load_spec(path)
