@@ -9,6 +9,7 @@ import copy
 import importlib.util
 import json
 import re
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -142,3 +143,35 @@ def test_a_toml_integer_past_the_digit_limit_is_refused_not_a_crash(tmp_path):
         path.write_text(f"x = 1{'0' * digits}\n")
         with pytest.raises(CertifyError, match="integer with more than 400 digits"):
             load_spec(path)
+
+
+@pytest.mark.parametrize("where, text, why", [
+    # The 600-byte spec: minutes and gigabytes in design and check-controller.
+    ("dynamics", "(1/2)*x + 0*(x + w + u + " + " + ".join(f"u{k}" for k in range(1, 10)) + ")^16",
+     "monomial products"),
+    # A 4,800-digit gain constant reached str() and exited 3.
+    ("gains", "1" + "0" * 199 + "^16*1" + "0" * 99 + "^16*r", "coefficients of up to 4784 digits"),
+])
+def test_costly_algebra_is_refused_alike_before_it_starts(where, text, why, tmp_path):
+    net = copy.deepcopy(BASE)
+    cls = net["classes"]["single"]
+    if where == "dynamics":
+        cls["inputs"] = ["u"] + [f"u{k}" for k in range(1, 10)]
+        cls["input_set"] = {u: {"set": ["0", "1"]} for u in cls["inputs"]}
+        cls["dynamics"]["x"] = text
+    else:
+        cls["gains"]["gamma_hat"] = text
+    design, check = _design_error(net, tmp_path), _check_error(net)
+    assert design is not None and why in design and design == check
+
+
+def test_the_search_side_expands_through_the_kernel_guard():
+    from certify.gains import affine_norms
+    from certify.check.network import load_network
+
+    net = load_network(copy.deepcopy(BASE))
+    cls = net.classes["single"]
+    big = ("pow", ("add", ("var", "x"), ("add", ("var", "w"), ("var", "u"))), 16)
+    costly = ("add", cls.dynamics[0], ("mul", ("num", 0), ("pow", big, 4)))
+    assert affine_norms(type(cls)(**{**cls.__dict__, "dynamics": (costly,)})) is None
+    assert affine_norms(cls)["kappa"] == Fraction(17, 30)
