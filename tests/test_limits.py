@@ -130,11 +130,13 @@ def test_design_and_check_refuse_one_past_each_limit_alike(name, tmp_path):
 
 def test_design_arguments_obey_the_digit_limit_as_check_does():
     # --precision 1e999 was signed, then check refused it.
+    from types import SimpleNamespace
     ok = "9" * LIMITS["digits"]
-    assert _rational(ok) == int(ok)
+    assert _rational(SimpleNamespace(precision=ok), "--precision") == int(ok)
     for text in ["1e999", ok + "99"]:
-        with pytest.raises(CertifyError, match=r"number with more than 400 digits"):
-            _rational(text)
+        with pytest.raises(CertifyError, match=r"number with more than 400 digits") as err:
+            _rational(SimpleNamespace(precision=text), "--precision")
+        assert err.value.file == "argument --precision"
 
 
 def test_a_toml_integer_past_the_digit_limit_is_refused_not_a_crash(tmp_path):
