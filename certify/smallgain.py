@@ -7,9 +7,10 @@ of (22) on its edges define the max-times operator Γ_k (23). The search:
    ``s_j − s_i − t ≤ −log γ_ij``, whose optimum is log r(Γ_k), the
    max-times spectral radius (the largest cycle geometric mean), and
    whose duals put weight on a critical cycle;
-2. exact rationals: λ_k is that cycle's geometric mean when it is
-   rational (9/13 on the case study), else a rational just above the
-   LP's value, and σ_k is the max-times Kleene star of Γ_k/λ_k applied
+2. exact rationals: λ_k comes from r(Γ_k) = P^(1/L) computed exactly
+   (Karp, `max_cycle_mean_exact`), not from the LP's float: its root when
+   rational (9/13 on the case study), else the least m/10^10 above it by
+   an integer L-th root, so r(Γ_k) ≤ λ_k < r(Γ_k) + 10⁻¹⁰; σ_k is the max-times Kleene star of Γ_k/λ_k applied
    to the all-ones vector, a finite computation once every cycle of
    Γ_k/λ_k has product at most 1; then Γ_k(σ_k) ≤ λ_k σ_k is verified
    edge by edge in `Fraction`.
@@ -131,16 +132,40 @@ def _cycle_of(nodes, weight, tight):
     return Cycle(seq, gains, math.prod(gains, start=Fraction(1)))
 
 
+def _iroot(x, n):
+    """Return the integer floor of the n-th root of an integer x >= 0."""
+    if x < 2:
+        return x
+    r = 1 << -(-x.bit_length() // n)      # above the root; Newton descends to its floor
+    while True:
+        s = ((n - 1) * r + x // r ** (n - 1)) // n
+        if s >= r:
+            return r
+        r = s
+
+
 def _root(value, n):
     """Return the exact n-th root of a positive rational, or None."""
-    def iroot(x):
-        r = round(x ** (1.0 / n)) if x < 2 ** 1000 else int(math.exp(math.log(x) / n))
-        for c in (r - 1, r, r + 1):
-            if c >= 0 and c ** n == x:
-                return c
-        return None
-    p, q = iroot(value.numerator), iroot(value.denominator)
-    return None if p is None or q is None else Fraction(p, q)
+    p, q = _iroot(value.numerator, n), _iroot(value.denominator, n)
+    return Fraction(p, q) if p ** n == value.numerator and q ** n == value.denominator else None
+
+
+def _root_above(value, n, digits=10):
+    """Return the least m / 10^digits >= value^(1/n), with a root below 1.
+
+    Exact integer arithmetic: m = ceil((value * 10^(digits*n))^(1/n)),
+    so the bound is within 10^-digits above the root. More digits are
+    taken while the bound would reach 1 although the root is below it.
+    """
+    a, b = value.numerator, value.denominator
+    while True:
+        den = 10 ** digits
+        m = _iroot(a * den ** n // b, n)
+        if m ** n * b < a * den ** n:
+            m += 1
+        if m < den or value >= 1 or digits > 4000:
+            return Fraction(m, den)
+        digits *= 2
 
 
 def max_cycle_mean_exact(scc, weight):
@@ -172,11 +197,27 @@ def max_cycle_mean_exact(scc, weight):
             if walks[k][v] is None:
                 continue
             cand = (walks[n][v] / walks[k][v], n - k)
-            if worst is None or cand[0] ** worst[1] < worst[0] ** cand[1]:
+            if worst is None or _mean_below(cand, worst):
                 worst = cand
-        if worst and (best is None or worst[0] ** best[1] > best[0] ** worst[1]):
+        if worst and (best is None or _mean_below(best, worst)):
             best = worst
     return best
+
+
+def _log(x):
+    return math.log(x.numerator) - math.log(x.denominator)
+
+
+def _mean_below(a, b):
+    """Return whether a[0]^(1/a[1]) < b[0]^(1/b[1]), exactly.
+
+    Logarithms decide the clear cases; the exact powers (huge for long
+    walks) only the close ones.
+    """
+    la, lb = _log(a[0]) / a[1], _log(b[0]) / b[1]
+    if abs(la - lb) > 1e-9 * (1 + abs(la) + abs(lb)):
+        return la < lb
+    return a[0] ** b[1] < b[0] ** a[1]
 
 
 def _lp(scc, weight):
@@ -231,19 +272,15 @@ def small_gain(scc, weight):
                           key=cycle.nodes[0], equation="(25)–(26)",
                           fix="reduce ρ_w or κ of a class on this cycle (or raise its α̲) "
                           "until the product of gains on every cycle is below 1")
-    lam = None
-    if cycle is not None:
-        lam = _root(cycle.product, len(cycle.nodes))
-    if lam is None or abs(float(lam) - lp_lam) > 1e-6:
-        lam = Fraction(math.ceil(lp_lam * 10 ** 9) + 1, 10 ** 9)
-    while True:   # make sure λ >= r(Γ): every cycle of Γ/λ has product <= 1
-        scaled = {k: w / lam for k, w in weight.items()}
-        star, bad = _closure(nodes, scaled, strict=True)
-        if bad is None:
-            break
-        lam = (lam + 1) / 2
-    if not lam < 1:
-        raise DesignError(f"no exact λ < 1 found for the SCC {list(scc)}", equation="(26)")
+    # λ_k from the exact r(Γ_k) = P^(1/L) (Karp), never from the LP's float:
+    # its exact root when rational (9/13 on the case study), else the
+    # least m/10^10 above it, so r(Γ_k) <= λ_k < r(Γ_k) + 1e-10.
+    radius, length = max_cycle_mean_exact(nodes, weight)
+    lam = _root(radius, length) or _root_above(radius, length)
+    star, bad = _closure(nodes, {k: w / lam for k, w in weight.items()}, strict=True)
+    if bad is not None or not lam < 1:
+        raise DesignError(f"internal error: no exact λ < 1 at r(Γ) for the SCC {list(scc)}",
+                          equation="(26)", fix="report this network to the certify developers")
     sigma = {i: max([Fraction(1)] + [v for v in star[i].values() if v is not None])
              for i in nodes}
     for (i, j), w in weight.items():   # verify (26) edge by edge, exactly

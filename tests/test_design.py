@@ -195,3 +195,73 @@ def test_upstream_precision_is_capped_by_downstream_tolerance():
     assert p["classes"]["A"]["varpi"] == "1/8"
     assert p["classes"]["B"]["varpi"] == "1"
     assert p["epsilon"] == "1"
+
+
+# --- λ_k hugs r(Γ_k) (issue 10, family 11) -----------------------------------
+
+TOL = F(1, 10 ** 9)
+
+
+def _radius_by_cycles(nodes, weight):
+    """Return (P, L) with r = P^(1/L): the best simple cycle, by brute force."""
+    import itertools
+    best = None
+    for size in range(1, len(nodes) + 1):
+        for cyc in itertools.permutations(nodes, size):
+            if cyc[0] != min(cyc):
+                continue
+            hops = [(cyc[k], cyc[(k + 1) % size]) for k in range(size)]
+            if all(h in weight for h in hops):
+                p = math.prod((weight[h] for h in hops), start=F(1))
+                if best is None or p ** best[1] > best[0] ** size:
+                    best = (p, size)
+    return best
+
+
+def _assert_hugs_radius(nodes, weight, sg):
+    p, n = _radius_by_cycles(nodes, weight)
+    assert 0 < sg.lam < 1 and sg.lam ** n >= p          # λ >= r(Γ)
+    assert sg.lam - TOL <= 0 or (sg.lam - TOL) ** n <= p  # λ - r(Γ) <= 1e-9
+    for (i, j), w in weight.items():                    # (26), exactly
+        assert w * sg.sigma[j] <= sg.lam * sg.sigma[i]
+
+
+def test_lambda_stays_at_the_radius_when_the_lp_lands_a_hair_below(monkeypatch):
+    # Period 2, critical cycle product 3/4: r = sqrt(3/4) = 0.866...; an LP
+    # estimate a hair low used to send λ to (λ + 1)/2 = 0.933.
+    import certify.smallgain as sgm
+    weight = {("a", "b"): F(1, 2), ("b", "a"): F(3, 2)}
+    real = sgm._lp
+    monkeypatch.setattr(sgm, "_lp", lambda scc, w: (real(scc, w)[0] - 1e-8, real(scc, w)[1]))
+    sg = small_gain(("a", "b"), weight)
+    assert abs(float(sg.lam) - math.sqrt(3 / 4)) < 1e-9
+    _assert_hugs_radius(["a", "b"], weight, sg)
+
+
+@st.composite
+def _max_times(draw):
+    """A strongly connected max-times matrix on 1-4 nodes (a ring plus extras)."""
+    n = draw(st.integers(1, 4))
+    nodes = [f"n{k}" for k in range(n)]
+    gain = st.fractions(min_value=F(1, 12), max_value=F(3), max_denominator=12).filter(
+        lambda g: g > 0)
+    weight = {(nodes[k], nodes[(k + 1) % n]): draw(gain) for k in range(n)}
+    for i in nodes:
+        for j in nodes:
+            if (i, j) not in weight and draw(st.booleans()):
+                weight[(i, j)] = draw(gain)
+    return nodes, weight
+
+
+@settings(max_examples=60, deadline=None)
+@given(_max_times())
+@example((["a", "b"], {("a", "b"): F(1, 2), ("b", "a"): F(3, 2)}))
+@example((["a"], {("a", "a"): F(2, 3)}))
+def test_lambda_is_within_1e9_above_the_radius(matrix):
+    nodes, weight = matrix
+    p, n = _radius_by_cycles(nodes, weight)
+    if p >= 1:
+        with pytest.raises(DesignError, match=r"\(25\)"):
+            small_gain(tuple(nodes), weight)
+        return
+    _assert_hugs_radius(nodes, weight, small_gain(tuple(nodes), weight))
