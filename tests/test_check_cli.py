@@ -26,8 +26,8 @@ def test_check_accepts_the_case_study():
     proc = certify("check", DATA / "good.cert", "--pub", DATA / "signer.pub")
     assert proc.returncode == 0, proc.stdout
     lines = proc.stdout.splitlines()
-    assert sum(line.startswith("  ok ") for line in lines) == 71
-    assert lines[-1] == "VALID: the signature verifies and all 71 obligations hold"
+    assert sum(line.startswith("  ok ") for line in lines) == 103
+    assert lines[-1] == "VALID: the signature verifies and all 103 obligations hold"
     assert any("(19)" in line and "quantization:G3.odd" in line and "1/10 <= 8/75" in line
                for line in lines)
 
@@ -67,8 +67,8 @@ def test_check_json():
     assert out["valid"] is False and out["unverified"] == [] and out["problems"] == []
     assert all(set(o) == {"id", "kind", "equation", "holds", "detail"} for o in out["obligations"])
     failed = [o["id"] for o in out["obligations"] if o["holds"] is False]
-    assert failed == ["compositional:G3.even<-G2.odd", "compositional:G3.even<-G3.even",
-                      "compositional:G3.even<-G3.odd"]
+    assert failed == ["compositional:G3.even<-G3.even", "compositional:G3.even<-G3.odd",
+                      "compositional:G3.even<-G3:2"]
     bad = certify("check", DATA / "not_json.cert", "--pub", DATA / "liar.pub", "--json")
     assert bad.returncode == 2 and json.loads(bad.stdout)["valid"] is False
 
@@ -86,7 +86,7 @@ def test_show_says_it_did_not_check():
     proc = certify("show", DATA / "eta_x_one_fifth.cert")
     assert proc.returncode == 0
     assert proc.stdout.startswith("NOT CHECKED")
-    assert re.search(r"^G3\.odd\s+4/5\s+4/5\s+1/5\s+8/75\s+0\s+G3\.even: 0, G3\.odd: 0$",
+    assert re.search(r"^G3\.odd\s+4/5\s+4/5\s+1/5\s+8/75\s+0\s+G3\.even: 0, G3\.odd: 0, G3:2: 0$",
                      proc.stdout, flags=re.M)
     bad = certify("show", DATA / "not_json.cert")
     assert bad.returncode == 2 and "not JSON" in bad.stderr

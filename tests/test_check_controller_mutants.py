@@ -917,7 +917,7 @@ ROOT = Path(__file__).parent.parent
 CERTS = ROOT / "tests" / "data" / "certificates"
 GOOD, SIGNER, LIAR = CERTS / "good.cert", CERTS / "signer.pub", CERTS / "liar.pub"
 SCS = ROOT / "tests" / "data" / "controllers" / "traffic_g1_odd_eta0.1.scs"
-SHA = "88c9b16ccd673653cae02538f9f02ad4009fa113cc86194d632c45d64c8df635"
+SHA = "addc1d8534babbb3bbd891789f3f7c2fe306d7ae9841c02a7e35d046fd7229c2"
 
 
 def cli(capsys, controller, *extra, cert=GOOD, pub=SIGNER):
@@ -1092,11 +1092,12 @@ def test_cli_output_that_the_terminal_cannot_encode_is_escaped(tmp_path):
 def test_the_case_study_internal_boxes():
     q = load_spec(ROOT / "examples" / "road_traffic" / "network.toml").quotient()
     low, high = (F(5), F(15)), (F(10), F(25))
-    assert internal_box(q, "G1.cell2") == (low,)
+    assert internal_box(q, "G1:2") == (low,)
     assert internal_box(q, "G1.odd") == internal_box(q, "G2.even") == (low, low)
-    # G3's second cell reads y_0 = G2's first cell: the hull of [5, 15] and [10, 25].
-    assert internal_box(q, "G3.even") == ((F(5), F(25)), high)
-    assert internal_box(q, "G3.odd") == internal_box(q, "G4.even") == (high, high)
+    # G3's second cell reads y_0 = G2's first cell, exactly: [5, 15], not a hull.
+    assert internal_box(q, "G3:2") == (low, high)
+    assert internal_box(q, "G3.even") == internal_box(q, "G3.odd") == (high, high)
+    assert internal_box(q, "G4:2") == internal_box(q, "G4.even") == (high, high)
 
 
 def test_an_unreadable_certificate_is_named(capsys):

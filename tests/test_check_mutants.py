@@ -214,7 +214,7 @@ def test_alpha_is_psi_over_ell_and_its_inverse_is_ell_of_v_over_psi():
     assert acc.holds is False and "< 16/5" in acc.detail
     comp = obs["compositional:G1.even<-G1.odd"]
     assert comp.holds is False and "= 16/5 + 0 = 16/5 > 4/5" in comp.detail
-    sg = obs["small_gain:G4.even+G4.odd"]
+    sg = obs["small_gain:G4.even+G4.odd+G4:2"]
     assert sg.holds is False and "36/13*1 = 36/13 > 9/13" in sg.detail
 
 
@@ -222,7 +222,7 @@ def test_alpha_is_psi_over_ell_and_its_inverse_is_ell_of_v_over_psi():
 def test_a_zero_psi_or_ell_is_a_failure_not_a_crash(gain):
     obs = _with_gains(**{gain: "0*r"})
     assert obs["gain_kinf:odd"].holds is False
-    sg = obs["small_gain:G4.even+G4.odd"]
+    sg = obs["small_gain:G4.even+G4.odd+G4:2"]
     assert sg.holds is False and "cannot decide the gain" in sg.detail
     if gain == "psi_lower":
         assert obs["uniform_alpha:odd"].holds is False
@@ -348,15 +348,15 @@ def test_grid_span_uses_the_width_of_the_state_and_input_sets():
 
 def test_grid_span_names_the_first_bad_parameter():
     def edit(**values):
-        return lambda p: p["classes"]["G1.cell2"].update(values)
+        return lambda p: p["classes"]["G1:2"].update(values)
 
-    ob = _check(payload_edit=edit(eta_x="50", eta_u="2"))["grid_span:G1.cell2"]
+    ob = _check(payload_edit=edit(eta_x="50", eta_u="2"))["grid_span:G1:2"]
     assert ob.detail.endswith("-- eta_u out of range")
     for eu in ("0", "1"):
-        ob = _check(payload_edit=edit(eta_x="50", eta_u=eu, phi={"G1.odd": "-1"}))["grid_span:G1.cell2"]
-        assert ob.holds is False and ob.detail.endswith("-- phi from G1.odd is negative")
-    ob = _check()["grid_span:G1.cell2"]
-    assert ob.holds is True and ob.detail.endswith("phi >= 0 (G1.odd: 0)")
+        ob = _check(payload_edit=edit(eta_x="50", eta_u=eu, phi={"G1:1": "-1"}))["grid_span:G1:2"]
+        assert ob.holds is False and ob.detail.endswith("-- phi from G1:1 is negative")
+    ob = _check()["grid_span:G1:2"]
+    assert ob.holds is True and ob.detail.endswith("phi >= 0 (G1:1: 0)")
 
 
 # --- obligations: quantization and read_parameters -----------------------
@@ -395,7 +395,7 @@ def _set(path, value):
     (("small_gain", 0, "sigma"), {"G4.odd": "1"}, "small_gain[0].sigma"),
     (("small_gain", 0, "bogus"), 1, "small_gain[0]"),
     (("small_gain", 0, "scc"), ["G4.odd", "G4.odd"], "small_gain[0].scc"),
-    (("small_gain", 1, "scc"), ["G4.odd", "G4.even"], "small_gain[1].scc"),
+    (("small_gain", 1, "scc"), ["G4.odd", "G4.even", "G4:2"], "small_gain[1].scc"),
     (("small_gain",), {}, "small_gain"),
     (("precision",), "0.8", "precision"),
     (("epsilon",), "0.8", "epsilon"),
@@ -415,8 +415,8 @@ def test_object_errors_show_the_value_and_key_errors_the_fix():
         _check(payload_edit=_set(("small_gain", 0, "bogus"), 1))
     assert info.value.fix == "give exactly ['lambda', 'scc', 'sigma']"
     with pytest.raises(FormatError) as info:
-        _check(payload_edit=_set(("small_gain", 1, "scc"), ["G4.odd", "G4.even"]))
-    assert info.value.value == ["G4.odd", "G4.even"]
+        _check(payload_edit=_set(("small_gain", 1, "scc"), ["G4.odd", "G4.even", "G4:2"]))
+    assert info.value.value == ["G4.odd", "G4.even", "G4:2"]
 
 
 # --- envelope.load_public_key, _b64 and verify._shape --------------------
@@ -579,8 +579,8 @@ def test_a_zero_rho_is_allowed_only_without_those_inputs():
 def test_the_case_study_details_of_kappa_and_small_gain():
     obs = _check()
     assert obs["kappa_below_id:odd"].detail == "kappa = 17/30*r < r for r > 0"
-    # All four edges of the G4 SCC are tight: the first in order is named.
-    assert obs["small_gain:G4.even+G4.odd"].detail.endswith(
+    # Every edge of the G4 SCC is tight: the first in order is named.
+    assert obs["small_gain:G4.even+G4.odd+G4:2"].detail.endswith(
         "; tightest G4.even<-G4.even: 9/13*1 <= 9/13*1")
 
 
@@ -616,7 +616,7 @@ def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
 
 
 def test_small_gain_names_what_22_needs():
-    ob = _with_gains(rho_w="r^2")["small_gain:G4.even+G4.odd"]
+    ob = _with_gains(rho_w="r^2")["small_gain:G4.even+G4.odd+G4:2"]
     assert ob.holds is False and ob.detail == (
         "cannot decide the gain of G4.even<-G4.even exactly: (22) needs linear kappa, "
         "rho_w, psi_lower and ell")
@@ -657,7 +657,7 @@ def test_check_json_in_process(capsys):
     code = main(["check", str(CERTS / "good.cert"), "--pub", str(CERTS / "signer.pub"),
                  "--json"])
     report = json.loads(capsys.readouterr().out)
-    assert code == 0 and report["valid"] is True and len(report["obligations"]) == 71
+    assert code == 0 and report["valid"] is True and len(report["obligations"]) == 103
     assert report["certificate"] == str(CERTS / "good.cert") and report["problems"] == []
     assert report["payload_sha256"] == verify.check_certificate(
         (CERTS / "good.cert").read_bytes(), (CERTS / "signer.pub").read_bytes()).payload_sha256

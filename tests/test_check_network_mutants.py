@@ -83,16 +83,18 @@ def _other_states(d):
     g3["offsets"]["two"] = g3["offsets"].pop("odd")
 
 
-def _class_named_cell2(d):
-    d["classes"]["cell2"] = d["classes"].pop("odd")
-    for s in d["subnetworks"].values():
-        s["residues"][0] = "cell2"
-        s["offsets"]["cell2"] = s["offsets"].pop("odd")
-
-
 def _mixed_slot(d):
-    _two_outputs(d)
-    d["subnetworks"]["G1"]["exceptions"]["2"]["class"] = "two"
+    # A.a reads n+1 and n+3: (b, c) at odd residues, (c, b) at the others,
+    # so slot 0 brings 2 outputs in one cell and 1 in another (3 in both).
+    leaf = copy.deepcopy(d["classes"]["single"])
+    leaf.update(internal=[], dynamics={"x": "17/30*x + 5*u"})
+    two = copy.deepcopy(leaf)
+    two["outputs"], two["output_map"] = ["y", "z"], {"y": "x", "z": "x"}
+    a = copy.deepcopy(d["classes"]["single"])
+    a.update(internal=["w1", "w2", "w3"], dynamics={"x": "17/30*x + 1/10*w1 + 1/10*w2 + 5*u"})
+    return {"classes": {"a": a, "b": two, "c": leaf},
+            "subnetworks": {"A": {"period": 4, "residues": ["a", "b", "a", "c"],
+                                  "offsets": {"a": [1, 3], "b": [], "c": []}}}}
 
 
 REFUSALS = [
@@ -281,17 +283,13 @@ REFUSALS = [
     pytest.param(_other_states,
                  "net.json: key 'subnetworks.G3.safe_set': a sub-network safe_set needs all its "
                  "classes to share state names", id="subnet_safe_states"),
-    pytest.param(_class_named_cell2,
-                 "key 'classes': quotient node G1.cell2 would stand for class cell2 "
-                 "(G1 cells n = 1 mod 2) and class single (G1 cell 2) (value: G1.cell2). Fix: "
-                 "rename the class: SUBNET.cellN names the exceptional cell N", id="cellN_class"),
     pytest.param(S(G + ["exceptions", "2", "offsets"], [-1, 1]),
-                 "key 'classes.single.internal': class single: G1.cell2 has 1 internal inputs "
+                 "key 'classes.single.internal': class single: cell G1:2 has 1 internal inputs "
                  "but its in-neighbours provide 2 outputs (value: 1); breaks (2). Fix: give one "
                  "internal input per in-neighbour output", id="slots_total"),
     pytest.param(_mixed_slot,
-                 "key 'G1.even': class even: slot 0 of G1.even is fed by nodes with different "
-                 "output dimensions (value: ['G1.cell2', 'G1.even'])", id="slots_dims"),
+                 "key 'A.a': class a: slot 0 of A.a is fed by nodes with different "
+                 "output dimensions (value: ['A.b', 'A.c'])", id="slots_dims"),
 ]
 
 
@@ -480,7 +478,7 @@ def test_a_link_may_come_from_a_finite_node():
     d["links"][0]["source"] = "n"
     net = load_network(d)
     assert net.node_of("G3:0") == "n"
-    assert ("G3.even", "n", 0) in {(e.target, e.source, e.slot) for e in net.quotient().edges}
+    assert ("G3:2", "n", 0) in {(e.target, e.source, e.slot) for e in net.quotient().edges}
 
 
 # --- cell references -----------------------------------------------------
@@ -498,16 +496,17 @@ def _period3():
 
 
 @pytest.mark.parametrize("ref, node", [
-    ("G1:1", "G1.odd"), ("G1:2", "G1.cell2"), ("G1:3", "G1.odd"), ("G1:4", "G1.even"),
-    ("G1:1234567", "G1.odd"), (("G1", 1234568), "G1.even"), ("G3:2", "G3.even"),
-    ("G3:0", "G2.odd"), ("G4:0", "G3.odd"), ("G3:-0", "G2.odd"), (("G4", 0), "G3.odd"),
+    ("G1:1", "G1:1"), ("G1:2", "G1:2"), ("G1:3", "G1.odd"), ("G1:4", "G1:4"),
+    ("G1:6", "G1.even"), ("G1:1234567", "G1.odd"), (("G1", 1234568), "G1.even"),
+    ("G3:2", "G3:2"), ("G3:4", "G3.even"), ("G3:0", "G2:1"), ("G4:0", "G3.odd"),
+    ("G3:-0", "G2:1"), (("G4", 0), "G3.odd"), ("G4:2", "G4:2"),
 ])
 def test_node_of_maps_a_cell_to_its_quotient_node(ref, node):
     assert CASE.node_of(ref) == node
 
 
 @pytest.mark.parametrize("cell, node", [
-    (1, "A.a"), (2, "A.b"), (3, "A.c"), (4, "A.a"), (5, "A.cell5"), (6, "A.c"), (7, "A.a"),
+    (1, "A.a"), (2, "A.b"), (3, "A.c"), (4, "A:4"), (5, "A:5"), (6, "A.c"), (7, "A.a"),
     (0, "A.b"), (-1, "A.c"),
 ])
 def test_node_of_follows_the_residue_of_a_period_three_network(cell, node):
@@ -566,14 +565,14 @@ def test_neighbours_of_lists_one_reference_per_slot():
 
 
 def test_fold_size_counts_exceptions_offsets_and_one_period():
-    # G1, G2: last exception 2 + span 2 + period 2; G3, G4: 0 + 2 + 2.
-    assert CASE.fold_size() == 20
-    # 5 (exception) + 4 (its offset -4) + 3 (period).
-    assert load_network(_period3()).fold_size() == 12
+    # G1, G2: last exception 2 + twice the span 2 + period 2; G3, G4: 0 + 4 + 2.
+    assert CASE.fold_size() == 28
+    # 5 (exception) + 2 * 4 (its offset -4) + 3 (period).
+    assert load_network(_period3()).fold_size() == 16
     d = _period3()
     d["subnetworks"]["A"]["exceptions"] = {}
     d["subnetworks"]["A"]["offsets"]["c"] = [-2, 7]
-    assert load_network(d).fold_size() == 10
+    assert load_network(d).fold_size() == 17
     alone = {"classes": {"z": dict(copy.deepcopy(BASE["classes"]["single"]), internal=[],
                                    dynamics={"x": "x"})},
              "subnetworks": {"Z": {"period": 1, "residues": ["z"], "offsets": {"z": []}}}}
@@ -582,36 +581,42 @@ def test_fold_size_counts_exceptions_offsets_and_one_period():
     assert list(q.nodes) == ["Z.z"] and q.edges == ()
 
 
-def test_the_case_study_folds_to_ten_nodes_and_24_edges():
+def test_the_case_study_folds_to_16_nodes_and_38_edges():
+    # The exceptional cells 2 of G1 and G2, the cells 1 and 4 that read them,
+    # and the cells 2 of G3 and G4 that a link feeds are nodes of their own.
     q = CASE.quotient()
-    assert list(q.nodes) == ["G1.cell2", "G1.even", "G1.odd", "G2.cell2", "G2.even", "G2.odd",
-                             "G3.even", "G3.odd", "G4.even", "G4.odd"]
-    assert len(q.edges) == 24 and list(q.edges) == sorted(q.edges)
-    assert {n: q.slot_sources(n) for n in ("G1.cell2", "G1.even", "G3.even", "G4.odd")} == {
-        "G1.cell2": [["G1.odd"]], "G1.even": [["G1.cell2", "G1.even"], ["G1.odd"]],
-        "G3.even": [["G2.odd", "G3.even"], ["G3.odd"]], "G4.odd": [["G4.even"], ["G4.odd"]]}
-    assert q.in_neighbours()["G1.even"] == ["G1.cell2", "G1.even", "G1.odd"]
-    assert q.in_neighbours()["G1.cell2"] == ["G1.odd"]
+    assert list(q.nodes) == ["G1.even", "G1.odd", "G1:1", "G1:2", "G1:4", "G2.even", "G2.odd",
+                             "G2:1", "G2:2", "G2:4", "G3.even", "G3.odd", "G3:2", "G4.even",
+                             "G4.odd", "G4:2"]
+    assert len(q.edges) == 38 and list(q.edges) == sorted(q.edges)
+    assert {n: q.slot_sources(n) for n in ("G1:2", "G1.even", "G3.even", "G3:2", "G4.odd")} == {
+        "G1:2": [["G1:1"]], "G1.even": [["G1.even", "G1:4"], ["G1.odd"]],
+        "G3.even": [["G3.even", "G3:2"], ["G3.odd"]], "G3:2": [["G2:1"], ["G3.odd"]],
+        "G4.odd": [["G4.even", "G4:2"], ["G4.odd"]]}
+    assert q.in_neighbours()["G1.even"] == ["G1.even", "G1.odd", "G1:4"]
+    assert q.in_neighbours()["G1:2"] == ["G1:1"]
     assert q.in_neighbours() == {n: sorted({e.source for e in q.edges if e.target == n})
                                  for n in q.nodes}
     where = {n: node.where for n, node in q.nodes.items()}
-    assert where["G1.cell2"] == "G1 cell 2"
+    assert where["G1:2"] == "G1 cell 2" and where["G3:2"] == "G3 cell 2"
     assert where["G1.even"] == "G1 cells n = 0 mod 2"
     assert where["G3.odd"] == "G3 cells n = 1 mod 2"
     assert q.nodes["G3.odd"].safe_set == ((F(10), F(25)),)
     assert q.nodes["G1.odd"].safe_set == ((F(5), F(15)),)
     assert q.nodes["G1.odd"].cls is CASE.classes["odd"]
-    assert q.nodes["G1.cell2"].cls is CASE.classes["single"]
+    assert q.nodes["G1:2"].cls is CASE.classes["single"]
+    assert q.nodes["G3:2"].cls is CASE.classes["even"]
+    assert q.nodes["G3:2"].key == ("G3", "cell", 2) and q.nodes["G3.odd"].key == ("G3", "class", "odd")
 
 
 def test_a_period_three_fold_names_each_residue():
     q = load_network(_period3()).quotient()
     assert {n: node.where for n, node in q.nodes.items()} == {
         "A.a": "A cells n = 1 mod 3", "A.b": "A cells n = 2 mod 3",
-        "A.c": "A cells n = 0 mod 3", "A.cell5": "A cell 5"}
+        "A.c": "A cells n = 0 mod 3", "A:4": "A cell 4", "A:5": "A cell 5"}
     assert [(e.target, e.source, e.slot) for e in q.edges] == [
-        ("A.a", "A.b", 0), ("A.a", "A.cell5", 0), ("A.b", "A.a", 0), ("A.c", "A.a", 0),
-        ("A.cell5", "A.a", 0)]
+        ("A.a", "A.b", 0), ("A.b", "A.a", 0), ("A.c", "A.a", 0), ("A.c", "A:4", 0),
+        ("A:4", "A:5", 0), ("A:5", "A.a", 0)]
 
 
 def test_a_node_safe_set_overrides_its_class():
@@ -622,17 +627,15 @@ def test_a_node_safe_set_overrides_its_class():
     assert q.nodes["n"].safe_set == ((F(1), F(2)),)
     assert q.nodes["m"].safe_set == ((F(5), F(15)),)
     assert [(e.target, e.source, e.slot) for e in q.edges if e.target in "mn"] == [
-        ("m", "n", 0), ("n", "G1.odd", 0)]
+        ("m", "n", 0), ("n", "G1:1", 0)]
 
 
 @pytest.mark.parametrize("cells, nodes, edges", [
-    (1, ["G1.odd", "G2.odd", "G3.odd", "G4.odd"], []),
-    (2, ["G1.cell2", "G1.odd", "G2.cell2", "G2.odd", "G3.even", "G3.odd", "G4.even",
-         "G4.odd"],
-     [("G1.cell2", "G1.odd", 0), ("G1.odd", "G1.cell2", 0), ("G2.cell2", "G2.odd", 0),
-      ("G2.odd", "G2.cell2", 0), ("G3.even", "G2.odd", 0), ("G3.even", "G3.odd", 1),
-      ("G3.odd", "G3.even", 0), ("G4.even", "G3.odd", 0), ("G4.even", "G4.odd", 1),
-      ("G4.odd", "G4.even", 0)]),
+    (1, ["G1:1", "G2:1", "G3.odd", "G4.odd"], []),
+    (2, ["G1:1", "G1:2", "G2:1", "G2:2", "G3.odd", "G3:2", "G4.odd", "G4:2"],
+     [("G1:1", "G1:2", 0), ("G1:2", "G1:1", 0), ("G2:1", "G2:2", 0), ("G2:2", "G2:1", 0),
+      ("G3.odd", "G3:2", 0), ("G3:2", "G2:1", 0), ("G3:2", "G3.odd", 1), ("G4.odd", "G4:2", 0),
+      ("G4:2", "G3.odd", 0), ("G4:2", "G4.odd", 1)]),
 ])
 def test_a_truncation_drops_the_neighbours_past_its_last_cell(cells, nodes, edges):
     q = CASE.quotient(cells=cells)
@@ -808,9 +811,9 @@ def test_one_phi_and_one_row_per_pair_of_several_slots():
     d = copy.deepcopy(BASE)
     lp = opt.build_lp(load_network(d).quotient(), "precision", eta_x=F(1, 10))
     rows = [r.id for r in lp.rows if r.id.startswith("compositional:G1.even")]
-    assert rows == ["compositional:G1.even<-G1.cell2", "compositional:G1.even<-G1.even",
-                    "compositional:G1.even<-G1.odd"]
-    assert len(lp.variables) == 1 + 2 * 10 + 24 and len(lp.rows) == 24 + 20
+    assert rows == ["compositional:G1.even<-G1.even", "compositional:G1.even<-G1.odd",
+                    "compositional:G1.even<-G1:4"]
+    assert len(lp.variables) == 1 + 2 * 16 + 38 and len(lp.rows) == 38 + 32
 
 
 @pytest.mark.parametrize("gains, slopes", [
@@ -849,8 +852,9 @@ def test_state_span_counts_and_factors():
     d = _period3()
     d["subnetworks"]["A"]["residues"] = ["a", "a", "c"]
     d["subnetworks"]["A"]["offsets"] = {"a": [1], "c": [-2]}
-    assert opt.cell_counts(load_network(d).quotient(), d) == {"A.a": 2, "A.c": 1, "A.cell5": 1}
-    assert opt.cell_counts(q, _period3()) == {"A.a": 1, "A.b": 1, "A.c": 1, "A.cell5": 1}
+    assert opt.cell_counts(load_network(d).quotient(), d) == {"A.a": 2, "A.c": 1, "A:4": 1, "A:5": 1}
+    assert opt.cell_counts(q, _period3()) == {"A.a": 1, "A.b": 1, "A.c": 1, "A:4": 1,
+                                                  "A:5": 1}
     assert opt.cell_counts(CASE.quotient(), BASE)["G1.odd"] == 1
 
 

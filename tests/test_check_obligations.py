@@ -37,12 +37,12 @@ def test_case_study_every_obligation_holds_with_the_papers_numbers(case):
     by_id = {o.id: o for o in obs}
     assert Counter(o.kind for o in obs) == {
         "gain_kinf": 3, "kappa_below_id": 3, "gains_dominate_dynamics": 3, "uniform_alpha": 3,
-        "grid_span": 10, "quantization": 10, "uniform_varpi": 10, "compositional": 24,
+        "grid_span": 16, "quantization": 16, "uniform_varpi": 16, "compositional": 38,
         "accuracy": 1, "small_gain": 4}
     assert "1/10 <= 8/75 = varpi - kappa(varpi) - rho_w(vartheta) - rho_u(eta_u) = " \
            "4/5 - 34/75 - 6/25 - 0" in by_id["quantization:G3.odd"].detail
-    assert "9/13*1 <= 9/13*1" in by_id["small_gain:G3.even+G3.odd"].detail
-    assert "4/5 + 0 = 4/5 <= 4/5" in by_id["compositional:G3.even<-G2.odd"].detail
+    assert "9/13*1 <= 9/13*1" in by_id["small_gain:G3.even+G3.odd+G3:2"].detail
+    assert "4/5 + 0 = 4/5 <= 4/5" in by_id["compositional:G3:2<-G2:1"].detail
     assert "epsilon = 4/5 >= 4/5" in by_id["accuracy:network"].detail
     assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in by_id["gains_dominate_dynamics:odd"].detail
     assert "rho_u = 5*r >= 5*r (|B|_inf)" in by_id["gains_dominate_dynamics:single"].detail
@@ -105,8 +105,8 @@ def test_undecidable_gain_fails_saying_so(case):
 def test_nonlinear_gain_in_a_cycle_cannot_pass_26(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"rho_w": "3/10*r + r^2"}))
     by_id = {o.id: o for o in obs}
-    assert by_id["small_gain:G1.cell2+G1.even+G1.odd"].holds is False
-    assert "needs linear" in by_id["small_gain:G1.cell2+G1.even+G1.odd"].detail
+    assert by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"].holds is False
+    assert "needs linear" in by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"].detail
     # ρ_w = 3/10 r + r² still dominates ‖D‖∞ = 3/10, and (19) is evaluated exactly.
     assert by_id["gains_dominate_dynamics:odd"].holds is True
     assert by_id["quantization:G1.odd"].holds is False   # 3/10·4/5 + 16/25 is too much
@@ -137,7 +137,7 @@ def test_kappa_at_least_one_fails_without_dividing_by_zero(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"kappa": "r"}))
     by_id = {o.id: o for o in obs}
     assert by_id["kappa_below_id:odd"].holds is False
-    assert "needs kappa < 1" in by_id["small_gain:G1.cell2+G1.even+G1.odd"].detail
+    assert "needs kappa < 1" in by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"].detail
 
 
 def test_huge_values_are_reported_not_printed(case):

@@ -78,15 +78,18 @@ def test_the_honest_chain_is_valid(check):
 
 def test_a_class_named_like_an_exceptional_cell_cannot_hide_it(check):
     # Class "cell2" on the regular cells and an exceptional cell 2 of class
-    # "bad" (kappa = 2r, not < id) both fold to the name G.cell2. The fold
-    # kept the first class it met, so "bad" was never checked: VALID.
+    # "bad" (kappa = 2r, not < id) both folded to the name G.cell2. The fold
+    # kept the first class it met, so "bad" was never checked: VALID. Now
+    # the exceptional cell is G:2 (and G:1, which reads it, its own node).
     net = chain()
     net["classes"] = {"cell2": _cls(), "bad": _cls(kappa="2*r", a="2")}
     net["subnetworks"]["G"].update(residues=["cell2"], offsets={"cell2": [1]},
                                    exceptions={"2": {"class": "bad", "offsets": [1]}})
     rc, text = check(payload(net, {"G.cell2": ["G.cell2"]}, [["G.cell2"]]))
-    assert rc == 2, text
-    assert "G.cell2" in text and "bad" in text and "cell2" in text
+    assert rc == 2 and "missing key 'G:1'" in text, text
+    rc, text = check(payload(net, {"G.cell2": ["G.cell2"], "G:1": ["G:2"], "G:2": ["G.cell2"]},
+                             [["G.cell2"], ["G:1"], ["G:2"]]))
+    assert rc == 1 and "class bad" in text, text
 
 
 # ---------------------------------------------------------------- crashes

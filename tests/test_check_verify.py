@@ -62,7 +62,7 @@ def test_verdict_of_the_good_certificate():
     body = rfc8785.dumps(build.case_study_payload())
     assert v.payload_sha256 == hashlib.sha256(body).hexdigest()
     assert v.payload == build.case_study_payload()
-    assert len(v.obligations) == 71
+    assert len(v.obligations) == 103
 
 
 def test_bad_signature_gives_no_payload():
@@ -199,7 +199,7 @@ new_values = st.one_of(
 @example(("classes", "G2.even", "eta_x_max"), F(1, 9), False)       # a false claimed maximum
 @example(("classes", "G2.even", "eta_x_max"), F(1, 20), False)      # a smaller one is true
 @example(("small_gain", 2, "lambda"), F(1), False)                  # λ must be < 1
-@example(("small_gain", 2, "sigma", "G2.cell2"), F(0), False)       # σ must be > 0
+@example(("small_gain", 2, "sigma", "G2:2"), F(0), False)       # σ must be > 0
 @example(("precision",), F(3, 4), False)                            # ϖ_i = 4/5 > ϖ
 @example(("precision",), F(9, 10), False)                           # a looser ϖ: valid
 def test_mutated_certificate_verdict_equals_recomputation(path, factor, scale):

@@ -44,7 +44,7 @@ def test_the_scots_file_passes_for_g1_3(capsys):
 def test_the_scots_file_for_another_class(capsys):
     # G1:2 reads one neighbour with weight 3/10: the same disturbance [3/2, 9/2].
     code, out = check(capsys, SCOTS, "G1:2")
-    assert code == 0 and "G1.cell2" in out
+    assert code == 0 and "of G1:2 are" in out
     # G3's safe set is [10, 25]: the first winning cell, 5.1, sticks out.
     code, out = check(capsys, SCOTS, "G3:1")
     assert code == 1 and "cell 1 at (51/10) is [(101/20), (103/20)], not inside" in out
@@ -107,7 +107,7 @@ def test_keygen_design_synthesize_check_flow(capsys, tmp_path):
                  "--format", "scs", "-o", str(tmp_path / "g1.scs")]) == 0
     capsys.readouterr()
     files = sorted((tmp_path / "c").glob("*.json"))
-    assert len(files) == 10
+    assert len(files) == 16
     for path in files + [tmp_path / "g1.scs"]:
         argv = ["check-controller", str(cert), str(path), "--pub", str(pub)]
         argv += ["--cell", "G1:3"] if path.suffix == ".scs" else []

@@ -28,8 +28,9 @@ def case():
 def test_case_study_known_answers(case):
     p = design_payload(case, F(4, 5), F(1, 10))
     assert p["precision"] == "4/5" and p["epsilon"] == "4/5"
-    assert set(p["classes"]) == {"G1.odd", "G1.even", "G1.cell2", "G2.odd", "G2.even",
-                                 "G2.cell2", "G3.odd", "G3.even", "G4.odd", "G4.even"}
+    assert set(p["classes"]) == {"G1.odd", "G1.even", "G1:1", "G1:2", "G1:4", "G2.odd", "G2.even",
+                                 "G2:1", "G2:2", "G2:4", "G3.odd", "G3.even", "G3:2", "G4.odd",
+                                 "G4.even", "G4:2"}
     for name, c in p["classes"].items():
         assert (c["varpi"], c["vartheta"], c["eta_x"], c["eta_x_max"], c["eta_u"]) == \
             ("4/5", "4/5", "1/10", "8/75", "0"), name

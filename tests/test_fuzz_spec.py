@@ -343,7 +343,7 @@ def test_deeply_nested_toml_gets_a_clear_error(raw):
 
 def test_load_spec_reads_the_unmutated_case_study():
     q = _load_spec_bytes(CASE_TOML)
-    assert q is not None and "G1.cell2" in q.nodes
+    assert q is not None and "G1:2" in q.nodes
 
 
 # ------------------------------------------ quotient vs brute-force truncation
@@ -361,7 +361,7 @@ def _class(m, kappa=Fraction(1, 2), rho_w=Fraction(1, 4), psi=Fraction(1)):
                       "ell": "r"}}
 
 
-# "cell2" and "cell3" may collide with the node of an exceptional cell 2 or 3.
+# "cell2" and "cell3" once collided with the node of an exceptional cell 2 or 3.
 CLASS_POOL = {**{f"c{m}{v}": m for m in range(1, 4) for v in "ab"}, "cell2": 1, "cell3": 2}
 OFFSET = st.sampled_from([-4, -3, -2, -1, 1, 2, 3, 4])
 
@@ -407,26 +407,38 @@ def periodic_networks(draw):
     return {"classes": classes, "subnetworks": subnets, "nodes": nodes, "links": links}
 
 
-def _cell(spec, subnet, cell):
-    """Return (node, class, offsets) of a real cell, from docs/spec.md."""
+def _cell(spec, subnet, cell, refine=True):
+    """Return (node, class, offsets) of a real cell, from docs/spec.md.
+
+    An exceptional cell is SUBNET:N; so is a regular cell whose class and
+    in-neighbours' unrefined nodes (per slot) match no cell far out (past
+    cell 100, beyond every exception and offset here) of its residue's class.
+    """
     sub = spec["subnetworks"][subnet]
     if str(cell) in sub.get("exceptions", {}):
         e = sub["exceptions"][str(cell)]
-        return f"{subnet}.cell{cell}", e["class"], e["offsets"]
+        return f"{subnet}:{cell}", e["class"], e["offsets"]
     c = sub["residues"][(cell - 1) % sub["period"]]
+    if refine:
+        def sig(n):
+            cls, _, offs = _cell(spec, subnet, n, False)
+            return cls, tuple(_resolve(spec, f"{subnet}:{n + d}", False) for d in offs)
+        far = {sig(n) for n in range(101, 101 + sub["period"])}
+        if sig(cell) not in far:
+            return f"{subnet}:{cell}", c, sub["offsets"][c]
     return f"{subnet}.{c}", c, sub["offsets"][c]
 
 
-def _resolve(spec, ref):
+def _resolve(spec, ref, refine=True):
     """Return the node of a reference: a node name or SUBNET:INDEX (virtual via links)."""
     if ref in spec.get("nodes", {}):
         return ref
     subnet, _, index = ref.partition(":")
     index = int(index)
     if index >= 1:
-        return _cell(spec, subnet, index)[0]
+        return _cell(spec, subnet, index, refine)[0]
     link = next(l for l in spec["links"] if l["target"] == subnet and l["cell"] == index)
-    return _resolve(spec, link["source"])
+    return _resolve(spec, link["source"], refine)
 
 
 def truncation(spec, cells):
@@ -445,25 +457,18 @@ def truncation(spec, cells):
     return edges, classes
 
 
-def _collides(spec):
-    """Return True if a class cellN would share the node of exceptional cell N."""
-    return any(f"cell{n}" in sub["residues"] and e["class"] != f"cell{n}"
-               for sub in spec["subnetworks"].values()
-               for n, e in sub.get("exceptions", {}).items())
-
-
 def enough_cells(spec):
-    """E + S + p, the bound of the quotient lemma (proofs/quotient.py), per network."""
+    """E + 2S + p, the bound of the quotient lemma (proofs/quotient.py), per network."""
     out = 1
     for sub in spec["subnetworks"].values():
         offs = [abs(d) for o in sub["offsets"].values() for d in o] + \
                [abs(d) for e in sub.get("exceptions", {}).values() for d in e["offsets"]]
-        out = max(out, max(map(int, sub.get("exceptions", {})), default=0) + max(offs)
+        out = max(out, max(map(int, sub.get("exceptions", {})), default=0) + 2 * max(offs)
                   + sub["period"])
     return out
 
 
-CASE_EDGES = {("G1.cell2", "G1.odd", 0), ("G3.even", "G2.odd", 0), ("G4.even", "G3.odd", 0)}
+CASE_EDGES = {("G1:2", "G1:1", 0), ("G3:2", "G2:1", 0), ("G4:2", "G3.odd", 0)}
 
 
 @example(CASE, 1)
@@ -474,9 +479,6 @@ CASE_EDGES = {("G1.cell2", "G1.odd", 0), ("G3.even", "G2.odd", 0), ("G4.even", "
 @given(periodic_networks(), st.integers(1, 40))
 def test_quotient_agrees_with_brute_force_truncations(spec, cells):
     net = load_network(spec)
-    if _collides(spec):         # a class named cellN beside an exceptional cell N
-        assert only_clear_errors(net.quotient) is None
-        return
     q = net.quotient()
     got = {(e.target, e.source, e.slot) for e in q.edges}
     small, small_classes = truncation(spec, cells)
@@ -486,7 +488,7 @@ def test_quotient_agrees_with_brute_force_truncations(spec, cells):
     assert truncation(spec, enough_cells(spec) + 13)[0] == got
     assert {n: node.cls.name for n, node in q.nodes.items()} == big_classes
     if spec is CASE:
-        assert CASE_EDGES <= got and len(q.nodes) == 10 and len(got) == 24
+        assert CASE_EDGES <= got and len(q.nodes) == 16 and len(got) == 38
 
 
 # --------------------------- quotient verdicts vs brute force on the cells
@@ -508,7 +510,6 @@ def test_quotient_verdicts_agree_with_brute_force_on_the_cells(spec, data):
     import networkx as nx
 
     from certify.check import obligations
-    assume(not _collides(spec))
     net = load_network(spec)
     q = net.quotient()
     edges, classes = truncation(spec, enough_cells(spec))

@@ -30,7 +30,7 @@ def test_truncation_wiring(case):
     net, _ = case
     t = truncate(net, 4)
     at = {label: k for k, label in enumerate(t.cells)}
-    assert len(t.cells) == 16 and t.node[at["G1:2"]] == "G1.cell2"
+    assert len(t.cells) == 16 and t.node[at["G1:2"]] == "G1:2"
     assert t.sources[at["G1:1"]] == (("cell", at["G1:2"]), ("cell", at["G1:3"]))
     assert t.sources[at["G1:2"]] == (("cell", at["G1:1"]),)
     # G1:3 reads G1:4 and G1:5, which is cut off: free in G1.odd's safe set.

@@ -28,7 +28,7 @@ from .errors import SpecError
 from .rational import read_rational, write_rational
 
 __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
-           "load_network", "GAIN_NAMES", "INF_NORM"]
+           "load_network", "node_name", "GAIN_NAMES", "INF_NORM"]
 
 GAIN_NAMES = ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
               "gamma_hat", "ell")
@@ -65,6 +65,7 @@ class Node:
     cls: SubsystemClass
     safe_set: tuple
     where: str
+    key: tuple = ()        # structural identity; `name` is node_name(key)
 
 
 @dataclass(frozen=True, order=True)
@@ -108,15 +109,10 @@ class Network:
     nodes: dict            # finite node name -> dict(class, neighbours, safe_set)
     links: tuple           # (target subnet, virtual cell <= 0, source ref)
     data: dict = field(repr=False, compare=False)
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
-    def node_of(self, ref, _depth=0):
-        """Return the quotient node name of a cell reference.
-
-        Parameters
-        ----------
-        ref : str or tuple
-            ``"G1:3"``, a finite node name, or ``(subnet, cell)``.
-        """
+    def _real(self, ref, _depth=0):
+        """Return a reference as a finite node name or a real (subnet, cell >= 1)."""
         if isinstance(ref, str):
             if ref in self.nodes:
                 return ref
@@ -126,17 +122,72 @@ class Network:
                                 fix="write SUBNET:INDEX (e.g. G1:3) or a node name")
             ref = (subnet, int(cell))
         subnet, cell = ref
-        sub = self.subnetworks[subnet]
         if cell < 1:
             for target, virtual, source in self.links:
                 if target == subnet and virtual == cell and _depth < 4:
-                    return self.node_of(source, _depth + 1)
+                    return self._real(source, _depth + 1)
             raise SpecError(f"cell {cell} of sub-network {subnet} does not exist "
                             "and no link feeds it", key=f"subnetworks.{subnet}",
                             value=cell, fix="add a [[links]] entry with "
                             f"target = \"{subnet}\" and cell = {cell}, or change the offsets")
-        cls, _, exceptional = _cell(sub, cell)
-        return f"{subnet}.cell{cell}" if exceptional else f"{subnet}.{cls}"
+        return ref
+
+    def _base(self, real):
+        """Return the unrefined node key of a real cell or finite node."""
+        if isinstance(real, str):
+            return ("node", real)
+        cls, _, exceptional = _cell(self.subnetworks[real[0]], real[1])
+        return (real[0], "cell", real[1]) if exceptional else (real[0], "class", cls)
+
+    def _refined(self):
+        """Return the regular cells whose in-neighbours set them apart.
+
+        A cell's signature is its class and, per slot, the unrefined node
+        of its in-neighbour. Past E + S (last exceptional cell, widest
+        offset) every cell has a periodic signature; a cell at or before
+        it whose signature is not one of those gets its own node.
+        """
+        if "refined" not in self._cache:
+            out = set()
+            for subnet, sub in self.subnetworks.items():
+                last, span = _last_cell(sub)
+                p = sub["period"]
+                edge = last - span - p      # E + S
+
+                def sig(n):
+                    return _cell(sub, n)[0], tuple(self._base(self._real(r))
+                                                   for r in self.neighbours_of(subnet, n))
+                periodic = {sig(n) for n in range(edge + 1, edge + p + 1)}
+                out |= {(subnet, n) for n in range(1, edge + 1)
+                        if not _cell(sub, n)[2] and sig(n) not in periodic}
+            self._cache["refined"] = out
+        return self._cache["refined"]
+
+    def node_key(self, ref):
+        """Return the structural key of a cell reference's quotient node.
+
+        ``(subnet, "class", name)`` for the regular cells of a class,
+        ``(subnet, "cell", n)`` for an exceptional or set-apart cell,
+        ``("node", name)`` for a finite node.
+        """
+        real = self._real(ref)
+        key = self._base(real)
+        return (real[0], "cell", real[1]) if key[1] == "class" and real in self._refined() else key
+
+    def node_of(self, ref):
+        """Return the quotient node name of a cell reference.
+
+        Parameters
+        ----------
+        ref : str or tuple
+            ``"G1:3"``, a finite node name, or ``(subnet, cell)``.
+        """
+        return node_name(self.node_key(ref))
+
+    def _class_of(self, key):
+        if key[0] == "node":
+            return self.classes[self.nodes[key[1]]["class"]]
+        return self.classes[key[2] if key[1] == "class" else _cell(self.subnetworks[key[0]], key[2])[0]]
 
     def neighbours_of(self, subnet, cell):
         """Return the in-neighbour cell references of one cell, by slot."""
@@ -155,46 +206,51 @@ class Network:
         Returns
         -------
         Quotient
-        """
-        nodes, edges = {}, set()
 
-        def add_node(name, cls_name, safe, where):
-            old = nodes.get(name)
-            if old is not None and old.cls.name != cls_name:
-                # A class named cellN would merge exceptional cell N into its
-                # regular cells, and one class would go unchecked.
-                raise SpecError(f"quotient node {name} would stand for class {old.cls.name} "
-                                f"({old.where}) and class {cls_name} ({where})", value=name,
-                                key="classes", fix="rename the class: SUBNET.cellN names "
-                                "the exceptional cell N")
-            cls = self.classes[cls_name]
-            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where))
+        Raises
+        ------
+        SpecError
+            If a cell's in-neighbours do not bring exactly its internal
+            inputs (2), or two cells of one node differ in a slot's size.
+        """
+        nodes, edges, seen = {}, set(), {}
+
+        def visit(key, label, safe, where, refs):
+            cls, name = self._class_of(key), node_name(key)
+            node = nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where, key))
+            sources = [self.node_of(r) for r in refs]
+            dims = tuple(len(self._class_of(self.node_key(r)).outputs) for r in refs)
+            if sum(dims) != len(cls.internal):
+                raise SpecError(f"{label} has {len(cls.internal)} internal inputs but its "
+                                f"in-neighbours provide {sum(dims)} outputs",
+                                key=f"classes.{cls.name}.internal", cls=cls.name,
+                                value=len(cls.internal), equation="(2)",
+                                fix="give one internal input per in-neighbour output")
+            old = seen.setdefault(name, (dims, sources))
+            for k, (a, b) in enumerate(zip(old[0], dims)):
+                if a != b:
+                    raise SpecError(f"slot {k} of {name} is fed by nodes with different "
+                                    "output dimensions", key=name, cls=cls.name,
+                                    value=sorted({old[1][k], sources[k]}))
+            for slot, (ref, source) in enumerate(zip(refs, sources)):
+                if cells is None or isinstance(ref, str) or ref[1] <= cells:
+                    edges.add(Edge(name, source, slot))
+            return node
 
         for subnet, sub in self.subnetworks.items():
             last, span = _last_cell(sub)
             if cells is not None:
                 last = min(cells, last + span)
             for cell in range(1, last + 1):
-                name = self.node_of((subnet, cell))
-                cls_name, _, exceptional = _cell(sub, cell)
-                where = (f"{subnet} cell {cell}" if exceptional else
+                key = self.node_key((subnet, cell))
+                where = (f"{subnet} cell {cell}" if key[1] == "cell" else
                          f"{subnet} cells n = {cell % sub['period']} mod {sub['period']}")
-                add_node(name, cls_name, sub["safe_set"], where)
-                for slot, ref in enumerate(self.neighbours_of(subnet, cell)):
-                    if cells is None or ref[1] <= cells:
-                        edges.add(Edge(name, self.node_of(ref), slot))
+                visit(key, f"cell {subnet}:{cell}", sub["safe_set"], where,
+                      self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():
-            add_node(name, spec["class"], spec["safe_set"], f"node {name}")
-            for slot, ref in enumerate(spec["neighbours"]):
-                edges.add(Edge(name, self.node_of(ref), slot))
-        quotient = Quotient(dict(sorted(nodes.items())), tuple(sorted(edges)))
-        if cells is None:
-            slots = {name: {} for name in quotient.nodes}
-            for e in quotient.edges:   # one pass: a quotient may have many edges
-                slots[e.target].setdefault(e.slot, set()).add(e.source)
-            for name, node in quotient.nodes.items():
-                _check_slots(quotient, node, slots[name])
-        return quotient
+            visit(("node", name), f"node {name}", spec["safe_set"], f"node {name}",
+                  spec["neighbours"])
+        return Quotient(dict(sorted(nodes.items())), tuple(sorted(edges)))
 
     def fold_size(self):
         """Return how many cells `quotient` visits, to bound it first."""
@@ -203,6 +259,16 @@ class Network:
     def to_json(self):
         """Return the normalized JSON form (the certificate embeds it)."""
         return self.data
+
+
+def node_name(key):
+    """Return the printed name of a node key: G1.odd, G1:2 or the node's name.
+
+    Class, sub-network and node names hold neither '.' nor ':', so no two
+    keys print alike.
+    """
+    return key[1] if key[0] == "node" else (f"{key[0]}.{key[2]}" if key[1] == "class"
+                                            else f"{key[0]}:{key[2]}")
 
 
 def _cell(sub, cell):
@@ -217,31 +283,14 @@ def _cell(sub, cell):
 def _last_cell(sub):
     """Return (last cell the fold visits, widest offset) of a sub-network.
 
-    Past the last exceptional cell plus the widest offset, a cell and its
-    neighbours are all regular, so one more period shows every pattern.
+    Past E + S (the last exceptional cell plus the widest offset) no cell
+    is set apart; past E + 2S a cell and its neighbours are all periodic
+    and unrefined, so one more period shows every pattern.
     """
     offsets = [d for offs in sub["offsets"].values() for d in offs]
     offsets += [d for e in sub["exceptions"].values() for d in e["offsets"]]
     span = max(map(abs, offsets), default=0)
-    return max(sub["exceptions"], default=0) + span + sub["period"], span
-
-
-def _check_slots(quotient, node, slots):
-    """Check that a node's slots bring exactly its internal inputs (2)."""
-    name, total = node.name, 0
-    for k in sorted(slots):
-        sources = sorted(slots[k])
-        dims = {len(quotient.nodes[s].cls.outputs) for s in sources}
-        if len(dims) != 1:
-            raise SpecError(f"slot {k} of {name} is fed by nodes with different "
-                            "output dimensions", key=name, cls=node.cls.name, value=sources)
-        total += dims.pop()
-    if total != len(node.cls.internal):
-        raise SpecError(f"{name} has {len(node.cls.internal)} internal inputs but "
-                        f"its in-neighbours provide {total} outputs",
-                        key=f"classes.{node.cls.name}.internal", cls=node.cls.name,
-                        value=len(node.cls.internal), equation="(2)",
-                        fix="give one internal input per in-neighbour output")
+    return max(sub["exceptions"], default=0) + 2 * span + sub["period"], span
 
 
 def _names(value, key, cls=None):
@@ -528,13 +577,13 @@ def _load(data):
             "links": sorted(norm_links, key=lambda l: (l["target"], l["cell"]))}
     net = Network(classes, subnets, nodes, tuple(links), norm)
     for _, _, source in links:   # every link source must resolve to a real cell
-        net.node_of(source)
+        net._real(source)
         if source not in nodes and int(source.partition(":")[2]) < 1:
             raise SpecError("a link's source must be a real cell (index >= 1)",
                             key="links", value=source)
     for name, entry in nodes.items():
         for ref in entry["neighbours"]:
-            if net.node_of(ref) == name:
+            if net._real(ref) == name:
                 raise SpecError(f"node {name} lists itself as an in-neighbour",
                                 key=f"nodes.{name}.neighbours", value=ref,
                                 fix="N_i excludes i: remove it")

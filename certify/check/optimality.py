@@ -110,16 +110,16 @@ def cell_counts(quotient, network):
     quotient : Quotient
     network : dict
         The normalized network (``Network.data`` or a payload's
-        ``network``): a regular node ``SUBNET.CLASS`` counts the residues
-        of that sub-network's period carrying the class; an exceptional
-        cell or a finite node counts once.
+        ``network``): a regular node (key ``(subnet, "class", name)``)
+        counts the residues of that sub-network's period carrying the
+        class; a cell's own node or a finite node counts once.
     """
     subnets = network.get("subnetworks", {}) if isinstance(network, dict) else {}
     out = {}
-    for name in quotient.nodes:
-        subnet, _, cls = name.partition(".")
-        residues = subnets.get(subnet, {}).get("residues", []) if cls else []
-        out[name] = max(1, sum(1 for c in residues if c == cls))
+    for name, node in quotient.nodes.items():
+        key = node.key      # (subnet, "class", name) counts its residues; any other key, 1
+        residues = subnets.get(key[0], {}).get("residues", []) if key[1:2] == ("class",) else []
+        out[name] = max(1, sum(1 for c in residues if c == key[-1]))
     return out
 
 

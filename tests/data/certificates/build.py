@@ -28,16 +28,22 @@ ROOT = HERE.parents[2]
 SPEC = ROOT / "examples" / "road_traffic" / "network.toml"
 PAYLOAD_TYPE = "application/vnd.certify.certificate+json"
 
-# The quotient of the case study and its SCCs, downstream first.
-SCCS = [["G4.even", "G4.odd"], ["G3.even", "G3.odd"],
-        ["G2.cell2", "G2.even", "G2.odd"], ["G1.cell2", "G1.even", "G1.odd"]]
+# The quotient of the case study and its SCCs, downstream first. A cell
+# whose in-neighbours differ from the rest of its class is its own node
+# SUBNET:N: the exceptional cells 2 of G1 and G2, the cells 1 and 4 that
+# read them, and the cells 2 of G3 and G4 that a link feeds.
+SCCS = [["G4.even", "G4.odd", "G4:2"], ["G3.even", "G3.odd", "G3:2"],
+        ["G2.even", "G2.odd", "G2:1", "G2:2", "G2:4"],
+        ["G1.even", "G1.odd", "G1:1", "G1:2", "G1:4"]]
 IN_NEIGHBOURS = {
-    "G1.cell2": ["G1.odd"], "G1.even": ["G1.cell2", "G1.even", "G1.odd"],
-    "G1.odd": ["G1.cell2", "G1.even", "G1.odd"],
-    "G2.cell2": ["G2.odd"], "G2.even": ["G2.cell2", "G2.even", "G2.odd"],
-    "G2.odd": ["G2.cell2", "G2.even", "G2.odd"],
-    "G3.even": ["G2.odd", "G3.even", "G3.odd"], "G3.odd": ["G3.even", "G3.odd"],
-    "G4.even": ["G3.odd", "G4.even", "G4.odd"], "G4.odd": ["G4.even", "G4.odd"],
+    "G1.odd": ["G1.even", "G1.odd", "G1:4"], "G1.even": ["G1.even", "G1.odd", "G1:4"],
+    "G1:1": ["G1.odd", "G1:2"], "G1:2": ["G1:1"], "G1:4": ["G1.odd", "G1:2"],
+    "G2.odd": ["G2.even", "G2.odd", "G2:4"], "G2.even": ["G2.even", "G2.odd", "G2:4"],
+    "G2:1": ["G2.odd", "G2:2"], "G2:2": ["G2:1"], "G2:4": ["G2.odd", "G2:2"],
+    "G3.odd": ["G3.even", "G3.odd", "G3:2"], "G3.even": ["G3.even", "G3.odd", "G3:2"],
+    "G3:2": ["G2:1", "G3.odd"],
+    "G4.odd": ["G4.even", "G4.odd", "G4:2"], "G4.even": ["G4.even", "G4.odd", "G4:2"],
+    "G4:2": ["G3.odd", "G4.odd"],
 }
 
 
@@ -169,11 +175,11 @@ def build():
         "eta_x_one_fifth.cert@signer": ("signer.pub", 1, "signature does not verify"),
         "varpi_too_small.cert": ("liar.pub", 1, "(19) fails for class G3.odd: gamma_hat(eta_x) = 1/10 > -7/300"),
         "vartheta_too_small.cert": ("liar.pub", 1, "(14) fails for edge G3.even<-G3.odd: "),
-        "lambda_too_small.cert": ("liar.pub", 1, "(26) fails for SCC G1.cell2+G1.even+G1.odd"),
+        "lambda_too_small.cert": ("liar.pub", 1, "(26) fails for SCC G1.even+G1.odd+G1:1+G1:2+G1:4"),
         "epsilon_too_small.cert": ("liar.pub", 1, "(8) fails for the network: epsilon = 1/2 < 4/5"),
         "kappa_below_dynamics.cert": ("liar.pub", 1, "(16)–(18) fails for subsystem class odd: "
                                       "kappa = 1/2*r but 17/30*r (|A|_inf) is needed"),
-        "partition_lie.cert": ("liar.pub", 1, "(26) fails for SCC G3.even+G3.odd: this SCC of the "
+        "partition_lie.cert": ("liar.pub", 1, "(26) fails for SCC G3.even+G3.odd+G3:2: this SCC of the "
                                "quotient has no small_gain entry"),
         "network_hash_lie.cert": ("liar.pub", 1, "network_sha256"),
         "truncated.cert": ("signer.pub", 2, "not JSON"),
