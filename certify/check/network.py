@@ -5,17 +5,27 @@ sub-networks over the cells 1, 2, 3, ..., finitely many exceptional
 cells, finitely many links between sub-networks, and plain finite nodes.
 `load_network` reads the normalized JSON form (the one a certificate
 embeds) and validates it with bounded sizes; `Network.quotient` folds the
-infinite graph into one node per (sub-network, class) and per exceptional
-cell or finite node.
+infinite graph into finitely many nodes, each a structural key printed by
+`node_name`: ``(subnet, "class", c)`` as ``G1.odd`` for the regular cells
+of a class, ``(subnet, "cell", n)`` as ``G1:2`` for a cell of its own,
+``("node", name)`` for a finite node. No class name can spell ``G1:2``.
+
+The refined fold: a cell has its own node when it is exceptional, or when
+its signature (its class and, per slot, the unrefined node of its
+in-neighbour) is not the signature of any periodic cell of its class.
+Past E + S (E the last exceptional cell, S the widest offset) every cell
+is regular and reads regular real cells, so no such cell lies there; the
+internal-input box of every node is then exact per slot.
 
 Why the quotient suffices (the quotient lemma, ``proofs/quotient.py``):
-every cell maps to the quotient node of its class, and every edge j -> i
-of the infinite graph (j influences i) maps to the quotient edge between
-their nodes. The gain of an edge (22), and conditions (14), (19) and (26)
-for it, depend only on the two classes and their class-uniform
-parameters, so checking every quotient edge checks every infinite edge.
-Cells beyond the last exceptional cell plus the largest offset repeat
-with the period, so one period of them shows every pattern.
+every cell maps to one node of its class, and every edge j -> i of the
+infinite graph (j influences i) maps to the quotient edge between their
+nodes. The gain of an edge (22), and conditions (14), (19) and (26) for
+it, depend only on the two classes and their node-uniform parameters, so
+checking every quotient edge checks every infinite edge. Cells beyond
+E + 2S + p repeat with the period p (they and their in-neighbours are
+all past E + S), so one period of them shows every pattern. Every cell
+the fold visits is checked to get exactly its internal inputs (2).
 """
 
 from __future__ import annotations
