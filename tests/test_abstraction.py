@@ -47,8 +47,10 @@ def test_case_study_grid_and_internal_box():
     assert model.wbox == ((F(5), F(15)), (F(5), F(15)))
     assert model.exact and model.inputs == ((F(0),), (F(1),))
     assert not model.safe[0] and not model.safe[100] and model.safe[1:100].all()
-    # G3 cell 2 reads G2's exit cell (safe [5, 15]) and G3 cells (safe [10, 25]).
-    assert internal_box(q, "G3.even") == ((F(5), F(25)), (F(10), F(25)))
+    # G3 cell 2 reads G2's exit cell (safe [5, 15]) and G3 cells (safe [10, 25]):
+    # it is its own node, so G3.even's cells read G3 cells only.
+    assert internal_box(q, "G3:2") == ((F(5), F(15)), (F(10), F(25)))
+    assert internal_box(q, "G3.even") == ((F(10), F(25)), (F(10), F(25)))
     # Cell 14 (x = 6.4), red: [17/30·6.35 + 3/2, 17/30·6.45 + 9/2] = [5.098.., 8.155]
     # meets the cells of 5.1 .. 8.2, i.e. relative indices 1 .. 32.
     assert (model.lo[14, 0, 0], model.hi[14, 0, 0]) == (1, 32)

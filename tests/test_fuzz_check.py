@@ -285,7 +285,7 @@ def _lie(path, value):
 @example(_lie(("classes", "G3.odd", "eta_x"), "8/75" + "1"))           # just above 8/75
 @example(_lie(("small_gain", 0, "lambda"), "9/14"))                    # λ below γ = 9/13
 @example(_lie(("epsilon",), "79/100"))
-@example(_lie(("classes", "G4.even", "phi", "G3.odd"), "1/100"))       # (14) with φ > 0
+@example(_lie(("classes", "G4:2", "phi", "G3.odd"), "1/100"))          # (14) with φ > 0
 @example(_lie(("classes", "G1.odd", "varpi"), "0"))
 @FUZZ
 @given(number_lies())

@@ -119,9 +119,9 @@ def test_cells_cost_has_a_verified_lower_bound(case):
     opt = f["optimality"]
     assert opt["objective"] == "cells"
     assert F(opt["bound"]) <= F(opt["value"]) <= F(f["design"]["algorithm1"]["cells"])
-    # 10 quotient nodes of width 50: one cell per period per node at most
-    # 50/(8/75) each, so the uniform 8/75 grid costs 9375/2.
-    assert F(opt["value"]) == F(9375, 2)
+    # 16 quotient nodes of width 50: one cell per period per node at most
+    # 50/(8/75) each, so the uniform 8/75 grid costs 7500.
+    assert F(opt["value"]) == 7500
     assert F(opt["value"]) - F(opt["bound"]) < F(1, 100)
     assert _all_hold(f, case)
 
@@ -371,7 +371,7 @@ def test_heterogeneous_example_beats_algorithm1():
 @pytest.mark.parametrize("argv, claim", [
     (["--optimize", "precision", "--eta-x", "1/10"], "3/4"),
     (["--optimize", "grid", "--precision", "4/5"], "8/75"),
-    (["--optimize", "grid", "--precision", "4/5", "--cost", "cells"], "9375/2"),
+    (["--optimize", "grid", "--precision", "4/5", "--cost", "cells"], "7500"),
 ])
 def test_signed_optimal_certificate_is_checked(tmp_path, argv, claim):
     import argparse

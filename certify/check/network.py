@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from . import expr
 from .errors import SpecError
@@ -119,7 +120,6 @@ class Network:
     nodes: dict            # finite node name -> dict(class, neighbours, safe_set)
     links: tuple           # (target subnet, virtual cell <= 0, source ref)
     data: dict = field(repr=False, compare=False)
-    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def _real(self, ref, _depth=0):
         """Return a reference as a finite node name or a real (subnet, cell >= 1)."""
@@ -149,6 +149,7 @@ class Network:
         cls, _, exceptional = _cell(self.subnetworks[real[0]], real[1])
         return (real[0], "cell", real[1]) if exceptional else (real[0], "class", cls)
 
+    @cached_property
     def _refined(self):
         """Return the regular cells whose in-neighbours set them apart.
 
@@ -157,21 +158,19 @@ class Network:
         offset) every cell has a periodic signature; a cell at or before
         it whose signature is not one of those gets its own node.
         """
-        if "refined" not in self._cache:
-            out = set()
-            for subnet, sub in self.subnetworks.items():
-                last, span = _last_cell(sub)
-                p = sub["period"]
-                edge = last - span - p      # E + S
+        out = set()
+        for subnet, sub in self.subnetworks.items():
+            last, span = _last_cell(sub)
+            p = sub["period"]
+            edge = last - span - p      # E + S
 
-                def sig(n):
-                    return _cell(sub, n)[0], tuple(self._base(self._real(r))
-                                                   for r in self.neighbours_of(subnet, n))
-                periodic = {sig(n) for n in range(edge + 1, edge + p + 1)}
-                out |= {(subnet, n) for n in range(1, edge + 1)
-                        if not _cell(sub, n)[2] and sig(n) not in periodic}
-            self._cache["refined"] = out
-        return self._cache["refined"]
+            def sig(n):
+                return _cell(sub, n)[0], tuple(self._base(self._real(r))
+                                               for r in self.neighbours_of(subnet, n))
+            periodic = {sig(n) for n in range(edge + 1, edge + p + 1)}
+            out |= {(subnet, n) for n in range(1, edge + 1)
+                    if not _cell(sub, n)[2] and sig(n) not in periodic}
+        return out
 
     def node_key(self, ref):
         """Return the structural key of a cell reference's quotient node.
@@ -182,7 +181,7 @@ class Network:
         """
         real = self._real(ref)
         key = self._base(real)
-        return (real[0], "cell", real[1]) if key[1] == "class" and real in self._refined() else key
+        return (real[0], "cell", real[1]) if key[1] == "class" and real in self._refined else key
 
     def node_of(self, ref):
         """Return the quotient node name of a cell reference.
@@ -227,9 +226,9 @@ class Network:
 
         def visit(key, label, safe, where, refs):
             cls, name = self._class_of(key), node_name(key)
-            node = nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where, key))
-            sources = [self.node_of(r) for r in refs]
-            dims = tuple(len(self._class_of(self.node_key(r)).outputs) for r in refs)
+            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where, key))
+            keys = [self.node_key(r) for r in refs]
+            sources, dims = [node_name(k) for k in keys], tuple(len(self._class_of(k).outputs) for k in keys)
             if sum(dims) != len(cls.internal):
                 raise SpecError(f"{label} has {len(cls.internal)} internal inputs but its "
                                 f"in-neighbours provide {sum(dims)} outputs",
@@ -245,7 +244,6 @@ class Network:
             for slot, (ref, source) in enumerate(zip(refs, sources)):
                 if cells is None or isinstance(ref, str) or ref[1] <= cells:
                     edges.add(Edge(name, source, slot))
-            return node
 
         for subnet, sub in self.subnetworks.items():
             last, span = _last_cell(sub)
