@@ -65,8 +65,12 @@ def _variables(net, n):
 
 
 def _fold(net, n):
-    # G1 folds to exceptional cell + widest offset (2) + period (2); the rest fold to 20 - 6 = 14.
-    cell = n - 14 - 4
+    # The fold grows one cell per step of G1's exceptional cell: measure
+    # the size with the cell at 1, then move it so that the total is n.
+    from certify.check.network import load_network
+    net["subnetworks"]["G1"]["exceptions"] = {"1": {"class": "single", "offsets": [-1]}}
+    at_one = load_network(copy.deepcopy(net)).fold_size()
+    cell = n - (at_one - 1)
     net["subnetworks"]["G1"]["exceptions"] = {str(cell): {"class": "single", "offsets": [-1]}}
 
 
