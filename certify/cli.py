@@ -22,6 +22,8 @@ COMMANDS = {
     "synthesize": ("certify.commands.synthesize", "build local symbolic models and safety controllers"),
     "check-controller": ("certify.check.controller_cli", "check a controller against a certificate"),
     "simulate": ("certify.commands.simulate", "simulate the closed loop and plot it"),
+    "report": ("certify.commands.report", "write a self-contained HTML report of a certificate"),
+    "export": ("certify.commands.export", "export a checked controller as C, CSV or NPZ"),
 }
 
 

@@ -25,7 +25,8 @@ import numpy as np
 
 from .check.errors import DesignError
 
-__all__ = ["Truncation", "Run", "truncate", "simulate", "plot_run"]
+__all__ = ["Truncation", "Run", "truncate", "simulate", "plot_run", "trajectories",
+           "write_trajectories", "TRAJECTORY_FORMAT"]
 
 
 @dataclass(frozen=True)
@@ -215,8 +216,8 @@ def simulate(network, controllers, n, steps, seed=0, progress=False):
     violations = exits = 0
     bar = None
     if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=steps, desc="simulate", unit="step")
+        from .progress import bar as progress_bar
+        bar = progress_bar(total=steps, desc="simulate", unit="step")
     lo_safe = np.array([[a for a, _ in box] + [np.nan] * (dims - len(box)) for box in safe])
     hi_safe = np.array([[b for _, b in box] + [np.nan] * (dims - len(box)) for box in safe])
     for t in range(steps):
@@ -311,3 +312,47 @@ def plot_run(run, path, samples=3):
         sub.set_facecolor("none")
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+TRAJECTORY_FORMAT = "certify-trajectories/1"
+
+
+def trajectories(run, quotient, payload_sha256="", seed=0):
+    """Return a run as a ``certify-trajectories/1`` JSON-ready dict.
+
+    The layout is in ``docs/trajectories.md``: per cell its label, node,
+    state and input names and safe set; the states at steps 0..T and the
+    inputs at steps 0..T-1, each a list per cell of that cell's own
+    components; every (step, cell) outside its safe set.
+    """
+    trunc = run.truncation
+    classes = [quotient.nodes[q].cls for q in trunc.node]
+    cells = [{"label": label, "node": q, "subnet": s, "states": list(c.states),
+              "inputs": list(c.inputs), "safe_set": [list(b) for b in box]}
+             for label, q, s, c, box in zip(trunc.cells, trunc.node, trunc.subnet, classes,
+                                            run.safe_sets)]
+    dims = [len(c.states) for c in classes]
+    ins = [len(c.inputs) for c in classes]
+    states = [[[float(v) for v in run.states[t, k, :d]] for k, d in enumerate(dims)]
+              for t in range(run.states.shape[0])]
+    inputs = [[[float(v) for v in run.inputs[t, k, :m]] for k, m in enumerate(ins)]
+              for t in range(run.inputs.shape[0])]
+    violations = []
+    for t in range(1, run.states.shape[0]):
+        for k, (box, d) in enumerate(zip(run.safe_sets, dims)):
+            x = run.states[t, k, :d]
+            if any(v < lo or v > hi for v, (lo, hi) in zip(x, box)):
+                violations.append([t, k])
+    return {"format": TRAJECTORY_FORMAT, "payload_sha256": payload_sha256 or "",
+            "seed": int(seed), "steps": int(run.inputs.shape[0]), "cells": cells,
+            "states": states, "inputs": inputs, "violations": violations,
+            "domain_exits": int(run.domain_exits)}
+
+
+def write_trajectories(run, quotient, path, payload_sha256="", seed=0):
+    """Write a run as a ``certify-trajectories/1`` JSON file."""
+    import json
+    from pathlib import Path
+
+    data = trajectories(run, quotient, payload_sha256, seed)
+    Path(path).write_text(json.dumps(data, separators=(",", ":"), allow_nan=False) + "\n")

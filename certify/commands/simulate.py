@@ -1,12 +1,13 @@
 """``certify simulate``: the closed loop of a truncation, monitored.
 
 ``certify simulate SPEC --cert CERT --controllers DIR --cells N --steps T
-[--seed S] [--plot PNG] [--json]`` reads the controllers that
+[--seed S] [--plot PNG] [--trajectories FILE] [--json]`` reads the controllers that
 ``certify synthesize`` wrote, simulates N cells per sub-network for T
 steps under the composed controller (32) with random valid inputs, and
 reports the runtime monitor's counts (``--json``: at least
 ``{"violations": ...}``); ``--plot`` draws a figure like the paper's
-Figure 2.
+Figure 2; ``--trajectories`` writes the run as JSON
+(``docs/trajectories.md``) for ``certify report --simulation``.
 """
 
 from __future__ import annotations
@@ -32,6 +33,9 @@ def add_arguments(parser):
     parser.add_argument("--steps", type=int, default=100, help="time steps (T)")
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--plot", help="write a figure like the paper's Figure 2 (PNG)")
+    parser.add_argument("--trajectories", metavar="FILE",
+                        help="write the states, inputs and violations as JSON "
+                        "(docs/trajectories.md; certify report --simulation reads it)")
     parser.add_argument("--json", action="store_true", help="print the monitor's counts as JSON")
 
 
@@ -56,7 +60,8 @@ def load_controllers(directory):
 def run(args):
     """Simulate, print the monitor's counts, and plot; return the exit code."""
     from certify.commands.synthesize import read_payload
-    from certify.simulation import plot_run, simulate
+    from certify.progress import shown
+    from certify.simulation import plot_run, simulate, write_trajectories
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
@@ -71,14 +76,16 @@ def run(args):
               "certificate", file=sys.stderr)
     work = args.cells * len(network.subnetworks) * args.steps
     result = simulate(network, controllers, args.cells, args.steps, args.seed,
-                      progress=work > 200_000 and not args.json)
+                      progress=work > 200_000 and shown(args.json))
     if args.plot:
         plot_run(result, args.plot)
+    if args.trajectories:
+        write_trajectories(result, network.quotient(), args.trajectories, sha, args.seed)
     report = {"violations": result.violations, "domain_exits": result.domain_exits,
               "cells": len(result.truncation.cells), "steps": args.steps, "seed": args.seed,
               "free_neighbours": sum(1 for srcs in result.truncation.sources
                                      for kind, _ in srcs if kind == "free"),
-              "plot": args.plot}
+              "plot": args.plot, "trajectories": args.trajectories}
     if args.json:
         print(json.dumps(report))
     else:
