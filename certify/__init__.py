@@ -7,4 +7,9 @@ sympy, the LP solves, Algorithm 1, abstractions, simulation) is search:
 it may be clever and may be wrong, because the checker has the last word.
 """
 
-__version__ = "0.1.0"
+from importlib import metadata as _metadata
+
+try:
+    __version__ = _metadata.version("certify")
+except _metadata.PackageNotFoundError:   # run from a source tree that was never installed
+    __version__ = "0+unknown"

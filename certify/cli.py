@@ -28,7 +28,7 @@ COMMANDS = {
 
 
 def _usage():
-    lines = ["usage: certify COMMAND [options]", "", "commands:"]
+    lines = ["usage: certify COMMAND [options]  |  certify --version", "", "commands:"]
     lines += [f"  {name:<17} {help_}" for name, (_, help_) in COMMANDS.items()]
     return "\n".join(lines)
 
@@ -36,6 +36,10 @@ def _usage():
 def main(argv=None):
     """Run one command and return its exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] in (["--version"], ["-V"]):
+        from certify import __version__
+        print(f"certify {__version__}")
+        return 0
     if not argv or argv[0] in ("-h", "--help"):
         print(_usage())
         return 0 if argv else 2
