@@ -20,7 +20,8 @@ COMMANDS = {
     "check": ("certify.check.cli", "check a signed certificate (trusted, exact)"),
     "show": ("certify.commands.show", "print a certificate for a human, without checking it"),
     "synthesize": ("certify.commands.synthesize", "build local symbolic models and safety controllers"),
-    "check-controller": ("certify.check.controller_cli", "check a controller against a certificate"),
+    "check-controller": ("certify.check.controller_cli",
+                         "check a controller (or a directory of them) against a certificate"),
     "simulate": ("certify.commands.simulate", "simulate the closed loop and plot it"),
     "report": ("certify.commands.report", "write a self-contained HTML report of a certificate"),
     "export": ("certify.commands.export", "export a checked controller as C, CSV or NPZ"),
@@ -51,6 +52,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog=f"certify {name}", description=COMMANDS[name][1])
     module.add_arguments(parser)
     args = parser.parse_args(rest)
+    if name == "check-controller" and os.path.isdir(args.controller):
+        module = importlib.import_module("certify.commands.check_controllers")  # a directory
     from certify.check.errors import CertifyError
     try:
         return module.run(args)

@@ -120,8 +120,10 @@ def run(args):
     out.mkdir(parents=True, exist_ok=True)
     print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} {'seconds':>8} "
           "self-check")
+    from certify.progress import bar
+
     empty = []
-    for node in sorted(payload["classes"]):
+    for node in bar(sorted(payload["classes"]), desc="synthesize", unit="node"):
         if node not in quotient.nodes:
             continue
         start = time.perf_counter()

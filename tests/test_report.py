@@ -1,0 +1,172 @@
+"""certify report (HTML, LaTeX), check-controller DIR and trajectories."""
+
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from certify.cli import main
+from certify.report import SECTIONS
+
+ROOT = Path(__file__).parent.parent
+CASE = ROOT / "examples" / "road_traffic" / "network.toml"
+DATA = ROOT / "tests" / "data" / "certificates"
+CERT, PUB = DATA / "good.cert", DATA / "signer.pub"
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("run")
+    assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(d / "ctrl")]) == 0
+    assert main(["simulate", str(CASE), "--cert", str(CERT), "--controllers", str(d / "ctrl"),
+                 "--cells", "6", "--steps", "20", "--seed", "2", "--json",
+                 "--trajectories", str(d / "traj.json")]) == 0
+    assert main(["report", str(CERT), "--pub", str(PUB), "--controllers", str(d / "ctrl"),
+                 "--simulation", str(d / "traj.json"), "-o", str(d / "report.html")]) == 0
+    return d
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.sections, self.images, self.svgs, self.scripts, self.text = {}, [], 0, 0, []
+        self.current = None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "section":
+            self.current = a["id"]
+            self.sections[self.current] = []
+        elif tag == "img":
+            self.images.append((self.current, a.get("src", "")))
+        elif tag == "svg":
+            self.svgs += 1
+        elif tag == "script":
+            self.scripts += 1
+        for k in ("src", "href", "xlink:href"):   # nothing fetched from the network
+            assert not (a.get(k) or "").startswith(("http:", "https:", "//")), a[k]
+
+    def handle_data(self, data):
+        if self.current:
+            self.sections[self.current].append(data)
+
+
+def _parse(path):
+    page = _Page()
+    page.feed(path.read_text())
+    return page, {k: " ".join(v) for k, v in page.sections.items()}
+
+
+def test_the_report_has_every_section_and_image(run):
+    page, text = _parse(run / "report.html")
+    assert list(page.sections) == list(SECTIONS)
+    assert page.scripts == 0 and page.svgs >= 1
+    assert "VALID" in text["verdict"] and "INVALID" not in text["verdict"]
+    sha = json.loads((run / "ctrl" / "G1.odd.json").read_text())["payload_sha256"]
+    assert sha in text["verdict"]
+    # 10 winning-domain figures and the simulation, all inline PNG.
+    where = [s for s, src in page.images if src.startswith("data:image/png;base64,")]
+    assert where.count("controllers") == 10 and where.count("simulation") == 1
+    assert len(where) == len(page.images)
+    assert "9/13" in text["graph"] and "9/13" in text["parameters"]
+    assert "1/150" in text["obligations"]          # (19): 8/75 - 1/10 at eta_x = 1/10
+    assert text["controllers"].count("SAFE") == 10
+    assert " ".join(text["simulation"].split()).startswith("Simulation 24 cells, 20 steps, seed 2: 0 safety")
+
+
+def test_the_simulate_trajectory_file(run):
+    doc = json.loads((run / "traj.json").read_text())
+    assert doc["format"] == "certify-trajectories/1" and doc["steps"] == 20
+    assert len(doc["cells"]) == 24 and len(doc["states"]) == 21 and len(doc["inputs"]) == 20
+    assert doc["cells"][0] == {"label": "G1:1", "node": "G1.odd", "subnet": "G1",
+                               "states": ["x"], "inputs": ["u"], "safe_set": [[5.0, 15.0]]}
+    assert doc["violations"] == [] and all(len(s) == 24 for s in doc["states"])
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed: the screenshot "
+                    "test is skipped (the HTML is still parsed by the other tests)")
+def test_chromium_renders_a_non_blank_page(run, tmp_path):
+    shot = tmp_path / "shot.png"
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                        "--disable-quic", "--no-first-run", "--disable-background-networking",
+                        "--disable-component-update", "--disable-sync",
+                        f"--user-data-dir={profile}", "--window-size=1200,3000",
+                        f"--screenshot={shot}", (run / "report.html").as_uri()],
+                       capture_output=True, timeout=120, cwd=tmp_path)
+    assert shot.exists()
+    import matplotlib.image
+    img = matplotlib.image.imread(shot)
+    assert img.shape[0] > 1000
+    # Not blank: many pixels far from white, and many distinct colours.
+    dark = (img[..., :3].mean(axis=2) < 0.6).mean()
+    colours = len({tuple(p) for p in (img[::7, ::7, :3] * 255).astype(int).reshape(-1, 3)})
+    assert dark > 0.005 and colours > 50, (dark, colours)
+
+
+def test_an_invalid_certificate_still_gets_a_report(tmp_path, capsys):
+    out = tmp_path / "bad.html"
+    assert main(["report", str(DATA / "lambda_too_small.cert"), "--pub", str(DATA / "liar.pub"),
+                 "-o", str(out)]) == 1
+    page, text = _parse(out)
+    assert "INVALID" in text["verdict"] and "small_gain" in text["verdict"]
+    assert list(page.sections) == list(SECTIONS)
+    out2 = tmp_path / "tampered.html"
+    assert main(["report", str(DATA / "tampered.cert"), "--pub", str(PUB), "-o", str(out2)]) == 1
+    _, text = _parse(out2)
+    assert "signature does not verify" in text["verdict"]
+    assert "Not shown" in text["parameters"]
+
+
+def test_unreadable_input_exits_2(tmp_path, capsys):
+    assert main(["report", str(DATA / "not_json.cert"), "--pub", str(PUB),
+                 "-o", str(tmp_path / "r.html")]) == 2
+    bad = tmp_path / "t.json"
+    bad.write_text('{"format": "nope"}')
+    assert main(["report", str(CERT), "--pub", str(PUB), "--simulation", str(bad),
+                 "-o", str(tmp_path / "r.html")]) == 2
+    assert "not a trajectory file" in capsys.readouterr().err
+
+
+def test_tex_has_the_parameter_table_and_obligations(tmp_path):
+    out = tmp_path / "r.tex"
+    assert main(["report", str(CERT), "--pub", str(PUB), "--format", "tex", "-o", str(out)]) == 0
+    tex = out.read_text()
+    assert tex.count(r"\begin{tabular}") == 3 == tex.count(r"\end{tabular}")
+    assert r"G1.odd & $4/5$ & $4/5$ & $1/10$ & $0$ &  \\" in tex
+    assert r"(19) & quantization & G1.cell2 & 10 & $1/150$ \\" in tex
+    assert r"\varepsilon = 4/5" in tex
+
+
+def test_check_controller_on_a_directory(run, tmp_path, capsys):
+    capsys.readouterr()
+    assert main(["check-controller", str(CERT), str(run / "ctrl"), "--pub", str(PUB)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 11 and out[-1].startswith("10 of 10 controllers SAFE")
+    bad = tmp_path / "ctrl"
+    shutil.copytree(run / "ctrl", bad)
+    data = json.loads((bad / "G3.odd.json").read_text())
+    data["winning"] = [[0, 150, [0, 1]]]
+    (bad / "G3.odd.json").write_text(json.dumps(data))
+    assert main(["check-controller", str(CERT), str(bad), "--pub", str(PUB), "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["unsafe"] == 1 and [r["node"] for r in doc["controllers"] if not r["safe"]] == [
+        "G3.odd"]
+    # Single files still go through the kernel's own command.
+    assert main(["check-controller", str(CERT), str(run / "ctrl" / "G1.odd.json"),
+                 "--pub", str(PUB)]) == 0
+    assert capsys.readouterr().out.startswith("SAFE: 99 winning cells")
+
+
+def test_no_progress_bar_when_piped(run, tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([str(Path(os.sys.executable)), "-m", "certify", "check-controller",
+                           str(CERT), str(run / "ctrl"), "--pub", str(PUB)],
+                          capture_output=True, text=True, env=env)
+    assert proc.returncode == 0 and proc.stderr == ""
