@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job on the paper's case study: keygen -> design (signed) -> check
-# -> synthesize -> check-controller (ours and SCOTS's) -> simulate.
+# -> synthesize -> check-controller (ours and SCOTS's) -> simulate -> report -> export.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PYTHON:-.venv/bin/python}
@@ -28,3 +28,15 @@ echo "== simulate the closed loop"
 certify simulate "$SPEC" --cert "$OUT/case.cert" --controllers "$OUT/controllers" \
   --cells 20 --steps 60 --seed 1 --plot "$OUT/trajectories.png"
 echo "figure: $OUT/trajectories.png"
+echo "== check the whole directory of controllers at once"
+certify check-controller "$OUT/case.cert" "$OUT/controllers" --pub "$OUT/keys/certify.pub"
+echo "== the trajectories, for the report"
+certify simulate "$SPEC" --cert "$OUT/case.cert" --controllers "$OUT/controllers" \
+  --cells 20 --steps 60 --seed 1 --trajectories "$OUT/trajectories.json" >/dev/null
+echo "== report: what was proven, as one HTML page"
+certify report "$OUT/case.cert" --pub "$OUT/keys/certify.pub" --controllers "$OUT/controllers" \
+  --simulation "$OUT/trajectories.json" -o "$OUT/report.html"
+echo "== export the checked controller of G1's odd cells as a C header"
+certify export "$OUT/controllers/G1.odd.json" --cert "$OUT/case.cert" \
+  --pub "$OUT/keys/certify.pub" --format c --prefix g1_odd -o "$OUT/g1_odd.h"
+echo "report: $OUT/report.html   C header: $OUT/g1_odd.h"
