@@ -305,7 +305,7 @@ def _parameters(inp, params, margins):
     if len(nodes) <= TABLE_NODES:
         out.append(_table(head, [row(n) for n in nodes]))
     else:
-        tight = sorted(nodes, key=lambda n: (per_node.get(n, (Fraction(10**18),))[0], n))
+        tight = sorted(nodes, key=lambda n: (per_node[n][2] if n in per_node else [], n))
         distinct = {tuple(sorted((k, str(v)) for k, v in params.classes[n].items()
                                  if k != "phi")) for n in nodes}
         out.append(f"<p>{len(nodes)} nodes with {len(distinct)} distinct parameter rows "
@@ -576,7 +576,7 @@ def render_html(inp, progress=None):
         from .check.obligations import read_parameters
 
         params = read_parameters(v.payload, inp.quotient)
-        margins = slack_mod.slacks(v.payload, inp.quotient)
+        margins = slack_mod.slacks(v.payload, inp.quotient, params)
         gamma = slack_mod.edge_gains(inp.quotient)
         critical = slack_mod.critical_cycles(inp.quotient, gamma)
         tick("graph")
@@ -644,11 +644,11 @@ def render_tex(inp):
     from .check.obligations import read_parameters
 
     params = read_parameters(v.payload, inp.quotient)
-    margins = slack_mod.slacks(v.payload, inp.quotient)
+    margins = slack_mod.slacks(v.payload, inp.quotient, params)
     per_node = slack_mod.node_slack(margins)
     nodes = sorted(params.classes)
     if len(nodes) > TIGHTEST:
-        nodes = sorted(nodes, key=lambda n: (per_node.get(n, (Fraction(10**18),))[0], n))
+        nodes = sorted(nodes, key=lambda n: (per_node[n][2] if n in per_node else [], n))
         nodes = nodes[:TIGHTEST]
         out.append(f"% {len(params.classes)} nodes: the {TIGHTEST} with the smallest slack")
     out += [r"\begin{table}[ht]", r"\centering",

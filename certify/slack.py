@@ -44,15 +44,33 @@ class Family:
     tightest: Slack | None
 
 
+_CACHE = {}
+
+
+def _memo(key, thunk):
+    # Parameters are class-uniform: a 10^5-node quotient has few distinct
+    # (class, gain, argument) triples, so each is evaluated once.
+    if key not in _CACHE:
+        if len(_CACHE) > 100_000:
+            _CACHE.clear()
+        _CACHE[key] = thunk()
+    return _CACHE[key]
+
+
+def _linear(cls, name):
+    return _memo((id(cls.gains[name]), "linear"), lambda: gains.linear(cls.gains[name]))
+
+
 def _alpha_inv(cls, v):
-    psi = gains.linear(cls.gains["psi_lower"])
+    psi = _linear(cls, "psi_lower")
     if psi is None or psi <= 0:
         return None
-    return gains.value(cls.gains["ell"], v / psi)[0]
+    return _gain(cls, "ell", v / psi)
 
 
 def _gain(cls, name, v):
-    return gains.value(cls.gains[name], v)[0]
+    tree = cls.gains[name]
+    return _memo((id(tree), v), lambda: gains.value(tree, v)[0])
 
 
 def edge_gains(quotient):
@@ -63,12 +81,23 @@ def edge_gains(quotient):
     out = {}
     for e in quotient.edges:
         ci, cj = quotient.nodes[e.target].cls, quotient.nodes[e.source].cls
-        kappa, rho = gains.linear(ci.gains["kappa"]), gains.linear(ci.gains["rho_w"])
-        psi, ell = gains.linear(cj.gains["psi_lower"]), gains.linear(cj.gains["ell"])
+        kappa, rho = _linear(ci, "kappa"), _linear(ci, "rho_w")
+        psi, ell = _linear(cj, "psi_lower"), _linear(cj, "ell")
         if None in (kappa, rho, psi, ell) or kappa >= 1 or psi <= 0 or ell <= 0:
             continue
         out[(e.target, e.source)] = rho / ((1 - kappa) * (psi / ell))
     return out
+
+
+def _inside(quotient, gamma):
+    """Group the edge gains by SCC, keeping the edges inside one."""
+    comps = sccs(quotient)
+    scc_of = {n: k for k, scc in enumerate(comps) for n in scc}   # ints: cheap to hash
+    by_index = {}
+    for (i, j), g in gamma.items():
+        if scc_of[i] == scc_of[j]:
+            by_index.setdefault(scc_of[i], {})[(i, j)] = g
+    return {comps[k]: edges for k, edges in by_index.items()}
 
 
 def critical_cycles(quotient, gamma=None, limit=64):
@@ -93,10 +122,10 @@ def critical_cycles(quotient, gamma=None, limit=64):
     import networkx as nx
 
     gamma = edge_gains(quotient) if gamma is None else gamma
+    inside = _inside(quotient, gamma)
     out = {}
     for scc in sccs(quotient):
-        members = set(scc)
-        edges = {(i, j): g for (i, j), g in gamma.items() if i in members and j in members}
+        edges = inside.get(scc, {})
         if not edges or len(scc) > limit:
             continue
         graph = nx.DiGraph(list(edges))   # i -> j: i is influenced by j
@@ -112,7 +141,7 @@ def critical_cycles(quotient, gamma=None, limit=64):
     return out
 
 
-def slacks(payload, quotient):
+def slacks(payload, quotient, params=None):
     """Return the margin of every quantitative obligation.
 
     Parameters
@@ -121,13 +150,15 @@ def slacks(payload, quotient):
         A payload whose signature verified.
     quotient : Quotient
         The quotient of its network.
+    params : Parameters, optional
+        ``read_parameters(payload, quotient)``, when already read.
 
     Returns
     -------
     list of Slack
         For (19), (14), (13), (8), (26), the grid spans and (17).
     """
-    params = read_parameters(payload, quotient)
+    params = read_parameters(payload, quotient) if params is None else params
     out = []
 
     def add(kind, subject, value, what):
@@ -170,11 +201,9 @@ def slacks(payload, quotient):
         worst = inv if worst is None or inv is None else max(worst, inv)
     add("accuracy", "network", None if worst is None else params.epsilon - worst,
         "epsilon - alpha_lower^-1(varpi)")
-    gamma = edge_gains(quotient)
+    inside = _inside(quotient, edge_gains(quotient))
     for scc, lam, sigma in params.small_gain:
-        members = set(scc)
-        margins = [lam * sigma[i] - g * sigma[j] for (i, j), g in gamma.items()
-                   if i in members and j in members]
+        margins = [lam * sigma[i] - g * sigma[j] for (i, j), g in inside.get(scc, {}).items()]
         add("small_gain", "+".join(scc), min(margins + [1 - lam]),
             "min(1 - lambda, lambda*sigma_i - gamma_ij*sigma_j)")
     return out
@@ -210,13 +239,19 @@ def families(verdict, margins):
 
 
 def node_slack(margins):
-    """Return each node's smallest slack over its node and edge obligations."""
-    out = {}
+    """Return each node's slacks over its node and edge obligations.
+
+    Returns
+    -------
+    dict
+        Node -> (smallest slack, its obligation id, every slack sorted);
+        sorting nodes by the last entry ranks the tightest first and
+        breaks ties by the next-smallest slack.
+    """
+    found = {}
     for m in margins:
         if m.value is None or m.kind not in ("quantization", "uniform_varpi", "grid_span",
                                              "compositional"):
             continue
-        node = m.subject.partition("<-")[0]
-        if node not in out or m.value < out[node][0]:
-            out[node] = (m.value, m.id)
-    return out
+        found.setdefault(m.subject.partition("<-")[0], []).append((m.value, m.id))
+    return {n: (min(v)[0], min(v)[1], sorted(x for x, _ in v)) for n, v in found.items()}

@@ -170,3 +170,47 @@ def test_no_progress_bar_when_piped(run, tmp_path):
                            str(CERT), str(run / "ctrl"), "--pub", str(PUB)],
                           capture_output=True, text=True, env=env)
     assert proc.returncode == 0 and proc.stderr == ""
+
+
+def _large(n):
+    """A synthetic ring quotient of n nodes with a verdict from the kernel."""
+    from certify.check.network import Edge, Node, Quotient
+    from certify.check.obligations import discharge
+    from certify.check.verify import Verdict
+    from certify.spec import load_spec
+
+    cls = load_spec(CASE).quotient().nodes["G1.odd"].cls
+    names = [f"n{k:06d}" for k in range(n)]
+    nodes = {m: Node(m, cls, cls.safe_set, "synthetic") for m in names}
+    # One ring, so one SCC: the kernel reads small_gain entries pairwise (see the report).
+    edges = tuple(Edge(names[k], names[k - 1], 0) for k in range(n))
+    q = Quotient(nodes, edges)
+    # Node k's eta_x shrinks with k % 97, so the tightest nodes are those with k % 97 == 0.
+    classes = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": f"1/{10 + (k % 97)}",
+                   "eta_x_max": "8/75", "eta_u": "0",
+                   "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
+    payload = {"precision": "4/5", "epsilon": "4/5", "classes": classes,
+               "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
+    obs = discharge(payload, q)
+    return q, Verdict(all(o.holds is not False for o in obs), obs, payload, "ab" * 32, ())
+
+
+def test_a_report_of_1e5_nodes_summarizes_under_10_mb(tmp_path):
+    from certify.report import TIGHTEST, ReportInput, render_html, render_tex
+
+    q, verdict = _large(100_000)
+    assert verdict.valid and len(verdict.obligations) > 300_000
+    inp = ReportInput("synthetic.cert", verdict, "cd" * 32, q, version="test")
+    text = render_html(inp)
+    assert len(text.encode()) < 10 << 20
+    path = tmp_path / "big.html"
+    path.write_text(text)
+    page, sections = _parse(path)
+    assert list(page.sections) == list(SECTIONS)
+    assert "100000 nodes" in sections["graph"] and "too large to draw" in sections["graph"]
+    assert f"The {TIGHTEST} nodes with the smallest slack" in sections["parameters"]
+    rows = [line for line in text.split("<tr>") if line.startswith("<td>n0")]
+    tight = [r[4:11] for r in rows][:TIGHTEST]
+    assert tight[:3] == ["n000000", "n000097", "n000194"]   # slack 8/75 - 1/10, smallest first
+    tex = render_tex(inp)
+    assert tex.count(r"\\") < 3 * TIGHTEST + 40 and "n000097" in tex
