@@ -20,13 +20,16 @@ COMMANDS = {
     "check": ("certify.check.cli", "check a signed certificate (trusted, exact)"),
     "show": ("certify.commands.show", "print a certificate for a human, without checking it"),
     "synthesize": ("certify.commands.synthesize", "build local symbolic models and safety controllers"),
-    "check-controller": ("certify.check.controller_cli", "check a controller against a certificate"),
+    "check-controller": ("certify.check.controller_cli",
+                         "check a controller (or a directory of them) against a certificate"),
     "simulate": ("certify.commands.simulate", "simulate the closed loop and plot it"),
+    "report": ("certify.commands.report", "write a self-contained HTML report of a certificate"),
+    "export": ("certify.commands.export", "export a checked controller as C, CSV or NPZ"),
 }
 
 
 def _usage():
-    lines = ["usage: certify COMMAND [options]   (certify --version)", "", "commands:"]
+    lines = ["usage: certify COMMAND [options]  |  certify --version", "", "commands:"]
     lines += [f"  {name:<17} {help_}" for name, (_, help_) in COMMANDS.items()]
     return "\n".join(lines)
 
@@ -34,13 +37,13 @@ def _usage():
 def main(argv=None):
     """Run one command and return its exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if not argv or argv[0] in ("-h", "--help"):
-        print(_usage())
-        return 0 if argv else 2
-    if argv[0] == "--version":
+    if argv[:1] in (["--version"], ["-V"]):
         from certify import __version__
         print(f"certify {__version__}")
         return 0
+    if not argv or argv[0] in ("-h", "--help"):
+        print(_usage())
+        return 0 if argv else 2
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
         print(f"certify: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
@@ -49,6 +52,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog=f"certify {name}", description=COMMANDS[name][1])
     module.add_arguments(parser)
     args = parser.parse_args(rest)
+    if name == "check-controller" and os.path.isdir(args.controller):
+        module = importlib.import_module("certify.commands.check_controllers")  # a directory
     from certify.check.errors import CertifyError
     try:
         return module.run(args)

@@ -135,7 +135,9 @@ def run(args):
     seconds = time.perf_counter() - start
     print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} self-check")
     empty = []
-    for node, ctrl in ctrls.items():
+    from certify.progress import bar
+
+    for node, ctrl in bar(list(ctrls.items()), desc="self-check", unit="node"):
         checked = self_check(network, node, payload, ctrl)
         cls = quotient.nodes[node].cls
         write_certify(ctrl, out / f"{node}.json", cls.states, cls.inputs)
