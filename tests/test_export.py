@@ -197,10 +197,15 @@ def test_directory_export_writes_a_header_per_node_and_a_cell_map(controllers, t
     names = {p.name for p in out.glob("*.h")}
     assert names == {p.stem + ".h" for p in controllers.glob("*.json")}
     rows = list(csv.DictReader((out / "cell_map.csv").open()))
-    assert len(rows) == 16 and rows[0] == {"cell": "G1:1", "node": "G1.odd",
-                                           "file": "G1.odd.h", "prefix": "certify_g1_odd"}
-    assert rows[1]["node"] == "G1.cell2" and "certify_g1_cell2_controller" in (
-        out / "G1.cell2.h").read_text()
+    from certify.spec import load_spec
+    network = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
+    assert len(rows) == 16          # 4 cells of each of the 4 sub-networks
+    assert [r["cell"] for r in rows[:4]] == ["G1:1", "G1:2", "G1:3", "G1:4"]
+    for row in rows:
+        assert row["node"] == network.node_of(row["cell"])
+        assert f"{row['prefix']}_controller" in (out / row["file"]).read_text()
+    assert rows[2]["node"] == "G1.odd"          # cell 3 is a regular odd cell
+    assert len({r["file"] for r in rows}) < len(rows)   # regular cells share a header
 
 
 def test_version_flag(capsys):
