@@ -70,13 +70,13 @@ def test_the_report_has_every_section_and_image(run):
     assert "VALID" in text["verdict"] and "INVALID" not in text["verdict"]
     sha = json.loads((run / "ctrl" / "G1.odd.json").read_text())["payload_sha256"]
     assert sha in text["verdict"]
-    # 10 winning-domain figures and the simulation, all inline PNG.
+    # 16 winning-domain (one per quotient node) figures and the simulation, all inline PNG.
     where = [s for s, src in page.images if src.startswith("data:image/png;base64,")]
-    assert where.count("controllers") == 10 and where.count("simulation") == 1
+    assert where.count("controllers") == 16 and where.count("simulation") == 1
     assert len(where) == len(page.images)
     assert "9/13" in text["graph"] and "9/13" in text["parameters"]
     assert "1/150" in text["obligations"]          # (19): 8/75 - 1/10 at eta_x = 1/10
-    assert text["controllers"].count("SAFE") == 10
+    assert text["controllers"].count("SAFE") == 16
     assert " ".join(text["simulation"].split()).startswith("Simulation 24 cells, 20 steps, seed 2: 0 safety")
 
 
@@ -84,7 +84,7 @@ def test_the_simulate_trajectory_file(run):
     doc = json.loads((run / "traj.json").read_text())
     assert doc["format"] == "certify-trajectories/1" and doc["steps"] == 20
     assert len(doc["cells"]) == 24 and len(doc["states"]) == 21 and len(doc["inputs"]) == 20
-    assert doc["cells"][0] == {"label": "G1:1", "node": "G1.odd", "subnet": "G1",
+    assert doc["cells"][0] == {"label": "G1:1", "node": "G1:1", "subnet": "G1",
                                "states": ["x"], "inputs": ["u"], "safe_set": [[5.0, 15.0]]}
     assert doc["violations"] == [] and all(len(s) == 24 for s in doc["states"])
 
@@ -140,7 +140,7 @@ def test_tex_has_the_parameter_table_and_obligations(tmp_path):
     tex = out.read_text()
     assert tex.count(r"\begin{tabular}") == 3 == tex.count(r"\end{tabular}")
     assert r"G1.odd & $4/5$ & $4/5$ & $1/10$ & $0$ &  \\" in tex
-    assert r"(19) & quantization & G1.cell2 & 10 & $1/150$ \\" in tex
+    assert r"(19) & quantization & G1.even & 16 & $1/150$ \\" in tex
     assert r"\varepsilon = 4/5" in tex
 
 
@@ -148,7 +148,7 @@ def test_check_controller_on_a_directory(run, tmp_path, capsys):
     capsys.readouterr()
     assert main(["check-controller", str(CERT), str(run / "ctrl"), "--pub", str(PUB)]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert len(out) == 11 and out[-1].startswith("10 of 10 controllers SAFE")
+    assert len(out) == 17 and out[-1].startswith("16 of 16 controllers SAFE")
     bad = tmp_path / "ctrl"
     shutil.copytree(run / "ctrl", bad)
     data = json.loads((bad / "G3.odd.json").read_text())
@@ -179,7 +179,7 @@ def _large(n):
     from certify.check.verify import Verdict
     from certify.spec import load_spec
 
-    cls = load_spec(CASE).quotient().nodes["G1.odd"].cls
+    cls = load_spec(CASE).quotient().nodes["G1:2"].cls   # one internal input: a ring
     names = [f"n{k:06d}" for k in range(n)]
     nodes = {m: Node(m, cls, cls.safe_set, "synthetic") for m in names}
     # One ring, so one SCC: the kernel reads small_gain entries pairwise (see the report).
