@@ -49,7 +49,9 @@ _CACHE = {}
 
 def _memo(key, thunk):
     # Parameters are class-uniform: a 10^5-node quotient has few distinct
-    # (class, gain, argument) triples, so each is evaluated once.
+    # (gain, argument) pairs, so each is evaluated once. Keys are the trees
+    # themselves (hashable tuples), never id(): an id is reused once a tree
+    # is freed, and a cache keyed by it returns another network's value.
     if key not in _CACHE:
         if len(_CACHE) > 100_000:
             _CACHE.clear()
@@ -58,7 +60,7 @@ def _memo(key, thunk):
 
 
 def _linear(cls, name):
-    return _memo((id(cls.gains[name]), "linear"), lambda: gains.linear(cls.gains[name]))
+    return _memo((cls.gains[name], "linear"), lambda: gains.linear(cls.gains[name]))
 
 
 def _alpha_inv(cls, v):
@@ -70,7 +72,7 @@ def _alpha_inv(cls, v):
 
 def _gain(cls, name, v):
     tree = cls.gains[name]
-    return _memo((id(tree), v), lambda: gains.value(tree, v)[0])
+    return _memo((tree, v), lambda: gains.value(tree, v)[0])
 
 
 def edge_gains(quotient):

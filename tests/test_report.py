@@ -140,7 +140,7 @@ def test_tex_has_the_parameter_table_and_obligations(tmp_path):
     tex = out.read_text()
     assert tex.count(r"\begin{tabular}") == 3 == tex.count(r"\end{tabular}")
     assert r"G1.odd & $4/5$ & $4/5$ & $1/10$ & $0$ &  \\" in tex
-    assert r"(19) & quantization & G1.even & 16 & $1/150$ \\" in tex
+    assert r"(19) & quantization & G1.even & 16 & $1/150$ \\" in tex, [ln for ln in tex.splitlines() if "quantization" in ln]
     assert r"\varepsilon = 4/5" in tex
 
 
