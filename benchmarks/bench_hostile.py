@@ -3,10 +3,12 @@
 Each case builds one hostile or careless input in a temporary directory
 (a certificate, a controller, a spec, a FIFO), runs one ``certify``
 command on it in a fresh process, and records the exit code, the wall
-time and the process's peak resident memory (``os.wait4``). A case that
+time and the process's peak resident memory. A case that
 runs past ``--timeout`` seconds is killed and reported as timed out.
 
-The goal for every case is an exit code of 0, 1 or 2 (never a traceback,
+The peak is the child's own VmHWM at exit (``/proc/self/status``); the
+rusage of a killed child, the fallback, also counts the memory of the
+process that forked it. The goal for every case is an exit code of 0, 1 or 2 (never a traceback,
 which exits 3), in under 2 s and 500 MB. Run::
 
     python benchmarks/bench_hostile.py [--timeout 60] [--only 1,3] [--big-mb 100]
@@ -37,6 +39,9 @@ GOAL_S, GOAL_MB = 2.0, 500.0
 def run(argv, timeout, stdin=subprocess.DEVNULL):
     """Run a command; return exit code, seconds, peak MB, timed out, stderr tail."""
     start = time.perf_counter()
+    peak_file = tempfile.NamedTemporaryFile(delete=False)
+    peak_file.close()
+    argv = [peak_file.name if a == "PEAK" else a for a in argv]
     with tempfile.TemporaryFile() as err:
         proc = subprocess.Popen(argv, stdin=stdin, stdout=subprocess.DEVNULL, stderr=err,
                                 cwd=ROOT, start_new_session=True)
@@ -55,14 +60,38 @@ def run(argv, timeout, stdin=subprocess.DEVNULL):
         proc.returncode = os.waitstatus_to_exitcode(status)
         err.seek(0)
         tail = err.read()[-300:].decode("utf-8", "replace").strip().splitlines()
+    peak_kb = usage.ru_maxrss          # an upper bound, if the child could not say
+    with open(peak_file.name) as fh:
+        for line in fh:
+            if line.startswith("VmHWM:"):
+                peak_kb = int(line.split()[1])
+    os.unlink(peak_file.name)
     return {"exit": None if timed_out else proc.returncode, "seconds": round(seconds, 3),
-            "peak_mb": round(usage.ru_maxrss / 1024, 1), "timed_out": timed_out,
+            "peak_mb": round(peak_kb / 1024, 1), "timed_out": timed_out,
             "stderr": tail[-1][:200] if tail else ""}
 
 
-def certify(*args):
-    """Return the argv of one certify command."""
+# The child reports its own peak (VmHWM, from /proc) when it exits: the
+# rusage of a child also counts the memory of the process that forked it.
+_WRAP = ("import atexit, sys\n"
+         "out = sys.argv.pop(1)\n"
+         "def peak():\n"
+         "    with open('/proc/self/status') as st, open(out, 'w') as fh:\n"
+         "        fh.write(st.read())\n"
+         "atexit.register(peak)\n"
+         "sys.argv[0] = 'certify'\n"
+         "from certify.cli import main\n"
+         "sys.exit(main())\n")
+
+
+def _plain(*args):
+    """Return the argv of a setup command, not measured."""
     return [sys.executable, "-m", "certify", *map(str, args)]
+
+
+def certify(*args):
+    """Return the argv of one measured certify command."""
+    return [sys.executable, "-c", _WRAP, "PEAK", *map(str, args)]
 
 
 class Workspace:
@@ -71,15 +100,15 @@ class Workspace:
     def __init__(self, path, timeout):
         self.dir = Path(path)
         self.timeout = timeout
-        subprocess.run(certify("keygen", self.dir / "keys"), check=True, cwd=ROOT,
+        subprocess.run(_plain("keygen", self.dir / "keys"), check=True, cwd=ROOT,
                        capture_output=True)
         self.key, self.pub = self.dir / "keys" / "certify.key", self.dir / "keys" / "certify.pub"
         self.cert = self.dir / "good.cert"
-        subprocess.run(certify("design", SPEC, "--precision", "4/5", "--eta-x", "1/10",
+        subprocess.run(_plain("design", SPEC, "--precision", "4/5", "--eta-x", "1/10",
                                "--key", self.key, "-o", self.cert), check=True, cwd=ROOT,
                        capture_output=True)
         self.ctrl = self.dir / "G1.odd.json"
-        subprocess.run(certify("synthesize", SPEC, "--cert", self.cert, "--cell", "G1:3",
+        subprocess.run(_plain("synthesize", SPEC, "--cert", self.cert, "--cell", "G1:3",
                                "-o", self.ctrl), check=True, cwd=ROOT, capture_output=True)
 
     def file(self, name, data):
