@@ -143,7 +143,10 @@ class Workspace:
     def signed(self, name, payload):
         """Sign a (possibly hostile) payload with the workspace key."""
         sys.path.insert(0, str(ROOT))
+        from certify.check.envelope import canonical_json, sha256_hex
         from certify.signing import sign_with
+        # The network hash is recomputed, so that only the edited content is wrong.
+        payload["network_sha256"] = sha256_hex(canonical_json(payload["network"]))
         return self.file(name, sign_with(payload, self.key))
 
     def spec(self, name, edit):
