@@ -214,3 +214,26 @@ def test_a_report_of_1e5_nodes_summarizes_under_10_mb(tmp_path):
     assert tight[:3] == ["n000000", "n000097", "n000194"]   # slack 8/75 - 1/10, smallest first
     tex = render_tex(inp)
     assert tex.count(r"\\") < 3 * TIGHTEST + 40 and "n000097" in tex
+
+
+def test_the_optimality_section_states_the_optimum_and_the_gap(tmp_path, capsys):
+    # At η^x = 1/10, (19) with ϑ = ϖ reads 1/10 <= (13/30 - 9/30)·ϖ, so the
+    # smallest class-uniform precision is ϖ = 3/4, which Algorithm 1 also reaches.
+    assert main(["keygen", str(tmp_path / "keys")]) == 0
+    cert = tmp_path / "opt.cert"
+    assert main(["design", str(CASE), "--optimize", "precision", "--eta-x", "1/10",
+                 "--key", str(tmp_path / "keys" / "certify.key"), "-o", str(cert)]) == 0
+    out = tmp_path / "opt.html"
+    assert main(["report", str(cert), "--pub", str(tmp_path / "keys" / "certify.pub"),
+                 "-o", str(out)]) == 0
+    capsys.readouterr()
+    page, text = _parse(out)
+    assert list(page.sections) == list(SECTIONS)
+    section = " ".join(text["optimality"].split())
+    assert "no class-uniform design has ϖ < 3/4" in section
+    assert "Algorithm 1 gives 3/4" in section and "the optimum is 3/4" in section
+    assert "optimality:bound True" in section and "optimality:dual True" in section
+    # The plain report of an Algorithm 1 certificate has no such claim.
+    plain = tmp_path / "plain.html"
+    assert main(["report", str(CERT), "--pub", str(PUB), "-o", str(plain)]) == 0
+    assert "no optimality claim" in " ".join(_parse(plain)[1]["optimality"].split())
