@@ -6,7 +6,9 @@ The command line prints ``str(error)`` and exits, never a traceback.
 
 from __future__ import annotations
 
-__all__ = ["CertifyError", "SpecError", "FormatError", "DesignError"]
+__all__ = ["CertifyError", "SpecError", "FormatError", "DesignError", "SHOWN"]
+
+SHOWN = 40   # characters of an offending value a message shows
 
 
 class CertifyError(Exception):
@@ -17,21 +19,17 @@ class CertifyError(Exception):
     message : str
         What is wrong, in one sentence.
     file, key, cls, value, equation, fix : str, optional
-        Where it is, which subsystem class, the offending value, the
-        paper equation it breaks, and what to change.
+        Where it is, which subsystem class, the offending value (any
+        object: `render` shows its first `SHOWN` characters), the paper
+        equation it breaks, and what to change.
     """
 
     exit_code = 2
 
     def __init__(self, message, *, file=None, key=None, cls=None,
                  value=None, equation=None, fix=None):
-        self.message = message
-        self.file = file
-        self.key = key
-        self.cls = cls
-        self.value = value
-        self.equation = equation
-        self.fix = fix
+        self.message, self.file, self.key, self.cls = message, file, key, cls
+        self.value, self.equation, self.fix = value, equation, fix
         super().__init__(self.render())
 
     def in_file(self, file):
@@ -47,7 +45,8 @@ class CertifyError(Exception):
                              self.cls and f"class {self.cls}") if p]
         text = (": ".join(where) + ": " if where else "") + self.message
         if self.value is not None:
-            text += f" (value: {self.value})"
+            shown = str(self.value)
+            text += f" (value: {shown[:SHOWN]}{'...' if len(shown) > SHOWN else ''})"
         if self.equation:
             text += f"; breaks {self.equation}"
         if self.fix:

@@ -1,0 +1,47 @@
+"""Shared readers for untrusted JSON: tables, keys and integers.
+
+Every kernel loader (network, parameters, controllers, optimality)
+checks shapes through these, so one refusal reads alike everywhere.
+"""
+
+from __future__ import annotations
+
+from .errors import SpecError
+
+__all__ = ["table", "exact_keys", "integer", "listing"]
+
+
+def table(value, key, error=SpecError, cls=None):
+    """Return `value` if it is a JSON object, else raise `error`."""
+    if not isinstance(value, dict):
+        raise error("expected a table", key=key, cls=cls, value=repr(value))
+    return value
+
+
+def listing(value, key, most, what="a list", error=SpecError, cls=None):
+    """Return `value` if it is a list of at most `most` entries."""
+    if not isinstance(value, list) or len(value) > most:
+        raise error(f"expected {what} of at most {most} entries", key=key, cls=cls,
+                    value=repr(value))
+    return value
+
+
+def exact_keys(value, key, required, optional=(), error=SpecError, cls=None, fix=None):
+    """Return a table whose keys are `required` and some of `optional`.
+
+    Raises `error` naming the first unknown key, else the first missing one.
+    """
+    value = table(value, key, error, cls)
+    known = set(required) | set(optional)
+    extra, missing = sorted(set(value) - known), sorted(set(required) - set(value))
+    if extra or missing:
+        raise error(f"unknown key {extra[0]!r}" if extra else f"missing key {missing[0]!r}",
+                    key=key, cls=cls, fix=fix or f"use {', '.join(sorted(known))}")
+    return value
+
+
+def integer(value, key, lo, hi, error=SpecError):
+    """Return `value` if it is an integer (not a bool) in [lo, hi]."""
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise error(f"expected an integer in [{lo}, {hi}]", key=key, value=repr(value))
+    return value
