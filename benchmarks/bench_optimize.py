@@ -21,7 +21,7 @@ from certify.check.network import load_network
 from certify.check.optimality import build_lp
 from certify.algorithm1 import design
 from certify.optimal import _matrix, exact_simplex, solve
-from certify.spec import load_spec
+from certify.spec import load_spec, normalize
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -37,7 +37,7 @@ def best_of(fn, repeat=3):
 
 def chain(k):
     """K case-study sub-networks in a line, G1 -> G2 -> ... -> Gk."""
-    base = load_spec(ROOT / "examples" / "road_traffic" / "network.toml").to_json()
+    base = normalize(load_spec(ROOT / "examples" / "road_traffic" / "network.toml"))
     sub = base["subnetworks"]["G3"]
     subnets = {f"G{i}": dict(sub) for i in range(1, k + 1)}
     links = [{"source": f"G{i - 1}:1", "target": f"G{i}", "cell": 0} for i in range(2, k + 1)]

@@ -28,6 +28,7 @@ from .check.obligations import undefined
 from .check.rational import write_rational
 from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
+from .spec import normalize
 
 __all__ = ["Prepared", "Parameters", "Design", "prepare", "certify_small_gain",
            "algorithm1", "choose_grid", "design", "design_payload", "describe_obligations", "FORMAT",
@@ -84,7 +85,7 @@ class Design:
                           "eta_x": w(self.eta_x[i]), "eta_x_max": w(p.eta_x_max[i]),
                           "eta_u": w(p.eta_u[i]),
                           "phi": {j: w(v) for j, v in sorted(p.phi[i].items())}}
-        network = self.prepared.network.to_json()
+        network = normalize(self.prepared.network)
         design_info = {
             "method": "algorithm1",
             "order": [list(sg.scc) for sg in self.small_gain],

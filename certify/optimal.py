@@ -28,6 +28,7 @@ from fractions import Fraction
 from .check import optimality
 from .check.errors import CertifyError, DesignError
 from .check.rational import write_rational
+from .spec import normalize
 
 __all__ = ["Solution", "exact_simplex", "solve", "optimize", "optimal_payload", "COSTS"]
 
@@ -488,7 +489,7 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
         precision = Fraction(precision)
         kind = "grid" if cost == "min-eta" else "cells"
     lp = optimality.build_lp(quotient, kind, eta_x=eta_x, eta_u=eta_u, precision=precision)
-    counts = optimality.cell_counts(quotient, network.to_json())
+    counts = optimality.cell_counts(quotient, normalize(network))
     weights = optimality.cell_factors(quotient, counts)
     dims = {n: len(node.cls.states) for n, node in quotient.nodes.items()}
     t0 = time.perf_counter()
@@ -604,7 +605,7 @@ def _statement(kind, value, precision, eta_x, eta_u, bound):
 
 def _self_check(network, quotient, fragments):
     """Run the trusted optimality check before anything is emitted."""
-    payload = dict(fragments, network=network.to_json())
+    payload = dict(fragments, network=normalize(network))
     failed = [o for o in optimality.check_optimality(payload, quotient) if o.holds is not True]
     if failed:
         raise DesignError(f"internal error: {failed[0].id} fails: {failed[0].detail}",

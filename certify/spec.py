@@ -12,11 +12,12 @@ import tomllib
 from pathlib import Path
 
 from .check.errors import SpecError
-from .check.network import load_network
-from .check.rational import MAX_DIGITS
+from .check.expr import to_text
+from .check.network import INF_NORM, load_network
+from .check.rational import MAX_DIGITS, write_rational
 from .check.verify import read_file
 
-__all__ = ["load_spec", "MAX_SPEC_BYTES"]
+__all__ = ["load_spec", "normalize", "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
 
@@ -65,3 +66,62 @@ def _bounded_ints(data, path):
             todo += item
         elif isinstance(item, int) and abs(item) >= 10 ** MAX_DIGITS:
             raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=path)
+
+
+def _rationals(box, names):
+    out = {}
+    for n, b in zip(names, box):
+        if b[0] == "set":
+            out[n] = {"set": [write_rational(v) for v in b[1]]}
+        else:
+            out[n] = [write_rational(v) for v in b[-2:]]
+    return out
+
+
+def normalize(network):
+    """Return the normalized JSON form of a parsed network.
+
+    This is the form a certificate embeds (and hashes): every number an
+    integer or ``"p/q"`` string, every expression printed canonically by
+    `certify.check.expr.to_text`, finite sets sorted, links sorted.
+    Loading it again gives the same network, and normalizing that gives
+    it back unchanged.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+
+    Returns
+    -------
+    dict
+    """
+    classes = {}
+    for name, c in network.classes.items():
+        lyap = c.lyapunov_given
+        classes[name] = {
+            "states": list(c.states), "inputs": list(c.inputs), "internal": list(c.internal),
+            "outputs": list(c.outputs),
+            "dynamics": {s: to_text(t) for s, t in zip(c.states, c.dynamics)},
+            "output_map": {y: to_text(t) for y, t in zip(c.outputs, c.output_map)},
+            "state_set": _rationals(c.state_set, c.states),
+            "input_set": _rationals(c.input_set, c.inputs),
+            "safe_set": _rationals(c.safe_set, c.states),
+            "lyapunov": lyap if lyap == INF_NORM else to_text(lyap),
+            "gains": {g: to_text(t) for g, t in c.gains.items()}}
+    subnets = {}
+    for name, sub in network.subnetworks.items():
+        subnets[name] = {"period": sub["period"], "residues": list(sub["residues"]),
+                         "offsets": {c: list(o) for c, o in sub["offsets"].items()},
+                         "exceptions": {str(n): {"class": e["class"], "offsets": list(e["offsets"])}
+                                        for n, e in sorted(sub["exceptions"].items())}}
+        if sub["safe_set"] is not None:
+            states = network.classes[sub["residues"][0]].states
+            subnets[name]["safe_set"] = _rationals(sub["safe_set"], states)
+    nodes = {}
+    for name, node in network.nodes.items():
+        nodes[name] = {"class": node["class"], "neighbours": list(node["neighbours"])}
+        if node["safe_set"] is not None:
+            nodes[name]["safe_set"] = _rationals(node["safe_set"],
+                                                 network.classes[node["class"]].states)
+    links = [{"source": s, "target": t, "cell": c} for t, c, s in sorted(network.links)]
+    return {"classes": classes, "subnetworks": subnets, "nodes": nodes, "links": links}

@@ -15,6 +15,7 @@ from certify.check import expr
 from certify.check.controller import internal_box
 from certify.check.errors import DesignError
 from certify.check.network import load_network
+from certify.spec import normalize
 from certify.spec import load_spec
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 
@@ -69,9 +70,9 @@ def test_input_alphabet():
     net = affine_network(F(1, 2), F(0), F(1), F(0), (0, 1))
     cls = net.classes["c"]
     assert input_alphabet(cls) == ((F(0),), (F(1),))
-    box = load_network({"classes": {"c": dict(net.to_json()["classes"]["c"],
+    box = load_network({"classes": {"c": dict(normalize(net)["classes"]["c"],
                                               input_set={"u": ["-1/2", "1"]})},
-                        "subnetworks": net.to_json()["subnetworks"]}).classes["c"]
+                        "subnetworks": normalize(net)["subnetworks"]}).classes["c"]
     assert input_alphabet(box, F(1, 2)) == ((F(-1, 2),), (F(0),), (F(1, 2),), (F(1),))
     with pytest.raises(DesignError, match="eta_u must be > 0"):
         input_alphabet(box, 0)
@@ -106,7 +107,7 @@ def test_float_path_encloses_the_exact_boxes(params, eta):
 @given(st.fractions(F(-1, 2), F(1, 2), max_denominator=10),
        st.lists(st.fractions(F(0), F(1)), min_size=3, max_size=3))
 def test_nonlinear_enclosure_is_sound(c, samples):
-    base = affine_network(F(1, 2), F(1, 5), F(1), F(0), (0, 4)).to_json()
+    base = normalize(affine_network(F(1, 2), F(1, 5), F(1), F(0), (0, 4)))
     cls = dict(base["classes"]["c"], dynamics={"x": f"x - x^3/20 + {c}*abs(w - 2) + u/(1 + x^2)"})
     q = load_network({"classes": {"c": cls}, "subnetworks": base["subnetworks"]}).quotient()
     model = abstract(q, NODE, F(1, 4))

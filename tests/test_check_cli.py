@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from certify.spec import normalize
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests/data/certificates"
 SEARCH_STACK = ("numpy", "sympy", "networkx", "cvxpy", "scipy", "clarabel")
@@ -107,7 +109,7 @@ def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
 
-    data = load_spec(ROOT / "examples/road_traffic/network.toml").to_json()
+    data = normalize(load_spec(ROOT / "examples/road_traffic/network.toml"))
     data = json.loads(json.dumps(data))
     data["classes"]["odd"]["lyapunov"] = "2*abs(x - x')"     # a V certify cannot verify
     payload = design_payload(load_network(data), "4/5", "1/10")

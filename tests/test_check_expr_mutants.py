@@ -110,8 +110,10 @@ def test_read_rational_refuses_non_numbers(value):
 
 
 def test_read_rational_cuts_a_long_repr_at_forty():
+    # The error keeps the whole value; its message shows the first 40 characters.
     err = refused(read_rational, list(range(100)), error=FormatError)
-    assert err.value == repr(list(range(100)))[:40] and len(err.value) == 40
+    assert err.value == repr(list(range(100)))
+    assert f"(value: {repr(list(range(100)))[:40]})" in str(err)
 
 
 def test_read_rational_uses_the_error_class_given():
@@ -120,14 +122,15 @@ def test_read_rational_uses_the_error_class_given():
 
 
 def test_the_text_bound_is_inclusive():
-    ok = "1" * MAX_DIGITS + "/" + "1" * (MAX_DIGITS + 1)            # 802 characters
+    ok = "-" + "1" * MAX_DIGITS + "/" + "1" * MAX_DIGITS             # 802 characters
     assert len(ok) == 2 * MAX_DIGITS + 2
-    assert read_rational(ok) == F(int("1" * MAX_DIGITS), int("1" * (MAX_DIGITS + 1)))
+    assert read_rational(ok) == -F(int("1" * MAX_DIGITS), int("1" * MAX_DIGITS))
     long = "1" * (MAX_DIGITS + 1) + "/" + "1" * (MAX_DIGITS + 1)   # 803: only the length check
     err = refused(read_rational, long, key="k", error=FormatError)
     assert err.message == "number with more than 400 digits"
-    assert err.value == long[:24] + "..." and err.key == "k"
-    assert err.fix == "use a smaller numerator and denominator"
+    assert err.value == long and str(err).endswith(f"(value: {long[:40]}). Fix: use a "
+                                                   "smaller numerator and denominator")
+    assert err.fix == "use a smaller numerator and denominator" and err.key == "k"
     decimal = "0." + "5" * MAX_DIGITS                                # its value has 400 digits
     assert read_rational(decimal, decimals=True) == F(decimal)
     err = refused(read_rational, decimal + "5", decimals=True, error=FormatError)
@@ -137,14 +140,21 @@ def test_the_text_bound_is_inclusive():
         "number with more than 400 digits"
 
 
-def test_the_digit_bound_allows_a_sign():
+def test_the_reader_and_the_writer_agree_at_exactly_400_digits():
+    # The reader once took 401 digits while its message said "more than 400".
     assert read_rational("-" + "9" * MAX_DIGITS) == -F(10 ** MAX_DIGITS - 1)
-    assert read_rational("1/" + "9" * (MAX_DIGITS + 1)) == F(1, 10 ** (MAX_DIGITS + 1) - 1)
-    for text in ["9" * (MAX_DIGITS + 2), "1/" + "9" * (MAX_DIGITS + 2)]:
+    assert read_rational("1/" + "9" * MAX_DIGITS) == F(1, 10 ** MAX_DIGITS - 1)
+    assert read_rational(10 ** MAX_DIGITS - 1) == 10 ** MAX_DIGITS - 1
+    assert write_rational(F(1, 10 ** MAX_DIGITS - 1)) == "1/" + "9" * MAX_DIGITS
+    for text in ["9" * (MAX_DIGITS + 1), "1/" + "9" * (MAX_DIGITS + 1), "-1" + "0" * MAX_DIGITS]:
         err = refused(read_rational, text, key="k", error=FormatError)
         assert err.message == "number with more than 400 digits"
-        assert err.value == text[:24] + "..." and err.key == "k"
+        assert err.value == text and err.key == "k"
         assert err.fix == "use a smaller numerator and denominator"
+    assert refused(read_rational, 10 ** MAX_DIGITS, error=FormatError).message == \
+        "number with more than 400 digits"
+    assert refused(write_rational, F(10 ** MAX_DIGITS), error=FormatError).message == \
+        "number with more than 400 digits"
 
 
 @pytest.mark.parametrize("text", ["1/0", "-3/000"])
@@ -165,7 +175,8 @@ def test_decimals_are_read_only_where_allowed(text, want):
 
 def test_not_a_number_names_value_and_fix():
     err = refused(read_rational, "x" * 50, decimals=True, key="k", error=FormatError)
-    assert err.message == "not an exact number" and err.value == "x" * 40
+    assert err.message == "not an exact number" and err.value == "x" * 50
+    assert f"(value: {'x' * 40}). Fix" in str(err)
     assert err.fix == 'write "p/q" or an integer or a decimal'
     assert refused(read_rational, "1/2/3", error=FormatError).message == "not an exact number"
 

@@ -21,11 +21,11 @@ from hypothesis import strategies as st
 from certify.check import optimality as opt
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import Quotient, load_network
-from certify.spec import load_spec
+from certify.spec import load_spec, normalize
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
-BASE = CASE.to_json()
+BASE = normalize(CASE)
 LONG = "x" * 50
 
 
@@ -187,7 +187,7 @@ REFUSALS = [
     pytest.param(S(G + ["period"], "2" * 50),
                  "net.json: key 'subnetworks.G1.period': expected an integer in [1, 256] (value: '222222222222222222222222222222222222222)", id="period_str"),
     pytest.param(S(G + ["residues"], ["odd"] * 30),
-                 "net.json: key 'subnetworks.G1.residues': residues must list the class of each of the 2 residues (value: ['odd', 'odd', 'odd', 'odd', 'odd', 'odd', 'odd', 'odd', 'od)", id="residues_len"),
+                 "net.json: key 'subnetworks.G1.residues': residues must list the class of each of the 2 residues (value: ['odd', 'odd', 'odd', 'odd', 'odd', 'odd)", id="residues_len"),
     pytest.param(S(G + ["residues"], ["odd", "z" * 50]),
                  "net.json: key 'subnetworks.G1.residues': unknown class 'zzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzz. Fix: use one of ['even', 'odd', 'single']", id="residues_class"),
     pytest.param(S(G + ["residues"], ["odd", 3]),
@@ -233,11 +233,11 @@ REFUSALS = [
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": "G1:1"}),
                  "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: 'G1:1')", id="node_neigh_not_list"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G" * 80]}),
-                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['GGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGG)", id="node_neigh_long"),
+                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['GGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGG)", id="node_neigh_long"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": [1]}),
                  "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: [1])", id="node_neigh_nonstr"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"] * 33}),
-                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1)", id="node_neigh_many"),
+                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1',)", id="node_neigh_many"),
     pytest.param(S(["nodes", "n"], {"class": "nope", "neighbours": ["G1:1"]}),
                  "net.json: key 'nodes.n.class': unknown class 'nope'. Fix: use one of ['even', 'odd', 'single']", id="node_class"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["n"]}),
@@ -386,7 +386,7 @@ def _period(n):
 def test_item_bounds_are_exact(edit, ok):
     data = edited(edit)
     if ok:
-        assert load_network(data).to_json() == load_network(load_network(data).to_json()).to_json()
+        assert normalize(load_network(data)) == normalize(load_network(normalize(load_network(data))))
     else:
         with pytest.raises(SpecError):
             load_network(data)
@@ -433,7 +433,7 @@ def test_the_normalized_form_sorts_and_writes_exact_numbers():
     d["nodes"] = {"n": {"class": "single", "neighbours": ["G1:1"], "safe_set": {"x": ["1", "2"]}},
                   "m": {"class": "single", "neighbours": ["n"]}}
     net = load_network(d)
-    out = net.to_json()
+    out = normalize(net)
     single = out["classes"]["single"]
     assert single["input_set"] == {"u": {"set": ["1/2", "1"]}}
     assert single["state_set"] == {"x": ["0", "50"]}
@@ -457,7 +457,7 @@ def test_the_normalized_form_sorts_and_writes_exact_numbers():
     assert net.subnetworks["G1"]["safe_set"] is None
     assert net.subnetworks["G3"]["safe_set"] == ((F(10), F(25)),)
     assert net.links == (("G4", 0, "G3:1"), ("G3", -1, "G1:1"), ("G3", 0, "G2:1"))
-    assert load_network(out).to_json() == out
+    assert normalize(load_network(out)) == out
 
 
 def test_a_class_is_read_field_by_field():
@@ -469,7 +469,7 @@ def test_a_class_is_read_field_by_field():
                                       "gamma_hat", "ell"])
     box = load_network(edited(S(C + ["input_set"], {"u": ["-1", "1/3"]}))).classes["single"]
     assert box.input_set == (("box", F(-1), F(1, 3)),)
-    assert load_network(edited(S(C + ["input_set"], {"u": ["-1", "1/3"]}))).to_json()[
+    assert normalize(load_network(edited(S(C + ["input_set"], {"u": ["-1", "1/3"]}))))[
         "classes"]["single"]["input_set"] == {"u": ["-1", "1/3"]}
     lyap = load_network(edited(S(C + ["lyapunov"], "2*abs(x - x')"))).classes["single"].lyapunov
     assert lyap != "inf_norm" and not isinstance(lyap, str)
@@ -692,7 +692,7 @@ def _entry(varpi, vartheta, eta_x, eta_u, source="S.c"):
 
 
 PRECISION = {
-    "network": TWO_NET.to_json(), "precision": "6/5",
+    "network": normalize(TWO_NET), "precision": "6/5",
     "classes": {"S.c": _entry("6/5", "12/5", "1/10", "1/10"),
                 "n": _entry("6/5", "12/5", "1/10", "0")},
     "optimality": {"objective": "precision", "eta_x": "1/10", "eta_u": "1/10", "value": "6/5",
@@ -722,7 +722,7 @@ CELLS_NET = load_network({
     "nodes": {"n": {"class": "c1", "neighbours": ["P:1"]}}})
 CELLSQ = CELLS_NET.quotient()
 CELLS = {
-    "network": CELLS_NET.to_json(), "precision": "1",
+    "network": normalize(CELLS_NET), "precision": "1",
     "classes": {"P.p": _entry("1", "1", "1/4", "0", "P.p"), "n": _entry("1", "1", "1/4", "0", "P.p")},
     "optimality": {"objective": "cells", "precision": "1", "eta_u": "0", "value": "208",
                    "multipliers": {"quantization:P.p": "3", "compositional:P.p<-P.p": "3/4",
@@ -847,7 +847,7 @@ def test_state_span_counts_and_factors():
     off = load_network({"classes": {"c": _lin(states=("a", "b"), state_set={
         "a": ["1", "4"], "b": ["-1", "5"]})}, "nodes": {"n": {"class": "c"}}})
     assert opt.state_span(off.classes["c"]) == 3
-    assert opt.cell_counts(CELLSQ, CELLS_NET.to_json()) == {"P.p": 2, "n": 1}
+    assert opt.cell_counts(CELLSQ, normalize(CELLS_NET)) == {"P.p": 2, "n": 1}
     assert opt.cell_counts(CELLSQ, None) == {"P.p": 1, "n": 1}
     assert opt.cell_factors(CELLSQ, {"P.p": 2, "n": 1}) == {"P.p": 12, "n": 4}
     q = load_network(_period3()).quotient()
@@ -1082,7 +1082,7 @@ def test_nonlinear_gains_leave_no_lp():
     spec.update(internal=[], dynamics={"x": "x"})
     spec["gains"]["kappa"] = "1/2*r + r^2"
     net = load_network({"classes": {"c": spec}, "nodes": {"n": {"class": "c"}}})
-    p = {"network": net.to_json(), "precision": "1", "classes": {},
+    p = {"network": normalize(net), "precision": "1", "classes": {},
          "optimality": {"objective": "precision", "eta_x": "1/10", "value": "x"}}
     obs = opt.check_optimality(p, net.quotient())
     assert [(o.id, o.holds, o.detail) for o in obs] == [

@@ -15,6 +15,7 @@ from certify.abstraction import abstract
 from certify.check import expr
 from certify.check.controller import check_controller, internal_box, read_controller
 from certify.cli import main
+from certify.spec import normalize
 from certify.synthesis import LocalController, synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 
@@ -296,7 +297,7 @@ def test_a_grid_too_large_for_the_check_is_refused():
 
 def test_cells_outside_the_state_set_are_refused_and_never_synthesized():
     base = affine_network(F(1, 2), F(1, 5), F(1), F(1), (0, 4))
-    raw = base.to_json()
+    raw = normalize(base)
     from certify.check.network import load_network
     narrow = load_network({"classes": {"c": dict(raw["classes"]["c"], state_set={"x": ["1", "10"]})},
                            "subnetworks": raw["subnetworks"]})

@@ -27,7 +27,7 @@ from hypothesis.control import currently_in_test_context
 from certify.check import expr
 from certify.check.errors import CertifyError
 from certify.check.network import load_network
-from certify.spec import load_spec
+from certify.spec import load_spec, normalize
 
 ROOT = Path(__file__).parent.parent
 CASE_TOML = (ROOT / "examples" / "road_traffic" / "network.toml").read_bytes()
@@ -278,7 +278,7 @@ def test_a_list_as_a_name_gets_a_clear_error(where):
 def test_load_network_gives_a_network_or_a_clear_error(data):
     net = only_clear_errors(_load_and_fold, data)
     if net is not None:
-        assert load_network(json.loads(json.dumps(net.to_json()))).to_json() == net.to_json()
+        assert normalize(load_network(json.loads(json.dumps(normalize(net))))) == normalize(net)
 
 
 def _spec_file(raw):

@@ -15,6 +15,7 @@ from certify.check.network import load_network
 from certify.check.optimality import build_lp, check_optimality, coefficients
 from certify.algorithm1 import design_payload
 from certify.optimal import exact_simplex, optimize, solve
+from certify.spec import normalize
 from certify.spec import load_spec
 from tests.strategies import class_spec, networks
 
@@ -39,7 +40,7 @@ def best_grid(case):
 
 
 def _verdicts(fragments, net):
-    payload = dict(fragments, network=net.to_json())
+    payload = dict(fragments, network=normalize(net))
     return {o.id: o.holds for o in check_optimality(payload, net.quotient())}
 
 
@@ -189,7 +190,7 @@ def test_a_suboptimal_design_is_not_certified_optimal(best_grid, case):
     {"objective": "precision", "eta_x": "1/10", "value": "3/4", "multipliers": []},
 ])
 def test_malformed_optimality_is_a_format_error(best_precision, case, optimality):
-    payload = dict(best_precision, network=case.to_json(), optimality=optimality)
+    payload = dict(best_precision, network=normalize(case), optimality=optimality)
     with pytest.raises(FormatError):
         check_optimality(payload, case.quotient())
 

@@ -17,12 +17,12 @@ from certify.abstraction import abstract
 from certify.check.controller import _range, internal_box
 from certify.check.errors import SpecError
 from certify.check.network import load_network
-from certify.spec import load_spec
+from certify.spec import load_spec, normalize
 from certify.synthesis import synthesize_safety
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
-BASE = CASE.to_json()
+BASE = normalize(CASE)
 
 
 def _cell2(exc_class, offsets):

@@ -45,8 +45,7 @@ class CertifyError(Exception):
                              self.cls and f"class {self.cls}") if p]
         text = (": ".join(where) + ": " if where else "") + self.message
         if self.value is not None:
-            shown = str(self.value)
-            text += f" (value: {shown[:SHOWN]}{'...' if len(shown) > SHOWN else ''})"
+            text += f" (value: {str(self.value)[:SHOWN]})"
         if self.equation:
             text += f"; breaks {self.equation}"
         if self.fix:

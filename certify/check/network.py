@@ -3,8 +3,9 @@
 A network has finitely many subsystem classes, infinite periodic
 sub-networks over the cells 1, 2, 3, ..., finitely many exceptional
 cells, finitely many links between sub-networks, and plain finite nodes.
-`load_network` reads the normalized JSON form (the one a certificate
-embeds) and validates it with bounded sizes; `Network.quotient` folds the
+`load_network` validates a network's JSON form (a spec, or the normalized
+form a certificate embeds) with bounded sizes and parses it (the search
+side, ``certify.spec.normalize``, writes the normalized form); `Network.quotient` folds the
 infinite graph into finitely many nodes, each a structural key printed by
 `node_name`: ``(subnet, "class", c)`` as ``G1.odd`` for the regular cells
 of a class, ``(subnet, "cell", n)`` as ``G1:2`` for a cell of its own,
@@ -31,13 +32,14 @@ the fold visits is checked to get exactly its internal inputs (2).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 from . import expr
 from .errors import SpecError
 from .limits import LIMITS
-from .rational import read_rational, write_rational
+from .rational import read_rational
+from .reading import exact_keys, integer, listing, table
 
 __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
            "load_network", "node_name", "GAIN_NAMES", "INF_NORM"]
@@ -64,6 +66,7 @@ class SubsystemClass:
     safe_set: tuple        # (lo, hi) per state
     lyapunov: object       # INF_NORM or a tree over states and primed states
     gains: dict            # gain name -> tree in r
+    lyapunov_given: object = None   # V as written (a tree, or INF_NORM)
 
 
 @dataclass(frozen=True)
@@ -117,7 +120,6 @@ class Network:
     subnetworks: dict      # name -> dict(period, residues, offsets, exceptions, safe_set)
     nodes: dict            # finite node name -> dict(class, neighbours, safe_set)
     links: tuple           # (target subnet, virtual cell <= 0, source ref)
-    data: dict = field(repr=False, compare=False)
 
     def _real(self, ref, _depth=0):
         """Return a reference as a finite node name or a real (subnet, cell >= 1)."""
@@ -262,10 +264,6 @@ class Network:
         """Return how many cells `quotient` visits, to bound it first."""
         return sum(_last_cell(sub)[0] for sub in self.subnetworks.values())
 
-    def to_json(self):
-        """Return the normalized JSON form (the certificate embeds it)."""
-        return self.data
-
 
 def node_name(key):
     """Return the printed name of a node key: G1.odd, G1:2 or the node's name.
@@ -300,22 +298,14 @@ def _last_cell(sub):
 
 
 def _names(value, key, cls=None):
-    if not isinstance(value, list) or len(value) > LIMITS["variables"]:
-        raise SpecError(f"expected a list of at most {LIMITS['variables']} names",
-                        key=key, cls=cls, value=repr(value)[:40])
+    value = listing(value, key, LIMITS["variables"], "names", cls=cls)
     for v in value:
         if not isinstance(v, str) or not NAME.fullmatch(v) or v == "r":
-            raise SpecError("not a valid variable name", key=key, cls=cls,
-                            value=repr(v)[:40], fix="use letters, digits and _ ('r' is reserved for gains)")
+            raise SpecError("not a valid variable name", key=key, cls=cls, value=repr(v),
+                            fix="use letters, digits and _ ('r' is reserved for gains)")
     if len(set(value)) != len(value):
         raise SpecError("duplicate name", key=key, cls=cls, value=value)
     return tuple(value)
-
-
-def _table(value, key, cls=None):
-    if not isinstance(value, dict):
-        raise SpecError("expected a table", key=key, cls=cls, value=repr(value)[:40])
-    return value
 
 
 def _expr(text, key, cls, allowed):
@@ -330,88 +320,66 @@ def _expr(text, key, cls, allowed):
     return tree
 
 
+def _exprs(raw, key, cls, names, allowed, what):
+    raw = exact_keys(raw, key, names, what=f"{what} must give exactly {list(names)}", cls=cls)
+    return tuple(_expr(raw[n], f"{key}.{n}", cls, allowed) for n in names)
+
+
+def _bound(x, key, cls):
+    return read_rational(x, key=key, decimals=True, error=SpecError)
+
+
 def _box(value, key, cls, names, finite_ok=False):
-    value = _table(value, key, cls)
-    if set(value) != set(names):
-        raise SpecError(f"expected bounds for exactly {list(names)}", key=key, cls=cls,
-                        value=sorted(value))
-    out, norm = [], {}
+    value = exact_keys(value, key, names, what=f"expected bounds for exactly {list(names)}",
+                       cls=cls)
+    out = []
     for n in names:
-        v = value[n]
+        v, at = value[n], f"{key}.{n}"
         if finite_ok and isinstance(v, dict):
             vals = v.get("set")
             if set(v) != {"set"} or not isinstance(vals, list) or not 1 <= len(vals) <= 4096:
-                raise SpecError("a finite set is {set = [v1, v2, ...]}", key=f"{key}.{n}", cls=cls)
-            vals = sorted({read_rational(x, key=f"{key}.{n}", decimals=True, error=SpecError) for x in vals})
-            out.append(("set", tuple(vals)))
-            norm[n] = {"set": [write_rational(x) for x in vals]}
+                raise SpecError("a finite set is {set = [v1, v2, ...]}", key=at, cls=cls)
+            out.append(("set", tuple(sorted({_bound(x, at, cls) for x in vals}))))
             continue
         if not isinstance(v, list) or len(v) != 2:
-            raise SpecError("an interval is [lo, hi]", key=f"{key}.{n}", cls=cls, value=repr(v)[:40])
-        lo, hi = (read_rational(x, key=f"{key}.{n}", decimals=True, error=SpecError) for x in v)
+            raise SpecError("an interval is [lo, hi]", key=at, cls=cls, value=repr(v))
+        lo, hi = (_bound(x, at, cls) for x in v)
         if lo > hi:
-            raise SpecError("empty interval (lo > hi)", key=f"{key}.{n}", cls=cls,
+            raise SpecError("empty interval (lo > hi)", key=at, cls=cls,
                             value=f"[{lo}, {hi}]", fix="swap the bounds")
         out.append(("box", lo, hi) if finite_ok else (lo, hi))
-        norm[n] = [write_rational(lo), write_rational(hi)]
-    return tuple(out), norm
+    return tuple(out)
+
+
+_CLASS_KEYS = ("states", "inputs", "internal", "outputs", "dynamics", "output_map",
+               "state_set", "input_set", "safe_set", "lyapunov", "gains")
 
 
 def _load_class(name, raw):
     key = f"classes.{name}"
-    raw = _table(raw, key, name)
-    known = {"states", "inputs", "internal", "outputs", "dynamics", "output_map",
-             "state_set", "input_set", "safe_set", "lyapunov", "gains"}
-    extra = set(raw) - known
-    if extra:
-        raise SpecError(f"unknown key {sorted(extra)[0]!r}", key=key, cls=name,
-                        fix=f"use only {sorted(known)}")
-    missing = known - set(raw)
-    if missing:
-        raise SpecError(f"missing key {sorted(missing)[0]!r}", key=key, cls=name)
-    states = _names(raw["states"], f"{key}.states", name)
-    inputs = _names(raw["inputs"], f"{key}.inputs", name)
-    internal = _names(raw["internal"], f"{key}.internal", name)
-    outputs = _names(raw["outputs"], f"{key}.outputs", name)
+    raw = exact_keys(raw, key, _CLASS_KEYS, cls=name, fix=f"use only {sorted(_CLASS_KEYS)}")
+    states, inputs, internal, outputs = (_names(raw[k], f"{key}.{k}", name) for k in _CLASS_KEYS[:4])
     if not states or len(set(states + inputs + internal)) != len(states + inputs + internal):
         raise SpecError("state, input and internal names must be distinct and states non-empty",
                         key=key, cls=name)
-    norm = {"states": list(states), "inputs": list(inputs), "internal": list(internal),
-            "outputs": list(outputs)}
-    dyn = _table(raw["dynamics"], f"{key}.dynamics", name)
-    if set(dyn) != set(states):
-        raise SpecError(f"dynamics must give exactly {list(states)}", key=f"{key}.dynamics",
-                        cls=name, value=sorted(dyn))
-    dynamics = tuple(_expr(dyn[s], f"{key}.dynamics.{s}", name, states + inputs + internal)
-                     for s in states)
-    out = _table(raw["output_map"], f"{key}.output_map", name)
-    if set(out) != set(outputs):
-        raise SpecError(f"output_map must give exactly {list(outputs)}",
-                        key=f"{key}.output_map", cls=name, value=sorted(out))
-    output_map = tuple(_expr(out[y], f"{key}.output_map.{y}", name, states) for y in outputs)
-    norm["dynamics"] = {s: expr.to_text(t) for s, t in zip(states, dynamics)}
-    norm["output_map"] = {y: expr.to_text(t) for y, t in zip(outputs, output_map)}
-    state_set, norm["state_set"] = _box(raw["state_set"], f"{key}.state_set", name, states)
-    input_set, norm["input_set"] = _box(raw["input_set"], f"{key}.input_set", name, inputs, True)
-    safe_set, norm["safe_set"] = _box(raw["safe_set"], f"{key}.safe_set", name, states)
-    lyap = raw["lyapunov"]
-    if lyap == INF_NORM:
-        lyapunov = INF_NORM
-        norm["lyapunov"] = INF_NORM
-    else:
-        lyapunov = _expr(lyap, f"{key}.lyapunov", name, states + tuple(s + "'" for s in states))
-        norm["lyapunov"] = expr.to_text(lyapunov)
-        lyapunov = INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov
-    gains_raw = _table(raw["gains"], f"{key}.gains", name)
+    dynamics = _exprs(raw["dynamics"], f"{key}.dynamics", name, states,
+                      states + inputs + internal, "dynamics")
+    output_map = _exprs(raw["output_map"], f"{key}.output_map", name, outputs, states,
+                        "output_map")
+    boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
+             for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
+    lyapunov = raw["lyapunov"]
+    if lyapunov != INF_NORM:
+        lyapunov = _expr(lyapunov, f"{key}.lyapunov", name, states + tuple(s + "'" for s in states))
+    gains_raw = table(raw["gains"], f"{key}.gains", cls=name)
     if set(gains_raw) != set(GAIN_NAMES):
         diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
         raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
                         key=f"{key}.gains", cls=name, equation="(16)–(18)")
     gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",)) for g in GAIN_NAMES}
-    norm["gains"] = {g: expr.to_text(t) for g, t in gains.items()}
-    cls = SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map,
-                         state_set, input_set, safe_set, lyapunov, gains)
-    return cls, norm
+    return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map, *boxes,
+                          INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov, gains,
+                          lyapunov)
 
 
 def _is_inf_norm(tree, states):
@@ -419,6 +387,8 @@ def _is_inf_norm(tree, states):
     seen, todo = set(), [tree]
     while todo:
         t = todo.pop()
+        if t == INF_NORM:
+            return True
         if t[:2] == ("call", "max"):
             todo += t[2]
             continue
@@ -431,16 +401,10 @@ def _is_inf_norm(tree, states):
     return seen == set(states)
 
 
-def _int(value, key, lo, hi):
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise SpecError(f"expected an integer in [{lo}, {hi}]", key=key, value=repr(value)[:40])
-    return value
-
-
 def _offsets(value, key):
     if not isinstance(value, list) or len(value) > LIMITS["offsets"]:
-        raise SpecError("expected a list of integer offsets", key=key, value=repr(value)[:40])
-    out = [_int(d, key, -LIMITS["offset"], LIMITS["offset"]) for d in value]
+        raise SpecError("expected a list of integer offsets", key=key, value=repr(value))
+    out = [integer(d, key, -LIMITS["offset"], LIMITS["offset"]) for d in value]
     if 0 in out:
         raise SpecError("offset 0 would make a cell its own in-neighbour", key=key,
                         value=0, fix="N_i excludes i: remove the 0")
@@ -448,13 +412,13 @@ def _offsets(value, key):
 
 
 def load_network(data, file=None):
-    """Validate a normalized network and return it.
+    """Validate a network's JSON form and parse it.
 
     Parameters
     ----------
     data : dict
-        The normalized JSON form: ``classes``, ``subnetworks``, ``nodes``
-        and ``links``.
+        ``classes``, ``subnetworks``, ``nodes`` and ``links``: a spec
+        read from TOML, or the normalized form a certificate embeds.
     file : str, optional
         The file it came from, for error messages.
 
@@ -473,20 +437,24 @@ def load_network(data, file=None):
         raise err.in_file(file)
 
 
+def _named(raw, key, most, too_many, bad_name, taken=()):
+    raw = table(raw, key)
+    if len(raw) > most:
+        raise SpecError(too_many, key=key, value=len(raw))
+    for name in raw:
+        if not NAME.fullmatch(name) or name in taken:
+            raise SpecError(bad_name, key=key, value=name)
+    return raw
+
+
 def _load(data):
-    data = _table(data, "network")
-    extra = set(data) - {"classes", "subnetworks", "nodes", "links"}
-    if extra:
-        raise SpecError(f"unknown key {sorted(extra)[0]!r}", key="network",
-                        fix="use classes, subnetworks, nodes and links")
-    classes, norm_classes = {}, {}
-    raw_classes = _table(data.get("classes", {}), "classes")
-    if not raw_classes or len(raw_classes) > LIMITS["classes"]:
+    data = exact_keys(data, "network", (), ("classes", "subnetworks", "nodes", "links"),
+                      fix="use classes, subnetworks, nodes and links")
+    raw = table(data.get("classes", {}), "classes")
+    if not raw or len(raw) > LIMITS["classes"]:
         raise SpecError(f"a network needs 1 to {LIMITS['classes']} classes", key="classes")
-    for name, raw in raw_classes.items():
-        if not NAME.fullmatch(name):
-            raise SpecError("not a valid class name", key="classes", value=name)
-        classes[name], norm_classes[name] = _load_class(name, raw)
+    classes = {n: _load_class(n, c) for n, c in
+               _named(raw, "classes", len(raw), "", "not a valid class name").items()}
 
     def class_name(value, key):
         if not isinstance(value, str) or value not in classes:
@@ -494,112 +462,84 @@ def _load(data):
                             fix=f"use one of {sorted(classes)}")
         return value
 
-    subnets, norm_subnets = {}, {}
-    raw_subnets = _table(data.get("subnetworks", {}), "subnetworks")
-    if len(raw_subnets) > LIMITS["subnetworks"]:
-        raise SpecError("too many sub-networks", key="subnetworks", value=len(raw_subnets))
-    for name, raw in raw_subnets.items():
+    subnets = {}
+    for name, raw in _named(data.get("subnetworks", {}), "subnetworks", LIMITS["subnetworks"],
+                            "too many sub-networks", "not a valid sub-network name").items():
         key = f"subnetworks.{name}"
-        if not NAME.fullmatch(name):
-            raise SpecError("not a valid sub-network name", key="subnetworks", value=name)
-        raw = _table(raw, key)
-        extra = set(raw) - {"period", "residues", "offsets", "exceptions", "safe_set"}
-        if extra:
-            raise SpecError(f"unknown key {sorted(extra)[0]!r}", key=key,
-                            fix="use period, residues, offsets, exceptions, safe_set")
-        period = _int(raw.get("period"), f"{key}.period", 1, LIMITS["period"])
+        raw = exact_keys(raw, key, (), ("period", "residues", "offsets", "exceptions", "safe_set"),
+                         fix="use period, residues, offsets, exceptions, safe_set")
+        period = integer(raw.get("period"), f"{key}.period", 1, LIMITS["period"])
         residues = raw.get("residues")
         if not isinstance(residues, list) or len(residues) != period:
             raise SpecError(f"residues must list the class of each of the {period} residues",
-                            key=f"{key}.residues", value=repr(residues)[:60])
+                            key=f"{key}.residues", value=repr(residues))
         residues = [class_name(c, f"{key}.residues") for c in residues]
-        offs_raw = _table(raw.get("offsets", {}), f"{key}.offsets")
-        if set(offs_raw) != set(residues):
-            raise SpecError("offsets must give the in-neighbour offsets of each class in residues",
-                            key=f"{key}.offsets", value=sorted(offs_raw),
-                            fix=f"give offsets for exactly {sorted(set(residues))}")
+        offs_raw = exact_keys(raw.get("offsets", {}), f"{key}.offsets", set(residues),
+                              what="offsets must give the in-neighbour offsets of each class "
+                              "in residues", fix=f"give offsets for exactly {sorted(set(residues))}")
         offsets = {c: _offsets(offs_raw[c], f"{key}.offsets.{c}") for c in sorted(offs_raw)}
-        exc_raw = _table(raw.get("exceptions", {}), f"{key}.exceptions")
+        exc_raw = table(raw.get("exceptions", {}), f"{key}.exceptions")
         if len(exc_raw) > LIMITS["exceptions"]:
             raise SpecError("too many exceptional cells", key=f"{key}.exceptions")
-        exceptions, norm_exc = {}, {}
+        exceptions = {}
         for cell_text, exc in exc_raw.items():
             ekey = f"{key}.exceptions.{cell_text}"
             if not re.fullmatch(r"[1-9][0-9]{0,6}", str(cell_text)):
                 raise SpecError("an exceptional cell is a positive integer index", key=ekey,
                                 value=cell_text)
-            exc = _table(exc, ekey)
-            if set(exc) != {"class", "offsets"}:
-                raise SpecError("an exceptional cell has exactly class and offsets", key=ekey,
-                                value=sorted(exc))
-            cell = int(cell_text)
-            exceptions[cell] = {"class": class_name(exc["class"], f"{ekey}.class"),
-                                "offsets": _offsets(exc["offsets"], f"{ekey}.offsets")}
-            norm_exc[str(cell)] = exceptions[cell]
+            exc = exact_keys(exc, ekey, ("class", "offsets"),
+                             what="an exceptional cell has exactly class and offsets")
+            exceptions[int(cell_text)] = {"class": class_name(exc["class"], f"{ekey}.class"),
+                                          "offsets": _offsets(exc["offsets"], f"{ekey}.offsets")}
         safe = None
-        norm_sub = {"period": period, "residues": residues, "offsets": offsets,
-                    "exceptions": dict(sorted(norm_exc.items(), key=lambda kv: int(kv[0])))}
         if "safe_set" in raw:
             states = {classes[c].states for c in residues + [e["class"] for e in exceptions.values()]}
             if len(states) != 1:
                 raise SpecError("a sub-network safe_set needs all its classes to share state names",
                                 key=f"{key}.safe_set")
-            safe, norm_sub["safe_set"] = _box(raw["safe_set"], f"{key}.safe_set", None, states.pop())
+            safe = _box(raw["safe_set"], f"{key}.safe_set", None, states.pop())
         subnets[name] = {"period": period, "residues": residues, "offsets": offsets,
-                         "exceptions": exceptions, "safe_set": safe}
-        norm_subnets[name] = norm_sub
+                         "exceptions": dict(sorted(exceptions.items())), "safe_set": safe}
 
-    nodes, norm_nodes = {}, {}
-    raw_nodes = _table(data.get("nodes", {}), "nodes")
-    if len(raw_nodes) > LIMITS["nodes"]:
-        raise SpecError("too many finite nodes", key="nodes", value=len(raw_nodes))
-    for name, raw in raw_nodes.items():
+    nodes = {}
+    for name, raw in _named(data.get("nodes", {}), "nodes", LIMITS["nodes"],
+                            "too many finite nodes",
+                            "not a valid node name (or it clashes with a sub-network)",
+                            subnets).items():
         key = f"nodes.{name}"
-        if not NAME.fullmatch(name) or name in subnets:
-            raise SpecError("not a valid node name (or it clashes with a sub-network)",
-                            key="nodes", value=name)
-        raw = _table(raw, key)
-        if not set(raw) <= {"class", "neighbours", "safe_set"} or "class" not in raw:
-            raise SpecError("a node has class, neighbours and optionally safe_set", key=key,
-                            value=sorted(raw))
+        raw = exact_keys(raw, key, ("class",), ("neighbours", "safe_set"),
+                         what="a node has class, neighbours and optionally safe_set")
         neigh = raw.get("neighbours", [])
         if not isinstance(neigh, list) or len(neigh) > LIMITS["offsets"] or \
                 not all(isinstance(n, str) and len(n) < 80 for n in neigh):
             raise SpecError("neighbours is a list of node names or SUBNET:INDEX cells",
-                            key=f"{key}.neighbours", value=repr(neigh)[:60])
+                            key=f"{key}.neighbours", value=repr(neigh))
         cls = class_name(raw["class"], f"{key}.class")
-        entry = {"class": cls, "neighbours": list(neigh), "safe_set": None}
-        norm_nodes[name] = {"class": cls, "neighbours": list(neigh)}
-        if "safe_set" in raw:
-            entry["safe_set"], norm_nodes[name]["safe_set"] = _box(
-                raw["safe_set"], f"{key}.safe_set", cls, classes[cls].states)
-        nodes[name] = entry
+        nodes[name] = {"class": cls, "neighbours": list(neigh), "safe_set": None if "safe_set"
+                       not in raw else _box(raw["safe_set"], f"{key}.safe_set", cls,
+                                            classes[cls].states)}
 
-    links, norm_links = [], []
+    links = []
     raw_links = data.get("links", [])
     if not isinstance(raw_links, list) or len(raw_links) > LIMITS["links"]:
         raise SpecError("links is a list of tables", key="links")
     for k, link in enumerate(raw_links):
         key = f"links[{k}]"
-        link = _table(link, key)
-        if set(link) != {"source", "target", "cell"}:
-            raise SpecError("a link has exactly source, target and cell", key=key,
-                            value=sorted(link), fix='e.g. {source = "G2:7", target = "G3", cell = 0}')
+        link = exact_keys(link, key, ("source", "target", "cell"),
+                          what="a link has exactly source, target and cell",
+                          fix='e.g. {source = "G2:7", target = "G3", cell = 0}')
         if not isinstance(link["target"], str) or link["target"] not in subnets:
             raise SpecError("unknown target sub-network", key=f"{key}.target",
-                            value=repr(link["target"])[:40])
-        cell = _int(link["cell"], f"{key}.cell", -LIMITS["offset"], 0)
+                            value=repr(link["target"]))
+        cell = integer(link["cell"], f"{key}.cell", -LIMITS["offset"], 0)
         if not isinstance(link["source"], str) or len(link["source"]) > 80:
             raise SpecError("source is SUBNET:INDEX or a node name", key=f"{key}.source")
         if any(t == link["target"] and c == cell for t, c, _ in links):
             raise SpecError("two links feed the same virtual cell", key=key, value=cell)
         links.append((link["target"], cell, link["source"]))
-        norm_links.append({"source": link["source"], "target": link["target"], "cell": cell})
     if not subnets and not nodes:
         raise SpecError("a network needs at least one sub-network or node", key="network")
-    norm = {"classes": norm_classes, "subnetworks": norm_subnets, "nodes": norm_nodes,
-            "links": sorted(norm_links, key=lambda l: (l["target"], l["cell"]))}
-    net = Network(classes, subnets, nodes, tuple(links), norm)
+    net = Network(classes, subnets, nodes, tuple(links))
     if net.fold_size() > LIMITS["fold_cells"]:   # bound the fold before anyone does it
         raise SpecError(f"the network needs {net.fold_size()} cells to fold, more than "
                         f"{LIMITS['fold_cells']}", key="subnetworks",

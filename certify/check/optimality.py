@@ -109,7 +109,7 @@ def cell_counts(quotient, network):
     ----------
     quotient : Quotient
     network : dict
-        The normalized network (``Network.data`` or a payload's
+        The normalized network (``certify.spec.normalize`` of a network, or a payload's
         ``network``): a regular node (key ``(subnet, "class", name)``)
         counts the residues of that sub-network's period carrying the
         class; a cell's own node or a finite node counts once.

@@ -15,10 +15,15 @@ from .limits import LIMITS
 __all__ = ["read_rational", "write_rational", "MAX_DIGITS"]
 
 MAX_DIGITS = LIMITS["digits"]   # digits in a numerator or denominator
-_TOO_BIG = 10 ** (MAX_DIGITS + 1)
+_TOO_BIG = 10 ** MAX_DIGITS      # the least number with one digit too many
 # ASCII digits only: \d and int() also take every other script's digits.
-_RATIONAL = re.compile(r"-?[0-9]+(?:/[0-9]+)?")
+_RATIONAL = re.compile(r"-?([0-9]+)(?:/([0-9]+))?")
 _DECIMAL = re.compile(r"-?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,3})?")
+
+
+def _too_big(error, key, value):
+    return error(f"number with more than {MAX_DIGITS} digits", key=key, value=value,
+                 fix="use a smaller numerator and denominator")
 
 
 def read_rational(value, *, key=None, decimals=False, error=FormatError):
@@ -27,7 +32,9 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
     Parameters
     ----------
     value : str or int
-        ``"p/q"`` or an integer; with `decimals`, also ``"0.1"``.
+        ``"p/q"`` or an integer; with `decimals`, also ``"0.1"``. A
+        numerator or denominator may have at most `MAX_DIGITS` digits,
+        as `write_rational` writes.
     key : str, optional
         Where the value sits, for the error message.
     decimals : bool
@@ -41,29 +48,27 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
     """
     if isinstance(value, bool) or not isinstance(value, (str, int)):
         raise error("expected an exact number as a \"p/q\" string", key=key,
-                    value=repr(value)[:40],
-                    fix='write rationals as strings such as "4/5"')
-    # No strip: a number with spaces is refused. str() of a huge int is slow
-    # and refused past 4300 digits: test its size first.
-    text = str(value if not isinstance(value, int) or abs(value) < _TOO_BIG else _TOO_BIG)
-    if len(text) > 2 * MAX_DIGITS + 2:
-        raise error(f"number with more than {MAX_DIGITS} digits", key=key,
-                    value=text[:24] + "...", fix="use a smaller numerator and denominator")
-    if _RATIONAL.fullmatch(text):
-        num, _, den = text.partition("/")
-        if max(len(num), len(den)) > MAX_DIGITS + 1:
-            raise error(f"number with more than {MAX_DIGITS} digits", key=key,
-                        value=text[:24] + "...", fix="use a smaller numerator and denominator")
-        if den and int(den) == 0:
-            raise error("zero denominator", key=key, value=text)
-        return Fraction(int(num), int(den) if den else 1)
-    if decimals and _DECIMAL.fullmatch(text):   # 1e999 is short text but 1000 digits
-        value = Fraction(text)
-        if max(abs(value.numerator), value.denominator) < _TOO_BIG // 10:
-            return value
-        raise error(f"number with more than {MAX_DIGITS} digits", key=key,
-                    value=text[:24] + "...", fix="use a smaller numerator and denominator")
-    raise error("not an exact number", key=key, value=text[:40],
+                    value=repr(value), fix='write rationals as strings such as "4/5"')
+    if isinstance(value, int):   # str() of a huge int is slow, and refused past 4300 digits
+        if abs(value) >= _TOO_BIG:
+            raise _too_big(error, key, None)
+        return Fraction(value)
+    # No strip: a number with spaces is refused.
+    m = _RATIONAL.fullmatch(value) if len(value) <= 2 * MAX_DIGITS + 2 else None
+    if m:
+        if max(len(m[1]), len(m[2] or "")) > MAX_DIGITS:
+            raise _too_big(error, key, value)
+        if m[2] is not None and int(m[2]) == 0:
+            raise error("zero denominator", key=key, value=value)
+        return Fraction(int(m[1]) * (-1 if value[0] == "-" else 1), int(m[2] or 1))
+    if len(value) > 2 * MAX_DIGITS + 2:
+        raise _too_big(error, key, value)
+    if decimals and _DECIMAL.fullmatch(value):   # 1e999 is short text but 1000 digits
+        out = Fraction(value)
+        if max(abs(out.numerator), out.denominator) < _TOO_BIG:
+            return out
+        raise _too_big(error, key, value)
+    raise error("not an exact number", key=key, value=value,
                 fix='write "p/q" or an integer' + (' or a decimal' if decimals else ''))
 
 
@@ -74,7 +79,6 @@ def write_rational(value):
     would refuse it, and str() fails past 4300.
     """
     value = Fraction(value)
-    if max(abs(value.numerator), value.denominator) >= _TOO_BIG // 10:
-        raise FormatError(f"number with more than {MAX_DIGITS} digits",
-                          fix="use a smaller numerator and denominator")
+    if max(abs(value.numerator), value.denominator) >= _TOO_BIG:
+        raise _too_big(FormatError, None, None)
     return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"

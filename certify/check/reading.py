@@ -18,25 +18,30 @@ def table(value, key, error=SpecError, cls=None):
     return value
 
 
-def listing(value, key, most, what="a list", error=SpecError, cls=None):
+def listing(value, key, most, what="entries", error=SpecError, cls=None):
     """Return `value` if it is a list of at most `most` entries."""
     if not isinstance(value, list) or len(value) > most:
-        raise error(f"expected {what} of at most {most} entries", key=key, cls=cls,
+        raise error(f"expected a list of at most {most} {what}", key=key, cls=cls,
                     value=repr(value))
     return value
 
 
-def exact_keys(value, key, required, optional=(), error=SpecError, cls=None, fix=None):
+def exact_keys(value, key, required, optional=(), *, what=None, error=SpecError,
+               cls=None, fix=None, equation=None):
     """Return a table whose keys are `required` and some of `optional`.
 
-    Raises `error` naming the first unknown key, else the first missing one.
+    Raises `error`: with `what`, that sentence and the keys found;
+    otherwise naming the first unknown key (with `fix`), else the first
+    missing one.
     """
     value = table(value, key, error, cls)
     known = set(required) | set(optional)
     extra, missing = sorted(set(value) - known), sorted(set(required) - set(value))
+    if what and (extra or missing):
+        raise error(what, key=key, cls=cls, value=sorted(value), fix=fix, equation=equation)
     if extra or missing:
         raise error(f"unknown key {extra[0]!r}" if extra else f"missing key {missing[0]!r}",
-                    key=key, cls=cls, fix=fix or f"use {', '.join(sorted(known))}")
+                    key=key, cls=cls, fix=fix if extra else None)
     return value
 
 

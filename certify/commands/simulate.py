@@ -62,11 +62,11 @@ def run(args):
     from certify.commands.synthesize import read_payload
     from certify.progress import shown
     from certify.simulation import plot_run, simulate, write_trajectories
-    from certify.spec import load_spec
+    from certify.spec import load_spec, normalize
 
     network = load_spec(args.spec)
     payload, sha = read_payload(args.cert)
-    if network.to_json() != payload["network"]:
+    if normalize(network) != payload["network"]:
         raise DesignError("the spec is not the network the certificate was made for",
                           file=args.spec)
     controllers = load_controllers(args.controllers)

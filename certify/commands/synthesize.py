@@ -81,11 +81,11 @@ def self_check(network, node, payload, ctrl):
 def run(args):
     """Synthesize and write the controllers; return the exit code."""
     from certify.controller_file import scots_eta, write_certify, write_scots
-    from certify.spec import load_spec
+    from certify.spec import load_spec, normalize
 
     network = load_spec(args.spec)
     payload, sha = read_payload(args.cert)
-    if network.to_json() != payload["network"]:
+    if normalize(network) != payload["network"]:
         raise DesignError("the spec is not the network the certificate was made for",
                           file=args.spec, fix=f"pass the spec that designed {args.cert}, "
                           "or design a new certificate")

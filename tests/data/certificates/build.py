@@ -60,8 +60,8 @@ def public_pem(name):
 
 def network():
     """Return the normalized case-study network."""
-    from certify.spec import load_spec
-    return load_spec(SPEC).to_json()
+    from certify.spec import load_spec, normalize
+    return normalize(load_spec(SPEC))
 
 
 def network_sha256(net):
