@@ -6,6 +6,7 @@ the exact bound of a refusal, and arguments handed on unchanged.
 """
 
 import hashlib
+import importlib
 import importlib.util
 import json
 import sys
@@ -129,7 +130,7 @@ def test_optimality_checker_gets_the_payload_and_quotient(monkeypatch):
     seen = []
     fake = ModuleType("certify.check.optimality")
     fake.check_optimality = lambda payload, quotient: seen.append((payload, quotient)) or []
-    monkeypatch.setitem(sys.modules, "certify.check.optimality", fake)
+    monkeypatch.setattr(verify, "optimality", fake)
     p = build.case_study_payload()
     p["optimality"] = {"objective": "precision"}
     assert verify.check_certificate(build.sign(p), SIGNER_PUB).valid
@@ -138,13 +139,14 @@ def test_optimality_checker_gets_the_payload_and_quotient(monkeypatch):
     assert sorted(quotient.nodes) == sorted(build.IN_NEIGHBOURS)
 
 
-def test_missing_optimality_checker_message(monkeypatch):
-    monkeypatch.setitem(sys.modules, "certify.check.optimality", None)
+def test_the_optimality_checker_is_a_plain_import():
+    # No plug-in: verify imports optimality like any kernel module, so a
+    # malformed claim is read (and refused) by the real checker.
+    assert verify.optimality is importlib.import_module("certify.check.optimality")
     p = build.case_study_payload()
     p["optimality"] = {"objective": "precision"}
-    v = verify.check_certificate(build.sign(p), SIGNER_PUB)
-    assert v.problems == ("the certificate claims optimality but this checker has no "
-                          "certify.check.optimality to verify it",)
+    with pytest.raises(FormatError, match="not an exact number|expected an exact number"):
+        verify.check_certificate(build.sign(p), SIGNER_PUB)
 
 
 def test_wrong_network_hash_shows_sixteen_hex_digits():

@@ -10,12 +10,11 @@ rationals. A verdict or derived number in the certificate is never read.
 
 from __future__ import annotations
 
-import importlib
 import os
 import stat
 from dataclasses import dataclass
 
-from . import envelope, obligations
+from . import envelope, obligations, optimality
 from .errors import CertifyError, FormatError
 from .network import load_network
 
@@ -136,12 +135,7 @@ def _shape(payload):
 
 
 def _optimality(payload, quotient):
-    try:
-        module = importlib.import_module("certify.check.optimality")
-    except ImportError:
-        return (), ("the certificate claims optimality but this checker has no "
-                    "certify.check.optimality to verify it",)
-    return tuple(module.check_optimality(payload, quotient)), ()
+    return tuple(optimality.check_optimality(payload, quotient)), ()
 
 
 def check_certificate(envelope_bytes, public_key_pem):
