@@ -121,3 +121,10 @@ def test_load_public_key_reads_what_cryptography_writes_and_only_ed25519():
         Encoding.PEM, PublicFormat.SubjectPublicKeyInfo)
     with pytest.raises(FormatError, match="not an Ed25519 PEM public key"):
         envelope.load_public_key(ec)
+
+
+def test_an_unterminated_string_is_named_without_a_doubled_at():
+    with pytest.raises(FormatError) as info:
+        envelope.read_json(b'{"a": "xyz')
+    assert info.value.message == ("certificate is not JSON: Unterminated string starting "
+                                  "at line 1 column 7")

@@ -220,11 +220,25 @@ def test_parse_builds_the_tree(text, tree):
 
 
 def test_unexpected_character_names_it_and_its_position():
+    # The position is the character's, not the space's before it (it once said 1).
     err = parse_error("x $ ")
-    assert err.message == "unexpected character '$' at position 1 in expression 'x $'"
+    assert err.message == "unexpected character '$' at position 2 in expression 'x $'"
+    assert parse_error("x +   ;").message == \
+        "unexpected character ';' at position 6 in expression 'x +   ;'"
     assert err.fix == "use numbers, names, + - * / ^, abs, max, min"
     assert parse_error("ab;c").message == "unexpected character ';' at position 2 in expression 'ab;c'"
     assert parse_error("'x").message == "unexpected character \"'\" at position 0 in expression \"'x\""
+
+
+def test_division_by_zero_is_a_clear_refusal_not_a_bare_zerodivisionerror():
+    with pytest.raises(expr.Undefined) as info:
+        expr.evaluate(expr.parse("1/(x - 1)"), {"x": F(1)})
+    assert isinstance(info.value, SpecError) and isinstance(info.value, ZeroDivisionError)
+    assert str(info.value) == "division by zero in expression"
+    with pytest.raises(expr.Undefined) as info:
+        expr.interval(expr.parse("x/(x - 1)"), {"x": (F(0), F(2))})
+    assert str(info.value) == "divisor interval contains zero" and info.value.exit_code == 2
+    assert expr.interval(expr.parse("x/(x - 1)"), {"x": (F(2), F(3))}) == (F(1), F(3))
 
 
 def test_number_literal_length_bound():

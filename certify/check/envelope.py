@@ -125,7 +125,8 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
         return json.loads(text, object_pairs_hook=_pairs, parse_float=_no_float,
                           parse_constant=_no_constant)
     except json.JSONDecodeError as err:
-        raise FormatError(f"{what} is not JSON: {err.msg} at line {err.lineno} "
+        msg = err.msg.removesuffix(" at")   # "Unterminated string starting at"
+        raise FormatError(f"{what} is not JSON: {msg} at line {err.lineno} "
                           f"column {err.colno}") from None
     except FormatError as err:
         raise FormatError(f"{what}: {err.message}", value=err.value, fix=err.fix) from None

@@ -21,19 +21,25 @@ from math import comb
 from .errors import SpecError
 from .limits import LIMITS
 
-__all__ = ["parse", "to_text", "evaluate", "free_names", "polynomial",
-           "affine", "interval", "guard", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT"]
+__all__ = ["parse", "to_text", "evaluate", "free_names", "polynomial", "affine",
+           "interval", "guard", "Undefined", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT",
+           "MAX_DEGREE"]
 
 MAX_TEXT = LIMITS["expression_chars"]
 MAX_DEPTH = LIMITS["expression_depth"]
 MAX_HEIGHT = LIMITS["tree_height"]   # every walk recurses once per level
 MAX_DIGITS = LIMITS["literal_digits"]
 MAX_EXPONENT = LIMITS["exponent"]
+MAX_DEGREE = LIMITS["degree"]   # the one degree bound, here and in every caller
 _COEFF_BITS = (10 ** LIMITS["digits"]).bit_length()
 FUNCTIONS = {"abs": 1, "max": None, "min": None}
 
 _TOKEN = re.compile(r"\s*(?:([0-9]+(?:\.[0-9]*)?(?:[eE][-+]?[0-9]{1,3})?|\.[0-9]+(?:[eE][-+]?[0-9]{1,3})?)"
                     r"|([A-Za-z_][A-Za-z0-9_]*'?)|(\*\*|[-+*/^(),]))")
+
+
+class Undefined(SpecError, ZeroDivisionError):
+    """An expression with no value at the point or box given (division by 0)."""
 
 
 def _tokens(text):
@@ -42,7 +48,8 @@ def _tokens(text):
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
-            raise SpecError(f"unexpected character {text[pos:].strip()[:1]!r} at "
+            pos += len(text[pos:]) - len(text[pos:].lstrip())   # at the character, not the space
+            raise SpecError(f"unexpected character {text[pos]!r} at "
                             f"position {pos} in expression {text!r}",
                             fix="use numbers, names, + - * / ^, abs, max, min")
         num, name, op = m.groups()
@@ -239,7 +246,7 @@ def _combine(kind, a, b):
         d, t, w, h = max(d1, d2), t1 + t2, w1 + w2 + t1 + t2, max(h1 + b2, h2 + b1) + 1
     else:
         d, t, w, h = d1 + d2, t1 * t2, w1 + w2 + t1 * t2, h1 + h2 + min(t1, t2).bit_length()
-    if d <= LIMITS["degree"]:   # no more monomials than there are of degree <= d
+    if d <= MAX_DEGREE:   # no more monomials than there are of degree <= d
         t = min(t, comb(len(names) + d, d))
     return d, names, t, w, h, b1 + b2
 
@@ -266,8 +273,8 @@ def guard(node, bits=None):
         Why the work is refused, or None when it is bounded.
     """
     degree, _, _, work, h, b = _cost(node, bits)
-    if degree > LIMITS["degree"]:
-        return f"degree bound {degree} exceeds {LIMITS['degree']}"
+    if degree > MAX_DEGREE:
+        return f"degree bound {degree} exceeds {MAX_DEGREE}"
     if work > LIMITS["monomials"]:
         return f"up to {work} monomial products, more than {LIMITS['monomials']}"
     if bits is None and max(h, b) > _COEFF_BITS:
@@ -350,6 +357,11 @@ def evaluate(node, env):
     Returns
     -------
     Fraction
+
+    Raises
+    ------
+    Undefined
+        A `SpecError` (and a ZeroDivisionError) on a division by 0.
     """
     kind = node[0]
     if kind == "num":
@@ -371,7 +383,7 @@ def evaluate(node, env):
     if kind == "mul":
         return a * b
     if b == 0:
-        raise ZeroDivisionError("division by zero in expression")
+        raise Undefined("division by zero in expression")
     return a / b
 
 
@@ -498,6 +510,12 @@ def interval(node, box):
     (Fraction, Fraction)
         A closed interval that contains every value of the tree on the
         box (tight for affine trees in which each name occurs once).
+
+    Raises
+    ------
+    Undefined
+        A `SpecError` (and a ZeroDivisionError) when a divisor's
+        interval contains 0.
     """
     kind = node[0]
     if kind == "num":
@@ -534,7 +552,7 @@ def interval(node, box):
         return alo - bhi, ahi - blo
     if kind == "div":
         if blo <= 0 <= bhi:
-            raise ZeroDivisionError("divisor interval contains zero")
+            raise Undefined("divisor interval contains zero")
         blo, bhi = 1 / bhi, 1 / blo
     products = (alo * blo, alo * bhi, ahi * blo, ahi * bhi)
     return min(products), max(products)
