@@ -19,9 +19,9 @@ class CertifyError(Exception):
     message : str
         What is wrong, in one sentence.
     file, key, cls, value, equation, fix : str, optional
-        Where it is, which subsystem class, the offending value (any
-        object: `render` shows its first `SHOWN` characters), the paper
-        equation it breaks, and what to change.
+        Where it is, which subsystem class, the offending value (`render`
+        shows the first `SHOWN` characters of a string, a list or number
+        whole), the paper equation it breaks, and what to change.
     """
 
     exit_code = 2
@@ -45,7 +45,10 @@ class CertifyError(Exception):
                              self.cls and f"class {self.cls}") if p]
         text = (": ".join(where) + ": " if where else "") + self.message
         if self.value is not None:
-            text += f" (value: {str(self.value)[:SHOWN]})"
+            # Text (a repr, a line of a file) is cut here, for every caller;
+            # a list or number is shown whole: its caller bounds it.
+            shown = self.value[:SHOWN] if isinstance(self.value, str) else self.value
+            text += f" (value: {shown})"
         if self.equation:
             text += f"; breaks {self.equation}"
         if self.fix:
