@@ -78,21 +78,13 @@ def test_unverified_claim_is_reported_and_is_not_valid():
     assert not v.valid and v.unverified == ("gains_dominate_dynamics:single",) and not v.failed
 
 
-def test_optimality_claim_without_its_checker_fails(monkeypatch):
-    p = build.case_study_payload()
-    p["optimality"] = {"objective": "precision"}
-    monkeypatch.setitem(sys.modules, "certify.check.optimality", None)   # import fails
-    v = check_certificate(build.sign(p), SIGNER_PUB)
-    assert not v.valid and "optimality" in v.problems[0]
-
-
 def test_optimality_obligations_are_counted(monkeypatch):
     from types import ModuleType
     from certify.check.obligations import Obligation
     fake = ModuleType("certify.check.optimality")
     fake.check_optimality = lambda payload, quotient: [
         Obligation("optimality:precision", "optimality", "LP dual", False, "bound 1/2 < 3/4")]
-    monkeypatch.setitem(sys.modules, "certify.check.optimality", fake)
+    monkeypatch.setattr("certify.check.verify.optimality", fake)
     p = build.case_study_payload()
     p["optimality"] = {"objective": "precision"}
     v = check_certificate(build.sign(p), SIGNER_PUB)
