@@ -51,7 +51,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args()
-    from certify.algorithm1 import design_payload
+    from certify.parameters.algorithm1 import design_payload
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
 

@@ -14,7 +14,7 @@ import time
 from fractions import Fraction
 from pathlib import Path
 
-from certify.algorithm1 import design
+from certify.parameters.algorithm1 import design
 from certify.spec import load_spec
 
 CASE = Path(__file__).parent.parent / "examples" / "road_traffic" / "network.toml"

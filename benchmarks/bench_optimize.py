@@ -19,8 +19,9 @@ from pathlib import Path
 
 from certify.check.network import load_network
 from certify.check.optimality import build_lp
-from certify.algorithm1 import design
-from certify.optimal import _matrix, exact_simplex, solve
+from certify.parameters.algorithm1 import design
+from certify.parameters.optimal import _matrix, solve
+from certify.parameters.simplex import exact_simplex
 from certify.spec import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -51,10 +51,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from certify.abstraction import abstract  # noqa: E402
+from certify.synthesis.abstraction import abstract  # noqa: E402
 from certify.check.network import load_network  # noqa: E402
 from certify.spec import load_spec  # noqa: E402
-from certify.synthesis import synthesize_design, synthesize_safety  # noqa: E402
+from certify.synthesis.safety import synthesize_design, synthesize_safety  # noqa: E402
 
 F = Fraction
 DRIVER = Path(__file__).resolve().parent / "scots_driver" / "driver.cc"

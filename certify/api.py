@@ -99,10 +99,10 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None):
 
     Returns
     -------
-    certify.algorithm1.Design
+    certify.parameters.algorithm1.Design
         With ``.payload()``, ``.params`` and ``.epsilon``.
     """
-    from .algorithm1 import design as _design
+    from .parameters.algorithm1 import design as _design
     return _design(network, exact(precision, "precision"), _maybe(eta_x, "eta_x"),
                    _maybe(eta_u, "eta_u"), cells)
 
@@ -126,7 +126,7 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None,
     dict
         The certificate payload, with its ``optimality`` section.
     """
-    from .optimal import optimal_payload
+    from .parameters.optimal import optimal_payload
     return optimal_payload(network, objective, precision=_maybe(precision, "precision"),
                            eta_x=_maybe(eta_x, "eta_x"), eta_u=_maybe(eta_u, "eta_u"),
                            cost=cost, cells=cells)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from certify.abstraction import abstract, input_alphabet, state_grid
+from certify.synthesis.abstraction import abstract, input_alphabet, state_grid
 from certify.check import expr
 from certify.check.controller import internal_box
 from certify.check.errors import DesignError
@@ -139,7 +139,7 @@ FINITE = st.floats(min_value=-1e150, max_value=1e150, allow_nan=False, allow_sub
 @example(0.1, 0.1, 0.2, 0.2, "add")
 @example(1 / 3, 1 / 3, 3.0, 3.0, "mul")
 def test_float_interval_operations_round_outward(a, b, c, d, op):
-    from certify.abstraction import _compile_iv
+    from certify.synthesis.abstraction import _compile_iv
     (a, b), (c, d) = sorted((a, b)), sorted((c, d))
     env = {"p": (np.float64(a), np.float64(b)), "q": (np.float64(c), np.float64(d))}
     lo, hi = _compile_iv((op, ("var", "p"), ("var", "q")))(env)

@@ -103,7 +103,7 @@ def test_keygen_cli_refuses_to_overwrite(tmp_path):
 
 def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
     from certify.check.network import load_network
-    from certify.algorithm1 import design_payload
+    from certify.parameters.algorithm1 import design_payload
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
 

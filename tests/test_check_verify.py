@@ -110,7 +110,7 @@ def test_read_file_bounds_and_names_the_file(tmp_path):
 
 
 def test_round_trip_design_sign_check(tmp_path):
-    from certify.algorithm1 import design_payload
+    from certify.parameters.algorithm1 import design_payload
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
 

@@ -11,11 +11,11 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from certify.abstraction import abstract
+from certify.synthesis.abstraction import abstract
 from certify.check import expr
 from certify.check.controller import check_controller, internal_box, read_controller
 from certify.cli import main
-from certify.synthesis import LocalController, synthesize_safety
+from certify.synthesis.safety import LocalController, synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 
 ROOT = Path(__file__).parent.parent
@@ -95,7 +95,7 @@ def test_a_scots_file_needs_a_cell_and_unreadable_input_exits_2(capsys, tmp_path
 
 
 def test_keygen_design_synthesize_check_flow(capsys, tmp_path):
-    from certify.algorithm1 import design_payload
+    from certify.parameters.algorithm1 import design_payload
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
 

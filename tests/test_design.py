@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 
 from certify.check.errors import DesignError
 from certify.check.network import load_network
-from certify.algorithm1 import design, design_payload
-from certify.gains import linear_gains
-from certify.smallgain import edge_gains, max_cycle_mean_exact, scc_order, small_gain
+from certify.parameters.algorithm1 import design, design_payload
+from certify.parameters.gains import linear_gains
+from certify.parameters.smallgain import edge_gains, max_cycle_mean_exact, scc_order, small_gain
 from certify.spec import load_spec
 from tests.strategies import class_spec, networks
 
@@ -230,7 +230,7 @@ def _assert_hugs_radius(nodes, weight, sg):
 def test_lambda_stays_at_the_radius_when_the_lp_lands_a_hair_below(monkeypatch):
     # Period 2, critical cycle product 3/4: r = sqrt(3/4) = 0.866...; an LP
     # estimate a hair low used to send λ to (λ + 1)/2 = 0.933.
-    import certify.smallgain as sgm
+    import certify.parameters.smallgain as sgm
     weight = {("a", "b"): F(1, 2), ("b", "a"): F(3, 2)}
     real = sgm._lp
     monkeypatch.setattr(sgm, "_lp", lambda scc, w: (real(scc, w)[0] - 1e-8, real(scc, w)[1]))

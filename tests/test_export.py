@@ -12,9 +12,9 @@ import pytest
 
 from certify.check.controller import Grid
 from certify.cli import main
-from certify.controller_file import read_local
+from certify.synthesis.controller_file import read_local
 from certify.export import c_header, runs
-from certify.synthesis import LocalController
+from certify.synthesis.safety import LocalController
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"

@@ -68,8 +68,8 @@ def run(*argv, seconds=60):
 
 def _good_json():
     """The SCOTS controller for G1.odd in certify's JSON format."""
-    from certify.controller_file import certify_text
-    from certify.synthesis import LocalController
+    from certify.synthesis.controller_file import certify_text
+    from certify.synthesis.safety import LocalController
     local = LocalController.from_check(read_controller(SCOTS.read_bytes()), "G1.odd")
     return certify_text(local, ["x"], ["u"]).replace('"class":null', '"class":"odd"')
 

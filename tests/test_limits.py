@@ -172,7 +172,7 @@ def test_costly_algebra_is_refused_alike_before_it_starts(where, text, why, tmp_
 
 
 def test_the_search_side_expands_through_the_kernel_guard():
-    from certify.gains import affine_norms
+    from certify.parameters.gains import affine_norms
     from certify.check.network import load_network
 
     net = load_network(copy.deepcopy(BASE))

@@ -13,8 +13,9 @@ from hypothesis import strategies as st
 from certify.check.errors import DesignError, FormatError
 from certify.check.network import load_network
 from certify.check.optimality import build_lp, check_optimality, coefficients
-from certify.algorithm1 import design_payload
-from certify.optimal import exact_simplex, optimize, solve
+from certify.parameters.algorithm1 import design_payload
+from certify.parameters.optimal import optimize, solve
+from certify.parameters.simplex import exact_simplex
 from certify.spec import load_spec
 from tests.strategies import class_spec, networks
 

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from certify.abstraction import abstract
+from certify.synthesis.abstraction import abstract
 from certify.check.controller import _range, internal_box
 from certify.check.errors import SpecError
 from certify.check.network import load_network
 from certify.spec import load_spec
-from certify.synthesis import synthesize_safety
+from certify.synthesis.safety import synthesize_safety
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")

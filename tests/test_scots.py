@@ -9,12 +9,12 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from certify.abstraction import abstract
+from certify.synthesis.abstraction import abstract
 from certify.check.controller import parse_scots, read_controller, shortest_decimal
 from certify.check.errors import FormatError
-from certify.controller_file import read_local, scots_eta, scots_text
+from certify.synthesis.controller_file import read_local, scots_eta, scots_text
 from certify.spec import load_spec
-from certify.synthesis import LocalController, synthesize_safety
+from certify.synthesis.safety import LocalController, synthesize_safety
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from certify.abstraction import abstract
+from certify.synthesis.abstraction import abstract
 from certify.cli import main
 from certify.simulation import plot_run, simulate, truncate
 from certify.spec import load_spec
-from certify.synthesis import LocalController, synthesize_safety
+from certify.synthesis.safety import LocalController, synthesize_safety
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"

@@ -21,7 +21,7 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 
 from certify.check.errors import CertifyError, DesignError
 from certify.check.verify import check_certificate
-from certify.algorithm1 import design_payload
+from certify.parameters.algorithm1 import design_payload
 from certify.spec import load_spec
 
 from .test_fuzz_check import NUMBER_PATHS, PUB, RATIONAL, _write, oracle, sign

@@ -9,12 +9,12 @@ import numpy as np
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from certify.abstraction import abstract
+from certify.synthesis.abstraction import abstract
 from certify.check import expr
 from certify.check.controller import check_controller
 from certify.check.network import load_network
 from certify.spec import load_spec
-from certify.synthesis import ComposedController, synthesize_safety
+from certify.synthesis.safety import ComposedController, synthesize_safety
 
 CASE = Path(__file__).parent.parent / "examples" / "road_traffic" / "network.toml"
 F = Fraction
@@ -179,7 +179,7 @@ def _same(a, b):
 
 
 def test_design_batch_equals_per_node_on_the_case_study():
-    from certify.synthesis import synthesize_design
+    from certify.synthesis.safety import synthesize_design
     q = load_spec(CASE).quotient()
     for eta in (F(1, 10), F(1, 100), F(1, 1000)):
         batch = synthesize_design(q, {n: (eta, 0) for n in q.nodes}, "sha")
@@ -195,7 +195,7 @@ def test_design_batch_equals_per_node_on_the_case_study():
 @given(affine_classes(), ETAS, st.booleans())
 @example((F(0), F(0), F(1), F(1, 4), (0, 1)), F(1, 2), False)   # image flat on a cell face
 def test_design_batch_equals_per_node(params, eta, two_d):
-    from certify.synthesis import synthesize_design
+    from certify.synthesis.safety import synthesize_design
     # Random affine classes: 1-D ones take the batch, 2-D ones the per-node path.
     q = affine_network(*params, dims=2 if two_d else 1).quotient()
     batch = synthesize_design(q, {NODE: (eta, 0)})

@@ -8,7 +8,7 @@ import pytest
 from certify.check import verify
 from certify.check.errors import DesignError
 from certify.check.network import load_network
-from certify.algorithm1 import design
+from certify.parameters.algorithm1 import design
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")

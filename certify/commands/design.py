@@ -82,7 +82,7 @@ def _as_check_would(payload, allow_unverified):
 
 
 def _build(args):
-    from certify.algorithm1 import design
+    from certify.parameters.algorithm1 import design
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
@@ -92,7 +92,7 @@ def _build(args):
             raise _usage("--precision is required", "--precision",
                          "give the desired ϖ, e.g. --precision 4/5")
         return design(network, precision, eta_x, eta_u, args.cells).payload()
-    from certify.optimal import optimal_payload
+    from certify.parameters.optimal import optimal_payload
 
     if args.optimize == "precision" and eta_x is None:
         raise _usage("--optimize precision needs --eta-x", "--eta-x",

@@ -53,7 +53,7 @@ def run(args):
     from certify.check.verify import check_certificate, read_file
     from certify.export import c_header, c_name, csv_text, write_npz
     from certify.progress import bar
-    from certify.synthesis import LocalController
+    from certify.synthesis.safety import LocalController
 
     if args.prefix is not None and (not args.prefix.isidentifier() or not args.prefix.isascii()):
         raise FormatError("not a C identifier", key="--prefix", value=args.prefix,

@@ -52,7 +52,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
     from certify.check.verify import check_certificate, read_file
     from certify.progress import bar
     from certify.report import ReportInput, read_trajectories
-    from certify.synthesis import LocalController
+    from certify.synthesis.safety import LocalController
 
     try:
         pem = read_file(pub, MAX_KEY_BYTES)

@@ -41,7 +41,7 @@ def add_arguments(parser):
 
 def load_controllers(directory):
     """Read every ``*.json`` controller of a directory, by node."""
-    from certify.controller_file import read_local
+    from certify.synthesis.controller_file import read_local
 
     directory = Path(directory)
     if not directory.is_dir():

@@ -50,8 +50,8 @@ def read_payload(path):
 
 def controller_for(quotient, node, payload, sha, eta_x=None):
     """Synthesize the controller of one node at the certificate's grid."""
-    from certify.abstraction import abstract
-    from certify.synthesis import synthesize_safety
+    from certify.synthesis.abstraction import abstract
+    from certify.synthesis.safety import synthesize_safety
 
     entry = payload["classes"].get(node)
     if not isinstance(entry, dict):
@@ -80,7 +80,7 @@ def self_check(network, node, payload, ctrl):
 
 def run(args):
     """Synthesize and write the controllers; return the exit code."""
-    from certify.controller_file import scots_eta, write_certify, write_scots
+    from certify.synthesis.controller_file import scots_eta, write_certify, write_scots
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
@@ -103,7 +103,7 @@ def run(args):
         if args.format == "scs":
             write_scots(ctrl, args.output)
             # Check the file as written: its doubles must read back to this grid.
-            from certify.controller_file import read_local
+            from certify.synthesis.controller_file import read_local
             back = read_local(args.output, node)
             pairs = lambda c: {(int(i), c.inputs[j]) for i, j in zip(*c.allowed.nonzero())}  # noqa: E731
             if back.grid != ctrl.grid or pairs(back) != pairs(ctrl):
@@ -118,7 +118,7 @@ def run(args):
         raise DesignError("give --out DIR (or --cell with -o FILE)", key="--out")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from certify.synthesis import synthesize_design
+    from certify.synthesis.safety import synthesize_design
 
     etas = {}
     for node in sorted(payload["classes"]):

@@ -3,7 +3,7 @@
 Run ``python tests/data/certificates/build.py`` to (re)write every file
 here; the tests check that the committed files equal a fresh build. The
 payload is written by hand from the paper's numbers (independently of
-``certify.algorithm1``), hashed and serialized with the ``rfc8785``
+``certify.parameters.algorithm1``), hashed and serialized with the ``rfc8785``
 package, and signed by two keys derived from fixed seeds ("signer",
 the honest one, and "liar"), so no private key is stored.
 

@@ -39,10 +39,10 @@ def _edit_scots(text, drop=(), add=()):
 def files():
     """Return file name -> (contents, expected verdict)."""
     sys.path.insert(0, str(ROOT))
-    from certify.abstraction import abstract
-    from certify.controller_file import certify_text, scots_text
+    from certify.synthesis.abstraction import abstract
+    from certify.synthesis.controller_file import certify_text, scots_text
     from certify.spec import load_spec
-    from certify.synthesis import synthesize_safety
+    from certify.synthesis.safety import synthesize_safety
 
     scots = SCOTS.read_text()
     quotient = load_spec(SPEC).quotient()

@@ -36,10 +36,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .check.controller import FORMAT, read_controller
-from .check.errors import FormatError
-from .check.rational import write_rational
-from .synthesis import LocalController
+from ..check.controller import FORMAT, read_controller
+from ..check.errors import FormatError
+from ..check.rational import write_rational
+from .safety import LocalController
 
 __all__ = ["write_certify", "write_scots", "read_local", "certify_text", "scots_text",
            "scots_eta"]
@@ -166,7 +166,7 @@ def read_local(path, node=None):
     node : str, optional
         The node to record for a SCOTS file (which names none).
     """
-    from .check.verify import open_input
+    from ..check.verify import open_input
 
     with open_input(path) as fh:      # streamed: a SCOTS file is read line by line
         return LocalController.from_check(read_controller(fh, str(path)), node)

@@ -27,8 +27,8 @@ from fractions import Fraction
 import numpy as np
 
 from . import abstraction as _abs
-from .check import expr
-from .check.controller import Controller, Grid
+from ..check import expr
+from ..check.controller import Controller, Grid
 
 __all__ = ["LocalController", "ComposedController", "synthesize_safety", "synthesize_design"]
 

@@ -29,7 +29,7 @@ from fractions import Fraction
 
 import networkx as nx
 
-from .check.errors import DesignError
+from ..check.errors import DesignError
 
 __all__ = ["SmallGain", "Cycle", "edge_gains", "scc_order", "small_gain",
            "max_cycle_mean_exact"]
@@ -67,7 +67,7 @@ def edge_gains(quotient, linear):
     Parameters
     ----------
     quotient : certify.check.network.Quotient
-    linear : dict of str to certify.gains.LinearGains
+    linear : dict of str to certify.parameters.gains.LinearGains
         The linear gains of each node's class.
     """
     out = {}

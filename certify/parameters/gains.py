@@ -13,9 +13,9 @@ from fractions import Fraction
 
 import sympy
 
-from .check import expr
-from .check.errors import DesignError, SpecError
-from .check.network import INF_NORM
+from ..check import expr
+from ..check.errors import DesignError, SpecError
+from ..check.network import INF_NORM
 
 __all__ = ["R", "to_sympy", "LinearGains", "linear_gains", "validate_class",
            "ClassReport", "affine_norms"]

@@ -23,9 +23,9 @@ from fractions import Fraction
 
 import rfc8785
 
-from .check.errors import DesignError
-from .check.obligations import undefined
-from .check.rational import write_rational
+from ..check.errors import DesignError
+from ..check.obligations import undefined
+from ..check.rational import write_rational
 from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
 
