@@ -126,10 +126,10 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None,
     dict
         The certificate payload, with its ``optimality`` section.
     """
-    from .parameters.optimal import optimal_payload
-    return optimal_payload(network, objective, precision=_maybe(precision, "precision"),
-                           eta_x=_maybe(eta_x, "eta_x"), eta_u=_maybe(eta_u, "eta_u"),
-                           cost=cost, cells=cells)
+    from .certificate import optimal
+    return optimal(network, objective, precision=_maybe(precision, "precision"),
+                   eta_x=_maybe(eta_x, "eta_x"), eta_u=_maybe(eta_u, "eta_u"),
+                   cost=cost, cells=cells)
 
 
 def sign(payload, private_key):

@@ -52,22 +52,15 @@ class Truncation:
     sources: tuple
 
 
-def _resolve(network, ref, index, n, depth=0):
+def _resolve(network, ref, index, n):
     """Return the source of a neighbour reference within the truncation."""
-    if isinstance(ref, str):
-        if ref in network.nodes:
-            return ("cell", index[ref])
-        subnet, _, cell = ref.partition(":")
-        ref = (subnet, int(cell))
-    subnet, cell = ref
-    if cell < 1:
-        for target, virtual, source in network.links:
-            if target == subnet and virtual == cell and depth < 4:
-                return _resolve(network, source, index, n, depth + 1)
-        network.node_of(ref)          # raises the SpecError that names the gap
-    if cell <= n:
-        return ("cell", index[f"{subnet}:{cell}"])
-    return ("free", network.node_of(ref))
+    # The kernel's own link resolution; a gap raises the SpecError that names it.
+    real = network._real(ref)
+    if isinstance(real, str):
+        return ("cell", index[real])
+    if real[1] <= n:
+        return ("cell", index[f"{real[0]}:{real[1]}"])
+    return ("free", network.node_of(real))
 
 
 def truncate(network, n):

@@ -56,12 +56,13 @@ def load_spec(path):
 
 def _bounded_ints(data, path):
     """Refuse an integer longer than a certificate may carry, as check does."""
-    todo = [data]
+    todo = [("", data)]
     while todo:
-        item = todo.pop()
+        key, item = todo.pop()
         if isinstance(item, dict):
-            todo += item.values()
+            todo += ((f"{key}.{k}" if key else str(k), v) for k, v in item.items())
         elif isinstance(item, list):
-            todo += item
+            todo += ((f"{key}[{k}]", v) for k, v in enumerate(item))
         elif isinstance(item, int) and abs(item) >= 10 ** MAX_DIGITS:
-            raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=path)
+            raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=path, key=key,
+                            fix=f"write at most {MAX_DIGITS} digits")

@@ -11,7 +11,7 @@ import json
 import os
 import sys
 
-from certify.check.errors import CertifyError
+from certify.check.errors import CertifyError, DesignError
 from certify.check.rational import read_rational
 
 __all__ = ["add_arguments", "run"]
@@ -82,7 +82,7 @@ def _as_check_would(payload, allow_unverified):
 
 
 def _build(args):
-    from certify.parameters.algorithm1 import design
+    from certify import certificate
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
@@ -91,8 +91,7 @@ def _build(args):
         if precision is None:
             raise _usage("--precision is required", "--precision",
                          "give the desired ϖ, e.g. --precision 4/5")
-        return design(network, precision, eta_x, eta_u, args.cells).payload()
-    from certify.parameters.optimal import optimal_payload
+        return certificate.algorithm1(network, precision, eta_x, eta_u, args.cells)
 
     if args.optimize == "precision" and eta_x is None:
         raise _usage("--optimize precision needs --eta-x", "--eta-x",
@@ -100,8 +99,8 @@ def _build(args):
     if args.optimize == "grid" and precision is None:
         raise _usage("--optimize grid needs --precision", "--precision",
                      "give the desired ϖ, e.g. --precision 4/5")
-    return optimal_payload(network, args.optimize, precision=precision, eta_x=eta_x,
-                           eta_u=eta_u, cost=args.cost, cells=args.cells)
+    return certificate.optimal(network, args.optimize, precision=precision, eta_x=eta_x,
+                               eta_u=eta_u, cost=args.cost, cells=args.cells)
 
 
 def _table(payload):

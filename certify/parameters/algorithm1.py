@@ -5,9 +5,9 @@ Each stage is a function from one frozen record to the next:
 ``prepare`` (quotient graph, gains validated, linear coefficients) →
 ``certify_small_gain`` (exact σ_k, λ_k per SCC, downstream first) →
 ``algorithm1`` (ϖ_i, ϑ_i, φ_ij, largest η^x_i) → ``choose_grid``
-(η^x_i, η^u_i, refusing a grid that breaks (19)) → ``Design.payload``
-(the JSON object that ``certify design --json`` prints and the
-certificate signs).
+(η^x_i, η^u_i, refusing a grid that breaks (19)) → ``Design``, whose
+payload ``certify.certificate`` writes (the JSON object that ``certify
+design --json`` prints and the certificate signs).
 
 Algorithm 1 is run with the slips of the paper's text corrected (see
 ``docs/paper.md``): SCCs are processed downstream first, each
@@ -17,28 +17,16 @@ tolerate, (ϑ_i − φ_ij)·α̲_j / σ_j, and φ uses (1 − κ_i), as in (29).
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from fractions import Fraction
 
-import rfc8785
-
 from ..check.errors import DesignError
 from ..check.obligations import undefined
-from ..check.rational import write_rational
 from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
 
-__all__ = ["Prepared", "Parameters", "Design", "prepare", "certify_small_gain",
-           "algorithm1", "choose_grid", "design", "design_payload", "describe_obligations", "FORMAT",
-           "canonical_sha256"]
-
-FORMAT = "certify/1"
-
-
-def canonical_sha256(obj):
-    """Return the sha256 hex digest of an object's RFC 8785 JSON."""
-    return hashlib.sha256(rfc8785.dumps(obj)).hexdigest()
+__all__ = ["Prepared", "Algorithm1Parameters", "Design", "prepare", "certify_small_gain",
+           "algorithm1", "choose_grid", "design", "design_payload"]
 
 
 @dataclass(frozen=True)
@@ -53,7 +41,7 @@ class Prepared:
 
 
 @dataclass(frozen=True)
-class Parameters:
+class Algorithm1Parameters:
     """Algorithm 1's output per quotient node."""
 
     varpi: dict
@@ -71,91 +59,13 @@ class Design:
     precision: Fraction
     epsilon: Fraction
     small_gain: tuple   # SmallGain per SCC, downstream first
-    params: Parameters
+    params: Algorithm1Parameters
     eta_x: dict
 
     def payload(self):
         """Return the certificate payload (every number ``"p/q"``)."""
-        q, p = self.prepared.quotient, self.params
-        w = write_rational
-        classes = {}
-        for i in q.nodes:
-            classes[i] = {"varpi": w(p.varpi[i]), "vartheta": w(p.vartheta[i]),
-                          "eta_x": w(self.eta_x[i]), "eta_x_max": w(p.eta_x_max[i]),
-                          "eta_u": w(p.eta_u[i]),
-                          "phi": {j: w(v) for j, v in sorted(p.phi[i].items())}}
-        network = self.prepared.network.to_json()
-        design_info = {
-            "method": "algorithm1",
-            "order": [list(sg.scc) for sg in self.small_gain],
-            "claims": [r.note for r in self.prepared.reports],
-            "unverified_classes": sorted(r.name for r in self.prepared.reports if not r.verified),
-        }
-        if self.prepared.cells is not None:
-            design_info["cells"] = self.prepared.cells
-        return {
-            "format": FORMAT,
-            "network": network,
-            "network_sha256": canonical_sha256(network),
-            "precision": w(self.precision),
-            "epsilon": w(self.epsilon),
-            "classes": classes,
-            "small_gain": [{"scc": list(sg.scc), "lambda": w(sg.lam),
-                            "sigma": {i: w(v) for i, v in sorted(sg.sigma.items())}}
-                           for sg in self.small_gain],
-            "obligations": self.obligations(),
-            "design": design_info,
-        }
-
-    def obligations(self):
-        """Return the obligations, instantiated, for a human to read."""
-        p = self.params
-        classes = {i: {"varpi": p.varpi[i], "vartheta": p.vartheta[i], "eta_x": self.eta_x[i],
-                       "eta_u": p.eta_u[i], "phi": p.phi[i]} for i in p.varpi}
-        lams = [(sg.scc, sg.lam) for sg in self.small_gain]
-        return describe_obligations(self.prepared, classes, self.precision, self.epsilon, lams)
-
-
-def describe_obligations(prepared, classes, precision, epsilon, lambdas):
-    """List the obligations of a design, instantiated, for humans.
-
-    Parameters
-    ----------
-    prepared : Prepared
-    classes : dict
-        node -> ``{varpi, vartheta, eta_x, eta_u, phi}`` as Fractions.
-    precision, epsilon : Fraction
-    lambdas : list of (scc, λ)
-
-    Returns
-    -------
-    list of dict
-        ``{id, equation, statement}``; the checker derives its own.
-    """
-    q, lin = prepared.quotient, prepared.linear
-    out, seen = [], set()
-    for e in q.edges:
-        i, j = e.target, e.source
-        if (i, j) in seen:
-            continue
-        seen.add((i, j))
-        ci, cj = classes[i], classes[j]
-        out.append({"id": f"compositional:{i}<-{j}", "equation": "(14)",
-                    "statement": f"α̲⁻¹({cj['varpi']}) + {ci['phi'][j]} = "
-                    f"{lin[j].alpha_inv * cj['varpi'] + ci['phi'][j]} <= ϑ = {ci['vartheta']}"})
-    for i, c in classes.items():
-        g = lin[i]
-        rhs = (1 - g.kappa) * c["varpi"] - g.rho_w * c["vartheta"] - g.rho_u * c["eta_u"]
-        out.append({"id": f"quantization:{i}", "equation": "(19)",
-                    "statement": f"γ̂(η^x) = {g.gamma_hat * c['eta_x']} <= "
-                    f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {rhs}"})
-        out.append({"id": f"uniform_varpi:{i}", "equation": "(13)",
-                    "statement": f"0 < ϖ_i = {c['varpi']} <= ϖ = {precision}"})
-    for scc, lam in lambdas:
-        out.append({"id": f"small_gain:{'+'.join(scc)}", "equation": "(26)",
-                    "statement": f"Γ(σ) <= λσ with λ = {lam} < 1, σ > 0"})
-    out.append({"id": "accuracy", "equation": "(8)", "statement": f"ε = α̲⁻¹(ϖ) = {epsilon}"})
-    return out
+        from ..certificate import of_design
+        return of_design(self)
 
 
 def prepare(network, cells=None):
@@ -212,7 +122,7 @@ def algorithm1(prepared, small_gains, precision, eta_u=None):
 
     Returns
     -------
-    Parameters
+    Algorithm1Parameters
     """
     q, lin = prepared.quotient, prepared.linear
     sources = q.in_neighbours()
@@ -254,7 +164,7 @@ def algorithm1(prepared, small_gains, precision, eta_u=None):
                               cls=q.nodes[i].cls.name, value=slack, equation="(19)",
                               fix="lower --eta-u")
         eta_x_max[i] = slack / g.gamma_hat
-    return Parameters(varpi, vartheta, phi, etau, eta_x_max)
+    return Algorithm1Parameters(varpi, vartheta, phi, etau, eta_x_max)
 
 
 def _span(box):

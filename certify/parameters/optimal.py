@@ -4,11 +4,13 @@ Stages, each a function from one record to the next:
 
 ``certify.check.optimality.build_lp`` (the exact LP over the quotient's
 nodes and edges, never its cells) → `_solve_float` (cvxpy + Clarabel) →
-`simplex.exact_simplex` (crossover: the Clarabel point picks a starting basis, a
-`Fraction` simplex with Bland's rule finishes it, so the optimum and the
-dual multipliers are exact and complementary) → `Solution.fragments`
-(the payload's ``classes``, ``precision``, ``epsilon``, ``design`` and
-``optimality``, checked by ``certify.check.optimality`` before return).
+`simplex.exact_simplex` (crossover: the Clarabel point picks a starting
+basis, a `Fraction` simplex with Bland's rule finishes it, so the optimum
+and the dual multipliers are exact and complementary) → `Solution`
+(exact parameters, and the payload's ``classes``, ``precision``,
+``epsilon``, ``design`` and ``optimality`` as ``certify.certificate``
+writes them, checked by ``certify.check.optimality`` before return).
+``certify.certificate.optimal`` turns it into the whole payload.
 
 Objectives: ``precision`` (smallest ϖ at a given grid η^x; ε = α̲⁻¹(ϖ)
 follows), ``grid`` with cost ``min-eta`` (largest min_i η^x_i at a given
@@ -27,10 +29,11 @@ from fractions import Fraction
 
 from ..check import optimality
 from ..check.errors import CertifyError, DesignError
+from .. import certificate
 from ..check.rational import write_rational
 from .simplex import exact_simplex
 
-__all__ = ["Solution", "solve", "optimize", "optimal_payload", "COSTS"]
+__all__ = ["Solution", "solve", "optimize", "COSTS"]
 
 COSTS = ("min-eta", "cells")
 _ZERO, _ONE = Fraction(0), Fraction(1)
@@ -49,8 +52,11 @@ class Solution:
     float_value: float
     lp_seconds: float
     exact_seconds: float
-    fragments: dict = field(repr=False)
+    fragments: dict = field(repr=False)   # the payload's sections (certify.certificate)
     crossover: dict = field(default_factory=dict)
+    nodes: dict = field(default_factory=dict, repr=False)   # node -> parameters, Fractions
+    precision: Fraction | None = None
+    epsilon: Fraction | None = None
 
 
 def _solve_float(lp, objective, weights=None, dims=None):
@@ -358,10 +364,12 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
             raise DesignError(f"no positive grid exists at precision {precision}",
                               equation="(19)", fix="coarsen the precision or lower --eta-u")
     t2 = time.perf_counter()
-    fragments = _fragments(network, quotient, lp, kind, x, y, value, roots,
-                           precision, eta_x, eta_u, counts, cells, compare)
+    nodes, precision, epsilon, fragments = _fragments(
+        network, quotient, lp, kind, x, y, value, roots, precision, eta_x, eta_u, counts, cells,
+        compare)
     _self_check(network, quotient, fragments)
-    return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments, stats)
+    return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments, stats,
+                    nodes, precision, epsilon)
 
 
 def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x, eta_u,
@@ -370,15 +378,15 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
     coef = {n: optimality.coefficients(node.cls) for n, node in quotient.nodes.items()}
     if kind == "precision":
         precision = value
-    classes, sources = {}, quotient.in_neighbours()
+    nodes, sources = {}, quotient.in_neighbours()
     for n in quotient.nodes:
         c = coef[n]
         varpi, vartheta = x[f"varpi:{n}"], x[f"vartheta:{n}"]
-        eta = eta_x if kind == "precision" else x[f"eta_x:{n}"]
         slack = (1 - c.kappa) * varpi - c.rho_w * vartheta - c.rho_u * lp.eta_u[n]
-        classes[n] = {"varpi": w(varpi), "vartheta": w(vartheta), "eta_x": w(eta),
-                      "eta_x_max": w(slack / c.gamma_hat), "eta_u": w(lp.eta_u[n]),
-                      "phi": {j: w(x[f"phi:{n}<-{j}"]) for j in sources[n]}}
+        nodes[n] = {"varpi": varpi, "vartheta": vartheta,
+                    "eta_x": eta_x if kind == "precision" else x[f"eta_x:{n}"],
+                    "eta_x_max": slack / c.gamma_hat, "eta_u": lp.eta_u[n],
+                    "phi": {j: x[f"phi:{n}<-{j}"] for j in sources[n]}}
     epsilon = precision * max(c.alpha_inv for c in coef.values())
     opt = {"objective": kind, "eta_u": w(eta_u), "value": w(value),
            "multipliers": {k: w(v) for k, v in sorted(y.items())}}
@@ -403,8 +411,7 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
         design["algorithm1"] = a1
     if cells is not None:
         design["cells"] = cells
-    return {"classes": classes, "precision": w(precision), "epsilon": w(epsilon),
-            "design": design, "optimality": opt}
+    return nodes, precision, epsilon, certificate.fragments(nodes, precision, epsilon, design, opt)
 
 
 def _show(q):
@@ -475,50 +482,3 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost
     """
     return solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u,
                  cost=cost, cells=cells).fragments
-
-
-def optimal_payload(network, objective, *, precision=None, eta_x=None, eta_u=None,
-                    cost="min-eta", cells=None):
-    """Return the whole certificate payload of the optimal design.
-
-    σ_k and λ_k do not depend on the precision, so they come from a run of
-    Algorithm 1; the LP's fragments replace its parameters, and the
-    obligations are described for the optimal parameters.
-
-    Parameters
-    ----------
-    network : certify.check.network.Network
-    objective : {"precision", "grid"}
-    precision, eta_x, eta_u : Fraction, optional
-        ``"precision"`` needs `eta_x`, ``"grid"`` needs `precision`.
-    cost, cells
-        As in `solve`.
-
-    Returns
-    -------
-    dict
-    """
-    from .algorithm1 import canonical_sha256, describe_obligations, design
-
-    if objective == "precision" and eta_x is None:
-        raise DesignError("--optimize precision needs --eta-x", key="--eta-x",
-                          fix="give the grid, e.g. --eta-x 1/10")
-    if objective == "grid" and precision is None:
-        raise DesignError("--optimize grid needs --precision", key="--precision",
-                          fix="give the desired ϖ, e.g. --precision 4/5")
-    base = design(network, precision or _ONE, None, eta_u, cells)
-    fragments = optimize(network, objective, precision=precision, eta_x=eta_x,
-                         eta_u=eta_u, cost=cost, cells=cells)
-    payload = base.payload()
-    payload.update({k: v for k, v in fragments.items() if k != "design"})
-    payload["design"] = {**payload["design"], **fragments["design"]}
-    payload["network_sha256"] = canonical_sha256(payload["network"])
-    F = Fraction
-    classes = {i: {"varpi": F(c["varpi"]), "vartheta": F(c["vartheta"]),
-                   "eta_x": F(c["eta_x"]), "eta_u": F(c["eta_u"]),
-                   "phi": {j: F(v) for j, v in c["phi"].items()}}
-               for i, c in payload["classes"].items()}
-    payload["obligations"] = describe_obligations(
-        base.prepared, classes, F(payload["precision"]), F(payload["epsilon"]),
-        [(sg.scc, sg.lam) for sg in base.small_gain])
-    return payload

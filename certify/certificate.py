@@ -1,0 +1,207 @@
+"""The one certificate builder: a design's numbers → the payload.
+
+Algorithm 1 (`certify.parameters.algorithm1`) and the optimal design
+(`certify.parameters.optimal`) compute exact parameters; this module alone
+writes them into the payload that ``certify design --json`` prints and
+the certificate signs (layout: ``docs/certificate.md``). Every number
+leaves as a ``"p/q"`` string; the network hash is the kernel's own
+canonical JSON, so search and check hash the same bytes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from fractions import Fraction
+
+from .check.envelope import canonical_json
+from .check.errors import DesignError
+from .check.rational import write_rational
+from .check.verify import FORMAT
+
+__all__ = ["algorithm1", "optimal", "of_design", "assemble", "fragments",
+           "describe_obligations", "canonical_sha256", "FORMAT"]
+
+
+def canonical_sha256(obj):
+    """Return the sha256 hex digest of an object's canonical JSON."""
+    return hashlib.sha256(canonical_json(obj)).hexdigest()
+
+
+def _parameters(nodes, order):
+    """Return the payload's per-node parameters as strings."""
+    w = write_rational
+    return {i: {"varpi": w(c["varpi"]), "vartheta": w(c["vartheta"]), "eta_x": w(c["eta_x"]),
+                "eta_x_max": w(c["eta_x_max"]), "eta_u": w(c["eta_u"]),
+                "phi": {j: w(v) for j, v in sorted(c["phi"].items())}}
+            for i, c in ((i, nodes[i]) for i in order)}
+
+
+def fragments(nodes, precision, epsilon, design, optimality=None, order=None):
+    """Return the payload's design-dependent sections.
+
+    Parameters
+    ----------
+    nodes : dict
+        Quotient node -> ``{varpi, vartheta, eta_x, eta_x_max, eta_u,
+        phi}``, Fractions (``phi`` maps in-neighbours to φ_ij).
+    precision, epsilon : Fraction
+    design : dict
+        The informative ``design`` section.
+    optimality : dict, optional
+        The ``optimality`` section, already written.
+    order : iterable of str, optional
+        The nodes' order in ``classes`` (the quotient's); `nodes`' own
+        order by default.
+
+    Returns
+    -------
+    dict
+        ``classes``, ``precision``, ``epsilon``, ``design`` (and
+        ``optimality``).
+    """
+    out = {"classes": _parameters(nodes, nodes if order is None else order), "precision": write_rational(precision),
+           "epsilon": write_rational(epsilon), "design": design}
+    if optimality is not None:
+        out["optimality"] = optimality
+    return out
+
+
+def _design_info(prepared, small_gains):
+    info = {"method": "algorithm1", "order": [list(sg.scc) for sg in small_gains],
+            "claims": [r.note for r in prepared.reports],
+            "unverified_classes": sorted(r.name for r in prepared.reports if not r.verified)}
+    if prepared.cells is not None:
+        info["cells"] = prepared.cells
+    return info
+
+
+def assemble(prepared, small_gains, nodes, precision, epsilon, design, optimality=None):
+    """Return the whole payload of a design.
+
+    Parameters
+    ----------
+    prepared : certify.parameters.algorithm1.Prepared
+    small_gains : tuple of SmallGain
+        σ_k and λ_k per SCC, downstream first.
+    nodes, precision, epsilon, design, optimality
+        As in `fragments` (the obligations list `nodes` in its order,
+        ``classes`` in the quotient's); `design` is merged over the Algorithm 1
+        section (method, order, claims, unverified classes).
+
+    Returns
+    -------
+    dict
+        Every number a ``"p/q"`` string.
+    """
+    w = write_rational
+    network = prepared.network.to_json()
+    part = fragments(nodes, precision, epsilon, {**_design_info(prepared, small_gains), **design},
+                     optimality, prepared.quotient.nodes)
+    lambdas = [(sg.scc, sg.lam) for sg in small_gains]
+    payload = {"format": FORMAT, "network": network,
+               "network_sha256": canonical_sha256(network),
+               "precision": part["precision"], "epsilon": part["epsilon"],
+               "classes": part["classes"],
+               "small_gain": [{"scc": list(sg.scc), "lambda": w(sg.lam),
+                               "sigma": {i: w(v) for i, v in sorted(sg.sigma.items())}}
+                              for sg in small_gains],
+               "obligations": describe_obligations(prepared, nodes, precision, epsilon, lambdas),
+               "design": part["design"]}
+    if optimality is not None:
+        payload["optimality"] = optimality
+    return payload
+
+
+def of_design(design):
+    """Return the payload of an Algorithm 1 `Design`."""
+    p = design.params
+    nodes = {i: {"varpi": p.varpi[i], "vartheta": p.vartheta[i], "eta_x": design.eta_x[i],
+                 "eta_x_max": p.eta_x_max[i], "eta_u": p.eta_u[i], "phi": p.phi[i]}
+             for i in p.varpi}     # Algorithm 1's order (SCCs downstream first)
+    return assemble(design.prepared, design.small_gain, nodes, design.precision,
+                    design.epsilon, {})
+
+
+def algorithm1(network, precision, eta_x=None, eta_u=None, cells=None):
+    """Return the payload of Algorithm 1's design (``certify design``)."""
+    from .parameters.algorithm1 import design
+    return of_design(design(network, precision, eta_x, eta_u, cells))
+
+
+def optimal(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta",
+            cells=None):
+    """Return the payload of the optimal class-uniform design.
+
+    σ_k and λ_k do not depend on the precision, so they come from a run of
+    Algorithm 1; the LP's parameters replace its own, and the obligations
+    are described for the optimal parameters.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    objective : {"precision", "grid"}
+    precision, eta_x, eta_u : Fraction, optional
+        ``"precision"`` needs `eta_x`, ``"grid"`` needs `precision`.
+    cost, cells
+        As in `certify.parameters.optimal.solve`.
+
+    Returns
+    -------
+    dict
+    """
+    from .parameters.algorithm1 import design
+    from .parameters.optimal import solve
+
+    if objective == "precision" and eta_x is None:
+        raise DesignError("--optimize precision needs --eta-x", key="--eta-x",
+                          fix="give the grid, e.g. --eta-x 1/10")
+    if objective == "grid" and precision is None:
+        raise DesignError("--optimize grid needs --precision", key="--precision",
+                          fix="give the desired ϖ, e.g. --precision 4/5")
+    base = design(network, precision or Fraction(1), None, eta_u, cells)
+    best = solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u,
+                 cost=cost, cells=cells)
+    return assemble(base.prepared, base.small_gain, best.nodes, best.precision, best.epsilon,
+                    best.fragments["design"], best.fragments["optimality"])
+
+
+def describe_obligations(prepared, classes, precision, epsilon, lambdas):
+    """List the obligations of a design, instantiated, for humans.
+
+    Parameters
+    ----------
+    prepared : certify.parameters.algorithm1.Prepared
+    classes : dict
+        node -> ``{varpi, vartheta, eta_x, eta_u, phi}`` as Fractions.
+    precision, epsilon : Fraction
+    lambdas : list of (scc, λ)
+
+    Returns
+    -------
+    list of dict
+        ``{id, equation, statement}``; the checker derives its own.
+    """
+    q, lin = prepared.quotient, prepared.linear
+    out, seen = [], set()
+    for e in q.edges:
+        i, j = e.target, e.source
+        if (i, j) in seen:
+            continue
+        seen.add((i, j))
+        ci, cj = classes[i], classes[j]
+        out.append({"id": f"compositional:{i}<-{j}", "equation": "(14)",
+                    "statement": f"α̲⁻¹({cj['varpi']}) + {ci['phi'][j]} = "
+                    f"{lin[j].alpha_inv * cj['varpi'] + ci['phi'][j]} <= ϑ = {ci['vartheta']}"})
+    for i, c in classes.items():
+        g = lin[i]
+        rhs = (1 - g.kappa) * c["varpi"] - g.rho_w * c["vartheta"] - g.rho_u * c["eta_u"]
+        out.append({"id": f"quantization:{i}", "equation": "(19)",
+                    "statement": f"γ̂(η^x) = {g.gamma_hat * c['eta_x']} <= "
+                    f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {rhs}"})
+        out.append({"id": f"uniform_varpi:{i}", "equation": "(13)",
+                    "statement": f"0 < ϖ_i = {c['varpi']} <= ϖ = {precision}"})
+    for scc, lam in lambdas:
+        out.append({"id": f"small_gain:{'+'.join(scc)}", "equation": "(26)",
+                    "statement": f"Γ(σ) <= λσ with λ = {lam} < 1, σ > 0"})
+    out.append({"id": "accuracy", "equation": "(8)", "statement": f"ε = α̲⁻¹(ϖ) = {epsilon}"})
+    return out
