@@ -194,9 +194,9 @@ def synthesize(verdict, nodes=None):
     Returns
     -------
     dict
-        Quotient node -> `certify.synthesis.LocalController`.
+        Quotient node -> `certify.synthesis.safety.LocalController`.
     """
-    from .commands.synthesize import controller_for
+    from .synthesis.payload import controller_for
     network = _verified(verdict)
     quotient = network.quotient()
     wanted = sorted(quotient.nodes) if nodes is None else [_node(network, quotient, n)

@@ -82,6 +82,9 @@ def test_simulate_command(tmp_path, capsys):
     out = tmp_path / "ctrl"
     assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(out)]) == 0
     capsys.readouterr()
+    names = sorted(p.name for p in out.iterdir())   # portable names; the node is inside
+    assert "G1-2.json" in names and not any(":" in n for n in names)
+    assert json.loads((out / "G1-2.json").read_text())["node"] == "G1:2"
     code = main(["simulate", str(CASE), "--cert", str(CERT), "--controllers", str(out),
                  "--cells", "8", "--steps", "25", "--seed", "3", "--json",
                  "--plot", str(tmp_path / "f.png")])

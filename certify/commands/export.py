@@ -53,6 +53,7 @@ def run(args):
     from certify.check.verify import check_certificate, read_file
     from certify.export import c_header, c_name, csv_text, write_npz
     from certify.progress import bar
+    from certify.synthesis.controller_file import file_name
     from certify.synthesis.safety import LocalController
 
     if args.prefix is not None and (not args.prefix.isidentifier() or not args.prefix.isascii()):
@@ -97,7 +98,7 @@ def run(args):
     for node, ctrl in checked:
         cls = quotient.nodes[node].cls
         prefix = f"{base}_{c_name(node)}" if many else base
-        target = out / f"{node}{_SUFFIX[args.format]}" if many else out
+        target = out / file_name(node, _SUFFIX[args.format]) if many else out
         meta = dict(node=node, payload_sha256=verdict.payload_sha256, version=__version__,
                     states=cls.states, inputs=cls.inputs)
         try:

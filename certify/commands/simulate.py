@@ -59,10 +59,10 @@ def load_controllers(directory):
 
 def run(args):
     """Simulate, print the monitor's counts, and plot; return the exit code."""
-    from certify.commands.synthesize import read_payload
     from certify.progress import shown
     from certify.simulation import plot_run, simulate, write_trajectories
     from certify.spec import load_spec
+    from certify.synthesis.payload import read_payload
 
     network = load_spec(args.spec)
     payload, sha = read_payload(args.cert)

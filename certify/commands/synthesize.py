@@ -3,7 +3,9 @@
 ``certify synthesize SPEC --cert CERT --out DIR`` builds, for every
 quotient node of the certificate, the local symbolic model at the
 certificate's η^x, η^u and its maximally permissive safety controller,
-and writes ``DIR/<node>.json`` (certify's controller format). With
+and writes ``DIR/<node>.json`` (certify's controller format; a cell
+node's ``:`` is written ``-``, as in ``G1-2.json``, and readers take the
+node recorded inside the file). With
 ``--cell G1:3 -o FILE`` it writes only that cell's node, ``--format scs``
 as a SCOTS v0.2 StaticController file. The certificate is read, not
 verified: ``certify check-controller`` has the last word.
@@ -15,12 +17,10 @@ import sys
 import time
 from pathlib import Path
 
-from certify.check.errors import DesignError, FormatError
-from certify.check.rational import read_rational
+from certify.check.errors import DesignError
 
-__all__ = ["add_arguments", "run", "read_payload", "controller_for", "self_check"]
+__all__ = ["add_arguments", "run", "self_check"]
 
-MAX_CERT_BYTES = 16 << 20
 SELF_CHECK_CELLS = 200_000
 
 
@@ -33,35 +33,6 @@ def add_arguments(parser):
     parser.add_argument("--format", choices=["certify", "scs"], default="certify",
                         help="with --cell: certify's JSON (default) or SCOTS v0.2 .scs")
     parser.add_argument("-o", "--output", help="with --cell: the file to write")
-
-
-def read_payload(path):
-    """Return (payload, payload_sha256) of a certificate, unverified."""
-    from certify.check import envelope
-    from certify.check.verify import read_file
-
-    env = envelope.read_envelope(read_file(path, MAX_CERT_BYTES))
-    payload = envelope.read_json(env.payload, "payload")
-    if not isinstance(payload, dict) or not isinstance(payload.get("classes"), dict) \
-            or "network" not in payload:
-        raise FormatError("the payload has no classes or network", file=str(path))
-    return payload, envelope.sha256_hex(env.payload)
-
-
-def controller_for(quotient, node, payload, sha, eta_x=None):
-    """Synthesize the controller of one node at the certificate's grid."""
-    from certify.synthesis.abstraction import abstract
-    from certify.synthesis.safety import synthesize_safety
-
-    entry = payload["classes"].get(node)
-    if not isinstance(entry, dict):
-        raise DesignError(f"the certificate has no parameters for {node}", key="classes",
-                          value=node)
-    if eta_x is None:
-        eta_x = read_rational(entry["eta_x"], key=f"classes.{node}.eta_x")
-    eta_u = read_rational(entry.get("eta_u", 0), key=f"classes.{node}.eta_u")
-    model = abstract(quotient, node, eta_x, eta_u)
-    return model, synthesize_safety(model, sha)
 
 
 def self_check(network, node, payload, ctrl):
@@ -80,8 +51,9 @@ def self_check(network, node, payload, ctrl):
 
 def run(args):
     """Synthesize and write the controllers; return the exit code."""
-    from certify.synthesis.controller_file import scots_eta, write_certify, write_scots
     from certify.spec import load_spec
+    from certify.synthesis.controller_file import file_name, scots_eta, write_certify, write_scots
+    from certify.synthesis.payload import controller_for, node_grid, read_payload
 
     network = load_spec(args.spec)
     payload, sha = read_payload(args.cert)
@@ -96,7 +68,7 @@ def run(args):
         node = network.node_of(args.cell)
         eta = None
         if args.format == "scs":
-            eta = scots_eta(read_rational(payload["classes"][node]["eta_x"], key="eta_x"))
+            eta = scots_eta(node_grid(payload, node)[0])
         model, ctrl = controller_for(quotient, node, payload, sha, eta)
         self_check(network, node, payload, ctrl)
         cls = quotient.nodes[node].cls
@@ -123,13 +95,8 @@ def run(args):
     etas = {}
     for node in sorted(payload["classes"]):
         if node in quotient.nodes:
-            entry = payload["classes"][node]
-            if not isinstance(entry, dict):
-                raise DesignError(f"the certificate has no parameters for {node}",
-                                  key="classes", value=node)
-            etas[node] = (read_rational(entry["eta_x"], key=f"classes.{node}.eta_x"),
-                          read_rational(entry.get("eta_u", 0), key=f"classes.{node}.eta_u"))
-    # All nodes in one vectorized batch (certify.synthesis.synthesize_design).
+            etas[node] = node_grid(payload, node)
+    # All nodes in one vectorized batch (certify.synthesis.safety.synthesize_design).
     start = time.perf_counter()
     ctrls = synthesize_design(quotient, etas, sha)
     seconds = time.perf_counter() - start
@@ -140,7 +107,7 @@ def run(args):
     for node, ctrl in bar(list(ctrls.items()), desc="self-check", unit="node"):
         checked = self_check(network, node, payload, ctrl)
         cls = quotient.nodes[node].cls
-        write_certify(ctrl, out / f"{node}.json", cls.states, cls.inputs)
+        write_certify(ctrl, out / file_name(node), cls.states, cls.inputs)
         wins = int(ctrl.winning.sum())
         multi = int((ctrl.allowed.sum(axis=1) > 1).sum())
         print(f"{node:<14} {ctrl.grid.size:>9} {wins:>9} {multi:>11} {checked}")
@@ -150,5 +117,6 @@ def run(args):
     if empty:
         print(f"warning: no safety controller exists for {', '.join(empty)} "
               "(the winning domain is empty)", file=sys.stderr)
-    print(f"wrote {out}/<node>.json; check them with certify check-controller")
+    print(f"wrote {out}/<node>.json (':' written as '-'); check them with certify "
+          "check-controller")
     return 0

@@ -42,7 +42,7 @@ from ..check.rational import write_rational
 from .safety import LocalController
 
 __all__ = ["write_certify", "write_scots", "read_local", "certify_text", "scots_text",
-           "scots_eta"]
+           "scots_eta", "file_name"]
 
 
 def _runs(allowed):
@@ -75,6 +75,16 @@ def certify_text(controller, states, inputs):
             "input_values": [[write_rational(v) for v in u] for u in controller.inputs],
             "winning": _runs(controller.allowed)}
     return json.dumps(data, separators=(",", ":")) + "\n"
+
+
+def file_name(node, suffix=".json"):
+    """Return a portable file name for a node's controller.
+
+    A cell node's ``:`` (``G1:2``) is not portable (Windows, macOS
+    Finder), so it is written ``-``, which no spec name may hold; readers
+    take the node recorded inside the file, never its name.
+    """
+    return node.replace(":", "-") + suffix
 
 
 def write_certify(controller, path, states, inputs):
