@@ -99,10 +99,10 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None):
 
     Returns
     -------
-    certify.algorithm1.Design
+    certify.parameters.algorithm1.Design
         With ``.payload()``, ``.params`` and ``.epsilon``.
     """
-    from .algorithm1 import design as _design
+    from .parameters.algorithm1 import design as _design
     return _design(network, exact(precision, "precision"), _maybe(eta_x, "eta_x"),
                    _maybe(eta_u, "eta_u"), cells)
 
@@ -126,10 +126,10 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None,
     dict
         The certificate payload, with its ``optimality`` section.
     """
-    from .optimal import optimal_payload
-    return optimal_payload(network, objective, precision=_maybe(precision, "precision"),
-                           eta_x=_maybe(eta_x, "eta_x"), eta_u=_maybe(eta_u, "eta_u"),
-                           cost=cost, cells=cells)
+    from .certificate import optimal
+    return optimal(network, objective, precision=_maybe(precision, "precision"),
+                   eta_x=_maybe(eta_x, "eta_x"), eta_u=_maybe(eta_u, "eta_u"),
+                   cost=cost, cells=cells)
 
 
 def sign(payload, private_key):
@@ -194,9 +194,9 @@ def synthesize(verdict, nodes=None):
     Returns
     -------
     dict
-        Quotient node -> `certify.synthesis.LocalController`.
+        Quotient node -> `certify.synthesis.safety.LocalController`.
     """
-    from .commands.synthesize import controller_for
+    from .synthesis.payload import controller_for
     network = _verified(verdict)
     quotient = network.quotient()
     wanted = sorted(quotient.nodes) if nodes is None else [_node(network, quotient, n)

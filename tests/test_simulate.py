@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from certify.abstraction import abstract
+from certify.synthesis.abstraction import abstract
 from certify.cli import main
 from certify.simulation import plot_run, simulate, truncate
 from certify.spec import load_spec
-from certify.synthesis import LocalController, synthesize_safety
+from certify.synthesis.safety import LocalController, synthesize_safety
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"
@@ -82,6 +82,9 @@ def test_simulate_command(tmp_path, capsys):
     out = tmp_path / "ctrl"
     assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(out)]) == 0
     capsys.readouterr()
+    names = sorted(p.name for p in out.iterdir())   # portable names; the node is inside
+    assert "G1-2.json" in names and not any(":" in n for n in names)
+    assert json.loads((out / "G1-2.json").read_text())["node"] == "G1:2"
     code = main(["simulate", str(CASE), "--cert", str(CERT), "--controllers", str(out),
                  "--cells", "8", "--steps", "25", "--seed", "3", "--json",
                  "--plot", str(tmp_path / "f.png")])

@@ -41,7 +41,7 @@ def add_arguments(parser):
 
 def load_controllers(directory):
     """Read every ``*.json`` controller of a directory, by node."""
-    from certify.controller_file import read_local
+    from certify.synthesis.controller_file import read_local
 
     directory = Path(directory)
     if not directory.is_dir():
@@ -59,10 +59,11 @@ def load_controllers(directory):
 
 def run(args):
     """Simulate, print the monitor's counts, and plot; return the exit code."""
-    from certify.commands.synthesize import read_payload
     from certify.progress import shown
     from certify.simulation import plot_run, simulate, write_trajectories
-    from certify.spec import load_spec, normalize
+    from certify.spec import load_spec
+    from certify.synthesis.payload import read_payload
+    from certify.spec import normalize
 
     network = load_spec(args.spec)
     payload, sha = read_payload(args.cert)

@@ -36,13 +36,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .check.controller import FORMAT, read_controller
-from .check.errors import FormatError
-from .check.rational import write_rational
-from .synthesis import LocalController
+from ..check.controller import FORMAT, read_controller
+from ..check.errors import FormatError
+from ..check.rational import write_rational
+from .safety import LocalController
 
 __all__ = ["write_certify", "write_scots", "read_local", "certify_text", "scots_text",
-           "scots_eta"]
+           "scots_eta", "file_name"]
 
 
 def _runs(allowed):
@@ -75,6 +75,16 @@ def certify_text(controller, states, inputs):
             "input_values": [[write_rational(v) for v in u] for u in controller.inputs],
             "winning": _runs(controller.allowed)}
     return json.dumps(data, separators=(",", ":")) + "\n"
+
+
+def file_name(node, suffix=".json"):
+    """Return a portable file name for a node's controller.
+
+    A cell node's ``:`` (``G1:2``) is not portable (Windows, macOS
+    Finder), so it is written ``-``, which no spec name may hold; readers
+    take the node recorded inside the file, never its name.
+    """
+    return node.replace(":", "-") + suffix
 
 
 def write_certify(controller, path, states, inputs):
@@ -166,7 +176,7 @@ def read_local(path, node=None):
     node : str, optional
         The node to record for a SCOTS file (which names none).
     """
-    from .check.verify import open_input
+    from ..check.verify import open_input
 
     with open_input(path) as fh:      # streamed: a SCOTS file is read line by line
         return LocalController.from_check(read_controller(fh, str(path)), node)

@@ -4,11 +4,13 @@ Stages, each a function from one record to the next:
 
 ``certify.check.optimality.build_lp`` (the exact LP over the quotient's
 nodes and edges, never its cells) → `_solve_float` (cvxpy + Clarabel) →
-`exact_simplex` (crossover: the Clarabel point picks a starting basis, a
-`Fraction` simplex with Bland's rule finishes it, so the optimum and the
-dual multipliers are exact and complementary) → `Solution.fragments`
-(the payload's ``classes``, ``precision``, ``epsilon``, ``design`` and
-``optimality``, checked by ``certify.check.optimality`` before return).
+`simplex.exact_simplex` (crossover: the Clarabel point picks a starting
+basis, a `Fraction` simplex with Bland's rule finishes it, so the optimum
+and the dual multipliers are exact and complementary) → `Solution`
+(exact parameters, and the payload's ``classes``, ``precision``,
+``epsilon``, ``design`` and ``optimality`` as ``certify.certificate``
+writes them, checked by ``certify.check.optimality`` before return).
+``certify.certificate.optimal`` turns it into the whole payload.
 
 Objectives: ``precision`` (smallest ϖ at a given grid η^x; ε = α̲⁻¹(ϖ)
 follows), ``grid`` with cost ``min-eta`` (largest min_i η^x_i at a given
@@ -25,12 +27,14 @@ import time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from .check import optimality
-from .check.errors import CertifyError, DesignError
-from .check.rational import write_rational
-from .spec import normalize
+from ..check import optimality
+from ..check.errors import CertifyError, DesignError
+from .. import certificate
+from ..check.rational import write_rational
+from .simplex import exact_simplex
+from ..spec import normalize
 
-__all__ = ["Solution", "exact_simplex", "solve", "optimize", "optimal_payload", "COSTS"]
+__all__ = ["Solution", "solve", "optimize", "COSTS"]
 
 COSTS = ("min-eta", "cells")
 _ZERO, _ONE = Fraction(0), Fraction(1)
@@ -49,165 +53,11 @@ class Solution:
     float_value: float
     lp_seconds: float
     exact_seconds: float
-    fragments: dict = field(repr=False)
+    fragments: dict = field(repr=False)   # the payload's sections (certify.certificate)
     crossover: dict = field(default_factory=dict)
-
-
-def _pivot(tab, costs, basis, r, j):
-    row = tab[r]
-    piv = row[j]
-    if piv != 1:
-        row = [v / piv for v in row]
-        tab[r] = row
-    nz = [k for k, v in enumerate(row) if v]
-    for other in (t for k, t in enumerate(tab) if k != r):
-        f = other[j]
-        if f:
-            for k in nz:
-                other[k] -= f * row[k]
-    for cost in costs:
-        f = cost[j]
-        if f:
-            for k in nz:
-                cost[k] -= f * row[k]
-    basis[r] = j
-
-
-def _run(tab, costs, basis, allowed):
-    """Bland's rule on lexicographic cost rows until none improves."""
-    rhs = len(tab[0]) - 1
-    while True:
-        enter = None
-        for j in allowed:
-            for cost in costs:
-                if cost[j] < 0:
-                    enter = j
-                    break
-                if cost[j] > 0:
-                    break
-            if enter is not None:
-                break
-        if enter is None:
-            return
-        best = None
-        for r, row in enumerate(tab):
-            if row[enter] > 0:
-                ratio = row[rhs] / row[enter]
-                if best is None or ratio < best[0] or (ratio == best[0] and basis[r] < basis[best[1]]):
-                    best = (ratio, r)
-        if best is None:
-            raise DesignError("the design LP is unbounded", fix="report this network "
-                              "to the certify developers")
-        _pivot(tab, costs, basis, best[1], enter)
-
-
-def _cost_row(c, tab, basis, width):
-    z = list(c) + [_ZERO] * (width - len(c))
-    for r, j in enumerate(basis):
-        if j < len(c) and c[j]:
-            f = c[j]
-            z = [a - f * b for a, b in zip(z, tab[r])]
-    return z
-
-
-def _crossover(A, b, hint):
-    """Start from the basis the float point suggests, if feasible."""
-    m, n = len(A), len(A[0])
-    tab = [A[k] + [_ONE if i == k else _ZERO for i in range(m)] + [b[k]] for k in range(m)]
-    basis = [n + k for k in range(m)]
-    slack = [float(b[k]) - sum(float(a) * h for a, h in zip(A[k], hint)) for k in range(m)]
-    scale = max([1.0] + [abs(h) for h in hint])
-    protected = set()
-    for j in sorted(range(n), key=lambda j: -hint[j]):
-        if hint[j] <= _TOL * scale:
-            break
-        rows = [r for r in range(m) if basis[r] not in protected and tab[r][j] != 0]
-        if not rows:
-            continue
-        r = min(rows, key=lambda r: (slack[basis[r] - n] if basis[r] >= n else math.inf, r))
-        _pivot(tab, [], basis, r, j)
-        protected.add(j)
-    if all(row[-1] >= 0 for row in tab):
-        return tab, basis
-    return None
-
-
-def _big_m(A, b):
-    """Slack basis, with an artificial column on every row with b < 0."""
-    m, n = len(A), len(A[0])
-    neg = [k for k in range(m) if b[k] < 0]
-    width = n + m + len(neg)
-    tab, basis = [], []
-    for k in range(m):
-        sign = -1 if b[k] < 0 else 1
-        row = [sign * a for a in A[k]] + [_ZERO] * (m + len(neg)) + [sign * b[k]]
-        row[n + k] = Fraction(sign)
-        if b[k] < 0:
-            col = n + m + neg.index(k)
-            row[col] = _ONE
-            basis.append(col)
-        else:
-            basis.append(n + k)
-        tab.append(row)
-    z1 = [_ZERO] * (width + 1)
-    for r, j in enumerate(basis):
-        if j >= n + m:
-            z1 = [a - v for a, v in zip(z1, tab[r])]
-            z1[j] = _ZERO
-    return tab, basis, z1, n + m
-
-
-def exact_simplex(A, b, c, hint=None):
-    """Solve ``min c·x, A x ≤ b, x ≥ 0`` exactly in `Fraction`.
-
-    Parameters
-    ----------
-    A : list of list of Fraction
-    b, c : list of Fraction
-    hint : list of float, optional
-        An approximate optimum (from Clarabel): its largest entries pick
-        the starting basis, so a good hint needs few or no pivots.
-
-    Returns
-    -------
-    (list of Fraction, list of Fraction, dict)
-        The optimal vertex x, the multipliers y ≥ 0 with c + Aᵀy ≥ 0 and
-        −bᵀy = c·x, and ``{"warm": the hint gave a feasible start,
-        "changed": basis positions Bland's rule changed after it}``.
-
-    Raises
-    ------
-    DesignError
-        If the LP is infeasible or unbounded.
-    """
-    m, n = len(A), len(A[0])
-    start = _crossover(A, b, hint) if hint is not None else None
-    if start is not None:
-        tab, basis = start
-        real = n + m
-    else:
-        tab, basis, z1, real = _big_m(A, b)
-        z2 = _cost_row(c, tab, basis, len(tab[0]))
-        _run(tab, [z1, z2], basis, range(real))
-        if any(j >= real and tab[r][-1] > 0 for r, j in enumerate(basis)):
-            raise DesignError("no class-uniform design satisfies (13), (14) and (19) with "
-                              "these fixed parameters", equation="(14), (19)",
-                              fix="coarsen the precision or refine the grid")
-        for r, j in enumerate(basis):
-            if j >= real:   # an artificial left basic at 0: pivot it out
-                k = next(k for k in range(real) if tab[r][k] != 0)
-                _pivot(tab, [], basis, r, k)
-    z = _cost_row(c, tab, basis, len(tab[0]))
-    before = list(basis)
-    _run(tab, [z], basis, range(real))
-    stats = {"warm": start is not None,
-             "changed": sum(1 for u, v in zip(before, basis) if u != v)}
-    x = [_ZERO] * n
-    for r, j in enumerate(basis):
-        if j < n:
-            x[j] = tab[r][-1]
-    y = [z[n + k] for k in range(m)]
-    return x, y, stats
+    nodes: dict = field(default_factory=dict, repr=False)   # node -> parameters, Fractions
+    precision: Fraction | None = None
+    epsilon: Fraction | None = None
 
 
 def _solve_float(lp, objective, weights=None, dims=None):
@@ -515,10 +365,12 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
             raise DesignError(f"no positive grid exists at precision {precision}",
                               equation="(19)", fix="coarsen the precision or lower --eta-u")
     t2 = time.perf_counter()
-    fragments = _fragments(network, quotient, lp, kind, x, y, value, roots,
-                           precision, eta_x, eta_u, counts, cells, compare)
+    nodes, precision, epsilon, fragments = _fragments(
+        network, quotient, lp, kind, x, y, value, roots, precision, eta_x, eta_u, counts, cells,
+        compare)
     _self_check(network, quotient, fragments)
-    return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments, stats)
+    return Solution(kind, lp, x, y, value, value_float, t1 - t0, t2 - t1, fragments, stats,
+                    nodes, precision, epsilon)
 
 
 def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x, eta_u,
@@ -527,15 +379,15 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
     coef = {n: optimality.coefficients(node.cls) for n, node in quotient.nodes.items()}
     if kind == "precision":
         precision = value
-    classes, sources = {}, quotient.in_neighbours()
+    nodes, sources = {}, quotient.in_neighbours()
     for n in quotient.nodes:
         c = coef[n]
         varpi, vartheta = x[f"varpi:{n}"], x[f"vartheta:{n}"]
-        eta = eta_x if kind == "precision" else x[f"eta_x:{n}"]
         slack = (1 - c.kappa) * varpi - c.rho_w * vartheta - c.rho_u * lp.eta_u[n]
-        classes[n] = {"varpi": w(varpi), "vartheta": w(vartheta), "eta_x": w(eta),
-                      "eta_x_max": w(slack / c.gamma_hat), "eta_u": w(lp.eta_u[n]),
-                      "phi": {j: w(x[f"phi:{n}<-{j}"]) for j in sources[n]}}
+        nodes[n] = {"varpi": varpi, "vartheta": vartheta,
+                    "eta_x": eta_x if kind == "precision" else x[f"eta_x:{n}"],
+                    "eta_x_max": slack / c.gamma_hat, "eta_u": lp.eta_u[n],
+                    "phi": {j: x[f"phi:{n}<-{j}"] for j in sources[n]}}
     epsilon = precision * max(c.alpha_inv for c in coef.values())
     opt = {"objective": kind, "eta_u": w(eta_u), "value": w(value),
            "multipliers": {k: w(v) for k, v in sorted(y.items())}}
@@ -560,8 +412,7 @@ def _fragments(network, quotient, lp, kind, x, y, value, roots, precision, eta_x
         design["algorithm1"] = a1
     if cells is not None:
         design["cells"] = cells
-    return {"classes": classes, "precision": w(precision), "epsilon": w(epsilon),
-            "design": design, "optimality": opt}
+    return nodes, precision, epsilon, certificate.fragments(nodes, precision, epsilon, design, opt)
 
 
 def _show(q):
@@ -632,50 +483,3 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost
     """
     return solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u,
                  cost=cost, cells=cells).fragments
-
-
-def optimal_payload(network, objective, *, precision=None, eta_x=None, eta_u=None,
-                    cost="min-eta", cells=None):
-    """Return the whole certificate payload of the optimal design.
-
-    σ_k and λ_k do not depend on the precision, so they come from a run of
-    Algorithm 1; the LP's fragments replace its parameters, and the
-    obligations are described for the optimal parameters.
-
-    Parameters
-    ----------
-    network : certify.check.network.Network
-    objective : {"precision", "grid"}
-    precision, eta_x, eta_u : Fraction, optional
-        ``"precision"`` needs `eta_x`, ``"grid"`` needs `precision`.
-    cost, cells
-        As in `solve`.
-
-    Returns
-    -------
-    dict
-    """
-    from .algorithm1 import canonical_sha256, describe_obligations, design
-
-    if objective == "precision" and eta_x is None:
-        raise DesignError("--optimize precision needs --eta-x", key="--eta-x",
-                          fix="give the grid, e.g. --eta-x 1/10")
-    if objective == "grid" and precision is None:
-        raise DesignError("--optimize grid needs --precision", key="--precision",
-                          fix="give the desired ϖ, e.g. --precision 4/5")
-    base = design(network, precision or _ONE, None, eta_u, cells)
-    fragments = optimize(network, objective, precision=precision, eta_x=eta_x,
-                         eta_u=eta_u, cost=cost, cells=cells)
-    payload = base.payload()
-    payload.update({k: v for k, v in fragments.items() if k != "design"})
-    payload["design"] = {**payload["design"], **fragments["design"]}
-    payload["network_sha256"] = canonical_sha256(payload["network"])
-    F = Fraction
-    classes = {i: {"varpi": F(c["varpi"]), "vartheta": F(c["vartheta"]),
-                   "eta_x": F(c["eta_x"]), "eta_u": F(c["eta_u"]),
-                   "phi": {j: F(v) for j, v in c["phi"].items()}}
-               for i, c in payload["classes"].items()}
-    payload["obligations"] = describe_obligations(
-        base.prepared, classes, F(payload["precision"]), F(payload["epsilon"]),
-        [(sg.scc, sg.lam) for sg in base.small_gain])
-    return payload
