@@ -234,3 +234,14 @@ def test_a_network_too_costly_to_fold_is_refused_before_folding():
     p["network_sha256"] = build.network_sha256(p["network"])
     code, text = outcome(build.sign(p), SIGNER_PUB)
     assert code == 2 and "cells to fold, more than 100000" in text
+
+
+def test_the_verdict_carries_the_parsed_network_quotient_and_parameters():
+    from pathlib import Path
+
+    from certify.check.verify import check_certificate
+    data = Path(__file__).parent / "data" / "certificates"
+    v = check_certificate((data / "good.cert").read_bytes(), (data / "signer.pub").read_bytes())
+    assert set(v.quotient.nodes) == set(v.payload["classes"]) == set(v.parameters.classes)
+    assert v.network.quotient().nodes.keys() == v.quotient.nodes.keys()
+    assert v.parameters.precision == F(v.payload["precision"])

@@ -419,7 +419,7 @@ def _small_gain(scc, lam, sigma, pairs, facts, quotient):
                + (f"; tightest {tight[1]}" if tight else ""))
 
 
-def discharge(payload, quotient):
+def discharge(payload, quotient, params=None):
     """Discharge every obligation of a payload on its quotient.
 
     Parameters
@@ -428,6 +428,8 @@ def discharge(payload, quotient):
         A ``certify/1`` payload (already read and shape-checked).
     quotient : Quotient
         The quotient of its embedded network.
+    params : Parameters, optional
+        The payload's parameters, if already read.
 
     Returns
     -------
@@ -439,7 +441,7 @@ def discharge(payload, quotient):
     FormatError
         From `read_parameters`.
     """
-    params = read_parameters(payload, quotient)
+    params = params or read_parameters(payload, quotient)
     facts = {}
     for node in quotient.nodes.values():
         facts.setdefault(node.cls.name, _Class(node.cls))

@@ -49,6 +49,12 @@ class Verdict:
     problems : tuple of str
         Failures that are not obligations: a bad signature, a wrong
         ``network_sha256``, an optimality claim this checker cannot read.
+    network : Network or None
+        The embedded network, parsed, once the signature verified.
+    quotient : Quotient or None
+        Its quotient, as the obligations were discharged on it.
+    parameters : Parameters or None
+        The certificate's parameters, read exactly.
     """
 
     valid: bool
@@ -57,6 +63,9 @@ class Verdict:
     payload_sha256: str
     unverified: tuple
     problems: tuple = ()
+    network: object = None
+    quotient: object = None
+    parameters: object = None
 
     @property
     def failed(self):
@@ -175,10 +184,10 @@ def check_certificate(envelope_bytes, public_key_pem):
     if envelope.canonical_json(payload) != env.payload:   # the signer writes RFC 8785 only
         raise FormatError("the payload is not canonical JSON (RFC 8785)", key="payload",
                           fix="sign the canonical form, as certify design does")
-    obs, problems = check_payload(payload)
+    obs, problems, network, quotient, params = _check(payload)
     unverified = tuple(o.id for o in obs if o.holds is None)
     valid = not problems and all(o.holds is True for o in obs)
-    return Verdict(valid, obs, payload, digest, unverified, problems)
+    return Verdict(valid, obs, payload, digest, unverified, problems, network, quotient, params)
 
 
 def check_payload(payload):
@@ -192,9 +201,14 @@ def check_payload(payload):
     (tuple of Obligation, tuple of str)
         The obligations and the problems that are not obligations.
     """
+    return _check(payload)[:2]
+
+
+def _check(payload):
     _shape(payload)
     try:
-        quotient = load_network(payload["network"]).quotient()
+        network = load_network(payload["network"])
+        quotient = network.quotient()
     except CertifyError as err:
         raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
                           fix=err.fix) from None
@@ -204,8 +218,9 @@ def check_payload(payload):
     if claimed != actual:
         problems.append(f"network_sha256 is {claimed[:16]}... but the embedded network "
                         f"hashes to {actual[:16]}...")
-    obs = obligations.discharge(payload, quotient)
+    params = obligations.read_parameters(payload, quotient)
+    obs = obligations.discharge(payload, quotient, params)
     if "optimality" in payload:
         extra, trouble = _optimality(payload, quotient)
         obs, problems = obs + extra, problems + list(trouble)
-    return obs, tuple(problems)
+    return obs, tuple(problems), network, quotient, params
