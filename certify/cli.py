@@ -17,7 +17,7 @@ __all__ = ["main", "COMMANDS"]
 COMMANDS = {
     "design": ("certify.commands.design", "design exact parameters for a network spec"),
     "keygen": ("certify.commands.keygen", "write an Ed25519 key pair"),
-    "check": ("certify.check.cli", "check a signed certificate (trusted, exact)"),
+    "check": ("certify.commands.check", "check a signed certificate (trusted, exact)"),
     "show": ("certify.commands.show", "print a certificate for a human, without checking it"),
     "synthesize": ("certify.commands.synthesize", "build local symbolic models and safety controllers"),
     "check-controller": ("certify.check.controller_cli",

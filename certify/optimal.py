@@ -607,7 +607,7 @@ def _self_check(network, quotient, fragments):
     payload = dict(fragments, network=network.to_json())
     failed = [o for o in optimality.check_optimality(payload, quotient) if o.holds is not True]
     if failed:
-        raise DesignError(f"internal error: {failed[0].id} fails: {failed[0].detail}",
+        raise DesignError(f"internal error: {failed[0].id} fails: {failed[0].reason}",
                           fix="report this network to the certify developers")
 
 

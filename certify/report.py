@@ -184,9 +184,9 @@ def _verdict(inp):
     out = [f'<p class="verdict {css}">{word}</p>', f"<p>{_e(why)}</p>", _table(
         ["", ""], [[a, f"<code>{_e(b)}</code>"] for a, b in rows], raw=True)]
     if not v.valid:
-        from .check.cli import describe
+        from .explain import describe
 
-        items = [_e(p) for p in v.problems] + [_e(describe(o)) for o in v.failed[:50]]
+        items = [_e(p) for p in v.problems] + [_e(describe(o, v.quotient)) for o in v.failed[:50]]
         out.append("<h3>Why</h3><ul>" + "".join(f"<li>{i}</li>" for i in items) + "</ul>")
     return "".join(out)
 
@@ -502,7 +502,7 @@ def _optimality(inp):
            "kernel (LP duality):</p>",
            f"<blockquote>{_e(opt.get('statement', ''))}</blockquote>",
            _table(["obligation", "holds", "detail"],
-                  [[o.id, o.holds, o.detail] for o in obs])]
+                  [[o.id, o.holds, o.reason] for o in obs])]
     design = payload.get("design") if isinstance(payload.get("design"), dict) else {}
     a1 = design.get("algorithm1") if isinstance(design.get("algorithm1"), dict) else {}
     kind, value = opt.get("objective"), opt.get("value")

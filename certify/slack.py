@@ -71,8 +71,8 @@ def _alpha_inv(cls, v):
 
 
 def _gain(cls, name, v):
-    tree = cls.gains[name]
-    return _memo((tree, v), lambda: gains.value(tree, v)[0])
+    c = _linear(cls, name)   # the kernel reads gains c*r only
+    return None if c is None else c * v
 
 
 def edge_gains(quotient):
@@ -172,7 +172,7 @@ def slacks(payload, quotient, params=None):
         if cls.name in seen:
             continue
         seen.add(cls.name)
-        low, up = gains.slopes(cls.gains["kappa"])
+        up = _linear(cls, "kappa")
         add("kappa_below_id", cls.name, None if up is None else 1 - up, "1 - slope of kappa")
     inverses = {}
     for name, p in params.classes.items():

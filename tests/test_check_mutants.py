@@ -18,6 +18,7 @@ from certify.check import envelope, expr, gains, verify
 from certify.check.errors import FormatError
 from certify.check.limits import LIMITS
 from certify.check.network import load_network
+from certify.explain import detail
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location(
@@ -212,11 +213,11 @@ def test_alpha_is_psi_over_ell_and_its_inverse_is_ell_of_v_over_psi():
     # case study) psi/ell = psi*ell and v/psi = v*psi: this tells them apart.
     obs = _with_gains(psi_lower="1/2*r", ell="2*r")
     acc = obs["accuracy:network"]
-    assert acc.holds is False and "< 16/5" in acc.detail
+    assert acc.holds is False and "< 16/5" in detail(acc)
     comp = obs["compositional:G1.even<-G1.odd"]
-    assert comp.holds is False and "= 16/5 + 0 = 16/5 > 4/5" in comp.detail
+    assert comp.holds is False and "= 16/5 + 0 = 16/5 > 4/5" in detail(comp)
     sg = obs["small_gain:G4.even+G4.odd+G4:2"]
-    assert sg.holds is False and "36/13*1 = 36/13 > 9/13" in sg.detail
+    assert sg.holds is False and "36/13*1 = 36/13 > 9/13" in detail(sg)
 
 
 @pytest.mark.parametrize("gain", ["psi_lower", "ell"])
@@ -224,17 +225,17 @@ def test_a_zero_psi_or_ell_is_a_failure_not_a_crash(gain):
     obs = _with_gains(**{gain: "0*r"})
     assert obs["gain_kinf:odd"].holds is False
     sg = obs["small_gain:G4.even+G4.odd+G4:2"]
-    assert sg.holds is False and "cannot decide the gain" in sg.detail
+    assert sg.holds is False and "cannot decide the gain" in detail(sg)
     if gain == "psi_lower":
         assert obs["uniform_alpha:odd"].holds is False
         assert obs["accuracy:network"].holds is False
-        assert "no exact form" in obs["accuracy:network"].detail
+        assert "no exact form" in detail(obs["accuracy:network"])
 
 
 def test_a_nonlinear_psi_has_no_exact_inverse():
     obs = _with_gains(psi_lower="r^2")
     ua = obs["uniform_alpha:odd"]
-    assert ua.holds is False and ua.detail == (
+    assert ua.holds is False and detail(ua) == (
         "psi_lower of class odd is not c*r with c > 0, so alpha_lower^-1 has no exact form")
     assert obs["compositional:G1.even<-G1.odd"].holds is False
 
@@ -243,7 +244,7 @@ def test_a_nonlinear_psi_has_no_exact_inverse():
 def test_a_zero_rho_is_refused_where_the_class_has_those_inputs(gain):
     obs = _with_gains(**{gain: "0*r"})
     gk = obs["gain_kinf:odd"]
-    assert gk.holds is False and gk.detail == f"{gain}: the zero gain is not K_inf"
+    assert gk.holds is False and detail(gk) == f"{gain}: the zero gain is not K_inf"
 
 
 # --- obligations: kappa < id, gains vs dynamics, alpha, grid span -------
@@ -269,37 +270,37 @@ def test_kappa_below_id_by_a_slope_bound_of_a_nonlinear_kappa():
     # min(r/2, r^2) has slopes (0, 1/2): below id, through the second test.
     ob = _with_gains(kappa="min(1/2*r, r^2)")["kappa_below_id:odd"]
     assert ob.holds is True
-    assert ob.detail == f"kappa(r) = {expr.to_text(expr.parse('min(1/2*r, r^2)'))} <= 1/2*r < r for r > 0"
+    assert detail(ob) == f"kappa(r) = {expr.to_text(expr.parse('min(1/2*r, r^2)'))} <= 1/2*r < r for r > 0"
 
 
 def test_kappa_equal_to_id_is_refused_by_its_lower_slope():
     ob = _with_gains(kappa="r")["kappa_below_id:odd"]
-    assert ob.holds is False and ob.detail == "kappa(r) = r >= 1*r >= r"
+    assert ob.holds is False and detail(ob) == "kappa(r) = r >= 1*r >= r"
 
 
 def test_kappa_without_slope_bounds_is_undecided_not_a_crash():
     text = expr.to_text(expr.parse("r^3 - r^2 + r"))
     ob = _with_gains(kappa="r^3 - r^2 + r")["kappa_below_id:odd"]
     assert (ob.kind, ob.holds) == ("kappa_below_id", False)
-    assert ob.detail == f"cannot decide exactly that kappa = {text} < id (no slope bound below 1)"
+    assert detail(ob) == f"cannot decide exactly that kappa = {text} < id (no slope bound below 1)"
 
 
 def test_psi_lower_must_be_below_id_not_above():
     ob = _with_gains(psi_lower="2*r")["gains_dominate_dynamics:odd"]
-    assert ob.holds is False and ob.detail == "psi_lower = 2*r but 1*r (id) is needed"
+    assert ob.holds is False and detail(ob) == "psi_lower = 2*r but 1*r (id) is needed"
     ob = _with_gains(psi_lower="1/2*r")["gains_dominate_dynamics:odd"]
-    assert ob.holds is True and "psi_lower = 1/2*r <= 1*r (id)" in ob.detail
+    assert ob.holds is True and "psi_lower = 1/2*r <= 1*r (id)" in detail(ob)
 
 
 def test_a_nonlinear_gain_is_shown_with_its_bound_not_as_equal():
     ob = _with_gains(gamma_hat="r + r^2")["gains_dominate_dynamics:odd"]
-    assert ob.holds is True and "gamma_hat >= 1*r >= 1*r (id)" in ob.detail
+    assert ob.holds is True and "gamma_hat >= 1*r >= 1*r (id)" in detail(ob)
 
 
 def test_a_nonlinear_gain_too_small_is_undecided_with_its_slope():
     ob = _with_gains(kappa="1/2*r + r^2")["gains_dominate_dynamics:odd"]
     assert ob.holds is False
-    assert ob.detail == "cannot decide kappa >= 17/30*r (|A|_inf): only the slope bound 1/2"
+    assert detail(ob) == "cannot decide kappa >= 17/30*r (|A|_inf): only the slope bound 1/2"
 
 
 def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
@@ -312,13 +313,13 @@ def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
         for cls in net["classes"].values():
             cls["gains"]["kappa"] = "1/2*r"
     ob = _check(lie)["gains_dominate_dynamics:odd"]
-    assert ob.holds is False and "kappa = 1/2*r but 17/30*r (|A|_inf) is needed" in ob.detail
+    assert ob.holds is False and "kappa = 1/2*r but 17/30*r (|A|_inf) is needed" in detail(ob)
 
 
 def test_unverified_parts_of_the_dynamics_are_named():
     obs = _check(_set_class("lyapunov", "2*abs(x - x')"))
     ob = obs["gains_dominate_dynamics:odd"]
-    assert ob.holds is None and ob.detail.startswith(
+    assert ob.holds is None and detail(ob).startswith(
         "V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified): "
         "those are the class's claim; ell = 1*r >= 1*r (|C|_inf)")
 
@@ -326,20 +327,20 @@ def test_unverified_parts_of_the_dynamics_are_named():
         for cls in net["classes"].values():
             cls["dynamics"]["x"] = "(17/30)*x^2"
     ob = _check(square_f)["gains_dominate_dynamics:odd"]
-    assert ob.holds is None and ob.detail.startswith(
+    assert ob.holds is None and detail(ob).startswith(
         "f is not affine (kappa, rho_w, rho_u unverified): those are the class's claim; "
         "gamma_hat = 1*r >= 1*r (id)")
 
     ob = _check(_set_class("output_map", {"y": "x^2"}))["gains_dominate_dynamics:odd"]
-    assert ob.holds is None and ob.detail.startswith(
+    assert ob.holds is None and detail(ob).startswith(
         "h is not affine (ell unverified): those are the class's claim; gamma_hat = 1*r")
 
 
 def test_uniform_alpha_needs_a_kinf_ell_and_says_why():
     ob = _with_gains(ell="max(r, 1)")["uniform_alpha:odd"]
-    assert ob.holds is False and ob.detail == "ell is not (decidably) K_inf"
+    assert ob.holds is False and detail(ob) == "ell is not (decidably) K_inf"
     ob = _check()["uniform_alpha:odd"]
-    assert ob.holds is True and ob.detail == (
+    assert ob.holds is True and detail(ob) == (
         "psi_lower = 1*r, so alpha_lower^-1(v) = ell(v/1) exactly; "
         "min and max over the 3 classes are K_inf")
 
@@ -354,10 +355,10 @@ def test_grid_span_uses_the_width_of_the_state_and_input_sets():
         return lambda p: p["classes"][node].update(values)
 
     ob = _check(shifted, eta("G1.odd", eta_x="49"))["grid_span:G1.odd"]
-    assert ob.holds is False and ob.detail.endswith("-- eta_x out of range")
+    assert ob.holds is False and detail(ob).endswith("-- eta_x out of range")
     assert _check(shifted, eta("G1.odd", eta_x="48"))["grid_span:G1.odd"].holds is True
     ob = _check(shifted, eta("G1.odd", eta_u="2"))["grid_span:G1.odd"]
-    assert ob.holds is False and "<= 1 = span(U)" in ob.detail
+    assert ob.holds is False and "<= 1 = span(U)" in detail(ob)
 
 
 def test_grid_span_names_the_first_bad_parameter():
@@ -365,12 +366,12 @@ def test_grid_span_names_the_first_bad_parameter():
         return lambda p: p["classes"]["G1:2"].update(values)
 
     ob = _check(payload_edit=edit(eta_x="50", eta_u="2"))["grid_span:G1:2"]
-    assert ob.detail.endswith("-- eta_u out of range")
+    assert detail(ob).endswith("-- eta_u out of range")
     for eu in ("0", "1"):
         ob = _check(payload_edit=edit(eta_x="50", eta_u=eu, phi={"G1:1": "-1"}))["grid_span:G1:2"]
-        assert ob.holds is False and ob.detail.endswith("-- phi from G1:1 is negative")
+        assert ob.holds is False and detail(ob).endswith("-- phi from G1:1 is negative")
     ob = _check()["grid_span:G1:2"]
-    assert ob.holds is True and ob.detail.endswith("phi >= 0 (G1:1: 0)")
+    assert ob.holds is True and detail(ob).endswith("phi >= 0 (G1:1: 0)")
 
 
 # --- obligations: quantization and read_parameters -----------------------
@@ -382,9 +383,9 @@ def test_a_negative_vartheta_fails_quantization_and_zero_is_read():
 
     ob = _check(payload_edit=vt("-1"))["quantization:G1.odd"]
     assert (ob.kind, ob.holds) == ("quantization", False)
-    assert ob.detail == "vartheta = -1 < 0 (rho_w is defined on r >= 0)"
+    assert detail(ob) == "vartheta = -1 < 0 (rho_w is defined on r >= 0)"
     ob = _check(payload_edit=vt("0"))["quantization:G1.odd"]
-    assert ob.holds is True and "rho_w(vartheta)" in ob.detail
+    assert ob.holds is True and "rho_w(vartheta)" in detail(ob)
 
 
 def _set(path, value):
@@ -583,18 +584,18 @@ def _gain_class(internal, inputs, **changed):
 def test_a_zero_rho_is_allowed_only_without_those_inputs():
     from certify.check import obligations
     ob = obligations._gain_kinf(_gain_class((), ("u",), rho_w="0*r"))
-    assert ob.holds is True and ob.detail == "all seven gains are K_inf"
+    assert ob.holds is True and detail(ob) == "all seven gains are K_inf"
     ob = obligations._gain_kinf(_gain_class(("w",), (), rho_u="0*r"))
     assert ob.holds is True
     ob = obligations._gain_kinf(_gain_class(("w",), (), rho_w="0*r"))
-    assert ob.holds is False and ob.detail == "rho_w: the zero gain is not K_inf"
+    assert ob.holds is False and detail(ob) == "rho_w: the zero gain is not K_inf"
 
 
 def test_the_case_study_details_of_kappa_and_small_gain():
     obs = _check()
-    assert obs["kappa_below_id:odd"].detail == "kappa = 17/30*r < r for r > 0"
+    assert detail(obs["kappa_below_id:odd"]) == "kappa = 17/30*r < r for r > 0"
     # Every edge of the G4 SCC is tight: the first in order is named.
-    assert obs["small_gain:G4.even+G4.odd+G4:2"].detail.endswith(
+    assert detail(obs["small_gain:G4.even+G4.odd+G4:2"]).endswith(
         "; tightest G4.even<-G4.even: 9/13*1 <= 9/13*1")
 
 
@@ -603,7 +604,7 @@ def test_an_scc_without_internal_edges_names_no_tightest_edge():
 
     from certify.check import obligations
     ob = obligations._small_gain(("n",), Fraction(1, 2), {"n": Fraction(1)}, [], {}, None)
-    assert ob.holds is True and ob.detail == (
+    assert ob.holds is True and detail(ob) == (
         "lambda = 1/2 in (0, 1), sigma > 0, 0 edges with gamma_ij*sigma_j <= lambda*sigma_i, "
         "gamma_ij = rho_w/((1-kappa)*alpha_j)")
 
@@ -612,11 +613,11 @@ def test_a_side_bound_uses_the_slope_of_its_side():
     # max(r/2, 2r - 1): lower slope 1/2 but upper slope 2, so not <= id.
     ob = _with_gains(psi_lower="max(1/2*r, 2*r - 1)")["gains_dominate_dynamics:odd"]
     assert ob.holds is False
-    assert ob.detail == "cannot decide psi_lower <= 1*r (id): only the slope bound 2"
+    assert detail(ob) == "cannot decide psi_lower <= 1*r (id): only the slope bound 2"
     ob = _with_gains(psi_upper="1/2*r")["gains_dominate_dynamics:odd"]
-    assert ob.holds is False and ob.detail == "psi_upper = 1/2*r but 1*r (id) is needed"
+    assert ob.holds is False and detail(ob) == "psi_upper = 1/2*r but 1*r (id) is needed"
     ob = _with_gains(kappa="r^3 - r^2 + r")["gains_dominate_dynamics:odd"]
-    assert ob.detail == "cannot decide kappa >= 17/30*r (|A|_inf): no slope bound"
+    assert detail(ob) == "cannot decide kappa >= 17/30*r (|A|_inf): no slope bound"
 
 
 def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
@@ -624,14 +625,14 @@ def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
         p["classes"]["G1.odd"]["eta_u"] = "1/500"
 
     ob = _check(payload_edit=eta_u)["quantization:G1.odd"]
-    assert ob.holds is False and ob.detail.startswith("gamma_hat(eta_x) = 1/10 > 29/300 = ")
+    assert ob.holds is False and detail(ob).startswith("gamma_hat(eta_x) = 1/10 > 29/300 = ")
     ob = _with_gains(rho_w="r/(r - 4/5)")["quantization:G1.odd"]
-    assert ob.detail == "cannot evaluate rho_w exactly: division by zero at r = 4/5"
+    assert detail(ob) == "cannot evaluate rho_w exactly: division by zero at r = 4/5"
 
 
 def test_small_gain_names_what_22_needs():
     ob = _with_gains(rho_w="r^2")["small_gain:G4.even+G4.odd+G4:2"]
-    assert ob.holds is False and ob.detail == (
+    assert ob.holds is False and detail(ob) == (
         "cannot decide the gain of G4.even<-G4.even exactly: (22) needs linear kappa, "
         "rho_w, psi_lower and ell")
 
@@ -652,7 +653,7 @@ def test_an_unknown_format_says_which_the_checker_reads():
 
 
 def test_describe_words_an_unverified_obligation():
-    from certify.check.cli import describe
+    from certify.explain import describe
     from certify.check.obligations import Obligation
     ob = Obligation("gains_dominate_dynamics:odd", "gains_dominate_dynamics", "(16)–(18)",
                     None, "V is not the inf-norm distance")

@@ -737,7 +737,7 @@ def _check(payload, change=None, quotient=None):
         change(p)
     if quotient is None:
         quotient = CELLSQ if payload is CELLS else TWO
-    return {o.id: (o.holds, o.detail) for o in opt.check_optimality(p, quotient)}
+    return {o.id: (o.holds, o.reason) for o in opt.check_optimality(p, quotient)}
 
 
 def test_the_hand_solved_precision_lp_is_certified_optimal():
@@ -746,7 +746,7 @@ def test_the_hand_solved_precision_lp_is_certified_optimal():
         ("optimality:design", "optimality", "LP duality", True),
         ("optimality:dual", "optimality", "LP duality", True),
         ("optimality:bound", "optimality", "LP duality", True)]
-    assert [o.detail for o in obs] == [
+    assert [o.reason for o in obs] == [
         "the design is feasible with η^x = 1/10, η^u = 1/10; its ϖ is 6/5",
         "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)",
         "optimal among class-uniform parameters: no class-uniform design with η^x = 1/10, "
@@ -1085,7 +1085,7 @@ def test_nonlinear_gains_leave_no_lp():
     p = {"network": net.to_json(), "precision": "1", "classes": {},
          "optimality": {"objective": "precision", "eta_x": "1/10", "value": "x"}}
     obs = opt.check_optimality(p, net.quotient())
-    assert [(o.id, o.holds, o.detail) for o in obs] == [
+    assert [(o.id, o.holds, o.reason) for o in obs] == [
         ("optimality:design", False, "some class has a gain that is not c·r: no LP")]
 
 

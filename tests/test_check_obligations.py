@@ -11,6 +11,7 @@ from hypothesis import given, strategies as st
 from certify.check import obligations
 from certify.check.errors import FormatError
 from certify.check.network import Edge, Quotient, load_network
+from certify.explain import detail
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
@@ -40,12 +41,12 @@ def test_case_study_every_obligation_holds_with_the_papers_numbers(case):
         "grid_span": 16, "quantization": 16, "uniform_varpi": 16, "compositional": 38,
         "accuracy": 1, "small_gain": 4}
     assert "1/10 <= 8/75 = varpi - kappa(varpi) - rho_w(vartheta) - rho_u(eta_u) = " \
-           "4/5 - 34/75 - 6/25 - 0" in by_id["quantization:G3.odd"].detail
-    assert "9/13*1 <= 9/13*1" in by_id["small_gain:G3.even+G3.odd+G3:2"].detail
-    assert "4/5 + 0 = 4/5 <= 4/5" in by_id["compositional:G3:2<-G2:1"].detail
-    assert "epsilon = 4/5 >= 4/5" in by_id["accuracy:network"].detail
-    assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in by_id["gains_dominate_dynamics:odd"].detail
-    assert "rho_u = 5*r >= 5*r (|B|_inf)" in by_id["gains_dominate_dynamics:single"].detail
+           "4/5 - 34/75 - 6/25 - 0" in detail(by_id["quantization:G3.odd"])
+    assert "9/13*1 <= 9/13*1" in detail(by_id["small_gain:G3.even+G3.odd+G3:2"])
+    assert "4/5 + 0 = 4/5 <= 4/5" in detail(by_id["compositional:G3:2<-G2:1"])
+    assert "epsilon = 4/5 >= 4/5" in detail(by_id["accuracy:network"])
+    assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in detail(by_id["gains_dominate_dynamics:odd"])
+    assert "rho_u = 5*r >= 5*r (|B|_inf)" in detail(by_id["gains_dominate_dynamics:single"])
     assert all(o.equation == obligations.KINDS[o.kind] for o in obs)
 
 
@@ -60,7 +61,7 @@ def test_the_boundary_of_19_is_exact(case):
     payload["classes"]["G1.odd"]["eta_x"] = "8/75"
     payload["classes"]["G1.odd"]["eta_x_max"] = "2667/25000"
     ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
-    assert ob.holds is False and "eta_x_max = 2667/25000 breaks it" in ob.detail
+    assert ob.holds is False and "eta_x_max = 2667/25000 breaks it" in detail(ob)
 
 
 @pytest.mark.parametrize("edit,says", [
@@ -91,7 +92,7 @@ def test_other_lyapunov_function_is_unverified_not_failed(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], lyapunov="2*abs(x - x')"))
     by_id = {o.id: o for o in obs}
     assert by_id["gains_dominate_dynamics:odd"].holds is None
-    assert "unverified" in by_id["gains_dominate_dynamics:odd"].detail
+    assert "unverified" in detail(by_id["gains_dominate_dynamics:odd"])
     assert all(o.holds for o in obs if o.id != "gains_dominate_dynamics:odd")
 
 
@@ -99,14 +100,14 @@ def test_undecidable_gain_fails_saying_so(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"gamma_hat": "r^3 - r^2 + r"}))
     by_id = {o.id: o for o in obs}
     assert by_id["gain_kinf:odd"].holds is False
-    assert "cannot decide" in by_id["gain_kinf:odd"].detail
+    assert "cannot decide" in detail(by_id["gain_kinf:odd"])
 
 
 def test_nonlinear_gain_in_a_cycle_cannot_pass_26(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"rho_w": "3/10*r + r^2"}))
     by_id = {o.id: o for o in obs}
     assert by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"].holds is False
-    assert "needs linear" in by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"].detail
+    assert "needs linear" in detail(by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"])
     # ρ_w = 3/10 r + r² still dominates ‖D‖∞ = 3/10, and (19) is evaluated exactly.
     assert by_id["gains_dominate_dynamics:odd"].holds is True
     assert by_id["quantization:G1.odd"].holds is False   # 3/10·4/5 + 16/25 is too much
@@ -137,14 +138,14 @@ def test_kappa_at_least_one_fails_without_dividing_by_zero(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"kappa": "r"}))
     by_id = {o.id: o for o in obs}
     assert by_id["kappa_below_id:odd"].holds is False
-    assert "needs kappa < 1" in by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"].detail
+    assert "needs kappa < 1" in detail(by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"])
 
 
 def test_huge_values_are_reported_not_printed(case):
     payload, q = _lyapunov_and_gain(case[0], gain={"gamma_hat": "((r^16)^2)^2"})
     payload["classes"]["G1.odd"]["eta_x"] = "1/" + "7" * 399
     ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
-    assert ob.holds is True and "a rational of about 25" in ob.detail
+    assert ob.holds is True and "a rational of about 25" in detail(ob)
 
 
 def test_grid_span_uses_the_narrowest_side_and_the_input_span(case):
@@ -155,8 +156,8 @@ def test_grid_span_uses_the_narrowest_side_and_the_input_span(case):
     q = load_network(payload["network"]).quotient()
     by_id = {o.id: o for o in obligations.discharge(payload, q)}
     assert by_id["grid_span:G1.odd"].holds is False
-    assert "0 <= eta_u = 1/10 <= 1/20 = span(U)" in by_id["grid_span:G1.odd"].detail
-    assert "eta_u out of range" in by_id["grid_span:G1.odd"].detail
+    assert "0 <= eta_u = 1/10 <= 1/20 = span(U)" in detail(by_id["grid_span:G1.odd"])
+    assert "eta_u out of range" in detail(by_id["grid_span:G1.odd"])
     payload["classes"]["G1.odd"]["eta_u"] = "1/20"
     payload["classes"]["G1.odd"]["eta_x"] = "50"
     by_id = {o.id: o for o in obligations.discharge(payload, q)}
@@ -169,4 +170,4 @@ def test_an_empty_or_foreign_scc_entry_fails_26(case):
     payload["small_gain"].append({"scc": ["G9.odd"], "lambda": "1/2", "sigma": {"G9.odd": "1"}})
     failed = [o for o in obligations.discharge(payload, q) if o.holds is False]
     assert [o.id for o in failed] == ["small_gain:", "small_gain:G9.odd"]
-    assert all("not an SCC of the quotient" in o.detail for o in failed)
+    assert all("not an SCC of the quotient" in detail(o) for o in failed)

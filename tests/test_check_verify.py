@@ -11,7 +11,7 @@ import pytest
 import rfc8785
 from hypothesis import example, given, strategies as st
 
-from certify.check.cli import describe
+from certify.explain import describe, detail
 from certify.check.errors import FormatError
 from certify.check.verify import Verdict, check_certificate, read_file
 
@@ -123,8 +123,8 @@ def test_round_trip_design_sign_check(tmp_path):
     assert v.valid, [describe(o) for o in v.failed] + list(v.problems)
     assert v.payload == json.loads(rfc8785.dumps(payload))
     by_id = {o.id: o for o in v.obligations}
-    assert "1/10 <= 8/75" in by_id["quantization:G3.odd"].detail
-    assert "epsilon = 4/5 >= 4/5" in by_id["accuracy:network"].detail
+    assert "1/10 <= 8/75" in detail(by_id["quantization:G3.odd"])
+    assert "epsilon = 4/5 >= 4/5" in detail(by_id["accuracy:network"])
     # design's own claim of the same network, and another key, are both refused.
     assert not check_certificate(cert, build.public_pem("liar")).valid
 

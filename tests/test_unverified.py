@@ -9,6 +9,7 @@ from certify.check import verify
 from certify.check.errors import DesignError
 from certify.check.network import load_network
 from certify.algorithm1 import design
+from certify.explain import detail
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
@@ -35,7 +36,7 @@ def test_a_false_kappa_behind_zero_times_x_squared_fails():
     v = _verdict(edit)
     ob = _obligation(v, "gains_dominate_dynamics:odd")
     assert not v.valid and ob.holds is False
-    assert "kappa = 1/100*r but 17/30*r (|A|_inf) is needed" in ob.detail
+    assert "kappa = 1/100*r but 17/30*r (|A|_inf) is needed" in detail(ob)
 
 
 def test_false_gains_behind_abs_of_the_difference_fail():
@@ -44,7 +45,7 @@ def test_false_gains_behind_abs_of_the_difference_fail():
         cls["gains"]["rho_u"] = "r"
     v = _verdict(edit)
     ob = _obligation(v, "gains_dominate_dynamics:odd")
-    assert not v.valid and ob.holds is False and "rho_u = 1*r but 5*r (|B|_inf) is needed" in ob.detail
+    assert not v.valid and ob.holds is False and "rho_u = 1*r but 5*r (|B|_inf) is needed" in detail(ob)
 
 
 @pytest.mark.parametrize("where, text, named", [
@@ -58,7 +59,7 @@ def test_dynamics_undefined_on_the_sets_fail_in_check_and_design(where, text, na
     v = _verdict(edit)
     bad = [o for o in v.obligations if o.holds is False]
     assert not v.valid and bad and all(o.kind == "grid_span" for o in bad)
-    assert any(o.detail.startswith(named) and "undefined on X x U x W" in o.detail for o in bad)
+    assert any(detail(o).startswith(named) and "undefined on X x U x W" in detail(o) for o in bad)
     net = build.case_study_payload()["network"]
     edit(net["classes"]["odd"])
     with pytest.raises(DesignError) as info:

@@ -44,7 +44,7 @@ def run(args):
     try:
         verdict = check_files(args.cert, args.pub)
         if not verdict.valid:
-            why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.obligations
+            why = list(verdict.problems) + [f"{o.id} {o.equation}" for o in verdict.obligations
                                             if o.holds is not True]
             return _say(args, 1, dict(base, safe=False, error="the certificate does not verify",
                                       reasons=why),

@@ -13,17 +13,22 @@ same class-uniform parameters (``certify.check.network``). (14), (19)
 and (26) depend on nothing else, so each infinite instance is one of the
 finitely many checked here; α̲ = min_i α̲_i and ᾱ = max_i ψ̄_i are minima
 and maxima over finitely many classes, so K∞ whenever each one is.
+
+Gains are linear, c·r (`certify.check.gains`). Each obligation returns
+its verdict and the exact numbers it rests on (``values``); the sentences
+a human reads are written on the search side (``certify.explain``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 
-from . import expr, gains
+from . import expr
 from .controller import internal_box
 from .errors import FormatError
-from .network import INF_NORM
+from .gains import coefficients, linear
+from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
 
 __all__ = ["KINDS", "Obligation", "Parameters", "read_parameters", "sccs",
@@ -44,17 +49,29 @@ KINDS = {
 }
 _CLASS_KEYS = {"varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi"}
 _ZERO, _ONE = Fraction(0), Fraction(1)
+NOT_LINEAR = "not c*r"
 
 
 @dataclass(frozen=True)
 class Obligation:
-    """One discharged obligation: ``holds`` is True, False or None."""
+    """One discharged obligation: ``holds`` is True, False or None.
+
+    ``values`` holds the exact numbers (and node names) the verdict rests
+    on; ``reason`` is set only where numbers cannot say why (a gain that
+    is not c·r, a map undefined on its sets, an unverifiable claim).
+    """
 
     id: str
     kind: str
     equation: str
     holds: bool | None
-    detail: str
+    reason: str = ""
+    values: dict = field(default_factory=dict)
+
+    @property
+    def subject(self):
+        """Return what it is about: a class, node, edge, SCC or network."""
+        return self.id.partition(":")[2]
 
 
 @dataclass(frozen=True)
@@ -67,15 +84,8 @@ class Parameters:
     small_gain: tuple      # (scc tuple, lambda, {node: sigma}) per entry
 
 
-def _ob(kind, subject, holds, detail):
-    return Obligation(f"{kind}:{subject}", kind, KINDS[kind], holds, detail)
-
-
-def _q(x):
-    bits = max(abs(x.numerator).bit_length(), x.denominator.bit_length())
-    if bits > 3000:   # str() of a huge int is slow, and refused past 4300 digits
-        return f"(a rational of about {bits * 30103 // 100000} digits)"
-    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+def _ob(kind, subject, holds, reason="", **values):
+    return Obligation(f"{kind}:{subject}", kind, KINDS[kind], holds, reason, values)
 
 
 def _dict(value, key, keys=None):
@@ -120,7 +130,7 @@ def read_parameters(payload, quotient):
     entries = payload["small_gain"]
     if not isinstance(entries, list) or len(entries) > len(quotient.nodes):
         raise FormatError("expected a list with one entry per SCC", key="small_gain")
-    small_gain = []
+    small_gain, seen = [], set()
     for k, raw in enumerate(entries):
         key = f"small_gain[{k}]"
         raw = _dict(raw, key, {"scc", "lambda", "sigma"})
@@ -128,8 +138,9 @@ def read_parameters(payload, quotient):
         if not isinstance(scc, list) or not all(isinstance(n, str) for n in scc) \
                 or len(set(scc)) != len(scc):
             raise FormatError("scc must be a list of distinct node names", key=f"{key}.scc")
-        if any(tuple(sorted(scc)) == seen[0] for seen in small_gain):
+        if tuple(sorted(scc)) in seen:   # a set: 10^5 one-node SCCs stay linear
             raise FormatError("two entries for the same SCC", key=f"{key}.scc", value=scc)
+        seen.add(tuple(sorted(scc)))
         sigma = _dict(raw["sigma"], f"{key}.sigma", scc)
         small_gain.append((tuple(sorted(scc)), read_rational(raw["lambda"], key=f"{key}.lambda"),
                            {n: read_rational(v, key=f"{key}.sigma.{n}") for n, v in sigma.items()}))
@@ -180,116 +191,50 @@ def sccs(quotient):
     return sorted(out)
 
 
-class _Class:
-    """Per-class facts derived once: slopes, α̲⁻¹ and its reason."""
-
-    def __init__(self, cls):
-        self.cls = cls
-        g = cls.gains
-        self.psi = gains.linear(g["psi_lower"])
-        self.kappa = gains.linear(g["kappa"])
-        self.rho_w = gains.linear(g["rho_w"])
-        ell = gains.linear(g["ell"])
-        # α̲ = ψ̲ ∘ ℓ⁻¹ is linear when both are: α̲(r) = (ψ̲/ℓ)·r.
-        positive = self.psi is not None and ell is not None and self.psi > 0 and ell > 0
-        self.alpha = self.psi / ell if positive else None
-
-    def alpha_inv(self, v):
-        """Return (α̲⁻¹(v) = ℓ(v / c), reason) with ψ̲ = c·r."""
-        if self.psi is None or self.psi <= 0:
-            return None, (f"psi_lower of class {self.cls.name} is not c*r with c > 0, "
-                          "so alpha_lower^-1 has no exact form")
-        return gains.value(self.cls.gains["ell"], v / self.psi)
-
-    def gain(self, name, v):
-        return gains.value(self.cls.gains[name], v)
-
-
-def _gain_kinf(c):
-    cls, lines, ok = c.cls, [], True
-    for name in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat", "ell"):
-        zero_ok = (name == "rho_w" and not cls.internal) or (name == "rho_u" and not cls.inputs)
-        d = gains.kinf(cls.gains[name], zero_ok)
-        ok &= d.holds
-        if not d.holds:
-            lines.append(f"{name}: {d.reason}")
-    return _ob("gain_kinf", cls.name, ok, "; ".join(lines) or "all seven gains are K_inf")
-
-
-def _kappa_below_id(c):
-    tree = c.cls.gains["kappa"]
-    low, up = gains.slopes(tree)
-    text = expr.to_text(tree)
-    if low == up and up is not None and up < 1:
-        return _ob("kappa_below_id", c.cls.name, True, f"kappa = {_q(up)}*r < r for r > 0")
-    if up is not None and up < 1:
-        return _ob("kappa_below_id", c.cls.name, True, f"kappa(r) = {text} <= {_q(up)}*r < r for r > 0")
-    if low is not None and low >= 1:
-        return _ob("kappa_below_id", c.cls.name, False, f"kappa(r) = {text} >= {_q(low)}*r >= r")
-    return _ob("kappa_below_id", c.cls.name, False,
-               f"cannot decide exactly that kappa = {text} < id (no slope bound below 1)")
+def _gain_kinf(cls, coef, bad):
+    if coef is None:
+        return _ob("gain_kinf", cls.name, False, NOT_LINEAR, gain=bad)
+    zero_ok = {"rho_w": not cls.internal, "rho_u": not cls.inputs}
+    vals = {g: getattr(coef, g) for g in GAIN_NAMES}
+    low = [g for g, c in vals.items() if not (c > 0 or c == 0 and zero_ok.get(g))]
+    return _ob("gain_kinf", cls.name, not low, **vals, **({"gain": low[0]} if low else {}))
 
 
 def _norm(rows, names):
     return max((sum(abs(coeffs[n]) for n in names) for coeffs, _ in rows), default=_ZERO)
 
 
-def _gains_dominate(c):
-    cls = c.cls
+def _gains_dominate(cls, coef):
     dyn = [expr.affine(t, cls.states + cls.internal + cls.inputs) for t in cls.dynamics]
     out = [expr.affine(t, cls.states) for t in cls.output_map]
-    # (gain, need lower (L >= bound) or upper (U <= bound), bound, what it
-    # comes from). Each row is checked when what it needs is known, so a
-    # nonlinear h cannot hide a false kappa, nor another V a false ell.
-    needs, unknown = [], []
+    # gain -> the slope it needs: psi_lower at most, the others at least.
+    # Each is checked when known, so a nonlinear h cannot hide a false kappa.
+    needs, unknown = {}, []
     if cls.lyapunov != INF_NORM:
         unknown.append("V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified)")
     else:
-        needs += [("gamma_hat", "L", _ONE, "id"), ("psi_lower", "U", _ONE, "id"),
-                  ("psi_upper", "L", _ONE, "id")]
+        needs.update(gamma_hat=_ONE, psi_lower=_ONE, psi_upper=_ONE)
         if None in dyn:
             unknown.append("f is not affine (kappa, rho_w, rho_u unverified)")
         else:
-            needs += [("kappa", "L", _norm(dyn, cls.states), "|A|_inf"),
-                      ("rho_w", "L", _norm(dyn, cls.internal), "|D|_inf"),
-                      ("rho_u", "L", _norm(dyn, cls.inputs), "|B|_inf")]
+            needs.update(kappa=_norm(dyn, cls.states), rho_w=_norm(dyn, cls.internal),
+                         rho_u=_norm(dyn, cls.inputs))
     if None in out:
         unknown.append("h is not affine (ell unverified)")
     else:
-        needs.append(("ell", "L", _norm(out, cls.states), "|C|_inf"))
-    parts, bad = [], []
-    for name, side, bound, what in needs:
-        low, up = gains.slopes(cls.gains[name])
-        slope = low if side == "L" else up
-        rel = ">=" if side == "L" else "<="
-        if slope is not None and (slope >= bound if side == "L" else slope <= bound):
-            op = "=" if gains.linear(cls.gains[name]) is not None else rel
-            parts.append(f"{name} {op} {_q(slope)}*r {rel} {_q(bound)}*r ({what})")
-        elif slope is None or gains.linear(cls.gains[name]) is None:
-            bad.append(f"cannot decide {name} {rel} {_q(bound)}*r ({what}): "
-                       f"{'no' if slope is None else 'only the'} slope bound"
-                       f"{'' if slope is None else ' ' + _q(slope)}")
-        else:
-            bad.append(f"{name} = {_q(slope)}*r but {_q(bound)}*r ({what}) is needed")
-    if bad:
-        return _ob("gains_dominate_dynamics", cls.name, False, "; ".join(bad))
-    if unknown:
-        return _ob("gains_dominate_dynamics", cls.name, None,
-                   "; ".join(unknown) + ": those are the class's claim"
-                   + "".join(f"; {p}" for p in parts))
-    return _ob("gains_dominate_dynamics", cls.name, True, "; ".join(parts))
+        needs["ell"] = _norm(out, cls.states)
+    bad = [g for g, b in needs.items()
+           if (getattr(coef, g) > b if g == "psi_lower" else getattr(coef, g) < b)]
+    vals = {g: getattr(coef, g) for g in needs}
+    vals.update((f"{g} needs", b) for g, b in needs.items())
+    holds = False if bad else None if unknown else True
+    return _ob("gains_dominate_dynamics", cls.name, holds, "; ".join(unknown), **vals)
 
 
-def _uniform_alpha(c, n_classes):
-    cls = c.cls
-    if c.psi is None or c.psi <= 0:
-        return _ob("uniform_alpha", cls.name, False, c.alpha_inv(_ONE)[1])
-    bad = [n for n in ("ell", "psi_upper") if not gains.kinf(cls.gains[n]).holds]
-    if bad:
-        return _ob("uniform_alpha", cls.name, False, f"{bad[0]} is not (decidably) K_inf")
-    return _ob("uniform_alpha", cls.name, True,
-               f"psi_lower = {_q(c.psi)}*r, so alpha_lower^-1(v) = ell(v/{_q(c.psi)}) exactly; "
-               f"min and max over the {n_classes} classes are K_inf")
+def _alpha_inv(cls):
+    """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r, ψ̲ ≤ 0)."""
+    psi, ell = linear(cls.gains["psi_lower"]), linear(cls.gains["ell"])
+    return ell / psi if psi is not None and ell is not None and psi > 0 else None
 
 
 def undefined(node, quotient):
@@ -326,97 +271,67 @@ def _span_inputs(cls):
 
 
 def _grid_span(node, cls, p, quotient):
-    sx, su = _span_states(cls), _span_inputs(cls)
     bad_f = undefined(quotient.nodes[node], quotient)
-    ex, eu = p["eta_x"], p["eta_u"]
-    bad_phi = [j for j, v in p["phi"].items() if v < 0]
-    ok = 0 < ex <= sx and 0 <= eu <= su and not bad_phi and not bad_f
-    phis = ", ".join(f"{j}: {_q(v)}" for j, v in p["phi"].items()) or "none"
     if bad_f:   # the symbolic model needs f on every cell of X
         return _ob("grid_span", node, False, bad_f)
-    return _ob("grid_span", node, ok,
-               f"0 < eta_x = {_q(ex)} <= {_q(sx)} = span(X); 0 <= eta_u = {_q(eu)} <= "
-               f"{_q(su)} = span(U); phi >= 0 ({phis})"
-               + ("" if ok else " -- " + ("eta_x out of range" if not 0 < ex <= sx else
-                                         "eta_u out of range" if not 0 <= eu <= su else
-                                         f"phi from {bad_phi[0]} is negative")))
+    ex, eu, sx, su = p["eta_x"], p["eta_u"], _span_states(cls), _span_inputs(cls)
+    ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
+    return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
+               **{f"phi {j}": v for j, v in p["phi"].items()})
 
 
-def _quantization(node, c, p):
-    vp, vt, eu = p["varpi"], p["vartheta"], p["eta_u"]
-    if vt < 0:
-        return _ob("quantization", node, False, f"vartheta = {_q(vt)} < 0 (rho_w is defined on r >= 0)")
-    vals = [c.gain("kappa", vp), c.gain("rho_w", vt), c.gain("rho_u", eu),
-            c.gain("gamma_hat", p["eta_x"]), c.gain("gamma_hat", p["eta_x_max"])]
-    for (v, why), name in zip(vals, ("kappa", "rho_w", "rho_u", "gamma_hat", "gamma_hat")):
-        if v is None:
-            return _ob("quantization", node, False, f"cannot evaluate {name} exactly: {why}")
-    k, rw, ru, g, gmax = (v for v, _ in vals)
-    rhs = vp - k - rw - ru
-    ok = g <= rhs
-    detail = (f"gamma_hat(eta_x) = {_q(g)} {'<=' if ok else '>'} {_q(rhs)} = varpi - kappa(varpi) "
-              f"- rho_w(vartheta) - rho_u(eta_u) = {_q(vp)} - {_q(k)} - {_q(rw)} - {_q(ru)}")
-    if ok and gmax > rhs:
-        return _ob("quantization", node, False, detail + f"; but the claimed eta_x_max = "
-                   f"{_q(p['eta_x_max'])} breaks it: gamma_hat(eta_x_max) = {_q(gmax)} > {_q(rhs)}")
-    return _ob("quantization", node, ok, detail)
+def _quantization(node, coef, p):
+    vp, vt, eu, ex, exm = (p[k] for k in ("varpi", "vartheta", "eta_u", "eta_x", "eta_x_max"))
+    if vt < 0:   # rho_w is defined on r >= 0
+        return _ob("quantization", node, False, vartheta=vt)
+    k, rw, ru = coef.kappa * vp, coef.rho_w * vt, coef.rho_u * eu
+    g, gmax, rhs = coef.gamma_hat * ex, coef.gamma_hat * exm, vp - k - rw - ru
+    return _ob("quantization", node, g <= rhs and gmax <= rhs, gamma_hat=g, rhs=rhs, varpi=vp,
+               kappa=k, rho_w=rw, rho_u=ru, eta_x_max=exm, gamma_hat_max=gmax)
 
 
 def _compositional(target, source, inverse, pi):
-    inv, why = inverse
     subject = f"{target}<-{source}"
-    if inv is None:
-        return _ob("compositional", subject, False, f"cannot compute alpha_lower^-1: {why}")
-    phi, lhs = pi["phi"][source], inv + pi["phi"][source]
-    ok = lhs <= pi["vartheta"]
-    return _ob("compositional", subject, ok,
-               f"alpha_lower^-1(varpi_j) + phi_ij = {_q(inv)} + {_q(phi)} = {_q(lhs)} "
-               f"{'<=' if ok else '>'} {_q(pi['vartheta'])} = vartheta_i")
+    if inverse is None:
+        return _ob("compositional", subject, False, NOT_LINEAR, node=source)
+    phi, vt = pi["phi"][source], pi["vartheta"]
+    return _ob("compositional", subject, inverse + phi <= vt, alpha_inv=inverse, phi=phi,
+               lhs=inverse + phi, vartheta=vt)
 
 
-def _accuracy(facts, params):
-    parts, worst = [], None
-    for name in sorted(facts):
-        inv, why = facts[name].alpha_inv(params.precision)
-        if inv is None:
-            return _ob("accuracy", "network", False, f"cannot compute alpha_lower^-1: {why}")
-        parts.append(f"{name}: {_q(inv)}")
-        worst = inv if worst is None else max(worst, inv)
-    ok = params.epsilon >= worst
-    return _ob("accuracy", "network", ok,
-               f"epsilon = {_q(params.epsilon)} {'>=' if ok else '<'} {_q(worst)} = "
-               f"alpha_lower^-1(varpi = {_q(params.precision)}), the max over classes ({', '.join(parts)})")
+def _accuracy(alphas, params):
+    if None in alphas.values():
+        return _ob("accuracy", "network", False, NOT_LINEAR,
+                   cls=min(n for n, a in alphas.items() if a is None))
+    worst = max(alphas.values()) * params.precision
+    return _ob("accuracy", "network", params.epsilon >= worst, epsilon=params.epsilon,
+               alpha_inv=worst, varpi=params.precision,
+               **{f"class {n}": a * params.precision for n, a in sorted(alphas.items())})
 
 
-def _small_gain(scc, lam, sigma, pairs, facts, quotient):
+def _small_gain(scc, lam, sigma, pairs, facts, alphas, quotient):
     subject = "+".join(scc)
     if not 0 < lam < 1:
-        return _ob("small_gain", subject, False, f"lambda = {_q(lam)} is not in (0, 1)")
+        return _ob("small_gain", subject, False, **{"lambda": lam})
     low = [n for n in scc if sigma[n] <= 0]
     if low:
-        return _ob("small_gain", subject, False, f"sigma_{low[0]} = {_q(sigma[low[0]])} is not > 0")
-    tight = None
+        return _ob("small_gain", subject, False, node=low[0], sigma=sigma[low[0]])
+    tight = {}
     for i, j in pairs:
-        ci, cj = facts[quotient.nodes[i].cls.name], facts[quotient.nodes[j].cls.name]
-        if ci.kappa is None or ci.rho_w is None or cj.alpha is None:
-            return _ob("small_gain", subject, False,
-                       f"cannot decide the gain of {i}<-{j} exactly: (22) needs linear kappa, "
-                       "rho_w, psi_lower and ell")
+        ci, aj = facts[quotient.nodes[i].cls.name][1], alphas[quotient.nodes[j].cls.name]
+        if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
+            return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
         if ci.kappa >= 1:
-            return _ob("small_gain", subject, False, f"(22) needs kappa < 1 at {i}, "
-                       f"but kappa = {_q(ci.kappa)}*r")
-        gamma = ci.rho_w / ((1 - ci.kappa) * cj.alpha)
-        lhs, rhs = gamma * sigma[j], lam * sigma[i]
-        if lhs > rhs:
-            return _ob("small_gain", subject, False,
-                       f"edge {i}<-{j}: gamma*sigma_j = {_q(gamma)}*{_q(sigma[j])} = {_q(lhs)} > "
-                       f"{_q(rhs)} = lambda*sigma_i")
-        if tight is None or rhs - lhs < tight[0]:
-            tight = (rhs - lhs, f"{i}<-{j}: {_q(gamma)}*{_q(sigma[j])} <= {_q(lam)}*{_q(sigma[i])}")
-    return _ob("small_gain", subject, True,
-               f"lambda = {_q(lam)} in (0, 1), sigma > 0, {len(pairs)} edges with "
-               "gamma_ij*sigma_j <= lambda*sigma_i, gamma_ij = rho_w/((1-kappa)*alpha_j)"
-               + (f"; tightest {tight[1]}" if tight else ""))
+            return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
+        # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j
+        gamma = ci.rho_w * aj / (1 - ci.kappa)
+        vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": gamma * sigma[j],
+                "lambda": lam, "sigma_i": sigma[i], "rhs": lam * sigma[i]}
+        if vals["lhs"] > vals["rhs"]:
+            return _ob("small_gain", subject, False, **vals)
+        if not tight or vals["rhs"] - vals["lhs"] < tight["rhs"] - tight["lhs"]:
+            tight = vals
+    return _ob("small_gain", subject, True, edges=len(pairs), **{"lambda": lam, **tight})
 
 
 def discharge(payload, quotient, params=None):
@@ -442,29 +357,39 @@ def discharge(payload, quotient, params=None):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    facts = {}
+    facts = {}   # class name -> (class, Coefficients or None, first gain not c*r)
     for node in quotient.nodes.values():
-        facts.setdefault(node.cls.name, _Class(node.cls))
+        if node.cls.name not in facts:
+            facts[node.cls.name] = (node.cls, *coefficients(node.cls))
+    alphas = {name: _alpha_inv(f[0]) for name, f in facts.items()}
     obs = []
     for name in sorted(facts):
-        c = facts[name]
-        obs += [_gain_kinf(c), _kappa_below_id(c), _gains_dominate(c),
-                _uniform_alpha(c, len(facts))]
+        cls, coef, bad = facts[name]
+        obs.append(_gain_kinf(cls, coef, bad))
+        if coef is None:
+            obs += [_ob(k, name, False, NOT_LINEAR, gain=bad)
+                    for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")]
+            continue
+        obs += [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa),
+                _gains_dominate(cls, coef),
+                _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
+                    and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
+                    psi_upper=coef.psi_upper, classes=len(facts))]
     for node, p in params.classes.items():
         cls = quotient.nodes[node].cls
-        c = facts[cls.name]
+        coef = facts[cls.name][1]
         obs.append(_grid_span(node, cls, p, quotient))
-        obs.append(_quantization(node, c, p))
-        ok = 0 < p["varpi"] <= params.precision
-        obs.append(_ob("uniform_varpi", node, ok, f"0 < varpi_i = {_q(p['varpi'])} "
-                       f"{'<=' if ok else 'not <='} {_q(params.precision)} = varpi"))
+        obs.append(_quantization(node, coef, p) if coef else
+                   _ob("quantization", node, False, NOT_LINEAR, gain=facts[cls.name][2]))
+        obs.append(_ob("uniform_varpi", node, 0 < p["varpi"] <= params.precision,
+                       varpi_i=p["varpi"], varpi=params.precision))
     pairs = sorted({(e.target, e.source) for e in quotient.edges})
-    # α̲_j⁻¹(ϖ_j) once per node, not once per edge: it may be costly.
-    inverses = {j: facts[quotient.nodes[j].cls.name].alpha_inv(p["varpi"])
+    inverses = {j: None if alphas[quotient.nodes[j].cls.name] is None
+                else alphas[quotient.nodes[j].cls.name] * p["varpi"]
                 for j, p in params.classes.items()}
     for target, source in pairs:
         obs.append(_compositional(target, source, inverses[source], params.classes[target]))
-    obs.append(_accuracy(facts, params))
+    obs.append(_accuracy(alphas, params))
     truth = sccs(quotient)
     scc_of = {n: scc for scc in truth for n in scc}
     inside = {scc: [] for scc in truth}   # the edges of (26): both ends in one SCC
@@ -474,14 +399,11 @@ def discharge(payload, quotient, params=None):
     claimed = {scc: (lam, sigma) for scc, lam, sigma in params.small_gain}
     for scc in truth:
         if scc in claimed:
-            obs.append(_small_gain(scc, *claimed[scc], inside[scc], facts, quotient))
+            obs.append(_small_gain(scc, *claimed[scc], inside[scc], facts, alphas, quotient))
         else:
-            obs.append(_ob("small_gain", "+".join(scc), False,
-                           "this SCC of the quotient has no small_gain entry"))
+            obs.append(_ob("small_gain", "+".join(scc), False, "no small_gain entry"))
     for scc in claimed:
         if not scc or scc_of.get(scc[0]) != scc:
-            shown = "; ".join("+".join(s) for s in truth[:8]) + ("; ..." if len(truth) > 8 else "")
-            obs.append(_ob("small_gain", "+".join(scc), False,
-                           f"not an SCC of the quotient; its SCCs are {shown}"))
+            obs.append(_ob("small_gain", "+".join(scc), False, "not an SCC of the quotient"))
     order = list(KINDS)
     return tuple(sorted(obs, key=lambda o: (order.index(o.kind), o.id)))

@@ -28,6 +28,7 @@ def run(args):
     from certify.check.errors import CertifyError
     from certify.check.network import load_network
     from certify.check.verify import check_certificate, read_file
+    from certify.explain import detail
     from certify.progress import bar
 
     if hasattr(sys.stdout, "reconfigure"):
@@ -57,7 +58,7 @@ def run(args):
     if not files:
         return unreadable(f"{directory}: no *.json controller files")
     if not verdict.valid:
-        why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.failed]
+        why = list(verdict.problems) + [f"{o.id}: {detail(o, verdict.quotient)}" for o in verdict.failed]
         if args.json:
             print(json.dumps(dict(base, safe=False, error="the certificate does not verify",
                                   reasons=why), indent=1))

@@ -51,6 +51,7 @@ def run(args):
     from certify.check.errors import CertifyError, FormatError
     from certify.check.network import load_network
     from certify.check.verify import check_certificate, read_file
+    from certify.explain import detail
     from certify.export import c_header, c_name, csv_text, write_npz
     from certify.progress import bar
     from certify.synthesis import LocalController
@@ -66,7 +67,7 @@ def run(args):
             err.file = args.cert
         raise
     if not verdict.valid:
-        why = list(verdict.problems) + [f"{o.id}: {o.detail}" for o in verdict.failed]
+        why = list(verdict.problems) + [f"{o.id}: {detail(o, verdict.quotient)}" for o in verdict.failed]
         return _fail(f"the certificate {args.cert} does not verify: " + "; ".join(why[:3]))
     network = load_network(verdict.payload["network"])
     quotient = network.quotient()

@@ -1,8 +1,10 @@
-"""``certify check CERT --pub PUB [--json]``: the trusted verdict.
+"""``certify check CERT --pub PUB [--json]``: the trusted verdict, explained.
 
-Exit 0 when the certificate is valid, 1 when it is not (a bad signature,
-an obligation that fails or that certify cannot decide, each named), 2
-when it cannot be read. ``--allow-unverified`` accepts undecided
+The kernel (`certify.check.verify`) decides; this command prints its
+verdict with the sentences of `certify.explain`. Exit 0 when the
+certificate is valid, 1 when it is not (a bad signature, an obligation
+that fails or that certify cannot decide, each named), 2 when it cannot
+be read. ``--allow-unverified`` accepts undecided
 obligations, and says so on every verdict it changes.
 """
 
@@ -11,15 +13,11 @@ from __future__ import annotations
 import json
 import sys
 
-from .errors import CertifyError
-from .verify import check_files
+from certify.check.errors import CertifyError
+from certify.check.verify import check_files
+from certify.explain import describe, detail, values_json
 
 __all__ = ["add_arguments", "run", "describe"]
-
-_SUBJECT = {"gain_kinf": "subsystem class", "kappa_below_id": "subsystem class",
-            "gains_dominate_dynamics": "subsystem class", "uniform_alpha": "subsystem class",
-            "grid_span": "class", "quantization": "class", "uniform_varpi": "class",
-            "compositional": "edge", "small_gain": "SCC"}
 
 
 def add_arguments(parser):
@@ -32,15 +30,6 @@ def add_arguments(parser):
                         "f): the certificate's word only")
     parser.add_argument("--strict", action="store_true",
                         help="no effect: unverified obligations fail by default")
-
-
-def describe(ob):
-    """Return the one-line verdict of an obligation, e.g. for (19)."""
-    subject = ob.id.partition(":")[2]
-    what = f"{_SUBJECT[ob.kind]} {subject}" if ob.kind in _SUBJECT else (
-        "the network" if ob.kind == "accuracy" else ob.id)
-    word = {True: "holds", False: "fails", None: "is unverified"}[ob.holds]
-    return f"{ob.equation} {word} for {what}: {ob.detail}"
 
 
 def run(args):
@@ -63,12 +52,14 @@ def run(args):
     unverified = ", ".join(verdict.unverified)
     n, k = len(verdict.obligations), len(verdict.unverified)
     claims = "1 claim is" if k == 1 else f"{k} claims are"
+    q = verdict.quotient
     if args.json:
         print(json.dumps({
             "valid": ok,
             "allow_unverified": bool(args.allow_unverified),
             "obligations": [{"id": o.id, "kind": o.kind, "equation": o.equation,
-                             "holds": o.holds, "detail": o.detail} for o in verdict.obligations],
+                             "holds": o.holds, "detail": detail(o, q), "subject": o.subject,
+                             "values": values_json(o)} for o in verdict.obligations],
             "unverified": list(verdict.unverified),
             "problems": list(verdict.problems),
             "payload_sha256": verdict.payload_sha256,
@@ -80,7 +71,7 @@ def run(args):
     mark = {True: "ok  ", False: "FAIL", None: "??  "}
     print(f"certificate {args.cert} (payload sha256 {verdict.payload_sha256})")
     for ob in verdict.obligations:
-        print(f"  {mark[ob.holds]} {ob.equation:<19} {ob.id}: {ob.detail}")
+        print(f"  {mark[ob.holds]} {ob.equation:<19} {ob.id}: {detail(ob, q)}")
     for problem in verdict.problems:
         print(f"  FAIL {problem}")
     if verdict.valid:
@@ -96,7 +87,7 @@ def run(args):
         print(f"  {problem}")
     for ob in verdict.obligations:
         if ob.holds is not True:
-            print(f"  {describe(ob)}")
+            print(f"  {describe(ob, q)}")
     if k:
         print(f"  ({claims} unverified; --allow-unverified accepts the certificate's word)")
     return 1

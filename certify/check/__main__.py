@@ -1,0 +1,44 @@
+"""``python -m certify.check CERT --pub PUB``: the kernel's own verdict.
+
+The command a sceptic runs: the trusted checker alone, no search code.
+It prints VALID, or INVALID with each failing obligation's id and paper
+equation (``certify check`` explains them in words). Exit 0 valid, 1 not
+valid (an unverified obligation is not valid), 2 unreadable input.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .errors import CertifyError
+from .verify import check_files
+
+USAGE = "usage: python -m certify.check CERT --pub PUB"
+
+
+def main(argv=None):
+    """Check one certificate; print the verdict and return the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if len(argv) != 3 or argv[1] != "--pub":
+        print(USAGE, file=sys.stderr)
+        return 2
+    try:
+        verdict = check_files(argv[0], argv[2])
+    except CertifyError as err:
+        print(f"UNREADABLE: {err.render()}", file=sys.stderr)
+        return 2
+    if verdict.valid:
+        print(f"VALID: {len(verdict.obligations)} obligations hold")
+        return 0
+    print("INVALID")
+    for problem in verdict.problems:
+        print(f"  {problem}")
+    for ob in verdict.obligations:
+        if ob.holds is not True:
+            word = "fails" if ob.holds is False else "unverified"
+            print(f"  {ob.id} {ob.equation} {word}")
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

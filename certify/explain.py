@@ -1,0 +1,208 @@
+"""The sentences a human reads about the kernel's verdicts.
+
+Search side: the kernel (`certify.check.obligations`) returns each
+obligation's verdict and exact numbers; this module writes them out, for
+``certify check``, ``certify report`` and the error messages of the
+commands that check a certificate first. It imports the kernel, never
+the reverse, and decides nothing.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from certify.check.obligations import NOT_LINEAR, sccs
+
+__all__ = ["detail", "describe", "subject", "number", "values_json"]
+
+_SUBJECT = {"gain_kinf": "subsystem class", "kappa_below_id": "subsystem class",
+            "gains_dominate_dynamics": "subsystem class", "uniform_alpha": "subsystem class",
+            "grid_span": "class", "quantization": "class", "uniform_varpi": "class",
+            "compositional": "edge", "small_gain": "SCC"}
+# What each gain of (16)-(18) must dominate (or, for psi_lower, stay below).
+_WHAT = {"gamma_hat": "id", "psi_lower": "id", "psi_upper": "id", "kappa": "|A|_inf",
+         "rho_w": "|D|_inf", "rho_u": "|B|_inf", "ell": "|C|_inf"}
+_LINEAR_ONLY = "certify reads gains c*r only (docs/certificate.md, gain language)"
+
+
+def number(x):
+    """Return a rational as ``p/q``, or a size when it is too long to print."""
+    if not hasattr(x, "denominator"):
+        return str(x)
+    bits = max(abs(x.numerator).bit_length(), x.denominator.bit_length())
+    if bits > 3000:   # str() of a huge int is slow, and refused past 4300 digits
+        return f"(a rational of about {bits * 30103 // 100000} digits)"
+    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+
+
+def values_json(ob):
+    """Return an obligation's values for JSON: rationals as ``"p/q"``."""
+    return {k: number(v) if isinstance(v, Fraction) else v for k, v in ob.values.items()}
+
+
+def subject(ob):
+    """Return what an obligation is about, e.g. ``edge G1:1<-G1:2``."""
+    if ob.kind == "accuracy":
+        return "the network"
+    return f"{_SUBJECT[ob.kind]} {ob.subject}" if ob.kind in _SUBJECT else ob.id
+
+
+def _rel(ok, yes="<=", no=">"):
+    return yes if ok else no
+
+
+def _gain_kinf(v, holds):
+    if "gain" not in v:
+        return "all seven gains are c*r with c > 0"
+    g, c = v["gain"], v.get(v["gain"])
+    if c is None:
+        return f"{g} is not c*r: {_LINEAR_ONLY}"
+    return f"{g}: the zero gain is not K_inf" if c == 0 else \
+        f"{g} = {number(c)}*r with c < 0 is not K_inf"
+
+
+def _dominate(ob, v):
+    parts, bad = [], []
+    for g in _WHAT:
+        if g not in v:
+            continue
+        c, b, up = v[g], v[f"{g} needs"], g == "psi_lower"
+        rel = "<=" if up else ">="
+        if (c <= b) if up else (c >= b):
+            parts.append(f"{g} = {number(c)}*r {rel} {number(b)}*r ({_WHAT[g]})")
+        else:
+            bad.append(f"{g} = {number(c)}*r but {number(b)}*r ({_WHAT[g]}) is needed")
+    if bad:
+        return "; ".join(bad)
+    if ob.holds is None:
+        return ob.reason + ": those are the class's claim" + "".join(f"; {p}" for p in parts)
+    return "; ".join(parts)
+
+
+def _grid_span(v, holds):
+    phis = {k[4:]: x for k, x in v.items() if k.startswith("phi ")}
+    shown = ", ".join(f"{j}: {number(x)}" for j, x in phis.items()) or "none"
+    text = (f"0 < eta_x = {number(v['eta_x'])} <= {number(v['span_x'])} = span(X); "
+            f"0 <= eta_u = {number(v['eta_u'])} <= {number(v['span_u'])} = span(U); "
+            f"phi >= 0 ({shown})")
+    if holds:
+        return text
+    if not 0 < v["eta_x"] <= v["span_x"]:
+        return text + " -- eta_x out of range"
+    if not 0 <= v["eta_u"] <= v["span_u"]:
+        return text + " -- eta_u out of range"
+    return text + f" -- phi from {next(j for j, x in phis.items() if x < 0)} is negative"
+
+
+def _quantization(v, holds):
+    if "rhs" not in v:
+        return f"vartheta = {number(v['vartheta'])} < 0 (rho_w is defined on r >= 0)"
+    ok = v["gamma_hat"] <= v["rhs"]
+    text = (f"gamma_hat(eta_x) = {number(v['gamma_hat'])} {_rel(ok)} {number(v['rhs'])} = "
+            f"varpi - kappa(varpi) - rho_w(vartheta) - rho_u(eta_u) = {number(v['varpi'])} - "
+            f"{number(v['kappa'])} - {number(v['rho_w'])} - {number(v['rho_u'])}")
+    if ok and not holds:
+        text += (f"; but the claimed eta_x_max = {number(v['eta_x_max'])} breaks it: "
+                 f"gamma_hat(eta_x_max) = {number(v['gamma_hat_max'])} > {number(v['rhs'])}")
+    return text
+
+
+def _no_alpha(name):
+    return (f"cannot compute alpha_lower^-1: it is ell/psi_lower for gains c*r with "
+            f"psi_lower's c > 0, so for {name} it has no exact form")
+
+
+def _compositional(v, holds):
+    if "lhs" not in v:
+        return _no_alpha(f"node {v['node']}")
+    return (f"alpha_lower^-1(varpi_j) + phi_ij = {number(v['alpha_inv'])} + {number(v['phi'])} "
+            f"= {number(v['lhs'])} {_rel(holds)} {number(v['vartheta'])} = vartheta_i")
+
+
+def _accuracy(v, holds):
+    if "epsilon" not in v:
+        return _no_alpha(f"class {v['cls']}")
+    per = ", ".join(f"{k[6:]}: {number(x)}" for k, x in v.items() if k.startswith("class "))
+    return (f"epsilon = {number(v['epsilon'])} {_rel(holds, '>=', '<')} "
+            f"{number(v['alpha_inv'])} = alpha_lower^-1(varpi = {number(v['varpi'])}), "
+            f"the max over classes ({per})")
+
+
+def _small_gain(ob, v, quotient):
+    if ob.reason == "no small_gain entry":
+        return "this SCC of the quotient has no small_gain entry"
+    if ob.reason and ob.reason != NOT_LINEAR:
+        if quotient is None:
+            return ob.reason
+        truth = sccs(quotient)
+        shown = "; ".join("+".join(s) for s in truth[:8]) + ("; ..." if len(truth) > 8 else "")
+        return f"{ob.reason}; its SCCs are {shown}"
+    if ob.reason:
+        return (f"cannot decide the gain of {v['edge']} exactly: (22) needs linear kappa, "
+                "rho_w, psi_lower and ell")
+    if "sigma" in v:
+        return f"sigma_{v['node']} = {number(v['sigma'])} is not > 0"
+    if "kappa" in v:
+        return f"(22) needs kappa < 1 at {v['node']}, but kappa = {number(v['kappa'])}*r"
+    if "edges" not in v and "lhs" not in v:
+        return f"lambda = {number(v['lambda'])} is not in (0, 1)"
+    if not ob.holds:
+        return (f"edge {v['edge']}: gamma*sigma_j = {number(v['gamma'])}*{number(v['sigma_j'])}"
+                f" = {number(v['lhs'])} > {number(v['rhs'])} = lambda*sigma_i")
+    tight = (f"; tightest {v['edge']}: {number(v['gamma'])}*{number(v['sigma_j'])} <= "
+             f"{number(v['lambda'])}*{number(v['sigma_i'])}" if "edge" in v else "")
+    return (f"lambda = {number(v['lambda'])} in (0, 1), sigma > 0, {v['edges']} edges with "
+            "gamma_ij*sigma_j <= lambda*sigma_i, gamma_ij = rho_w/((1-kappa)*alpha_j)" + tight)
+
+
+def detail(ob, quotient=None):
+    """Return the sentence that explains one obligation's verdict.
+
+    Parameters
+    ----------
+    ob : certify.check.obligations.Obligation
+    quotient : Quotient, optional
+        The certificate's quotient (``Verdict.quotient``): it lets the
+        text of a claimed set that is not an SCC list the true SCCs.
+
+    Returns
+    -------
+    str
+    """
+    v, holds = ob.values, ob.holds
+    if ob.reason == NOT_LINEAR and "gain" in v:
+        return f"{v['gain']} is not c*r: {_LINEAR_ONLY}"
+    if ob.kind == "gain_kinf":
+        return _gain_kinf(v, holds)
+    if ob.kind == "kappa_below_id":
+        k = number(v["kappa"])
+        return f"kappa = {k}*r < r for r > 0" if holds else f"kappa = {k}*r >= r"
+    if ob.kind == "gains_dominate_dynamics":
+        return _dominate(ob, v)
+    if ob.kind == "uniform_alpha":
+        if not holds:
+            g = next(g for g in ("psi_lower", "ell", "psi_upper") if v[g] <= 0)
+            return f"{g} = {number(v[g])}*r is not K_inf (c must be > 0)"
+        return (f"psi_lower = {number(v['psi_lower'])}*r and ell = {number(v['ell'])}*r, so "
+                f"alpha_lower^-1(v) = {number(v['ell'] / v['psi_lower'])}*v exactly; "
+                f"min and max over the {v['classes']} classes are K_inf")
+    if ob.kind == "grid_span":
+        return ob.reason or _grid_span(v, holds)
+    if ob.kind == "quantization":
+        return _quantization(v, holds)
+    if ob.kind == "uniform_varpi":
+        return (f"0 < varpi_i = {number(v['varpi_i'])} {'<=' if holds else 'not <='} "
+                f"{number(v['varpi'])} = varpi")
+    if ob.kind == "compositional":
+        return _compositional(v, holds)
+    if ob.kind == "accuracy":
+        return _accuracy(v, holds)
+    if ob.kind == "small_gain":
+        return _small_gain(ob, v, quotient)
+    return ob.reason   # e.g. optimality: its kernel module words its own verdicts
+
+
+def describe(ob, quotient=None):
+    """Return the one-line verdict of an obligation, e.g. for (19)."""
+    word = {True: "holds", False: "fails", None: "is unverified"}[ob.holds]
+    return f"{ob.equation} {word} for {subject(ob)}: {detail(ob, quotient)}"
