@@ -65,7 +65,8 @@ def test_check_json():
     assert proc.returncode == 1
     out = json.loads(proc.stdout)
     assert out["valid"] is False and out["unverified"] == [] and out["problems"] == []
-    assert all(set(o) == {"id", "kind", "equation", "holds", "detail"} for o in out["obligations"])
+    assert all(set(o) == {"id", "kind", "equation", "holds", "detail", "subject", "values"}
+               for o in out["obligations"])
     failed = [o["id"] for o in out["obligations"] if o["holds"] is False]
     assert failed == ["compositional:G3.even<-G3.even", "compositional:G3.even<-G3.odd",
                       "compositional:G3.even<-G3:2"]

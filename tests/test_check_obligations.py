@@ -3,6 +3,7 @@
 import importlib.util
 import re
 from collections import Counter
+from fractions import Fraction as F
 from pathlib import Path
 
 import pytest
@@ -96,21 +97,34 @@ def test_other_lyapunov_function_is_unverified_not_failed(case):
     assert all(o.holds for o in obs if o.id != "gains_dominate_dynamics:odd")
 
 
-def test_undecidable_gain_fails_saying_so(case):
-    obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"gamma_hat": "r^3 - r^2 + r"}))
+@pytest.mark.parametrize("gain", ["r^3 - r^2 + r", "r^2", "max(r, 2*r)", "r + 1"])
+def test_a_gain_that_is_not_c_times_r_is_refused_by_name(case, gain):
+    """Gains are c*r only: any other gain fails every class obligation, named."""
+    obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"gamma_hat": gain}))
     by_id = {o.id: o for o in obs}
-    assert by_id["gain_kinf:odd"].holds is False
-    assert "cannot decide" in detail(by_id["gain_kinf:odd"])
+    for kind in ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics", "uniform_alpha"):
+        ob = by_id[f"{kind}:odd"]
+        assert ob.holds is False and ob.reason == obligations.NOT_LINEAR
+        assert ob.values == {"gain": "gamma_hat"}
+    assert detail(by_id["gain_kinf:odd"]).startswith("gamma_hat is not c*r")
+    assert by_id["gain_kinf:even"].holds is True   # the other classes are untouched
+
+
+def test_a_linear_gain_written_otherwise_is_read_exactly(case):
+    obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"kappa": "(r + r)*17/60"}))
+    by_id = {o.id: o for o in obs}
+    assert all(o.holds for o in obs)
+    assert by_id["kappa_below_id:odd"].values == {"kappa": F(17, 30)}
 
 
 def test_nonlinear_gain_in_a_cycle_cannot_pass_26(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"rho_w": "3/10*r + r^2"}))
     by_id = {o.id: o for o in obs}
-    assert by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"].holds is False
-    assert "needs linear" in detail(by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"])
-    # ρ_w = 3/10 r + r² still dominates ‖D‖∞ = 3/10, and (19) is evaluated exactly.
-    assert by_id["gains_dominate_dynamics:odd"].holds is True
-    assert by_id["quantization:G1.odd"].holds is False   # 3/10·4/5 + 16/25 is too much
+    sg = by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"]
+    assert sg.holds is False and sg.reason == obligations.NOT_LINEAR
+    assert "needs linear" in detail(sg)
+    assert by_id["quantization:G1.odd"].holds is False
+    assert by_id["gains_dominate_dynamics:odd"].values == {"gain": "rho_w"}
 
 
 def _reachable(nodes, edges):
@@ -142,10 +156,12 @@ def test_kappa_at_least_one_fails_without_dividing_by_zero(case):
 
 
 def test_huge_values_are_reported_not_printed(case):
-    payload, q = _lyapunov_and_gain(case[0], gain={"gamma_hat": "((r^16)^2)^2"})
-    payload["classes"]["G1.odd"]["eta_x"] = "1/" + "7" * 399
+    payload, q = _lyapunov_and_gain(case[0])
+    for key, last in (("vartheta", "1"), ("eta_u", "3"), ("varpi", "9")):
+        payload["classes"]["G1.odd"][key] = "1/" + "7" * 398 + last
     ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
-    assert ob.holds is True and "a rational of about 25" in detail(ob)
+    assert ob.holds is False and ob.values["rhs"].denominator.bit_length() > 3000
+    assert "(a rational of about 1197 digits)" in detail(ob)
 
 
 def test_grid_span_uses_the_narrowest_side_and_the_input_span(case):
@@ -171,3 +187,17 @@ def test_an_empty_or_foreign_scc_entry_fails_26(case):
     failed = [o for o in obligations.discharge(payload, q) if o.holds is False]
     assert [o.id for o in failed] == ["small_gain:", "small_gain:G9.odd"]
     assert all("not an SCC of the quotient" in detail(o) for o in failed)
+
+
+def test_small_gain_entries_are_read_in_linear_time(case):
+    """A duplicate SCC is found by a set, not by comparing every pair."""
+    payload, q = _lyapunov_and_gain(case[0])
+    first = payload["small_gain"][0]
+    payload["small_gain"] = [first, dict(first, scc=list(reversed(first["scc"])))]
+    with pytest.raises(FormatError, match="two entries for the same SCC"):
+        obligations.read_parameters(payload, q)
+    entries = payload["small_gain"][:1] * 3
+    payload["small_gain"] = entries
+    with pytest.raises(FormatError) as info:
+        obligations.read_parameters(payload, q)
+    assert info.value.key == "small_gain[1].scc"
