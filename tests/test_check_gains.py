@@ -1,12 +1,27 @@
-"""Exact gain analysis: K∞, linearity, slope bounds, the cost guard."""
+"""Linear gains c*r: reading the slope exactly, refusing the rest, the cost guard."""
 
+import dataclasses
+import importlib.util
 from fractions import Fraction as F
+from pathlib import Path
 
 import pytest
 from hypothesis import example, given, strategies as st
 
 from certify.check.errors import SpecError
 from certify.check import expr, gains
+from certify.check.network import load_network
+
+
+_spec = importlib.util.spec_from_file_location(
+    "certbuild", Path(__file__).parent / "data" / "certificates" / "build.py")
+build = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(build)
+
+
+@pytest.fixture
+def case():
+    return (build.case_study_payload(),)
 
 
 def tree(text):
@@ -23,62 +38,29 @@ def nested_pow(base, depth):
 R_4096 = nested_pow(("var", "r"), 3)
 
 
-@pytest.mark.parametrize("text", ["r", "17/30*r", "r^2 + r", "max(r, 2*r)", "min(r, r^3)",
-                                  "abs(r)", "2*(r + r^2)", "r/3", "(r + 1)^2 - 1",
-                                  "max(r, r^2)*3 + min(r, 1/2*r)", "(max(r, r^3))^2"])
-def test_kinf_accepts_provable_gains(text):
-    d = gains.kinf(tree(text))
-    assert d.holds, d.reason
-
-
-@pytest.mark.parametrize("text,reason", [
-    ("r + 1", "its value at 0 is 1"),
-    ("r - r^2", "leading coefficient is negative"),
-    ("1/r", "division by zero"),
-    ("-r", "leading coefficient is negative"),
-    ("0*r", "the zero gain is not K_inf"),
-    ("r^3 - r^2 + r", "cannot decide"),
-    ("max(r, 1) - 1", "cannot decide"),
-    (R_4096, "degree bound 4096 exceeds 64"),
-])
-def test_kinf_refuses_with_the_reason(text, reason):
-    d = gains.kinf(tree(text) if isinstance(text, str) else text)
-    assert not d.holds
-    assert reason in d.reason
-
-
-def test_zero_gain_only_where_allowed():
-    assert gains.kinf(tree("0"), zero_ok=True).holds
-    assert not gains.kinf(tree("0")).holds
-
-
-@pytest.mark.parametrize("text,coeff", [("17/30*r", F(17, 30)), ("max(r/2, r/3)", F(1, 2)),
-                                        ("abs(-2*r)", F(2)), ("min(r, 2*r) + r", F(2)),
-                                        ("r*3/4 - r/4", F(1, 2)), ("0", F(0)),
-                                        ("(2 + 1)^2*r", F(9))])
+@pytest.mark.parametrize("text,coeff", [("17/30*r", F(17, 30)), ("r", F(1)), ("r/3", F(1, 3)),
+                                        ("(r + r)*17/60", F(17, 30)), ("0*r", F(0)),
+                                        ("-2*r", F(-2)), ("r + 0*r^2", F(1)), ("0", F(0))])
 def test_linear_coefficient(text, coeff):
     assert gains.linear(tree(text)) == coeff
 
 
-@pytest.mark.parametrize("text", ["r + 1", "r^2", "max(r, 1)", "abs(r - 1)", "1/r", "r*r"])
+@pytest.mark.parametrize("text", ["r + 1", "r^2", "max(r, 1)", "max(r/2, r/3)", "abs(r)",
+                                  "1/r", "r*r", "min(r, r^3)", "2*(r + r^2)"])
 def test_not_linear(text):
+    """Only c*r is read: max, abs and powers are refused, even where linear on r >= 0."""
     assert gains.linear(tree(text)) is None
 
 
-@pytest.mark.parametrize("text,low,up", [("r + r^2", F(1), None), ("r - r^2", None, F(1)),
-                                         ("max(r, r^2)", F(1), None), ("min(r/2, r^2)", F(0), F(1, 2)),
-                                         ("abs(r - 3*r)", F(2), F(2)), ("2*r + 1", F(2), None),
-                                         ("-(r + r^2)", None, F(-1)), ("(r + r^2)/2", F(1, 2), None)])
-def test_slopes_known(text, low, up):
-    assert gains.slopes(tree(text)) == (low, up)
-
-
-def test_value_exact_and_guarded():
-    assert gains.value(tree("17/30*r"), F(4, 5)) == (F(34, 75), "")
-    v, why = gains.value(tree("1/(r - 1/2)"), F(1, 2))
-    assert v is None and "division by zero" in why
-    v, why = gains.value(R_4096, F(2))
-    assert v is None and "exceeds" in why
+def test_coefficients_of_a_class_or_the_first_gain_not_linear(case):
+    net = load_network(case[0]["network"])
+    cls = net.classes["odd"]
+    coef, bad = gains.coefficients(cls)
+    assert bad is None and coef == gains.Coefficients(F(1), F(1), F(17, 30), F(3, 10), F(5),
+                                                      F(1), F(1))
+    assert coef.alpha_inv == 1
+    odd = dataclasses.replace(cls, gains={**cls.gains, "kappa": tree("r^2"), "ell": tree("r+1")})
+    assert gains.coefficients(odd) == (None, "kappa")
 
 
 def test_affine_refuses_a_costly_expansion_without_expanding():
@@ -98,7 +80,7 @@ def test_zero_terms_of_higher_degree_leave_an_affine_map():
     assert coeffs == {"x": 1, "w": F(1, 2)} and const == 0
 
 
-# Random gain texts over r: the analyses must be sound at sampled points.
+# Random gain texts over r: a slope read must be the gain's value everywhere.
 _leaf = st.sampled_from(["r", "1", "2", "1/3", "3*r", "r/2", "r^2", "0"])
 
 
@@ -108,7 +90,6 @@ def _combine(children):
         st.tuples(children, children).map(lambda t: f"({t[0]} - {t[1]})"),
         st.tuples(st.sampled_from(["2", "1/2", "-1", "0"]), children).map(lambda t: f"{t[0]}*({t[1]})"),
         st.tuples(children, children).map(lambda t: f"max({t[0]}, {t[1]})"),
-        st.tuples(children, children).map(lambda t: f"min({t[0]}, {t[1]})"),
         children.map(lambda c: f"abs({c})"),
         children.map(lambda c: f"({c})^2"),
         st.tuples(children, children).map(lambda t: f"({t[0]})*({t[1]})"),
@@ -121,24 +102,13 @@ points = st.lists(st.fractions(min_value=0, max_value=50, max_denominator=20), m
 
 
 @given(gain_texts, points)
-@example("r - r^2", [F(0), F(2)])
-@example("abs(r - 3*r)", [F(1), F(5)])
+@example("r - r^2 + r^2", [F(0), F(2)])
 @example("(0*((r)^2))^2", [F(0), F(1)])
-def test_slopes_linear_kinf_are_sound(text, rs):
+def test_a_linear_slope_is_the_gain_everywhere(text, rs):
     t = tree(text)
-    low, up = gains.slopes(t)
-    values = [(r, expr.evaluate(t, {"r": r})) for r in sorted(rs)]
-    for r, v in values:
-        if low is not None:
-            assert low * r <= v, (text, r)
-        if up is not None:
-            assert v <= up * r, (text, r)
     c = gains.linear(t)
     if c is not None:
-        assert all(v == c * r for r, v in values)
-    if gains.kinf(t).holds:
-        assert expr.evaluate(t, {"r": F(0)}) == 0
-        assert all(a[1] < b[1] for a, b in zip(values, values[1:])), text
+        assert all(expr.evaluate(t, {"r": r}) == c * r for r in rs), text
 
 
 def test_nested_constant_powers_are_refused_not_computed():
@@ -147,12 +117,5 @@ def test_nested_constant_powers_are_refused_not_computed():
     with pytest.raises(SpecError):
         tree("(((((((9)^16)^16)^16)^16)^16)^16)^16*r")   # the parser refuses it first
     assert expr.guard(t).startswith("coefficients of up to")
-    assert not gains.kinf(t).holds and "coefficients of up to" in gains.kinf(t).reason
-    assert gains.linear(t) is None and gains.slopes(t) == (None, None)
-    assert gains.value(t, F(1))[0] is None
+    assert gains.linear(t) is None
     assert expr.affine(("mul", g, ("var", "x")), ["x"]) is None
-
-
-def test_weight_allows_ordinary_gains():
-    t = tree(" + ".join(f"{k}/7*r^{k}" for k in range(1, 17)))
-    assert expr.guard(t) is None and gains.kinf(t).holds
