@@ -108,8 +108,8 @@ def _quantization(v, holds):
 
 
 def _no_alpha(name):
-    return (f"cannot compute alpha_lower^-1: it is ell/psi_lower for gains c*r with "
-            f"psi_lower's c > 0, so for {name} it has no exact form")
+    return (f"cannot compute alpha_lower^-1: it is (ell/psi_lower)*v when both are c*r "
+            f"with c > 0, so for {name} it has no exact form")
 
 
 def _compositional(v, holds):

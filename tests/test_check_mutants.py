@@ -9,6 +9,7 @@ import hashlib
 import importlib.util
 import json
 import sys
+from fractions import Fraction as F
 from pathlib import Path
 from types import ModuleType
 
@@ -191,9 +192,10 @@ def test_not_an_envelope_lists_its_keys_and_the_fix():
 # --- gains -----------------------------------------------------------
 
 
-def test_slopes_of_a_product_with_a_zero_factor():
-    # _const of r - r is 0, which scales max(r, 1)'s lower slope 1 to 0.
-    assert gains.slopes(expr.parse("max(r, 1)*(r - r)")) == (0, None)
+def test_a_product_with_a_zero_factor_is_not_read_as_linear():
+    # max(r, 1)*(r - r) is 0 on r >= 0, but max is outside the gain language.
+    assert gains.linear(expr.parse("max(r, 1)*(r - r)")) is None
+    assert gains.linear(expr.parse("(r + 1)*(r - r)")) == 0
 
 
 # --- obligations: alpha, its inverse and degenerate gains --------------
@@ -235,9 +237,10 @@ def test_a_zero_psi_or_ell_is_a_failure_not_a_crash(gain):
 def test_a_nonlinear_psi_has_no_exact_inverse():
     obs = _with_gains(psi_lower="r^2")
     ua = obs["uniform_alpha:odd"]
-    assert ua.holds is False and detail(ua) == (
-        "psi_lower of class odd is not c*r with c > 0, so alpha_lower^-1 has no exact form")
-    assert obs["compositional:G1.even<-G1.odd"].holds is False
+    assert ua.holds is False and ua.values == {"gain": "psi_lower"}
+    assert detail(ua).startswith("psi_lower is not c*r")
+    comp = obs["compositional:G1.even<-G1.odd"]
+    assert comp.holds is False and "no exact form" in detail(comp)
 
 
 @pytest.mark.parametrize("gain", ["rho_w", "rho_u"])
@@ -266,23 +269,18 @@ def _set_class(key, value):
     return edit
 
 
-def test_kappa_below_id_by_a_slope_bound_of_a_nonlinear_kappa():
-    # min(r/2, r^2) has slopes (0, 1/2): below id, through the second test.
-    ob = _with_gains(kappa="min(1/2*r, r^2)")["kappa_below_id:odd"]
-    assert ob.holds is True
-    assert detail(ob) == f"kappa(r) = {expr.to_text(expr.parse('min(1/2*r, r^2)'))} <= 1/2*r < r for r > 0"
+@pytest.mark.parametrize("kappa", ["min(1/2*r, r^2)", "r^3 - r^2 + r", "1/2*r + r^2"])
+def test_a_nonlinear_kappa_is_refused_not_analysed(kappa):
+    obs = _with_gains(kappa=kappa)
+    for kind in ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics"):
+        ob = obs[f"{kind}:odd"]
+        assert (ob.holds, ob.reason, ob.values) == (False, "not c*r", {"gain": "kappa"})
 
 
-def test_kappa_equal_to_id_is_refused_by_its_lower_slope():
+def test_kappa_equal_to_id_is_refused():
     ob = _with_gains(kappa="r")["kappa_below_id:odd"]
-    assert ob.holds is False and detail(ob) == "kappa(r) = r >= 1*r >= r"
-
-
-def test_kappa_without_slope_bounds_is_undecided_not_a_crash():
-    text = expr.to_text(expr.parse("r^3 - r^2 + r"))
-    ob = _with_gains(kappa="r^3 - r^2 + r")["kappa_below_id:odd"]
-    assert (ob.kind, ob.holds) == ("kappa_below_id", False)
-    assert detail(ob) == f"cannot decide exactly that kappa = {text} < id (no slope bound below 1)"
+    assert ob.holds is False and ob.values == {"kappa": 1}
+    assert detail(ob) == "kappa = 1*r >= r"
 
 
 def test_psi_lower_must_be_below_id_not_above():
@@ -290,17 +288,6 @@ def test_psi_lower_must_be_below_id_not_above():
     assert ob.holds is False and detail(ob) == "psi_lower = 2*r but 1*r (id) is needed"
     ob = _with_gains(psi_lower="1/2*r")["gains_dominate_dynamics:odd"]
     assert ob.holds is True and "psi_lower = 1/2*r <= 1*r (id)" in detail(ob)
-
-
-def test_a_nonlinear_gain_is_shown_with_its_bound_not_as_equal():
-    ob = _with_gains(gamma_hat="r + r^2")["gains_dominate_dynamics:odd"]
-    assert ob.holds is True and "gamma_hat >= 1*r >= 1*r (id)" in detail(ob)
-
-
-def test_a_nonlinear_gain_too_small_is_undecided_with_its_slope():
-    ob = _with_gains(kappa="1/2*r + r^2")["gains_dominate_dynamics:odd"]
-    assert ob.holds is False
-    assert detail(ob) == "cannot decide kappa >= 17/30*r (|A|_inf): only the slope bound 1/2"
 
 
 def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
@@ -338,10 +325,12 @@ def test_unverified_parts_of_the_dynamics_are_named():
 
 def test_uniform_alpha_needs_a_kinf_ell_and_says_why():
     ob = _with_gains(ell="max(r, 1)")["uniform_alpha:odd"]
-    assert ob.holds is False and detail(ob) == "ell is not (decidably) K_inf"
+    assert ob.holds is False and ob.values == {"gain": "ell"}
+    ob = _with_gains(ell="0*r")["uniform_alpha:odd"]
+    assert ob.holds is False and detail(ob) == "ell = 0*r is not K_inf (c must be > 0)"
     ob = _check()["uniform_alpha:odd"]
-    assert ob.holds is True and detail(ob) == (
-        "psi_lower = 1*r, so alpha_lower^-1(v) = ell(v/1) exactly; "
+    assert ob.holds is True and ob.values["classes"] == 3 and detail(ob) == (
+        "psi_lower = 1*r and ell = 1*r, so alpha_lower^-1(v) = 1*v exactly; "
         "min and max over the 3 classes are K_inf")
 
 
@@ -529,46 +518,18 @@ def test_the_depth_count_goes_down_by_one_per_closing_bracket():
     assert envelope.read_json(ok.encode())[:5] == [[]] * 5
 
 
-@pytest.mark.parametrize("text,want", [
-    ("2*r - 1", (None, 2)),                   # affine with c0 < 0: only the upper line
-    ("abs(r - 1)", (0, None)),                # abs of a sign-changing argument
-    ("abs(-r - r^2)", (1, None)),             # abs of a negative one: |.| >= r
-    ("-max(r, r^2)", (None, -1)),             # negation swaps and negates
-    ("max(r, r^2) + r", (2, None)),           # a sum with one unknown upper line
-    ("2*(-max(r, r^2))", (None, -2)),         # a scaling with an unknown lower line
-])
-def test_slopes_are_the_tightest_lines_certify_derives(text, want):
-    assert gains.slopes(expr.parse(text)) == want
-
-
-def test_max_of_constants_is_a_constant_factor():
-    assert gains.linear(expr.parse("max(1, 2)*r")) == 2
-    assert gains.linear(expr.parse("min(1, 2)*r")) == 1
+def test_max_of_constants_is_outside_the_gain_language():
+    assert gains.linear(expr.parse("max(1, 2)*r")) is None
+    assert gains.linear(expr.parse("(1 + 1)*r")) == 2
 
 
 def test_the_cost_guard_is_inclusive():
     at = ("pow", ("pow", ("var", "r"), 16), 4)     # degree 64, the limit
-    assert expr.guard(at) is None and gains.slopes(at) == (0, None)
+    zero_times = lambda t: ("add", ("mul", ("num", F(0)), t), ("var", "r"))   # noqa: E731
+    assert expr.guard(at) is None and gains.linear(zero_times(at)) == 1
     past = ("mul", at, ("var", "r"))
-    assert expr.guard(past) == "degree bound 65 exceeds 64" and gains.slopes(past) == (None, None)
-
-
-_UNDECIDED = ("cannot decide exactly that {} is K_inf (certify decides polynomials with "
-              "nonnegative coefficients and zero constant, positive scalings, sums, products, "
-              "powers, max, min, abs of those)")
-
-
-@pytest.mark.parametrize("text", ["0*max(r, r^2)", "max(r, r)*(-1)", "min(r, -r)*max(r, r^2)",
-                                  "max(r, r^2)/(-2)"])
-def test_scaling_by_a_nonpositive_constant_is_not_kinf(text):
-    d = gains.kinf(expr.parse(text))
-    assert d.holds is False
-    assert d.reason == _UNDECIDED.format(expr.to_text(expr.parse(text)))
-
-
-def test_a_product_of_kinf_gains_is_kinf():
-    assert gains.kinf(expr.parse("max(r, r^2)*max(r, r^2)")) == gains.Decision(
-        True, "max(r, r^2)*max(r, r^2) is K_inf")
+    assert expr.guard(past) == "degree bound 65 exceeds 64"
+    assert gains.linear(zero_times(past)) is None
 
 
 def _gain_class(internal, inputs, **changed):
@@ -576,19 +537,21 @@ def _gain_class(internal, inputs, **changed):
     g = {n: "r" for n in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat",
                           "ell")}
     g.update(changed)
-    return SimpleNamespace(cls=SimpleNamespace(
-        name="c", internal=internal, inputs=inputs,
-        gains={n: expr.parse(t) for n, t in g.items()}))
+    cls = SimpleNamespace(name="c", internal=internal, inputs=inputs,
+                          gains={n: expr.parse(t) for n, t in g.items()})
+    return (cls, *gains.coefficients(cls))
 
 
 def test_a_zero_rho_is_allowed_only_without_those_inputs():
     from certify.check import obligations
-    ob = obligations._gain_kinf(_gain_class((), ("u",), rho_w="0*r"))
-    assert ob.holds is True and detail(ob) == "all seven gains are K_inf"
-    ob = obligations._gain_kinf(_gain_class(("w",), (), rho_u="0*r"))
+    ob = obligations._gain_kinf(*_gain_class((), ("u",), rho_w="0*r"))
+    assert ob.holds is True and detail(ob) == "all seven gains are c*r with c > 0"
+    ob = obligations._gain_kinf(*_gain_class(("w",), (), rho_u="0*r"))
     assert ob.holds is True
-    ob = obligations._gain_kinf(_gain_class(("w",), (), rho_w="0*r"))
+    ob = obligations._gain_kinf(*_gain_class(("w",), (), rho_w="0*r"))
     assert ob.holds is False and detail(ob) == "rho_w: the zero gain is not K_inf"
+    ob = obligations._gain_kinf(*_gain_class(("w",), ("u",), ell="-1/2*r"))
+    assert ob.holds is False and detail(ob) == "ell = -1/2*r with c < 0 is not K_inf"
 
 
 def test_the_case_study_details_of_kappa_and_small_gain():
@@ -603,21 +566,16 @@ def test_an_scc_without_internal_edges_names_no_tightest_edge():
     from fractions import Fraction
 
     from certify.check import obligations
-    ob = obligations._small_gain(("n",), Fraction(1, 2), {"n": Fraction(1)}, [], {}, None)
+    ob = obligations._small_gain(("n",), Fraction(1, 2), {"n": Fraction(1)}, [], {}, {}, None)
     assert ob.holds is True and detail(ob) == (
         "lambda = 1/2 in (0, 1), sigma > 0, 0 edges with gamma_ij*sigma_j <= lambda*sigma_i, "
         "gamma_ij = rho_w/((1-kappa)*alpha_j)")
 
 
 def test_a_side_bound_uses_the_slope_of_its_side():
-    # max(r/2, 2r - 1): lower slope 1/2 but upper slope 2, so not <= id.
-    ob = _with_gains(psi_lower="max(1/2*r, 2*r - 1)")["gains_dominate_dynamics:odd"]
-    assert ob.holds is False
-    assert detail(ob) == "cannot decide psi_lower <= 1*r (id): only the slope bound 2"
     ob = _with_gains(psi_upper="1/2*r")["gains_dominate_dynamics:odd"]
     assert ob.holds is False and detail(ob) == "psi_upper = 1/2*r but 1*r (id) is needed"
-    ob = _with_gains(kappa="r^3 - r^2 + r")["gains_dominate_dynamics:odd"]
-    assert detail(ob) == "cannot decide kappa >= 17/30*r (|A|_inf): no slope bound"
+    assert ob.values["psi_upper"] == F(1, 2) and ob.values["psi_upper needs"] == 1
 
 
 def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
@@ -626,8 +584,9 @@ def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
 
     ob = _check(payload_edit=eta_u)["quantization:G1.odd"]
     assert ob.holds is False and detail(ob).startswith("gamma_hat(eta_x) = 1/10 > 29/300 = ")
+    assert ob.values["rho_u"] == F(1, 100)   # rho_u(eta_u) = 5 * 1/500
     ob = _with_gains(rho_w="r/(r - 4/5)")["quantization:G1.odd"]
-    assert detail(ob) == "cannot evaluate rho_w exactly: division by zero at r = 4/5"
+    assert ob.holds is False and detail(ob).startswith("rho_w is not c*r")
 
 
 def test_small_gain_names_what_22_needs():
@@ -658,7 +617,7 @@ def test_describe_words_an_unverified_obligation():
     ob = Obligation("gains_dominate_dynamics:odd", "gains_dominate_dynamics", "(16)–(18)",
                     None, "V is not the inf-norm distance")
     assert describe(ob) == ("(16)–(18) is unverified for subsystem class odd: "
-                            "V is not the inf-norm distance")
+                            "V is not the inf-norm distance: those are the class's claim")
 
 
 # --- the command lines, in process (mutmut leaves the subprocess tests out) ---

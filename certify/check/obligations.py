@@ -232,9 +232,9 @@ def _gains_dominate(cls, coef):
 
 
 def _alpha_inv(cls):
-    """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r, ψ̲ ≤ 0)."""
+    """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0)."""
     psi, ell = linear(cls.gains["psi_lower"]), linear(cls.gains["ell"])
-    return ell / psi if psi is not None and ell is not None and psi > 0 else None
+    return ell / psi if psi is not None and ell is not None and psi > 0 and ell > 0 else None
 
 
 def undefined(node, quotient):
