@@ -26,14 +26,13 @@ import rfc8785
 from .check.errors import DesignError
 from .check.obligations import undefined
 from .check.rational import write_rational
+from .check.verify import FORMAT
 from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
 
 __all__ = ["Prepared", "Parameters", "Design", "prepare", "certify_small_gain",
            "algorithm1", "choose_grid", "design", "design_payload", "describe_obligations", "FORMAT",
            "canonical_sha256"]
-
-FORMAT = "certify/1"
 
 
 def canonical_sha256(obj):
@@ -328,17 +327,17 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None):
 
 
 def _self_check(d):
-    """Verify (14), (19), (13) exactly before anything is emitted."""
-    q, p, lin = d.prepared.quotient, d.params, d.prepared.linear
-    for e in q.edges:
-        i, j = e.target, e.source
-        if lin[j].alpha_inv * p.varpi[j] + p.phi[i][j] > p.vartheta[i]:
-            raise DesignError(f"internal error: (14) fails on {i} <- {j}", equation="(14)")
-    for i in q.nodes:
-        g = lin[i]
-        if g.gamma_hat * d.eta_x[i] > (1 - g.kappa) * p.varpi[i] - g.rho_w * p.vartheta[i] \
-                - g.rho_u * p.eta_u[i] or not 0 < p.varpi[i] <= d.precision:
-            raise DesignError(f"internal error: (19) or (13) fails at {i}", equation="(19)")
+    """Discharge the kernel's obligations before anything is emitted.
+
+    The kernel decides (14), (19), (13) and the rest on the payload this
+    design emits: the search side keeps no copy of them.
+    """
+    from .check.obligations import discharge
+
+    failed = [o for o in discharge(d.payload(), d.prepared.quotient) if o.holds is False]
+    if failed:
+        raise DesignError(f"internal error: {failed[0].id} fails", equation=failed[0].equation,
+                          fix="report this network to the certify developers")
 
 
 def design_payload(network, precision, eta_x=None, eta_u=None, cells=None):

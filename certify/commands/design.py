@@ -69,7 +69,7 @@ def build_payload(args):
 
 def _as_check_would(payload, allow_unverified):
     """Refuse a payload that ``certify check`` would refuse, in its words."""
-    from certify.check.cli import describe
+    from certify.explain import describe
     from certify.check.verify import check_payload
 
     obs, problems = check_payload(payload)
