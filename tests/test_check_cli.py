@@ -127,3 +127,51 @@ def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
     as_json = json.loads(certify("check", cert, "--pub", pub, "--allow-unverified", "--json").stdout)
     assert as_json["valid"] is True and as_json["allow_unverified"] is True
     assert as_json["warning"].startswith("valid only by --allow-unverified: 1 claim is unverified")
+
+
+def _build():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("certbuild", DATA / "build.py")
+    build = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build)
+    return build
+
+
+def test_show_refuses_a_non_canonical_payload_as_check_does(tmp_path):
+    build = _build()
+    cert = tmp_path / "loose.cert"
+    cert.write_bytes(build.sign_bytes(json.dumps(build.case_study_payload()).encode(), "signer"))
+    for args in (("show", cert), ("check", cert, "--pub", DATA / "signer.pub")):
+        proc = certify(*args)
+        assert proc.returncode == 2 and "not canonical JSON (RFC 8785)" in proc.stderr, args
+
+
+def kernel(*args):
+    return subprocess.run([sys.executable, "-m", "certify.check", *map(str, args)],
+                          capture_output=True, text=True, encoding="utf-8", cwd=ROOT, timeout=60)
+
+
+def test_the_kernel_front_end_says_valid_or_names_the_failing_obligations():
+    ok = kernel(DATA / "good.cert", "--pub", DATA / "signer.pub")
+    assert (ok.returncode, ok.stdout) == (0, "VALID: 103 obligations hold\n")
+    bad = kernel(DATA / "vartheta_too_small.cert", "--pub", DATA / "liar.pub")
+    lines = bad.stdout.splitlines()
+    assert bad.returncode == 1 and lines[0] == "INVALID"
+    assert "  compositional:G3.even<-G3.even (14) fails" in lines
+    assert all(line.startswith("  compositional:") for line in lines[1:])
+    lie = kernel(DATA / "good.cert", "--pub", DATA / "liar.pub")
+    assert lie.returncode == 1 and "signature does not verify" in lie.stdout
+    for args in ((DATA / "not_json.cert", "--pub", DATA / "signer.pub"), (DATA / "good.cert",)):
+        proc = kernel(*args)
+        assert proc.returncode == 2 and proc.stdout == "" and "Traceback" not in proc.stderr
+
+
+def test_the_kernel_front_end_imports_no_search_code():
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "certify.check",
+                           DATA / "good.cert", "--pub", DATA / "signer.pub"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=60)
+    modules = {line.split("|")[-1].strip() for line in proc.stderr.splitlines()
+               if line.startswith("import time:")}
+    search = {m for m in modules if m.startswith("certify.") and not m.startswith("certify.check")}
+    assert proc.returncode == 0 and "certify.check.verify" in modules
+    assert not modules & set(SEARCH_STACK) and search <= {"certify.api"}, sorted(search)

@@ -21,7 +21,8 @@ def _text(value):
 
 def run(args):
     """Print the payload's classes, SCCs and obligations; return 0."""
-    from certify.check.envelope import MAX_ENVELOPE_BYTES, read_envelope, read_json, sha256_hex
+    from certify.check.envelope import (MAX_ENVELOPE_BYTES, canonical_json, read_envelope,
+                                        read_json, sha256_hex)
     from certify.check.errors import FormatError
     from certify.check.verify import read_file
 
@@ -37,6 +38,9 @@ def run(args):
         raise
     if not isinstance(payload, dict):
         raise FormatError("the payload is not a JSON object", file=args.cert)
+    if canonical_json(payload) != env.payload:   # refused as check refuses it: same bytes read
+        raise FormatError("the payload is not canonical JSON (RFC 8785)", key="payload",
+                          file=args.cert, fix="sign the canonical form, as certify design does")
     print(NOT_CHECKED)
     print(f"certificate {args.cert}: format {_text(payload.get('format'))}, "
           f"payload sha256 {sha256_hex(env.payload)}")
