@@ -1006,8 +1006,9 @@ def test_cli_a_certificate_that_does_not_verify(capsys):
                    "another key)\n")
     code, out, err = cli(capsys, SCS, "--cell", "G1:3", "--json", cert=CERTS /
                          "eta_x_one_fifth.cert", pub=LIAR)
-    reason = ("quantization:G3.odd: gamma_hat(eta_x) = 1/5 > 8/75 = varpi - kappa(varpi) - "
-              "rho_w(vartheta) - rho_u(eta_u) = 4/5 - 34/75 - 6/25 - 0")
+    # The kernel's own front end names the obligation and its equation; the
+    # sentence (certify.explain) returns once check-controller leaves the kernel.
+    reason = "quantization:G3.odd (19)"
     assert (code, err) == (1, "")
     assert json.loads(out) == {"certificate": str(CERTS / "eta_x_one_fifth.cert"),
                                "controller": str(SCS), "safe": False,
