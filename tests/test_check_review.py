@@ -147,7 +147,8 @@ def test_a_costly_gain_at_a_huge_argument_is_refused_not_computed(check):
     rc, text = check(p)
     assert rc == 1, text
     assert "(14) fails for edge N1<-N0: cannot compute alpha_lower^-1" in text
-    assert "bits" in text
+    # Gains are c*r only: the costly ell is refused by name, never evaluated.
+    assert "ell is not c*r" in text
 
 
 def test_the_same_gain_at_a_small_argument_is_still_computed(check):
