@@ -151,11 +151,12 @@ def test_a_costly_gain_at_a_huge_argument_is_refused_not_computed(check):
     assert "ell is not c*r" in text
 
 
-def test_the_same_gain_at_a_small_argument_is_still_computed(check):
-    # The size refusal is about the argument, not the gain: ϖ = 4/5 evaluates.
+def test_the_same_gain_at_a_small_argument_is_refused_the_same_way(check):
+    # The refusal is about the gain language, not the argument: ϖ = 4/5 too.
     heavy = "+".join(f"(r+{k}/{k + 1})^16*(r+1)^16*(r+3)^16*(r+5)^16" for k in (2, 3))
     rc, text = check(_coupled(3, heavy))
-    assert rc == 1 and "(14) fails for edge N1<-N0: alpha_lower^-1(varpi_j) + phi_ij = " in text
+    assert rc == 1 and "(14) fails for edge N1<-N0: cannot compute alpha_lower^-1" in text
+    assert "ell is not c*r" in text
 
 
 @pytest.mark.parametrize("edit", [
