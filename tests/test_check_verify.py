@@ -11,7 +11,7 @@ import pytest
 import rfc8785
 from hypothesis import example, given, strategies as st
 
-from certify.check.cli import describe
+from certify.explain import describe, detail
 from certify.check.errors import FormatError
 from certify.check.verify import Verdict, check_certificate, read_file
 
@@ -115,8 +115,8 @@ def test_round_trip_design_sign_check(tmp_path):
     assert v.valid, [describe(o) for o in v.failed] + list(v.problems)
     assert v.payload == json.loads(rfc8785.dumps(payload))
     by_id = {o.id: o for o in v.obligations}
-    assert "1/10 <= 8/75" in by_id["quantization:G3.odd"].detail
-    assert "epsilon = 4/5 >= 4/5" in by_id["accuracy:network"].detail
+    assert "1/10 <= 8/75" in detail(by_id["quantization:G3.odd"])
+    assert "epsilon = 4/5 >= 4/5" in detail(by_id["accuracy:network"])
     # design's own claim of the same network, and another key, are both refused.
     assert not check_certificate(cert, build.public_pem("liar")).valid
 
@@ -226,3 +226,14 @@ def test_a_network_too_costly_to_fold_is_refused_before_folding():
     p["network_sha256"] = build.network_sha256(p["network"])
     code, text = outcome(build.sign(p), SIGNER_PUB)
     assert code == 2 and "cells to fold, more than 100000" in text
+
+
+def test_the_verdict_carries_the_parsed_network_quotient_and_parameters():
+    from pathlib import Path
+
+    from certify.check.verify import check_certificate
+    data = Path(__file__).parent / "data" / "certificates"
+    v = check_certificate((data / "good.cert").read_bytes(), (data / "signer.pub").read_bytes())
+    assert set(v.quotient.nodes) == set(v.payload["classes"]) == set(v.parameters.classes)
+    assert v.network.quotient().nodes.keys() == v.quotient.nodes.keys()
+    assert v.parameters.precision == F(v.payload["precision"])
