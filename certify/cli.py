@@ -20,7 +20,7 @@ COMMANDS = {
     "check": ("certify.check.cli", "check a signed certificate (trusted, exact)"),
     "show": ("certify.commands.show", "print a certificate for a human, without checking it"),
     "synthesize": ("certify.commands.synthesize", "build local symbolic models and safety controllers"),
-    "check-controller": ("certify.check.controller_cli",
+    "check-controller": ("certify.commands.check_controller",
                          "check a controller (or a directory of them) against a certificate"),
     "simulate": ("certify.commands.simulate", "simulate the closed loop and plot it"),
     "report": ("certify.commands.report", "write a self-contained HTML report of a certificate"),

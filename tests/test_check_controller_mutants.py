@@ -20,11 +20,12 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from certify.check import controller_cli, expr
+from certify.check import expr
 from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controller, Grid,
                                       _Counts, _cover, check_controller, image_box,
-                                      internal_box, parse_certify, read_controller,
-                                      shortest_decimal)
+                                      internal_box, parse_certify, read_controller)
+from certify.check.scots import shortest_decimal
+from certify.commands import check_controller as controller_cli
 from certify.check.errors import FormatError
 from certify.check.network import load_network
 from certify.cli import main

@@ -680,8 +680,8 @@ def test_check_json_in_process(capsys):
 def test_check_controller_escapes_what_stdout_cannot_encode(monkeypatch):
     import io
 
-    from certify.check import controller_cli
     from certify.cli import main
+    from certify.commands import check_controller as controller_cli
     # Optimality details carry ϖ and η; a stdout in ASCII must not crash on them.
     lie = verify.Verdict(False, (), None, "0" * 64, (), ("ϖ ≤ 4/5 fails",))
     monkeypatch.setattr(controller_cli, "check_files", lambda cert, pub: lie)

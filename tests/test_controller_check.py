@@ -239,7 +239,7 @@ def test_wrong_node_and_coarse_grid_are_named(tmp_path):
 # -- the checker stays trusted, and never shows a traceback ------------------
 
 TRUSTED = [ROOT / "certify" / "check" / "controller.py",
-           ROOT / "certify" / "check" / "controller_cli.py"]
+           ROOT / "certify" / "check" / "scots.py"]
 
 
 @pytest.mark.parametrize("path", TRUSTED, ids=lambda p: p.name)

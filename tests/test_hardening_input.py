@@ -25,8 +25,8 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from certify.check import envelope, expr
-from certify.check.controller import (MAX_JSON_BYTES, MAX_LINE, grid_limit, parse_scots,
-                                      read_controller)
+from certify.check.controller import MAX_JSON_BYTES, grid_limit, read_controller
+from certify.check.scots import MAX_LINE, parse_scots
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import load_network
 from certify.check.rational import read_rational

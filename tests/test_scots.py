@@ -10,7 +10,8 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from certify.abstraction import abstract
-from certify.check.controller import parse_scots, read_controller, shortest_decimal
+from certify.check.controller import read_controller
+from certify.check.scots import parse_scots, shortest_decimal
 from certify.check.errors import FormatError
 from certify.controller_file import read_local, scots_eta, scots_text
 from certify.spec import load_spec

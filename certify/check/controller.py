@@ -25,21 +25,28 @@ enclosure. A box lies in the union of winning cells when every cell whose
 interior it meets is winning; an image that is flat on a cell face must be
 covered on both sides (conservative only on that measure-zero case).
 
+Speed: the check works on runs of winning cells along the first
+dimension that allow the same inputs. For affine f the cover of a cell's
+image is an integer affine function of the cell's grid coordinates over
+one common denominator (no Fraction in the loop), monotone along a run,
+and a box query costs O(1) on a summed-area table of the winning cells.
+When the cover moves in one dimension only, a run is checked at its two
+ends. An offence is then recomputed, and reported, in exact Fractions.
+
 Files: certify's own JSON format (``certify-controller/1``, see
-``certify/controller_file.py``) and SCOTS v0.2 StaticController text.
-SCOTS prints doubles at 17 digits (``0.10000000000000001``); each is read
-as the shortest decimal that rounds to the same double (``0.1``), then
-exactly as a Fraction. That is computed here in integer arithmetic, no
-float is ever formed.
+``certify/controller_file.py``) and SCOTS v0.2 StaticController text
+(`certify.check.scots`).
 """
 
 from __future__ import annotations
 
 import io
-import re
 from array import array
 from dataclasses import dataclass
 from fractions import Fraction
+from itertools import accumulate
+from math import lcm
+from operator import add
 
 from . import expr
 from .envelope import read_json
@@ -47,15 +54,13 @@ from .errors import FormatError
 from .rational import read_rational
 
 __all__ = ["Grid", "Controller", "Offence", "ControllerVerdict", "read_controller",
-           "parse_certify", "parse_scots", "shortest_decimal", "internal_box",
+           "parse_certify", "check_grid", "internal_box",
            "image_box", "check_controller", "grid_limit", "FORMAT", "KINDS", "MAX_BYTES",
            "MAX_GRID", "MAX_INPUTS"]
 
 FORMAT = "certify-controller/1"
 MAX_BYTES = 256 << 20      # a SCOTS file, read line by line
 MAX_JSON_BYTES = 8 << 20   # a certify controller, parsed whole
-MAX_LINE = 1 << 16         # a line of a SCOTS file
-MAX_HEADER_LINES = 256     # lines of a SCOTS file besides one per grid point
 MAX_GRID = 10_000_000      # grid points of one controller
 MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
@@ -64,79 +69,6 @@ REFINE = 16                # a controller's grid points per point of the certifi
 # (proofs/controller.py; the drift test keeps the two equal). The other
 # kinds (node, class, grid, input) reject a controller before the check.
 KINDS = {"safe_set": "Def. safety controller", "image": "Def. safety controller"}
-
-
-# -- numbers ----------------------------------------------------------------
-
-_DECIMAL = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,4})?")
-
-
-def _floor_log(q, base):
-    """Return the integer e with base**e <= q < base**(e + 1), q > 0."""
-    e = q.numerator.bit_length() - q.denominator.bit_length() if base == 2 else \
-        len(str(q.numerator)) - len(str(q.denominator))
-    while Fraction(base) ** e > q:
-        e -= 1
-    while Fraction(base) ** (e + 1) <= q:
-        e += 1
-    return e
-
-
-def _round_half_even(q):
-    n = q.numerator // q.denominator
-    rest = q - n
-    if rest > Fraction(1, 2) or (rest == Fraction(1, 2) and n % 2):
-        n += 1
-    return n
-
-
-def _nearest_double(q):
-    """Round a rational to the nearest IEEE double, exactly."""
-    if q == 0:
-        return Fraction(0)
-    sign, q = (1, q) if q > 0 else (-1, -q)
-    e = max(_floor_log(q, 2), -1022)     # below 2^-1022 the spacing stays 2^-1074
-    scale = Fraction(2) ** (e - 52)
-    value = _round_half_even(q / scale) * scale
-    if value >= Fraction(2) ** 1024:
-        # str() of the rational could pass Python's 4300-digit limit: give its size.
-        raise FormatError("number too large for a double", value=f"about 2^{e}",
-                          fix="a double is below 2^1024 (about 1.8e308)")
-    return sign * value
-
-
-def _double(text):
-    """Return the double nearest to a decimal, exactly."""
-    if len(text) > 40 or not _DECIMAL.fullmatch(text):
-        raise FormatError("not a decimal number", value=text[:40])
-    return _nearest_double(Fraction(text))
-
-
-def shortest_decimal(text):
-    """Read a decimal as the shortest decimal of its nearest double.
-
-    Parameters
-    ----------
-    text : str
-        A decimal such as ``0.10000000000000001`` (as SCOTS prints).
-
-    Returns
-    -------
-    Fraction
-        The shortest decimal that rounds to the same double (what Python's
-        ``repr`` of the double prints), exactly: ``1/10`` for the example.
-    """
-    double = _double(text)
-    if double == 0:
-        return Fraction(0)
-    sign, v = (1, double) if double > 0 else (-1, -double)
-    top = _floor_log(v, 10)
-    for digits in range(1, 18):
-        step = Fraction(10) ** (top - digits + 1)
-        candidate = _round_half_even(v / step) * step
-        if candidate < Fraction(2) ** 1024 and _nearest_double(candidate) == v:
-            return sign * candidate
-    return sign * v   # unreachable: 17 digits always round-trip
 
 
 # -- records ----------------------------------------------------------------
@@ -267,12 +199,13 @@ def read_controller(data, name="controller", max_grid=MAX_GRID):
         if len(data) > MAX_BYTES:
             raise FormatError(f"controller file larger than {MAX_BYTES} bytes", file=name)
         data = io.BytesIO(data)
+    from .scots import Lines, parse_scots
     head = data.read(1024)
     try:
         if head.lstrip().startswith(b"{"):
             return parse_certify(head + data.read(MAX_JSON_BYTES + 1 - len(head)), max_grid)
         if head.lstrip().startswith(b"#SCOTS:"):
-            return parse_scots(_Lines(data, head), max_grid)
+            return parse_scots(Lines(data, head), max_grid)
     except FormatError as err:
         err.file = name
         err.args = (err.render(),)
@@ -294,7 +227,7 @@ def _list(value, key, most):
     return value
 
 
-def _check_grid(eta, first, count, most=MAX_GRID):
+def check_grid(eta, first, count, most=MAX_GRID):
     if not 1 <= len(eta) <= MAX_DIM or not len(eta) == len(first) == len(count):
         raise FormatError(f"a grid needs 1 to {MAX_DIM} dimensions, equal in eta, first, count",
                           key="grid")
@@ -344,7 +277,7 @@ def parse_certify(text, max_grid=MAX_GRID):
              for v in _list(grid_raw["first"], "grid.first", MAX_DIM)]
     count = [_int(v, "grid.count", 1, MAX_GRID)
              for v in _list(grid_raw["count"], "grid.count", MAX_DIM)]
-    grid = _check_grid(eta, first, count, max_grid)
+    grid = check_grid(eta, first, count, max_grid)
     rows = [tuple(read_rational(v, key="input_values") for v in _list(r, "input_values", 64))
             for r in _list(data["input_values"], "input_values", MAX_INPUTS)]
     inputs = _inputs_of(rows, len(_list(data["inputs"], "inputs", 64)))
@@ -362,156 +295,28 @@ def parse_certify(text, max_grid=MAX_GRID):
         if not allowed or list(allowed) != sorted(set(allowed)):
             raise FormatError("a run allows a non-empty, sorted set of inputs", key="winning",
                               value=repr(run)[:40])
-        for i in range(lo, hi + 1):
-            winning[i] = allowed
+        winning.update(dict.fromkeys(range(lo, hi + 1), allowed))
         last = hi
     return Controller("certify", data["node"], data["class"], data["payload_sha256"],
                       grid, inputs, winning)
 
 
-class _Lines:
-    """The non-blank lines of a stream, stripped, bounded in length and number."""
-
-    def __init__(self, fh, head=b""):
-        self.fh, self.head, self.n, self.size, self.most = fh, io.BytesIO(head), 0, 0, \
-            MAX_HEADER_LINES
-
-    def read(self):
-        while True:
-            raw = self.head.readline(MAX_LINE + 1)    # the bytes already read, then the file
-            if not raw.endswith(b"\n"):
-                raw += self.fh.readline(MAX_LINE + 1 - len(raw))
-            if not raw:
-                return None
-            self.n, self.size = self.n + 1, self.size + len(raw)
-            if len(raw) > MAX_LINE or self.n > self.most or self.size > MAX_BYTES:
-                raise FormatError(f"line {self.n}: " + (
-                    f"longer than {MAX_LINE} bytes" if len(raw) > MAX_LINE else
-                    "more lines than the grid has points" if self.n > self.most else
-                    f"the file passes {MAX_BYTES} bytes"), fix="give the file SCOTS wrote")
-            if raw.strip():
-                if not raw.isascii():
-                    raise FormatError(f"line {self.n}: not ASCII text")
-                return self.n, raw.strip().decode("ascii")
-
-    def next(self, what):
-        line = self.read()
-        if line is None:
-            raise FormatError(f"unexpected end of file, expected {what}")
-        return line
-
-    def expect(self, tag):
-        n, line = self.next(tag)
-        if line != tag:
-            raise FormatError(f"line {n}: expected {tag!r}", value=line[:40])
-
-    def block(self, tag):
-        self.expect(tag)
-        n, line = self.next("#BEGIN:n")
-        m = re.fullmatch(r"#BEGIN:([0-9]{1,2})", line)
-        if not m:
-            raise FormatError(f"line {n}: expected #BEGIN:n after {tag}", value=line[:40])
-        values = [self.next("a number")[1] for _ in range(int(m.group(1)))]
-        self.expect("#END")
-        return values
-
-
-def _on_grid(what, tag, text, k, eta, doubles):
-    # Judged as written: the double nearest to the grid point k·η, or the one
-    # SCOTS computes for it in doubles; no tolerance beyond that.
-    if _double(text) not in {_nearest_double(v) for v in doubles}:
-        raise FormatError(f"{what}: {tag} is not a grid point (a multiple of ETA) as a double",
-                          value=text, fix=f"the nearest grid point is {k}·{eta} = {k * eta}")
-
-
-def _scots_grid(lines, what, most=MAX_GRID):
-    lines.expect("#TYPE:UNIFORMGRID")
-    lines.expect("#MEMBER:DIM")
-    n, line = lines.next("the dimension")
-    if not re.fullmatch(r"[1-9]", line) or int(line) > MAX_DIM:
-        raise FormatError(f"line {n}: {what} dimension must be 1..{MAX_DIM}", value=line[:20])
-    dim = int(line)
-    eta, lower, upper = (lines.block(t) for t in
-                         ("#VECTOR:ETA", "#VECTOR:LOWER_LEFT", "#VECTOR:UPPER_RIGHT"))
-    if not len(eta) == len(lower) == len(upper) == dim:
-        raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {dim} entries")
-    etas, first, count = [], [], []
-    for e_text, lo, hi in zip(eta, lower, upper):
-        e, d_e = shortest_decimal(e_text), _double(e_text)
-        if e <= 0:
-            raise FormatError(f"{what}: grid spacing must be positive", value=str(e))
-        k0, k1 = _round_half_even(_double(lo) / e), _round_half_even(_double(hi) / e)
-        _on_grid(what, "LOWER_LEFT", lo, k0, e, (k0 * e, k0 * d_e))
-        _on_grid(what, "UPPER_RIGHT", hi, k1, e, (k1 * e, k1 * d_e,
-                                                  _double(lo) + _nearest_double((k1 - k0) * d_e)))
-        if k1 < k0 or k1 - k0 + 1 > MAX_GRID:
-            raise FormatError(f"{what}: empty or too large grid", value=f"{lo}..{hi}")
-        etas.append(e)
-        first.append(k0)
-        count.append(k1 - k0 + 1)
-    return _check_grid(etas, first, count, most)
-
-
-def parse_scots(text, max_grid=MAX_GRID):
-    """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
-    lines = text if isinstance(text, _Lines) else _Lines(io.BytesIO(text.encode("utf-8",
-                                                                              "replace")))
-    lines.expect("#SCOTS:v0.2")
-    lines.expect("#TYPE:STATICCONTROLLER")
-    lines.expect("#SCOTS:STATE_SPACE")
-    grid = _scots_grid(lines, "state space", max_grid)
-    lines.expect("#SCOTS:INPUT_SPACE")
-    ugrid = _scots_grid(lines, "input space")
-    if ugrid.size > MAX_INPUTS:
-        raise FormatError(f"more than {MAX_INPUTS} inputs", value=ugrid.size)
-    inputs = tuple(ugrid.point(j) for j in range(ugrid.size))
-    lines.expect("#TYPE:WINNINGDOMAIN")
-    n, line = lines.next("#MATRIX:DATA")
-    while line.startswith("#SCOTS:"):          # a comment line SCOTS writes
-        n, line = lines.next("#MATRIX:DATA")
-    if line != "#MATRIX:DATA":
-        raise FormatError(f"line {n}: expected '#MATRIX:DATA'", value=line[:40])
-    n, line = lines.next("#BEGIN:N M")
-    m = re.fullmatch(r"#BEGIN:([0-9]{1,9})\s+([0-9]{1,5})", line)
-    if not m or int(m.group(1)) != grid.size or int(m.group(2)) != ugrid.size:
-        raise FormatError(f"line {n}: expected #BEGIN:{grid.size} {ugrid.size} "
-                          "(grid points and inputs)", value=line[:40])
-    lines.most = n + grid.size + MAX_HEADER_LINES      # one line per grid point at most
-    winning = {}
-    while True:
-        n, line = lines.next("#END")
-        if line == "#END":
-            break
-        fields = line.split()
-        if not all(re.fullmatch(r"[0-9]{1,9}", f) for f in fields) or len(fields) > ugrid.size + 1:
-            raise FormatError(f"line {n}: expected 'state input input ...' indices",
-                              value=line[:40])
-        i, allowed = int(fields[0]), sorted({int(f) for f in fields[1:]})
-        if i >= grid.size or i in winning or any(j >= ugrid.size for j in allowed) \
-                or len(allowed) != len(fields) - 1:
-            raise FormatError(f"line {n}: state index out of range, repeated, or bad inputs",
-                              value=line[:40])
-        if allowed:
-            winning[i] = tuple(allowed)
-    extra = lines.read()
-    if extra is not None:
-        raise FormatError(f"line {extra[0]}: unexpected text after #END", value=extra[1][:40])
-    return Controller("scots", None, None, None, grid, inputs, winning)
-
-
 # -- the exact check --------------------------------------------------------
+
+def _hull(terms, lo, hi=None):
+    """Return lo + Σ c·[a, b] in interval arithmetic, terms (c, (a, b))."""
+    hi = lo if hi is None else hi
+    for c, (a, b) in terms:
+        lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
+    return lo, hi
+
 
 def _range(tree, names, box):
     """Return the exact hull of an affine tree over a box, else an enclosure."""
     aff = expr.affine(tree, names)
     if aff is None:
         return expr.interval(tree, box)
-    coeffs, lo = aff
-    hi = lo
-    for name, c in coeffs.items():
-        a, b = box[name]
-        lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
-    return lo, hi
+    return _hull(((c, box[n]) for n, c in aff[0].items()), aff[1])
 
 
 def internal_box(quotient, name):
@@ -542,23 +347,14 @@ class _Image:
     """The image hull of a cell under f, with the affine forms read once."""
 
     def __init__(self, cls, wbox):
-        self.cls = cls
-        self.wbox = wbox
-        self.names = cls.states + cls.inputs + cls.internal
-        self.forms = []
+        self.cls, self.wbox, self.forms = cls, wbox, []
         for tree in cls.dynamics:
-            aff = expr.affine(tree, self.names)
-            if aff is None:
-                self.forms.append(None)
-                continue
-            coeffs, const = aff
+            aff = expr.affine(tree, cls.states + cls.inputs + cls.internal)
             # The internal inputs add a fixed interval: fold it into the constant.
-            w_lo = w_hi = const
-            for name, (a, b) in zip(cls.internal, wbox):
-                c = coeffs[name]
-                w_lo, w_hi = (w_lo + c * a, w_hi + c * b) if c >= 0 else (w_lo + c * b, w_hi + c * a)
-            self.forms.append(([coeffs[n] for n in cls.states], [coeffs[n] for n in cls.inputs],
-                               w_lo, w_hi))
+            self.forms.append(aff and ([aff[0][n] for n in cls.states],
+                                       [aff[0][n] for n in cls.inputs],
+                                       _hull(((aff[0][n], ab) for n, ab in
+                                              zip(cls.internal, wbox)), aff[1])))
 
     def __call__(self, cell, u):
         out = []
@@ -568,14 +364,29 @@ class _Image:
                 box.update((n, (v, v)) for n, v in zip(self.cls.inputs, u))
                 box.update(zip(self.cls.internal, self.wbox))
                 out.append(expr.interval(tree, box))
-                continue
-            xs, us, lo, hi = form
-            shift = sum((c * v for c, v in zip(us, u)), Fraction(0))
-            lo, hi = lo + shift, hi + shift
-            for c, (a, b) in zip(xs, cell):
-                lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
-            out.append((lo, hi))
+            else:
+                shift = sum((c * v for c, v in zip(form[1], u)), Fraction(0))
+                out.append(_hull(zip(form[0], cell), form[2][0] + shift, form[2][1] + shift))
         return tuple(out)
+
+    def integer_forms(self, grid, u):
+        """Return per dimension (a_lo, a_hi, b, D): the cover as integers.
+
+        The cover of cell k is [⌊(a_lo + b·k)/D⌋, ⌈(a_hi + b·k)/D⌉] (then
+        ordered), equal to `_cover` of the exact hull: one common
+        denominator D per dimension, no Fraction in the inner loop.
+        """
+        out = []
+        for (xs, us, (w_lo, w_hi)), eta in zip(self.forms, grid.eta):
+            shift = sum((c * v for c, v in zip(us, u)), Fraction(0))
+            half = sum((abs(c) * e / 2 for c, e in zip(xs, grid.eta)), Fraction(0))
+            terms = [(w_lo + shift - half) / eta + Fraction(1, 2),
+                     (w_hi + shift + half) / eta - Fraction(1, 2)]
+            terms += [c * e / eta for c, e in zip(xs, grid.eta)]
+            den = lcm(*(t.denominator for t in terms))
+            ints = [t.numerator * (den // t.denominator) for t in terms]
+            out.append((ints[0], ints[1], ints[2:], den))
+        return out
 
 
 def image_box(cls, cell, u, wbox):
@@ -612,24 +423,37 @@ def _cover(image, eta):
     return out
 
 
+def _int_cover(forms, ks):
+    """Return `_cover` of the image of cell ks from `integer_forms`."""
+    out = []
+    for a_lo, a_hi, b, den in forms:
+        t = sum(x * k for x, k in zip(b, ks)) if len(b) > 1 else b[0] * ks[0]
+        lo, hi = (a_lo + t) // den, -((-a_hi - t) // den)
+        out.append((lo, hi) if lo <= hi else (hi, lo))
+    return out
+
+
 class _Counts:
     """Summed-area table of the winning cells, for exact box queries."""
 
-    def __init__(self, grid, winning):
-        self.grid = grid
-        self.shape = [c + 1 for c in grid.count]
-        self.strides = [1]
+    def __init__(self, grid, runs):
+        runs = _runs(grid, runs) if isinstance(runs, dict) else runs   # or winning cells
+        self.grid, self.shape, self.strides = grid, [c + 1 for c in grid.count], [1]
         for s in self.shape[:-1]:
             self.strides.append(self.strides[-1] * s)
-        table = array("q", bytes(8 * self.strides[-1] * self.shape[-1]))
-        for index in winning:
-            ks = grid.unravel(index)
-            table[sum((k - f + 1) * st for k, f, st in zip(ks, grid.first, self.strides))] = 1
-        for axis, st in enumerate(self.strides):
-            n = self.shape[axis]
-            for i in range(len(table)):
-                if (i // st) % n:
-                    table[i] += table[i - st]
+        total = self.strides[-1] * self.shape[-1]
+        table = array("q", bytes(8 * total))
+        for lo, hi, _ in runs:       # a run is a segment along the first dimension
+            p = sum((k - f + 1) * st for k, f, st in zip(grid.unravel(lo), grid.first,
+                                                         self.strides))
+            table[p:p + hi - lo + 1] = array("q", [1]) * (hi - lo + 1)
+        for axis, (st, n) in enumerate(zip(self.strides, self.shape)):
+            for block in range(0, total, st * n):
+                if axis == 0:
+                    table[block:block + n] = array("q", accumulate(table[block:block + n]))
+                    continue
+                for s in range(block + st, block + st * n, st):
+                    table[s:s + st] = array("q", map(add, table[s:s + st], table[s - st:s]))
         self.table = table
 
     def count(self, box):
@@ -639,31 +463,42 @@ class _Counts:
         for corner in range(1 << len(rel)):
             i, sign = 0, 1
             for d, (lo, hi) in enumerate(rel):
-                if corner >> d & 1:
-                    i += hi * self.strides[d]
-                else:
-                    i += lo * self.strides[d]
-                    sign = -sign
+                i += (hi if corner >> d & 1 else lo) * self.strides[d]
+                sign = sign if corner >> d & 1 else -sign
             total += sign * self.table[i]
         return total
 
+    def full(self, box):
+        """Return whether a box lies in the grid and is wholly winning."""
+        volume = 1
+        for (lo, hi), f, c in zip(box, self.grid.first, self.grid.count):
+            if lo < f or hi > f + c - 1:
+                return False
+            volume *= hi - lo + 1
+        return self.count(box) == volume
+
     def losing(self, box):
         """Return one non-winning cell of a box (grid coordinates), or None."""
-        volume = 1
-        for lo, hi in box:
-            volume *= hi - lo + 1
-        if self.count(box) == volume:
+        if self.full(box):
             return None
         while any(lo < hi for lo, hi in box):
             d = max(range(len(box)), key=lambda a: box[a][1] - box[a][0])
             lo, hi = box[d]
-            mid = (lo + hi) // 2
-            low = box[:d] + [(lo, mid)] + box[d + 1:]
-            vol = 1
-            for a, b in low:
-                vol *= b - a + 1
-            box = low if self.count(low) < vol else box[:d] + [(mid + 1, hi)] + box[d + 1:]
+            low = box[:d] + [(lo, (lo + hi) // 2)] + box[d + 1:]
+            box = low if not self.full(low) else box[:d] + [((lo + hi) // 2 + 1, hi)] + box[d + 1:]
         return tuple(lo for lo, _ in box)
+
+
+def _runs(grid, winning):
+    """Return the winning cells as runs [first, last, inputs] along a row."""
+    runs, row = [], grid.count[0]
+    for i in sorted(winning):
+        a = winning[i]
+        if runs and runs[-1][1] == i - 1 and i % row and runs[-1][2] == a:
+            runs[-1][1] = i
+        else:
+            runs.append([i, i, a])
+    return runs
 
 
 def _admissible(cls, u):
@@ -698,7 +533,7 @@ def grid_limit(quotient, classes, node=None):
     return min(size, MAX_GRID)
 
 
-def check_controller(network, node, classes, controller):
+def check_controller(network, node, classes, controller, quotient=None):
     """Check a local controller exactly against a certified node.
 
     Parameters
@@ -710,6 +545,8 @@ def check_controller(network, node, classes, controller):
     classes : dict
         The certificate payload's ``classes`` table (for η^x).
     controller : Controller
+    quotient : Quotient, optional
+        The network's quotient, when the caller has folded it already.
 
     Returns
     -------
@@ -717,7 +554,7 @@ def check_controller(network, node, classes, controller):
         Safe, or the first offence: the cell (index and coordinates), the
         input, and where its image reaches.
     """
-    quotient = network.quotient()
+    quotient = network.quotient() if quotient is None else quotient
     cells = len(controller.winning)
 
     def fail(kind, message, **kw):
@@ -736,7 +573,7 @@ def check_controller(network, node, classes, controller):
         return fail("node", f"the certificate has no parameters for {node}")
     eta_x = read_rational(classes[node].get("eta_x"), key=f"classes.{node}.eta_x")
     grid = controller.grid
-    _check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, classes, node))
+    check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, classes, node))
     if len(grid.eta) != len(cls.states):
         return fail("class", f"the controller has {len(grid.eta)} state dimensions, "
                     f"class {cls.name} has {len(cls.states)}")
@@ -750,60 +587,93 @@ def check_controller(network, node, classes, controller):
             return fail("grid", f"{at}grid spacing {e} in dimension {cls.states[d]} is "
                         f"coarser than the certificate's eta_x = {eta_x} for {node} (19)",
                         cell=i, point=None if i is None else grid.point(i))
-    notes = []
+    runs = _runs(grid, controller.winning)
     for j, u in enumerate(controller.inputs):
         if not _admissible(cls, u):
-            users = [i for i in sorted(controller.winning) if j in controller.winning[i]]
+            users = [r[0] for r in runs if j in r[2]]
             if users:
-                i = users[0]
-                return fail("input", f"cell {i} at {_show(grid.point(i))} allows input "
-                            f"{_show(u)}, which is outside the input set of class {cls.name}",
-                            cell=i, point=grid.point(i), input=u)
-    # (i): every winning cell inside the safe set.
-    for i in sorted(controller.winning):
+                return fail("input", f"cell {users[0]} at {_show(grid.point(users[0]))} allows "
+                            f"input {_show(u)}, which is outside the input set of class "
+                            f"{cls.name}", cell=users[0], point=grid.point(users[0]), input=u)
+
+    def outside(i):
         cell = grid.cell(i)
-        for (lo, hi), (s_lo, s_hi) in zip(cell, n.safe_set):
-            if lo < s_lo or hi > s_hi:
-                return fail("safe_set", f"cell {i} at {_show(grid.point(i))} is "
-                            f"[{_show(c[0] for c in cell)}, {_show(c[1] for c in cell)}], "
-                            f"not inside the safe set of {node}", cell=i,
-                            point=grid.point(i), image=cell)
-        # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
-        for (lo, hi), (x_lo, x_hi) in zip(cell, cls.state_set):
-            if lo < x_lo or hi > x_hi:
-                return fail("safe_set", f"cell {i} at {_show(grid.point(i))} is not inside "
-                            f"the state set of class {cls.name}", cell=i,
-                            point=grid.point(i), image=cell)
+        for box, what in ((n.safe_set, f"the safe set of {node}"),
+                          (cls.state_set, f"the state set of class {cls.name}")):
+            # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
+            if any(lo < s_lo or hi > s_hi for (lo, hi), (s_lo, s_hi) in zip(cell, box)):
+                shown = f"is [{_show(c[0] for c in cell)}, {_show(c[1] for c in cell)}], " \
+                    if box is n.safe_set else "is "
+                return fail("safe_set", f"cell {i} at {_show(grid.point(i))} {shown}not "
+                            f"inside {what}", cell=i, point=grid.point(i), image=cell)
+        return None
+
+    # (i): every winning cell inside the safe set, as integer bounds on k.
+    bounds = [(-_floor(-(max(s[0], x[0]) / e + Fraction(1, 2))),
+               _floor(min(s[1], x[1]) / e - Fraction(1, 2)))
+              for s, x, e in zip(n.safe_set, cls.state_set, grid.eta)]
+    inside = lambda ks: all(a <= k <= b for k, (a, b) in zip(ks, bounds))  # noqa: E731
+    for lo, hi, _ in runs:
+        first = grid.unravel(lo)
+        if not inside(first) or not inside((first[0] + hi - lo,) + first[1:]):
+            for i in range(lo, hi + 1):
+                if not inside((first[0] + i - lo,) + first[1:]) and (bad := outside(i)):
+                    return bad
     # (ii): every allowed input keeps the whole cell in the winning cells.
-    wbox = internal_box(quotient, node)
-    counts = _Counts(grid, controller.winning)
-    image_of = _Image(cls, wbox)
-    pairs = 0
-    for i in sorted(controller.winning):
-        cell = grid.cell(i)
-        for j in controller.winning[i]:
-            u = controller.inputs[j]
-            pairs += 1
-            try:
-                image = image_of(cell, u)
-            except ZeroDivisionError:
-                return fail("image", f"cell {i}: f cannot be enclosed (a divisor may be 0)",
-                            cell=i, point=grid.point(i), input=u)
-            box = _cover(image, grid.eta)
-            where = f"cell {i} at {_show(grid.point(i))} with input {_show(u)}"
-            shown = f"[{_show(lo for lo, _ in image)}, {_show(hi for _, hi in image)}]"
-            for (lo, hi), f, c in zip(box, grid.first, grid.count):
-                if lo < f or hi > f + c - 1:
-                    return fail("image", f"{where} reaches {shown}, outside the grid",
-                                cell=i, point=grid.point(i), input=u, image=image,
-                                reaches="outside the grid")
-            bad = counts.losing(list(box))
-            if bad is not None:
-                k = grid.ravel(bad)
-                return fail("image", f"{where} reaches {shown}, which meets cell {k} at "
-                            f"{_show(tuple(b * e for b, e in zip(bad, grid.eta)))}, "
-                            "not winning", cell=i, point=grid.point(i), input=u,
-                            image=image, reaches=k)
-    if not controller.winning:
-        notes.append("the controller's domain is empty")
-    return ControllerVerdict(node, cells, pairs, None, tuple(notes))
+    try:
+        image_of = _Image(cls, internal_box(quotient, node))
+    except ZeroDivisionError:
+        return fail("image", f"the internal inputs of {node} cannot be enclosed "
+                    "(a divisor may be 0 on a safe set)")
+    counts = _Counts(grid, runs)
+
+    def offence(i, j):
+        u = controller.inputs[j]
+        try:
+            image = image_of(grid.cell(i), u)
+        except ZeroDivisionError:
+            return fail("image", f"cell {i}: f cannot be enclosed (a divisor may be 0)",
+                        cell=i, point=grid.point(i), input=u)
+        box = _cover(image, grid.eta)
+        where = f"cell {i} at {_show(grid.point(i))} with input {_show(u)}"
+        shown = f"[{_show(lo for lo, _ in image)}, {_show(hi for _, hi in image)}]"
+        kw = dict(cell=i, point=grid.point(i), input=u, image=image)
+        if any(lo < f or hi > f + c - 1 for (lo, hi), f, c in zip(box, grid.first, grid.count)):
+            return fail("image", f"{where} reaches {shown}, outside the grid",
+                        reaches="outside the grid", **kw)
+        bad = counts.losing(box)
+        if bad is not None:
+            k = grid.ravel(bad)
+            return fail("image", f"{where} reaches {shown}, which meets cell {k} at "
+                        f"{_show(tuple(b * e for b, e in zip(bad, grid.eta)))}, "
+                        "not winning", reaches=k, **kw)
+        return None
+
+    if None in image_of.forms:     # not affine: an enclosure per (cell, input)
+        for lo, hi, allowed in runs:
+            for i in range(lo, hi + 1):
+                for j in allowed:
+                    if bad := offence(i, j):
+                        return bad
+    else:
+        forms = [image_of.integer_forms(grid, u) for u in controller.inputs]
+        for lo, hi, allowed in runs:
+            first = grid.unravel(lo)
+            last = (first[0] + hi - lo,) + first[1:]
+            for j in allowed:
+                # Along a run the cover moves monotonically; if it moves in one
+                # dimension only, the union of the covers is the box of its ends.
+                if sum(1 for f in forms[j] if f[2][0]) <= 1:
+                    ends = zip(_int_cover(forms[j], first), _int_cover(forms[j], last))
+                    if counts.full([(min(a[0], b[0]), max(a[1], b[1])) for a, b in ends]):
+                        continue
+                for i in range(lo, hi + 1):
+                    ks = (first[0] + i - lo,) + first[1:]
+                    for jj in allowed:
+                        if not counts.full(_int_cover(forms[jj], ks)) and \
+                                (bad := offence(i, jj)):
+                            return bad
+                break
+    pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
+    notes = () if controller.winning else ("the controller's domain is empty",)
+    return ControllerVerdict(node, cells, pairs, None, notes)

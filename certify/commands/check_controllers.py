@@ -5,7 +5,7 @@ DIR by `certify.check.controller.check_controller` for the node it names;
 one line per node and a summary (``--json``: one object). Exit 0 when all
 are safe, 1 when one is not or the certificate does not verify, 2 when a
 file cannot be read. Single files keep going through
-``certify.check.controller_cli``; ``certify.cli`` dispatches here only
+``certify.commands.check_controller``; ``certify.cli`` dispatches here only
 for a directory.
 """
 

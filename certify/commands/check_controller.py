@@ -1,7 +1,9 @@
 """``certify check-controller CERT [--cell C] CONTROLLER --pub PUB``.
 
-Trusted and exact: the certificate must verify, then the controller is
-checked for its node by `certify.check.controller.check_controller`.
+The verdict is the kernel's: the certificate must verify, then the
+controller is checked for its node by
+`certify.check.controller.check_controller`; this module only prints.
+A directory goes to `certify.commands.check_controllers`.
 Exit 0 when safe, 1 when not (the first offending cell, its input and
 where its image reaches are named), 2 when a file cannot be read.
 """
@@ -11,10 +13,10 @@ from __future__ import annotations
 import json
 import sys
 
-from .controller import check_controller, grid_limit, read_controller
-from .errors import CertifyError
-from .network import load_network
-from .verify import check_files, open_input
+from certify.check.controller import check_controller, grid_limit, read_controller
+from certify.check.errors import CertifyError
+from certify.check.network import load_network
+from certify.check.verify import check_files, open_input
 
 __all__ = ["add_arguments", "run"]
 
@@ -49,13 +51,14 @@ def run(args):
             return _say(args, 1, dict(base, safe=False, error="the certificate does not verify",
                                       reasons=why),
                         "UNSAFE: the certificate does not verify: " + "; ".join(why))
-        network = load_network(verdict.payload["network"])
+        network = load_network(verdict.payload["network"])  # K1: verdict.network once it lands
+        quotient = network.quotient()
         try:
             node = network.node_of(args.cell) if args.cell else None
         except CertifyError as err:
             raise err.in_file("argument --cell") from None
         # Bound the grid by the certificate's before a cell of the file is read.
-        limit = grid_limit(network.quotient(), verdict.payload["classes"], node)
+        limit = grid_limit(quotient, verdict.payload["classes"], node)
         with open_input(args.controller) as fh:
             controller = read_controller(fh, args.controller, limit)
         node = controller.node if node is None else node
@@ -63,7 +66,8 @@ def run(args):
             return _say(args, 2, dict(base, safe=False, error="a SCOTS file needs --cell"),
                         "certify check-controller: a SCOTS file names no node: give --cell "
                         "SUBNET:INDEX (e.g. --cell G1:3)")
-        result = check_controller(network, node, verdict.payload["classes"], controller)
+        result = check_controller(network, node, verdict.payload["classes"], controller,
+                                  quotient)
     except CertifyError as err:
         if err.file is None:
             err.file = args.controller

@@ -1,0 +1,223 @@
+"""SCOTS v0.2 StaticController files, read exactly.
+
+SCOTS prints doubles at 17 digits (``0.10000000000000001``); each is read
+as the shortest decimal that rounds to the same double (``0.1``), then
+exactly as a Fraction. That is computed here in integer arithmetic, no
+float is ever formed. The file is streamed line by line, bounded in line
+length, line count and bytes before any cell is stored.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from fractions import Fraction
+
+from .controller import MAX_BYTES, MAX_DIM, MAX_GRID, MAX_INPUTS, Controller, check_grid
+from .errors import FormatError
+
+__all__ = ["parse_scots", "shortest_decimal", "Lines", "MAX_LINE", "MAX_HEADER_LINES"]
+
+MAX_LINE = 1 << 16         # a line of a SCOTS file
+MAX_HEADER_LINES = 256     # lines of a SCOTS file besides one per grid point
+
+_DECIMAL = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,4})?")
+
+
+def _floor_log(q, base):
+    """Return the integer e with base**e <= q < base**(e + 1), q > 0."""
+    e = q.numerator.bit_length() - q.denominator.bit_length() if base == 2 else \
+        len(str(q.numerator)) - len(str(q.denominator))
+    while Fraction(base) ** e > q:
+        e -= 1
+    while Fraction(base) ** (e + 1) <= q:
+        e += 1
+    return e
+
+
+def _round_half_even(q):
+    n = q.numerator // q.denominator
+    rest = q - n
+    if rest > Fraction(1, 2) or (rest == Fraction(1, 2) and n % 2):
+        n += 1
+    return n
+
+
+def _nearest_double(q):
+    """Round a rational to the nearest IEEE double, exactly."""
+    if q == 0:
+        return Fraction(0)
+    sign, q = (1, q) if q > 0 else (-1, -q)
+    e = max(_floor_log(q, 2), -1022)     # below 2^-1022 the spacing stays 2^-1074
+    scale = Fraction(2) ** (e - 52)
+    value = _round_half_even(q / scale) * scale
+    if value >= Fraction(2) ** 1024:
+        # str() of the rational could pass Python's 4300-digit limit: give its size.
+        raise FormatError("number too large for a double", value=f"about 2^{e}",
+                          fix="a double is below 2^1024 (about 1.8e308)")
+    return sign * value
+
+
+def _double(text):
+    """Return the double nearest to a decimal, exactly."""
+    if len(text) > 40 or not _DECIMAL.fullmatch(text):
+        raise FormatError("not a decimal number", value=text[:40])
+    return _nearest_double(Fraction(text))
+
+
+def shortest_decimal(text):
+    """Read a decimal as the shortest decimal of its nearest double.
+
+    Parameters
+    ----------
+    text : str
+        A decimal such as ``0.10000000000000001`` (as SCOTS prints).
+
+    Returns
+    -------
+    Fraction
+        The shortest decimal that rounds to the same double (what Python's
+        ``repr`` of the double prints), exactly: ``1/10`` for the example.
+    """
+    double = _double(text)
+    if double == 0:
+        return Fraction(0)
+    sign, v = (1, double) if double > 0 else (-1, -double)
+    top = _floor_log(v, 10)
+    for digits in range(1, 18):
+        step = Fraction(10) ** (top - digits + 1)
+        candidate = _round_half_even(v / step) * step
+        if candidate < Fraction(2) ** 1024 and _nearest_double(candidate) == v:
+            return sign * candidate
+    return sign * v   # unreachable: 17 digits always round-trip
+
+
+class Lines:
+    """The non-blank lines of a stream, stripped, bounded in length and number."""
+
+    def __init__(self, fh, head=b""):
+        self.fh, self.head, self.n, self.size, self.most = fh, io.BytesIO(head), 0, 0, \
+            MAX_HEADER_LINES
+
+    def read(self):
+        while True:
+            raw = self.head.readline(MAX_LINE + 1)    # the bytes already read, then the file
+            if not raw.endswith(b"\n"):
+                raw += self.fh.readline(MAX_LINE + 1 - len(raw))
+            if not raw:
+                return None
+            self.n, self.size = self.n + 1, self.size + len(raw)
+            if len(raw) > MAX_LINE or self.n > self.most or self.size > MAX_BYTES:
+                raise FormatError(f"line {self.n}: " + (
+                    f"longer than {MAX_LINE} bytes" if len(raw) > MAX_LINE else
+                    "more lines than the grid has points" if self.n > self.most else
+                    f"the file passes {MAX_BYTES} bytes"), fix="give the file SCOTS wrote")
+            if raw.strip():
+                if not raw.isascii():
+                    raise FormatError(f"line {self.n}: not ASCII text")
+                return self.n, raw.strip().decode("ascii")
+
+    def next(self, what):
+        line = self.read()
+        if line is None:
+            raise FormatError(f"unexpected end of file, expected {what}")
+        return line
+
+    def expect(self, tag):
+        n, line = self.next(tag)
+        if line != tag:
+            raise FormatError(f"line {n}: expected {tag!r}", value=line[:40])
+
+    def block(self, tag):
+        self.expect(tag)
+        n, line = self.next("#BEGIN:n")
+        m = re.fullmatch(r"#BEGIN:([0-9]{1,2})", line)
+        if not m:
+            raise FormatError(f"line {n}: expected #BEGIN:n after {tag}", value=line[:40])
+        values = [self.next("a number")[1] for _ in range(int(m.group(1)))]
+        self.expect("#END")
+        return values
+
+
+def _on_grid(what, tag, text, k, eta, doubles):
+    # Judged as written: the double nearest to the grid point k·η, or the one
+    # SCOTS computes for it in doubles; no tolerance beyond that.
+    if _double(text) not in {_nearest_double(v) for v in doubles}:
+        raise FormatError(f"{what}: {tag} is not a grid point (a multiple of ETA) as a double",
+                          value=text, fix=f"the nearest grid point is {k}·{eta} = {k * eta}")
+
+
+def _scots_grid(lines, what, most=MAX_GRID):
+    lines.expect("#TYPE:UNIFORMGRID")
+    lines.expect("#MEMBER:DIM")
+    n, line = lines.next("the dimension")
+    if not re.fullmatch(r"[1-9]", line) or int(line) > MAX_DIM:
+        raise FormatError(f"line {n}: {what} dimension must be 1..{MAX_DIM}", value=line[:20])
+    dim = int(line)
+    eta, lower, upper = (lines.block(t) for t in
+                         ("#VECTOR:ETA", "#VECTOR:LOWER_LEFT", "#VECTOR:UPPER_RIGHT"))
+    if not len(eta) == len(lower) == len(upper) == dim:
+        raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {dim} entries")
+    etas, first, count = [], [], []
+    for e_text, lo, hi in zip(eta, lower, upper):
+        e, d_e = shortest_decimal(e_text), _double(e_text)
+        if e <= 0:
+            raise FormatError(f"{what}: grid spacing must be positive", value=str(e))
+        k0, k1 = _round_half_even(_double(lo) / e), _round_half_even(_double(hi) / e)
+        _on_grid(what, "LOWER_LEFT", lo, k0, e, (k0 * e, k0 * d_e))
+        _on_grid(what, "UPPER_RIGHT", hi, k1, e, (k1 * e, k1 * d_e,
+                                                  _double(lo) + _nearest_double((k1 - k0) * d_e)))
+        if k1 < k0 or k1 - k0 + 1 > MAX_GRID:
+            raise FormatError(f"{what}: empty or too large grid", value=f"{lo}..{hi}")
+        etas.append(e)
+        first.append(k0)
+        count.append(k1 - k0 + 1)
+    return check_grid(etas, first, count, most)
+
+
+def parse_scots(text, max_grid=MAX_GRID):
+    """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
+    lines = text if isinstance(text, Lines) else Lines(io.BytesIO(text.encode("utf-8",
+                                                                              "replace")))
+    lines.expect("#SCOTS:v0.2")
+    lines.expect("#TYPE:STATICCONTROLLER")
+    lines.expect("#SCOTS:STATE_SPACE")
+    grid = _scots_grid(lines, "state space", max_grid)
+    lines.expect("#SCOTS:INPUT_SPACE")
+    ugrid = _scots_grid(lines, "input space")
+    if ugrid.size > MAX_INPUTS:
+        raise FormatError(f"more than {MAX_INPUTS} inputs", value=ugrid.size)
+    inputs = tuple(ugrid.point(j) for j in range(ugrid.size))
+    lines.expect("#TYPE:WINNINGDOMAIN")
+    n, line = lines.next("#MATRIX:DATA")
+    while line.startswith("#SCOTS:"):          # a comment line SCOTS writes
+        n, line = lines.next("#MATRIX:DATA")
+    if line != "#MATRIX:DATA":
+        raise FormatError(f"line {n}: expected '#MATRIX:DATA'", value=line[:40])
+    n, line = lines.next("#BEGIN:N M")
+    m = re.fullmatch(r"#BEGIN:([0-9]{1,9})\s+([0-9]{1,5})", line)
+    if not m or int(m.group(1)) != grid.size or int(m.group(2)) != ugrid.size:
+        raise FormatError(f"line {n}: expected #BEGIN:{grid.size} {ugrid.size} "
+                          "(grid points and inputs)", value=line[:40])
+    lines.most = n + grid.size + MAX_HEADER_LINES      # one line per grid point at most
+    winning = {}
+    while True:
+        n, line = lines.next("#END")
+        if line == "#END":
+            break
+        fields = line.split()
+        if not all(re.fullmatch(r"[0-9]{1,9}", f) for f in fields) or len(fields) > ugrid.size + 1:
+            raise FormatError(f"line {n}: expected 'state input input ...' indices",
+                              value=line[:40])
+        i, allowed = int(fields[0]), sorted({int(f) for f in fields[1:]})
+        if i >= grid.size or i in winning or any(j >= ugrid.size for j in allowed) \
+                or len(allowed) != len(fields) - 1:
+            raise FormatError(f"line {n}: state index out of range, repeated, or bad inputs",
+                              value=line[:40])
+        if allowed:
+            winning[i] = tuple(allowed)
+    extra = lines.read()
+    if extra is not None:
+        raise FormatError(f"line {extra[0]}: unexpected text after #END", value=extra[1][:40])
+    return Controller("scots", None, None, None, grid, inputs, winning)
+
