@@ -21,7 +21,6 @@ from certify.check.rational import read_rational
 __all__ = ["add_arguments", "run", "read_payload", "controller_for", "self_check"]
 
 MAX_CERT_BYTES = 16 << 20
-SELF_CHECK_CELLS = 200_000
 
 
 def add_arguments(parser):
@@ -64,13 +63,33 @@ def controller_for(quotient, node, payload, sha, eta_x=None):
     return model, synthesize_safety(model, sha)
 
 
-def self_check(network, node, payload, ctrl):
+def _checkable(ctrl):
+    """Return the checker's view of a controller, one tuple per input set."""
+    import numpy as np
+
+    from certify.check.controller import Controller
+
+    cells = np.flatnonzero(ctrl.winning)
+    allowed = ctrl.allowed[cells]
+    if allowed.shape[1] <= 62:     # a bit mask per cell: np.unique on ints is fast
+        masks = allowed.astype(np.int64) @ (np.int64(1) << np.arange(allowed.shape[1]))
+        sets, which = np.unique(masks, return_inverse=True)
+        sets = [tuple(j for j in range(allowed.shape[1]) if m >> j & 1) for m in sets.tolist()]
+    else:
+        sets, which = np.unique(allowed, axis=0, return_inverse=True)
+        sets = [tuple(int(j) for j in np.flatnonzero(row)) for row in sets]
+    rows = dict(zip(cells.tolist(), (sets[k] for k in which.ravel().tolist())))
+    return Controller("certify", ctrl.node, ctrl.cls, ctrl.payload_sha256, ctrl.grid,
+                      tuple(ctrl.inputs), rows)
+
+
+def self_check(network, node, payload, ctrl, quotient=None):
     """Run the trusted exact check on a fresh controller (a guard against bugs)."""
     from certify.check.controller import check_controller
 
-    if ctrl.grid.size > SELF_CHECK_CELLS:
-        return "skipped"
-    verdict = check_controller(network, node, payload["classes"], ctrl.to_check())
+    # The check works on runs of cells: it costs about what synthesis does, so
+    # every controller is checked, at every grid size.
+    verdict = check_controller(network, node, payload["classes"], _checkable(ctrl), quotient)
     if not verdict.safe:
         raise DesignError(f"internal error: the controller synthesized for {node} fails the "
                           f"exact check: {verdict.offence.message}",
@@ -98,7 +117,7 @@ def run(args):
         if args.format == "scs":
             eta = scots_eta(read_rational(payload["classes"][node]["eta_x"], key="eta_x"))
         model, ctrl = controller_for(quotient, node, payload, sha, eta)
-        self_check(network, node, payload, ctrl)
+        self_check(network, node, payload, ctrl, quotient)
         cls = quotient.nodes[node].cls
         if args.format == "scs":
             write_scots(ctrl, args.output)
@@ -138,7 +157,7 @@ def run(args):
     from certify.progress import bar
 
     for node, ctrl in bar(list(ctrls.items()), desc="self-check", unit="node"):
-        checked = self_check(network, node, payload, ctrl)
+        checked = self_check(network, node, payload, ctrl, quotient)
         cls = quotient.nodes[node].cls
         write_certify(ctrl, out / f"{node}.json", cls.states, cls.inputs)
         wins = int(ctrl.winning.sum())
