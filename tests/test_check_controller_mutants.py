@@ -26,6 +26,7 @@ from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controlle
                                       internal_box, parse_certify, read_controller)
 from certify.check.scots import shortest_decimal
 from certify.commands import check_controller as controller_cli
+from certify.commands.check_controller import offence_json
 from certify.check.errors import FormatError
 from certify.check.network import load_network
 from certify.cli import main
@@ -575,7 +576,7 @@ def test_wrong_node_class_and_parameters_are_named():
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, inputs=((F(0),), (F(0), F(1))))))
     assert (o.kind, o.message) == ("class", "the controller's inputs do not have the 1 "
                                             "components of class c")
-    assert o.to_json() == {"kind": "class", "message": o.message, "cell": None, "point": None,
+    assert offence_json(o) == {"kind": "class", "message": o.message, "cell": None, "point": None,
                            "input": None, "image": None, "reaches": None, "equation": None}
 
 
@@ -609,7 +610,7 @@ def test_an_inadmissible_input_is_named_only_where_used():
     assert (o.kind, o.cell, o.point, o.input) == ("input", 2, (F(3, 2),), (F(1, 2),))
     assert o.message == ("cell 2 at (3/2) allows input (1/2), which is outside the input set "
                          "of class c")
-    assert o.to_json()["input"] == ["1/2"] and o.to_json()["equation"] is None
+    assert offence_json(o)["input"] == ["1/2"] and offence_json(o)["equation"] is None
     # A box input set: its ends are admissible, beyond them not.
     boxed = network(input_set={"u": ["0", "1"]})
     assert check_controller(boxed, NODE, HALF, ctrl(ALL0)).safe
@@ -630,8 +631,8 @@ def test_a_cell_outside_the_safe_or_state_set_is_named():
     assert (o.kind, o.cell, o.point) == ("safe_set", 6, (F(7, 2),))
     assert o.image == ((F(13, 4), F(15, 4)),)
     assert o.message == "cell 6 at (7/2) is [(13/4), (15/4)], not inside the safe set of G.c"
-    assert o.to_json()["equation"] == "Def. safety controller"
-    assert o.to_json()["image"] == [["13/4", "15/4"]]
+    assert offence_json(o)["equation"] == "Def. safety controller"
+    assert offence_json(o)["image"] == [["13/4", "15/4"]]
     low = network(safe={"x": ["1/2", "4"]}, state_set={"x": ["0", "4"]})
     o = offence(check_controller(low, NODE, HALF, ctrl(ALL0)))
     assert (o.kind, o.cell) == ("safe_set", 0)
@@ -652,7 +653,7 @@ def test_an_image_outside_the_grid_is_named():
     assert o.image == ((F(25, 8), F(35, 8)),)
     assert o.message == ("cell 6 at (7/2) with input (1) reaches [(25/8), (35/8)], "
                          "outside the grid")
-    j = o.to_json()
+    j = offence_json(o)
     assert (j["image"], j["reaches"], j["point"], j["equation"]) == \
         ([["25/8", "35/8"]], "outside the grid", ["7/2"], "Def. safety controller")
     down = network({"x": "x - 1/2 + u"})
@@ -668,7 +669,7 @@ def test_a_hole_is_named_by_the_first_cell_reaching_it():
     assert (o.kind, o.cell, o.input, o.reaches) == ("image", 0, (F(0),), 3)
     assert o.message == ("cell 0 at (1/2) with input (0) reaches [(5/8), (15/8)], which meets "
                          "cell 3 at (2), not winning")
-    assert o.to_json()["reaches"] == 3 and o.to_json()["cell"] == 0
+    assert offence_json(o)["reaches"] == 3 and offence_json(o)["cell"] == 0
     # Two holes: the lower one is named.
     o = offence(check_controller(network(), NODE, HALF,
                                  ctrl({i: js for i, js in ALL0.items() if i not in (2, 3)})))
@@ -717,7 +718,7 @@ def test_f_that_cannot_be_enclosed_is_named():
     o = offence(check_controller(net, NODE, HALF, ctrl({1: (1,), 2: (0,)})))
     assert (o.kind, o.cell, o.point, o.input) == ("image", 1, (F(1),), (F(1),))
     assert o.message == "cell 1: f cannot be enclosed (a divisor may be 0)"
-    assert o.to_json()["equation"] == "Def. safety controller"
+    assert offence_json(o)["equation"] == "Def. safety controller"
 
 
 def test_an_empty_domain_is_safe_with_a_note():

@@ -141,19 +141,6 @@ class Offence:
     image: object = None
     reaches: object = None
 
-    def to_json(self):
-        """Return a JSON-ready dict with rationals as strings."""
-        def text(v):
-            if isinstance(v, Fraction):
-                return str(v)
-            if isinstance(v, tuple):
-                return [text(x) for x in v]
-            return v
-        out = {k: text(getattr(self, k)) for k in
-               ("kind", "message", "cell", "point", "input", "image", "reaches")}
-        out["equation"] = KINDS.get(self.kind)
-        return out
-
 
 @dataclass(frozen=True)
 class ControllerVerdict:

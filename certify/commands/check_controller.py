@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import json
 import sys
+from fractions import Fraction
 
-from certify.check.controller import check_controller, grid_limit, read_controller
+from certify.check.controller import KINDS, check_controller, grid_limit, read_controller
 from certify.check.errors import CertifyError
 from certify.check.network import load_network
 from certify.check.verify import check_files, open_input
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "offence_json"]
 
 
 def add_arguments(parser):
@@ -28,6 +29,20 @@ def add_arguments(parser):
     parser.add_argument("--cell", help="the cell it is for, e.g. G1:3 (required for SCOTS)")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
     parser.add_argument("--json", action="store_true", help="print the verdict as JSON")
+
+
+def offence_json(offence):
+    """Return an `Offence` as a JSON-ready dict, rationals as strings."""
+    def text(v):
+        if isinstance(v, Fraction):
+            return str(v)
+        if isinstance(v, tuple):
+            return [text(x) for x in v]
+        return v
+    out = {k: text(getattr(offence, k)) for k in
+           ("kind", "message", "cell", "point", "input", "image", "reaches")}
+    out["equation"] = KINDS.get(offence.kind)
+    return out
 
 
 def _say(args, code, report, text):
@@ -88,5 +103,5 @@ def run(args):
         for note in report["notes"]:
             text += f"\n  note: {note}"
         return _say(args, 0, report, text)
-    report["offence"] = result.offence.to_json()
+    report["offence"] = offence_json(result.offence)
     return _say(args, 1, report, f"UNSAFE ({node}): {result.offence.message}")

@@ -28,6 +28,7 @@ def run(args):
     from certify.check.errors import CertifyError
     from certify.check.network import load_network
     from certify.check.verify import check_certificate, read_file
+    from certify.commands.check_controller import offence_json
     from certify.progress import bar
 
     if hasattr(sys.stdout, "reconfigure"):
@@ -79,7 +80,7 @@ def run(args):
             return unreadable(err.render())
         rows.append({"file": path.name, "node": ctrl.node, "safe": result.safe,
                      "cells": result.cells, "pairs": result.pairs,
-                     "offence": None if result.safe else result.offence.to_json()})
+                     "offence": None if result.safe else offence_json(result.offence)})
     seen = {}
     for r in rows:
         seen.setdefault(r["node"], []).append(r["file"])
