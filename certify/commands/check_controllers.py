@@ -5,7 +5,7 @@ DIR by `certify.check.controller.check_controller` for the node it names;
 one line per node and a summary (``--json``: one object). Exit 0 when all
 are safe, 1 when one is not or the certificate does not verify, 2 when a
 file cannot be read. Single files keep going through
-``certify.check.controller_cli``; ``certify.cli`` dispatches here only
+``certify.commands.check_controller``; ``certify.cli`` dispatches here only
 for a directory.
 """
 
@@ -29,6 +29,7 @@ def run(args):
     from certify.check.network import load_network
     from certify.check.verify import check_certificate, read_file
     from certify.explain import detail
+    from certify.commands.check_controller import offence_json
     from certify.progress import bar
 
     if hasattr(sys.stdout, "reconfigure"):
@@ -80,7 +81,7 @@ def run(args):
             return unreadable(err.render())
         rows.append({"file": path.name, "node": ctrl.node, "safe": result.safe,
                      "cells": result.cells, "pairs": result.pairs,
-                     "offence": None if result.safe else result.offence.to_json()})
+                     "offence": None if result.safe else offence_json(result.offence)})
     seen = {}
     for r in rows:
         seen.setdefault(r["node"], []).append(r["file"])

@@ -1,7 +1,9 @@
 """``certify check-controller CERT [--cell C] CONTROLLER --pub PUB``.
 
-Trusted and exact: the certificate must verify, then the controller is
-checked for its node by `certify.check.controller.check_controller`.
+The verdict is the kernel's: the certificate must verify, then the
+controller is checked for its node by
+`certify.check.controller.check_controller`; this module only prints.
+A directory goes to `certify.commands.check_controllers`.
 Exit 0 when safe, 1 when not (the first offending cell, its input and
 where its image reaches are named), 2 when a file cannot be read.
 """
@@ -10,13 +12,14 @@ from __future__ import annotations
 
 import json
 import sys
+from fractions import Fraction
 
-from .controller import check_controller, grid_limit, read_controller
-from .errors import CertifyError
-from .network import load_network
-from .verify import check_files, open_input
+from certify.check.controller import KINDS, check_controller, grid_limit, read_controller
+from certify.check.errors import CertifyError
+from certify.check.network import load_network
+from certify.check.verify import check_files, open_input
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "offence_json"]
 
 
 def add_arguments(parser):
@@ -26,6 +29,20 @@ def add_arguments(parser):
     parser.add_argument("--cell", help="the cell it is for, e.g. G1:3 (required for SCOTS)")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
     parser.add_argument("--json", action="store_true", help="print the verdict as JSON")
+
+
+def offence_json(offence):
+    """Return an `Offence` as a JSON-ready dict, rationals as strings."""
+    def text(v):
+        if isinstance(v, Fraction):
+            return str(v)
+        if isinstance(v, tuple):
+            return [text(x) for x in v]
+        return v
+    out = {k: text(getattr(offence, k)) for k in
+           ("kind", "message", "cell", "point", "input", "image", "reaches")}
+    out["equation"] = KINDS.get(offence.kind)
+    return out
 
 
 def _say(args, code, report, text):
@@ -49,13 +66,14 @@ def run(args):
             return _say(args, 1, dict(base, safe=False, error="the certificate does not verify",
                                       reasons=why),
                         "UNSAFE: the certificate does not verify: " + "; ".join(why))
-        network = load_network(verdict.payload["network"])
+        network = load_network(verdict.payload["network"])  # K1: verdict.network once it lands
+        quotient = network.quotient()
         try:
             node = network.node_of(args.cell) if args.cell else None
         except CertifyError as err:
             raise err.in_file("argument --cell") from None
         # Bound the grid by the certificate's before a cell of the file is read.
-        limit = grid_limit(network.quotient(), verdict.payload["classes"], node)
+        limit = grid_limit(quotient, verdict.payload["classes"], node)
         with open_input(args.controller) as fh:
             controller = read_controller(fh, args.controller, limit)
         node = controller.node if node is None else node
@@ -63,7 +81,8 @@ def run(args):
             return _say(args, 2, dict(base, safe=False, error="a SCOTS file needs --cell"),
                         "certify check-controller: a SCOTS file names no node: give --cell "
                         "SUBNET:INDEX (e.g. --cell G1:3)")
-        result = check_controller(network, node, verdict.payload["classes"], controller)
+        result = check_controller(network, node, verdict.payload["classes"], controller,
+                                  quotient)
     except CertifyError as err:
         if err.file is None:
             err.file = args.controller
@@ -84,5 +103,5 @@ def run(args):
         for note in report["notes"]:
             text += f"\n  note: {note}"
         return _say(args, 0, report, text)
-    report["offence"] = result.offence.to_json()
+    report["offence"] = offence_json(result.offence)
     return _say(args, 1, report, f"UNSAFE ({node}): {result.offence.message}")
