@@ -85,7 +85,7 @@ def main():
     parser.add_argument("--sample", type=int, default=20000)
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
-    from certify.algorithm1 import design_payload
+    from certify.parameters.algorithm1 import design_payload
     from certify.check.controller import check_controller, read_controller
     from certify.check.envelope import read_envelope, sha256_hex
     from certify.check.network import load_network

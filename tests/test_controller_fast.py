@@ -7,10 +7,10 @@ from itertools import product
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from certify.abstraction import abstract
+from certify.synthesis.abstraction import abstract
 from certify.check import expr
 from certify.check.controller import Controller, Grid, check_controller, internal_box
-from certify.synthesis import synthesize_safety
+from certify.synthesis.safety import synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 
 

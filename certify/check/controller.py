@@ -34,7 +34,7 @@ When the cover moves in one dimension only, a run is checked at its two
 ends. An offence is then recomputed, and reported, in exact Fractions.
 
 Files: certify's own JSON format (``certify-controller/1``, see
-``certify/controller_file.py``) and SCOTS v0.2 StaticController text
+``certify/synthesis/controller_file.py``, ``docs/controllers.md``) and SCOTS v0.2 StaticController text
 (`certify.check.scots`).
 """
 

@@ -21,7 +21,7 @@ SCOTS v0.2 StaticController files (``docs/controllers.md``) carry
 doubles printed at 17 significant digits. Reading takes each as the
 shortest decimal that rounds to the same double (``0.10000000000000001``
 is read as ``0.1``, i.e. exactly 1/10), which is what the value was meant
-to be; ``certify.check.controller.shortest_decimal`` does it in integer
+to be; ``certify.check.scots.shortest_decimal`` does it in integer
 arithmetic. Writing prints ``format(float(v), ".17g")``; the state spacing
 is chosen so that it reads back as a decimal no coarser than the
 certificate's η^x (`scots_eta`).
