@@ -85,7 +85,8 @@ def test_an_internal_box_that_cannot_be_enclosed_is_a_clear_refusal():
 
     from certify.check.network import load_network
     net = affine_network(F(1, 2), F(1, 10), F(1), F(0), (-1, 1))
-    data = json.loads(json.dumps(net.data))
+    from certify.spec import normalize
+    data = json.loads(json.dumps(normalize(net)))
     data["classes"]["c"]["output_map"] = {"y": "1/x"}
     net = load_network(data)
     grid = Grid((F(1, 2),), (-2,), (5,))
