@@ -12,12 +12,11 @@ import tomllib
 from pathlib import Path
 
 from .check.errors import SpecError
-from .check.expr import to_text
 from .check.network import INF_NORM, load_network
 from .check.rational import MAX_DIGITS, write_rational
 from .check.verify import read_file
 
-__all__ = ["load_spec", "normalize", "MAX_SPEC_BYTES"]
+__all__ = ["load_spec", "normalize", "to_text", "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
 
@@ -84,7 +83,7 @@ def normalize(network):
 
     This is the form a certificate embeds (and hashes): every number an
     integer or ``"p/q"`` string, every expression printed canonically by
-    `certify.check.expr.to_text`, finite sets sorted, links sorted.
+    `to_text`, finite sets sorted, links sorted.
     Loading it again gives the same network, and normalizing that gives
     it back unchanged.
 
@@ -126,3 +125,51 @@ def normalize(network):
                                                  network.classes[node["class"]].states)
     links = [{"source": s, "target": t, "cell": c} for t, c, s in sorted(network.links)]
     return {"classes": classes, "subnetworks": subnets, "nodes": nodes, "links": links}
+
+
+_PREC = {"add": 1, "sub": 1, "mul": 2, "div": 2, "neg": 3, "pow": 4}
+
+
+def to_text(node):
+    """Print a tree as text that `parse` reads back to the same tree.
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+
+    Returns
+    -------
+    str
+        Canonical text: rationals as ``p/q`` (parenthesized), minimal spaces.
+    """
+    kind = node[0]
+    if kind == "num":
+        v = node[1]
+        text = str(v.numerator) if v.denominator == 1 else f"{v.numerator}/{v.denominator}"
+        return text if v.denominator == 1 and v >= 0 else f"({text})"
+    if kind == "var":
+        return node[1]
+    if kind == "call":
+        return f"{node[1]}({', '.join(to_text(a) for a in node[2])})"
+    if kind == "neg":
+        inner = to_text(node[1])
+        return f"-{inner}" if _prec(node[1]) > 3 else f"-({inner})"
+    if kind == "pow":
+        base = to_text(node[1])
+        if _prec(node[1]) <= 4:
+            base = f"({base})"
+        return f"{base}^{node[2]}"
+    sym = {"add": " + ", "sub": " - ", "mul": "*", "div": "/"}[kind]
+    left, right = to_text(node[1]), to_text(node[2])
+    if _prec(node[1]) < _PREC[kind]:
+        left = f"({left})"
+    # The operators associate to the left, so a right operand of the same
+    # precedence needs parens too: a*(b/c) is not a*b/c.
+    if _prec(node[2]) <= _PREC[kind]:
+        right = f"({right})"
+    return left + sym + right
+
+
+def _prec(node):
+    return 5 if node[0] in ("num", "var", "call") else _PREC[node[0]]

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from certify.check import expr
 from certify.check.errors import CertifyError, DesignError, FormatError, SpecError
 from certify.check.rational import MAX_DIGITS, read_rational, write_rational
+from certify.spec import to_text
 
 PARSER_FIX = "write e.g. '17/30*x + 3/20*w1 + 5*u'"
 DEEP = "nesting deeper than 64 in expression "
@@ -367,9 +368,6 @@ NINES = "9" * 200   # 10^200 - 1: its square has 400 digits, the bound counts 40
     (f"{NINES}^2*x", "coefficients of up to 401 digits, more than 400"),
     (f"x/{NINES}^2", "coefficients of up to 401 digits, more than 400"),
     ("((9^16)^16)^16", "coefficients of up to 6329 digits, more than 400"),
-    # 12 names to the 16th: the 600-byte spec that ran for minutes.
-    ("(1/2)*x + 0*(x + " + " + ".join(f"u{k}" for k in range(1, 12)) + ")^16",
-     "up to 510149512 monomial products, more than 100000"),
 ])
 def test_the_cost_guard_names_the_bound_it_breaks(text, why):
     err = parse_error(text)
@@ -385,24 +383,25 @@ def test_the_cost_guard_admits_what_is_within_it(text):
     assert expr.parse(text) is not None
 
 
-def test_the_cost_guard_bounds_the_expansion_it_admits():
-    # The bounds hold for what polynomial() then builds.
-    for text in ["(x + y + 1/3)^7", "(2*x - y/5)^3*(x + 1)^4", "(x + 1/7)*(y + 1/11)*(x - 1/13)"]:
+def test_the_cost_guard_bounds_the_affine_form_it_admits():
+    # The bounds hold for the coefficients affine() then builds.
+    for text in ["(1/3 + 2/7)^7*x - y/5", "(2/9)^3*(x + 1/4)*5 - 1/11", "(x + 1/7)/(3/13)"]:
         tree = expr.parse(text)
-        degree, _, terms, _, h, b = expr._cost(tree, None)
-        p = expr.polynomial(tree)
+        _, h, b = expr._cost(tree)
+        form = expr._affine(tree)
         den = 1
-        for c in p.values():
+        for c in form.values():
             den = den * c.denominator // __import__("math").gcd(den, c.denominator)
-        assert len(p) <= terms and max(sum(k for _, k in m) for m in p) <= degree
-        assert den.bit_length() <= b and max(abs(c * den).numerator for c in p.values()).bit_length() <= h
+        assert den.bit_length() <= b and max(abs(c * den).numerator for c in form.values()).bit_length() <= h
 
 
-def test_polynomial_refuses_an_expansion_the_guard_rejects():
-    # A tree built without parse (as the search side may) is never expanded past the guard.
+def test_affine_refuses_a_tree_the_guard_rejects():
+    # A tree built without parse (as the search side may) is never computed past the guard.
     tree = ("pow", ("add", ("var", "x"), ("add", ("var", "y"), ("var", "z"))), 16)
-    assert expr.polynomial(("pow", tree, 16)) is None
+    zero = ("mul", ("num", F(0)), ("pow", tree, 16))
+    assert expr.affine(zero, ["x", "y", "z"]) is None
     assert expr.guard(("pow", tree, 16)) == "degree bound 256 exceeds 64"
+    assert expr.affine(("mul", ("num", F(0)), tree), ["x"]) == ({"x": F(0)}, F(0))
 
 
 # ----------------------------------------------------------------- to_text
@@ -437,7 +436,7 @@ def test_polynomial_refuses_an_expansion_the_guard_rejects():
     (("div", n(1), n(2)), "1/2"),
 ])
 def test_to_text_is_canonical(tree, text):
-    assert expr.to_text(tree) == text
+    assert to_text(tree) == text
 
 
 # ------------------------------------------------------- evaluate and names
@@ -470,36 +469,41 @@ def test_evaluate_refuses_a_zero_divisor():
         expr.evaluate(expr.parse("x/(y + 3)"), ENV)
 
 
-# -------------------------------------------------------------- polynomials
+# ----------------------------------------------------------- affine forms
 
-XY = (("x", 1), ("y", 1))
-
-
-@pytest.mark.parametrize("text, poly", [
-    ("0", {}), ("3", {(): F(3)}), ("x", {(("x", 1),): F(1)}), ("-x", {(("x", 1),): F(-1)}),
-    ("x*y + 2*x - 3", {XY: F(1), (("x", 1),): F(2), (): F(-3)}),
-    ("y*x", {XY: F(1)}), ("x*y - y*x", {}), ("x - x", {}), ("x + 1 - 1", {(("x", 1),): F(1)}),
-    ("x - 1 + 1", {(("x", 1),): F(1)}), ("1 - x", {(): F(1), (("x", 1),): F(-1)}),
-    ("(x + 1)^2", {(("x", 2),): F(1), (("x", 1),): F(2), (): F(1)}),
-    ("(x + 1)*(x - 1)", {(("x", 2),): F(1), (): F(-1)}),
-    ("(x + y)*(x - y)", {(("x", 2),): F(1), (("y", 2),): F(-1)}),
-    ("x*x*y", {(("x", 2), ("y", 1)): F(1)}), ("y*x^2*y", {(("x", 2), ("y", 2)): F(1)}),
-    ("x^0", {(): F(1)}), ("(x - x)^0", {(): F(1)}), ("x*0", {}), ("0*x + 2", {(): F(2)}),
-    ("x/2", {(("x", 1),): F(1, 2)}), ("(x + 2)/(1 + 3)", {(("x", 1),): F(1, 4), (): F(1, 2)}),
-    ("3/(2 - 4)", {(): F(-3, 2)}), ("(2*x)^3", {(("x", 3),): F(8)}),
+@pytest.mark.parametrize("text, form", [
+    ("0", {}), ("3", {None: F(3)}), ("x", {"x": F(1)}), ("-x", {"x": F(-1)}),
+    ("x - x", {}), ("x + 1 - 1", {"x": F(1)}), ("x - 1 + 1", {"x": F(1)}),
+    ("1 - x", {None: F(1), "x": F(-1)}), ("x^0", {None: F(1)}), ("(x - x)^0", {None: F(1)}),
+    ("(x*y)^0", {None: F(1)}), ("x^1", {"x": F(1)}), ("x*0", {}), ("0*x + 2", {None: F(2)}),
+    ("0*x*x", {}), ("0*(x*y)", {}), ("(x*y)*0 + y", {"y": F(1)}), ("x*(y - y)", {}),
+    ("x/2", {"x": F(1, 2)}), ("(x + 2)/(1 + 3)", {"x": F(1, 4), None: F(1, 2)}),
+    ("3/(2 - 4)", {None: F(-3, 2)}), ("(2 - 4)^3*x", {"x": F(-8)}), ("2*x*3", {"x": F(6)}),
+    ("-(x*y)*0", {}), ("(1/2)^2*(x + 4)", {"x": F(1, 4), None: F(1)}),
 ])
-def test_polynomial_exactly(text, poly):
-    got = expr.polynomial(expr.parse(text))
-    assert got == poly
+def test_the_affine_form_exactly(text, form):
+    got = expr._affine(expr.parse(text))
+    assert got == form
     assert all(type(c) is F for c in got.values())
 
 
 @pytest.mark.parametrize("text", [
     "x/y", "abs(x)", "x + abs(x)", "abs(x) + x", "max(x, 1)*2", "2*min(x)", "x/0", "x/(y - y)",
     "x/(1 + x)", "-abs(x)", "abs(x)^2", "x - max(x)", "max(x) - x", "(x + 1)/max(2)",
+    "0*abs(x)", "abs(x)*0", "x*y/0", "abs(x)^0",
 ])
 def test_not_a_polynomial(text):
-    assert expr.polynomial(expr.parse(text)) is None
+    assert expr._affine(expr.parse(text)) is None
+
+
+@pytest.mark.parametrize("text", [
+    "x*y", "x^2", "x*x*y", "(x + 1)^2", "x*y - y*x", "x^2 - x^2", "(x*y)/2", "-(x*x)",
+    "x*y + 1", "(x*y)^1",
+])
+def test_polynomial_but_not_affine(text):
+    # No expansion: a nonlinear term that would cancel is still nonlinear.
+    assert expr._affine(expr.parse(text)) is False
+    assert expr.affine(expr.parse(text), ["x", "y"]) is None
 
 
 @pytest.mark.parametrize("text, names, result", [
@@ -681,16 +685,6 @@ def test_interval_encloses_every_value(tree, box, ts):
         assert lo <= expr.evaluate(tree, env) <= hi
 
 
-def _poly_value(poly, env):
-    total = F(0)
-    for mono, c in poly.items():
-        term = c
-        for name, k in mono:
-            term *= env[name] ** k
-        total += term
-    return total
-
-
 POLY_TREES = st.recursive(
     LEAVES,
     lambda kids: st.one_of(
@@ -704,27 +698,22 @@ POINT = st.fixed_dictionaries({v: SMALL for v in ("x", "y", "z")})
 
 
 @example(("sub", ("mul", x(), x("y")), ("mul", x("y"), x())), {"x": F(1), "y": F(2), "z": F(0)})
+@example(("mul", ("num", F(0)), ("mul", x(), x())), {"x": F(1), "y": F(2), "z": F(0)})
 @given(POLY_TREES, POINT)
-def test_polynomial_has_the_value_of_its_tree(tree, env):
-    poly = expr.polynomial(tree)
-    assert poly is not None
-    assert all(c != 0 for c in poly.values())
-    for mono in poly:
-        assert list(mono) == sorted(mono) and all(k >= 1 for _, k in mono)
-        assert len({name for name, _ in mono}) == len(mono)
-    assert _poly_value(poly, env) == expr.evaluate(tree, env)
+def test_an_affine_form_has_the_value_of_its_tree(tree, env):
+    form = expr._affine(tree)
+    assert form is not None and (form is False or all(c != 0 for c in form.values()))
     fit = expr.affine(tree, ["x", "y", "z"])
-    if all(sum(k for _, k in mono) <= 1 for mono in poly):
+    assert (fit is None) == (form is False)
+    if fit is not None:
         coeffs, const = fit
         assert sum(coeffs[v] * env[v] for v in coeffs) + const == expr.evaluate(tree, env)
-    else:
-        assert fit is None
 
 
 @given(TREES, POINT)
 def test_to_text_reads_back_with_its_value(tree, env):
-    text = expr.to_text(tree)
+    text = to_text(tree)
     again = expr.parse(text)
-    assert expr.to_text(again) == text
+    assert to_text(again) == text
     assert expr.evaluate(again, env) == expr.evaluate(tree, env)
     assert expr.free_names(again) == expr.free_names(tree)

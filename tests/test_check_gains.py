@@ -63,13 +63,15 @@ def test_coefficients_of_a_class_or_the_first_gain_not_linear(case):
     assert gains.coefficients(odd) == (None, "kappa")
 
 
-def test_affine_refuses_a_costly_expansion_without_expanding():
-    # (x+y+...)^16 would expand to millions of monomials; the guard refuses first.
+def test_affine_refuses_a_costly_tree_without_computing_it():
+    # (x+y+...)^80 is past the degree bound; the guard refuses it before any work.
     names = [f"x{k}" for k in range(20)]
-    with pytest.raises(SpecError, match="monomial products"):
-        tree("(" + " + ".join(names) + ")^16")
+    with pytest.raises(SpecError, match="degree bound 80 exceeds 64"):
+        tree("((" + " + ".join(names) + ")^16)^5")
     big = ("pow", ("add", ("var", "x0"), ("add", ("var", "x1"), ("var", "x2"))), 16)
-    assert expr.affine(("mul", ("num", F(0)), ("pow", big, 2)), names) is None
+    assert expr.affine(("mul", ("num", F(0)), ("pow", big, 5)), names) is None
+    # Nothing is expanded: a zero factor within the bound makes the zero form.
+    assert expr.affine(("mul", ("num", F(0)), ("pow", big, 2)), names)[1] == 0
     coeffs, const = expr.affine(tree("17/30*x0 + 3/20*x1 + 5"), names)
     assert coeffs["x0"] == F(17, 30) and coeffs["x1"] == F(3, 20) and const == 5
 
@@ -102,7 +104,7 @@ points = st.lists(st.fractions(min_value=0, max_value=50, max_denominator=20), m
 
 
 @given(gain_texts, points)
-@example("r - r^2 + r^2", [F(0), F(2)])
+@example("r - r^2 + r^2", [F(0), F(2)])   # not affine without expansion: refused
 @example("(0*((r)^2))^2", [F(0), F(1)])
 def test_a_linear_slope_is_the_gain_everywhere(text, rs):
     t = tree(text)

@@ -27,7 +27,7 @@ from hypothesis.control import currently_in_test_context
 from certify.check import expr
 from certify.check.errors import CertifyError
 from certify.check.network import load_network
-from certify.spec import load_spec, normalize
+from certify.spec import load_spec, normalize, to_text
 
 ROOT = Path(__file__).parent.parent
 CASE_TOML = (ROOT / "examples" / "road_traffic" / "network.toml").read_bytes()
@@ -104,12 +104,12 @@ def _value(tree, env):
 @example(("mul", ("var", "x"), ("num", Fraction(-1, 2))), {"x": Fraction(3)})  # x*-1/2, see below
 @given(TREES, POINTS)
 def test_to_text_round_trips_with_the_same_value(tree, env):
-    text = expr.to_text(tree)
+    text = to_text(tree)
     assume(len(text) <= expr.MAX_TEXT)
     again = only_clear_errors(expr.parse, text)
     if again is None:               # only a depth beyond MAX_DEPTH may be refused
         return
-    assert expr.parse(expr.to_text(again)) == again       # printing is canonical
+    assert expr.parse(to_text(again)) == again       # printing is canonical
     env = {**{n: Fraction(1) for n in expr.free_names(tree)}, **env}
     assert _value(again, env) == _value(tree, env)
     assert expr.free_names(again) == expr.free_names(tree)
@@ -119,7 +119,7 @@ def test_to_text_round_trips_with_the_same_value(tree, env):
 def test_to_text_reads_back_to_the_same_tree(text):
     """Found by fuzzing: a*(b/c) printed as a*b/c (fixed in 571ecd1)."""
     tree = expr.parse(text)
-    assert expr.parse(expr.to_text(tree)) == tree
+    assert expr.parse(to_text(tree)) == tree
 
 
 def _boxes(names):
@@ -174,7 +174,7 @@ TOKENS = st.sampled_from(["x", "r", "w1", "x'", "abs", "max", "min", "(", ")", "
 def test_parse_accepts_a_tree_or_gives_a_clear_error(text):
     tree = only_clear_errors(expr.parse, text)
     if tree is not None:
-        assert expr.parse(expr.to_text(tree)) == tree
+        assert expr.parse(to_text(tree)) == tree
     assert not os.path.exists("/tmp/certify_pwned")
 
 

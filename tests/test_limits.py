@@ -152,9 +152,9 @@ def test_a_toml_integer_past_the_digit_limit_is_refused_not_a_crash(tmp_path):
 
 
 @pytest.mark.parametrize("where, text, why", [
-    # The 600-byte spec: minutes and gigabytes in design and check-controller.
-    ("dynamics", "(1/2)*x + 0*(x + w + u + " + " + ".join(f"u{k}" for k in range(1, 10)) + ")^16",
-     "monomial products"),
+    # The 600-byte spec, raised past the degree bound (nothing is expanded any more).
+    ("dynamics", "(1/2)*x + 0*((x + w + u + " + " + ".join(f"u{k}" for k in range(1, 10)) + ")^16)^5",
+     "degree bound 80 exceeds 64"),
     # A 4,800-digit gain constant reached str() and exited 3.
     ("gains", "1" + "0" * 199 + "^16*1" + "0" * 99 + "^16*r", "coefficients of up to 4784 digits"),
 ])
@@ -178,6 +178,6 @@ def test_the_search_side_expands_through_the_kernel_guard():
     net = load_network(copy.deepcopy(BASE))
     cls = net.classes["single"]
     big = ("pow", ("add", ("var", "x"), ("add", ("var", "w"), ("var", "u"))), 16)
-    costly = ("add", cls.dynamics[0], ("mul", ("num", 0), ("pow", big, 4)))
+    costly = ("add", cls.dynamics[0], ("mul", ("num", 0), ("pow", big, 5)))
     assert affine_norms(type(cls)(**{**cls.__dict__, "dynamics": (costly,)})) is None
     assert affine_norms(cls)["kappa"] == Fraction(17, 30)

@@ -49,9 +49,9 @@ def test_false_gains_behind_abs_of_the_difference_fail():
 
 
 @pytest.mark.parametrize("where, text, named", [
-    ("dynamics", "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + x/0", "x+ = "),
-    ("dynamics", "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 1/(x - 1)", "x+ = "),   # 1 is in X = [0, 50]
-    ("output_map", "x/(x - 20)", "y = "),
+    ("dynamics", "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + x/0", "x+ is "),
+    ("dynamics", "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 1/(x - 1)", "x+ is "),   # 1 is in X = [0, 50]
+    ("output_map", "x/(x - 20)", "y is "),
 ])
 def test_dynamics_undefined_on_the_sets_fail_in_check_and_design(where, text, named):
     def edit(cls):

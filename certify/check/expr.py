@@ -1,4 +1,4 @@
-"""Whitelist expressions: parse, print and evaluate them exactly.
+"""Whitelist expressions: parse and evaluate them exactly.
 
 The language is numbers (``3``, ``0.1``, ``1/3``, ``2e-3``, all read as
 exact rationals), names (a trailing ``'`` is allowed: ``x'``), the
@@ -16,13 +16,11 @@ from __future__ import annotations
 
 import re
 from fractions import Fraction
-from math import comb
 
 from .errors import SpecError
 from .limits import LIMITS
 
-__all__ = ["parse", "to_text", "evaluate", "free_names", "polynomial", "affine",
-           "interval", "guard", "Undefined", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT",
+__all__ = ["parse", "evaluate", "free_names", "affine", "interval", "guard", "Undefined", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT",
            "MAX_DEGREE"]
 
 MAX_TEXT = LIMITS["expression_chars"]
@@ -208,129 +206,57 @@ def _height(node):
     return height
 
 
-def _cost(node, bits):
-    """Return (degree, names, terms, products, numerator bits, denominator bits).
+def _cost(node):
+    """Return (degree, numerator bits, denominator bits) of a tree.
 
-    Upper bounds for the expansion of a tree, its coefficients over one
-    common denominator (for its value, when `bits` is the size of every
-    variable's numerator and denominator).
+    Upper bounds, over one common denominator, for the coefficients of
+    the affine form `affine` builds and for the constants it multiplies.
     """
     kind = node[0]
     if kind == "num":
-        return 0, frozenset(), 1, 1, node[1].numerator.bit_length(), node[1].denominator.bit_length()
+        return 0, node[1].numerator.bit_length(), node[1].denominator.bit_length()
     if kind == "var":
-        return (1, frozenset([node[1]]), 1, 1, 1, 0) if bits is None else (0, frozenset(), 1, 1) + bits
+        return 1, 1, 0
     if kind == "neg":
-        return _cost(node[1], bits)
+        return _cost(node[1])
     if kind == "call":   # not expanded; its value is one of its arguments'
-        parts = [_cost(a, bits) for a in node[2]]
-        return tuple(f(p[k] for p in parts) for k, f in enumerate(
-            (max, frozenset().union, max, sum, max, max)))
-    if kind == "pow":   # k products, as `_poly` forms them
-        base = _cost(node[1], bits)
-        out = (0, frozenset(), 1, base[3], 1, 0)   # the base is expanded once
-        for _ in range(node[2]):
-            out = _combine("mul", out, base[:3] + (0,) + base[4:])
-        return out
-    right = _cost(node[2], bits)
+        return tuple(map(max, zip(*(_cost(a) for a in node[2]))))
+    if kind == "pow":   # k products of the base, starting from 1
+        d, h, b = _cost(node[1])
+        return d * node[2], 1 + node[2] * (h + 1), node[2] * b
+    (d1, h1, b1), (d2, h2, b2) = _cost(node[1]), _cost(node[2])
     if kind == "div":   # by p/q: times q/p
-        right = right[:4] + (right[5], right[4])
-    return _combine(kind, _cost(node[1], bits), right)
-
-
-def _combine(kind, a, b):
-    d1, n1, t1, w1, h1, b1 = a
-    d2, n2, t2, w2, h2, b2 = b
-    names = n1 | n2
+        h2, b2 = b2, h2
     if kind in ("add", "sub"):
-        d, t, w, h = max(d1, d2), t1 + t2, w1 + w2 + t1 + t2, max(h1 + b2, h2 + b1) + 1
-    else:
-        d, t, w, h = d1 + d2, t1 * t2, w1 + w2 + t1 * t2, h1 + h2 + min(t1, t2).bit_length()
-    if d <= MAX_DEGREE:   # no more monomials than there are of degree <= d
-        t = min(t, comb(len(names) + d, d))
-    return d, names, t, w, h, b1 + b2
+        return max(d1, d2), max(h1 + b2, h2 + b1) + 1, b1 + b2
+    return d1 + d2, h1 + h2 + 1, b1 + b2
 
 
-def guard(node, bits=None):
-    """Bound the cost of expanding (or evaluating) a tree, before it starts.
+def guard(node):
+    """Bound the cost of working with a tree, before it starts.
 
-    The one cost guard of certify: `parse` refuses what it rejects,
-    `polynomial` (hence `affine`) never expands past it, and the gain
-    analysis and the search side call it before their own work. Linear
-    in the tree (times the names it holds).
+    The one cost guard of certify: `parse` refuses what it rejects, and
+    `affine` never computes past it. The degree bounds the size of every
+    value `interval` and `evaluate` build from bounded inputs. Linear in
+    the tree.
 
     Parameters
     ----------
     node : tuple
         An expression tree.
-    bits : (int, int), optional
-        For an evaluation: the bits of every variable's numerator and
-        of its denominator. Omitted: a symbolic expansion.
 
     Returns
     -------
     str or None
         Why the work is refused, or None when it is bounded.
     """
-    degree, _, _, work, h, b = _cost(node, bits)
+    degree, h, b = _cost(node)
     if degree > MAX_DEGREE:
         return f"degree bound {degree} exceeds {MAX_DEGREE}"
-    if work > LIMITS["monomials"]:
-        return f"up to {work} monomial products, more than {LIMITS['monomials']}"
-    if bits is None and max(h, b) > _COEFF_BITS:
+    if max(h, b) > _COEFF_BITS:
         return (f"coefficients of up to {max(h, b) * 30103 // 100000} digits, more than "
                 f"{LIMITS['digits']}")
-    if bits is not None and h + b > LIMITS["value_bits"]:
-        return f"values of up to {h + b} bits, more than {LIMITS['value_bits']}"
     return None
-
-
-_PREC = {"add": 1, "sub": 1, "mul": 2, "div": 2, "neg": 3, "pow": 4}
-
-
-def to_text(node):
-    """Print a tree as text that `parse` reads back to the same tree.
-
-    Parameters
-    ----------
-    node : tuple
-        An expression tree.
-
-    Returns
-    -------
-    str
-        Canonical text: rationals as ``p/q`` (parenthesized), minimal spaces.
-    """
-    kind = node[0]
-    if kind == "num":
-        v = node[1]
-        text = str(v.numerator) if v.denominator == 1 else f"{v.numerator}/{v.denominator}"
-        return text if v.denominator == 1 and v >= 0 else f"({text})"
-    if kind == "var":
-        return node[1]
-    if kind == "call":
-        return f"{node[1]}({', '.join(to_text(a) for a in node[2])})"
-    if kind == "neg":
-        inner = to_text(node[1])
-        return f"-{inner}" if _prec(node[1]) > 3 else f"-({inner})"
-    if kind == "pow":
-        base = to_text(node[1])
-        if _prec(node[1]) <= 4:
-            base = f"({base})"
-        return f"{base}^{node[2]}"
-    sym = {"add": " + ", "sub": " - ", "mul": "*", "div": "/"}[kind]
-    left, right = to_text(node[1]), to_text(node[2])
-    if _prec(node[1]) < _PREC[kind]:
-        left = f"({left})"
-    # The operators associate to the left, so a right operand of the same
-    # precedence needs parens too: a*(b/c) is not a*b/c.
-    if _prec(node[2]) <= _PREC[kind]:
-        right = f"({right})"
-    return left + sym + right
-
-
-def _prec(node):
-    return 5 if node[0] in ("num", "var", "call") else _PREC[node[0]]
 
 
 def free_names(node):
@@ -387,86 +313,62 @@ def evaluate(node, env):
     return a / b
 
 
-# A polynomial is a dict from a monomial (a sorted tuple of (name, power))
-# to its nonzero rational coefficient.
-
-def _padd(p, q, sign=1):
-    out = dict(p)
-    for m, c in q.items():
-        out[m] = out.get(m, 0) + sign * c
-        if out[m] == 0:
-            del out[m]
-    return out
+def _const(form):
+    return form.get(None, 0) if isinstance(form, dict) and set(form) <= {None} else None
 
 
-def _pmul(p, q):
-    out = {}
-    for m1, c1 in p.items():
-        for m2, c2 in q.items():
-            powers = dict(m1)
-            for name, k in m2:
-                powers[name] = powers.get(name, 0) + k
-            m = tuple(sorted(powers.items()))
-            out[m] = out.get(m, 0) + c1 * c2
-            if out[m] == 0:
-                del out[m]
-    return out
+def _scale(form, k):
+    if form is None or k == 0:
+        return None if form is None else {}
+    return form and {n: k * c for n, c in form.items()}
 
 
-def polynomial(node):
-    """Expand a tree into a polynomial, or return None if it is not one.
+def _affine(node):
+    """Return the form {name, or None for the constant: coefficient ≠ 0}.
 
-    Parameters
-    ----------
-    node : tuple
-        An expression tree; ``abs``, ``max``, ``min`` and division by a
-        non-constant make it not a polynomial.
-
-    Returns
-    -------
-    dict or None
-        Monomial (sorted tuple of ``(name, power)``) to coefficient;
-        None also when `guard` refuses the expansion.
+    None if the tree is not a polynomial (``abs``, ``max``, ``min``, a
+    division by a non-constant), False if it is one but not affine.
     """
-    return None if guard(node) else _poly(node)
-
-
-def _poly(node):
     kind = node[0]
     if kind == "num":
-        return {(): node[1]} if node[1] else {}
+        return {None: node[1]} if node[1] else {}
     if kind == "var":
-        return {((node[1], 1),): Fraction(1)}
+        return {node[1]: Fraction(1)}
     if kind == "call":
         return None
+    a = _affine(node[1])
     if kind == "neg":
-        p = _poly(node[1])
-        return None if p is None else {m: -c for m, c in p.items()}
+        return _scale(a, -1)
     if kind == "pow":
-        p = _poly(node[1])
-        if p is None:
-            return None
-        out = {(): Fraction(1)}
-        for _ in range(node[2]):
-            out = _pmul(out, p)
-        return out
-    p = _poly(node[1])
-    q = None if p is None else _poly(node[2])   # callers probe every subtree
-    if q is None:
+        if a is None or node[2] == 1:
+            return a
+        c = _const(a)
+        return {None: Fraction(1)} if node[2] == 0 else False if c is None else \
+            _scale({None: Fraction(1)}, c ** node[2])
+    b = _affine(node[2])
+    if a is None or b is None:
         return None
-    if kind == "add":
-        return _padd(p, q)
-    if kind == "sub":
-        return _padd(p, q, -1)
-    if kind == "mul":
-        return _pmul(p, q)
-    if set(q) != {()}:
-        return None
-    return {m: c / q[()] for m, c in p.items()}
+    if kind == "div":   # by a nonzero constant only
+        return _scale(a, 1 / _const(b)) if _const(b) else None
+    if kind == "mul":   # a zero factor makes the zero form, whatever the other
+        ca, cb = _const(a), _const(b)
+        return _scale(b, ca) if ca is not None else _scale(a, cb) if cb is not None else False
+    if a is False or b is False:
+        return False
+    out = dict(a)
+    for n, c in b.items():
+        out[n] = out.get(n, 0) + (c if kind == "add" else -c)
+    return {n: c for n, c in out.items() if c}
 
 
 def affine(node, names):
     """Return ``(coefficients, constant)`` if a tree is affine in names.
+
+    One linear pass, no expansion: sums, differences and negations of
+    affine trees, products with a constant factor, divisions by a
+    nonzero constant and powers of constants are affine; a product with
+    a zero constant factor is 0 (``0*x*x``). A nonlinear term that would
+    cancel only after expansion (``x*y - y*x``) makes the tree not affine.
 
     Parameters
     ----------
@@ -479,20 +381,12 @@ def affine(node, names):
     -------
     tuple or None
         ``({name: Fraction}, Fraction)``, or None if the tree is not
-        affine (or mentions a name outside `names`).
+        affine (or mentions a name outside `names`, or `guard` refuses it).
     """
-    p = polynomial(node)
-    if p is None:
+    form = None if guard(node) else _affine(node)
+    if not isinstance(form, dict) or not set(form) <= set(names) | {None}:
         return None
-    coeffs, const = {n: Fraction(0) for n in names}, Fraction(0)
-    for mono, c in p.items():
-        if mono == ():
-            const = c
-        elif len(mono) == 1 and mono[0][1] == 1 and mono[0][0] in coeffs:
-            coeffs[mono[0][0]] = c
-        else:
-            return None
-    return coeffs, const
+    return {n: form.get(n, Fraction(0)) for n in names}, form.get(None, Fraction(0))
 
 
 def interval(node, box):

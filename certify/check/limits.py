@@ -19,8 +19,7 @@ LIMITS = {
     "offset": 10_000, "exceptions": 256, "links": 1024, "nodes": 4096, "fold_cells": 100_000,
     # numbers: digits of a numerator or denominator, anywhere
     "digits": 400,
-    # expressions: text, nesting, tree height, literal, power, and what expanding builds
+    # expressions: text, nesting, tree height, literal, power, degree
     "expression_chars": 4000, "expression_depth": 64, "tree_height": 200,
-    "literal_digits": 200, "exponent": 16, "degree": 64, "monomials": 100_000,
-    "value_bits": 1 << 17,
+    "literal_digits": 200, "exponent": 16, "degree": 64,
 }

@@ -247,8 +247,8 @@ def undefined(node, quotient):
     box = dict(zip(cls.states, cls.state_set))
     box.update((n, s[1:] if s[0] == "box" else (s[1][0], s[1][-1]))
                for n, s in zip(cls.inputs, cls.input_set))
-    rows = [(f"{y} = {expr.to_text(t)}", t) for y, t in zip(cls.outputs, cls.output_map)]
-    rows += [(f"{x}+ = {expr.to_text(t)}", t) for x, t in zip(cls.states, cls.dynamics)]
+    rows = list(zip(cls.outputs, cls.output_map)) + [(f"{x}+", t) for x, t in
+                                                      zip(cls.states, cls.dynamics)]
     try:
         box.update(zip(cls.internal, internal_box(quotient, node.name)))
     except ZeroDivisionError:

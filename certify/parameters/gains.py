@@ -16,6 +16,7 @@ from ..check import expr
 from ..check.errors import DesignError, SpecError
 from ..check.gains import Coefficients, coefficients
 from ..check.network import GAIN_NAMES, INF_NORM
+from ..spec import to_text
 
 __all__ = ["LinearGains", "linear_gains", "validate_class", "ClassReport", "affine_norms"]
 
@@ -27,7 +28,7 @@ LinearGains = Coefficients   # one record of slopes, shared with the kernel
 
 def _not_linear(cls, g, error=SpecError):
     tree = cls.gains[g]
-    text, a = expr.to_text(tree), expr.affine(tree, ("r",))
+    text, a = to_text(tree), expr.affine(tree, ("r",))
     why = (f"is not K∞: g(0) = {a[1]} is not 0" if a is not None and a[1] != 0
            else "is not c*r")
     return error(f"gain {_LABEL[g]} = {text} {why} (certify reads gains c*r only)",
@@ -98,12 +99,12 @@ def validate_class(cls):
         c = getattr(coef, g)
         if c > 0 or c == 0 and (g == "rho_w" and not cls.internal or g == "rho_u" and not cls.inputs):
             continue
-        text = expr.to_text(cls.gains[g])
+        text = to_text(cls.gains[g])
         raise SpecError(f"gain {_LABEL[g]} = {text} is not K∞: c = {c} is not > 0",
                         key=f"classes.{cls.name}.gains.{g}", cls=cls.name, value=text,
                         equation=_EQ, fix="give c*r with c > 0")
     if coef.kappa >= 1:
-        kappa = expr.to_text(cls.gains["kappa"])
+        kappa = to_text(cls.gains["kappa"])
         raise SpecError(f"κ = {kappa} is not below id", key=f"classes.{cls.name}.gains.kappa",
                         cls=cls.name, value=kappa, equation="(17)",
                         fix="δ-ISS needs κ < id, e.g. κ = c*r with c < 1")
@@ -117,13 +118,13 @@ def validate_class(cls):
              "gamma_hat": Fraction(1), "psi_upper": Fraction(1), "ell": norms["ell"]}
     for g, slope in needs.items():
         if getattr(coef, g) < slope:
-            text = expr.to_text(cls.gains[g])
+            text = to_text(cls.gains[g])
             raise SpecError(f"gain {_LABEL[g]} = {text} is smaller than the dynamics need "
                             f"({slope}*r)", key=f"classes.{cls.name}.gains.{g}", cls=cls.name,
                             value=text, equation="(17)" if g in ("kappa", "rho_w", "rho_u")
                             else _EQ, fix=f"use {_LABEL[g]} >= {slope}*r")
     if coef.psi_lower > 1:
-        text = expr.to_text(cls.gains["psi_lower"])
+        text = to_text(cls.gains["psi_lower"])
         raise SpecError(f"ψ̲ = {text} exceeds r, but V = |x - x'| needs ψ̲ <= r",
                         key=f"classes.{cls.name}.gains.psi_lower", cls=cls.name, value=text,
                         equation="(16)", fix="use psi_lower = \"r\"")
