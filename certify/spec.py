@@ -12,11 +12,12 @@ import tomllib
 from pathlib import Path
 
 from .check.errors import SpecError
+from .check.expr import Undefined
 from .check.network import INF_NORM, load_network
 from .check.rational import MAX_DIGITS, write_rational
 from .check.verify import read_file
 
-__all__ = ["load_spec", "normalize", "to_text", "MAX_SPEC_BYTES"]
+__all__ = ["load_spec", "normalize", "to_text", "evaluate", "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
 
@@ -173,3 +174,46 @@ def to_text(node):
 
 def _prec(node):
     return 5 if node[0] in ("num", "var", "call") else _PREC[node[0]]
+
+
+def evaluate(node, env):
+    """Evaluate a tree exactly at rational values.
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+    env : dict of str to Fraction
+        A value for every free name.
+
+    Returns
+    -------
+    Fraction
+
+    Raises
+    ------
+    Undefined
+        A `SpecError` (and a ZeroDivisionError) on a division by 0.
+    """
+    kind = node[0]
+    if kind == "num":
+        return node[1]
+    if kind == "var":
+        return env[node[1]]
+    if kind == "neg":
+        return -evaluate(node[1], env)
+    if kind == "pow":
+        return evaluate(node[1], env) ** node[2]
+    if kind == "call":
+        vals = [evaluate(a, env) for a in node[2]]
+        return abs(vals[0]) if node[1] == "abs" else (max if node[1] == "max" else min)(vals)
+    a, b = evaluate(node[1], env), evaluate(node[2], env)
+    if kind == "add":
+        return a + b
+    if kind == "sub":
+        return a - b
+    if kind == "mul":
+        return a * b
+    if b == 0:
+        raise Undefined("division by zero in expression")
+    return a / b

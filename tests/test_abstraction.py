@@ -11,11 +11,10 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from certify.synthesis.abstraction import abstract, input_alphabet, state_grid
-from certify.check import expr
 from certify.check.controller import internal_box
 from certify.check.errors import DesignError
 from certify.check.network import load_network
-from certify.spec import normalize
+from certify.spec import normalize, evaluate
 from certify.spec import load_spec
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 
@@ -32,7 +31,7 @@ def corner_box(cls, grid, i, u, wbox):
     for values in corners:
         env = dict(zip(names, values))
         env.update(zip(cls.inputs, u))
-        images.append([expr.evaluate(t, env) for t in cls.dynamics])
+        images.append([evaluate(t, env) for t in cls.dynamics])
     out = []
     for d, e in enumerate(grid.eta):
         lo, hi = min(v[d] for v in images), max(v[d] for v in images)
@@ -118,7 +117,7 @@ def test_nonlinear_enclosure_is_sound(c, samples):
         x = lo + (hi - lo) * samples[0]
         w = 4 * samples[1]
         for j, (u,) in enumerate(model.inputs):
-            y = expr.evaluate(tree, {"x": x, "w": w, "u": u})
+            y = evaluate(tree, {"x": x, "w": w, "u": u})
             k = math.floor(y / F(1, 4) + F(1, 2)) - model.grid.first[0]
             k = max(-1, min(k, model.grid.count[0]))
             assert model.lo[i, j, 0] <= k <= model.hi[i, j, 0]

@@ -28,7 +28,7 @@ from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controlle
 from certify.check.errors import FormatError
 from certify.check.network import load_network
 from certify.cli import main
-from certify.spec import load_spec
+from certify.spec import load_spec, evaluate
 
 F = Fraction
 LONG = "x" * 50                       # repr longer than the 40 characters shown
@@ -1138,7 +1138,7 @@ def reference(net, ctrl_, eta):
                     env = dict(zip(cls.states, x))
                     env.update(zip(cls.inputs, u))
                     env.update(zip(cls.internal, w))
-                    corners.append([expr.evaluate(t, env) for t in cls.dynamics])
+                    corners.append([evaluate(t, env) for t in cls.dynamics])
             hull = [(min(c[d] for c in corners), max(c[d] for c in corners))
                     for d in range(len(cls.states))]
             met = [_met(lo, hi, eta, range(-200, 201)) for lo, hi in hull]

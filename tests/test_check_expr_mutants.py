@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from certify.check import expr
 from certify.check.errors import CertifyError, DesignError, FormatError, SpecError
 from certify.check.rational import MAX_DIGITS, read_rational, write_rational
-from certify.spec import to_text
+from certify.spec import to_text, evaluate
 
 PARSER_FIX = "write e.g. '17/30*x + 3/20*w1 + 5*u'"
 DEEP = "nesting deeper than 64 in expression "
@@ -233,7 +233,7 @@ def test_unexpected_character_names_it_and_its_position():
 
 def test_division_by_zero_is_a_clear_refusal_not_a_bare_zerodivisionerror():
     with pytest.raises(expr.Undefined) as info:
-        expr.evaluate(expr.parse("1/(x - 1)"), {"x": F(1)})
+        evaluate(expr.parse("1/(x - 1)"), {"x": F(1)})
     assert isinstance(info.value, SpecError) and isinstance(info.value, ZeroDivisionError)
     assert str(info.value) == "division by zero in expression"
     with pytest.raises(expr.Undefined) as info:
@@ -460,13 +460,13 @@ ENV = {"x": F(2), "y": F(-3), "z": F(1, 2)}
     ("(x + y)*z - x/z", F(-1, 2) - 4),
 ])
 def test_evaluate_exactly(text, value):
-    got = expr.evaluate(expr.parse(text), ENV)
+    got = evaluate(expr.parse(text), ENV)
     assert got == value and type(got) is F
 
 
 def test_evaluate_refuses_a_zero_divisor():
     with pytest.raises(ZeroDivisionError, match="^division by zero in expression$"):
-        expr.evaluate(expr.parse("x/(y + 3)"), ENV)
+        evaluate(expr.parse("x/(y + 3)"), ENV)
 
 
 # ----------------------------------------------------------- affine forms
@@ -605,17 +605,18 @@ UNITS = st.lists(st.fractions(min_value=0, max_value=1, max_denominator=9), max_
 @given(st.sampled_from(["x + y", "x - y", "y - x", "x*y", "-x", "max(x, y, z)", "min(x, y, z)",
                         "max(x, y)", "min(y, x)", "x", "3", "2*x - 3*y + 1/2*z + 1",
                         "x/y", "y/x", "x*y*z"]), boxes())
+@example("2*x - 3*y + 1/2*z + 1", {v: (F(0), F(0)) for v in "xyz"})
 def test_interval_is_the_exact_range_at_the_corners(text, box):
     """For one occurrence of each name the range is taken at a corner."""
     tree = expr.parse(text)
     want = None
-    if "/" in text:
+    if text in ("x/y", "y/x"):   # a divisor that is a name (1/2 is a literal)
         den = box[text[-1]]
         if den[0] <= 0 <= den[1]:
             with pytest.raises(ZeroDivisionError, match="^divisor interval contains zero$"):
                 expr.interval(tree, box)
             return
-    want = hull(expr.evaluate(tree, env) for env in corners(box))
+    want = hull(evaluate(tree, env) for env in corners(box))
     got = expr.interval(tree, box)
     assert got == want and all(type(v) is F for v in got)
 
@@ -682,7 +683,7 @@ def test_interval_encloses_every_value(tree, box, ts):
     lo, hi = expr.interval(tree, box)
     assert lo <= hi
     for env in itertools.chain(corners(box), inside(box, ts)):
-        assert lo <= expr.evaluate(tree, env) <= hi
+        assert lo <= evaluate(tree, env) <= hi
 
 
 POLY_TREES = st.recursive(
@@ -707,7 +708,7 @@ def test_an_affine_form_has_the_value_of_its_tree(tree, env):
     assert (fit is None) == (form is False)
     if fit is not None:
         coeffs, const = fit
-        assert sum(coeffs[v] * env[v] for v in coeffs) + const == expr.evaluate(tree, env)
+        assert sum(coeffs[v] * env[v] for v in coeffs) + const == evaluate(tree, env)
 
 
 @given(TREES, POINT)
@@ -715,5 +716,5 @@ def test_to_text_reads_back_with_its_value(tree, env):
     text = to_text(tree)
     again = expr.parse(text)
     assert to_text(again) == text
-    assert expr.evaluate(again, env) == expr.evaluate(tree, env)
+    assert evaluate(again, env) == evaluate(tree, env)
     assert expr.free_names(again) == expr.free_names(tree)

@@ -10,6 +10,7 @@ from hypothesis import example, given, strategies as st
 
 from certify.check.errors import SpecError
 from certify.check import expr, gains
+from certify.spec import evaluate
 from certify.check.network import load_network
 
 
@@ -110,7 +111,7 @@ def test_a_linear_slope_is_the_gain_everywhere(text, rs):
     t = tree(text)
     c = gains.linear(t)
     if c is not None:
-        assert all(expr.evaluate(t, {"r": r}) == c * r for r in rs), text
+        assert all(evaluate(t, {"r": r}) == c * r for r in rs), text
 
 
 def test_nested_constant_powers_are_refused_not_computed():

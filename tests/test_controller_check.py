@@ -12,11 +12,10 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from certify.synthesis.abstraction import abstract
-from certify.check import expr
 from certify.check.controller import check_controller, internal_box, read_controller
 from certify.cli import main
 from certify.synthesis.safety import LocalController, synthesize_safety
-from certify.spec import normalize
+from certify.spec import normalize, evaluate
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 
 ROOT = Path(__file__).parent.parent
@@ -122,7 +121,7 @@ def _f(cls, x, u, w):
     env = dict(zip(cls.states, x))
     env.update(zip(cls.inputs, u))
     env.update(zip(cls.internal, w))
-    return tuple(expr.evaluate(t, env) for t in cls.dynamics)
+    return tuple(evaluate(t, env) for t in cls.dynamics)
 
 
 def _winning_cells_of(grid, winning, y):

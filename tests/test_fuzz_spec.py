@@ -27,7 +27,7 @@ from hypothesis.control import currently_in_test_context
 from certify.check import expr
 from certify.check.errors import CertifyError
 from certify.check.network import load_network
-from certify.spec import load_spec, normalize, to_text
+from certify.spec import load_spec, normalize, to_text, evaluate
 
 ROOT = Path(__file__).parent.parent
 CASE_TOML = (ROOT / "examples" / "road_traffic" / "network.toml").read_bytes()
@@ -92,7 +92,7 @@ POINTS = st.fixed_dictionaries({n: st.fractions(min_value=-20, max_value=20, max
 
 def _value(tree, env):
     try:
-        return expr.evaluate(tree, env)
+        return evaluate(tree, env)
     except ZeroDivisionError:
         return None
 
@@ -148,7 +148,7 @@ def test_interval_encloses_every_value_in_the_box(tree, box, data):
         lo, hi = expr.interval(tree, box)
     except ZeroDivisionError:       # a divisor interval that contains 0 is refused
         return
-    value = expr.evaluate(tree, point)     # never divides by 0 when interval did not
+    value = evaluate(tree, point)     # never divides by 0 when interval did not
     assert lo <= value <= hi
 
 

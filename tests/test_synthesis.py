@@ -10,10 +10,9 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from certify.synthesis.abstraction import abstract
-from certify.check import expr
 from certify.check.controller import check_controller
 from certify.check.network import load_network
-from certify.spec import load_spec
+from certify.spec import load_spec, evaluate
 from certify.synthesis.safety import ComposedController, synthesize_safety
 
 CASE = Path(__file__).parent.parent / "examples" / "road_traffic" / "network.toml"
@@ -58,7 +57,7 @@ def brute_force(net, eta):
     succ = {}
     for k in cells:
         for u in (F(0), F(1)):
-            corners = [expr.evaluate(tree, {"x": x, "w": w, "u": u})
+            corners = [evaluate(tree, {"x": x, "w": w, "u": u})
                        for x in (k * eta - eta / 2, k * eta + eta / 2) for w in (lo, hi)]
             a, b = min(corners), max(corners)
             first, last = math.floor(a / eta + F(1, 2)), math.ceil(b / eta - F(1, 2))

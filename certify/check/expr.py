@@ -1,4 +1,4 @@
-"""Whitelist expressions: parse and evaluate them exactly.
+"""Whitelist expressions: parse them, bound them, read them exactly.
 
 The language is numbers (``3``, ``0.1``, ``1/3``, ``2e-3``, all read as
 exact rationals), names (a trailing ``'`` is allowed: ``x'``), the
@@ -20,8 +20,8 @@ from fractions import Fraction
 from .errors import SpecError
 from .limits import LIMITS
 
-__all__ = ["parse", "evaluate", "free_names", "affine", "interval", "guard", "Undefined", "MAX_TEXT", "MAX_DEPTH", "MAX_HEIGHT",
-           "MAX_DEGREE"]
+__all__ = ["parse", "free_names", "affine", "interval", "guard", "Undefined", "MAX_TEXT",
+           "MAX_DEPTH", "MAX_HEIGHT", "MAX_DEGREE"]
 
 MAX_TEXT = LIMITS["expression_chars"]
 MAX_DEPTH = LIMITS["expression_depth"]
@@ -237,7 +237,7 @@ def guard(node):
 
     The one cost guard of certify: `parse` refuses what it rejects, and
     `affine` never computes past it. The degree bounds the size of every
-    value `interval` and `evaluate` build from bounded inputs. Linear in
+    value `interval` (and the search side's exact evaluation) builds from bounded inputs. Linear in
     the tree.
 
     Parameters
@@ -268,49 +268,6 @@ def free_names(node):
     if node[0] == "call":
         return set().union(*(free_names(a) for a in node[2]))
     return set().union(*(free_names(a) for a in node[1:] if isinstance(a, tuple)))
-
-
-def evaluate(node, env):
-    """Evaluate a tree exactly at rational values.
-
-    Parameters
-    ----------
-    node : tuple
-        An expression tree.
-    env : dict of str to Fraction
-        A value for every free name.
-
-    Returns
-    -------
-    Fraction
-
-    Raises
-    ------
-    Undefined
-        A `SpecError` (and a ZeroDivisionError) on a division by 0.
-    """
-    kind = node[0]
-    if kind == "num":
-        return node[1]
-    if kind == "var":
-        return env[node[1]]
-    if kind == "neg":
-        return -evaluate(node[1], env)
-    if kind == "pow":
-        return evaluate(node[1], env) ** node[2]
-    if kind == "call":
-        vals = [evaluate(a, env) for a in node[2]]
-        return abs(vals[0]) if node[1] == "abs" else (max if node[1] == "max" else min)(vals)
-    a, b = evaluate(node[1], env), evaluate(node[2], env)
-    if kind == "add":
-        return a + b
-    if kind == "sub":
-        return a - b
-    if kind == "mul":
-        return a * b
-    if b == 0:
-        raise Undefined("division by zero in expression")
-    return a / b
 
 
 def _const(form):
@@ -419,24 +376,15 @@ def interval(node, box):
     if kind == "neg":
         lo, hi = interval(node[1], box)
         return -hi, -lo
-    if kind == "pow":
-        lo, hi = interval(node[1], box)
-        k = node[2]
-        if k == 0:
-            return Fraction(1), Fraction(1)
-        a, b = lo ** k, hi ** k
-        if k % 2 == 0 and lo <= 0 <= hi:
-            return Fraction(0), max(a, b)
-        return min(a, b), max(a, b)
+    if kind == "pow":   # x^0 = 1; an even power of an interval around 0 starts at 0
+        (lo, hi), k = interval(node[1], box), node[2]
+        a, b = sorted((lo ** k, hi ** k))
+        return (Fraction(0) if 0 < k and k % 2 == 0 and lo <= 0 <= hi else a), b
     if kind == "call":
         ivs = [interval(a, box) for a in node[2]]
         if node[1] == "abs":
             lo, hi = ivs[0]
-            if lo >= 0:
-                return lo, hi
-            if hi <= 0:
-                return -hi, -lo
-            return Fraction(0), max(-lo, hi)
+            return max(lo, -hi, Fraction(0)), max(-lo, hi)
         pick = max if node[1] == "max" else min
         return pick(i[0] for i in ivs), pick(i[1] for i in ivs)
     (alo, ahi), (blo, bhi) = interval(node[1], box), interval(node[2], box)
