@@ -131,7 +131,7 @@ def test_fold_bound_is_inclusive_and_names_its_key(monkeypatch):
 def test_optimality_checker_gets_the_payload_and_quotient(monkeypatch):
     seen = []
     fake = ModuleType("certify.check.optimality")
-    fake.check_optimality = lambda payload, quotient: seen.append((payload, quotient)) or []
+    fake.check_optimality = lambda payload, quotient, params=None: seen.append((payload, quotient)) or []
     monkeypatch.setattr(verify, "optimality", fake)
     p = build.case_study_payload()
     p["optimality"] = {"objective": "precision"}
@@ -416,7 +416,7 @@ def test_bad_parameters_name_their_key(path, value, key):
 def test_object_errors_show_the_value_and_key_errors_the_fix():
     with pytest.raises(FormatError) as info:
         _check(payload_edit=_set(("classes", "G1.odd"), [1]))
-    assert info.value.message == "expected an object" and info.value.value == "[1]"
+    assert info.value.message == "expected a table" and info.value.value == "[1]"
     with pytest.raises(FormatError) as info:
         _check(payload_edit=_set(("small_gain", 0, "bogus"), 1))
     assert info.value.fix == "give exactly ['lambda', 'scc', 'sigma']"

@@ -895,8 +895,6 @@ O, M = ["optimality"], ["optimality", "multipliers"]
      "eta_u of S.c is 0, the LP fixes 1/10"),
     (PRECISION, S(["classes", "n", "eta_x"], "1/20"),
      "eta_x of n is 1/20, the LP fixes 1/10"),
-    (PRECISION, S(["classes", "S.c", "phi", "n"], "0"),
-     "phi:S.c<-n is not a quotient edge"),
     (PRECISION, S(["classes", "n", "phi", "S.c"], "-1/2"),
      "phi:n<-S.c = -1/2 < 0"),
     (PRECISION, S(["classes", "S.c", "vartheta"], "-1"),
@@ -949,7 +947,8 @@ def test_a_design_exactly_on_its_constraints_is_feasible():
     # Every S.c row is tight at the optimum; n's ϑ = 12/5 is tight in (14).
     assert _check(PRECISION)["optimality:design"][0] is True
     lp = opt.build_lp(TWO, "precision", eta_x=F(1, 10), eta_u=F(1, 10))
-    x = opt._design_point(copy.deepcopy(PRECISION), TWO, lp, "precision")
+    classes = opt.read_classes(copy.deepcopy(PRECISION)["classes"], TWO, ("eta_x_max",))
+    x = opt._design_point(classes, F(6, 5), TWO, "precision")
     assert [sum((a * x.get(v, 0) for v, a in r.coeffs), F(0)) - r.rhs for r in lp.rows] == [
         0, 0, 0, 0, F(-1, 5), 0]
 
@@ -986,11 +985,10 @@ def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
         assert verdicts["optimality:bound"] == (False, bound)
 
 
-def test_an_absent_phi_is_zero():
-    # φ_ij of the payload may be left out: the LP reads it as 0, as written.
-    v = _check(PRECISION, S(["classes", "n", "phi"], {}))
-    assert v == _check(PRECISION)
-    assert all(h is True for h, _ in v.values())
+def test_an_absent_phi_is_refused_as_check_refuses_it():
+    # φ_ij is read as obligations.read_parameters reads it: one per in-neighbour.
+    with pytest.raises(FormatError, match="missing key 'S.c'"):
+        _check(PRECISION, S(["classes", "n", "phi"], {}))
 
 
 def test_a_zero_multiplier_is_allowed_and_an_absent_row_is_zero():
@@ -1035,20 +1033,18 @@ def test_multipliers_are_bounded_by_the_number_of_rows(rows):
      "key 'optimality.multipliers': multipliers maps LP row ids to \"p/q\" values (value: "
      "NoneType)"),
     (PRECISION, S(M + ["quantization:n"], "x"), "key 'optimality.multipliers.quantization:n': "),
-    (PRECISION, S(["classes"], []), "key 'classes': classes must give exactly the quotient nodes"),
-    (PRECISION, D(["classes", "n"]),
-     "key 'classes': classes must give exactly the quotient nodes (value: ['S.c'])"),
-    (PRECISION, S(["classes", "m"], {}),
-     "key 'classes': classes must give exactly the quotient nodes (value: ['S.c', 'm', 'n'])"),
-    (PRECISION, S(["classes", "n"], "x"),
-     "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
-    (PRECISION, S(["classes", "n", "phi"], ["S.c"]),
-     "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
-    (PRECISION, D(["classes", "n", "varpi"]), "key 'classes.n.varpi': "),
-    (PRECISION, D(["classes", "n", "vartheta"]), "key 'classes.n.vartheta': "),
-    (PRECISION, D(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
-    (GRID, D(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
-    (PRECISION, D(["classes", "n", "eta_u"]), "key 'classes.n.eta_u': "),
+    # The classes are read as obligations.read_parameters reads them.
+    (PRECISION, S(["classes"], []), "key 'classes': expected a table"),
+    (PRECISION, D(["classes", "n"]), "key 'classes': missing key 'n'"),
+    (PRECISION, S(["classes", "m"], {}), "key 'classes': unknown key 'm'"),
+    (PRECISION, S(["classes", "n"], "x"), "key 'classes.n': expected a table"),
+    (PRECISION, S(["classes", "n", "phi"], ["S.c"]), "key 'classes.n.phi': expected a table"),
+    (PRECISION, S(["classes", "S.c", "phi", "n"], "0"), "key 'classes.S.c.phi': unknown key 'n'"),
+    (PRECISION, D(["classes", "n", "varpi"]), "key 'classes.n': missing key 'varpi'"),
+    (PRECISION, D(["classes", "n", "vartheta"]), "key 'classes.n': missing key 'vartheta'"),
+    (PRECISION, D(["classes", "n", "eta_x"]), "key 'classes.n': missing key 'eta_x'"),
+    (GRID, D(["classes", "n", "eta_x"]), "key 'classes.n': missing key 'eta_x'"),
+    (PRECISION, D(["classes", "n", "eta_u"]), "key 'classes.n': missing key 'eta_u'"),
     (PRECISION, S(["classes", "n", "phi", "S.c"], "1/0"), "key 'classes.n.phi.S.c': "),
     (PRECISION, D(["precision"]), "key 'precision': "),
     (GRID, S(["precision"], "0.5"), "key 'precision': "),

@@ -82,7 +82,7 @@ def test_optimality_obligations_are_counted(monkeypatch):
     from types import ModuleType
     from certify.check.obligations import Obligation
     fake = ModuleType("certify.check.optimality")
-    fake.check_optimality = lambda payload, quotient: [
+    fake.check_optimality = lambda payload, quotient, params=None: [
         Obligation("optimality:precision", "optimality", "LP dual", False, "bound 1/2 < 3/4")]
     monkeypatch.setattr("certify.check.verify.optimality", fake)
     p = build.case_study_payload()

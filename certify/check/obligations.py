@@ -30,8 +30,9 @@ from .errors import FormatError
 from .gains import coefficients, linear
 from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
+from .reading import exact_keys, listing
 
-__all__ = ["KINDS", "Obligation", "Parameters", "read_parameters", "sccs",
+__all__ = ["KINDS", "Obligation", "Parameters", "read_classes", "read_parameters", "sccs",
            "undefined", "discharge"]
 
 # kind -> paper equation; exactly the table in docs/certificate.md.
@@ -88,14 +89,22 @@ def _ob(kind, subject, holds, reason="", **values):
     return Obligation(f"{kind}:{subject}", kind, KINDS[kind], holds, reason, values)
 
 
-def _dict(value, key, keys=None):
-    if not isinstance(value, dict):
-        raise FormatError("expected an object", key=key, value=repr(value)[:40])
-    if keys is not None and set(value) != set(keys):
-        extra, missing = sorted(set(value) - set(keys)), sorted(set(keys) - set(value))
-        raise FormatError(f"unknown key {extra[0]!r}" if extra else f"missing key {missing[0]!r}",
-                          key=key, fix=f"give exactly {sorted(keys)}")
-    return value
+def _keys(value, key, keys):
+    return exact_keys(value, key, keys, error=FormatError, fix=f"give exactly {sorted(keys)}")
+
+
+def read_classes(value, quotient, optional=()):
+    """Read the payload's ``classes``: exact numbers per quotient node."""
+    sources, classes = quotient.in_neighbours(), {}
+    for node, raw in _keys(value, "classes", quotient.nodes).items():
+        key = f"classes.{node}"
+        raw = exact_keys(raw, key, _CLASS_KEYS - set(optional), optional, error=FormatError,
+                         fix=f"give exactly {sorted(_CLASS_KEYS)}")
+        entry = {k: read_rational(raw[k], key=f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
+        phi = _keys(raw["phi"], f"{key}.phi", sources[node])
+        entry["phi"] = {j: read_rational(v, key=f"{key}.phi.{j}") for j, v in sorted(phi.items())}
+        classes[node] = entry
+    return classes
 
 
 def read_parameters(payload, quotient):
@@ -118,22 +127,13 @@ def read_parameters(payload, quotient):
         If a number is not exact, or ``classes`` or a ``phi`` does not
         list exactly the quotient's nodes or in-neighbours.
     """
-    sources = quotient.in_neighbours()
-    classes = {}
-    for node, raw in _dict(payload["classes"], "classes", quotient.nodes).items():
-        key = f"classes.{node}"
-        raw = _dict(raw, key, _CLASS_KEYS)
-        entry = {k: read_rational(raw[k], key=f"{key}.{k}") for k in sorted(_CLASS_KEYS - {"phi"})}
-        phi = _dict(raw["phi"], f"{key}.phi", sources[node])
-        entry["phi"] = {j: read_rational(v, key=f"{key}.phi.{j}") for j, v in sorted(phi.items())}
-        classes[node] = entry
-    entries = payload["small_gain"]
-    if not isinstance(entries, list) or len(entries) > len(quotient.nodes):
-        raise FormatError("expected a list with one entry per SCC", key="small_gain")
+    classes = read_classes(payload["classes"], quotient)
+    entries = listing(payload["small_gain"], "small_gain", len(quotient.nodes), "SCC entries",
+                      FormatError)
     small_gain, seen = [], set()
     for k, raw in enumerate(entries):
         key = f"small_gain[{k}]"
-        raw = _dict(raw, key, {"scc", "lambda", "sigma"})
+        raw = _keys(raw, key, {"scc", "lambda", "sigma"})
         scc = raw["scc"]
         if not isinstance(scc, list) or not all(isinstance(n, str) for n in scc) \
                 or len(set(scc)) != len(scc):
@@ -141,7 +141,7 @@ def read_parameters(payload, quotient):
         if tuple(sorted(scc)) in seen:   # a set: 10^5 one-node SCCs stay linear
             raise FormatError("two entries for the same SCC", key=f"{key}.scc", value=scc)
         seen.add(tuple(sorted(scc)))
-        sigma = _dict(raw["sigma"], f"{key}.sigma", scc)
+        sigma = _keys(raw["sigma"], f"{key}.sigma", scc)
         small_gain.append((tuple(sorted(scc)), read_rational(raw["lambda"], key=f"{key}.lambda"),
                            {n: read_rational(v, key=f"{key}.sigma.{n}") for n, v in sigma.items()}))
     return Parameters(read_rational(payload["precision"], key="precision"),

@@ -29,10 +29,10 @@ from fractions import Fraction
 
 from . import gains
 from .errors import FormatError
-from .obligations import Obligation
+from .obligations import Obligation, read_classes
 from .rational import read_rational, write_rational
 
-__all__ = ["Row", "LinearProgram", "Coefficients", "OBJECTIVES", "coefficients",
+__all__ = ["Row", "LinearProgram", "OBJECTIVES", "coefficients",
            "state_span", "cell_counts", "cell_factors", "build_lp", "reduced_costs", "dual_bound",
            "cells_cost", "cells_bound", "check_optimality"]
 
@@ -63,38 +63,16 @@ class LinearProgram:
     precision: Fraction | None
 
 
-@dataclass(frozen=True)
-class Coefficients:
-    """The slopes of one class's linear gains."""
-
-    kappa: Fraction
-    rho_w: Fraction
-    rho_u: Fraction
-    gamma_hat: Fraction
-    alpha_inv: Fraction    # α̲⁻¹(v) = alpha_inv·v with α̲ = ψ̲ ∘ ℓ⁻¹
-
-
 def coefficients(cls):
-    """Return the exact slopes of a class's gains, or None.
+    """Return a class's exact `gains.Coefficients` if the LP may use them.
 
-    Parameters
-    ----------
-    cls : certify.check.network.SubsystemClass
-
-    Returns
-    -------
-    Coefficients or None
-        None unless κ, ρ_w, ρ_u, γ̂, ψ̲ and ℓ are all c·r with
-        0 ≤ κ < 1, ρ_w, ρ_u ≥ 0 and γ̂, ψ̲, ℓ > 0.
+    None unless every gain is c·r with 0 ≤ κ < 1, ρ_w, ρ_u ≥ 0 and
+    γ̂, ψ̲, ℓ > 0.
     """
-    c = {g: gains.linear(cls.gains[g]) for g in ("kappa", "rho_w", "rho_u", "gamma_hat",
-                                     "psi_lower", "ell")}
-    if any(v is None for v in c.values()) or not _ZERO <= c["kappa"] < _ONE \
-            or c["rho_w"] < 0 or c["rho_u"] < 0 \
-            or min(c["gamma_hat"], c["psi_lower"], c["ell"]) <= 0:
-        return None
-    return Coefficients(c["kappa"], c["rho_w"], c["rho_u"], c["gamma_hat"],
-                        c["ell"] / c["psi_lower"])
+    c = gains.coefficients(cls)[0]
+    ok = c is not None and 0 <= c.kappa < 1 and min(c.rho_w, c.rho_u) >= 0 \
+        and min(c.gamma_hat, c.psi_lower, c.ell) > 0
+    return c if ok else None
 
 
 def state_span(cls):
@@ -121,11 +99,6 @@ def cell_counts(quotient, network):
         residues = subnets.get(key[0], {}).get("residues", []) if key[1:2] == ("class",) else []
         out[name] = max(1, sum(1 for c in residues if c == key[-1]))
     return out
-
-
-def _edge_pairs(quotient):
-    """Distinct (target, source) pairs: one φ_ij per in-neighbour."""
-    return sorted({(e.target, e.source) for e in quotient.edges})
 
 
 def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
@@ -157,7 +130,7 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
     # Finite input sets keep Û = U (η^u = 0), as Algorithm 1 does.
     fixed_u = {n: (eta_u if any(s[0] == "box" for s in node.cls.input_set) else _ZERO)
                for n, node in quotient.nodes.items()}
-    pairs = _edge_pairs(quotient)
+    pairs = sorted({(e.target, e.source) for e in quotient.edges})   # one φ_ij per in-neighbour
     variables, rows = [], []
     if objective == "precision":
         variables.append("varpi")
@@ -281,37 +254,16 @@ def cells_bound(quotient, counts, lp, y, roots):
     return total, ""
 
 
-_MAX_ENTRIES = 100_000
-
-
-def _num(value, key):
-    return read_rational(value, key=key)
-
-
-def _design_point(payload, quotient, lp, objective):
-    """Map the payload's design onto the LP's variables, exactly."""
-    classes = payload.get("classes")
-    if not isinstance(classes, dict) or set(classes) != set(quotient.nodes):
-        raise FormatError("classes must give exactly the quotient nodes", key="classes",
-                          value=sorted(classes)[:5] if isinstance(classes, dict) else None)
+def _design_point(classes, precision, quotient, objective):
+    """Map the certificate's parameters onto the LP's variables."""
     x = {}
-    for n in quotient.nodes:
-        entry = classes[n]
-        if not isinstance(entry, dict) or not isinstance(entry.get("phi"), dict):
-            raise FormatError("a class entry needs varpi, vartheta, eta_x, eta_u and phi",
-                              key=f"classes.{n}")
-        x[f"varpi:{n}"] = _num(entry.get("varpi"), f"classes.{n}.varpi")
-        x[f"vartheta:{n}"] = _num(entry.get("vartheta"), f"classes.{n}.vartheta")
-        eta = _num(entry.get("eta_x"), f"classes.{n}.eta_x")
-        if objective == "precision":
-            x[f"fixed_eta_x:{n}"] = eta
-        else:
-            x[f"eta_x:{n}"] = eta
-        x[f"fixed_eta_u:{n}"] = _num(entry.get("eta_u"), f"classes.{n}.eta_u")
-        for j, value in entry["phi"].items():
-            x[f"phi:{n}<-{j}"] = _num(value, f"classes.{n}.phi.{j}")
+    for n, e in classes.items():
+        x[f"varpi:{n}"], x[f"vartheta:{n}"], x[f"fixed_eta_u:{n}"] = (e["varpi"], e["vartheta"],
+                                                                     e["eta_u"])
+        x[("fixed_" if objective == "precision" else "") + f"eta_x:{n}"] = e["eta_x"]
+        x.update((f"phi:{n}<-{j}", v) for j, v in e["phi"].items())
     if objective == "precision":
-        x["varpi"] = _num(payload.get("precision"), "precision")
+        x["varpi"] = precision
     if objective == "grid":
         x["t"] = min(x[f"eta_x:{n}"] for n in quotient.nodes)
     return x
@@ -326,9 +278,6 @@ def _feasible(lp, x, quotient):
             return f"eta_x of {n} is {x[f'fixed_eta_x:{n}']}, the LP fixes {lp.eta_x[n]}"
         if lp.eta_x and not _ZERO < lp.eta_x[n] <= state_span(quotient.nodes[n].cls):
             return f"eta_x of {n} is outside (0, span(X)]"
-    extra = {v for v in x if v.startswith("phi:")} - set(lp.variables)
-    if extra:
-        return f"{sorted(extra)[0]} is not a quotient edge"
     for v in lp.variables:
         if x.get(v, _ZERO) < 0:
             return f"{v} = {x.get(v, _ZERO)} < 0"
@@ -346,7 +295,7 @@ def _multipliers(raw, lp, key):
     known = {r.id for r in lp.rows}
     y, bad = {}, ""
     for rid, value in raw.items():
-        y[rid] = _num(value, f"{key}.{rid}")
+        y[rid] = read_rational(value, key=f"{key}.{rid}")
         if rid not in known and not bad:
             bad = f"unknown row {rid!r}"
         elif y[rid] < 0 and not bad:
@@ -358,7 +307,7 @@ def _ob(subject, holds, detail):
     return Obligation(f"optimality:{subject}", "optimality", _EQ, holds, detail)
 
 
-def check_optimality(payload, quotient):
+def check_optimality(payload, quotient, params=None):
     """Verify a payload's claim of an optimal class-uniform design.
 
     Parameters
@@ -368,6 +317,9 @@ def check_optimality(payload, quotient):
         (``docs/certificate.md``).
     quotient : certify.check.network.Quotient
         The quotient of the payload's network, built by the checker.
+    params : certify.check.obligations.Parameters, optional
+        The payload's parameters, if already read (else its ``classes``
+        and ``precision`` are read here).
 
     Returns
     -------
@@ -389,16 +341,20 @@ def check_optimality(payload, quotient):
                           key="optimality.objective",
                           value=opt.get("objective") if isinstance(opt, dict) else None)
     objective = opt["objective"]
-    eta_u = _num(opt.get("eta_u", "0"), "optimality.eta_u")
-    eta_x = _num(opt.get("eta_x"), "optimality.eta_x") if objective == "precision" else None
+    eta_u = read_rational(opt.get("eta_u", "0"), key="optimality.eta_u")
+    eta_x = None if objective != "precision" else read_rational(opt.get("eta_x"),
+                                                                key="optimality.eta_x")
     precision = None
     if objective != "precision":
-        precision = _num(opt.get("precision"), "optimality.precision")
+        precision = read_rational(opt.get("precision"), key="optimality.precision")
     lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=eta_u, precision=precision)
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
-    claimed = _num(opt.get("value"), "optimality.value")
-    x = _design_point(payload, quotient, lp, objective)
+    claimed = read_rational(opt.get("value"), key="optimality.value")
+    classes = params.classes if params else read_classes(payload.get("classes"), quotient,
+                                                                   ("eta_x_max",))
+    given = params.precision if params else read_rational(payload.get("precision"), key="precision")
+    x = _design_point(classes, given, quotient, objective)
     counts = cell_counts(quotient, payload.get("network", {}))
     if objective == "precision":
         value, what = x["varpi"], "ϖ"
@@ -409,8 +365,7 @@ def check_optimality(payload, quotient):
         value = cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
         what = "cells per period"
     why = _feasible(lp, x, quotient)
-    if not why and precision is not None and \
-            _num(payload.get("precision"), "precision") != precision:
+    if not why and precision is not None and given != precision:
         why = f"the payload's precision is not the optimality's {write_rational(precision)}"
     if not why and value != claimed:
         why = f"the design's {what} is {value}, the certificate claims {claimed}"
@@ -423,7 +378,7 @@ def check_optimality(payload, quotient):
         roots = opt.get("roots")
         if not isinstance(roots, dict) or len(roots) > len(quotient.nodes):
             raise FormatError("roots maps node names to \"p/q\" values", key="optimality.roots")
-        q = {n: _num(v, f"optimality.roots.{n}") for n, v in roots.items()}
+        q = {n: read_rational(v, key=f"optimality.roots.{n}") for n, v in roots.items()}
         bound, why = (None, bad) if bad else cells_bound(quotient, counts, lp, y, q)
         out.append(_ob("dual", bound is not None, why or "y ≥ 0 and every reduced cost "
                        "of a non-grid variable ≥ 0"))

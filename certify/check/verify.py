@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from . import envelope, obligations, optimality
 from .errors import CertifyError, FormatError
 from .network import load_network
+from .reading import exact_keys
 
 __all__ = ["Verdict", "check_certificate", "check_payload", "check_files", "open_input",
            "read_file", "FORMAT", "PAYLOAD_KEYS", "MAX_KEY_BYTES"]
@@ -131,20 +132,13 @@ def _shape(payload):
         raise FormatError("unknown format version", key="format",
                           value=repr(payload.get("format"))[:40],
                           fix=f"this checker reads {FORMAT!r}")
-    missing = sorted(PAYLOAD_KEYS - set(payload))
-    extra = sorted(set(payload) - PAYLOAD_KEYS - OPTIONAL_KEYS)
-    if missing or extra:
-        raise FormatError(f"missing key {missing[0]!r}" if missing else f"unknown key {extra[0]!r}",
-                          key="payload", fix=f"a {FORMAT} payload has exactly "
-                          f"{sorted(PAYLOAD_KEYS)} and optionally {sorted(OPTIONAL_KEYS)}")
+    exact_keys(payload, "payload", PAYLOAD_KEYS, OPTIONAL_KEYS, error=FormatError,
+               fix=f"a {FORMAT} payload has exactly {sorted(PAYLOAD_KEYS)} and optionally "
+               f"{sorted(OPTIONAL_KEYS)}")
     if not isinstance(payload["obligations"], list) or not isinstance(payload["design"], dict):
         raise FormatError("obligations must be a list and design an object", key="payload")
     if not isinstance(payload["network_sha256"], str):
         raise FormatError("network_sha256 must be a hex string", key="network_sha256")
-
-
-def _optimality(payload, quotient):
-    return tuple(optimality.check_optimality(payload, quotient)), ()
 
 
 def check_certificate(envelope_bytes, public_key_pem):
@@ -215,6 +209,5 @@ def _check(payload):
     params = obligations.read_parameters(payload, quotient)
     obs = obligations.discharge(payload, quotient, params)
     if "optimality" in payload:
-        extra, trouble = _optimality(payload, quotient)
-        obs, problems = obs + extra, problems + list(trouble)
+        obs += tuple(optimality.check_optimality(payload, quotient, params))
     return obs, tuple(problems), network, quotient, params
