@@ -12,6 +12,7 @@ from __future__ import annotations
 from fractions import Fraction
 
 from certify.check.obligations import NOT_LINEAR, sccs
+from certify.check.optimality import WHAT
 
 __all__ = ["detail", "describe", "subject", "number", "values_json"]
 
@@ -199,7 +200,32 @@ def detail(ob, quotient=None):
         return _accuracy(v, holds)
     if ob.kind == "small_gain":
         return _small_gain(ob, v, quotient)
-    return ob.reason   # e.g. optimality: its kernel module words its own verdicts
+    if ob.kind == "optimality":
+        return _optimality(ob, v)
+    return ob.reason
+
+
+def _optimality(ob, v):
+    """Word an LP-duality verdict of `certify.check.optimality`."""
+    if ob.reason or not v:   # a refusal the kernel states itself
+        return ob.reason
+    obj, c, b = v["objective"], number(v["claimed"]), v.get("bound")
+    fixed = (f"η^x = {number(v['eta_x'])}" if obj == "precision"
+             else f"ϖ ≤ {number(v['precision'])}") + f", η^u = {number(v['eta_u'])}"
+    if ob.subject == "design":
+        return f"the design is feasible with {fixed}; its {WHAT[obj]} is {c}"
+    if ob.subject == "dual":
+        return ("y ≥ 0 and every reduced cost of a non-grid variable ≥ 0" if obj == "cells"
+                else "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)")
+    if obj == "cells":
+        return (f"no class-uniform design with {fixed} has fewer than {number(b)} cells per "
+                f"period (this one: {c}, gap {number(v['claimed'] - b)})" if ob.holds
+                else "no lower bound: the multipliers do not form a dual certificate")
+    if not ob.holds:
+        return f"the dual bound is {number(b)}, the claimed value {c}"
+    side = "has ϖ below" if obj == "precision" else "has min η^x_i above"
+    return (f"optimal among class-uniform parameters: no class-uniform design with {fixed} "
+            f"{side} {number(b)}")
 
 
 def describe(ob, quotient=None):

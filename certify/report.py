@@ -24,6 +24,7 @@ from fractions import Fraction
 
 from . import slack as slack_mod
 from .check.errors import FormatError
+from .explain import detail
 
 __all__ = ["ReportInput", "render_html", "render_tex", "read_trajectories",
            "DRAW_NODES", "TIGHTEST", "SECTIONS", "MAX_TRAJECTORY_BYTES"]
@@ -502,7 +503,7 @@ def _optimality(inp):
            "kernel (LP duality):</p>",
            f"<blockquote>{_e(opt.get('statement', ''))}</blockquote>",
            _table(["obligation", "holds", "detail"],
-                  [[o.id, o.holds, o.reason] for o in obs])]
+                  [[o.id, o.holds, detail(o)] for o in obs])]
     design = payload.get("design") if isinstance(payload.get("design"), dict) else {}
     a1 = design.get("algorithm1") if isinstance(design.get("algorithm1"), dict) else {}
     kind, value = opt.get("objective"), opt.get("value")

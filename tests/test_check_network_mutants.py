@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from certify.check import optimality as opt
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import Quotient, load_network
+from certify.explain import detail
 from certify.spec import load_spec, normalize
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -737,7 +738,7 @@ def _check(payload, change=None, quotient=None):
         change(p)
     if quotient is None:
         quotient = CELLSQ if payload is CELLS else TWO
-    return {o.id: (o.holds, o.reason) for o in opt.check_optimality(p, quotient)}
+    return {o.id: (o.holds, detail(o)) for o in opt.check_optimality(p, quotient)}
 
 
 def test_the_hand_solved_precision_lp_is_certified_optimal():
@@ -746,7 +747,7 @@ def test_the_hand_solved_precision_lp_is_certified_optimal():
         ("optimality:design", "optimality", "LP duality", True),
         ("optimality:dual", "optimality", "LP duality", True),
         ("optimality:bound", "optimality", "LP duality", True)]
-    assert [o.reason for o in obs] == [
+    assert [detail(o) for o in obs] == [
         "the design is feasible with η^x = 1/10, η^u = 1/10; its ϖ is 6/5",
         "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)",
         "optimal among class-uniform parameters: no class-uniform design with η^x = 1/10, "

@@ -32,11 +32,12 @@ from .errors import FormatError
 from .obligations import Obligation, read_classes
 from .rational import read_rational, write_rational
 
-__all__ = ["Row", "LinearProgram", "OBJECTIVES", "coefficients",
+__all__ = ["Row", "LinearProgram", "OBJECTIVES", "WHAT", "coefficients",
            "state_span", "cell_counts", "cell_factors", "build_lp", "reduced_costs", "dual_bound",
            "cells_cost", "cells_bound", "check_optimality"]
 
 OBJECTIVES = ("precision", "grid", "cells")
+WHAT = {"precision": "ϖ", "grid": "min η^x_i", "cells": "cells per period"}   # each one's value
 _ZERO, _ONE = Fraction(0), Fraction(1)
 _EQ = "LP duality"
 
@@ -303,8 +304,8 @@ def _multipliers(raw, lp, key):
     return y, bad
 
 
-def _ob(subject, holds, detail):
-    return Obligation(f"optimality:{subject}", "optimality", _EQ, holds, detail)
+def _ob(subject, holds, reason, **values):
+    return Obligation(f"optimality:{subject}", "optimality", _EQ, holds, reason, values)
 
 
 def check_optimality(payload, quotient, params=None):
@@ -342,37 +343,29 @@ def check_optimality(payload, quotient, params=None):
                           value=opt.get("objective") if isinstance(opt, dict) else None)
     objective = opt["objective"]
     eta_u = read_rational(opt.get("eta_u", "0"), key="optimality.eta_u")
-    eta_x = None if objective != "precision" else read_rational(opt.get("eta_x"),
-                                                                key="optimality.eta_x")
-    precision = None
-    if objective != "precision":
-        precision = read_rational(opt.get("precision"), key="optimality.precision")
+    fixed = {"objective": objective, "eta_u": eta_u}   # what explain.py words the verdicts by
+    fixed["eta_x" if objective == "precision" else "precision"] = read_rational(
+        opt.get("eta_x" if objective == "precision" else "precision"),
+        key="optimality.eta_x" if objective == "precision" else "optimality.precision")
+    eta_x, precision = fixed.get("eta_x"), fixed.get("precision")
     lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=eta_u, precision=precision)
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
-    claimed = read_rational(opt.get("value"), key="optimality.value")
+    claimed = fixed["claimed"] = read_rational(opt.get("value"), key="optimality.value")
     classes = params.classes if params else read_classes(payload.get("classes"), quotient,
-                                                                   ("eta_x_max",))
+                                                         ("eta_x_max",))
     given = params.precision if params else read_rational(payload.get("precision"), key="precision")
     x = _design_point(classes, given, quotient, objective)
     counts = cell_counts(quotient, payload.get("network", {}))
-    if objective == "precision":
-        value, what = x["varpi"], "ϖ"
-    elif objective == "grid":
-        value, what = x["t"], "min η^x_i"
-    else:
-        etas = {n: x[f"eta_x:{n}"] for n in quotient.nodes}
-        value = cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
-        what = "cells per period"
+    etas = {n: x.get(f"eta_x:{n}") for n in quotient.nodes}
+    value = x["varpi"] if objective == "precision" else x["t"] if objective == "grid" else \
+        cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
     why = _feasible(lp, x, quotient)
     if not why and precision is not None and given != precision:
         why = f"the payload's precision is not the optimality's {write_rational(precision)}"
     if not why and value != claimed:
-        why = f"the design's {what} is {value}, the certificate claims {claimed}"
-    fixed = (f"η^x = {write_rational(eta_x)}" if objective == "precision"
-             else f"ϖ ≤ {write_rational(precision)}") + f", η^u = {write_rational(eta_u)}"
-    out = [_ob("design", not why, why or f"the design is feasible with {fixed}; "
-               f"its {what} is {write_rational(claimed)}")]
+        why = f"the design's {WHAT[objective]} is {value}, the certificate claims {claimed}"
+    out = [_ob("design", not why, why, value=value, **fixed)]
     y, bad = _multipliers(opt.get("multipliers"), lp, "optimality.multipliers")
     if objective == "cells":
         roots = opt.get("roots")
@@ -380,32 +373,14 @@ def check_optimality(payload, quotient, params=None):
             raise FormatError("roots maps node names to \"p/q\" values", key="optimality.roots")
         q = {n: read_rational(v, key=f"optimality.roots.{n}") for n, v in roots.items()}
         bound, why = (None, bad) if bad else cells_bound(quotient, counts, lp, y, q)
-        out.append(_ob("dual", bound is not None, why or "y ≥ 0 and every reduced cost "
-                       "of a non-grid variable ≥ 0"))
-        ok = bound is not None and bound <= claimed
-        out.append(_ob("bound", ok, (f"no class-uniform design with {fixed} has fewer than "
-                                     f"{write_rational(bound)} cells per period (this one: "
-                                     f"{write_rational(claimed)}, gap "
-                                     f"{write_rational(claimed - bound)})") if ok else
-                       "no lower bound: the multipliers do not form a dual certificate"))
-        return out
+        return out + [_ob("dual", bound is not None, why, **fixed),
+                      _ob("bound", bound is not None and bound <= claimed, "", bound=bound,
+                          **fixed)]
     d = reduced_costs(lp, y)
-    if not bad:
-        neg = [v for v in lp.variables if d[v] < 0]
-        bad = f"reduced cost of {neg[0]} is {d[neg[0]]} < 0" if neg else ""
-    out.append(_ob("dual", not bad, bad or "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)"))
-    bound = dual_bound(lp, y)
-    if objective == "grid":
-        bound = -bound    # min −t ≥ −yᵀb, so t ≤ yᵀb
-    ok = not bad and not why and bound == claimed
-    if ok:
-        what_bound = (f"has ϖ below {write_rational(bound)}" if objective == "precision"
-                      else f"has min η^x_i above {write_rational(bound)}")
-        detail = (f"optimal among class-uniform parameters: no class-uniform design "
-                  f"with {fixed} {what_bound}")
-    else:
-        detail = (f"the dual bound is {write_rational(bound)}, the claimed value "
-                  f"{write_rational(claimed)}" if not bad and not why
-                  else "not certified: " + (bad or why))
-    out.append(_ob("bound", ok, detail))
-    return out
+    neg = [v for v in lp.variables if d[v] < 0]
+    bad = bad or (f"reduced cost of {neg[0]} is {d[neg[0]]} < 0" if neg else "")
+    bound = dual_bound(lp, y) * (-1 if objective == "grid" else 1)   # min −t ≥ −yᵀb: t ≤ yᵀb
+    return out + [_ob("dual", not bad, bad, **fixed),
+                  _ob("bound", not bad and not why and bound == claimed,
+                      "not certified: " + (bad or why) if bad or why else "", bound=bound,
+                      **fixed)]
