@@ -137,7 +137,7 @@ def _reachable(nodes, edges):
 
 @given(st.integers(1, 7).flatmap(lambda n: st.tuples(
     st.just(n), st.sets(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=16))))
-def test_tarjan_matches_mutual_reachability(graph):
+def test_sccs_match_mutual_reachability(graph):
     n, pairs = graph
     nodes = [f"n{k}" for k in range(n)]
     edges = {(nodes[s], nodes[t]) for s, t in pairs}

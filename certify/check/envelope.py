@@ -227,24 +227,17 @@ def verify(public_key, envelope):
 def _canonical_ok(value, depth=0):
     if depth > MAX_DEPTH:
         raise FormatError("value nests too deep for canonical JSON")
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return
-    if isinstance(value, int):
-        if abs(value) > _SAFE_INT:
-            raise FormatError("integer beyond 2**53 - 1 has no exact RFC 8785 form",
-                              value=str(value)[:24], fix='write it as a "p/q" string')
-        return
-    if isinstance(value, list):
-        for v in value:
-            _canonical_ok(v, depth + 1)
-        return
-    if isinstance(value, dict):
-        for k, v in value.items():
-            if not isinstance(k, str) or not k.isascii():
-                raise FormatError("non-ASCII key has no canonical form here", value=repr(k)[:40])
-            _canonical_ok(v, depth + 1)
-        return
-    raise FormatError("value with no exact JSON form", value=type(value).__name__)
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > _SAFE_INT:
+        raise FormatError("integer beyond 2**53 - 1 has no exact RFC 8785 form",
+                          value=str(value)[:24], fix='write it as a "p/q" string')
+    if not isinstance(value, (bool, int, str, list, dict)) and value is not None:
+        raise FormatError("value with no exact JSON form", value=type(value).__name__)
+    bad = [k for k in value if not isinstance(k, str) or not k.isascii()] \
+        if isinstance(value, dict) else []
+    if bad:
+        raise FormatError("non-ASCII key has no canonical form here", value=repr(bad[0])[:40])
+    for v in value.values() if isinstance(value, dict) else value if isinstance(value, list) else ():
+        _canonical_ok(v, depth + 1)
 
 
 def canonical_json(value):

@@ -149,46 +149,38 @@ def read_parameters(payload, quotient):
 
 
 def sccs(quotient):
-    """Return the SCCs of the quotient as sorted tuples (Tarjan).
+    """Return the SCCs of the quotient as sorted tuples (Kosaraju).
 
     Iterative, so a large quotient cannot exhaust the recursion limit.
     """
-    succ = {n: set() for n in quotient.nodes}
+    succ, pred = {n: [] for n in quotient.nodes}, {n: [] for n in quotient.nodes}
     for e in quotient.edges:
-        succ[e.source].add(e.target)
-    succ = {n: sorted(t) for n, t in succ.items()}
-    index, low, stack, on_stack, out = {}, {}, [], set(), []
-    for root in quotient.nodes:
-        if root in index:
-            continue
-        work = [(root, 0)]
-        while work:
-            node, i = work.pop()
-            if i == 0:
-                index[node] = low[node] = len(index)
-                stack.append(node)
-                on_stack.add(node)
-            if i < len(succ[node]):
-                work.append((node, i + 1))
-                nxt = succ[node][i]
-                if nxt not in index:
-                    work.append((nxt, 0))
-                elif nxt in on_stack:
-                    low[node] = min(low[node], index[nxt])
-                continue
-            if work:   # return to the parent: fold this node's low link in
-                parent = work[-1][0]
-                low[parent] = min(low[parent], low[node])
-            if low[node] == index[node]:
-                comp = []
-                while True:
-                    top = stack.pop()
-                    on_stack.discard(top)
-                    comp.append(top)
-                    if top == node:
-                        break
-                out.append(tuple(sorted(comp)))
-    return sorted(out)
+        succ[e.source].append(e.target)
+        pred[e.target].append(e.source)
+    order, seen = [], set()
+    for root in quotient.nodes:   # post-order of a depth-first search along the edges
+        stack = [] if root in seen else [(root, iter(succ[root]))]
+        seen.add(root)
+        while stack:
+            nxt = next((m for m in stack[-1][1] if m not in seen), None)
+            if nxt is None:
+                order.append(stack.pop()[0])
+            else:
+                seen.add(nxt)
+                stack.append((nxt, iter(succ[nxt])))
+    comp = {}
+    for root in reversed(order):   # what reaches each root, against the edges
+        todo = [] if root in comp else [root]
+        comp.setdefault(root, root)
+        while todo:
+            for m in pred[todo.pop()]:
+                if m not in comp:
+                    comp[m] = root
+                    todo.append(m)
+    groups = {}
+    for n, root in comp.items():
+        groups.setdefault(root, []).append(n)
+    return sorted(tuple(sorted(g)) for g in groups.values())
 
 
 def _gain_kinf(cls, coef, bad):
