@@ -67,13 +67,15 @@ def _tokens(text):
 
 class _Parser:
     def __init__(self, text):
-        self.text = text
-        self.toks = _tokens(text)
-        self.i = 0
+        self.text, self.toks, self.i = text, _tokens(text), 0
 
     def fail(self, what):
         raise SpecError(f"{what} in expression {self.text!r}",
                         fix="write e.g. '17/30*x + 3/20*w1 + 5*u'")
+
+    def deep(self, depth):
+        if depth > MAX_DEPTH:
+            self.fail(f"nesting deeper than {MAX_DEPTH}")
 
     def peek(self):
         return self.toks[self.i]
@@ -86,19 +88,16 @@ class _Parser:
         return tok
 
     def expr(self, depth):
-        if depth > MAX_DEPTH:
-            self.fail(f"nesting deeper than {MAX_DEPTH}")
+        self.deep(depth)
         node = self.term(depth + 1)
         while self.peek() in (("op", "+"), ("op", "-")):
-            op = self.take()[1]
-            node = ("add" if op == "+" else "sub", node, self.term(depth + 1))
+            node = ("add" if self.take()[1] == "+" else "sub", node, self.term(depth + 1))
         return node
 
     def term(self, depth):
         node = self.unary(depth + 1)
         while self.peek() in (("op", "*"), ("op", "/")):
-            op = self.take()[1]
-            right = self.unary(depth + 1)
+            op, right = self.take()[1], self.unary(depth + 1)
             if op == "/" and node[0] == right[0] == "num" and right[1] != 0:
                 node = ("num", node[1] / right[1])  # a rational literal p/q
             else:
@@ -106,57 +105,47 @@ class _Parser:
         return node
 
     def unary(self, depth):
-        if depth > MAX_DEPTH:
-            self.fail(f"nesting deeper than {MAX_DEPTH}")
+        self.deep(depth)
+        if self.peek() in (("op", "-"), ("op", "+")):
+            sign = self.take()[1]
+            return ("neg", self.unary(depth + 1)) if sign == "-" else self.unary(depth + 1)
+        base = self.atom(depth + 2)   # a power: base ^ integer constant
+        if self.peek() != ("op", "^"):
+            return base
+        self.take()
         if self.peek() == ("op", "-"):
-            self.take()
-            return ("neg", self.unary(depth + 1))
-        if self.peek() == ("op", "+"):
-            self.take()
-            return self.unary(depth + 1)
-        return self.power(depth + 1)
-
-    def power(self, depth):
-        base = self.atom(depth + 1)
-        if self.peek() == ("op", "^"):
-            self.take()
-            if self.peek() == ("op", "-"):
-                self.fail("negative exponents are not supported")
-            kind, value = self.take()
-            if kind != "num" or value.denominator != 1 or value > MAX_EXPONENT:
-                self.fail(f"exponent must be an integer 0..{MAX_EXPONENT}")
-            return ("pow", base, int(value))
-        return base
+            self.fail("negative exponents are not supported")
+        kind, value = self.take()
+        if kind != "num" or value.denominator != 1 or value > MAX_EXPONENT:
+            self.fail(f"exponent must be an integer 0..{MAX_EXPONENT}")
+        return ("pow", base, int(value))
 
     def atom(self, depth):
-        if depth > MAX_DEPTH:
-            self.fail(f"nesting deeper than {MAX_DEPTH}")
+        self.deep(depth)
         kind, value = self.take()
         if kind == "num":
             return ("num", value)
-        if kind == "name":
-            if self.peek() == ("op", "("):
-                if value not in FUNCTIONS:
-                    self.fail(f"unknown function {value!r} (allowed: abs, max, min)")
-                self.take("(")
-                args = [self.expr(depth + 1)]
-                while self.peek() == ("op", ","):
-                    self.take()
-                    args.append(self.expr(depth + 1))
-                self.take(")")
-                arity = FUNCTIONS[value]
-                if arity is not None and len(args) != arity:
-                    self.fail(f"{value} takes {arity} argument")
-                return ("call", value, tuple(args))
-            if value in FUNCTIONS:
-                self.fail(f"function {value!r} needs arguments")
-            return ("var", value)
         if (kind, value) == ("op", "("):
             node = self.expr(depth + 1)
             self.take(")")
             return node
-        self.fail("expected a number, a name or '('" if kind != "end"
-                  else "unexpected end")
+        if kind != "name":
+            self.fail("expected a number, a name or '('" if kind != "end" else "unexpected end")
+        if self.peek() != ("op", "("):
+            if value in FUNCTIONS:
+                self.fail(f"function {value!r} needs arguments")
+            return ("var", value)
+        if value not in FUNCTIONS:
+            self.fail(f"unknown function {value!r} (allowed: abs, max, min)")
+        self.take("(")
+        args = [self.expr(depth + 1)]
+        while self.peek() == ("op", ","):
+            self.take()
+            args.append(self.expr(depth + 1))
+        self.take(")")
+        if FUNCTIONS[value] is not None and len(args) != FUNCTIONS[value]:
+            self.fail(f"{value} takes {FUNCTIONS[value]} argument")
+        return ("call", value, tuple(args))
 
 
 def parse(text):
