@@ -33,7 +33,7 @@ from .rational import read_rational
 from .reading import exact_keys, listing
 
 __all__ = ["KINDS", "Obligation", "Parameters", "read_classes", "read_parameters", "sccs",
-           "undefined", "discharge"]
+           "undefined", "state_span", "discharge"]
 
 # kind -> paper equation; exactly the table in docs/certificate.md.
 KINDS = {
@@ -253,7 +253,8 @@ def undefined(node, quotient):
     return None
 
 
-def _span_states(cls):
+def state_span(cls):
+    """Return span(X_i): the narrowest side of the state box."""
     return min(hi - lo for lo, hi in cls.state_set)
 
 
@@ -266,7 +267,7 @@ def _grid_span(node, cls, p, quotient):
     bad_f = undefined(quotient.nodes[node], quotient)
     if bad_f:   # the symbolic model needs f on every cell of X
         return _ob("grid_span", node, False, bad_f)
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], _span_states(cls), _span_inputs(cls)
+    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), _span_inputs(cls)
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})

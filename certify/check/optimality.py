@@ -29,7 +29,7 @@ from fractions import Fraction
 
 from . import gains
 from .errors import FormatError
-from .obligations import Obligation, read_classes
+from .obligations import Obligation, read_classes, state_span
 from .rational import read_rational, write_rational
 
 __all__ = ["Row", "LinearProgram", "OBJECTIVES", "WHAT", "coefficients",
@@ -74,11 +74,6 @@ def coefficients(cls):
     ok = c is not None and 0 <= c.kappa < 1 and min(c.rho_w, c.rho_u) >= 0 \
         and min(c.gamma_hat, c.psi_lower, c.ell) > 0
     return c if ok else None
-
-
-def state_span(cls):
-    """Return span(X_i): the narrowest side of the state box."""
-    return min(hi - lo for lo, hi in cls.state_set)
 
 
 def cell_counts(quotient, network):
@@ -294,13 +289,9 @@ def _multipliers(raw, lp, key):
         raise FormatError("multipliers maps LP row ids to \"p/q\" values", key=key,
                           value=type(raw).__name__)
     known = {r.id for r in lp.rows}
-    y, bad = {}, ""
-    for rid, value in raw.items():
-        y[rid] = read_rational(value, key=f"{key}.{rid}")
-        if rid not in known and not bad:
-            bad = f"unknown row {rid!r}"
-        elif y[rid] < 0 and not bad:
-            bad = f"multiplier of {rid} is {y[rid]} < 0"
+    y = {rid: read_rational(value, key=f"{key}.{rid}") for rid, value in raw.items()}
+    bad = next((f"unknown row {r!r}" if r not in known else f"multiplier of {r} is {w} < 0"
+                for r, w in y.items() if r not in known or w < 0), "")
     return y, bad
 
 
