@@ -118,11 +118,9 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
     LinearProgram or None
         None when a class's gains are not linear.
     """
-    coef = {}
-    for name, node in quotient.nodes.items():
-        coef[name] = coefficients(node.cls)
-        if coef[name] is None:
-            return None
+    coef = {name: coefficients(node.cls) for name, node in quotient.nodes.items()}
+    if any(c is None for c in coef.values()):
+        return None
     # Finite input sets keep Û = U (η^u = 0), as Algorithm 1 does.
     fixed_u = {n: (eta_u if any(s[0] == "box" for s in node.cls.input_set) else _ZERO)
                for n, node in quotient.nodes.items()}
@@ -139,10 +137,7 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
         variables.append("t")
     for i, j in pairs:
         # (14): α̲_j⁻¹(ϖ_j) + φ_ij ≤ ϑ_i.
-        terms = {}
-        for v, a in ((f"varpi:{j}", coef[j].alpha_inv), (f"phi:{i}<-{j}", _ONE),
-                     (f"vartheta:{i}", -_ONE)):
-            terms[v] = terms.get(v, _ZERO) + a
+        terms = {f"varpi:{j}": coef[j].alpha_inv, f"phi:{i}<-{j}": _ONE, f"vartheta:{i}": -_ONE}
         rows.append(Row(f"compositional:{i}<-{j}", _pack(terms), _ZERO, "(14)"))
     for n, node in quotient.nodes.items():
         c = coef[n]
