@@ -350,10 +350,9 @@ def discharge(payload, quotient, params=None):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    facts = {}   # class name -> (class, Coefficients or None, first gain not c*r)
-    for node in quotient.nodes.values():
-        if node.cls.name not in facts:
-            facts[node.cls.name] = (node.cls, *coefficients(node.cls))
+    classes = {node.cls.name: node.cls for node in quotient.nodes.values()}
+    # class name -> (class, Coefficients or None, first gain not c*r)
+    facts = {name: (cls, *coefficients(cls)) for name, cls in classes.items()}
     alphas = {name: _alpha_inv(f[0]) for name, f in facts.items()}
     obs = []
     for name in sorted(facts):
