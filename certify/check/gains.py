@@ -2,9 +2,9 @@
 
 A gain is a tree from `certify.check.expr` in the one name ``r``, read
 on r ≥ 0. The kernel decides every obligation from the slopes c of gains
-that are exactly c·r (after expansion: ``r/2``, ``(r + r)/4``); any other
-gain is refused by name, never analysed (``docs/certificate.md``, gain
-language). `certify.check.expr.guard` bounds the expansion first.
+whose affine form (`certify.check.expr.affine`, one linear pass, nothing
+expanded) is exactly c·r: ``r/2``, ``(r + r)/4``; any other gain is
+refused by name, never analysed (``docs/certificate.md``, gain language).
 """
 
 from __future__ import annotations
