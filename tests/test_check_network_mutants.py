@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from certify.check import optimality as opt
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import Quotient, load_network
+from certify.explain import detail
 from certify.spec import load_spec, normalize
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -737,7 +738,7 @@ def _check(payload, change=None, quotient=None):
         change(p)
     if quotient is None:
         quotient = CELLSQ if payload is CELLS else TWO
-    return {o.id: (o.holds, o.reason) for o in opt.check_optimality(p, quotient)}
+    return {o.id: (o.holds, detail(o)) for o in opt.check_optimality(p, quotient)}
 
 
 def test_the_hand_solved_precision_lp_is_certified_optimal():
@@ -746,7 +747,7 @@ def test_the_hand_solved_precision_lp_is_certified_optimal():
         ("optimality:design", "optimality", "LP duality", True),
         ("optimality:dual", "optimality", "LP duality", True),
         ("optimality:bound", "optimality", "LP duality", True)]
-    assert [o.reason for o in obs] == [
+    assert [detail(o) for o in obs] == [
         "the design is feasible with η^x = 1/10, η^u = 1/10; its ϖ is 6/5",
         "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)",
         "optimal among class-uniform parameters: no class-uniform design with η^x = 1/10, "
@@ -895,8 +896,6 @@ O, M = ["optimality"], ["optimality", "multipliers"]
      "eta_u of S.c is 0, the LP fixes 1/10"),
     (PRECISION, S(["classes", "n", "eta_x"], "1/20"),
      "eta_x of n is 1/20, the LP fixes 1/10"),
-    (PRECISION, S(["classes", "S.c", "phi", "n"], "0"),
-     "phi:S.c<-n is not a quotient edge"),
     (PRECISION, S(["classes", "n", "phi", "S.c"], "-1/2"),
      "phi:n<-S.c = -1/2 < 0"),
     (PRECISION, S(["classes", "S.c", "vartheta"], "-1"),
@@ -949,7 +948,8 @@ def test_a_design_exactly_on_its_constraints_is_feasible():
     # Every S.c row is tight at the optimum; n's ϑ = 12/5 is tight in (14).
     assert _check(PRECISION)["optimality:design"][0] is True
     lp = opt.build_lp(TWO, "precision", eta_x=F(1, 10), eta_u=F(1, 10))
-    x = opt._design_point(copy.deepcopy(PRECISION), TWO, lp, "precision")
+    classes = opt.read_classes(copy.deepcopy(PRECISION)["classes"], TWO, ("eta_x_max",))
+    x = opt._design_point(classes, F(6, 5), TWO, "precision")
     assert [sum((a * x.get(v, 0) for v, a in r.coeffs), F(0)) - r.rhs for r in lp.rows] == [
         0, 0, 0, 0, F(-1, 5), 0]
 
@@ -986,11 +986,10 @@ def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
         assert verdicts["optimality:bound"] == (False, bound)
 
 
-def test_an_absent_phi_is_zero():
-    # φ_ij of the payload may be left out: the LP reads it as 0, as written.
-    v = _check(PRECISION, S(["classes", "n", "phi"], {}))
-    assert v == _check(PRECISION)
-    assert all(h is True for h, _ in v.values())
+def test_an_absent_phi_is_refused_as_check_refuses_it():
+    # φ_ij is read as obligations.read_parameters reads it: one per in-neighbour.
+    with pytest.raises(FormatError, match="missing key 'S.c'"):
+        _check(PRECISION, S(["classes", "n", "phi"], {}))
 
 
 def test_a_zero_multiplier_is_allowed_and_an_absent_row_is_zero():
@@ -1035,20 +1034,18 @@ def test_multipliers_are_bounded_by_the_number_of_rows(rows):
      "key 'optimality.multipliers': multipliers maps LP row ids to \"p/q\" values (value: "
      "NoneType)"),
     (PRECISION, S(M + ["quantization:n"], "x"), "key 'optimality.multipliers.quantization:n': "),
-    (PRECISION, S(["classes"], []), "key 'classes': classes must give exactly the quotient nodes"),
-    (PRECISION, D(["classes", "n"]),
-     "key 'classes': classes must give exactly the quotient nodes (value: ['S.c'])"),
-    (PRECISION, S(["classes", "m"], {}),
-     "key 'classes': classes must give exactly the quotient nodes (value: ['S.c', 'm', 'n'])"),
-    (PRECISION, S(["classes", "n"], "x"),
-     "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
-    (PRECISION, S(["classes", "n", "phi"], ["S.c"]),
-     "key 'classes.n': a class entry needs varpi, vartheta, eta_x, eta_u and phi"),
-    (PRECISION, D(["classes", "n", "varpi"]), "key 'classes.n.varpi': "),
-    (PRECISION, D(["classes", "n", "vartheta"]), "key 'classes.n.vartheta': "),
-    (PRECISION, D(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
-    (GRID, D(["classes", "n", "eta_x"]), "key 'classes.n.eta_x': "),
-    (PRECISION, D(["classes", "n", "eta_u"]), "key 'classes.n.eta_u': "),
+    # The classes are read as obligations.read_parameters reads them.
+    (PRECISION, S(["classes"], []), "key 'classes': expected a table"),
+    (PRECISION, D(["classes", "n"]), "key 'classes': missing key 'n'"),
+    (PRECISION, S(["classes", "m"], {}), "key 'classes': unknown key 'm'"),
+    (PRECISION, S(["classes", "n"], "x"), "key 'classes.n': expected a table"),
+    (PRECISION, S(["classes", "n", "phi"], ["S.c"]), "key 'classes.n.phi': expected a table"),
+    (PRECISION, S(["classes", "S.c", "phi", "n"], "0"), "key 'classes.S.c.phi': unknown key 'n'"),
+    (PRECISION, D(["classes", "n", "varpi"]), "key 'classes.n': missing key 'varpi'"),
+    (PRECISION, D(["classes", "n", "vartheta"]), "key 'classes.n': missing key 'vartheta'"),
+    (PRECISION, D(["classes", "n", "eta_x"]), "key 'classes.n': missing key 'eta_x'"),
+    (GRID, D(["classes", "n", "eta_x"]), "key 'classes.n': missing key 'eta_x'"),
+    (PRECISION, D(["classes", "n", "eta_u"]), "key 'classes.n': missing key 'eta_u'"),
     (PRECISION, S(["classes", "n", "phi", "S.c"], "1/0"), "key 'classes.n.phi.S.c': "),
     (PRECISION, D(["precision"]), "key 'precision': "),
     (GRID, S(["precision"], "0.5"), "key 'precision': "),

@@ -30,9 +30,10 @@ from .errors import FormatError
 from .gains import coefficients, linear
 from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
+from .reading import exact_keys, listing
 
-__all__ = ["KINDS", "Obligation", "Parameters", "read_parameters", "sccs",
-           "undefined", "discharge"]
+__all__ = ["KINDS", "Obligation", "Parameters", "read_classes", "read_parameters", "sccs",
+           "undefined", "state_span", "discharge"]
 
 # kind -> paper equation; exactly the table in docs/certificate.md.
 KINDS = {
@@ -88,14 +89,22 @@ def _ob(kind, subject, holds, reason="", **values):
     return Obligation(f"{kind}:{subject}", kind, KINDS[kind], holds, reason, values)
 
 
-def _dict(value, key, keys=None):
-    if not isinstance(value, dict):
-        raise FormatError("expected an object", key=key, value=repr(value)[:40])
-    if keys is not None and set(value) != set(keys):
-        extra, missing = sorted(set(value) - set(keys)), sorted(set(keys) - set(value))
-        raise FormatError(f"unknown key {extra[0]!r}" if extra else f"missing key {missing[0]!r}",
-                          key=key, fix=f"give exactly {sorted(keys)}")
-    return value
+def _keys(value, key, keys):
+    return exact_keys(value, key, keys, error=FormatError, fix=f"give exactly {sorted(keys)}")
+
+
+def read_classes(value, quotient, optional=()):
+    """Read the payload's ``classes``: exact numbers per quotient node."""
+    sources, classes = quotient.in_neighbours(), {}
+    for node, raw in _keys(value, "classes", quotient.nodes).items():
+        key = f"classes.{node}"
+        raw = exact_keys(raw, key, _CLASS_KEYS - set(optional), optional, error=FormatError,
+                         fix=f"give exactly {sorted(_CLASS_KEYS)}")
+        entry = {k: read_rational(raw[k], key=f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
+        phi = _keys(raw["phi"], f"{key}.phi", sources[node])
+        entry["phi"] = {j: read_rational(v, key=f"{key}.phi.{j}") for j, v in sorted(phi.items())}
+        classes[node] = entry
+    return classes
 
 
 def read_parameters(payload, quotient):
@@ -118,22 +127,13 @@ def read_parameters(payload, quotient):
         If a number is not exact, or ``classes`` or a ``phi`` does not
         list exactly the quotient's nodes or in-neighbours.
     """
-    sources = quotient.in_neighbours()
-    classes = {}
-    for node, raw in _dict(payload["classes"], "classes", quotient.nodes).items():
-        key = f"classes.{node}"
-        raw = _dict(raw, key, _CLASS_KEYS)
-        entry = {k: read_rational(raw[k], key=f"{key}.{k}") for k in sorted(_CLASS_KEYS - {"phi"})}
-        phi = _dict(raw["phi"], f"{key}.phi", sources[node])
-        entry["phi"] = {j: read_rational(v, key=f"{key}.phi.{j}") for j, v in sorted(phi.items())}
-        classes[node] = entry
-    entries = payload["small_gain"]
-    if not isinstance(entries, list) or len(entries) > len(quotient.nodes):
-        raise FormatError("expected a list with one entry per SCC", key="small_gain")
+    classes = read_classes(payload["classes"], quotient)
+    entries = listing(payload["small_gain"], "small_gain", len(quotient.nodes), "SCC entries",
+                      FormatError)
     small_gain, seen = [], set()
     for k, raw in enumerate(entries):
         key = f"small_gain[{k}]"
-        raw = _dict(raw, key, {"scc", "lambda", "sigma"})
+        raw = _keys(raw, key, {"scc", "lambda", "sigma"})
         scc = raw["scc"]
         if not isinstance(scc, list) or not all(isinstance(n, str) for n in scc) \
                 or len(set(scc)) != len(scc):
@@ -141,7 +141,7 @@ def read_parameters(payload, quotient):
         if tuple(sorted(scc)) in seen:   # a set: 10^5 one-node SCCs stay linear
             raise FormatError("two entries for the same SCC", key=f"{key}.scc", value=scc)
         seen.add(tuple(sorted(scc)))
-        sigma = _dict(raw["sigma"], f"{key}.sigma", scc)
+        sigma = _keys(raw["sigma"], f"{key}.sigma", scc)
         small_gain.append((tuple(sorted(scc)), read_rational(raw["lambda"], key=f"{key}.lambda"),
                            {n: read_rational(v, key=f"{key}.sigma.{n}") for n, v in sigma.items()}))
     return Parameters(read_rational(payload["precision"], key="precision"),
@@ -149,46 +149,38 @@ def read_parameters(payload, quotient):
 
 
 def sccs(quotient):
-    """Return the SCCs of the quotient as sorted tuples (Tarjan).
+    """Return the SCCs of the quotient as sorted tuples (Kosaraju).
 
     Iterative, so a large quotient cannot exhaust the recursion limit.
     """
-    succ = {n: set() for n in quotient.nodes}
+    succ, pred = {n: [] for n in quotient.nodes}, {n: [] for n in quotient.nodes}
     for e in quotient.edges:
-        succ[e.source].add(e.target)
-    succ = {n: sorted(t) for n, t in succ.items()}
-    index, low, stack, on_stack, out = {}, {}, [], set(), []
-    for root in quotient.nodes:
-        if root in index:
-            continue
-        work = [(root, 0)]
-        while work:
-            node, i = work.pop()
-            if i == 0:
-                index[node] = low[node] = len(index)
-                stack.append(node)
-                on_stack.add(node)
-            if i < len(succ[node]):
-                work.append((node, i + 1))
-                nxt = succ[node][i]
-                if nxt not in index:
-                    work.append((nxt, 0))
-                elif nxt in on_stack:
-                    low[node] = min(low[node], index[nxt])
-                continue
-            if work:   # return to the parent: fold this node's low link in
-                parent = work[-1][0]
-                low[parent] = min(low[parent], low[node])
-            if low[node] == index[node]:
-                comp = []
-                while True:
-                    top = stack.pop()
-                    on_stack.discard(top)
-                    comp.append(top)
-                    if top == node:
-                        break
-                out.append(tuple(sorted(comp)))
-    return sorted(out)
+        succ[e.source].append(e.target)
+        pred[e.target].append(e.source)
+    order, seen = [], set()
+    for root in quotient.nodes:   # post-order of a depth-first search along the edges
+        stack = [] if root in seen else [(root, iter(succ[root]))]
+        seen.add(root)
+        while stack:
+            nxt = next((m for m in stack[-1][1] if m not in seen), None)
+            if nxt is None:
+                order.append(stack.pop()[0])
+            else:
+                seen.add(nxt)
+                stack.append((nxt, iter(succ[nxt])))
+    comp = {}
+    for root in reversed(order):   # what reaches each root, against the edges
+        todo = [] if root in comp else [root]
+        comp.setdefault(root, root)
+        while todo:
+            for m in pred[todo.pop()]:
+                if m not in comp:
+                    comp[m] = root
+                    todo.append(m)
+    groups = {}
+    for n, root in comp.items():
+        groups.setdefault(root, []).append(n)
+    return sorted(tuple(sorted(g)) for g in groups.values())
 
 
 def _gain_kinf(cls, coef, bad):
@@ -247,8 +239,8 @@ def undefined(node, quotient):
     box = dict(zip(cls.states, cls.state_set))
     box.update((n, s[1:] if s[0] == "box" else (s[1][0], s[1][-1]))
                for n, s in zip(cls.inputs, cls.input_set))
-    rows = [(f"{y} = {expr.to_text(t)}", t) for y, t in zip(cls.outputs, cls.output_map)]
-    rows += [(f"{x}+ = {expr.to_text(t)}", t) for x, t in zip(cls.states, cls.dynamics)]
+    rows = list(zip(cls.outputs, cls.output_map)) + [(f"{x}+", t) for x, t in
+                                                      zip(cls.states, cls.dynamics)]
     try:
         box.update(zip(cls.internal, internal_box(quotient, node.name)))
     except ZeroDivisionError:
@@ -261,7 +253,8 @@ def undefined(node, quotient):
     return None
 
 
-def _span_states(cls):
+def state_span(cls):
+    """Return span(X_i): the narrowest side of the state box."""
     return min(hi - lo for lo, hi in cls.state_set)
 
 
@@ -274,7 +267,7 @@ def _grid_span(node, cls, p, quotient):
     bad_f = undefined(quotient.nodes[node], quotient)
     if bad_f:   # the symbolic model needs f on every cell of X
         return _ob("grid_span", node, False, bad_f)
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], _span_states(cls), _span_inputs(cls)
+    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), _span_inputs(cls)
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})
@@ -357,10 +350,9 @@ def discharge(payload, quotient, params=None):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    facts = {}   # class name -> (class, Coefficients or None, first gain not c*r)
-    for node in quotient.nodes.values():
-        if node.cls.name not in facts:
-            facts[node.cls.name] = (node.cls, *coefficients(node.cls))
+    classes = {node.cls.name: node.cls for node in quotient.nodes.values()}
+    # class name -> (class, Coefficients or None, first gain not c*r)
+    facts = {name: (cls, *coefficients(cls)) for name, cls in classes.items()}
     alphas = {name: _alpha_inv(f[0]) for name, f in facts.items()}
     obs = []
     for name in sorted(facts):

@@ -29,14 +29,15 @@ from fractions import Fraction
 
 from . import gains
 from .errors import FormatError
-from .obligations import Obligation
+from .obligations import Obligation, read_classes, state_span
 from .rational import read_rational, write_rational
 
-__all__ = ["Row", "LinearProgram", "Coefficients", "OBJECTIVES", "coefficients",
+__all__ = ["Row", "LinearProgram", "OBJECTIVES", "WHAT", "coefficients",
            "state_span", "cell_counts", "cell_factors", "build_lp", "reduced_costs", "dual_bound",
            "cells_cost", "cells_bound", "check_optimality"]
 
 OBJECTIVES = ("precision", "grid", "cells")
+WHAT = {"precision": "ϖ", "grid": "min η^x_i", "cells": "cells per period"}   # each one's value
 _ZERO, _ONE = Fraction(0), Fraction(1)
 _EQ = "LP duality"
 
@@ -63,43 +64,16 @@ class LinearProgram:
     precision: Fraction | None
 
 
-@dataclass(frozen=True)
-class Coefficients:
-    """The slopes of one class's linear gains."""
-
-    kappa: Fraction
-    rho_w: Fraction
-    rho_u: Fraction
-    gamma_hat: Fraction
-    alpha_inv: Fraction    # α̲⁻¹(v) = alpha_inv·v with α̲ = ψ̲ ∘ ℓ⁻¹
-
-
 def coefficients(cls):
-    """Return the exact slopes of a class's gains, or None.
+    """Return a class's exact `gains.Coefficients` if the LP may use them.
 
-    Parameters
-    ----------
-    cls : certify.check.network.SubsystemClass
-
-    Returns
-    -------
-    Coefficients or None
-        None unless κ, ρ_w, ρ_u, γ̂, ψ̲ and ℓ are all c·r with
-        0 ≤ κ < 1, ρ_w, ρ_u ≥ 0 and γ̂, ψ̲, ℓ > 0.
+    None unless every gain is c·r with 0 ≤ κ < 1, ρ_w, ρ_u ≥ 0 and
+    γ̂, ψ̲, ℓ > 0.
     """
-    c = {g: gains.linear(cls.gains[g]) for g in ("kappa", "rho_w", "rho_u", "gamma_hat",
-                                     "psi_lower", "ell")}
-    if any(v is None for v in c.values()) or not _ZERO <= c["kappa"] < _ONE \
-            or c["rho_w"] < 0 or c["rho_u"] < 0 \
-            or min(c["gamma_hat"], c["psi_lower"], c["ell"]) <= 0:
-        return None
-    return Coefficients(c["kappa"], c["rho_w"], c["rho_u"], c["gamma_hat"],
-                        c["ell"] / c["psi_lower"])
-
-
-def state_span(cls):
-    """Return span(X_i): the narrowest side of the state box."""
-    return min(hi - lo for lo, hi in cls.state_set)
+    c = gains.coefficients(cls)[0]
+    ok = c is not None and 0 <= c.kappa < 1 and min(c.rho_w, c.rho_u) >= 0 \
+        and min(c.gamma_hat, c.psi_lower, c.ell) > 0
+    return c if ok else None
 
 
 def cell_counts(quotient, network):
@@ -123,11 +97,6 @@ def cell_counts(quotient, network):
     return out
 
 
-def _edge_pairs(quotient):
-    """Distinct (target, source) pairs: one φ_ij per in-neighbour."""
-    return sorted({(e.target, e.source) for e in quotient.edges})
-
-
 def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
     """Write the class-uniform design problem as an exact LP.
 
@@ -149,15 +118,13 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
     LinearProgram or None
         None when a class's gains are not linear.
     """
-    coef = {}
-    for name, node in quotient.nodes.items():
-        coef[name] = coefficients(node.cls)
-        if coef[name] is None:
-            return None
+    coef = {name: coefficients(node.cls) for name, node in quotient.nodes.items()}
+    if any(c is None for c in coef.values()):
+        return None
     # Finite input sets keep Û = U (η^u = 0), as Algorithm 1 does.
     fixed_u = {n: (eta_u if any(s[0] == "box" for s in node.cls.input_set) else _ZERO)
                for n, node in quotient.nodes.items()}
-    pairs = _edge_pairs(quotient)
+    pairs = sorted({(e.target, e.source) for e in quotient.edges})   # one φ_ij per in-neighbour
     variables, rows = [], []
     if objective == "precision":
         variables.append("varpi")
@@ -170,10 +137,7 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
         variables.append("t")
     for i, j in pairs:
         # (14): α̲_j⁻¹(ϖ_j) + φ_ij ≤ ϑ_i.
-        terms = {}
-        for v, a in ((f"varpi:{j}", coef[j].alpha_inv), (f"phi:{i}<-{j}", _ONE),
-                     (f"vartheta:{i}", -_ONE)):
-            terms[v] = terms.get(v, _ZERO) + a
+        terms = {f"varpi:{j}": coef[j].alpha_inv, f"phi:{i}<-{j}": _ONE, f"vartheta:{i}": -_ONE}
         rows.append(Row(f"compositional:{i}<-{j}", _pack(terms), _ZERO, "(14)"))
     for n, node in quotient.nodes.items():
         c = coef[n]
@@ -281,37 +245,16 @@ def cells_bound(quotient, counts, lp, y, roots):
     return total, ""
 
 
-_MAX_ENTRIES = 100_000
-
-
-def _num(value, key):
-    return read_rational(value, key=key)
-
-
-def _design_point(payload, quotient, lp, objective):
-    """Map the payload's design onto the LP's variables, exactly."""
-    classes = payload.get("classes")
-    if not isinstance(classes, dict) or set(classes) != set(quotient.nodes):
-        raise FormatError("classes must give exactly the quotient nodes", key="classes",
-                          value=sorted(classes)[:5] if isinstance(classes, dict) else None)
+def _design_point(classes, precision, quotient, objective):
+    """Map the certificate's parameters onto the LP's variables."""
     x = {}
-    for n in quotient.nodes:
-        entry = classes[n]
-        if not isinstance(entry, dict) or not isinstance(entry.get("phi"), dict):
-            raise FormatError("a class entry needs varpi, vartheta, eta_x, eta_u and phi",
-                              key=f"classes.{n}")
-        x[f"varpi:{n}"] = _num(entry.get("varpi"), f"classes.{n}.varpi")
-        x[f"vartheta:{n}"] = _num(entry.get("vartheta"), f"classes.{n}.vartheta")
-        eta = _num(entry.get("eta_x"), f"classes.{n}.eta_x")
-        if objective == "precision":
-            x[f"fixed_eta_x:{n}"] = eta
-        else:
-            x[f"eta_x:{n}"] = eta
-        x[f"fixed_eta_u:{n}"] = _num(entry.get("eta_u"), f"classes.{n}.eta_u")
-        for j, value in entry["phi"].items():
-            x[f"phi:{n}<-{j}"] = _num(value, f"classes.{n}.phi.{j}")
+    for n, e in classes.items():
+        x[f"varpi:{n}"], x[f"vartheta:{n}"], x[f"fixed_eta_u:{n}"] = (e["varpi"], e["vartheta"],
+                                                                     e["eta_u"])
+        x[("fixed_" if objective == "precision" else "") + f"eta_x:{n}"] = e["eta_x"]
+        x.update((f"phi:{n}<-{j}", v) for j, v in e["phi"].items())
     if objective == "precision":
-        x["varpi"] = _num(payload.get("precision"), "precision")
+        x["varpi"] = precision
     if objective == "grid":
         x["t"] = min(x[f"eta_x:{n}"] for n in quotient.nodes)
     return x
@@ -326,9 +269,6 @@ def _feasible(lp, x, quotient):
             return f"eta_x of {n} is {x[f'fixed_eta_x:{n}']}, the LP fixes {lp.eta_x[n]}"
         if lp.eta_x and not _ZERO < lp.eta_x[n] <= state_span(quotient.nodes[n].cls):
             return f"eta_x of {n} is outside (0, span(X)]"
-    extra = {v for v in x if v.startswith("phi:")} - set(lp.variables)
-    if extra:
-        return f"{sorted(extra)[0]} is not a quotient edge"
     for v in lp.variables:
         if x.get(v, _ZERO) < 0:
             return f"{v} = {x.get(v, _ZERO)} < 0"
@@ -344,21 +284,17 @@ def _multipliers(raw, lp, key):
         raise FormatError("multipliers maps LP row ids to \"p/q\" values", key=key,
                           value=type(raw).__name__)
     known = {r.id for r in lp.rows}
-    y, bad = {}, ""
-    for rid, value in raw.items():
-        y[rid] = _num(value, f"{key}.{rid}")
-        if rid not in known and not bad:
-            bad = f"unknown row {rid!r}"
-        elif y[rid] < 0 and not bad:
-            bad = f"multiplier of {rid} is {y[rid]} < 0"
+    y = {rid: read_rational(value, key=f"{key}.{rid}") for rid, value in raw.items()}
+    bad = next((f"unknown row {r!r}" if r not in known else f"multiplier of {r} is {w} < 0"
+                for r, w in y.items() if r not in known or w < 0), "")
     return y, bad
 
 
-def _ob(subject, holds, detail):
-    return Obligation(f"optimality:{subject}", "optimality", _EQ, holds, detail)
+def _ob(subject, holds, reason, **values):
+    return Obligation(f"optimality:{subject}", "optimality", _EQ, holds, reason, values)
 
 
-def check_optimality(payload, quotient):
+def check_optimality(payload, quotient, params=None):
     """Verify a payload's claim of an optimal class-uniform design.
 
     Parameters
@@ -368,6 +304,9 @@ def check_optimality(payload, quotient):
         (``docs/certificate.md``).
     quotient : certify.check.network.Quotient
         The quotient of the payload's network, built by the checker.
+    params : certify.check.obligations.Parameters, optional
+        The payload's parameters, if already read (else its ``classes``
+        and ``precision`` are read here).
 
     Returns
     -------
@@ -389,68 +328,45 @@ def check_optimality(payload, quotient):
                           key="optimality.objective",
                           value=opt.get("objective") if isinstance(opt, dict) else None)
     objective = opt["objective"]
-    eta_u = _num(opt.get("eta_u", "0"), "optimality.eta_u")
-    eta_x = _num(opt.get("eta_x"), "optimality.eta_x") if objective == "precision" else None
-    precision = None
-    if objective != "precision":
-        precision = _num(opt.get("precision"), "optimality.precision")
+    eta_u = read_rational(opt.get("eta_u", "0"), key="optimality.eta_u")
+    fixed = {"objective": objective, "eta_u": eta_u}   # what explain.py words the verdicts by
+    fixed["eta_x" if objective == "precision" else "precision"] = read_rational(
+        opt.get("eta_x" if objective == "precision" else "precision"),
+        key="optimality.eta_x" if objective == "precision" else "optimality.precision")
+    eta_x, precision = fixed.get("eta_x"), fixed.get("precision")
     lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=eta_u, precision=precision)
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
-    claimed = _num(opt.get("value"), "optimality.value")
-    x = _design_point(payload, quotient, lp, objective)
+    claimed = fixed["claimed"] = read_rational(opt.get("value"), key="optimality.value")
+    classes = params.classes if params else read_classes(payload.get("classes"), quotient,
+                                                         ("eta_x_max",))
+    given = params.precision if params else read_rational(payload.get("precision"), key="precision")
+    x = _design_point(classes, given, quotient, objective)
     counts = cell_counts(quotient, payload.get("network", {}))
-    if objective == "precision":
-        value, what = x["varpi"], "ϖ"
-    elif objective == "grid":
-        value, what = x["t"], "min η^x_i"
-    else:
-        etas = {n: x[f"eta_x:{n}"] for n in quotient.nodes}
-        value = cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
-        what = "cells per period"
+    etas = {n: x.get(f"eta_x:{n}") for n in quotient.nodes}
+    value = x["varpi"] if objective == "precision" else x["t"] if objective == "grid" else \
+        cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
     why = _feasible(lp, x, quotient)
-    if not why and precision is not None and \
-            _num(payload.get("precision"), "precision") != precision:
+    if not why and precision is not None and given != precision:
         why = f"the payload's precision is not the optimality's {write_rational(precision)}"
     if not why and value != claimed:
-        why = f"the design's {what} is {value}, the certificate claims {claimed}"
-    fixed = (f"η^x = {write_rational(eta_x)}" if objective == "precision"
-             else f"ϖ ≤ {write_rational(precision)}") + f", η^u = {write_rational(eta_u)}"
-    out = [_ob("design", not why, why or f"the design is feasible with {fixed}; "
-               f"its {what} is {write_rational(claimed)}")]
+        why = f"the design's {WHAT[objective]} is {value}, the certificate claims {claimed}"
+    out = [_ob("design", not why, why, value=value, **fixed)]
     y, bad = _multipliers(opt.get("multipliers"), lp, "optimality.multipliers")
     if objective == "cells":
         roots = opt.get("roots")
         if not isinstance(roots, dict) or len(roots) > len(quotient.nodes):
             raise FormatError("roots maps node names to \"p/q\" values", key="optimality.roots")
-        q = {n: _num(v, f"optimality.roots.{n}") for n, v in roots.items()}
+        q = {n: read_rational(v, key=f"optimality.roots.{n}") for n, v in roots.items()}
         bound, why = (None, bad) if bad else cells_bound(quotient, counts, lp, y, q)
-        out.append(_ob("dual", bound is not None, why or "y ≥ 0 and every reduced cost "
-                       "of a non-grid variable ≥ 0"))
-        ok = bound is not None and bound <= claimed
-        out.append(_ob("bound", ok, (f"no class-uniform design with {fixed} has fewer than "
-                                     f"{write_rational(bound)} cells per period (this one: "
-                                     f"{write_rational(claimed)}, gap "
-                                     f"{write_rational(claimed - bound)})") if ok else
-                       "no lower bound: the multipliers do not form a dual certificate"))
-        return out
+        return out + [_ob("dual", bound is not None, why, **fixed),
+                      _ob("bound", bound is not None and bound <= claimed, "", bound=bound,
+                          **fixed)]
     d = reduced_costs(lp, y)
-    if not bad:
-        neg = [v for v in lp.variables if d[v] < 0]
-        bad = f"reduced cost of {neg[0]} is {d[neg[0]]} < 0" if neg else ""
-    out.append(_ob("dual", not bad, bad or "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)"))
-    bound = dual_bound(lp, y)
-    if objective == "grid":
-        bound = -bound    # min −t ≥ −yᵀb, so t ≤ yᵀb
-    ok = not bad and not why and bound == claimed
-    if ok:
-        what_bound = (f"has ϖ below {write_rational(bound)}" if objective == "precision"
-                      else f"has min η^x_i above {write_rational(bound)}")
-        detail = (f"optimal among class-uniform parameters: no class-uniform design "
-                  f"with {fixed} {what_bound}")
-    else:
-        detail = (f"the dual bound is {write_rational(bound)}, the claimed value "
-                  f"{write_rational(claimed)}" if not bad and not why
-                  else "not certified: " + (bad or why))
-    out.append(_ob("bound", ok, detail))
-    return out
+    neg = [v for v in lp.variables if d[v] < 0]
+    bad = bad or (f"reduced cost of {neg[0]} is {d[neg[0]]} < 0" if neg else "")
+    bound = dual_bound(lp, y) * (-1 if objective == "grid" else 1)   # min −t ≥ −yᵀb: t ≤ yᵀb
+    return out + [_ob("dual", not bad, bad, **fixed),
+                  _ob("bound", not bad and not why and bound == claimed,
+                      "not certified: " + (bad or why) if bad or why else "", bound=bound,
+                      **fixed)]
