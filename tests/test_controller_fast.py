@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from certify.synthesis.abstraction import abstract
 from certify.check import expr
+from certify.spec import evaluate
 from certify.check.controller import Controller, Grid, check_controller, internal_box
 from certify.synthesis.safety import synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
@@ -35,7 +36,7 @@ def reference(net, ctrl):
                        for xs in product(*grid.cell(i)) for ws in product(*w.values())]
             ranges = []
             for d, tree in enumerate(cls.dynamics):
-                ys = [expr.evaluate(tree, c) for c in corners]
+                ys = [evaluate(tree, c) for c in corners]
                 e = grid.eta[d]
                 a, b = floor(min(ys) / e + F(1, 2)), -floor(-(max(ys) / e - F(1, 2)))
                 ranges.append(range(min(a, b), max(a, b) + 1))
