@@ -18,16 +18,14 @@ from pathlib import Path
 __all__ = ["run", "MAX_FILES"]
 
 MAX_FILES = 4096
-MAX_KEY_BYTES = 16 << 10
 
 
 def run(args):
     """Check every controller of ``args.controller``; return the exit code."""
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
-    from certify.check.envelope import MAX_ENVELOPE_BYTES
     from certify.check.errors import CertifyError
     from certify.check.network import load_network
-    from certify.check.verify import check_certificate, read_file
+    from certify.check.verify import check_files, read_file
     from certify.explain import detail
     from certify.commands.check_controller import offence_json
     from certify.progress import bar
@@ -47,11 +45,8 @@ def run(args):
     if args.cell:
         return unreadable("--cell names one cell; it cannot apply to a directory")
     try:
-        verdict = check_certificate(read_file(args.cert, MAX_ENVELOPE_BYTES),
-                                    read_file(args.pub, MAX_KEY_BYTES))
+        verdict = check_files(args.cert, args.pub)   # names the key or the certificate
     except CertifyError as err:
-        if err.file is None:
-            err.file = args.cert
         return unreadable(err.render())
     files = sorted(directory.glob("*.json"))[:MAX_FILES + 1]
     if len(files) > MAX_FILES:

@@ -17,7 +17,6 @@ from pathlib import Path
 
 __all__ = ["add_arguments", "run"]
 
-MAX_KEY_BYTES = 16 << 10
 _SUFFIX = {"c": ".h", "csv": ".csv", "npz": ".npz"}
 
 
@@ -47,10 +46,9 @@ def run(args):
     """Check, then export; return the exit code."""
     from certify import __version__
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
-    from certify.check.envelope import MAX_ENVELOPE_BYTES
-    from certify.check.errors import CertifyError, FormatError
+    from certify.check.errors import FormatError
     from certify.check.network import load_network
-    from certify.check.verify import check_certificate, read_file
+    from certify.check.verify import check_files, read_file
     from certify.explain import detail
     from certify.export import c_header, c_name, csv_text, write_npz
     from certify.progress import bar
@@ -60,13 +58,7 @@ def run(args):
     if args.prefix is not None and (not args.prefix.isidentifier() or not args.prefix.isascii()):
         raise FormatError("not a C identifier", key="--prefix", value=args.prefix,
                           fix="use letters, digits and _, not starting with a digit")
-    try:
-        verdict = check_certificate(read_file(args.cert, MAX_ENVELOPE_BYTES),
-                                    read_file(args.pub, MAX_KEY_BYTES))
-    except CertifyError as err:
-        if err.file is None:
-            err.file = args.cert
-        raise
+    verdict = check_files(args.cert, args.pub)   # names the key or the certificate
     if not verdict.valid:
         why = list(verdict.problems) + [f"{o.id}: {detail(o, verdict.quotient)}" for o in verdict.failed]
         return _fail(f"the certificate {args.cert} does not verify: " + "; ".join(why[:3]))

@@ -15,7 +15,6 @@ from pathlib import Path
 
 __all__ = ["add_arguments", "run", "gather"]
 
-MAX_KEY_BYTES = 16 << 10
 
 
 def add_arguments(parser):
@@ -46,21 +45,15 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
     """
     from certify import __version__
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
-    from certify.check.envelope import MAX_ENVELOPE_BYTES, keyid, load_public_key
-    from certify.check.errors import CertifyError
+    from certify.check.envelope import keyid, load_public_key
     from certify.check.network import load_network
-    from certify.check.verify import check_certificate, read_file
+    from certify.check.verify import MAX_KEY_BYTES, check_files, read_file
     from certify.progress import bar
     from certify.report import ReportInput, read_trajectories
     from certify.synthesis.safety import LocalController
 
-    try:
-        pem = read_file(pub, MAX_KEY_BYTES)
-        verdict = check_certificate(read_file(cert, MAX_ENVELOPE_BYTES), pem)
-    except CertifyError as err:
-        if err.file is None:
-            err.file = str(cert)
-        raise
+    verdict = check_files(cert, pub)   # names the key or the certificate
+    pem = read_file(pub, MAX_KEY_BYTES)
     kid = keyid(load_public_key(pem))
     quotient = network = None
     if verdict.payload is not None:
