@@ -61,3 +61,24 @@ def networks(draw, max_subnets=3, max_period=4):
             src = names[draw(st.integers(0, k))] if draw(st.booleans()) else s
             links.append({"source": f"{src}:{draw(st.integers(1, 6))}", "target": s, "cell": cell})
     return {"classes": classes, "subnetworks": subnets, "nodes": {}, "links": links}
+
+
+def edit_lines(draw, lines, others):
+    """Apply 1 to 4 random line edits to a list of lines, in place.
+
+    Each edit deletes, duplicates or swaps a line, or applies one of
+    `others`, a dict of name -> ``f(draw, line) -> line``.
+    """
+    for _ in range(draw(st.integers(1, 4))):
+        k = draw(st.integers(0, len(lines) - 1))
+        action = draw(st.sampled_from(["delete", "dup", "swap", *others]))
+        if action == "delete":
+            del lines[k]
+        elif action == "dup":
+            lines.insert(k, lines[k])
+        elif action == "swap":
+            j = draw(st.integers(0, len(lines) - 1))
+            lines[k], lines[j] = lines[j], lines[k]
+        else:
+            lines[k] = others[action](draw, lines[k])
+    return lines

@@ -28,6 +28,7 @@ from certify.check import expr
 from certify.check.errors import CertifyError
 from certify.check.network import load_network
 from certify.spec import load_spec, normalize, to_text, evaluate
+from tests.strategies import edit_lines
 
 ROOT = Path(__file__).parent.parent
 CASE_TOML = (ROOT / "examples" / "road_traffic" / "network.toml").read_bytes()
@@ -297,30 +298,25 @@ def _load_spec_bytes(raw):
     return net
 
 
+def _byte(draw, line):
+    if not line:
+        return line
+    i = draw(st.integers(0, len(line) - 1))
+    return line[:i] + bytes([draw(st.integers(0, 255))]) + line[i + 1:]
+
+
+def _token(draw, line):
+    old = draw(st.sampled_from([b"17/30", b"odd", b"even", b"2", b"G1", b"r", b"[", b"=",
+                                b'"', b"cell = 0", b"offsets", b"inf_norm"]))
+    new = draw(st.sampled_from([b"", b"x", b"-1", b"0", b"1e999", b"[[", b"{", b"\xff",
+                                b"odd", b"G9", b'"""', b"99999999", b"0.1"]))
+    return line.replace(old, new)
+
+
 @st.composite
 def mutated_toml(draw):
     """Delete, duplicate, swap or corrupt lines and bytes of the TOML."""
-    lines = CASE_TOML.split(b"\n")
-    for _ in range(draw(st.integers(1, 4))):
-        k = draw(st.integers(0, len(lines) - 1))
-        action = draw(st.sampled_from(["delete", "dup", "byte", "token", "swap"]))
-        if action == "delete":
-            del lines[k]
-        elif action == "dup":
-            lines.insert(k, lines[k])
-        elif action == "swap":
-            j = draw(st.integers(0, len(lines) - 1))
-            lines[k], lines[j] = lines[j], lines[k]
-        elif action == "byte" and lines[k]:
-            i = draw(st.integers(0, len(lines[k]) - 1))
-            lines[k] = lines[k][:i] + bytes([draw(st.integers(0, 255))]) + lines[k][i + 1:]
-        elif action == "token":
-            old = draw(st.sampled_from([b"17/30", b"odd", b"even", b"2", b"G1", b"r", b"[", b"=",
-                                        b'"', b"cell = 0", b"offsets", b"inf_norm"]))
-            new = draw(st.sampled_from([b"", b"x", b"-1", b"0", b"1e999", b"[[", b"{", b"\xff",
-                                        b"odd", b"G9", b'"""', b"99999999", b"0.1"]))
-            lines[k] = lines[k].replace(old, new)
-    return b"\n".join(lines)
+    return b"\n".join(edit_lines(draw, CASE_TOML.split(b"\n"), {"byte": _byte, "token": _token}))
 
 
 @example(b"")

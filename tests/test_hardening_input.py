@@ -34,6 +34,7 @@ from certify.cli import main
 
 from .test_fuzz_check import GOOD, PAYLOAD, PUB, WORK, sign, sign_bytes, structure_lies
 from .test_fuzz_spec import CASE, CASE_TOML, mutated_toml, no_hang
+from tests.strategies import edit_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLERS = ROOT / "tests" / "data" / "controllers"
@@ -395,25 +396,15 @@ def _edit(value, draw):
     return value
 
 
+_SCOTS_LINES = ["", "#END", "#BEGIN:1", "5.00000004", "1e999", "0.1", "-0.1", "99999999 0",
+                "\u0663 0", "#BEGIN:10000000 2", "15.1", "0 0 0"]
+
+
 @st.composite
 def scots_lines(draw):
     """Delete, duplicate, swap or replace lines of the SCOTS file."""
-    lines = SCOTS_TEXT.split("\n")
-    for _ in range(draw(st.integers(1, 4))):
-        k = draw(st.integers(0, len(lines) - 1))
-        action = draw(st.sampled_from(["delete", "dup", "swap", "replace"]))
-        if action == "delete":
-            del lines[k]
-        elif action == "dup":
-            lines.insert(k, lines[k])
-        elif action == "swap":
-            j = draw(st.integers(0, len(lines) - 1))
-            lines[k], lines[j] = lines[j], lines[k]
-        else:
-            lines[k] = draw(st.sampled_from(["", "#END", "#BEGIN:1", "5.00000004", "1e999",
-                                             "0.1", "-0.1", "99999999 0", "\u0663 0",
-                                             "#BEGIN:10000000 2", "15.1", "0 0 0"]))
-    return "\n".join(lines).encode("utf-8")
+    replace = {"replace": lambda draw, line: draw(st.sampled_from(_SCOTS_LINES))}
+    return "\n".join(edit_lines(draw, SCOTS_TEXT.split("\n"), replace)).encode("utf-8")
 
 
 @st.composite
