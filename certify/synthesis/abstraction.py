@@ -188,6 +188,16 @@ class _Dynamics:
                 tuple(tuple(int(v * self.denominator) for v in part) for part in (xs, us, ws))
                 + (int(c * self.denominator),) for xs, us, ws, c in self.forms)
         self.outputs = tuple(expr.affine(t, cls.states) for t in cls.output_map)
+        # An output that is one state (y = x): its hull is that state's interval, no arithmetic.
+        self.output_states = tuple(_single_state(form, cls.states) for form in self.outputs)
+
+
+def _single_state(form, states):
+    """Return the index of the state an affine output equals, or None."""
+    if form is None or form[1] != 0:
+        return None
+    picked = [k for k, s in enumerate(states) if form[0][s] != 0]
+    return picked[0] if len(picked) == 1 and form[0][states[picked[0]]] == 1 else None
 
 
 _COMPILED = {}

@@ -9,9 +9,11 @@ of the losing cells answers "does this index box hold a losing cell?" in
 2^n lookups per (cell, input), so no transition list is ever formed.
 
 `synthesize_design` does the same for all nodes of a design at once:
-every one-dimensional affine node goes into one vectorized numpy batch
-(one array of cells, one prefix sum per iteration for all of them), so
-the per-call cost of numpy is paid once per design, not once per node.
+each distinct model is solved once; a one-dimensional affine one on runs
+of cells (`certify.synthesis.runs`, O(runs × inputs) per iteration), and
+when its winning set breaks into many runs, in one vectorized numpy batch
+with the others (one array of cells, one prefix sum per iteration for all
+of them), so the per-call cost of numpy is paid once per design.
 
 `ComposedController` is the controller (32) of the Proposition on
 composed controllers, C(x) = {u : u_i ∈ C_i(x_i) for all i}, C(Out) = ∅,
@@ -21,12 +23,14 @@ state gets the inputs of the cell it lies in.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
 from . import abstraction as _abs
+from . import runs as _runs
 from ..check import expr
 from ..check.controller import Controller, Grid
 
@@ -179,9 +183,14 @@ BATCH_CELLS = 1 << 15     # cells per vectorized batch
 
 def _output_hull(node, dyn):
     """Return the hull of a node's output map over its safe set."""
-    box = dict(zip(node.cls.states, node.safe_set))
+    box = None
     out = []
-    for form, tree in zip(dyn.outputs, node.cls.output_map):
+    for form, tree, pick in zip(dyn.outputs, node.cls.output_map, dyn.output_states):
+        if pick is not None:                 # y = x_k: the safe interval itself
+            out.append(node.safe_set[pick])
+            continue
+        if box is None:
+            box = dict(zip(node.cls.states, node.safe_set))
         if form is None:
             out.append(expr.interval(tree, box))
             continue
@@ -198,21 +207,91 @@ def _internal_boxes(quotient, names):
     """Return every node's internal-input box (as `internal_box`), in one pass."""
     slots = {}
     for e in quotient.edges:
-        slots.setdefault(e.target, {}).setdefault(e.slot, set()).add(e.source)
-    hulls, out = {}, {}
+        slots.setdefault(e.target, {}).setdefault(e.slot, []).append(e.source)
+    by_node, by_model, out = {}, {}, {}
     for name in names:
         box = []
-        for slot in sorted(slots.get(name, {})):
+        node_slots = slots.get(name, {})
+        for slot in sorted(node_slots):
             hull = None
-            for s in sorted(slots[name][slot]):
-                if s not in hulls:
-                    hulls[s] = _output_hull(quotient.nodes[s], _abs.compiled(quotient.nodes[s].cls))
-                ivs = hulls[s]
-                hull = ivs if hull is None else [(min(a[0], b[0]), max(a[1], b[1]))
-                                                 for a, b in zip(hull, ivs)]
+            for s in node_slots[slot]:        # a hull does not depend on the order
+                ivs = by_node.get(s)
+                if ivs is None:
+                    src = quotient.nodes[s]
+                    # Sources of one class and one safe set (the same objects) share one hull.
+                    model = (id(src.cls), id(src.safe_set))
+                    ivs = by_model.get(model)
+                    if ivs is None:
+                        ivs = by_model[model] = _output_hull(src, _abs.compiled(src.cls))
+                    by_node[s] = ivs
+                if hull is None:
+                    hull = ivs
+                elif hull is not ivs:
+                    hull = [a if a is b else (min(a[0], b[0]), max(a[1], b[1]))
+                            for a, b in zip(hull, ivs)]
             box.extend(hull)
         out[name] = tuple(box)
     return out
+
+
+def _grid_1d(box, eta):
+    """Return `state_grid` of one interval, in integer arithmetic."""
+    lo, hi = box
+    if isinstance(eta, Fraction) and isinstance(lo, Fraction) and isinstance(hi, Fraction) \
+            and eta > 0:
+        n, m = eta.numerator, eta.denominator
+        first = -((-lo.numerator * m) // (lo.denominator * n))
+        count = (hi.numerator * m) // (hi.denominator * n) - first + 1
+        if 0 < count <= _abs.MAX_CELLS:
+            return Grid((eta,), (first,), (count,))
+    return _abs.state_grid((box,), eta)       # the general path raises the errors
+
+
+def _rows_1d(dyn, grid, inputs, wbox):
+    """Return `affine_rows` of a one-state class: the same integers, fewer steps.
+
+    The common denominator is G = 2·d·m·w (d of the class, η = n/m, w of
+    the internal-input box and the inputs); see `affine_rows`.
+    """
+    (alpha,), beta, gamma, kappa = dyn.int_forms[0]
+    eta = grid.eta[0]
+    n, m, f = eta.numerator, eta.denominator, grid.first[0]
+    w_den = 1
+    for a, b in wbox:
+        w_den = math.lcm(w_den, a.denominator, b.denominator)
+    for u in inputs:
+        for v in u:
+            if v.denominator != 1:
+                w_den = math.lcm(w_den, v.denominator)
+    per_dc = 2 * m * w_den
+    g_all = dyn.denominator * per_dc
+    a_g = alpha * n * 2 * w_den
+    half = abs(a_g) // 2
+    w_lo = w_hi = kappa * per_dc + a_g * f
+    for c, (a, b) in zip(gamma, wbox):
+        a = a.numerator * (per_dc // a.denominator)
+        b = b.numerator * (per_dc // b.denominator)
+        if c >= 0:
+            w_lo, w_hi = w_lo + c * a, w_hi + c * b
+        else:
+            w_lo, w_hi = w_lo + c * b, w_hi + c * a
+    off = g_all * n
+    scale, ip, shift = 2 * off, 2 * m * a_g, off - 2 * f * off
+    lo, hi = [], []
+    for u in inputs:
+        bu = 0
+        for b, v in zip(beta, u):
+            bu += b * v.numerator * (per_dc // v.denominator)
+        lo.append(2 * m * (w_lo - half + bu) + shift)
+        hi.append(2 * m * (w_hi + half + bu) + shift - 2 * off)
+    g = math.gcd(scale, ip, *lo, *hi)
+    scale //= g
+    ip //= g
+    lo = [v // g for v in lo]
+    hi = [v // g + scale - 1 for v in hi]
+    if abs(ip) * grid.count[0] + max(map(abs, lo + hi)) + scale >= 1 << 62:
+        return None
+    return [([ip], lo, hi, scale, half == 0 and w_hi == w_lo)]
 
 
 def _prepare(node, eta_x, eta_u, wbox):
@@ -221,16 +300,21 @@ def _prepare(node, eta_x, eta_u, wbox):
     dyn = _abs.compiled(cls)
     if len(cls.states) != 1 or dyn.forms is None:
         return None
-    grid = _abs.state_grid(node.safe_set, eta_x)
+    grid = _grid_1d(node.safe_set[0], eta_x)
     inputs = _abs.input_alphabet(cls, eta_u)
-    rows = _abs.affine_rows(dyn, grid, inputs, wbox)
+    rows = _rows_1d(dyn, grid, inputs, wbox)
     if rows is None:
         return None
     (ip,), lo, hi, scale, flat = rows[0]
-    # Safe: the whole cell in S_i and in X_i (as `abstract`), as a range of r.
-    (e,), (f,) = grid.eta, grid.first
-    k_min = max(_abs._ceil(b[0] / e + Fraction(1, 2)) for b in (node.safe_set[0], cls.state_set[0]))
-    k_max = min(_abs._floor(b[1] / e - Fraction(1, 2)) for b in (node.safe_set[0], cls.state_set[0]))
+    # Safe: the whole cell in S_i and in X_i (as `abstract`), as a range of r:
+    # ceil(lo/η + 1/2) <= k <= floor(hi/η − 1/2), with lo = p/q and η = n/m.
+    n, m = grid.eta[0].numerator, grid.eta[0].denominator
+    (a, b), (c, d) = node.safe_set[0], cls.state_set[0]
+    k_min = -min((-2 * a.numerator * m - a.denominator * n) // (2 * a.denominator * n),
+                 (-2 * c.numerator * m - c.denominator * n) // (2 * c.denominator * n))
+    k_max = min((2 * b.numerator * m - b.denominator * n) // (2 * b.denominator * n),
+                (2 * d.numerator * m - d.denominator * n) // (2 * d.denominator * n))
+    f = grid.first[0]
     return grid, inputs, (ip, lo, hi, scale, flat, k_min - f, k_max - f)
 
 
@@ -287,8 +371,23 @@ def _batch_1d(members):
     return [allowed[:, o:o + c].T for o, c in zip(offset, count)]
 
 
+def _solve_1d(member):
+    """Return a 1-D member's allowed matrix from its runs, or None."""
+    grid, inputs, (ip, lo, hi, scale, flat, k_min, k_max) = member
+    count = grid.count[0]
+    runs = _runs.solve_runs([(ip, lo[t], hi[t], scale, flat) for t in range(len(inputs))],
+                            max(k_min, 0), min(k_max, count - 1))
+    return None if runs is None else _runs.fill(count, runs)
+
+
 def synthesize_design(quotient, etas, payload_sha256=None):
     """Synthesize the safety controllers of many nodes in one batch.
+
+    Nodes with the same class, sets, grid and internal-input box have the
+    same symbolic model, so each distinct model is solved once. A 1-D
+    affine model is solved on runs of cells (`certify.synthesis.runs`);
+    the others that are 1-D affine go into one vectorized numpy batch, and
+    the rest take the per-node path.
 
     Parameters
     ----------
@@ -303,28 +402,45 @@ def synthesize_design(quotient, etas, payload_sha256=None):
     -------
     dict
         Node name to its LocalController, equal to
-        ``synthesize_safety(abstract(quotient, node, eta_x, eta_u))``.
+        ``synthesize_safety(abstract(quotient, node, eta_x, eta_u))``; its
+        ``allowed`` matrix is read-only (shared by nodes of one model).
     """
     wboxes = _internal_boxes(quotient, list(etas))
-    prepared, groups, out = [], {}, {}
+    models, out = [], {}
     for name, (eta_x, eta_u) in etas.items():
         node = quotient.nodes[name]
-        # Nodes with the same class, sets, grid and internal box share their constants
-        # (found by equality, not hashing: a Fraction's hash costs a modular inverse).
-        key = (node.cls, node.safe_set, eta_x, eta_u, wboxes[name])
-        for k, member in prepared:
-            if k == key:
+        # Found by equality, not hashing (a Fraction's hash costs a modular inverse),
+        # and the class by identity (comparing two classes field by field is slow).
+        key = (node.safe_set, eta_x, eta_u, wboxes[name])
+        for cls, k, names, _ in models:
+            if cls is node.cls and k == key:
+                names.append(name)
                 break
         else:
-            member = _prepare(node, eta_x, eta_u, wboxes[name])
-            prepared.append((key, member))
+            models.append((node.cls, key, [name], _prepare(node, eta_x, eta_u, wboxes[name])))
+
+    def emit(names, grid, inputs, allowed):
+        # Nodes of one model share its matrix, read-only, so none can change another's.
+        allowed.flags.writeable = False
+        for name in names:
+            out[name] = LocalController(name, quotient.nodes[name].cls.name, grid, inputs,
+                                        allowed, payload_sha256)
+
+    groups = {}
+    for _, _, names, member in models:
         if member is None:
-            out[name] = synthesize_safety(_abs.abstract(quotient, name, eta_x, eta_u),
-                                          payload_sha256)
+            eta_x, eta_u = etas[names[0]]
+            ctrl = synthesize_safety(_abs.abstract(quotient, names[0], eta_x, eta_u),
+                                     payload_sha256)
+            emit(names, ctrl.grid, ctrl.inputs, ctrl.allowed)
+            continue
+        allowed = _solve_1d(member)
+        if allowed is None:
+            groups.setdefault(len(member[1]), []).append((names, member))
         else:
-            groups.setdefault(len(member[1]), []).append((name, member))
+            emit(names, member[0], member[1], allowed)
     for group in groups.values():
-        # Small nodes share one batch (numpy's per-call cost is paid once); large
+        # Small models share one batch (numpy's per-call cost is paid once); large
         # ones go alone, so that the arrays of one batch stay in the cache.
         chunks, size = [[]], 0
         for item in group:
@@ -335,9 +451,8 @@ def synthesize_design(quotient, etas, payload_sha256=None):
             chunks[-1].append(item)
             size += cells
         for chunk in chunks:
-            for (name, (grid, inputs, _)), allowed in zip(chunk, _batch_1d([m for _, m in chunk])):
-                out[name] = LocalController(name, quotient.nodes[name].cls.name, grid, inputs,
-                                            allowed, payload_sha256)
+            for (names, (grid, inputs, _)), allowed in zip(chunk, _batch_1d([m for _, m in chunk])):
+                emit(names, grid, inputs, allowed)
     return {name: out[name] for name in etas}
 
 
