@@ -46,15 +46,25 @@ __all__ = ["write_certify", "write_scots", "read_local", "certify_text", "scots_
 
 
 def _runs(allowed):
+    """Return the winning runs [first, last, inputs] of an allowed matrix.
+
+    A run ends where the next winning cell is not the next index or allows
+    other inputs; both are found for all cells at once (numpy), so Python
+    only loops over the runs.
+    """
+    allowed = np.asarray(allowed, dtype=bool)
     win = np.flatnonzero(allowed.any(axis=1))
-    runs = []
-    for i in win:
-        js = [int(j) for j in np.flatnonzero(allowed[i])]
-        if runs and runs[-1][1] == i - 1 and runs[-1][2] == js:
-            runs[-1][1] = int(i)
-        else:
-            runs.append([int(i), int(i), js])
-    return runs
+    if not len(win):
+        return []
+    rows = allowed[win]
+    start = np.empty(len(win), dtype=bool)
+    start[0] = True
+    np.not_equal(win[1:], win[:-1] + 1, out=start[1:])
+    start[1:] |= (rows[1:] != rows[:-1]).any(axis=1)
+    firsts = np.flatnonzero(start)
+    lasts = np.append(firsts[1:], len(win)) - 1
+    return [[int(win[a]), int(win[b]), np.flatnonzero(rows[a]).tolist()]
+            for a, b in zip(firsts.tolist(), lasts.tolist())]
 
 
 def certify_text(controller, states, inputs):
