@@ -172,8 +172,25 @@ def test_nodes_of_one_model_share_a_read_only_matrix():
     out = synthesize_design(q, {n: (F(1, 10), 0) for n in q.nodes})
     assert out["G1.odd"].allowed is out["G2.odd"].allowed
     assert out["G1.odd"].node == "G1.odd" and out["G2.odd"].node == "G2.odd"
+    # odd and even are two names for one dynamics on the same sets: one model.
+    assert out["G1.odd"].allowed is out["G1.even"].allowed
+    assert (out["G1.odd"].cls, out["G1.even"].cls) == ("odd", "even")
+    # G3:2 reads G2's exit cell: another internal-input box, another model.
+    assert out["G3:2"].allowed is not out["G3.even"].allowed
+    assert len({id(c.allowed) for c in out.values()}) == 4
     with pytest.raises(ValueError):
         out["G1.odd"].allowed[0, 0] = True
+
+
+def test_one_dynamics_with_other_inputs_is_another_model():
+    # Same dynamics and sets, but c1 has the input set {0, 1/2}: not one model.
+    c0 = one_d_class(F(1, 2), 0, 1, 1, (0, 4), [0, 1])
+    c1 = one_d_class(F(1, 2), 0, 1, 1, (0, 4), [0, F(1, 2)])
+    q = network(c0, c1).quotient()
+    out = synthesize_design(q, {n: (F(1, 4), 0) for n in q.nodes})
+    assert out["G.c0"].allowed is not out["G.c1"].allowed
+    for n in q.nodes:
+        assert _same(out[n], synthesize_safety(abstract(q, n, F(1, 4)))), n
 
 
 def test_the_run_helpers():

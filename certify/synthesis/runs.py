@@ -47,6 +47,16 @@ def _allowed(win, row):
             k_lo, k_hi = k_hi, k_lo
         return list(win) if any(a <= k_lo and k_hi <= b for a, b in win) else []
     # k_lo(r) >= a  <=>  ip·r >= a·L − q_lo;   k_hi(r) <= b  <=>  ip·r <= (b+1)·L − 1 − q_hi.
+    if len(win) == 1:                     # the common case: one run, one interval
+        a, b = win[0]
+        if ip > 0:
+            r0 = -((q_lo - a * scale) // ip)
+            r1 = ((b + 1) * scale - 1 - q_hi) // ip
+        else:
+            r0 = -(((b + 1) * scale - 1 - q_hi) // -ip)
+            r1 = (q_lo - a * scale) // -ip
+        r0, r1 = max(r0, a), min(r1, b)
+        return [(r0, r1)] if r0 <= r1 else []
     cand = []
     if ip > 0:
         for a, b in win:
@@ -66,7 +76,9 @@ def _allowed(win, row):
 
 def _union(lists):
     """Return the maximal runs of a union of run lists."""
-    items = sorted(run for runs in lists for run in runs)
+    items = [run for runs in lists for run in runs]
+    if len(items) > 1:
+        items.sort()
     out = []
     for a, b in items:
         if out and a <= out[-1][1] + 1:
@@ -113,7 +125,6 @@ def fill(cells, allowed):
     """Return the (cells, inputs) boolean matrix of per-input runs."""
     out = np.zeros((cells, len(allowed)), dtype=bool)
     for t, runs in enumerate(allowed):
-        column = out[:, t]
         for a, b in runs:
-            column[a:b + 1] = True
+            out[a:b + 1, t] = True
     return out

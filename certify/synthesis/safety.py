@@ -237,9 +237,9 @@ def _internal_boxes(quotient, names):
 def _grid_1d(box, eta):
     """Return `state_grid` of one interval, in integer arithmetic."""
     lo, hi = box
-    if isinstance(eta, Fraction) and isinstance(lo, Fraction) and isinstance(hi, Fraction) \
-            and eta > 0:
-        n, m = eta.numerator, eta.denominator
+    n = eta.numerator if type(eta) is Fraction else 0
+    if n > 0 and type(lo) is Fraction and type(hi) is Fraction:
+        m = eta.denominator
         first = -((-lo.numerator * m) // (lo.denominator * n))
         count = (hi.numerator * m) // (hi.denominator * n) - first + 1
         if 0 < count <= _abs.MAX_CELLS:
@@ -247,22 +247,47 @@ def _grid_1d(box, eta):
     return _abs.state_grid((box,), eta)       # the general path raises the errors
 
 
-def _rows_1d(dyn, grid, inputs, wbox):
+_ALPHABETS = {}
+
+
+def _alphabet(cls, eta_u):
+    """Return a class's input alphabet and its integers, made once per class.
+
+    Returns
+    -------
+    (tuple, int, tuple)
+        The alphabet (as `input_alphabet`), the lcm of its denominators,
+        and per input the (numerator, denominator) of each value.
+    """
+    seen = _ALPHABETS.get(id(cls))
+    if seen is not None and seen[0] is cls and seen[1] == eta_u:
+        return seen[2]
+    inputs = _abs.input_alphabet(cls, eta_u)
+    ints = tuple(tuple((v.numerator, v.denominator) for v in u) for u in inputs)
+    den = math.lcm(1, *(d for u in ints for _, d in u))
+    if len(_ALPHABETS) >= 512:
+        _ALPHABETS.clear()
+    _ALPHABETS[id(cls)] = (cls, eta_u, (inputs, den, ints))
+    return inputs, den, ints
+
+
+def _rows_1d(dyn, grid, inputs, wbox, alphabet=None):
     """Return `affine_rows` of a one-state class: the same integers, fewer steps.
 
     The common denominator is G = 2·d·m·w (d of the class, η = n/m, w of
-    the internal-input box and the inputs); see `affine_rows`.
+    the internal-input box and the inputs); see `affine_rows`. `alphabet`
+    is the integer data of `_alphabet` (made here if not given).
     """
     (alpha,), beta, gamma, kappa = dyn.int_forms[0]
     eta = grid.eta[0]
     n, m, f = eta.numerator, eta.denominator, grid.first[0]
-    w_den = 1
+    if alphabet is None:
+        ints = tuple(tuple((v.numerator, v.denominator) for v in u) for u in inputs)
+        w_den = math.lcm(1, *(d for u in ints for _, d in u))
+    else:
+        w_den, ints = alphabet
     for a, b in wbox:
         w_den = math.lcm(w_den, a.denominator, b.denominator)
-    for u in inputs:
-        for v in u:
-            if v.denominator != 1:
-                w_den = math.lcm(w_den, v.denominator)
     per_dc = 2 * m * w_den
     g_all = dyn.denominator * per_dc
     a_g = alpha * n * 2 * w_den
@@ -278,10 +303,10 @@ def _rows_1d(dyn, grid, inputs, wbox):
     off = g_all * n
     scale, ip, shift = 2 * off, 2 * m * a_g, off - 2 * f * off
     lo, hi = [], []
-    for u in inputs:
+    for u in ints:
         bu = 0
-        for b, v in zip(beta, u):
-            bu += b * v.numerator * (per_dc // v.denominator)
+        for b, (num, den) in zip(beta, u):
+            bu += b * num * (per_dc // den)
         lo.append(2 * m * (w_lo - half + bu) + shift)
         hi.append(2 * m * (w_hi + half + bu) + shift - 2 * off)
     g = math.gcd(scale, ip, *lo, *hi)
@@ -301,8 +326,8 @@ def _prepare(node, eta_x, eta_u, wbox):
     if len(cls.states) != 1 or dyn.forms is None:
         return None
     grid = _grid_1d(node.safe_set[0], eta_x)
-    inputs = _abs.input_alphabet(cls, eta_u)
-    rows = _rows_1d(dyn, grid, inputs, wbox)
+    inputs, u_den, u_ints = _alphabet(cls, eta_u)
+    rows = _rows_1d(dyn, grid, inputs, wbox, (u_den, u_ints))
     if rows is None:
         return None
     (ip,), lo, hi, scale, flat = rows[0]
@@ -383,8 +408,8 @@ def _solve_1d(member):
 def synthesize_design(quotient, etas, payload_sha256=None):
     """Synthesize the safety controllers of many nodes in one batch.
 
-    Nodes with the same class, sets, grid and internal-input box have the
-    same symbolic model, so each distinct model is solved once. A 1-D
+    Nodes with the same dynamics, sets, grid and internal-input box have
+    the same symbolic model, so each distinct model is solved once. A 1-D
     affine model is solved on runs of cells (`certify.synthesis.runs`);
     the others that are 1-D affine go into one vectorized numpy batch, and
     the rest take the per-node path.
@@ -405,26 +430,36 @@ def synthesize_design(quotient, etas, payload_sha256=None):
         ``synthesize_safety(abstract(quotient, node, eta_x, eta_u))``; its
         ``allowed`` matrix is read-only (shared by nodes of one model).
     """
+    nodes = quotient.nodes
     wboxes = _internal_boxes(quotient, list(etas))
-    models, out = [], {}
+    models, out, same, kinds = [], {}, {}, []
     for name, (eta_x, eta_u) in etas.items():
-        node = quotient.nodes[name]
-        # Found by equality, not hashing (a Fraction's hash costs a modular inverse),
-        # and the class by identity (comparing two classes field by field is slow).
+        node = nodes[name]
+        # Two classes with one translation and the same sets (two names for one
+        # dynamics) make the same models: one representative class for both.
+        kind = same.get(id(node.cls))
+        if kind is None:
+            cls, dyn = node.cls, _abs.compiled(node.cls)
+            kind = next((k for k in kinds if _abs.compiled(k) is dyn and k.state_set ==
+                         cls.state_set and k.input_set == cls.input_set), cls)
+            if kind is cls:
+                kinds.append(cls)
+            same[id(cls)] = kind
+        # Found by equality, not hashing: a Fraction's hash costs a modular inverse.
         key = (node.safe_set, eta_x, eta_u, wboxes[name])
-        for cls, k, names, _ in models:
-            if cls is node.cls and k == key:
+        for other, k, names, _ in models:
+            if other is kind and k == key:
                 names.append(name)
                 break
         else:
-            models.append((node.cls, key, [name], _prepare(node, eta_x, eta_u, wboxes[name])))
+            models.append((kind, key, [name], _prepare(node, eta_x, eta_u, wboxes[name])))
 
     def emit(names, grid, inputs, allowed):
         # Nodes of one model share its matrix, read-only, so none can change another's.
         allowed.flags.writeable = False
         for name in names:
-            out[name] = LocalController(name, quotient.nodes[name].cls.name, grid, inputs,
-                                        allowed, payload_sha256)
+            out[name] = LocalController(name, nodes[name].cls.name, grid, inputs, allowed,
+                                        payload_sha256)
 
     groups = {}
     for _, _, names, member in models:
