@@ -13,9 +13,11 @@ checkout named by the environment variable ``SCOTS_DIR``) in the same run:
 
 certify is timed three ways: ``certify_s`` one node (abstraction +
 synthesis, `synthesize_design` on that node), ``certify_batch_per_node_s``
-all ten nodes of the case study in one batch, divided by ten, and
-``certify_abstract_then_synthesize_s`` the per-node path
-(`abstract` then `synthesize_safety`). Times are the best of N runs (the
+all 16 quotient nodes of the case study in one batch, divided by 16
+(``certify_batch_models`` says how many distinct symbolic models they make:
+nodes with the same dynamics, sets, grid and internal-input box share one),
+and ``certify_abstract_then_synthesize_s`` the per-node path (`abstract`
+then `synthesize_safety`, cell by cell, the reference the others must equal). Times are the best of N runs (the
 machine may be shared). The controllers of the two tools are compared pair
 by pair (cell, input) on absolute grid coordinates (so SCOTS's grid, which
 drops x = 5.0 at η ≤ 1/1000 through its rounding of the lower-left corner,
@@ -29,7 +31,12 @@ there is none. ``certify_peak_MB`` is tracemalloc's peak of the call;
 Run ``SCOTS_DIR=/path/to/scots-v0.2 python benchmarks/bench_synthesis.py
 --json``. Without ``SCOTS_DIR`` SCOTS is not measured and every ``scots_*``
 field is null. SCOTS at η = 1/10000 needs about 16 GB: it runs only with
-``--max-eta-scots 1/10000``.
+``--max-eta-scots 1/10000``, and then only if the machine has at least
+``--scots-min-free-gb`` (default 19) GiB available when it starts; the
+driver runs under an address-space limit (``RLIMIT_AS``, 1 GiB below what is
+available, at most ``--scots-max-gb``), so it fails rather than take the
+machine down. A SCOTS run that is skipped or fails says why in
+``scots_not_measured``.
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -119,8 +127,23 @@ def build_driver(scots_dir, work):
     return exe
 
 
-def run_scots(exe, prob, repeat, work):
-    """Run SCOTS on a problem; return its report and winning (k, u) pairs."""
+def available_bytes():
+    """Return the memory available now (MemAvailable), or None if unknown."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def run_scots(exe, prob, repeat, work, limit_bytes=None):
+    """Run SCOTS on a problem; return its report and winning (k, u) pairs.
+
+    ``limit_bytes`` caps the driver's address space (RLIMIT_AS): past it an
+    allocation fails and the driver exits, instead of exhausting the machine.
+    """
     dim = len(prob["lb"])
     nums = [dim, 1]
     nums += [a for row in prob["A"] for a in row] + [b for row in prob["B"] for b in row]
@@ -130,7 +153,12 @@ def run_scots(exe, prob, repeat, work):
     nums += [u[0], u[-1], u[1] - u[0], repeat]
     text = " ".join(repr(float(v)) if isinstance(v, Fraction) else str(v) for v in nums)
     win_path = Path(work) / "scots_winning.txt"
-    done = subprocess.run([str(exe), str(win_path)], input=text, capture_output=True, text=True)
+    def limit():
+        if limit_bytes:
+            resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
+
+    done = subprocess.run([str(exe), str(win_path)], input=text, capture_output=True, text=True,
+                          preexec_fn=limit)
     if done.returncode:
         raise RuntimeError(f"SCOTS driver failed: {done.stderr[-400:]}")
     report = json.loads(done.stdout)
@@ -225,7 +253,7 @@ def repeats(cells):
     return 200 if cells <= 2_000 else 30 if cells <= 20_000 else 7 if cells <= 200_000 else 3
 
 
-def traffic_rows(exe, max_eta_scots, work):
+def traffic_rows(exe, max_eta_scots, work, memory):
     """Run the traffic cell at every η."""
     quotient = load_spec(ROOT / "examples" / "road_traffic" / "network.toml").quotient()
     rows = []
@@ -236,17 +264,24 @@ def traffic_rows(exe, max_eta_scots, work):
         n = repeats(model.grid.size)
         t_one, ctrl = best(lambda: synthesize_design(quotient, one)["G1.odd"], n)
         t_all, batch = best(lambda: synthesize_design(quotient, every), n)
+        for name in every:
+            assert np.array_equal(batch[name].allowed, synthesize_safety(
+                abstract(quotient, name, eta)).allowed), f"batch disagrees at {name}"
         t_old, old = best(lambda: synthesize_safety(abstract(quotient, "G1.odd", eta)), n)
         assert np.array_equal(old.allowed, ctrl.allowed), "single node path disagrees"
         row = {"problem": "traffic G1 odd", "eta": str(eta), "cells": model.grid.size,
                "inputs": len(model.inputs), "winning": int(ctrl.winning.sum()),
                "certify_s": t_one, "certify_batch_per_node_s": t_all / len(every),
-               "certify_batch_nodes": len(every), "certify_abstract_then_synthesize_s": t_old,
+               "certify_batch_nodes": len(every),
+               "certify_batch_models": len({id(c.allowed) for c in batch.values()}),
+               "certify_abstract_then_synthesize_s": t_old,
                "certify_transitions_inside": transitions_inside(model),
                "certify_peak_MB": peak_bytes(
                    lambda: synthesize_design(quotient, one)) / 1e6,
                "repeats": n}
-        row.update(scots_fields(exe, traffic_problem(eta), eta, max_eta_scots, n, ctrl, work))
+        # One SCOTS run at 1/10000 takes minutes: no repeats there.
+        row.update(scots_fields(exe, traffic_problem(eta), eta, max_eta_scots,
+                                n if model.grid.size <= 50_000 else 1, ctrl, work, memory))
         if row["scots_abstraction_s"] is not None:
             scots = row["scots_abstraction_s"] + row["scots_synthesis_s"]
             row["speedup_single_node"] = scots / t_one
@@ -258,7 +293,7 @@ def traffic_rows(exe, max_eta_scots, work):
     return rows
 
 
-def scots_fields(exe, prob, eta, max_eta_scots, n, ctrl, work):
+def scots_fields(exe, prob, eta, max_eta_scots, n, ctrl, work, memory):
     """Return the scots_* fields of a row (null when not measured)."""
     fields = {"scots_abstraction_s": None, "scots_synthesis_s": None,
               "scots_transitions": None, "scots_peak_rss_MB": None, "same_controller": None}
@@ -269,7 +304,21 @@ def scots_fields(exe, prob, eta, max_eta_scots, n, ctrl, work):
         fields["scots_not_measured"] = (f"eta {eta} is finer than --max-eta-scots "
                                         f"{max_eta_scots} (SCOTS needs about 16 GB at 1/10000)")
         return fields
-    report, theirs = run_scots(exe, prob, max(1, min(n, 200)), work)
+    free, limit = available_bytes(), None
+    if eta < DEFAULT_MAX_ETA_SCOTS:          # the runs that need many GB: guarded
+        if free is None or free < memory["min_free"]:
+            fields["scots_not_measured"] = (
+                f"{(free or 0) / 2**30:.1f} GiB available, fewer than --scots-min-free-gb "
+                f"{memory['min_free'] / 2**30:.0f}")
+            return fields
+        limit = min(memory["max"], free - 2**30)
+    fields["scots_available_GiB_at_start"] = None if free is None else round(free / 2**30, 1)
+    fields["scots_address_limit_GiB"] = None if limit is None else round(limit / 2**30, 1)
+    try:
+        report, theirs = run_scots(exe, prob, max(1, min(n, 200)), work, limit)
+    except RuntimeError as err:
+        fields["scots_not_measured"] = f"the driver failed (memory limit?): {err}"
+        return fields
     fields.update({"scots_abstraction_s": report["abstraction_s"],
                    "scots_synthesis_s": report["synthesis_s"],
                    "scots_transitions": report["transitions"],
@@ -279,7 +328,7 @@ def scots_fields(exe, prob, eta, max_eta_scots, n, ctrl, work):
     return fields
 
 
-def affine3_rows(exe, work):
+def affine3_rows(exe, work, memory):
     """Run the 3-state class at 10^4, 10^5, 10^6 cells."""
     quotient = affine3_network().quotient()
     rows = []
@@ -298,7 +347,8 @@ def affine3_rows(exe, work):
                    lambda: synthesize_safety(abstract(quotient, "G.c", eta))) / 1e6,
                "repeats": n}
         del model
-        row.update(scots_fields(exe, affine3_problem(points), eta, F(0), n, ctrl, work))
+        row.update(scots_fields(exe, affine3_problem(points), eta, F(0), n, ctrl, work,
+                                memory))
         if row["scots_abstraction_s"] is not None:
             row["speedup_single_node"] = (row["scots_abstraction_s"] + row["scots_synthesis_s"]) \
                 / row["certify_s"]
@@ -332,6 +382,10 @@ def main():
                         help="print only the JSON array of rows (one object per eta)")
     parser.add_argument("--max-eta-scots", default=str(DEFAULT_MAX_ETA_SCOTS),
                         help="the finest eta at which SCOTS runs (default 1/1000)")
+    parser.add_argument("--scots-min-free-gb", type=float, default=19,
+                        help="run SCOTS finer than 1/1000 only with this many GiB available")
+    parser.add_argument("--scots-max-gb", type=float, default=19,
+                        help="the driver's address-space limit there, in GiB")
     parser.add_argument("--no-affine3", action="store_true", help="skip the 3-state class")
     parser.add_argument("-o", "--output", help="also write the JSON here")
     args = parser.parse_args()
@@ -341,9 +395,11 @@ def main():
         if exe is None:
             print("SCOTS was not measured: set SCOTS_DIR to a SCOTS v0.2 checkout",
                   file=sys.stderr)
-        rows = traffic_rows(exe, F(args.max_eta_scots), work)
+        memory = {"min_free": int(args.scots_min_free_gb * 2**30),
+                  "max": int(args.scots_max_gb * 2**30)}
+        rows = traffic_rows(exe, F(args.max_eta_scots), work, memory)
         if not args.no_affine3:
-            rows += affine3_rows(exe, work)
+            rows += affine3_rows(exe, work, memory)
     where = machine()
     for row in rows:
         row["machine"] = where
