@@ -116,7 +116,7 @@ def main():
             path.write_text(controller_text(ctrl, cls.states, cls.inputs))
             start = time.perf_counter()
             parsed = read_controller(path.read_bytes(), str(path))
-            verdict = check_controller(network, node, payload["classes"], parsed)
+            verdict = check_controller(network, node, payload["parameters"], parsed)
             seconds = time.perf_counter() - start
             assert verdict.safe, verdict.offence
             sampled, base_s = baseline(network, node, parsed, args.sample)

@@ -51,16 +51,16 @@ def fragments(nodes, precision, epsilon, design, optimality=None, order=None):
     optimality : dict, optional
         The ``optimality`` section, already written.
     order : iterable of str, optional
-        The nodes' order in ``classes`` (the quotient's); `nodes`' own
+        The nodes' order in ``parameters`` (the quotient's); `nodes`' own
         order by default.
 
     Returns
     -------
     dict
-        ``classes``, ``precision``, ``epsilon``, ``design`` (and
+        ``parameters``, ``precision``, ``epsilon``, ``design`` (and
         ``optimality``).
     """
-    out = {"classes": _parameters(nodes, nodes if order is None else order), "precision": write_rational(precision),
+    out = {"parameters": _parameters(nodes, nodes if order is None else order), "precision": write_rational(precision),
            "epsilon": write_rational(epsilon), "design": design}
     if optimality is not None:
         out["optimality"] = optimality
@@ -86,7 +86,7 @@ def assemble(prepared, small_gains, nodes, precision, epsilon, design, optimalit
         σ_k and λ_k per SCC, downstream first.
     nodes, precision, epsilon, design, optimality
         As in `fragments` (the obligations list `nodes` in its order,
-        ``classes`` in the quotient's); `design` is merged over the Algorithm 1
+        ``parameters`` in the quotient's); `design` is merged over the Algorithm 1
         section (method, order, claims, unverified classes).
 
     Returns
@@ -102,7 +102,7 @@ def assemble(prepared, small_gains, nodes, precision, epsilon, design, optimalit
     payload = {"format": FORMAT, "network": network,
                "network_sha256": canonical_sha256(network),
                "precision": part["precision"], "epsilon": part["epsilon"],
-               "classes": part["classes"],
+               "parameters": part["parameters"],
                "small_gain": [{"scc": list(sg.scc), "lambda": w(sg.lam),
                                "sigma": {i: w(v) for i, v in sorted(sg.sigma.items())}}
                               for sg in small_gains],

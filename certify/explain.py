@@ -14,12 +14,12 @@ from fractions import Fraction
 from certify.check.obligations import NOT_LINEAR, sccs
 from certify.check.optimality import WHAT
 
-__all__ = ["detail", "describe", "subject", "number", "values_json"]
+__all__ = ["detail", "describe", "subject", "node", "number", "values_json"]
 
 _SUBJECT = {"gain_kinf": "subsystem class", "kappa_below_id": "subsystem class",
             "gains_dominate_dynamics": "subsystem class", "uniform_alpha": "subsystem class",
-            "grid_span": "class", "quantization": "class", "uniform_varpi": "class",
             "compositional": "edge", "small_gain": "SCC"}
+_NODE_KINDS = {"grid_span", "quantization", "uniform_varpi"}   # about one quotient node
 # What each gain of (16)-(18) must dominate (or, for psi_lower, stay below).
 _WHAT = {"gamma_hat": "id", "psi_lower": "id", "psi_upper": "id", "kappa": "|A|_inf",
          "rho_w": "|D|_inf", "rho_u": "|B|_inf", "ell": "|C|_inf"}
@@ -41,10 +41,21 @@ def values_json(ob):
     return {k: number(v) if isinstance(v, Fraction) else v for k, v in ob.values.items()}
 
 
-def subject(ob):
+def node(name, quotient=None):
+    """Return a quotient node as ``node G3.odd (class odd)``.
+
+    Without the quotient (or for a name not in it) the class is left out.
+    """
+    n = quotient.nodes.get(name) if quotient is not None else None
+    return f"node {name}" + (f" (class {n.cls.name})" if n is not None else "")
+
+
+def subject(ob, quotient=None):
     """Return what an obligation is about, e.g. ``edge G1:1<-G1:2``."""
     if ob.kind == "accuracy":
         return "the network"
+    if ob.kind in _NODE_KINDS:
+        return node(ob.subject, quotient)
     return f"{_SUBJECT[ob.kind]} {ob.subject}" if ob.kind in _SUBJECT else ob.id
 
 
@@ -113,9 +124,9 @@ def _no_alpha(name):
             f"with c > 0, so for {name} it has no exact form")
 
 
-def _compositional(v, holds):
+def _compositional(v, holds, quotient):
     if "lhs" not in v:
-        return _no_alpha(f"node {v['node']}")
+        return _no_alpha(node(v["node"], quotient))
     return (f"alpha_lower^-1(varpi_j) + phi_ij = {number(v['alpha_inv'])} + {number(v['phi'])} "
             f"= {number(v['lhs'])} {_rel(holds)} {number(v['vartheta'])} = vartheta_i")
 
@@ -144,7 +155,7 @@ def _small_gain(ob, v, quotient):
     if "sigma" in v:
         return f"sigma_{v['node']} = {number(v['sigma'])} is not > 0"
     if "kappa" in v:
-        return f"(22) needs kappa < 1 at {v['node']}, but kappa = {number(v['kappa'])}*r"
+        return f"(22) needs kappa < 1 at {node(v['node'], quotient)}, but kappa = {number(v['kappa'])}*r"
     if "edges" not in v and "lhs" not in v:
         return f"lambda = {number(v['lambda'])} is not in (0, 1)"
     if not ob.holds:
@@ -163,8 +174,9 @@ def detail(ob, quotient=None):
     ----------
     ob : certify.check.obligations.Obligation
     quotient : Quotient, optional
-        The certificate's quotient (``Verdict.quotient``): it lets the
-        text of a claimed set that is not an SCC list the true SCCs.
+        The certificate's quotient (``Verdict.quotient``): it names a
+        node's class, and lets the text of a claimed set that is not an
+        SCC list the true SCCs.
 
     Returns
     -------
@@ -195,7 +207,7 @@ def detail(ob, quotient=None):
         return (f"0 < varpi_i = {number(v['varpi_i'])} {'<=' if holds else 'not <='} "
                 f"{number(v['varpi'])} = varpi")
     if ob.kind == "compositional":
-        return _compositional(v, holds)
+        return _compositional(v, holds, quotient)
     if ob.kind == "accuracy":
         return _accuracy(v, holds)
     if ob.kind == "small_gain":
@@ -231,4 +243,4 @@ def _optimality(ob, v):
 def describe(ob, quotient=None):
     """Return the one-line verdict of an obligation, e.g. for (19)."""
     word = {True: "holds", False: "fails", None: "is unverified"}[ob.holds]
-    return f"{ob.equation} {word} for {subject(ob)}: {detail(ob, quotient)}"
+    return f"{ob.equation} {word} for {subject(ob, quotient)}: {detail(ob, quotient)}"

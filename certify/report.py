@@ -289,13 +289,13 @@ def _phi(p):
 
 
 def _parameters(inp, params, margins):
-    nodes = sorted(params.classes)
+    nodes = sorted(params.nodes)
     per_node = slack_mod.node_slack(margins)
     head = ["node", "class", "ϖ_i", "ϑ_i", "η^x_i", "η^x_i max (19)", "η^u_i", "φ_ij ≠ 0",
             "tightest slack"]
 
     def row(n):
-        p = params.classes[n]
+        p = params.nodes[n]
         s = per_node.get(n)
         return [n, inp.quotient.nodes[n].cls.name, _q(p["varpi"]), _q(p["vartheta"]),
                 _q(p["eta_x"]), _q(p["eta_x_max"]), _q(p["eta_u"]), _phi(p),
@@ -307,7 +307,7 @@ def _parameters(inp, params, margins):
         out.append(_table(head, [row(n) for n in nodes]))
     else:
         tight = sorted(nodes, key=lambda n: (per_node[n][2] if n in per_node else [], n))
-        distinct = {tuple(sorted((k, str(v)) for k, v in params.classes[n].items()
+        distinct = {tuple(sorted((k, str(v)) for k, v in params.nodes[n].items()
                                  if k != "phi")) for n in nodes}
         out.append(f"<p>{len(nodes)} nodes with {len(distinct)} distinct parameter rows "
                    f"(φ aside). The {TIGHTEST} nodes with the smallest slack over (19), (14), "
@@ -647,11 +647,11 @@ def render_tex(inp):
     params = read_parameters(v.payload, inp.quotient)
     margins = slack_mod.slacks(v.payload, inp.quotient, params)
     per_node = slack_mod.node_slack(margins)
-    nodes = sorted(params.classes)
+    nodes = sorted(params.nodes)
     if len(nodes) > TIGHTEST:
         nodes = sorted(nodes, key=lambda n: (per_node[n][2] if n in per_node else [], n))
         nodes = nodes[:TIGHTEST]
-        out.append(f"% {len(params.classes)} nodes: the {TIGHTEST} with the smallest slack")
+        out.append(f"% {len(params.nodes)} nodes: the {TIGHTEST} with the smallest slack")
     out += [r"\begin{table}[ht]", r"\centering",
             f"\\caption{{Certified parameters: $\\varpi = {_tq(params.precision)[1:-1]}$, "
             f"$\\varepsilon = {_tq(params.epsilon)[1:-1]}$.}}",
@@ -659,7 +659,7 @@ def render_tex(inp):
             r"node & $\varpi_i$ & $\vartheta_i$ & $\eta^x_i$ & $\eta^u_i$ & "
             r"$\phi_{ij} \neq 0$ \\", r"\hline"]
     for n in nodes:
-        p = params.classes[n]
+        p = params.nodes[n]
         phi = ", ".join(f"{_tex_escape(j)}: {_tq(x)}" for j, x in p["phi"].items() if x != 0)
         out.append(f"{_tex_escape(n)} & {_tq(p['varpi'])} & {_tq(p['vartheta'])} & "
                    f"{_tq(p['eta_x'])} & {_tq(p['eta_u'])} & {phi} \\\\")

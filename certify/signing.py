@@ -161,7 +161,7 @@ def sign_payload(payload, key_path):
     Parameters
     ----------
     payload : dict
-        A ``certify/1`` payload (no floats).
+        A ``certify/2`` payload (no floats).
     key_path : str or Path
         An Ed25519 private key written by `keygen`.
 

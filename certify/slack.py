@@ -175,7 +175,7 @@ def slacks(payload, quotient, params=None):
         up = _linear(cls, "kappa")
         add("kappa_below_id", cls.name, None if up is None else 1 - up, "1 - slope of kappa")
     inverses = {}
-    for name, p in params.classes.items():
+    for name, p in params.nodes.items():
         cls = quotient.nodes[name].cls
         vals = [_gain(cls, "kappa", p["varpi"]), _gain(cls, "rho_w", p["vartheta"]),
                 _gain(cls, "rho_u", p["eta_u"]), _gain(cls, "gamma_hat", p["eta_x_max"]),
@@ -193,7 +193,7 @@ def slacks(payload, quotient, params=None):
         add("grid_span", name, span - p["eta_x"], "span(X) - eta_x")
         inverses[name] = _alpha_inv(cls, p["varpi"])
     for target, source in sorted({(e.target, e.source) for e in quotient.edges}):
-        inv, p = inverses[source], params.classes[target]
+        inv, p = inverses[source], params.nodes[target]
         add("compositional", f"{target}<-{source}",
             None if inv is None else p["vartheta"] - inv - p["phi"][source],
             "vartheta_i - alpha_lower^-1(varpi_j) - phi_ij")

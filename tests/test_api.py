@@ -90,7 +90,7 @@ def test_design_refuses_a_float_precision():
 
 def test_design_reproduces_the_case_study(verdict):
     assert verdict.valid
-    params = verdict.payload["classes"]
+    params = verdict.payload["parameters"]
     assert {c["varpi"] for c in params.values()} == {"4/5"}
     assert {c["eta_x"] for c in params.values()} == {"1/10"}
     assert verdict.payload["epsilon"] == "4/5"

@@ -46,8 +46,8 @@ def test_algorithm1_payload_is_the_designs(case):
     assert p == d.payload() == certificate.of_design(d)
     assert p["format"] == FORMAT
     assert p["network_sha256"] == hashlib.sha256(rfc8785.dumps(p["network"])).hexdigest()
-    assert p["classes"]["G1.odd"]["phi"] == {"G1.even": "0", "G1.odd": "0", "G1:4": "0"}
-    assert list(p["classes"]) == list(case.quotient().nodes)
+    assert p["parameters"]["G1.odd"]["phi"] == {"G1.even": "0", "G1.odd": "0", "G1:4": "0"}
+    assert list(p["parameters"]) == list(case.quotient().nodes)
     obs, problems = check_payload(p)
     assert not problems and obs and all(o.holds is True for o in obs)
 
@@ -73,7 +73,7 @@ def test_optimal_needs_its_fixed_quantity(case, objective, kwargs, key):
 def test_design_refuses_what_check_would_refuse(case):
     # Before the fix, a refusal here raised NameError (DesignError not imported).
     p = certificate.algorithm1(case, F(4, 5), F(1, 10))
-    p["classes"]["G1.odd"]["vartheta"] = "0"
+    p["parameters"]["G1.odd"]["vartheta"] = "0"
     with pytest.raises(DesignError) as err:
         design_command._as_check_would(p, False)
     assert err.value.message.startswith("certify check would refuse this design")

@@ -39,7 +39,7 @@ def test_check_names_the_failing_obligation():
     assert proc.returncode == 1
     verdict = proc.stdout[proc.stdout.index("INVALID:"):]
     assert verdict.splitlines()[1].strip().startswith(
-        "(19) fails for class G3.odd: gamma_hat(eta_x) = 1/5 > 8/75")
+        "(19) fails for node G3.odd (class odd): gamma_hat(eta_x) = 1/5 > 8/75")
     assert len(verdict.splitlines()) == 2   # only that one obligation fails
 
 

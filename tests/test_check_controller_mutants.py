@@ -557,18 +557,18 @@ def test_wrong_node_class_and_parameters_are_named():
     o = offence(check_controller(net, "G.x", HALF, ctrl(ALL0)))
     assert (o.kind, o.message) == ("node", "the network has no node 'G.x'")
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, node="G.d")))
-    assert (o.kind, o.message) == ("node", "the controller is for G.d, not G.c")
+    assert (o.kind, o.message) == ("node", "the controller is for G.d, not node G.c (class c)")
     assert check_controller(net, NODE, HALF, ctrl(ALL0, node=NODE, cls="c")).safe
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, cls="k")))
-    assert (o.kind, o.message) == ("class", "the controller is for class k, but G.c has class c")
+    assert (o.kind, o.message) == ("class", "the controller is for class k, not node G.c (class c)")
     for classes in ({}, {NODE: "1/2"}, {"G.d": {"eta_x": "1/2"}}):
         v = check_controller(net, NODE, classes, ctrl(ALL0))
         assert (v.node, v.cells, v.pairs) == (NODE, 7, 0)
         o = offence(v)
-        assert (o.kind, o.message) == ("node", "the certificate has no parameters for G.c")
+        assert (o.kind, o.message) == ("node", "the certificate has no parameters for node G.c (class c)")
     with pytest.raises(FormatError) as info:
         check_controller(net, NODE, {NODE: {"eta_x": 0.5}}, ctrl(ALL0))
-    assert info.value.key == "classes.G.c.eta_x"
+    assert info.value.key == "parameters.G.c.eta_x"
     o = offence(check_controller(net, NODE, HALF, ctrl({}, eta=(F(1, 2),) * 2, first=(1, 1),
                                                        count=(7, 7))))
     assert (o.kind, o.message) == ("class", "the controller has 2 state dimensions, "
@@ -586,14 +586,14 @@ def test_a_grid_coarser_than_eta_x_is_named_at_its_first_cell():
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "49/100"}}, ctrl(ALL0)))
     assert (o.kind, o.cell, o.point) == ("grid", 0, (F(1, 2),))
     assert o.message == ("cell 0 at (1/2): grid spacing 1/2 in dimension x is coarser than "
-                         "the certificate's eta_x = 49/100 for G.c (19)")
+                         "the certificate's eta_x = 49/100 for node G.c (class c) (19)")
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}},
                                  ctrl({3: (0,), 5: (0,)})))
     assert o.cell == 3 and o.message.startswith("cell 3 at (2): grid spacing 1/2")
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}}, ctrl({})))
     assert (o.cell, o.point) == (None, None)
     assert o.message == ("grid spacing 1/2 in dimension x is coarser than the certificate's "
-                         "eta_x = 1/3 for G.c (19)")
+                         "eta_x = 1/3 for node G.c (class c) (19)")
     # In two dimensions the coarse one is named.
     net2 = network({"x": "1/2*x + 1/4*w + 1/2 + u", "z": "1/2*z + 1"}, states=("x", "z"))
     c2 = ctrl({}, eta=(F(1, 4), F(1, 2)), first=(1, 1), count=(7, 7))
@@ -630,13 +630,13 @@ def test_a_cell_outside_the_safe_or_state_set_is_named():
     o = offence(check_controller(tight, NODE, HALF, ctrl(ALL0)))
     assert (o.kind, o.cell, o.point) == ("safe_set", 6, (F(7, 2),))
     assert o.image == ((F(13, 4), F(15, 4)),)
-    assert o.message == "cell 6 at (7/2) is [(13/4), (15/4)], not inside the safe set of G.c"
+    assert o.message == "cell 6 at (7/2) is [(13/4), (15/4)], not inside the safe set of node G.c (class c)"
     assert offence_json(o)["equation"] == "Def. safety controller"
     assert offence_json(o)["image"] == [["13/4", "15/4"]]
     low = network(safe={"x": ["1/2", "4"]}, state_set={"x": ["0", "4"]})
     o = offence(check_controller(low, NODE, HALF, ctrl(ALL0)))
     assert (o.kind, o.cell) == ("safe_set", 0)
-    assert o.message == "cell 0 at (1/2) is [(1/4), (3/4)], not inside the safe set of G.c"
+    assert o.message == "cell 0 at (1/2) is [(1/4), (3/4)], not inside the safe set of node G.c (class c)"
     # Safe set wider than the state set (the spec's promise broken): refused all the same.
     wide = network(safe={"x": ["0", "4"]}, state_set={"x": ["1/2", "7/2"]})
     for cells, at in (({1: (0,), 0: (0,)}, 0), ({6: (0,)}, 6)):
@@ -918,7 +918,7 @@ ROOT = Path(__file__).parent.parent
 CERTS = ROOT / "tests" / "data" / "certificates"
 GOOD, SIGNER, LIAR = CERTS / "good.cert", CERTS / "signer.pub", CERTS / "liar.pub"
 SCS = ROOT / "tests" / "data" / "controllers" / "traffic_g1_odd_eta0.1.scs"
-SHA = "addc1d8534babbb3bbd891789f3f7c2fe306d7ae9841c02a7e35d046fd7229c2"
+SHA = "7b343782e5b033d44b9e6dc6cc4289df612f781a40a860246ad323bff1eb17a0"
 
 
 def cli(capsys, controller, *extra, cert=GOOD, pub=SIGNER):
@@ -975,10 +975,10 @@ def test_cli_notes_another_certificate_and_an_empty_domain(capsys, tmp_path):
         "(payload sha256 f00df00df00df00d...)\n")
     # --cell picks the node to check, and the file must be for it.
     code, out, _ = cli(capsys, certify_json(tmp_path / "d.json", node="G1.even"), "--cell", "G1:3")
-    assert code == 1 and out == "UNSAFE (G1.odd): the controller is for G1.even, not G1.odd\n"
+    assert code == 1 and out == "UNSAFE (G1.odd): the controller is for G1.even, not node G1.odd (class odd)\n"
     code, out, _ = cli(capsys, tmp_path / "d.json")
-    assert code == 1 and out == ("UNSAFE (G1.even): the controller is for class odd, but "
-                                 "G1.even has class even\n")
+    assert code == 1 and out == ("UNSAFE (G1.even): the controller is for class odd, not "
+                                 "node G1.even (class even)\n")
 
 
 def test_cli_unsafe_text_and_json(capsys, tmp_path):

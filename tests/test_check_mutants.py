@@ -343,7 +343,7 @@ def test_grid_span_uses_the_width_of_the_state_and_input_sets():
             cls["input_set"] = {"u": {"set": ["1", "2"]}}
 
     def eta(node, **values):
-        return lambda p: p["classes"][node].update(values)
+        return lambda p: p["parameters"][node].update(values)
 
     ob = _check(shifted, eta("G1.odd", eta_x="49"))["grid_span:G1.odd"]
     assert ob.holds is False and detail(ob).endswith("-- eta_x out of range")
@@ -354,7 +354,7 @@ def test_grid_span_uses_the_width_of_the_state_and_input_sets():
 
 def test_grid_span_names_the_first_bad_parameter():
     def edit(**values):
-        return lambda p: p["classes"]["G1:2"].update(values)
+        return lambda p: p["parameters"]["G1:2"].update(values)
 
     ob = _check(payload_edit=edit(eta_x="50", eta_u="2"))["grid_span:G1:2"]
     assert detail(ob).endswith("-- eta_u out of range")
@@ -370,7 +370,7 @@ def test_grid_span_names_the_first_bad_parameter():
 
 def test_a_negative_vartheta_fails_quantization_and_zero_is_read():
     def vt(value):
-        return lambda p: p["classes"]["G1.odd"].update(vartheta=value)
+        return lambda p: p["parameters"]["G1.odd"].update(vartheta=value)
 
     ob = _check(payload_edit=vt("-1"))["quantization:G1.odd"]
     assert (ob.kind, ob.holds) == ("quantization", False)
@@ -390,12 +390,12 @@ def _set(path, value):
 
 
 @pytest.mark.parametrize("path,value,key", [
-    (("classes", "G1.odd", "varpi"), "0.8", "classes.G1.odd.varpi"),
-    (("classes", "G1.odd", "phi", "G1.even"), "x", "classes.G1.odd.phi.G1.even"),
-    (("classes", "G1.odd", "phi"), [], "classes.G1.odd.phi"),
-    (("classes", "G1.odd"), [], "classes.G1.odd"),
-    (("classes", "G1.odd", "bogus"), "1", "classes.G1.odd"),
-    (("classes",), [], "classes"),
+    (("parameters", "G1.odd", "varpi"), "0.8", "parameters.G1.odd.varpi"),
+    (("parameters", "G1.odd", "phi", "G1.even"), "x", "parameters.G1.odd.phi.G1.even"),
+    (("parameters", "G1.odd", "phi"), [], "parameters.G1.odd.phi"),
+    (("parameters", "G1.odd"), [], "parameters.G1.odd"),
+    (("parameters", "G1.odd", "bogus"), "1", "parameters.G1.odd"),
+    (("parameters",), [], "parameters"),
     (("small_gain", 0, "lambda"), "0.5", "small_gain[0].lambda"),
     (("small_gain", 0, "sigma", "G4.odd"), "one", "small_gain[0].sigma.G4.odd"),
     (("small_gain", 0, "sigma"), {"G4.odd": "1"}, "small_gain[0].sigma"),
@@ -415,7 +415,7 @@ def test_bad_parameters_name_their_key(path, value, key):
 
 def test_object_errors_show_the_value_and_key_errors_the_fix():
     with pytest.raises(FormatError) as info:
-        _check(payload_edit=_set(("classes", "G1.odd"), [1]))
+        _check(payload_edit=_set(("parameters", "G1.odd"), [1]))
     assert info.value.message == "expected a table" and info.value.value == "[1]"
     with pytest.raises(FormatError) as info:
         _check(payload_edit=_set(("small_gain", 0, "bogus"), 1))
@@ -582,7 +582,7 @@ def test_a_side_bound_uses_the_slope_of_its_side():
 
 def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
     def eta_u(p):
-        p["classes"]["G1.odd"]["eta_u"] = "1/500"
+        p["parameters"]["G1.odd"]["eta_u"] = "1/500"
 
     ob = _check(payload_edit=eta_u)["quantization:G1.odd"]
     assert ob.holds is False and detail(ob).startswith("gamma_hat(eta_x) = 1/10 > 29/300 = ")
@@ -607,10 +607,10 @@ def test_an_scc_given_as_a_string_is_refused_as_an_scc():
 
 def test_an_unknown_format_says_which_the_checker_reads():
     p = build.case_study_payload()
-    p["format"] = "certify/2"
+    p["format"] = "certify/3"
     with pytest.raises(FormatError) as info:
         verify.check_certificate(build.sign(p), SIGNER_PUB)
-    assert info.value.key == "format" and info.value.fix == "this checker reads 'certify/1'"
+    assert info.value.key == "format" and info.value.fix == "this checker reads 'certify/2'"
 
 
 def test_describe_words_an_unverified_obligation():

@@ -694,7 +694,7 @@ def _entry(varpi, vartheta, eta_x, eta_u, source="S.c"):
 
 PRECISION = {
     "network": normalize(TWO_NET), "precision": "6/5",
-    "classes": {"S.c": _entry("6/5", "12/5", "1/10", "1/10"),
+    "parameters": {"S.c": _entry("6/5", "12/5", "1/10", "1/10"),
                 "n": _entry("6/5", "12/5", "1/10", "0")},
     "optimality": {"objective": "precision", "eta_x": "1/10", "eta_u": "1/10", "value": "6/5",
                    "multipliers": {"compositional:S.c<-S.c": "1/2", "quantization:S.c": "4",
@@ -704,7 +704,7 @@ PRECISION = {
 # y(min_grid) = 1, y(quantization) = 1/2, y(compositional) = 1/16,
 # y(uniform_varpi) = 1/8 give yᵀb = 1/10.
 GRID = copy.deepcopy(PRECISION)
-GRID["classes"]["n"]["eta_x"] = "3/10"
+GRID["parameters"]["n"]["eta_x"] = "3/10"
 GRID["optimality"] = {"objective": "grid", "precision": "6/5", "eta_u": "1/10", "value": "1/10",
                       "multipliers": {"compositional:S.c<-S.c": "1/16",
                                       "quantization:S.c": "1/2", "uniform_varpi:S.c": "1/8",
@@ -724,7 +724,7 @@ CELLS_NET = load_network({
 CELLSQ = CELLS_NET.quotient()
 CELLS = {
     "network": normalize(CELLS_NET), "precision": "1",
-    "classes": {"P.p": _entry("1", "1", "1/4", "0", "P.p"), "n": _entry("1", "1", "1/4", "0", "P.p")},
+    "parameters": {"P.p": _entry("1", "1", "1/4", "0", "P.p"), "n": _entry("1", "1", "1/4", "0", "P.p")},
     "optimality": {"objective": "cells", "precision": "1", "eta_u": "0", "value": "208",
                    "multipliers": {"quantization:P.p": "3", "compositional:P.p<-P.p": "3/4",
                                    "quantization:n": "1", "uniform_varpi:n": "1/2",
@@ -890,23 +890,23 @@ O, M = ["optimality"], ["optimality", "multipliers"]
 
 
 @pytest.mark.parametrize("base, change, design", [
-    (PRECISION, S(["classes", "n", "eta_u"], "1/10"),
+    (PRECISION, S(["parameters", "n", "eta_u"], "1/10"),
      "eta_u of n is 1/10, the LP fixes 0"),
-    (PRECISION, S(["classes", "S.c", "eta_u"], "0"),
+    (PRECISION, S(["parameters", "S.c", "eta_u"], "0"),
      "eta_u of S.c is 0, the LP fixes 1/10"),
-    (PRECISION, S(["classes", "n", "eta_x"], "1/20"),
+    (PRECISION, S(["parameters", "n", "eta_x"], "1/20"),
      "eta_x of n is 1/20, the LP fixes 1/10"),
-    (PRECISION, S(["classes", "n", "phi", "S.c"], "-1/2"),
+    (PRECISION, S(["parameters", "n", "phi", "S.c"], "-1/2"),
      "phi:n<-S.c = -1/2 < 0"),
-    (PRECISION, S(["classes", "S.c", "vartheta"], "-1"),
+    (PRECISION, S(["parameters", "S.c", "vartheta"], "-1"),
      "vartheta:S.c = -1 < 0"),
-    (PRECISION, S(["classes", "S.c", "vartheta"], "23/10"),
+    (PRECISION, S(["parameters", "S.c", "vartheta"], "23/10"),
      "compositional:S.c<-S.c (14): 1/10 > 0"),
-    (PRECISION, S(["classes", "n", "varpi"], "13/10"),
+    (PRECISION, S(["parameters", "n", "varpi"], "13/10"),
      "uniform_varpi:n (13): 1/10 > 0"),
-    (PRECISION, S(["classes", "n", "vartheta"], "23/10"),
+    (PRECISION, S(["parameters", "n", "vartheta"], "23/10"),
      "compositional:n<-S.c (14): 1/10 > 0"),
-    (PRECISION, S(["classes", "S.c", "vartheta"], "5/2"),
+    (PRECISION, S(["parameters", "S.c", "vartheta"], "5/2"),
      "quantization:S.c (19): -23/80 > -3/10"),
     (PRECISION, S(["optimality", "value"], "5/4"),
      "the design's ϖ is 6/5, the certificate claims 5/4"),
@@ -914,12 +914,12 @@ O, M = ["optimality"], ["optimality", "multipliers"]
      "the design's min η^x_i is 1/10, the certificate claims 3/10"),
     (GRID, S(["precision"], "1"),
      "the payload's precision is not the optimality's 6/5"),
-    (GRID, S(["classes", "S.c", "eta_x"], "11/100"),
+    (GRID, S(["parameters", "S.c", "eta_x"], "11/100"),
      "quantization:S.c (19): -2/25 > -1/10"),
     (GRID, lambda p: (p.update(precision="1000"), p["optimality"].update(precision="1000"),
-                      p["classes"]["n"].update(varpi="1000", eta_x="51")),
+                      p["parameters"]["n"].update(varpi="1000", eta_x="51")),
      "grid_span:n Def. symbolic model: 51 > 50"),
-    (CELLS, S(["classes", "n", "eta_x"], "0"),
+    (CELLS, S(["parameters", "n", "eta_x"], "0"),
      "the design's cells per period is None, the certificate claims 208"),
     (CELLS, S(["optimality", "value"], "209"),
      "the design's cells per period is 208, the certificate claims 209"),
@@ -935,7 +935,7 @@ def test_a_tampered_design_is_refused_with_its_reason(base, change, design):
 def test_the_fixed_grid_must_lie_in_the_state_box(eta_x, span_ok):
     def change(p):
         p["optimality"]["eta_x"] = eta_x
-        for c in p["classes"].values():
+        for c in p["parameters"].values():
             c["eta_x"] = eta_x
     design = _check(PRECISION, change)["optimality:design"]
     if span_ok:   # feasible but ϖ = 6/5 is now too small for η^x = 50
@@ -948,7 +948,7 @@ def test_a_design_exactly_on_its_constraints_is_feasible():
     # Every S.c row is tight at the optimum; n's ϑ = 12/5 is tight in (14).
     assert _check(PRECISION)["optimality:design"][0] is True
     lp = opt.build_lp(TWO, "precision", eta_x=F(1, 10), eta_u=F(1, 10))
-    classes = opt.read_classes(copy.deepcopy(PRECISION)["classes"], TWO, ("eta_x_max",))
+    classes = opt.read_nodes(copy.deepcopy(PRECISION)["parameters"], TWO, ("eta_x_max",))
     x = opt._design_point(classes, F(6, 5), TWO, "precision")
     assert [sum((a * x.get(v, 0) for v, a in r.coeffs), F(0)) - r.rhs for r in lp.rows] == [
         0, 0, 0, 0, F(-1, 5), 0]
@@ -989,7 +989,7 @@ def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
 def test_an_absent_phi_is_refused_as_check_refuses_it():
     # φ_ij is read as obligations.read_parameters reads it: one per in-neighbour.
     with pytest.raises(FormatError, match="missing key 'S.c'"):
-        _check(PRECISION, S(["classes", "n", "phi"], {}))
+        _check(PRECISION, S(["parameters", "n", "phi"], {}))
 
 
 def test_a_zero_multiplier_is_allowed_and_an_absent_row_is_zero():
@@ -1034,19 +1034,19 @@ def test_multipliers_are_bounded_by_the_number_of_rows(rows):
      "key 'optimality.multipliers': multipliers maps LP row ids to \"p/q\" values (value: "
      "NoneType)"),
     (PRECISION, S(M + ["quantization:n"], "x"), "key 'optimality.multipliers.quantization:n': "),
-    # The classes are read as obligations.read_parameters reads them.
-    (PRECISION, S(["classes"], []), "key 'classes': expected a table"),
-    (PRECISION, D(["classes", "n"]), "key 'classes': missing key 'n'"),
-    (PRECISION, S(["classes", "m"], {}), "key 'classes': unknown key 'm'"),
-    (PRECISION, S(["classes", "n"], "x"), "key 'classes.n': expected a table"),
-    (PRECISION, S(["classes", "n", "phi"], ["S.c"]), "key 'classes.n.phi': expected a table"),
-    (PRECISION, S(["classes", "S.c", "phi", "n"], "0"), "key 'classes.S.c.phi': unknown key 'n'"),
-    (PRECISION, D(["classes", "n", "varpi"]), "key 'classes.n': missing key 'varpi'"),
-    (PRECISION, D(["classes", "n", "vartheta"]), "key 'classes.n': missing key 'vartheta'"),
-    (PRECISION, D(["classes", "n", "eta_x"]), "key 'classes.n': missing key 'eta_x'"),
-    (GRID, D(["classes", "n", "eta_x"]), "key 'classes.n': missing key 'eta_x'"),
-    (PRECISION, D(["classes", "n", "eta_u"]), "key 'classes.n': missing key 'eta_u'"),
-    (PRECISION, S(["classes", "n", "phi", "S.c"], "1/0"), "key 'classes.n.phi.S.c': "),
+    # The node parameters are read as obligations.read_parameters reads them.
+    (PRECISION, S(["parameters"], []), "key 'parameters': expected a table"),
+    (PRECISION, D(["parameters", "n"]), "key 'parameters': missing key 'n'"),
+    (PRECISION, S(["parameters", "m"], {}), "key 'parameters': unknown key 'm'"),
+    (PRECISION, S(["parameters", "n"], "x"), "key 'parameters.n': expected a table"),
+    (PRECISION, S(["parameters", "n", "phi"], ["S.c"]), "key 'parameters.n.phi': expected a table"),
+    (PRECISION, S(["parameters", "S.c", "phi", "n"], "0"), "key 'parameters.S.c.phi': unknown key 'n'"),
+    (PRECISION, D(["parameters", "n", "varpi"]), "key 'parameters.n': missing key 'varpi'"),
+    (PRECISION, D(["parameters", "n", "vartheta"]), "key 'parameters.n': missing key 'vartheta'"),
+    (PRECISION, D(["parameters", "n", "eta_x"]), "key 'parameters.n': missing key 'eta_x'"),
+    (GRID, D(["parameters", "n", "eta_x"]), "key 'parameters.n': missing key 'eta_x'"),
+    (PRECISION, D(["parameters", "n", "eta_u"]), "key 'parameters.n': missing key 'eta_u'"),
+    (PRECISION, S(["parameters", "n", "phi", "S.c"], "1/0"), "key 'parameters.n.phi.S.c': "),
     (PRECISION, D(["precision"]), "key 'precision': "),
     (GRID, S(["precision"], "0.5"), "key 'precision': "),
     (CELLS, D(O + ["roots"]),
@@ -1066,7 +1066,7 @@ def test_a_malformed_optimality_object_is_a_format_error(base, change, message):
 def test_the_eta_u_defaults_to_zero_and_eta_x_is_ignored_for_grid():
     def no_eta_u(p):
         del p["optimality"]["eta_u"]
-        p["classes"]["S.c"]["eta_u"] = "0"
+        p["parameters"]["S.c"]["eta_u"] = "0"
     v = _check(PRECISION, no_eta_u)
     assert v["optimality:design"] == (
         True, "the design is feasible with η^x = 1/10, η^u = 0; its ϖ is 6/5")
@@ -1079,7 +1079,7 @@ def test_nonlinear_gains_leave_no_lp():
     spec.update(internal=[], dynamics={"x": "x"})
     spec["gains"]["kappa"] = "1/2*r + r^2"
     net = load_network({"classes": {"c": spec}, "nodes": {"n": {"class": "c"}}})
-    p = {"network": normalize(net), "precision": "1", "classes": {},
+    p = {"network": normalize(net), "precision": "1", "parameters": {},
          "optimality": {"objective": "precision", "eta_x": "1/10", "value": "x"}}
     obs = opt.check_optimality(p, net.quotient())
     assert [(o.id, o.holds, o.reason) for o in obs] == [

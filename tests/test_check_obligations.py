@@ -57,19 +57,19 @@ def test_case_study_sccs(case):
 
 def test_the_boundary_of_19_is_exact(case):
     payload, q = case
-    payload["classes"]["G1.odd"]["eta_x"] = "8/75"
+    payload["parameters"]["G1.odd"]["eta_x"] = "8/75"
     assert all(o.holds for o in obligations.discharge(payload, q))
-    payload["classes"]["G1.odd"]["eta_x"] = "8/75"
-    payload["classes"]["G1.odd"]["eta_x_max"] = "2667/25000"
+    payload["parameters"]["G1.odd"]["eta_x"] = "8/75"
+    payload["parameters"]["G1.odd"]["eta_x_max"] = "2667/25000"
     ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
     assert ob.holds is False and "eta_x_max = 2667/25000 breaks it" in detail(ob)
 
 
 @pytest.mark.parametrize("edit,says", [
-    (lambda p: p["classes"].pop("G3.odd"), "missing key 'G3.odd'"),
-    (lambda p: p["classes"]["G3.odd"]["phi"].pop("G3.even"), "missing key 'G3.even'"),
-    (lambda p: p["classes"]["G3.odd"]["phi"].update(G1=0), "unknown key 'G1'"),
-    (lambda p: p["classes"]["G3.odd"].update(eta_x=0.1), "exact number"),
+    (lambda p: p["parameters"].pop("G3.odd"), "missing key 'G3.odd'"),
+    (lambda p: p["parameters"]["G3.odd"]["phi"].pop("G3.even"), "missing key 'G3.even'"),
+    (lambda p: p["parameters"]["G3.odd"]["phi"].update(G1=0), "unknown key 'G1'"),
+    (lambda p: p["parameters"]["G3.odd"].update(eta_x=0.1), "exact number"),
     (lambda p: p["small_gain"][0]["sigma"].pop("G4.odd"), "missing key 'G4.odd'"),
     (lambda p: p["small_gain"].append(dict(p["small_gain"][0])), "two entries for the same SCC"),
 ])
@@ -158,7 +158,7 @@ def test_kappa_at_least_one_fails_without_dividing_by_zero(case):
 def test_huge_values_are_reported_not_printed(case):
     payload, q = _lyapunov_and_gain(case[0])
     for key, last in (("vartheta", "1"), ("eta_u", "3"), ("varpi", "9")):
-        payload["classes"]["G1.odd"][key] = "1/" + "7" * 398 + last
+        payload["parameters"]["G1.odd"][key] = "1/" + "7" * 398 + last
     ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
     assert ob.holds is False and ob.values["rhs"].denominator.bit_length() > 3000
     assert "(a rational of about 1197 digits)" in detail(ob)
@@ -168,14 +168,14 @@ def test_grid_span_uses_the_narrowest_side_and_the_input_span(case):
     payload = case[0]
     cls = payload["network"]["classes"]["odd"]
     cls["input_set"] = {"u": ["0", "1/20"]}
-    payload["classes"]["G1.odd"]["eta_u"] = "1/10"
+    payload["parameters"]["G1.odd"]["eta_u"] = "1/10"
     q = load_network(payload["network"]).quotient()
     by_id = {o.id: o for o in obligations.discharge(payload, q)}
     assert by_id["grid_span:G1.odd"].holds is False
     assert "0 <= eta_u = 1/10 <= 1/20 = span(U)" in detail(by_id["grid_span:G1.odd"])
     assert "eta_u out of range" in detail(by_id["grid_span:G1.odd"])
-    payload["classes"]["G1.odd"]["eta_u"] = "1/20"
-    payload["classes"]["G1.odd"]["eta_x"] = "50"
+    payload["parameters"]["G1.odd"]["eta_u"] = "1/20"
+    payload["parameters"]["G1.odd"]["eta_x"] = "50"
     by_id = {o.id: o for o in obligations.discharge(payload, q)}
     assert by_id["grid_span:G1.odd"].holds is True   # η^x = span(X) = 50 is allowed
 

@@ -37,11 +37,11 @@ def _entry(sources):
 
 
 def payload(network, classes, sccs):
-    """A certify/1 payload with the case study's numbers on every node."""
-    return {"format": "certify/1", "network": network,
+    """A certify/2 payload with the case study's numbers on every node."""
+    return {"format": "certify/2", "network": network,
             "network_sha256": hashlib.sha256(canonical_json(network)).hexdigest(),
             "precision": "4/5", "epsilon": "4/5",
-            "classes": {n: _entry(js) for n, js in classes.items()},
+            "parameters": {n: _entry(js) for n, js in classes.items()},
             "small_gain": [{"scc": s, "lambda": "9/13", "sigma": {n: "1" for n in s}}
                            for s in sccs],
             "obligations": [], "design": {"method": "algorithm1"}}
@@ -143,7 +143,7 @@ def test_a_costly_gain_at_a_huge_argument_is_refused_not_computed(check):
     # once per quotient edge: 40 nodes fed by 32 others each ran 160 s.
     heavy = "+".join(f"(r+{k}/{k + 1})^16*(r+1)^16*(r+3)^16*(r+5)^16" for k in (2, 3))
     p = _coupled(3, heavy)
-    p["classes"]["N0"]["varpi"] = f"{10**399 + 7}/{10**398 + 3}"
+    p["parameters"]["N0"]["varpi"] = f"{10**399 + 7}/{10**398 + 3}"
     rc, text = check(p)
     assert rc == 1, text
     assert "(14) fails for edge N1<-N0: cannot compute alpha_lower^-1" in text

@@ -30,7 +30,7 @@ def outcome(cert, pub):
         v = check_certificate(cert, pub)
     except FormatError as err:
         return 2, str(err)
-    text = "VALID" if v.valid else "\n".join([*v.problems, *(describe(o) for o in v.failed)])
+    text = "VALID" if v.valid else "\n".join([*v.problems, *(describe(o, v.quotient) for o in v.failed)])
     return (0 if v.valid else 1), text
 
 
@@ -125,9 +125,9 @@ def test_round_trip_design_sign_check(tmp_path):
 
 def _paths(p):
     out = [("precision",), ("epsilon",)]
-    for n, c in p["classes"].items():
-        out += [("classes", n, k) for k in ("varpi", "vartheta", "eta_x", "eta_x_max", "eta_u")]
-        out += [("classes", n, "phi", j) for j in c["phi"]]
+    for n, c in p["parameters"].items():
+        out += [("parameters", n, k) for k in ("varpi", "vartheta", "eta_x", "eta_x_max", "eta_u")]
+        out += [("parameters", n, "phi", j) for j in c["phi"]]
     for k, e in enumerate(p["small_gain"]):
         out += [("small_gain", k, "lambda")] + [("small_gain", k, "sigma", n) for n in e["sigma"]]
     return out
@@ -149,7 +149,7 @@ def _recompute(p):
     X = [0, 50], U = {0, 1}, so α̲⁻¹ = id and γ_ij = 9/13.
     """
     q = {n: {k: F(v) for k, v in c.items() if k != "phi"} | {"phi": {j: F(v) for j, v in c["phi"].items()}}
-         for n, c in p["classes"].items()}
+         for n, c in p["parameters"].items()}
     prec, eps = F(p["precision"]), F(p["epsilon"])
     ok = eps >= prec
     for n, c in q.items():
@@ -179,17 +179,17 @@ new_values = st.one_of(
 
 
 @given(st.sampled_from(PATHS), new_values, st.booleans())
-@example(("classes", "G3.odd", "eta_x"), F(1, 20), False)       # a smaller grid: valid
-@example(("classes", "G3.odd", "eta_x"), F(1, 5), False)        # (19) fails
-@example(("classes", "G3.odd", "varpi"), F(1, 2), False)        # below what (19) needs
+@example(("parameters", "G3.odd", "eta_x"), F(1, 20), False)       # a smaller grid: valid
+@example(("parameters", "G3.odd", "eta_x"), F(1, 5), False)        # (19) fails
+@example(("parameters", "G3.odd", "varpi"), F(1, 2), False)        # below what (19) needs
 @example(("epsilon",), F(1), False)                             # a looser ε: valid
 @example(("small_gain", 0, "lambda"), F(10, 13), False)         # a looser λ: valid
 @example(("small_gain", 0, "sigma", "G4.odd"), F(2), False)     # 9/13·1 ≤ 9/13·2 but not back
-@example(("classes", "G1.odd", "phi", "G1.even"), F(1, 100), False)  # (14) fails
-@example(("classes", "G1.odd", "phi", "G1.even"), F(-1, 100), False)  # only grid_span fails
-@example(("classes", "G2.even", "eta_x"), F(0), False)              # η^x must be > 0
-@example(("classes", "G2.even", "eta_x_max"), F(1, 9), False)       # a false claimed maximum
-@example(("classes", "G2.even", "eta_x_max"), F(1, 20), False)      # a smaller one is true
+@example(("parameters", "G1.odd", "phi", "G1.even"), F(1, 100), False)  # (14) fails
+@example(("parameters", "G1.odd", "phi", "G1.even"), F(-1, 100), False)  # only grid_span fails
+@example(("parameters", "G2.even", "eta_x"), F(0), False)              # η^x must be > 0
+@example(("parameters", "G2.even", "eta_x_max"), F(1, 9), False)       # a false claimed maximum
+@example(("parameters", "G2.even", "eta_x_max"), F(1, 20), False)      # a smaller one is true
 @example(("small_gain", 2, "lambda"), F(1), False)                  # λ must be < 1
 @example(("small_gain", 2, "sigma", "G2:2"), F(0), False)       # σ must be > 0
 @example(("precision",), F(3, 4), False)                            # ϖ_i = 4/5 > ϖ
@@ -214,7 +214,7 @@ def test_recomputation_is_not_vacuous():
     # The independent recomputation agrees with the paper on both sides of (19).
     p = build.case_study_payload()
     assert _recompute(p)
-    p["classes"]["G4.odd"]["eta_x"] = "1/5"
+    p["parameters"]["G4.odd"]["eta_x"] = "1/5"
     assert not _recompute(p)
 
 
@@ -234,6 +234,6 @@ def test_the_verdict_carries_the_parsed_network_quotient_and_parameters():
     from certify.check.verify import check_certificate
     data = Path(__file__).parent / "data" / "certificates"
     v = check_certificate((data / "good.cert").read_bytes(), (data / "signer.pub").read_bytes())
-    assert set(v.quotient.nodes) == set(v.payload["classes"]) == set(v.parameters.classes)
+    assert set(v.quotient.nodes) == set(v.payload["parameters"]) == set(v.parameters.nodes)
     assert v.network.quotient().nodes.keys() == v.quotient.nodes.keys()
     assert v.parameters.precision == F(v.payload["precision"])

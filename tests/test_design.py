@@ -28,10 +28,10 @@ def case():
 def test_case_study_known_answers(case):
     p = design_payload(case, F(4, 5), F(1, 10))
     assert p["precision"] == "4/5" and p["epsilon"] == "4/5"
-    assert set(p["classes"]) == {"G1.odd", "G1.even", "G1:1", "G1:2", "G1:4", "G2.odd", "G2.even",
+    assert set(p["parameters"]) == {"G1.odd", "G1.even", "G1:1", "G1:2", "G1:4", "G2.odd", "G2.even",
                                  "G2:1", "G2:2", "G2:4", "G3.odd", "G3.even", "G3:2", "G4.odd",
                                  "G4.even", "G4:2"}
-    for name, c in p["classes"].items():
+    for name, c in p["parameters"].items():
         assert (c["varpi"], c["vartheta"], c["eta_x"], c["eta_x_max"], c["eta_u"]) == \
             ("4/5", "4/5", "1/10", "8/75", "0"), name
         assert set(c["phi"].values()) == {"0"}
@@ -54,7 +54,7 @@ def test_processing_order_is_downstream_first(case):
 
 def test_largest_grid_reported_without_eta_x(case):
     p = design_payload(case, F(4, 5))
-    assert {c["eta_x"] for c in p["classes"].values()} == {"8/75"}
+    assert {c["eta_x"] for c in p["parameters"].values()} == {"8/75"}
 
 
 def test_coarse_grid_is_refused_naming_19(case):
@@ -125,7 +125,7 @@ def _exact_radius(payload_net):
 def _brute_force(net, payload, cells):
     """Check (14) and (19) cell by cell on a truncation, exactly."""
     cls = {k: {kk: F(vv) if isinstance(vv, str) else vv for kk, vv in v.items()}
-           for k, v in payload["classes"].items()}
+           for k, v in payload["parameters"].items()}
     for subnet in net.subnetworks:
         for n in range(1, cells + 1):
             i = net.node_of((subnet, n))
@@ -192,9 +192,9 @@ def test_upstream_precision_is_capped_by_downstream_tolerance():
                         "nodes": {"A": {"class": "src", "neighbours": []},
                                   "B": {"class": "dst", "neighbours": ["A"]}}})
     p = design_payload(net, F(1))
-    assert p["classes"]["B"]["vartheta"] == "1/8"
-    assert p["classes"]["A"]["varpi"] == "1/8"
-    assert p["classes"]["B"]["varpi"] == "1"
+    assert p["parameters"]["B"]["vartheta"] == "1/8"
+    assert p["parameters"]["A"]["varpi"] == "1/8"
+    assert p["parameters"]["B"]["varpi"] == "1"
     assert p["epsilon"] == "1"
 
 

@@ -108,7 +108,7 @@ def run_check(cert_bytes, pub=PUB, as_json=False):
 def test_the_good_certificate_is_valid_and_a_lie_is_not():
     assert run_check(GOOD)[0] == 0
     bad = copy.deepcopy(PAYLOAD)
-    bad["classes"]["G3.odd"]["eta_x"] = "1/5"
+    bad["parameters"]["G3.odd"]["eta_x"] = "1/5"
     rc, out, _ = run_check(sign(bad))
     assert rc == 1 and "(19)" in out
 
@@ -214,7 +214,7 @@ def _q(text):
 def oracle(payload):
     """Return the first paper inequality a case-study payload breaks, or None."""
     prec, eps = _q(payload["precision"]), _q(payload["epsilon"])
-    cls = payload["classes"]
+    cls = payload["parameters"]
     if eps < prec / A:
         return "(8)"
     for n, c in cls.items():
@@ -241,10 +241,10 @@ def oracle(payload):
 
 
 NUMBER_PATHS = ([("precision",), ("epsilon",)]
-                + [("classes", n, k) for n in PAYLOAD["classes"]
+                + [("parameters", n, k) for n in PAYLOAD["parameters"]
                    for k in ("varpi", "vartheta", "eta_x", "eta_u")]
-                + [("classes", n, "phi", j) for n in PAYLOAD["classes"]
-                   for j in PAYLOAD["classes"][n]["phi"]]
+                + [("parameters", n, "phi", j) for n in PAYLOAD["parameters"]
+                   for j in PAYLOAD["parameters"][n]["phi"]]
                 + [("small_gain", k, "lambda") for k in range(len(PAYLOAD["small_gain"]))]
                 + [("small_gain", k, "sigma", n) for k, sg in enumerate(PAYLOAD["small_gain"])
                    for n in sg["sigma"]])
@@ -282,12 +282,12 @@ def _lie(path, value):
     return payload
 
 
-@example(_lie(("classes", "G3.odd", "eta_x"), "8/75"))                 # the largest η^x: valid
-@example(_lie(("classes", "G3.odd", "eta_x"), "8/75" + "1"))           # just above 8/75
+@example(_lie(("parameters", "G3.odd", "eta_x"), "8/75"))                 # the largest η^x: valid
+@example(_lie(("parameters", "G3.odd", "eta_x"), "8/75" + "1"))           # just above 8/75
 @example(_lie(("small_gain", 0, "lambda"), "9/14"))                    # λ below γ = 9/13
 @example(_lie(("epsilon",), "79/100"))
-@example(_lie(("classes", "G4:2", "phi", "G3.odd"), "1/100"))          # (14) with φ > 0
-@example(_lie(("classes", "G1.odd", "varpi"), "0"))
+@example(_lie(("parameters", "G4:2", "phi", "G3.odd"), "1/100"))          # (14) with φ > 0
+@example(_lie(("parameters", "G1.odd", "varpi"), "0"))
 @FUZZ
 @given(number_lies())
 def test_a_resigned_lie_about_the_numbers_is_never_valid(payload):

@@ -163,8 +163,8 @@ def test_a_controller_may_claim_no_bigger_grid_than_the_certificate_has(tmp_path
     cert = json.loads(base64.b64decode(json.loads(GOOD)["payload"]))
     quotient = load_network(cert["network"]).quotient()
     # G1.odd: state set [0, 50] at eta_x 1/10 is 502 points; 16 times that at most.
-    assert grid_limit(quotient, cert["classes"], "G1.odd") == 16 * 502
-    assert grid_limit(quotient, cert["classes"], None) == 16 * 502
+    assert grid_limit(quotient, cert["parameters"], "G1.odd") == 16 * 502
+    assert grid_limit(quotient, cert["parameters"], None) == 16 * 502
     huge = tmp_path / "huge.json"
     huge.write_text(json.dumps(_controller(grid={"eta": ["1/10"], "first": [50],
                                                  "count": [10 ** 7]},

@@ -69,7 +69,7 @@ def test_best_precision_at_a_tenth_is_three_quarters(best_precision, case):
     opt = best_precision["optimality"]
     assert (opt["value"], opt["bound"], opt["eta_x"]) == ("3/4", "3/4", "1/10")
     assert "optimal among class-uniform parameters" in opt["statement"]
-    assert all(c["eta_x"] == "1/10" for c in best_precision["classes"].values())
+    assert all(c["eta_x"] == "1/10" for c in best_precision["parameters"].values())
     assert _all_hold(best_precision, case)
 
 
@@ -104,8 +104,8 @@ def test_payload_fragments_are_exact_strings_and_deterministic(best_precision, c
 
 def test_case_study_classes_carry_every_in_neighbour(best_precision, case):
     q = case.quotient()
-    assert set(best_precision["classes"]) == set(q.nodes)
-    for n, c in best_precision["classes"].items():
+    assert set(best_precision["parameters"]) == set(q.nodes)
+    for n, c in best_precision["parameters"].items():
         assert set(c["phi"]) == set(q.in_neighbours()[n])
         assert set(c) == {"varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi"}
 
@@ -139,8 +139,8 @@ def _tampered(fragments, change):
 @pytest.mark.parametrize("change, failing", [
     (lambda f: f["optimality"].update(value="7/10"), "optimality:design"),
     (lambda f: f.update(precision="7/10"), "optimality:design"),
-    (lambda f: f["classes"]["G3.odd"].update(varpi="7/10"), "optimality:design"),
-    (lambda f: f["classes"]["G3.odd"].update(eta_x="1/5"), "optimality:design"),
+    (lambda f: f["parameters"]["G3.odd"].update(varpi="7/10"), "optimality:design"),
+    (lambda f: f["parameters"]["G3.odd"].update(eta_x="1/5"), "optimality:design"),
     (lambda f: f["optimality"].update(eta_x="1/20"), "optimality:design"),
     (lambda f: f["optimality"]["multipliers"].update(
         {"quantization:G1.even": "7"}), "optimality:dual"),
@@ -178,7 +178,7 @@ def test_grid_claim_at_another_precision_is_rejected(best_grid, case):
 def test_a_suboptimal_design_is_not_certified_optimal(best_grid, case):
     # A finer but feasible grid: the design holds, the bound 8/75 does not match it.
     def finer(f):
-        for c in f["classes"].values():
+        for c in f["parameters"].values():
             c["eta_x"] = "1/10"
         f["optimality"]["value"] = "1/10"
     verdicts = _verdicts(_tampered(best_grid, finer), case)

@@ -189,7 +189,7 @@ def _large(n):
     classes = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": f"1/{10 + (k % 97)}",
                    "eta_x_max": "8/75", "eta_u": "0",
                    "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
-    payload = {"precision": "4/5", "epsilon": "4/5", "classes": classes,
+    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": classes,
                "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
     obs = discharge(payload, q)
     return q, Verdict(all(o.holds is not False for o in obs), obs, payload, "ab" * 32, ())

@@ -125,7 +125,7 @@ def test_the_schemas_reject_a_renamed_or_missing_key(capsys):
     assert not validator("check").is_valid(bad)
     _, payload = output(capsys, "design", str(CASE), "--precision", "4/5", "--json")
     for change in (lambda p: p.pop("epsilon"), lambda p: p.update(precision="0.8"),
-                   lambda p: p["classes"]["G1.odd"].update(extra="1")):
+                   lambda p: p["parameters"]["G1.odd"].update(extra="1")):
         bad = copy.deepcopy(payload)
         change(bad)
         assert not validator("design").is_valid(bad)

@@ -13,7 +13,7 @@ from certify.check import envelope
 from certify.check.errors import CertifyError, DesignError
 from certify.signing import keygen, sign_payload
 
-PAYLOAD = {"format": "certify/1", "precision": "4/5", "classes": {"G1.odd": {"eta_x": "1/10"}},
+PAYLOAD = {"format": "certify/2", "precision": "4/5", "parameters": {"G1.odd": {"eta_x": "1/10"}},
            "note": "ϖ"}
 
 
@@ -54,8 +54,8 @@ def test_sign_payload_is_canonical_deterministic_and_verifies(tmp_path):
 
 def test_sign_payload_refuses_floats_and_bad_keys(tmp_path):
     key, _ = keygen(tmp_path)
-    with pytest.raises(DesignError, match="payload.classes.G1.odd.eta_x"):
-        sign_payload({"classes": {"G1.odd": {"eta_x": 0.1}}}, key)
+    with pytest.raises(DesignError, match="payload.parameters.G1.odd.eta_x"):
+        sign_payload({"parameters": {"G1.odd": {"eta_x": 0.1}}}, key)
     with pytest.raises(CertifyError, match="missing.key: cannot read: No such file"):
         sign_payload(PAYLOAD, tmp_path / "missing.key")
     (tmp_path / "bad.key").write_bytes(b"not a key")

@@ -501,7 +501,7 @@ def _show(v):
     return "(" + ", ".join(str(x) for x in v) + ")"
 
 
-def grid_limit(quotient, classes, node=None):
+def grid_limit(quotient, parameters, node=None):
     """Return the most grid points a controller for a node may have.
 
     `REFINE` times as many as the certificate's own grid (spacing η^x)
@@ -510,17 +510,17 @@ def grid_limit(quotient, classes, node=None):
     did not ask for. For a node not certified (or None), the most over
     the certified nodes.
     """
-    if node not in quotient.nodes or not isinstance(classes.get(node), dict):
-        return max([grid_limit(quotient, classes, n) for n in quotient.nodes
-                    if isinstance(classes.get(n), dict)] or [1])
-    eta = read_rational(classes[node].get("eta_x"), key=f"classes.{node}.eta_x")
+    if node not in quotient.nodes or not isinstance(parameters.get(node), dict):
+        return max([grid_limit(quotient, parameters, n) for n in quotient.nodes
+                    if isinstance(parameters.get(n), dict)] or [1])
+    eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
     size = REFINE
     for lo, hi in quotient.nodes[node].cls.state_set:
         size *= _floor((hi - lo) / eta) + 2 if eta > 0 else 1
     return min(size, MAX_GRID)
 
 
-def check_controller(network, node, classes, controller, quotient=None):
+def check_controller(network, node, parameters, controller, quotient=None):
     """Check a local controller exactly against a certified node.
 
     Parameters
@@ -529,8 +529,8 @@ def check_controller(network, node, classes, controller, quotient=None):
         The certificate's network.
     node : str
         The quotient node the controller is checked for.
-    classes : dict
-        The certificate payload's ``classes`` table (for η^x).
+    parameters : dict
+        The certificate payload's ``parameters`` table (for η^x).
     controller : Controller
     quotient : Quotient, optional
         The network's quotient, when the caller has folded it already.
@@ -551,16 +551,16 @@ def check_controller(network, node, classes, controller, quotient=None):
         return fail("node", f"the network has no node {node!r}")
     n = quotient.nodes[node]
     cls = n.cls
+    label = f"node {node} (class {cls.name})"
     if controller.node is not None and controller.node != node:
-        return fail("node", f"the controller is for {controller.node}, not {node}")
+        return fail("node", f"the controller is for {controller.node}, not {label}")
     if controller.cls is not None and controller.cls != cls.name:
-        return fail("class", f"the controller is for class {controller.cls}, "
-                    f"but {node} has class {cls.name}")
-    if node not in classes or not isinstance(classes[node], dict):
-        return fail("node", f"the certificate has no parameters for {node}")
-    eta_x = read_rational(classes[node].get("eta_x"), key=f"classes.{node}.eta_x")
+        return fail("class", f"the controller is for class {controller.cls}, not {label}")
+    if node not in parameters or not isinstance(parameters[node], dict):
+        return fail("node", f"the certificate has no parameters for {label}")
+    eta_x = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
     grid = controller.grid
-    check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, classes, node))
+    check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, parameters, node))
     if len(grid.eta) != len(cls.states):
         return fail("class", f"the controller has {len(grid.eta)} state dimensions, "
                     f"class {cls.name} has {len(cls.states)}")
@@ -572,7 +572,7 @@ def check_controller(network, node, classes, controller, quotient=None):
             i = min(controller.winning, default=None)
             at = "" if i is None else f"cell {i} at {_show(grid.point(i))}: "
             return fail("grid", f"{at}grid spacing {e} in dimension {cls.states[d]} is "
-                        f"coarser than the certificate's eta_x = {eta_x} for {node} (19)",
+                        f"coarser than the certificate's eta_x = {eta_x} for {label} (19)",
                         cell=i, point=None if i is None else grid.point(i))
     runs = _runs(grid, controller.winning)
     for j, u in enumerate(controller.inputs):
@@ -585,7 +585,7 @@ def check_controller(network, node, classes, controller, quotient=None):
 
     def outside(i):
         cell = grid.cell(i)
-        for box, what in ((n.safe_set, f"the safe set of {node}"),
+        for box, what in ((n.safe_set, f"the safe set of {label}"),
                           (cls.state_set, f"the state set of class {cls.name}")):
             # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
             if any(lo < s_lo or hi > s_hi for (lo, hi), (s_lo, s_hi) in zip(cell, box)):
@@ -610,7 +610,7 @@ def check_controller(network, node, classes, controller, quotient=None):
     try:
         image_of = _Image(cls, internal_box(quotient, node))
     except ZeroDivisionError:
-        return fail("image", f"the internal inputs of {node} cannot be enclosed "
+        return fail("image", f"the internal inputs of {label} cannot be enclosed "
                     "(a divisor may be 0 on a safe set)")
     counts = _Counts(grid, runs)
 

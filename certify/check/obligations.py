@@ -32,7 +32,7 @@ from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
 from .reading import exact_keys, listing
 
-__all__ = ["KINDS", "Obligation", "Parameters", "read_classes", "read_parameters", "sccs",
+__all__ = ["KINDS", "Obligation", "Parameters", "read_nodes", "read_parameters", "sccs",
            "undefined", "state_span", "discharge"]
 
 # kind -> paper equation; exactly the table in docs/certificate.md.
@@ -81,7 +81,7 @@ class Parameters:
 
     precision: Fraction
     epsilon: Fraction
-    classes: dict          # node -> {varpi, vartheta, eta_x, eta_x_max, eta_u, phi}
+    nodes: dict            # quotient node -> {varpi, vartheta, eta_x, eta_x_max, eta_u, phi}
     small_gain: tuple      # (scc tuple, lambda, {node: sigma}) per entry
 
 
@@ -93,18 +93,18 @@ def _keys(value, key, keys):
     return exact_keys(value, key, keys, error=FormatError, fix=f"give exactly {sorted(keys)}")
 
 
-def read_classes(value, quotient, optional=()):
-    """Read the payload's ``classes``: exact numbers per quotient node."""
-    sources, classes = quotient.in_neighbours(), {}
-    for node, raw in _keys(value, "classes", quotient.nodes).items():
-        key = f"classes.{node}"
+def read_nodes(value, quotient, optional=()):
+    """Read the payload's ``parameters``: exact numbers per quotient node."""
+    sources, nodes = quotient.in_neighbours(), {}
+    for node, raw in _keys(value, "parameters", quotient.nodes).items():
+        key = f"parameters.{node}"
         raw = exact_keys(raw, key, _CLASS_KEYS - set(optional), optional, error=FormatError,
                          fix=f"give exactly {sorted(_CLASS_KEYS)}")
         entry = {k: read_rational(raw[k], key=f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
         phi = _keys(raw["phi"], f"{key}.phi", sources[node])
         entry["phi"] = {j: read_rational(v, key=f"{key}.phi.{j}") for j, v in sorted(phi.items())}
-        classes[node] = entry
-    return classes
+        nodes[node] = entry
+    return nodes
 
 
 def read_parameters(payload, quotient):
@@ -113,7 +113,7 @@ def read_parameters(payload, quotient):
     Parameters
     ----------
     payload : dict
-        A ``certify/1`` payload.
+        A ``certify/2`` payload.
     quotient : Quotient
         The quotient of its embedded network.
 
@@ -124,10 +124,10 @@ def read_parameters(payload, quotient):
     Raises
     ------
     FormatError
-        If a number is not exact, or ``classes`` or a ``phi`` does not
+        If a number is not exact, or ``parameters`` or a ``phi`` does not
         list exactly the quotient's nodes or in-neighbours.
     """
-    classes = read_classes(payload["classes"], quotient)
+    nodes = read_nodes(payload["parameters"], quotient)
     entries = listing(payload["small_gain"], "small_gain", len(quotient.nodes), "SCC entries",
                       FormatError)
     small_gain, seen = [], set()
@@ -145,7 +145,7 @@ def read_parameters(payload, quotient):
         small_gain.append((tuple(sorted(scc)), read_rational(raw["lambda"], key=f"{key}.lambda"),
                            {n: read_rational(v, key=f"{key}.sigma.{n}") for n, v in sigma.items()}))
     return Parameters(read_rational(payload["precision"], key="precision"),
-                      read_rational(payload["epsilon"], key="epsilon"), classes, tuple(small_gain))
+                      read_rational(payload["epsilon"], key="epsilon"), nodes, tuple(small_gain))
 
 
 def sccs(quotient):
@@ -367,7 +367,7 @@ def discharge(payload, quotient, params=None):
                 _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
                     and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
                     psi_upper=coef.psi_upper, classes=len(facts))]
-    for node, p in params.classes.items():
+    for node, p in params.nodes.items():
         cls = quotient.nodes[node].cls
         coef = facts[cls.name][1]
         obs.append(_grid_span(node, cls, p, quotient))
@@ -378,9 +378,9 @@ def discharge(payload, quotient, params=None):
     pairs = sorted({(e.target, e.source) for e in quotient.edges})
     inverses = {j: None if alphas[quotient.nodes[j].cls.name] is None
                 else alphas[quotient.nodes[j].cls.name] * p["varpi"]
-                for j, p in params.classes.items()}
+                for j, p in params.nodes.items()}
     for target, source in pairs:
-        obs.append(_compositional(target, source, inverses[source], params.classes[target]))
+        obs.append(_compositional(target, source, inverses[source], params.nodes[target]))
     obs.append(_accuracy(alphas, params))
     truth = sccs(quotient)
     scc_of = {n: scc for scc in truth for n in scc}

@@ -29,7 +29,7 @@ from fractions import Fraction
 
 from . import gains
 from .errors import FormatError
-from .obligations import Obligation, read_classes, state_span
+from .obligations import Obligation, read_nodes, state_span
 from .rational import read_rational, write_rational
 
 __all__ = ["Row", "LinearProgram", "OBJECTIVES", "WHAT", "coefficients",
@@ -305,7 +305,7 @@ def check_optimality(payload, quotient, params=None):
     quotient : certify.check.network.Quotient
         The quotient of the payload's network, built by the checker.
     params : certify.check.obligations.Parameters, optional
-        The payload's parameters, if already read (else its ``classes``
+        The payload's parameters, if already read (else its ``parameters``
         and ``precision`` are read here).
 
     Returns
@@ -338,7 +338,7 @@ def check_optimality(payload, quotient, params=None):
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
     claimed = fixed["claimed"] = read_rational(opt.get("value"), key="optimality.value")
-    classes = params.classes if params else read_classes(payload.get("classes"), quotient,
+    classes = params.nodes if params else read_nodes(payload.get("parameters"), quotient,
                                                          ("eta_x_max",))
     given = params.precision if params else read_rational(payload.get("precision"), key="precision")
     x = _design_point(classes, given, quotient, objective)

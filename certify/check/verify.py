@@ -22,9 +22,9 @@ from .reading import exact_keys
 __all__ = ["Verdict", "check_certificate", "check_payload", "check_files", "open_input",
            "read_file", "FORMAT", "PAYLOAD_KEYS", "MAX_KEY_BYTES"]
 
-FORMAT = "certify/1"
+FORMAT = "certify/2"
 PAYLOAD_KEYS = {"format", "network", "network_sha256", "precision", "epsilon",
-                "classes", "small_gain", "obligations", "design"}
+                "parameters", "small_gain", "obligations", "design"}
 OPTIONAL_KEYS = {"optimality"}
 MAX_KEY_BYTES = 16 << 10   # a PEM public key
 
@@ -128,6 +128,10 @@ def check_files(cert, pub):
 def _shape(payload):
     if not isinstance(payload, dict):
         raise FormatError("the payload is not a JSON object")
+    if payload.get("format") == "certify/1":   # `classes` was renamed `parameters`
+        raise FormatError("this is a certify/1 certificate, which this checker no longer reads",
+                          key="format", fix="regenerate it from its spec: certify design SPEC "
+                          "--key KEY -o CERT (certify/2 keys node parameters by `parameters`)")
     if payload.get("format") != FORMAT:
         raise FormatError("unknown format version", key="format",
                           value=repr(payload.get("format"))[:40],

@@ -73,7 +73,7 @@ def run(args):
         except CertifyError as err:
             raise err.in_file("argument --cell") from None
         # Bound the grid by the certificate's before a cell of the file is read.
-        limit = grid_limit(quotient, verdict.payload["classes"], node)
+        limit = grid_limit(quotient, verdict.payload["parameters"], node)
         with open_input(args.controller) as fh:
             controller = read_controller(fh, args.controller, limit)
         node = controller.node if node is None else node
@@ -81,7 +81,7 @@ def run(args):
             return _say(args, 2, dict(base, safe=False, error="a SCOTS file needs --cell"),
                         "certify check-controller: a SCOTS file names no node: give --cell "
                         "SUBNET:INDEX (e.g. --cell G1:3)")
-        result = check_controller(network, node, verdict.payload["classes"], controller,
+        result = check_controller(network, node, verdict.payload["parameters"], controller,
                                   quotient)
     except CertifyError as err:
         if err.file is None:

@@ -69,7 +69,7 @@ def run(args):
             if ctrl.node is None:
                 return unreadable(f"{path}: names no node (a SCOTS file: check it alone "
                                   "with --cell)")
-            result = check_controller(network, ctrl.node, verdict.payload["classes"], ctrl)
+            result = check_controller(network, ctrl.node, verdict.payload["parameters"], ctrl)
         except CertifyError as err:
             if err.file is None:
                 err.file = str(path)

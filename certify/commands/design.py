@@ -104,8 +104,8 @@ def _build(args):
 
 
 def _table(payload):
-    rows = [("class", "ϖ_i", "ϑ_i", "largest η^x (19)", "η^x", "η^u")]
-    for name, c in payload["classes"].items():
+    rows = [("node", "ϖ_i", "ϑ_i", "largest η^x (19)", "η^x", "η^u")]
+    for name, c in payload["parameters"].items():
         rows.append((name, c["varpi"], c["vartheta"], c["eta_x_max"], c["eta_x"], c["eta_u"]))
     widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
     lines = ["  ".join(v.ljust(wd) for v, wd in zip(r, widths)) for r in rows]

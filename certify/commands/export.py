@@ -78,7 +78,7 @@ def run(args):
         if node is None:
             raise FormatError("a SCOTS file names no node", file=str(path), key="--cell",
                               fix="give --cell SUBNET:INDEX (e.g. --cell G1:3)")
-        result = check_controller(network, node, verdict.payload["classes"], ctrl)
+        result = check_controller(network, node, verdict.payload["parameters"], ctrl)
         if not result.safe:
             return _fail(f"{path} fails certify check-controller for {node}: "
                          f"{result.offence.message}; nothing was written")

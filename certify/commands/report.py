@@ -73,7 +73,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
                 continue
             ctrls[ctrl.node] = LocalController.from_check(ctrl)
             if verdict.valid and network is not None:
-                result = check_controller(network, ctrl.node, verdict.payload["classes"], ctrl)
+                result = check_controller(network, ctrl.node, verdict.payload["parameters"], ctrl)
                 checks[ctrl.node] = (result.safe, (
                     f"{result.cells} winning cells, {result.pairs} (cell, input) pairs "
                     "exactly invariant" if result.safe else result.offence.message))

@@ -20,7 +20,7 @@ def _text(value):
 
 
 def run(args):
-    """Print the payload's classes, SCCs and obligations; return 0."""
+    """Print the payload's node parameters, SCCs and obligations; return 0."""
     from certify.check.envelope import (MAX_ENVELOPE_BYTES, canonical_json, read_envelope,
                                         read_json, sha256_hex)
     from certify.check.errors import FormatError
@@ -48,11 +48,11 @@ def run(args):
     print(f"network sha256 (claimed): {_text(payload.get('network_sha256'))}")
     print(f"precision varpi = {_text(payload.get('precision'))}, "
           f"output mismatch epsilon = {_text(payload.get('epsilon'))}")
-    classes = payload.get("classes")
-    if isinstance(classes, dict):
-        print(f"\n{'class':<16} {'varpi':>8} {'vartheta':>9} {'eta_x':>8} {'eta_x_max':>10} "
+    nodes = payload.get("parameters")
+    if isinstance(nodes, dict):
+        print(f"\n{'node':<16} {'varpi':>8} {'vartheta':>9} {'eta_x':>8} {'eta_x_max':>10} "
               f"{'eta_u':>6}  phi")
-        for name, c in classes.items():
+        for name, c in nodes.items():
             if not isinstance(c, dict):
                 continue
             phi = c.get("phi") if isinstance(c.get("phi"), dict) else {}

@@ -60,7 +60,7 @@ def self_check(network, node, payload, ctrl, quotient=None):
 
     # The check works on runs of cells: it costs about what synthesis does, so
     # every controller is checked, at every grid size.
-    verdict = check_controller(network, node, payload["classes"], _checkable(ctrl), quotient)
+    verdict = check_controller(network, node, payload["parameters"], _checkable(ctrl), quotient)
     if not verdict.safe:
         raise DesignError(f"internal error: the controller synthesized for {node} fails the "
                           f"exact check: {verdict.offence.message}",
@@ -113,7 +113,7 @@ def run(args):
     from certify.synthesis.safety import synthesize_design
 
     etas = {}
-    for node in sorted(payload["classes"]):
+    for node in sorted(payload["parameters"]):
         if node in quotient.nodes:
             etas[node] = node_grid(payload, node)
     # All nodes in one vectorized batch (certify.synthesis.safety.synthesize_design).

@@ -7,7 +7,7 @@ nodes and edges, never its cells) → `_solve_float` (cvxpy + Clarabel) →
 `simplex.exact_simplex` (crossover: the Clarabel point picks a starting
 basis, a `Fraction` simplex with Bland's rule finishes it, so the optimum
 and the dual multipliers are exact and complementary) → `Solution`
-(exact parameters, and the payload's ``classes``, ``precision``,
+(exact parameters, and the payload's ``parameters``, ``precision``,
 ``epsilon``, ``design`` and ``optimality`` as ``certify.certificate``
 writes them, checked by ``certify.check.optimality`` before return).
 ``certify.certificate.optimal`` turns it into the whole payload.
@@ -233,7 +233,7 @@ def _algorithm1_point(network, quotient, precision, eta_u, cells):
     """Algorithm 1's design as LP variables, or None without it."""
     try:
         from .algorithm1 import design_payload
-        classes = design_payload(network, precision, eta_u=eta_u, cells=cells)["classes"]
+        classes = design_payload(network, precision, eta_u=eta_u, cells=cells)["parameters"]
     except (ImportError, CertifyError):
         return None
     x = {}
@@ -255,8 +255,8 @@ def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient, c
         if objective == "precision":
             # Algorithm 1's ϖ_i, ϑ_i scale with ϖ, so its largest grid is affine
             # in ϖ: two runs give the smallest ϖ at which it accepts eta_x.
-            one = design_payload(network, _ONE, eta_u=eta_u, cells=cells)["classes"]
-            two = design_payload(network, Fraction(2), eta_u=eta_u, cells=cells)["classes"]
+            one = design_payload(network, _ONE, eta_u=eta_u, cells=cells)["parameters"]
+            two = design_payload(network, Fraction(2), eta_u=eta_u, cells=cells)["parameters"]
             need = _ZERO
             for n in one:
                 m1, m2 = Fraction(one[n]["eta_x_max"]), Fraction(two[n]["eta_x_max"])
@@ -266,7 +266,7 @@ def _algorithm1(network, objective, precision, eta_x, eta_u, counts, quotient, c
             return {"precision": payload["precision"], "epsilon": payload["epsilon"],
                     "eta_x": w(eta_x)}
         payload = design_payload(network, precision, eta_u=eta_u, cells=cells)
-        etas = {n: Fraction(c["eta_x"]) for n, c in payload["classes"].items()}
+        etas = {n: Fraction(c["eta_x"]) for n, c in payload["parameters"].items()}
         out = {"precision": payload["precision"], "epsilon": payload["epsilon"],
                "eta_x_min": w(min(etas.values()))}
         if objective == "cells":
@@ -477,7 +477,7 @@ def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None, cost
     Returns
     -------
     dict
-        ``classes``, ``precision``, ``epsilon``, ``design`` and
+        ``parameters``, ``precision``, ``epsilon``, ``design`` and
         ``optimality`` in the layout of ``docs/certificate.md``; every
         number a ``"p/q"`` string.
     """

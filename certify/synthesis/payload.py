@@ -22,20 +22,20 @@ def read_payload(path):
 
     env = envelope.read_envelope(read_file(path, MAX_CERT_BYTES))
     payload = envelope.read_json(env.payload, "payload")
-    if not isinstance(payload, dict) or not isinstance(payload.get("classes"), dict) \
+    if not isinstance(payload, dict) or not isinstance(payload.get("parameters"), dict) \
             or "network" not in payload:
-        raise FormatError("the payload has no classes or network", file=str(path))
+        raise FormatError("the payload has no parameters or network", file=str(path))
     return payload, envelope.sha256_hex(env.payload)
 
 
 def node_grid(payload, node):
     """Return (η^x, η^u) of a quotient node as the payload gives them."""
-    entry = payload["classes"].get(node)
+    entry = payload["parameters"].get(node)
     if not isinstance(entry, dict):
-        raise DesignError(f"the certificate has no parameters for {node}", key="classes",
+        raise DesignError(f"the certificate has no parameters for {node}", key="parameters",
                           value=node)
-    return (read_rational(entry["eta_x"], key=f"classes.{node}.eta_x"),
-            read_rational(entry.get("eta_u", 0), key=f"classes.{node}.eta_u"))
+    return (read_rational(entry["eta_x"], key=f"parameters.{node}.eta_x"),
+            read_rational(entry.get("eta_u", 0), key=f"parameters.{node}.eta_u"))
 
 
 def controller_for(quotient, node, payload, sha, eta_x=None):

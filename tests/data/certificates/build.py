@@ -73,12 +73,12 @@ def case_study_payload(eta_x="1/10"):
     """Return the case-study payload from the paper's exact numbers."""
     net = network()
     return {
-        "format": "certify/1",
+        "format": "certify/2",
         "network": net,
         "network_sha256": network_sha256(net),
         "precision": "4/5",
         "epsilon": "4/5",
-        "classes": {n: {"varpi": "4/5", "vartheta": "4/5", "eta_x": eta_x, "eta_x_max": "8/75",
+        "parameters": {n: {"varpi": "4/5", "vartheta": "4/5", "eta_x": eta_x, "eta_x_max": "8/75",
                         "eta_u": "0", "phi": {j: "0" for j in js}}
                     for n, js in IN_NEIGHBOURS.items()},
         "small_gain": [{"scc": s, "lambda": "9/13", "sigma": {n: "1" for n in s}} for s in SCCS],
@@ -148,9 +148,9 @@ def build():
         "liar.pub": public_pem("liar"),
         "good.cert": good,
         "tampered.cert": tampered,
-        "eta_x_one_fifth.cert": _lie(_set(["classes", "G3.odd", "eta_x"], "1/5")),
-        "varpi_too_small.cert": _lie(_set(["classes", "G3.odd", "varpi"], "1/2")),
-        "vartheta_too_small.cert": _lie(_set(["classes", "G3.even", "vartheta"], "1/2")),
+        "eta_x_one_fifth.cert": _lie(_set(["parameters", "G3.odd", "eta_x"], "1/5")),
+        "varpi_too_small.cert": _lie(_set(["parameters", "G3.odd", "varpi"], "1/2")),
+        "vartheta_too_small.cert": _lie(_set(["parameters", "G3.even", "vartheta"], "1/2")),
         "lambda_too_small.cert": _lie(_set(["small_gain", 3, "lambda"], "1/2")),
         "epsilon_too_small.cert": _lie(_set(["epsilon"], "1/2")),
         "kappa_below_dynamics.cert": _lie(_kappa_lie),
@@ -158,11 +158,12 @@ def build():
         "network_hash_lie.cert": _lie(_set(["network_sha256"], "0" * 64)),
         "truncated.cert": good[: len(good) // 2],
         "not_json.cert": b"this is not a certificate\n",
-        "huge_number.cert": sign(_set_payload(["classes", "G1.odd", "eta_x"], "1/" + "9" * 1000)),
+        "huge_number.cert": sign(_set_payload(["parameters", "G1.odd", "eta_x"], "1/" + "9" * 1000)),
         "unknown_field.cert": sign(_set_payload(["extra"], 1)),
-        "unknown_format.cert": sign(_set_payload(["format"], "certify/2")),
+        "unknown_format.cert": sign(_set_payload(["format"], "certify/3")),
+        "format_one.cert": sign(_format_one()),
         "float.cert": sign_bytes(body.replace(b'"eta_x":"1/10"', b'"eta_x":0.1', 1), "signer"),
-        "duplicate_key.cert": sign_bytes(body.replace(b'{"classes"', b'{"epsilon":"1/2","classes"', 1),
+        "duplicate_key.cert": sign_bytes(body.replace(b'"parameters"', b'"epsilon":"1/2","parameters"', 1),
                                          "signer"),
         "deep.cert": sign(deep),
         "wrong_type.cert": good.replace(b"vnd.certify.certificate", b"vnd.other.thing"),
@@ -171,9 +172,9 @@ def build():
         "good.cert": ("signer.pub", 0, "VALID"),
         "good.cert@liar": ("liar.pub", 1, "signature does not verify"),
         "tampered.cert": ("signer.pub", 1, "signature does not verify"),
-        "eta_x_one_fifth.cert": ("liar.pub", 1, "(19) fails for class G3.odd: gamma_hat(eta_x) = 1/5 > 8/75"),
+        "eta_x_one_fifth.cert": ("liar.pub", 1, "(19) fails for node G3.odd (class odd): gamma_hat(eta_x) = 1/5 > 8/75"),
         "eta_x_one_fifth.cert@signer": ("signer.pub", 1, "signature does not verify"),
-        "varpi_too_small.cert": ("liar.pub", 1, "(19) fails for class G3.odd: gamma_hat(eta_x) = 1/10 > -7/300"),
+        "varpi_too_small.cert": ("liar.pub", 1, "(19) fails for node G3.odd (class odd): gamma_hat(eta_x) = 1/10 > -7/300"),
         "vartheta_too_small.cert": ("liar.pub", 1, "(14) fails for edge G3.even<-G3.odd: "),
         "lambda_too_small.cert": ("liar.pub", 1, "(26) fails for SCC G1.even+G1.odd+G1:1+G1:2+G1:4"),
         "epsilon_too_small.cert": ("liar.pub", 1, "(8) fails for the network: epsilon = 1/2 < 4/5"),
@@ -187,6 +188,7 @@ def build():
         "huge_number.cert": ("signer.pub", 2, "more than 400 digits"),
         "unknown_field.cert": ("signer.pub", 2, "unknown key 'extra'"),
         "unknown_format.cert": ("signer.pub", 2, "unknown format version"),
+        "format_one.cert": ("signer.pub", 2, "certify design SPEC --key KEY -o CERT"),
         "float.cert": ("signer.pub", 2, "JSON float"),
         "duplicate_key.cert": ("signer.pub", 2, "duplicate key"),
         "deep.cert": ("signer.pub", 2, "nests deeper than 32"),
@@ -196,6 +198,13 @@ def build():
                 for k, (pub, code, says) in expected.items()}
     files["expected.json"] = (json.dumps(manifest, indent=1, ensure_ascii=False) + "\n").encode()
     return files
+
+
+def _format_one():
+    """Return the payload as certify/1 wrote it: node parameters under ``classes``."""
+    p = case_study_payload()
+    p["format"], p["classes"] = "certify/1", p.pop("parameters")
+    return p
 
 
 def _set_payload(path, value):

@@ -62,7 +62,7 @@ def files():
         "wrong_class.scs": (scots_text(g3),
                             {"cell": "G1:3", "exit": 1, "kind": "safe_set", "offending": 50,
                              "says": "cell 50 at (15) is [(299/20), (301/20)], not inside "
-                                     "the safe set of G1.odd"}),
+                                     "the safe set of node G1.odd (class odd)"}),
         "wrong_class.json": (certify_text(g3_as_g1, ["x"], ["u"]),
                              {"cell": None, "exit": 1, "kind": "safe_set", "offending": 50,
                               "says": "cell 50 at (15)"}),
