@@ -27,7 +27,7 @@ from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controlle
 from certify.check.scots import shortest_decimal
 from certify.commands import check_controller as controller_cli
 from certify.commands.check_controller import offence_json
-from certify.check.errors import FormatError
+from certify.check.errors import SHOWN as SHOWN_CHARS, FormatError
 from certify.check.network import load_network
 from certify.cli import main
 from certify.spec import load_spec, evaluate
@@ -183,7 +183,8 @@ CASES = [
 def test_a_bad_field_is_refused_naming_key_and_value(path, value, key, message, shown):
     err = refusal(edited(path, value))
     fix = EXACT_FIX if message == EXACT else None
-    value = None if err.value is None else str(err.value)
+    value = err.value[:SHOWN_CHARS] if isinstance(err.value, str) else err.value   # as shown
+    value = None if value is None else str(value)
     assert (err.file, err.key, err.message, value) == ("c.json", key, message, shown)
     assert str(err) == _m(key, message, shown, fix)
 

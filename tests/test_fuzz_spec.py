@@ -519,7 +519,7 @@ def test_quotient_verdicts_agree_with_brute_force_on_the_cells(spec, data):
     lam = {c: data.draw(st.sampled_from([Fraction(1, 2), Fraction(9, 10)])) for c in comps}
     sigma = {n: data.draw(st.sampled_from([Fraction(1), Fraction(2)])) for n in q.nodes}
     payload = {"precision": "3/2", "epsilon": "3",
-               "classes": {n: {"varpi": str(p["varpi"]), "vartheta": str(p["vartheta"]),
+               "parameters": {n: {"varpi": str(p["varpi"]), "vartheta": str(p["vartheta"]),
                                "eta_x": str(p["eta_x"]), "eta_x_max": str(p["eta_x"]),
                                "eta_u": "0",
                                "phi": {s: str(phi[(t, s)]) for t, s in phi if t == n}}

@@ -76,7 +76,7 @@ def test_best_precision_at_a_tenth_is_three_quarters(best_precision, case):
 def test_coarsest_grid_at_four_fifths_is_eight_75ths(best_grid, case):
     opt = best_grid["optimality"]
     assert (opt["value"], opt["bound"], opt["precision"]) == ("8/75", "8/75", "4/5")
-    assert min(F(c["eta_x"]) for c in best_grid["classes"].values()) == F(8, 75)
+    assert min(F(c["eta_x"]) for c in best_grid["parameters"].values()) == F(8, 75)
     assert best_grid["precision"] == "4/5" and best_grid["epsilon"] == "4/5"
     assert _all_hold(best_grid, case)
 
@@ -329,7 +329,7 @@ def test_optimum_never_worse_than_algorithm1_and_certified(data, precision):
         with pytest.raises(DesignError):
             optimize(net, "grid", precision=precision)
         return
-    a1_grid = min(F(c["eta_x"]) for c in a1["classes"].values())
+    a1_grid = min(F(c["eta_x"]) for c in a1["parameters"].values())
     event("designed")
     grid = solve(net, "grid", precision=precision, compare=False)
     assert grid.value >= a1_grid

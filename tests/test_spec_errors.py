@@ -51,7 +51,7 @@ def test_case_study_cli_json():
     assert res.returncode == 0, res.stderr
     p = json.loads(res.stdout)
     assert p["epsilon"] == "4/5"
-    assert {c["eta_x_max"] for c in p["classes"].values()} == {"8/75"}
+    assert {c["eta_x_max"] for c in p["parameters"].values()} == {"8/75"}
     assert {sg["lambda"] for sg in p["small_gain"]} == {"9/13"}
 
 

@@ -44,6 +44,7 @@ import io
 from array import array
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import partial
 from itertools import accumulate
 from math import lcm
 from operator import add
@@ -52,6 +53,7 @@ from . import expr
 from .envelope import read_json
 from .errors import FormatError
 from .rational import read_rational
+from .reading import exact_keys, integer, listing
 
 __all__ = ["Grid", "Controller", "Offence", "ControllerVerdict", "read_controller",
            "parse_certify", "check_grid", "internal_box",
@@ -201,17 +203,7 @@ def read_controller(data, name="controller", max_grid=MAX_GRID):
                       file=name, fix="give a file written by certify synthesize or SCOTS v0.2")
 
 
-def _int(value, key, lo, hi):
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise FormatError(f"expected an integer in [{lo}, {hi}]", key=key, value=repr(value)[:40])
-    return value
-
-
-def _list(value, key, most):
-    if not isinstance(value, list) or len(value) > most:
-        raise FormatError(f"expected a list of at most {most} entries", key=key,
-                          value=repr(value)[:40])
-    return value
+_int, _list = partial(integer, error=FormatError), partial(listing, error=FormatError)
 
 
 def check_grid(eta, first, count, most=MAX_GRID):
@@ -251,8 +243,8 @@ def parse_certify(text, max_grid=MAX_GRID):
                           value=repr(data.get("format") if isinstance(data, dict) else data)[:40])
     need = {"format", "node", "class", "payload_sha256", "states", "inputs", "grid",
             "input_values", "winning"}
-    if set(data) != need:
-        raise FormatError(f"expected exactly the keys {sorted(need)}", value=sorted(data)[:12])
+    exact_keys(data, None, need, what=f"expected exactly the keys {sorted(need)}",
+               error=FormatError)
     for key in ("node", "class", "payload_sha256"):
         if not isinstance(data[key], str) or len(data[key]) > 200:
             raise FormatError("expected a string", key=key, value=repr(data[key])[:40])

@@ -38,7 +38,7 @@ def exact_keys(value, key, required, optional=(), *, what=None, error=SpecError,
     known = set(required) | set(optional)
     extra, missing = sorted(set(value) - known), sorted(set(required) - set(value))
     if what and (extra or missing):
-        raise error(what, key=key, cls=cls, value=sorted(value), fix=fix, equation=equation)
+        raise error(what, key=key, cls=cls, value=sorted(value)[:12], fix=fix, equation=equation)
     if extra or missing:
         raise error(f"unknown key {extra[0]!r}" if extra else f"missing key {missing[0]!r}",
                     key=key, cls=cls, fix=fix if extra else None)
