@@ -245,10 +245,10 @@ def cells_bound(quotient, counts, lp, y, roots):
     return total, ""
 
 
-def _design_point(classes, precision, quotient, objective):
+def _design_point(nodes, precision, quotient, objective):
     """Map the certificate's parameters onto the LP's variables."""
     x = {}
-    for n, e in classes.items():
+    for n, e in nodes.items():
         x[f"varpi:{n}"], x[f"vartheta:{n}"], x[f"fixed_eta_u:{n}"] = (e["varpi"], e["vartheta"],
                                                                      e["eta_u"])
         x[("fixed_" if objective == "precision" else "") + f"eta_x:{n}"] = e["eta_x"]
@@ -338,10 +338,10 @@ def check_optimality(payload, quotient, params=None):
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
     claimed = fixed["claimed"] = read_rational(opt.get("value"), key="optimality.value")
-    classes = params.nodes if params else read_nodes(payload.get("parameters"), quotient,
-                                                         ("eta_x_max",))
+    nodes = params.nodes if params else read_nodes(payload.get("parameters"), quotient,
+                                                   ("eta_x_max",))
     given = params.precision if params else read_rational(payload.get("precision"), key="precision")
-    x = _design_point(classes, given, quotient, objective)
+    x = _design_point(nodes, given, quotient, objective)
     counts = cell_counts(quotient, payload.get("network", {}))
     etas = {n: x.get(f"eta_x:{n}") for n in quotient.nodes}
     value = x["varpi"] if objective == "precision" else x["t"] if objective == "grid" else \
