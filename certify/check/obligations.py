@@ -333,7 +333,7 @@ def discharge(payload, quotient, params=None):
     Parameters
     ----------
     payload : dict
-        A ``certify/1`` payload (already read and shape-checked).
+        A ``certify/2`` payload (already read and shape-checked).
     quotient : Quotient
         The quotient of its embedded network.
     params : Parameters, optional
