@@ -1,0 +1,174 @@
+"""Prove the gains (16)–(18) of a quadratic V, exactly.
+
+V(x, x′) = ‖x − x′‖_P = √(dᵀPd) with d = x − x′, for a class whose
+dynamics are jointly affine, x⁺ = Ax + Bu + Ew + e, and whose output
+map is affine, h(x) = Cx + h₀. |·| is the ∞-norm, as everywhere. Each
+gain c·r is proven by one exact test, over all of ℝⁿ (an affine f needs
+no box, so W is not used):
+
+- (16) ψ̲: P − ψ̲²I ⪰ 0 gives dᵀPd ≥ ψ̲²|d|₂² ≥ ψ̲²|d|². ψ̄: dᵀPd is
+  convex, so on the cube |d| ≤ 1 it peaks at a vertex; ψ̄² ≥ max over
+  v ∈ {±1}ⁿ of vᵀPv gives V ≤ ψ̄|d|.
+- (17) ‖Ad + BΔu + EΔw‖_P ≤ ‖Ad‖_P + ‖BΔu‖_P + ‖EΔw‖_P (a norm).
+  κ²P − AᵀPA ⪰ 0 bounds the first by κV; ρ_u² ≥ max_v vᵀBᵀPBv the
+  second by ρ_u|Δu|; ρ_w² ≥ max_v vᵀEᵀPEv the third by ρ_w|Δw|.
+- (18) ‖x − x′‖_P ≤ ‖x − x″‖_P + ‖x″ − x′‖_P (for every x″, inside X
+  or not), and the last term is at most ψ̄|x′ − x″|: γ̂ needs what ψ̄ does.
+- ℓ (α̲ = ψ̲ ∘ ℓ⁻¹, (10)): |C(x − x′)| ≤ ℓ|d| with ℓ ≥ the largest row
+  sum of |C|.
+
+Positive semidefiniteness is decided by an exact LDLᵀ in `Fraction`;
+c ≥ √m is decided as c ≥ 0 and c² ≥ m, so no root is ever trusted. The
+roots a refusal reports (the bound certify can prove) are rounded up
+with `math.isqrt`. Vertex maxima enumerate 2ⁿ⁻¹ vertices (v and −v agree)
+in Gray-code order, one update of O(n) integers per vertex; the
+dimension is bounded by ``LIMITS["quadratic_dim"]`` before work starts.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from math import isqrt, lcm
+
+from . import expr
+from .limits import LIMITS
+from . import obligations
+
+__all__ = ["prove", "psd", "vertex_max", "root_up", "KIND"]
+
+KIND = "gains_dominate_dynamics"
+_ROOT_SCALE = 10 ** 6
+_EQUATION = {"psi_lower": "(16)", "psi_upper": "(16)", "kappa": "(17)", "rho_w": "(17)",
+             "rho_u": "(17)", "gamma_hat": "(18)", "ell": "(10)"}
+
+
+def psd(M):
+    """Return None if a symmetric rational matrix is PSD, else a pivot.
+
+    Exact LDLᵀ: a negative pivot refutes it; a zero pivot is allowed only
+    when the rest of its row is zero (a PSD matrix with a zero diagonal
+    entry has a zero row), else it refutes it. So the answer is exact.
+    """
+    M = [list(r) for r in M]
+    n = len(M)
+    for k in range(n):
+        d = M[k][k]
+        if d < 0 or d == 0 and any(M[k][k + 1:]):
+            return k
+        for i in range(k + 1, n):
+            f = M[i][k] / d if d else 0
+            if f:
+                M[i][k:] = [a - f * b for a, b in zip(M[i][k:], M[k][k:])]
+    return None
+
+
+def vertex_max(M):
+    """Return max over v ∈ {±1}ⁿ of vᵀMv (0 for n = 0), exactly."""
+    m = len(M)
+    if m == 0:
+        return Fraction(0)
+    den = lcm(*(x.denominator for r in M for x in r))
+    K = [[int(x * den) for x in r] for r in M]
+    v, s = [1] * m, [sum(r) for r in K]   # s = K v
+    q = best = sum(s)
+    for t in range(1, 1 << (m - 1)):   # v[0] stays 1: v and -v agree
+        k = (t & -t).bit_length()
+        q += 4 * K[k][k] - 4 * v[k] * s[k]
+        for j in range(m):
+            s[j] -= 2 * K[j][k] * v[k]
+        v[k] = -v[k]
+        best = max(best, q)
+    return Fraction(best, den)
+
+
+def root_up(x):
+    """Return a rational r ≥ √x (x ≥ 0) within 10⁻⁶/den(x) of it."""
+    p, q = x.numerator * _ROOT_SCALE, x.denominator * _ROOT_SCALE
+    r = isqrt(p * q)
+    return Fraction(r + (r * r != p * q), q)
+
+
+def _mul(X, Y):
+    return [[sum((a * b for a, b in zip(r, c)), Fraction(0)) for c in zip(*Y)] for r in X]
+
+
+def _t(X):
+    return [list(c) for c in zip(*X)]
+
+
+def _gram(P, X):
+    """Return XᵀPX."""
+    return _mul(_mul(_t(X), P), X) if X and X[0] else []
+
+
+def _root(cls, name, c, m):
+    """Prove c·r ≥ √m·r exactly: c ≥ 0 and c² ≥ m."""
+    return _ob(cls, name, c >= 0 and c * c >= m, **{name: c, f"{name} needs": root_up(m)})
+
+
+def _ob(cls, gain, holds, reason="", **values):
+    return obligations.Obligation(f"gains.{cls.name}.{gain}", KIND, _EQUATION[gain], holds, reason, values)
+
+
+def _matrix(rows, names):
+    return [[row[0][n] for n in names] for row in rows]
+
+
+def prove(cls, P, c, W=None):
+    """Prove a class's seven gains for V = ‖x − x′‖_P.
+
+    Parameters
+    ----------
+    cls : certify.check.network.SubsystemClass
+    P : tuple of tuple of Fraction
+        Symmetric, one row and column per state, in ``cls.states`` order.
+    c : certify.check.gains.Coefficients
+        The slopes of the gains c·r.
+    W : tuple of (Fraction, Fraction), optional
+        The internal-input box; unused (an affine f needs no box).
+
+    Returns
+    -------
+    list of Obligation
+        One per gain, ids ``gains.<class>.<gain>``.
+    """
+    n, dim = len(cls.states), LIMITS["quadratic_dim"]
+    bad = None
+    if max(n, len(cls.inputs), len(cls.internal)) > dim:
+        bad = f"more than {dim} states, inputs or internal inputs for a quadratic V"
+    elif len(P) != n or any(len(r) != n for r in P) or any(
+            not isinstance(x, Fraction) for r in P for x in r):
+        bad = f"P must be {n} x {n} rationals, one row and column per state"
+    elif any(P[i][j] != P[j][i] for i in range(n) for j in range(i)):
+        bad = "P is not symmetric"
+    if bad:
+        return [_ob(cls, g, False, bad) for g in _EQUATION]
+    P = [list(r) for r in P]
+    obs, g = [], c.psi_lower
+    pivot = psd([[x - (g * g if i == j else 0) for j, x in enumerate(r)] for i, r in enumerate(P)])
+    obs.append(_ob(cls, "psi_lower", g > 0 and pivot is None, psi_lower=g,
+                   **({} if pivot is None else {"failed pivot": pivot})))
+    top = vertex_max(P)
+    for name in ("psi_upper", "gamma_hat"):
+        obs.append(_root(cls, name, getattr(c, name), top))
+    rows = [expr.affine(t, cls.states + cls.inputs + cls.internal) for t in cls.dynamics]
+    if None in rows:
+        why = "dynamics not affine in (x, u, w): a quadratic V needs x+ = Ax + Bu + Ew + e"
+        obs += [_ob(cls, name, False, why) for name in ("kappa", "rho_w", "rho_u")]
+    else:
+        A, k = _matrix(rows, cls.states), c.kappa
+        AtPA = _gram(P, A)
+        pivot = psd([[k * k * p - a for p, a in zip(rp, ra)] for rp, ra in zip(P, AtPA)])
+        obs.append(_ob(cls, "kappa", k >= 0 and pivot is None, kappa=k,
+                       **({} if pivot is None else {"failed pivot": pivot})))
+        for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs)):
+            m = vertex_max(_gram(P, _matrix(rows, names)))
+            obs.append(_root(cls, name, getattr(c, name), m))
+    out = [expr.affine(t, cls.states) for t in cls.output_map]
+    if None in out:
+        obs.append(_ob(cls, "ell", False, "output map not affine in x (ell unverified)"))
+    else:
+        need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
+        obs.append(_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need}))
+    order = list(_EQUATION)
+    return sorted(obs, key=lambda o: order.index(o.id.rsplit(".", 1)[1]))

@@ -1,0 +1,183 @@
+"""The kernel's quadratic-V prover: exact LDLᵀ, vertex maxima, gains."""
+
+from fractions import Fraction as F
+from itertools import product
+
+import pytest
+from hypothesis import example, given, strategies as st
+
+from certify.check.gains import Coefficients
+from certify.check.limits import LIMITS
+from certify.check.network import load_network
+from certify.check.quadratic import prove, psd, root_up, vertex_max
+
+ONE = {g: "r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat", "ell")}
+
+
+def make_class(dynamics, outputs=None, inputs=(), internal=()):
+    """Build a SubsystemClass through the kernel's loader (V = inf_norm there)."""
+    states = list(dynamics)
+    outputs = outputs or {"y": states[0]}
+    raw = {"states": states, "inputs": list(inputs), "internal": list(internal),
+           "outputs": list(outputs), "dynamics": dynamics, "output_map": outputs,
+           "state_set": {s: [-1, 1] for s in states},
+           "input_set": {u: [-1, 1] for u in inputs},
+           "safe_set": {s: [-1, 1] for s in states}, "lyapunov": "inf_norm", "gains": ONE}
+    src = {**raw, "states": ["s"], "inputs": [], "internal": [], "outputs": ["y"],
+           "dynamics": {"s": "s/2"}, "output_map": {"y": "s"}, "state_set": {"s": [-1, 1]},
+           "input_set": {}, "safe_set": {"s": [-1, 1]}}
+    nodes = {f"s{k}": {"class": "src", "neighbours": []} for k in range(len(internal))}
+    nodes["n"] = {"class": "c", "neighbours": sorted(nodes)}
+    return load_network({"classes": {"c": raw, "src": src}, "nodes": nodes}).classes["c"]
+
+
+def coef(**kw):
+    base = dict(psi_lower=F(1), psi_upper=F(1), kappa=F(1, 2), rho_w=F(1), rho_u=F(1),
+                gamma_hat=F(1), ell=F(1))
+    base.update({k: F(v) for k, v in kw.items()})
+    return Coefficients(**base)
+
+
+def verdicts(obs):
+    return {o.id.rsplit(".", 1)[1]: o.holds for o in obs}
+
+
+def mat(rows):
+    return tuple(tuple(F(x) for x in r) for r in rows)
+
+
+@pytest.mark.parametrize("M, pivot", [
+    ([[2, 1], [1, 2]], None),          # positive definite
+    ([[1, 2], [2, 1]], 1),             # indefinite: Schur complement -3
+    ([[1, 1], [1, 1]], None),          # singular PSD: a zero pivot, zero row
+    ([[0, 1], [1, 0]], 0),             # zero pivot with a nonzero row: indefinite
+    ([[0, 0], [0, 1]], None),
+    ([[0, 0], [0, -1]], 1),
+    ([[4, 2, 2], [2, 1, 1], [2, 1, 1]], None),   # rank one
+    ([[4, 2, 2], [2, 1, 1], [2, 1, F(99, 100)]], 2),
+    ([[-1]], 0),
+    ([], None),
+])
+def test_psd_known_matrices(M, pivot):
+    assert psd(mat(M)) == pivot
+
+
+def lower(n, entries):
+    return [[F(1) if i == j else entries[i * n + j] if j < i else F(0) for j in range(n)]
+            for i in range(n)]
+
+
+def ldlt(L, D):
+    n = len(D)
+    return [[sum(L[i][k] * D[k] * L[j][k] for k in range(n)) for j in range(n)] for i in range(n)]
+
+
+rationals = st.fractions(min_value=-3, max_value=3, max_denominator=7)
+
+
+@given(st.integers(1, 5).flatmap(lambda n: st.tuples(
+    st.lists(rationals, min_size=n * n, max_size=n * n),
+    st.lists(st.fractions(min_value=0, max_value=3, max_denominator=7), min_size=n, max_size=n),
+    st.integers(0, n - 1), st.fractions(min_value=F(1, 9), max_value=2, max_denominator=9))))
+@example(([F(0)] * 4, [F(0), F(1)], 1, F(1, 9)))   # a zero pivot before a negative one
+def test_psd_accepts_ldlt_and_refuses_one_negative_pivot(case):
+    entries, D, k, minus = case
+    n = len(D)
+    L = lower(n, entries)
+    assert psd(ldlt(L, D)) is None
+    D[k] = -minus   # congruence keeps the inertia: one negative eigenvalue
+    assert psd(ldlt(L, D)) is not None
+
+
+@given(st.integers(1, 6).flatmap(lambda n: st.lists(rationals, min_size=n * n, max_size=n * n)))
+def test_vertex_max_is_the_brute_force_maximum(entries):
+    n = int(len(entries) ** 0.5)
+    M = [[entries[i * n + j] + entries[j * n + i] for j in range(n)] for i in range(n)]
+    brute = max(sum(M[i][j] * v[i] * v[j] for i in range(n) for j in range(n))
+                for v in product((1, -1), repeat=n))
+    assert vertex_max(M) == brute
+
+
+def test_vertex_max_known():
+    assert vertex_max(mat([[2, F(1, 2)], [F(1, 2), 1]])) == 4
+    assert vertex_max(mat([[1, -1], [-1, 1]])) == 4
+    assert vertex_max([]) == 0
+
+
+@given(st.fractions(min_value=0, max_value=10 ** 6, max_denominator=10 ** 4))
+@example(F(2))
+@example(F(0))
+def test_root_up_is_an_upper_bound_within_its_resolution(x):
+    r = root_up(x)
+    assert r >= 0 and r * r >= x
+    assert r - F(1, 10 ** 6 * x.denominator) < 0 or (r - F(1, 10 ** 6 * x.denominator)) ** 2 < x
+    if x == 4:
+        assert r == 2
+
+
+def test_road_traffic_class_with_P_one_proves_the_case_study_gains():
+    cls = make_class({"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u"}, inputs=["u"],
+                     internal=["w1", "w2"])
+    good = coef(kappa=F(17, 30), rho_w=F(3, 10), rho_u=5)
+    obs = prove(cls, mat([[1]]), good)
+    assert all(o.holds for o in obs), obs
+    assert [o.equation for o in obs] == ["(16)", "(16)", "(17)", "(17)", "(17)", "(18)", "(10)"]
+    assert obs[0].id == "gains.c.psi_lower" and obs[0].kind == "gains_dominate_dynamics"
+    for lie, gain in ((dict(kappa=F(16, 30)), "kappa"), (dict(rho_w=F(29, 100)), "rho_w"),
+                      (dict(rho_u=F(49, 10)), "rho_u"), (dict(psi_upper=F(99, 100)), "psi_upper"),
+                      (dict(gamma_hat=F(99, 100)), "gamma_hat"), (dict(ell=F(99, 100)), "ell"),
+                      (dict(psi_lower=F(101, 100)), "psi_lower"), (dict(kappa=F(-17, 30)), "kappa"),
+                      (dict(psi_lower=0), "psi_lower")):
+        got = verdicts(prove(cls, mat([[1]]), coef(**{**good.__dict__, **lie})))
+        assert [g for g, h in got.items() if not h] == [gain], lie
+    rho_w = [o for o in prove(cls, mat([[1]]), good) if o.id.endswith("rho_w")][0]
+    assert rho_w.values["rho_w needs"] == F(3, 10)
+
+
+NILPOTENT = {"x1": "x2", "x2": "0*x1"}   # |A|_inf = 1, but A^2 = 0
+
+
+def test_quadratic_V_proves_kappa_one_half_where_inf_norm_needs_one():
+    cls = make_class(NILPOTENT)
+    P = mat([[1, 0], [0, 4]])   # k^2 P - A^T P A = diag(k^2, 4k^2 - 1)
+    good = coef(kappa=F(1, 2), psi_upper=F(9, 4), gamma_hat=F(9, 4), rho_w=0, rho_u=0)
+    assert all(verdicts(prove(cls, P, good)).values())
+    assert verdicts(prove(cls, P, coef(**{**good.__dict__, "kappa": F(49, 100)})))["kappa"] is False
+    # psi_upper^2 >= max v^T P v = 5
+    assert verdicts(prove(cls, P, coef(**{**good.__dict__, "psi_upper": F(2)})))["psi_upper"] is False
+    ob = [o for o in prove(cls, P, good) if o.id.endswith("psi_upper")][0]
+    assert ob.values["psi_upper needs"] ** 2 >= 5 > (ob.values["psi_upper needs"] - F(1, 10 ** 6)) ** 2
+
+
+def test_a_changed_entry_of_P_is_refused():
+    cls = make_class(NILPOTENT)
+    good = coef(kappa=F(1, 2), psi_upper=F(9, 4), gamma_hat=F(9, 4), rho_w=0, rho_u=0)
+    got = verdicts(prove(cls, mat([[1, 0], [0, 3]]), good))   # 3k^2 - 1 < 0 at k = 1/2
+    assert got["kappa"] is False and got["psi_lower"] is True
+    got = verdicts(prove(cls, mat([[F(99, 100), 0], [0, 4]]), good))   # P - I not PSD
+    assert got["psi_lower"] is False
+    asym = prove(cls, mat([[1, F(1, 10)], [0, 4]]), good)
+    assert all(o.holds is False and o.reason == "P is not symmetric" for o in asym)
+    wrong = prove(cls, mat([[1]]), good)
+    assert all(o.holds is False and "2 x 2" in o.reason for o in wrong)
+    floats = prove(cls, ((1.0, 0.0), (0.0, 4.0)), good)
+    assert all(o.holds is False for o in floats)
+
+
+def test_nonaffine_dynamics_refuse_kappa_and_rho_but_prove_psi():
+    cls = make_class({"x": "x*x/2 + w"}, internal=["w"])
+    got = prove(cls, mat([[1]]), coef())
+    v = verdicts(got)
+    assert v["kappa"] is v["rho_w"] is v["rho_u"] is False
+    assert v["psi_lower"] and v["psi_upper"] and v["gamma_hat"] and v["ell"]
+    assert "not affine" in [o for o in got if o.id.endswith("kappa")][0].reason
+    assert verdicts(prove(make_class({"x": "x/2"}, outputs={"y": "abs(x)"}), mat([[1]]),
+                          coef()))["ell"] is False
+
+
+def test_too_many_states_are_refused_before_work():
+    n = LIMITS["quadratic_dim"] + 1
+    cls = make_class({f"x{k}": f"x{k}/2" for k in range(n)})
+    P = tuple(tuple(F(int(i == j)) for j in range(n)) for i in range(n))
+    obs = prove(cls, P, coef())
+    assert len(obs) == 7 and all(o.holds is False and "more than" in o.reason for o in obs)
