@@ -16,6 +16,7 @@ from .check.expr import Undefined
 from .check.network import INF_NORM, load_network
 from .check.rational import MAX_DIGITS, write_rational
 from .check.verify import read_file
+from .matrices import expand as expand_matrices
 
 __all__ = ["load_spec", "normalize", "to_text", "evaluate", "MAX_SPEC_BYTES"]
 
@@ -52,6 +53,7 @@ def load_spec(path):
     except ValueError:       # int() refuses more than 4300 digits
         raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=str(path)) from None
     _bounded_ints(data, str(path))
+    data = expand_matrices(data, file=str(path))   # classes given as matrices (issue 12)
     return load_network(data, file=str(path))
 
 

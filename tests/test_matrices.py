@@ -1,0 +1,154 @@
+"""Classes given as matrices, in TOML, from Python and from python-control."""
+
+from fractions import Fraction as F
+
+import pytest
+
+from certify.check import expr
+from certify.check.errors import SpecError
+from certify.check.network import load_network
+from certify.matrices import expand, from_matrices, from_statespace
+from certify.spec import load_spec
+
+CLASS = '''
+[classes.car]
+states = ["p", "v"]
+inputs = ["u"]
+internal = ["w"]
+outputs = ["y"]
+{body}
+state_set = {{ p = [-1, 1], v = [-1, 1] }}
+input_set = {{ u = [-1, 1] }}
+safe_set = {{ p = [-1, 1], v = [-1, 1] }}
+lyapunov = "inf_norm"
+gains = {{ psi_lower = "r", psi_upper = "r", kappa = "r", rho_w = "r", rho_u = "r", gamma_hat = "r", ell = "r" }}
+
+[classes.lead]
+states = ["p"]
+inputs = []
+internal = []
+outputs = ["y"]
+dynamics = {{ p = "p/2" }}
+output_map = {{ y = "p" }}
+state_set = {{ p = [-1, 1] }}
+input_set = {{}}
+safe_set = {{ p = [-1, 1] }}
+lyapunov = "inf_norm"
+gains = {{ psi_lower = "r", psi_upper = "r", kappa = "r/2", rho_w = "r", rho_u = "r", gamma_hat = "r", ell = "r" }}
+
+[nodes.l]
+class = "lead"
+neighbours = []
+
+[nodes.c]
+class = "car"
+neighbours = ["l"]
+'''
+
+MATRICES = ('matrices = { A = [["1", "1/10"], [-0.425, "7/10"]], B = [[0], ["1/10"]], '
+            'E = [["0"], ["1/40"]], e = ["1/3", 0], C = [["1", "-2"]], h0 = ["5"] }')
+WRITTEN = ('dynamics = { p = "p + 1/10*v + 1/3", v = "-17/40*p + 7/10*v + 1/10*u + 1/40*w" }\n'
+           'output_map = { y = "p - 2*v + 5" }')
+
+
+def spec(tmp_path, body):
+    path = tmp_path / "net.toml"
+    path.write_text(CLASS.format(body=body))
+    return path
+
+
+def forms(cls):
+    names = cls.states + cls.inputs + cls.internal
+    return ([expr.affine(t, names) for t in cls.dynamics],
+            [expr.affine(t, cls.states) for t in cls.output_map])
+
+
+def test_toml_matrices_read_as_the_written_expressions(tmp_path):
+    given = load_spec(spec(tmp_path, MATRICES)).classes["car"]
+    written = load_spec(spec(tmp_path, WRITTEN)).classes["car"]
+    assert forms(given) == forms(written)
+    dyn, out = forms(given)
+    assert dyn[1][0] == {"p": F(-17, 40), "v": F(7, 10), "u": F(1, 10), "w": F(1, 40)}
+    assert dyn[0][1] == F(1, 3) and out[0] == ({"p": 1, "v": -2}, 5)
+
+
+def test_matrices_without_C_keep_the_written_output_map(tmp_path):
+    body = ('matrices = { A = [["1", "1/10"], ["-17/40", "7/10"]], B = [[0], ["1/10"]], '
+            'E = [[0], ["1/40"]] }\noutput_map = { y = "p" }')
+    cls = load_spec(spec(tmp_path, body)).classes["car"]
+    assert forms(cls)[1] == [({"p": 1, "v": 0}, 0)]
+    assert forms(cls)[0][0] == ({"p": 1, "v": F(1, 10), "u": 0, "w": 0}, 0)
+
+
+@pytest.mark.parametrize("body, key, words", [
+    ('matrices = { A = [["1"]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }',
+     "classes.car.matrices.A", "2 x 2"),
+    ('matrices = { A = [[1, 0], [0, 1]], E = [[0], [1]], C = [[1, 0]] }',
+     "classes.car.matrices.B", "states x inputs"),
+    ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }\n'
+     'output_map = { y = "p" }', "classes.car.output_map", "not both"),
+    ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], F = [[1]] }\n'
+     'output_map = { y = "p" }', "classes.car.matrices", "any of"),
+    ('matrices = { A = [[1, "x"], [0, 1]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }',
+     "classes.car.matrices.A[0][1]", ""),
+    ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], h0 = [1] }\n'
+     'output_map = { y = "p" }', "classes.car.matrices.h0", "needs C"),
+])
+def test_bad_matrices_name_the_file_key_and_class(tmp_path, body, key, words):
+    with pytest.raises(SpecError) as err:
+        load_spec(spec(tmp_path, body))
+    assert err.value.key == key and err.value.cls == "car" and "net.toml" in str(err.value)
+    assert words in str(err.value)
+
+
+def test_python_api_builds_a_loadable_class():
+    made = from_matrices([[F(1, 2), 0], [1, "0.25"]], [[1], [0]], states=["a", "b"],
+                         inputs=["u"], C=[[0, 1]], outputs=["y"])
+    assert made == {"dynamics": {"a": "1/2*a + u", "b": "a + 1/4*b"},
+                    "output_map": {"y": "b"}}
+    with pytest.raises(SpecError, match="float"):
+        from_matrices([[0.5]], states=["a"])
+    assert from_matrices([[0.5]], states=["a"], binary=True) == {"dynamics": {"a": "1/2*a"}}
+    assert from_matrices([[0]], states=["a"], e=["-3"]) == {"dynamics": {"a": "-3"}}
+    assert from_matrices([[-1]], states=["a"]) == {"dynamics": {"a": "-a"}}
+
+
+def test_expand_leaves_networks_without_matrices_alone():
+    data = {"classes": {"c": {"dynamics": {"x": "x"}}}}
+    assert expand(data) is data
+
+
+control = pytest.importorskip(
+    "control", reason="python-control is an optional extra (pip install .[control])")
+
+
+def _model(dt=0.1, D=0):
+    return control.ss([[1, 0.1], [-0.425, 0.7]], [[0, 0], [0.1, 0.025]], [[1, 0]], [[D, 0]],
+                      dt, inputs=["u", "w"], states=["p", "v"], outputs=["y"])
+
+
+def test_statespace_floats_are_taken_at_their_exact_binary_value():
+    made = from_statespace(_model(), inputs=["u"], internal=["w"])
+    assert made["states"] == ["p", "v"] and made["internal"] == ["w"]
+    raw = {**made, "state_set": {"p": [-1, 1], "v": [-1, 1]}, "input_set": {"u": [-1, 1]},
+           "safe_set": {"p": [-1, 1], "v": [-1, 1]}, "lyapunov": "inf_norm",
+           "gains": {g: "r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
+                                      "gamma_hat", "ell")}}
+    lead = {**raw, "states": ["q"], "inputs": [], "internal": [], "dynamics": {"q": "q/2"},
+            "output_map": {"y": "q"}, "state_set": {"q": [0, 1]}, "input_set": {},
+            "safe_set": {"q": [0, 1]}}
+    net = load_network({"classes": {"car": raw, "lead": lead},
+                        "nodes": {"l": {"class": "lead", "neighbours": []},
+                                  "c": {"class": "car", "neighbours": ["l"]}}})
+    dyn = expr.affine(net.classes["car"].dynamics[0], ("p", "v", "u", "w"))
+    assert dyn[0]["v"] == F(0.1) == F(3602879701896397, 36028797018963968) != F(1, 10)
+    assert expr.affine(net.classes["car"].dynamics[1], ("p", "v", "u", "w"))[0]["w"] == F(0.025) != F(1, 40)
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(dt=0), "continuous time"), (dict(D=1), "D must be 0")])
+def test_statespace_refusals(kw, words):
+    with pytest.raises(SpecError, match=words):
+        from_statespace(_model(**kw), inputs=["u"], internal=["w"])
+    with pytest.raises(SpecError, match="split"):
+        from_statespace(_model(), inputs=["u"], internal=[])
