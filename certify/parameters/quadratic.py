@@ -115,13 +115,17 @@ def _sdp(A, kappa, condition):
     return P.value if prob.status == "optimal" else None
 
 
-def _kappa_star(A, steps=30):
-    """Bisect on κ for the least κ with a feasible P (≈ ρ(A))."""
+def _kappa_star(A, steps=20, tol=1e-5):
+    """Bisect on κ for the least κ with a feasible P (≈ ρ(A)).
+
+    Between ρ(A), which no P beats, and ‖A‖₂, which P = I gives; to
+    ``tol``, far below the margin taken after it.
+    """
     lo = max(abs(np.linalg.eigvals(A)), default=0.0) if A.size else 0.0
     hi = (np.linalg.norm(A, 2) if A.size else 0.0) + 1e-9
     lo = max(0.0, lo * (1 - 1e-9))
     for _ in range(steps):
-        if hi - lo <= 1e-9 * max(hi, 1e-9):
+        if hi - lo <= tol:
             break
         mid = (lo + hi) / 2
         if _sdp(A, mid, False) is not None:
