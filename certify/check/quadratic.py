@@ -34,10 +34,11 @@ from . import expr
 from .limits import LIMITS
 from . import obligations
 
-__all__ = ["prove", "psd", "vertex_max", "root_up", "KIND"]
+__all__ = ["prove", "psd", "vertex_max", "root_up", "KIND", "MAX_BITS"]
 
 KIND = "gains_dominate_dynamics"
 _ROOT_SCALE = 10 ** 6
+MAX_BITS = 1 << 15   # of the common denominator a vertex maximum works over
 _EQUATION = {"psi_lower": "(16)", "psi_upper": "(16)", "kappa": "(17)", "rho_w": "(17)",
              "rho_u": "(17)", "gamma_hat": "(18)", "ell": "(10)"}
 
@@ -63,11 +64,17 @@ def psd(M):
 
 
 def vertex_max(M):
-    """Return max over v ∈ {±1}ⁿ of vᵀMv (0 for n = 0), exactly."""
+    """Return max over v ∈ {±1}ⁿ of vᵀMv (0 for n = 0), exactly.
+
+    None when the common denominator has more than `MAX_BITS` bits: the
+    2ⁿ⁻¹ updates would then each cost too much (a cost guard).
+    """
     m = len(M)
     if m == 0:
         return Fraction(0)
     den = lcm(*(x.denominator for r in M for x in r))
+    if den.bit_length() > MAX_BITS:
+        return None
     K = [[int(x * den) for x in r] for r in M]
     v, s = [1] * m, [sum(r) for r in K]   # s = K v
     q = best = sum(s)
@@ -103,6 +110,8 @@ def _gram(P, X):
 
 def _root(cls, name, c, m):
     """Prove c·r ≥ √m·r exactly: c ≥ 0 and c² ≥ m."""
+    if m is None:
+        return _ob(cls, name, False, f"denominators of more than {MAX_BITS} bits")
     return _ob(cls, name, c >= 0 and c * c >= m, **{name: c, f"{name} needs": root_up(m)})
 
 

@@ -181,3 +181,28 @@ def test_too_many_states_are_refused_before_work():
     P = tuple(tuple(F(int(i == j)) for j in range(n)) for i in range(n))
     obs = prove(cls, P, coef())
     assert len(obs) == 7 and all(o.holds is False and "more than" in o.reason for o in obs)
+
+
+def test_hostile_denominators_are_refused_by_the_cost_guard():
+    from certify.check.quadratic import MAX_BITS
+    cls = make_class({"x1": "x1/2", "x2": "x2/2"})
+    primes = [2 ** 127 - 1, 2 ** 521 - 1]   # coprime denominators: their lcm is their product
+    assert vertex_max([[F(1, primes[0]), 0], [0, F(1, primes[1])]]) is not None
+    big = F(1, 3 ** MAX_BITS)   # about 1.58 MAX_BITS bits
+    assert vertex_max([[big]]) is None
+    obs = verdicts(prove(cls, mat([[1 + big, 0], [0, 1]]), coef(psi_upper=2, gamma_hat=2)))
+    assert obs["psi_upper"] is False and obs["gamma_hat"] is False
+
+
+def test_sixteen_dimensions_are_within_reach():
+    n = LIMITS["quadratic_dim"]
+    dyn = {f"x{k}": f"x{k}/2 + u{k}" for k in range(n)}
+    cls = make_class(dyn, inputs=[f"u{k}" for k in range(n)])
+    P = tuple(tuple(F(2 if i == j else 1 if abs(i - j) == 1 else 0, 4) for j in range(n))
+              for i in range(n))
+    # max v^T P v over the cube: v = 1, sum of all entries = (2n + 2(n - 1))/4
+    top = F(2 * n + 2 * (n - 1), 4)
+    assert vertex_max(P) == top
+    got = verdicts(prove(cls, P, coef(psi_lower=F(0), psi_upper=root_up(top),
+                                       gamma_hat=root_up(top), rho_u=root_up(top))))
+    assert got["psi_upper"] and got["gamma_hat"] and got["rho_u"] and got["kappa"]
