@@ -1,6 +1,7 @@
 """Classes given as matrices, in TOML, from Python and from python-control."""
 
 from fractions import Fraction as F
+from pathlib import Path
 
 import pytest
 
@@ -118,17 +119,19 @@ def test_expand_leaves_networks_without_matrices_alone():
     assert expand(data) is data
 
 
-control = pytest.importorskip(
-    "control", reason="python-control is an optional extra (pip install .[control])")
+@pytest.fixture
+def control():
+    return pytest.importorskip(
+        "control", reason="python-control is an optional extra (pip install .[control])")
 
 
-def _model(dt=0.1, D=0):
+def _model(control, dt=0.1, D=0):
     return control.ss([[1, 0.1], [-0.425, 0.7]], [[0, 0], [0.1, 0.025]], [[1, 0]], [[D, 0]],
                       dt, inputs=["u", "w"], states=["p", "v"], outputs=["y"])
 
 
-def test_statespace_floats_are_taken_at_their_exact_binary_value():
-    made = from_statespace(_model(), inputs=["u"], internal=["w"])
+def test_statespace_floats_are_taken_at_their_exact_binary_value(control):
+    made = from_statespace(_model(control), inputs=["u"], internal=["w"])
     assert made["states"] == ["p", "v"] and made["internal"] == ["w"]
     raw = {**made, "state_set": {"p": [-1, 1], "v": [-1, 1]}, "input_set": {"u": [-1, 1]},
            "safe_set": {"p": [-1, 1], "v": [-1, 1]}, "lyapunov": "inf_norm",
@@ -147,8 +150,27 @@ def test_statespace_floats_are_taken_at_their_exact_binary_value():
 
 @pytest.mark.parametrize("kw, words", [
     (dict(dt=0), "continuous time"), (dict(D=1), "D must be 0")])
-def test_statespace_refusals(kw, words):
+def test_statespace_refusals(control, kw, words):
     with pytest.raises(SpecError, match=words):
-        from_statespace(_model(**kw), inputs=["u"], internal=["w"])
+        from_statespace(_model(control, **kw), inputs=["u"], internal=["w"])
     with pytest.raises(SpecError, match="split"):
-        from_statespace(_model(), inputs=["u"], internal=[])
+        from_statespace(_model(control), inputs=["u"], internal=[])
+
+
+def test_case_study_given_as_matrices_designs_exactly_as_written(tmp_path):
+    from certify.api import design
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "examples/road_traffic/network.toml").read_text()
+    two = 'dynamics = { x = "17/30*x + 3/20*w1 + 3/20*w2 + 5*u" }'
+    one = 'dynamics = { x = "17/30*x + 3/10*w + 5*u" }'
+    assert text.count(two) == 2 and text.count(one) == 1
+    text = text.replace(two, 'matrices = { A = [["17/30"]], B = [[5]], E = [["3/20", 0.15]] }')
+    text = text.replace(one, 'matrices = { A = [["17/30"]], B = [[5]], E = [["3/10"]] }')
+    path = tmp_path / "net.toml"
+    path.write_text(text)
+    given = design(load_spec(path), "4/5", eta_x="1/10")
+    written = design(load_spec(root / "examples/road_traffic/network.toml"), "4/5", eta_x="1/10")
+    assert given.epsilon == written.epsilon == F(4, 5)
+    assert given.payload()["classes"] == written.payload()["classes"]
+    assert given.payload()["network"]["classes"]["single"]["dynamics"] == {
+        "x": "(17/30)*x + 5*u + (3/10)*w"}
