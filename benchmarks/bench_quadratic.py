@@ -1,4 +1,4 @@
-"""Benchmark: quadratic V, derivation and the kernel's proof, per class.
+"""Benchmark: quadratic V, derivation and proof, per class.
 
 For the platoon's follower (2 states) and a 4-state affine chain class,
 times ``certify.parameters.quadratic.derive`` (bisection with SDPs) and

@@ -124,8 +124,9 @@ def from_matrices(A, B=None, E=None, C=None, e=None, h0=None, *, states, inputs=
     SpecError
         Naming the matrix, its entry and the shape expected.
     """
-    states = _names(states, f"{key}.states", cls)
-    inputs, internal = _names(inputs, "inputs", cls), _names(internal, "internal", cls)
+    where = key.rpartition(".")[0] + "." if key.endswith(".matrices") else ""
+    states = _names(states, f"{where}states", cls)
+    inputs, internal = _names(inputs, f"{where}inputs", cls), _names(internal, f"{where}internal", cls)
     n = len(states)
     a = _matrix(A, f"{key}.A", cls, n, n, "states x states", binary)
     b = _matrix(B, f"{key}.B", cls, n, len(inputs), "states x inputs", binary)
@@ -135,7 +136,7 @@ def from_matrices(A, B=None, E=None, C=None, e=None, h0=None, *, states, inputs=
     out = {"dynamics": {s: _affine_text(a[i] + b[i] + w[i], names, c0[i])
                         for i, s in enumerate(states)}}
     if C is not None:
-        outputs = _names(outputs, "outputs", cls)
+        outputs = _names(outputs, f"{where}outputs", cls)
         c = _matrix(C, f"{key}.C", cls, len(outputs), n, "outputs x states", binary)
         d = _vector(h0, f"{key}.h0", cls, len(outputs), "one per output", binary)
         out["output_map"] = {y: _affine_text(c[i], states, d[i]) for i, y in enumerate(outputs)}
@@ -197,7 +198,7 @@ def _expand_class(name, raw):
 
 
 def from_statespace(sys, inputs, internal=(), states=None, outputs=None):
-    """Return a class's names and expressions from a python-control model.
+    """Return a class's names and expressions from python-control.
 
     Parameters
     ----------

@@ -114,6 +114,12 @@ def test_python_api_builds_a_loadable_class():
     assert from_matrices([[-1]], states=["a"]) == {"dynamics": {"a": "-a"}}
 
 
+def test_bad_names_are_blamed_on_the_class_key():
+    with pytest.raises(SpecError) as err:
+        from_matrices([[1]], C=[[1]], states=["a"], outputs="y", cls="k", key="classes.k.matrices")
+    assert err.value.key == "classes.k.outputs" and err.value.cls == "k"
+
+
 def test_expand_leaves_networks_without_matrices_alone():
     data = {"classes": {"c": {"dynamics": {"x": "x"}}}}
     assert expand(data) is data

@@ -44,7 +44,7 @@ _EQUATION = {"psi_lower": "(16)", "psi_upper": "(16)", "kappa": "(17)", "rho_w":
 
 
 def psd(M):
-    """Return None if a symmetric rational matrix is PSD, else a pivot.
+    """Return None if a symmetric matrix is PSD, else a pivot.
 
     Exact LDLᵀ: a negative pivot refutes it; a zero pivot is allowed only
     when the rest of its row is zero (a PSD matrix with a zero diagonal

@@ -93,12 +93,15 @@ def _down(x, digits=GAIN_DIGITS):
 
 
 def _simple(value):
-    """Return a short rational near a float (a guess the caller checks)."""
+    """Return a short rational near a float (a guess to check)."""
     return Fraction(value).limit_denominator(1000)
 
 
 def _sdp(A, kappa, condition):
-    """Return a P with AᵀPA ⪯ κ²P, I ⪯ P ⪯ tI (t minimal if asked), or None."""
+    """Return P with AᵀPA ⪯ κ²P, I ⪯ P ⪯ tI, or None.
+
+    t is minimal when `condition` is set: the best-conditioned P.
+    """
     import cvxpy as cp
 
     n = A.shape[0]
@@ -136,7 +139,7 @@ def _kappa_star(A, steps=20, tol=1e-5):
 
 
 def _kappa_for(P, A):
-    """Return the least decimal κ proven for a rational P (LDLᵀ-checked)."""
+    """Return the least decimal κ that LDLᵀ proves for P."""
     Pf, Af = np.array(P, float), np.array(A, float)
     est = float(max(np.linalg.eigvals(np.linalg.solve(Pf, Af.T @ Pf @ Af)).real, default=0.0))
     est = max(est, 0.0)   # ≈ κ², the largest eigenvalue of P⁻¹AᵀPA
