@@ -30,9 +30,8 @@ from __future__ import annotations
 from fractions import Fraction
 from math import isqrt, lcm
 
-from . import expr
+from . import expr, obligations
 from .limits import LIMITS
-from . import obligations
 
 __all__ = ["prove", "psd", "vertex_max", "root_up", "KIND", "MAX_BITS"]
 
@@ -145,7 +144,8 @@ def prove(cls, P, c, W=None):
     bad = None
     if max(n, len(cls.inputs), len(cls.internal)) > dim:
         bad = f"more than {dim} states, inputs or internal inputs for a quadratic V"
-    elif len(P) != n or any(len(r) != n for r in P) or any(
+    elif not isinstance(P, (tuple, list)) or len(P) != n or any(
+            not isinstance(r, (tuple, list)) or len(r) != n for r in P) or any(
             not isinstance(x, Fraction) for r in P for x in r):
         bad = f"P must be {n} x {n} rationals, one row and column per state"
     elif any(P[i][j] != P[j][i] for i in range(n) for j in range(i)):

@@ -160,8 +160,8 @@ def test_a_changed_entry_of_P_is_refused():
     assert all(o.holds is False and o.reason == "P is not symmetric" for o in asym)
     wrong = prove(cls, mat([[1]]), good)
     assert all(o.holds is False and "2 x 2" in o.reason for o in wrong)
-    floats = prove(cls, ((1.0, 0.0), (0.0, 4.0)), good)
-    assert all(o.holds is False for o in floats)
+    for junk in (((1.0, 0.0), (0.0, 4.0)), None, (F(1), F(4)), ((F(1),), (F(4),))):
+        assert all(o.holds is False and "2 x 2" in o.reason for o in prove(cls, junk, good))
 
 
 def test_nonaffine_dynamics_refuse_kappa_and_rho_but_prove_psi():
