@@ -77,3 +77,16 @@ def test_derived_gains_bound_sampled_pairs(a, e, rnd):
         lhs = V(A @ d + E @ dw)
         assert lhs <= g["kappa"] * V(d) + g["rho_w"] * abs(dw[0]) + 1e-9   # (17)
         assert g["psi_lower"] * max(abs(d)) <= V(d) + 1e-9 <= g["psi_upper"] * max(abs(d)) + 2e-9
+
+
+def test_gains_for_a_given_P_are_the_tightest_the_kernel_accepts():
+    from certify.parameters.quadratic import gains_for
+    cls = make_class({"x1": "x2", "x2": "0*x1"})   # k^2 P - A^T P A = diag(k^2, 4k^2 - 1)
+    P = ((F(1), F(0)), (F(0), F(4)))
+    g, why = gains_for(cls, P)
+    assert why is None and g["kappa"] == F(1, 2) and g["psi_lower"] == 1
+    assert g["psi_upper"] == g["gamma_hat"] and g["psi_upper"] ** 2 >= 5
+    assert g["psi_upper"] - F(1, 10 ** 6) < 5 ** 0.5   # rounded up by one step at most
+    lower = Coefficients(**{**g, "kappa": g["kappa"] - F(1, 10 ** 6)})
+    assert not [o for o in prove(cls, P, lower) if o.id.endswith("kappa")][0].holds
+    assert gains_for(cls, ((F(1), F(0)), (F(0), F(-1))))[1] == "P is not positive definite"

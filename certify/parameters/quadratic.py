@@ -27,7 +27,7 @@ from ..check.limits import LIMITS
 from ..check.network import GAIN_NAMES
 from ..check.quadratic import prove, psd, vertex_max
 
-__all__ = ["QuadraticResult", "derive", "affine_matrices"]
+__all__ = ["QuadraticResult", "derive", "gains_for", "affine_matrices"]
 
 MARGIN = Fraction(1, 200)      # of 1 − κ*, before rounding
 DIGITS = 4                     # decimals of P's entries
@@ -203,7 +203,7 @@ def derive(cls, W=None):
     mats, why = affine_matrices(cls)
     if why:
         return QuadraticResult(None, None, why, None)
-    A, B, E, C = mats
+    A = mats[0]
     Af = np.array(A, float)
     kstar = float(_kappa_star(Af))
     if kstar >= 1:
@@ -215,16 +215,47 @@ def derive(cls, W=None):
     s = 10 ** DIGITS
     P = [[Fraction(round(Pf[i][j] * s), s) for j in range(len(A))] for i in range(len(A))]
     P = [[P[min(i, j)][max(i, j)] for j in range(len(A))] for i in range(len(A))]
+    gains, why = gains_for(cls, tuple(tuple(r) for r in P), W)
+    if why:
+        return QuadraticResult(None, None, why, kstar)
+    return QuadraticResult(tuple(tuple(r) for r in P), gains, None, kstar)
+
+
+def gains_for(cls, P, W=None):
+    """Return the tightest gains certify proves for a given P.
+
+    The least decimal (or short fraction) κ the LDLᵀ accepts, ψ̲ rounded
+    down, the vertex maxima rounded up; what a refusal of a written gain
+    can quote as the bound that can be proven.
+
+    Parameters
+    ----------
+    cls : certify.check.network.SubsystemClass
+    P : tuple of tuple of Fraction
+    W : optional, unused
+
+    Returns
+    -------
+    (dict or None, str or None)
+        The seven gains (confirmed by the kernel's prover), or why not.
+    """
+    mats, why = affine_matrices(cls)
+    if why:
+        return None, why
+    A, B, E, C = mats
+    P = [list(r) for r in P]
     kappa, psi_lower = _kappa_for(P, A), _psi_lower(P)
     if kappa is None or kappa >= 1 or psi_lower <= 0:
-        return QuadraticResult(None, None, "the rounded P proves no kappa < 1", kstar)
-    top = _up(vertex_max(P))
-    gains = {"psi_lower": psi_lower, "psi_upper": top, "kappa": kappa,
-             "rho_w": _up(vertex_max(_gram(P, E))), "rho_u": _up(vertex_max(_gram(P, B))),
-             "gamma_hat": top,
+        return None, "P proves no kappa < 1" if psi_lower > 0 else "P is not positive definite"
+    tops = [vertex_max(P), vertex_max(_gram(P, E)), vertex_max(_gram(P, B))]
+    if None in tops:
+        return None, "denominators too large for a vertex maximum"
+    top, rho_w, rho_u = (_up(t) for t in tops)
+    gains = {"psi_lower": psi_lower, "psi_upper": top, "kappa": kappa, "rho_w": rho_w,
+             "rho_u": rho_u, "gamma_hat": top,
              "ell": max((sum(abs(x) for x in r) for r in C), default=Fraction(0))}
     Pt = tuple(tuple(r) for r in P)
     failed = [o.id for o in prove(cls, Pt, Coefficients(**gains), W) if not o.holds]
     if failed:   # a bug here, never a wrong certificate: the kernel decides
-        return QuadraticResult(None, None, f"the kernel refuses {failed[0]}", kstar)
-    return QuadraticResult(Pt, {g: gains[g] for g in GAIN_NAMES}, None, kstar)
+        return None, f"the kernel refuses {failed[0]}"
+    return {g: gains[g] for g in GAIN_NAMES}, None
