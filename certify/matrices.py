@@ -237,6 +237,11 @@ def from_statespace(sys, inputs, internal=(), states=None, outputs=None):
                         value=labels, fix=f"name each of {labels} once")
     states = list(states or sys.state_labels)
     outputs = list(outputs or sys.output_labels)
+    bad = [n for n in states + outputs + labels if not NAME.fullmatch(n)]
+    if bad:   # python-control's default labels, x[0], are not names
+        raise SpecError(f"label {bad[0]!r} is not a valid name", value=bad[0],
+                        fix="name them: control.ss(..., states=['p', 'v'], inputs=['u', 'w'], "
+                            "outputs=['y']), or pass states= and outputs= here")
     B = np.asarray(sys.B, float)
 
     def cols(names):

@@ -163,6 +163,15 @@ def test_statespace_refusals(control, kw, words):
         from_statespace(_model(control), inputs=["u"], internal=[])
 
 
+def test_statespace_default_labels_need_names(control):
+    sys = control.ss([[0.5]], [[1]], [[1]], [[0]], True)   # labels x[0], u[0], y[0]
+    with pytest.raises(SpecError, match="not a valid name"):
+        from_statespace(sys, inputs=["u[0]"])
+    sys = control.ss([[0.5]], [[1]], [[1]], [[0]], True, inputs=["u"])
+    made = from_statespace(sys, inputs=["u"], states=["x"], outputs=["y"])
+    assert made["dynamics"] == {"x": "1/2*x + u"} and made["output_map"] == {"y": "x"}
+
+
 def test_case_study_given_as_matrices_designs_exactly_as_written(tmp_path):
     from certify.api import design
     root = Path(__file__).resolve().parents[1]
