@@ -23,9 +23,8 @@ import numpy as np
 
 from ..check import expr
 from ..check.gains import Coefficients
-from ..check.limits import LIMITS
 from ..check.network import GAIN_NAMES
-from ..check.quadratic import prove, psd, vertex_max
+from ..check.quadratic import MAX_DIM, prove, psd, vertex_max
 
 __all__ = ["QuadraticResult", "derive", "gains_for", "affine_matrices"]
 
@@ -196,7 +195,7 @@ def derive(cls, W=None):
         ``P`` and ``gains`` (exact, proven by the kernel's prover), or
         ``reason`` why there is no quadratic V, with the best κ found.
     """
-    dim = LIMITS["quadratic_dim"]
+    dim = MAX_DIM
     if max(len(cls.states), len(cls.inputs), len(cls.internal)) > dim:
         return QuadraticResult(None, None, f"more than {dim} states, inputs or internal inputs",
                                None)

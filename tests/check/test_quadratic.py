@@ -7,9 +7,8 @@ import pytest
 from hypothesis import example, given, strategies as st
 
 from certify.check.gains import Coefficients
-from certify.check.limits import LIMITS
 from certify.check.network import load_network
-from certify.check.quadratic import prove, psd, root_up, vertex_max
+from certify.check.quadratic import MAX_DIM, prove, psd, root_up, vertex_max
 
 ONE = {g: "r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat", "ell")}
 
@@ -176,7 +175,7 @@ def test_nonaffine_dynamics_refuse_kappa_and_rho_but_prove_psi():
 
 
 def test_too_many_states_are_refused_before_work():
-    n = LIMITS["quadratic_dim"] + 1
+    n = MAX_DIM + 1
     cls = make_class({f"x{k}": f"x{k}/2" for k in range(n)})
     P = tuple(tuple(F(int(i == j)) for j in range(n)) for i in range(n))
     obs = prove(cls, P, coef())
@@ -195,7 +194,7 @@ def test_hostile_denominators_are_refused_by_the_cost_guard():
 
 
 def test_sixteen_dimensions_are_within_reach():
-    n = LIMITS["quadratic_dim"]
+    n = MAX_DIM
     dyn = {f"x{k}": f"x{k}/2 + u{k}" for k in range(n)}
     cls = make_class(dyn, inputs=[f"u{k}" for k in range(n)])
     P = tuple(tuple(F(2 if i == j else 1 if abs(i - j) == 1 else 0, 4) for j in range(n))
