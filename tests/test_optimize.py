@@ -69,14 +69,14 @@ def test_best_precision_at_a_tenth_is_three_quarters(best_precision, case):
     opt = best_precision["optimality"]
     assert (opt["value"], opt["bound"], opt["eta_x"]) == ("3/4", "3/4", "1/10")
     assert "optimal among class-uniform parameters" in opt["statement"]
-    assert all(c["eta_x"] == "1/10" for c in best_precision["classes"].values())
+    assert all(c["eta_x"] == "1/10" for c in best_precision["parameters"].values())
     assert _all_hold(best_precision, case)
 
 
 def test_coarsest_grid_at_four_fifths_is_eight_75ths(best_grid, case):
     opt = best_grid["optimality"]
     assert (opt["value"], opt["bound"], opt["precision"]) == ("8/75", "8/75", "4/5")
-    assert min(F(c["eta_x"]) for c in best_grid["classes"].values()) == F(8, 75)
+    assert min(F(c["eta_x"]) for c in best_grid["parameters"].values()) == F(8, 75)
     assert best_grid["precision"] == "4/5" and best_grid["epsilon"] == "4/5"
     assert _all_hold(best_grid, case)
 
@@ -104,8 +104,8 @@ def test_payload_fragments_are_exact_strings_and_deterministic(best_precision, c
 
 def test_case_study_classes_carry_every_in_neighbour(best_precision, case):
     q = case.quotient()
-    assert set(best_precision["classes"]) == set(q.nodes)
-    for n, c in best_precision["classes"].items():
+    assert set(best_precision["parameters"]) == set(q.nodes)
+    for n, c in best_precision["parameters"].items():
         assert set(c["phi"]) == set(q.in_neighbours()[n])
         assert set(c) == {"varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi"}
 
@@ -139,8 +139,8 @@ def _tampered(fragments, change):
 @pytest.mark.parametrize("change, failing", [
     (lambda f: f["optimality"].update(value="7/10"), "optimality:design"),
     (lambda f: f.update(precision="7/10"), "optimality:design"),
-    (lambda f: f["classes"]["G3.odd"].update(varpi="7/10"), "optimality:design"),
-    (lambda f: f["classes"]["G3.odd"].update(eta_x="1/5"), "optimality:design"),
+    (lambda f: f["parameters"]["G3.odd"].update(varpi="7/10"), "optimality:design"),
+    (lambda f: f["parameters"]["G3.odd"].update(eta_x="1/5"), "optimality:design"),
     (lambda f: f["optimality"].update(eta_x="1/20"), "optimality:design"),
     (lambda f: f["optimality"]["multipliers"].update(
         {"quantization:G1.even": "7"}), "optimality:dual"),
@@ -178,7 +178,7 @@ def test_grid_claim_at_another_precision_is_rejected(best_grid, case):
 def test_a_suboptimal_design_is_not_certified_optimal(best_grid, case):
     # A finer but feasible grid: the design holds, the bound 8/75 does not match it.
     def finer(f):
-        for c in f["classes"].values():
+        for c in f["parameters"].values():
             c["eta_x"] = "1/10"
         f["optimality"]["value"] = "1/10"
     verdicts = _verdicts(_tampered(best_grid, finer), case)
@@ -329,7 +329,7 @@ def test_optimum_never_worse_than_algorithm1_and_certified(data, precision):
         with pytest.raises(DesignError):
             optimize(net, "grid", precision=precision)
         return
-    a1_grid = min(F(c["eta_x"]) for c in a1["classes"].values())
+    a1_grid = min(F(c["eta_x"]) for c in a1["parameters"].values())
     event("designed")
     grid = solve(net, "grid", precision=precision, compare=False)
     assert grid.value >= a1_grid
