@@ -186,6 +186,6 @@ def test_case_study_given_as_matrices_designs_exactly_as_written(tmp_path):
     given = design(load_spec(path), "4/5", eta_x="1/10")
     written = design(load_spec(root / "examples/road_traffic/network.toml"), "4/5", eta_x="1/10")
     assert given.epsilon == written.epsilon == F(4, 5)
-    assert given.payload()["classes"] == written.payload()["classes"]
+    assert given.payload()["parameters"] == written.payload()["parameters"]
     assert given.payload()["network"]["classes"]["single"]["dynamics"] == {
         "x": "(17/30)*x + 5*u + (3/10)*w"}

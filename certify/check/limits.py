@@ -22,4 +22,6 @@ LIMITS = {
     # expressions: text, nesting, tree height, literal, power, degree
     "expression_chars": 4000, "expression_depth": 64, "tree_height": 200,
     "literal_digits": 200, "exponent": 16, "degree": 64,
+    # a quadratic V: states, inputs or internal inputs (2^(n-1) vertices each)
+    "quadratic_dim": 16,
 }

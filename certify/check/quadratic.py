@@ -22,7 +22,7 @@ c ≥ √m is decided as c ≥ 0 and c² ≥ m, so no root is ever trusted. The
 roots a refusal reports (the bound certify can prove) are rounded up
 with `math.isqrt`. Vertex maxima enumerate 2ⁿ⁻¹ vertices (v and −v agree)
 in Gray-code order, one update of O(n) integers per vertex; the
-dimension is bounded by `MAX_DIM` before work starts.
+dimension is bounded by ``LIMITS["quadratic_dim"]`` before work starts.
 """
 
 from __future__ import annotations
@@ -31,13 +31,14 @@ from fractions import Fraction
 from math import isqrt, lcm
 
 from . import expr, obligations
+from .limits import LIMITS
 
 __all__ = ["prove", "psd", "vertex_max", "root_up", "KIND", "MAX_BITS", "MAX_DIM"]
 
 KIND = "gains_dominate_dynamics"
 _ROOT_SCALE = 10 ** 6
 MAX_BITS = 1 << 15   # of the common denominator a vertex maximum works over
-MAX_DIM = 16         # states, inputs or internal inputs: 2^(n-1) vertices each
+MAX_DIM = LIMITS["quadratic_dim"]   # states, inputs or internal inputs
 _EQUATION = {"psi_lower": "(16)", "psi_upper": "(16)", "kappa": "(17)", "rho_w": "(17)",
              "rho_u": "(17)", "gamma_hat": "(18)", "ell": "(10)"}
 
