@@ -172,8 +172,7 @@ def _verified(verdict):
     if not getattr(verdict, "valid", False):
         raise DesignError("the certificate does not verify", value=getattr(verdict, "problems", None),
                           fix="pass the Verdict of a VALID certificate (check_certificate)")
-    from .check.network import load_network
-    return load_network(verdict.payload["network"])
+    return verdict.network
 
 
 def _node(network, quotient, ref):

@@ -16,11 +16,12 @@ from fractions import Fraction
 from .check.envelope import canonical_json
 from .check.errors import DesignError
 from .check.rational import write_rational
+from .check.tables import PARAMETER_COLUMNS
 from .check.verify import FORMAT
 from .spec import normalize
 
 __all__ = ["algorithm1", "optimal", "of_design", "assemble", "fragments",
-           "describe_obligations", "canonical_sha256", "FORMAT"]
+           "describe_obligations", "canonical_sha256", "tabulate", "FORMAT"]
 
 
 def canonical_sha256(obj):
@@ -206,3 +207,52 @@ def describe_obligations(prepared, classes, precision, epsilon, lambdas):
                     "statement": f"Γ(σ) <= λσ with λ = {lam} < 1, σ > 0"})
     out.append({"id": "accuracy", "equation": "(8)", "statement": f"ε = α̲⁻¹(ϖ) = {epsilon}"})
     return out
+
+
+def tabulate(payload, network, name):
+    """Move the table nodes' parameters from a payload to a CSV table.
+
+    A network with CSV tables keeps its per-node numbers out of the
+    signed payload, which embeds the table's path, sha256 and row count
+    as ``parameters_table`` (``docs/certificate.md``): one row per node
+    of the node table, in its order, φ per sorted in-neighbour, and the
+    node's SCC's λ and its σ.
+
+    Parameters
+    ----------
+    payload : dict
+        A payload with every node inline.
+    network : certify.check.network.Network
+    name : str
+        The table's file name, written beside the certificate.
+
+    Returns
+    -------
+    (dict, bytes or None)
+        The payload and the table's bytes (None for a network without
+        tables: the payload is returned unchanged).
+    """
+    order = [n for n, e in network.nodes.items() if "row" in e]
+    if not order:
+        return payload, None
+    inside, classes = set(order), payload["classes"]
+    claims = {n: (sg["lambda"], sg["sigma"][n]) for sg in payload["small_gain"]
+              for n in sg["scc"] if n in inside}
+    rows = [",".join(PARAMETER_COLUMNS)]
+    for n in order:
+        c = classes[n]
+        rows.append(",".join([n, *(c[k] for k in PARAMETER_COLUMNS[1:6]),
+                              " ".join(c["phi"][j] for j in sorted(c["phi"])), *claims[n]]))
+    data = ("\n".join(rows) + "\n").encode()
+
+    def outside(subject):   # an id's subject names no table node
+        return not inside.intersection(subject.replace("<-", "+").split("+"))
+    out = {**payload, "classes": {n: c for n, c in classes.items() if n not in inside},
+           "small_gain": [sg for sg in payload["small_gain"] if outside("+".join(sg["scc"]))],
+           "obligations": [o for o in payload["obligations"]
+                           if outside(o["id"].partition(":")[2])],
+           "design": {**payload["design"], "order": [s for s in payload["design"].get("order", [])
+                                                      if outside("+".join(s))]},
+           "parameters_table": {"path": name, "sha256": hashlib.sha256(data).hexdigest(),
+                                "rows": len(order)}}
+    return out, data

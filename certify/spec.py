@@ -1,7 +1,10 @@
 """Read a network spec from TOML into the normalized model.
 
 The TOML layout is the normalized JSON layout (``docs/spec.md``):
-tables ``classes``, ``subnetworks``, ``nodes`` and an array ``links``.
+tables ``classes``, ``subnetworks``, ``nodes`` and an array ``links``,
+and optionally ``tables``: CSV node and edge tables, paths relative to
+the spec (`certify.check.tables`; normalized, each becomes its path,
+sha256 and row count).
 Decimals are read exactly: TOML floats are handed over as their text,
 so ``0.1`` is 1/10, never the nearest double.
 """
@@ -52,7 +55,7 @@ def load_spec(path):
     except ValueError:       # int() refuses more than 4300 digits
         raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=str(path)) from None
     _bounded_ints(data, str(path))
-    return load_network(data, file=str(path))
+    return load_network(data, file=str(path), base=path.parent)
 
 
 def _bounded_ints(data, path):
@@ -109,6 +112,8 @@ def normalize(network):
             "safe_set": _rationals(c.safe_set, c.states),
             "lyapunov": lyap if lyap == INF_NORM else to_text(lyap),
             "gains": {g: to_text(t) for g, t in c.gains.items()}}
+        if c.parameters:
+            classes[name]["parameters"] = list(c.parameters)
     subnets = {}
     for name, sub in network.subnetworks.items():
         subnets[name] = {"period": sub["period"], "residues": list(sub["residues"]),
@@ -120,12 +125,17 @@ def normalize(network):
             subnets[name]["safe_set"] = _rationals(sub["safe_set"], states)
     nodes = {}
     for name, node in network.nodes.items():
+        if "row" in node:   # a table's node: the certificate embeds the table's hash
+            continue
         nodes[name] = {"class": node["class"], "neighbours": list(node["neighbours"])}
         if node["safe_set"] is not None:
             nodes[name]["safe_set"] = _rationals(node["safe_set"],
                                                  network.classes[node["class"]].states)
     links = [{"source": s, "target": t, "cell": c} for t, c, s in sorted(network.links)]
-    return {"classes": classes, "subnetworks": subnets, "nodes": nodes, "links": links}
+    out = {"classes": classes, "subnetworks": subnets, "nodes": nodes, "links": links}
+    if network.tables:
+        out["tables"] = network.tables
+    return out
 
 
 _PREC = {"add": 1, "sub": 1, "mul": 2, "div": 2, "neg": 3, "pow": 4}

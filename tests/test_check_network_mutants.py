@@ -102,7 +102,7 @@ REFUSALS = [
     pytest.param(lambda d: ["n"] * 30,
                  "net.json: key 'network': expected a table (value: ['n', 'n', 'n', 'n', 'n', 'n', 'n', 'n',)", id="net_not_table"),
     pytest.param(S(["zzz"], 1),
-                 "net.json: key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes and links", id="net_extra"),
+                 "net.json: key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes, links and tables", id="net_extra"),
     pytest.param(S(["classes"], [LONG]),
                  "net.json: key 'classes': expected a table (value: ['xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx)", id="classes_not_table"),
     pytest.param(S(["classes"], {}),
@@ -112,7 +112,7 @@ REFUSALS = [
     pytest.param(S(C, LONG),
                  "net.json: key 'classes.single': class single: expected a table (value: 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx)", id="class_not_table"),
     pytest.param(S(C + ["zz"], 1),
-                 "net.json: key 'classes.single': class single: unknown key 'zz'. Fix: use only ['dynamics', 'gains', 'input_set', 'inputs', 'internal', 'lyapunov', 'output_map', 'outputs', 'safe_set', 'state_set', 'states']", id="class_extra"),
+                 "net.json: key 'classes.single': class single: unknown key 'zz'. Fix: use only ['dynamics', 'gains', 'input_set', 'inputs', 'internal', 'lyapunov', 'output_map', 'outputs', 'parameters', 'safe_set', 'state_set', 'states']", id="class_extra"),
     pytest.param(D(C + ["safe_set"]),
                  "net.json: key 'classes.single': class single: missing key 'safe_set'", id="class_missing"),
     pytest.param(S(C + ["states"], LONG),
@@ -128,9 +128,9 @@ REFUSALS = [
     pytest.param(S(C + ["internal"], ["w", "w"]),
                  "net.json: key 'classes.single.internal': class single: duplicate name (value: ['w', 'w'])", id="names_dup"),
     pytest.param(S(C + ["states"], []),
-                 "net.json: key 'classes.single': class single: state, input and internal names must be distinct and states non-empty", id="states_empty"),
+                 "net.json: key 'classes.single': class single: state, input, internal and parameter names must be distinct and states non-empty", id="states_empty"),
     pytest.param(S(C + ["internal"], ["x"]),
-                 "net.json: key 'classes.single': class single: state, input and internal names must be distinct and states non-empty", id="names_clash"),
+                 "net.json: key 'classes.single': class single: state, input, internal and parameter names must be distinct and states non-empty", id="names_clash"),
     pytest.param(S(C + ["dynamics"], "x"),
                  "net.json: key 'classes.single.dynamics': class single: expected a table (value: 'x')", id="dyn_not_table"),
     pytest.param(S(C + ["dynamics"], {"z": "x"}),
@@ -302,7 +302,7 @@ def test_every_refusal_of_the_network_names_key_class_value_and_fix(edit, messag
 def test_a_refusal_without_a_file_names_none():
     err = refusal(edited(S(["zzz"], 1)), file=None)
     assert (err.file, err.key, err.value) == (None, "network", None)
-    assert str(err) == "key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes and links"
+    assert str(err) == "key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes, links and tables"
 
 
 # --- size bounds: accepted at the bound, refused one past it -------------

@@ -1,4 +1,4 @@
-"""``python -m certify.check CERT --pub PUB``: the kernel's own verdict.
+"""``python -m certify.check CERT --pub PUB [--data DIR]``: the kernel's verdict.
 
 The command a sceptic runs: the trusted checker alone, no search code.
 It prints VALID, or INVALID with each failing obligation's id and paper
@@ -13,17 +13,17 @@ import sys
 from .errors import CertifyError
 from .verify import check_files
 
-USAGE = "usage: python -m certify.check CERT --pub PUB"
+USAGE = "usage: python -m certify.check CERT --pub PUB [--data DIR]"
 
 
 def main(argv=None):
     """Check one certificate; print the verdict and return the exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if len(argv) != 3 or argv[1] != "--pub":
+    if len(argv) not in (3, 5) or argv[1] != "--pub" or argv[3:4] not in ([], ["--data"]):
         print(USAGE, file=sys.stderr)
         return 2
     try:
-        verdict = check_files(argv[0], argv[2])
+        verdict = check_files(argv[0], argv[2], argv[4] if len(argv) == 5 else None)
     except CertifyError as err:
         print(f"UNREADABLE: {err.render()}", file=sys.stderr)
         return 2

@@ -35,7 +35,7 @@ import re
 from dataclasses import dataclass
 from functools import cached_property
 
-from . import expr
+from . import expr, tables
 from .errors import SpecError
 from .limits import LIMITS
 from .rational import read_rational
@@ -67,9 +67,10 @@ class SubsystemClass:
     lyapunov: object       # INF_NORM or a tree over states and primed states
     gains: dict            # gain name -> tree in r
     lyapunov_given: object = None   # V as written (a tree, or INF_NORM)
+    parameters: tuple = ()          # names each node binds (certify.check.tables)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Node:
     """A quotient node: a (sub-network, class), exceptional cell or node."""
 
@@ -80,7 +81,7 @@ class Node:
     key: tuple = ()        # structural identity; `name` is node_name(key)
 
 
-@dataclass(frozen=True, order=True)
+@dataclass(frozen=True, order=True, slots=True)
 class Edge:
     """A quotient edge: `source` influences `target` through `slot`."""
 
@@ -103,12 +104,16 @@ class Quotient:
             out[e.target].add(e.source)
         return {n: sorted(s) for n, s in out.items()}
 
+    @cached_property
+    def _slots(self):
+        out = {}
+        for e in self.edges:   # one pass for all nodes: never one pass per node
+            out.setdefault(e.target, {}).setdefault(e.slot, set()).add(e.source)
+        return out
+
     def slot_sources(self, target):
         """Return, per internal-input slot, the sorted source names."""
-        slots = {}
-        for e in self.edges:
-            if e.target == target:
-                slots.setdefault(e.slot, set()).add(e.source)
+        slots = self._slots.get(target, {})
         return [sorted(slots[k]) for k in sorted(slots)]
 
 
@@ -120,6 +125,7 @@ class Network:
     subnetworks: dict      # name -> dict(period, residues, offsets, exceptions, safe_set)
     nodes: dict            # finite node name -> dict(class, neighbours, safe_set)
     links: tuple           # (target subnet, virtual cell <= 0, source ref)
+    tables: dict = None    # the node and edge tables' {path, sha256, rows}
 
     def _real(self, ref, _depth=0):
         """Return a reference as a finite node name or a real (subnet, cell >= 1)."""
@@ -195,7 +201,7 @@ class Network:
 
     def _class_of(self, key):
         if key[0] == "node":
-            return self.classes[self.nodes[key[1]]["class"]]
+            return self.nodes[key[1]].get("bound") or self.classes[self.nodes[key[1]]["class"]]
         return self.classes[key[2] if key[1] == "class" else _cell(self.subnetworks[key[0]], key[2])[0]]
 
     def neighbours_of(self, subnet, cell):
@@ -258,7 +264,8 @@ class Network:
         for name, spec in self.nodes.items():
             visit(("node", name), f"node {name}", spec["safe_set"], f"node {name}",
                   spec["neighbours"])
-        return Quotient(dict(sorted(nodes.items())), tuple(sorted(edges)))
+        return Quotient(dict(sorted(nodes.items())),
+                        tuple(sorted(edges, key=lambda e: (e.target, e.source, e.slot))))
 
     def fold_size(self):
         """Return how many cells `quotient` visits, to bound it first."""
@@ -357,14 +364,16 @@ _CLASS_KEYS = ("states", "inputs", "internal", "outputs", "dynamics", "output_ma
 
 def _load_class(name, raw):
     key = f"classes.{name}"
-    raw = exact_keys(raw, key, _CLASS_KEYS, cls=name, fix=f"use only {sorted(_CLASS_KEYS)}")
+    raw = exact_keys(raw, key, _CLASS_KEYS, ("parameters",), cls=name,
+                     fix=f"use only {sorted(_CLASS_KEYS + ('parameters',))}")
     states, inputs, internal, outputs = (_names(raw[k], f"{key}.{k}", name) for k in _CLASS_KEYS[:4])
-    if not states or len(set(states + inputs + internal)) != len(states + inputs + internal):
-        raise SpecError("state, input and internal names must be distinct and states non-empty",
-                        key=key, cls=name)
+    par = _names(raw.get("parameters", []), f"{key}.parameters", name)
+    if not states or len(set(states + inputs + internal + par)) != len(states + inputs + internal + par):
+        raise SpecError("state, input, internal and parameter names must be distinct and states "
+                        "non-empty", key=key, cls=name)
     dynamics = _exprs(raw["dynamics"], f"{key}.dynamics", name, states,
-                      states + inputs + internal, "dynamics")
-    output_map = _exprs(raw["output_map"], f"{key}.output_map", name, outputs, states,
+                      states + inputs + internal + par, "dynamics")
+    output_map = _exprs(raw["output_map"], f"{key}.output_map", name, outputs, states + par,
                         "output_map")
     boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
@@ -376,10 +385,10 @@ def _load_class(name, raw):
         diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
         raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
                         key=f"{key}.gains", cls=name, equation="(16)–(18)")
-    gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",)) for g in GAIN_NAMES}
+    gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}
     return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map, *boxes,
                           INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov, gains,
-                          lyapunov)
+                          lyapunov, par)
 
 
 def _is_inf_norm(tree, states):
@@ -411,7 +420,7 @@ def _offsets(value, key):
     return out
 
 
-def load_network(data, file=None):
+def load_network(data, file=None, base=None, signed=False):
     """Validate a network's JSON form and parse it.
 
     Parameters
@@ -421,6 +430,10 @@ def load_network(data, file=None):
         read from TOML, or the normalized form a certificate embeds.
     file : str, optional
         The file it came from, for error messages.
+    base : str or Path, optional
+        The directory its ``tables`` lie in.
+    signed : bool
+        A certificate's network: each table must give its sha256.
 
     Returns
     -------
@@ -432,7 +445,7 @@ def load_network(data, file=None):
         Naming the key, class and value that is wrong.
     """
     try:
-        return _load(data)
+        return _load(data, base, signed)
     except SpecError as err:
         raise err.in_file(file)
 
@@ -447,9 +460,9 @@ def _named(raw, key, most, too_many, bad_name, taken=()):
     return raw
 
 
-def _load(data):
-    data = exact_keys(data, "network", (), ("classes", "subnetworks", "nodes", "links"),
-                      fix="use classes, subnetworks, nodes and links")
+def _load(data, base, signed):
+    data = exact_keys(data, "network", (), ("classes", "subnetworks", "nodes", "links", "tables"),
+                      fix="use classes, subnetworks, nodes, links and tables")
     raw = table(data.get("classes", {}), "classes")
     if not raw or len(raw) > LIMITS["classes"]:
         raise SpecError(f"a network needs 1 to {LIMITS['classes']} classes", key="classes")
@@ -460,6 +473,9 @@ def _load(data):
         if not isinstance(value, str) or value not in classes:
             raise SpecError(f"unknown class {repr(value)[:40]}", key=key,
                             fix=f"use one of {sorted(classes)}")
+        if classes[value].parameters:
+            raise SpecError(f"class {value} has parameters", key=key,
+                            fix="bind them per node: put its nodes in the node table")
         return value
 
     subnets = {}
@@ -519,6 +535,16 @@ def _load(data):
                        not in raw else _box(raw["safe_set"], f"{key}.safe_set", cls,
                                             classes[cls].states)}
 
+    refs = None
+    if "tables" in data:
+        def dims(ref):   # the outputs of a finite node's or a real cell's class, or None
+            subnet, _, cell = ref.partition(":")
+            cls = nodes[ref]["class"] if ref in nodes else _cell(subnets[subnet], int(cell))[0] \
+                if subnet in subnets and re.fullmatch(r"[1-9][0-9]{0,6}", cell) else None
+            return cls and len(classes[cls].outputs)
+        rows, refs = tables.load_tables(data["tables"], classes, set(subnets) | set(nodes),
+                                        dims, base, signed)
+        nodes.update(rows)
     links = []
     raw_links = data.get("links", [])
     if not isinstance(raw_links, list) or len(raw_links) > LIMITS["links"]:
@@ -539,7 +565,7 @@ def _load(data):
         links.append((link["target"], cell, link["source"]))
     if not subnets and not nodes:
         raise SpecError("a network needs at least one sub-network or node", key="network")
-    net = Network(classes, subnets, nodes, tuple(links))
+    net = Network(classes, subnets, nodes, tuple(links), refs)
     if net.fold_size() > LIMITS["fold_cells"]:   # bound the fold before anyone does it
         raise SpecError(f"the network needs {net.fold_size()} cells to fold, more than "
                         f"{LIMITS['fold_cells']}", key="subnetworks",

@@ -53,7 +53,7 @@ _ZERO, _ONE = Fraction(0), Fraction(1)
 NOT_LINEAR = "not c*r"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Obligation:
     """One discharged obligation: ``holds`` is True, False or None.
 
@@ -235,7 +235,14 @@ def undefined(node, quotient):
     W is the node's internal-input box; a divisor whose interval
     enclosure over the box contains 0 counts as undefined.
     """
-    cls = node.cls
+    cls, todo = node.cls, [*node.cls.dynamics, *node.cls.output_map, *(
+        t for slot in quotient.slot_sources(node.name) for s in slot
+        for t in quotient.nodes[s].cls.output_map)]
+    while todo and todo[-1][0] != "div":   # no division: defined everywhere, no boxes needed
+        t = todo.pop()
+        todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
+    if not todo:
+        return None
     box = dict(zip(cls.states, cls.state_set))
     box.update((n, s[1:] if s[0] == "box" else (s[1][0], s[1][-1]))
                for n, s in zip(cls.inputs, cls.input_set))

@@ -12,7 +12,6 @@ finite node entries; `bind` puts a node's parameters into its class.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import hashlib
 import re
@@ -23,24 +22,20 @@ from .errors import SpecError
 from .limits import LIMITS
 from .rational import read_rational
 
-__all__ = ["read_table", "load_tables", "bind", "table_path"]
+__all__ = ["read_table", "load_tables", "bind", "merge_parameters", "PARAMETER_COLUMNS"]
 
 MAX_LINE = 1 << 16
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 _PART = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,127}")
-
-
-def table_path(value, key, base):
-    """Return a table's file under `base`: a relative path, no '..'."""
-    parts = value.split("/") if isinstance(value, str) and len(value) < 1024 else [""]
-    if len(parts) > 8 or not all(_PART.fullmatch(p) for p in parts):
-        raise SpecError("a table path is relative, with no '..' or hidden parts", key=key,
-                        value=repr(value), fix='e.g. nodes = "rooms.csv"')
-    return Path(base, *parts)
+PARAMETER_COLUMNS = ("node", "varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi",
+                     "lambda", "sigma")
 
 
 def read_table(path, shown, columns, convert, sha256=None):
     """Stream a CSV table through `convert`, hashing its bytes.
+
+    Plain CSV: one row a line, cells split at commas, no quoting (names
+    and numbers need none).
 
     Parameters
     ----------
@@ -58,8 +53,8 @@ def read_table(path, shown, columns, convert, sha256=None):
 
     Returns
     -------
-    (list, str, int)
-        The header, the sha256 hex digest and the number of data rows.
+    (str, int)
+        The sha256 hex digest and the number of data rows.
 
     Raises
     ------
@@ -68,80 +63,74 @@ def read_table(path, shown, columns, convert, sha256=None):
         hash mismatch, else the first bad row.
     """
     from .verify import open_input   # verify imports the network, which imports this
-    digest, size, most = hashlib.sha256(), 0, LIMITS["table_bytes"]
-    first, n, header = None, 0, None
+    digest, size, first, n, header = hashlib.sha256(), 0, None, -1, None
     with open_input(path, SpecError) as fh:
-        def lines():
-            nonlocal size
-            while line := fh.readline(MAX_LINE + 1):
-                size += len(line)
-                if size > most or len(line) > MAX_LINE:
-                    raise SpecError(f"table larger than {most} bytes or a line longer than "
-                                    f"{MAX_LINE} bytes; refused", file=f"{shown}, row {n + 1}",
-                                    fix="split the network or see docs/limits.md")
-                digest.update(line)
-                yield line.decode("utf-8", "replace")
-        reader = csv.reader(lines(), strict=True)
-        while True:
-            try:
-                cells = next(reader, None)
-            except csv.Error as err:
-                cells, first = [], first or SpecError(f"not CSV: {err}", file=f"{shown}, row {n + 1}")
-            if cells is None:
-                break
-            if header is None:
-                header, cells = cells, None
-                try:
-                    columns(header)
-                except SpecError as err:
-                    first = err.in_file(f"{shown}, header")
-                continue
-            n += 1
-            if n > LIMITS["table_rows"]:
-                raise SpecError(f"table with more than {LIMITS['table_rows']} rows; refused",
-                                file=shown, fix="split the network or see docs/limits.md")
-            if first is None:
-                try:
-                    if len(cells) != len(header):
-                        raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
+        while line := fh.readline(MAX_LINE + 1):
+            size, n = size + len(line), n + 1
+            if size > LIMITS["table_bytes"] or n > LIMITS["table_rows"] or len(line) > MAX_LINE:
+                raise SpecError(f"table over {LIMITS['table_bytes']} bytes or {LIMITS['table_rows']}"
+                                f" rows, or a line over {MAX_LINE} bytes; refused",
+                                file=f"{shown}, row {n}", fix="split the network (docs/limits.md)")
+            digest.update(line)
+            cells = line.decode("utf-8", "replace").rstrip("\r\n").split(",")
+            try:   # a bad row is raised once the hash matched: tampering is named first
+                if first is not None:
+                    continue
+                if header is None:
+                    header = columns(cells) or cells
+                elif len(cells) != len(header):
+                    raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
+                else:
                     convert(n, cells, header)
-                except SpecError as err:
-                    first = err.in_file(f"{shown}, row {n}")
-    actual = digest.hexdigest()
-    if sha256 is not None and actual != sha256:
-        raise SpecError(f"sha256 is {actual[:16]}... but the certificate says "
-                        f"{str(sha256)[:16]}...", file=shown,
-                        fix="restore the table the certificate was signed with, or give "
-                        "--data DIR where it lies")
-    if header is None and first is None:
-        first = SpecError("empty table: no header", file=shown)
-    if first is not None:
-        raise first
-    return header, actual, n
+            except SpecError as err:
+                first = err.in_file(f"{shown}, " + (f"row {n}" if n else "header"))
+    if sha256 is not None and digest.hexdigest() != sha256:
+        raise SpecError(f"sha256 is {digest.hexdigest()[:16]}... but the certificate says "
+                        f"{str(sha256)[:16]}...", file=shown, fix="restore the table the "
+                        "certificate was signed with, or give --data DIR where it lies")
+    if first or header is None:
+        raise first or SpecError("empty table: no header", file=shown)
+    return digest.hexdigest(), n
 
 
-def _header(names):
-    def check(header):
-        if tuple(header[:len(names)]) != names:
-            raise SpecError(f"the header must begin {','.join(names)}", value=",".join(header))
+def _read(entry, key, base, names, convert, signed, error=SpecError):
+    """Read one table of a spec (a path) or certificate ({path, sha256, rows})."""
+    from .reading import exact_keys
+    entry = exact_keys(entry, key, ("path", "sha256", "rows"), error=error) \
+        if signed or isinstance(entry, dict) else {"path": entry}
+    parts = entry["path"].split("/") if isinstance(entry["path"], str) else [""]
+    if len(parts) > 8 or not all(_PART.fullmatch(p) for p in parts):
+        raise error("a table path is relative, with no '..' or hidden parts", key=key,
+                    value=repr(entry["path"]), fix='e.g. nodes = "rooms.csv"')
+    if base is None:
+        raise error("this network's nodes are in CSV tables", key=key,
+                    fix="give the directory that holds them (certify check --data DIR)")
+
+    def columns(header):
         rest = header[len(names):]
-        if not all(NAME.fullmatch(c) for c in rest) or len(set(rest)) != len(rest):
-            raise SpecError("parameter columns must be distinct names", value=",".join(rest))
-    return check
+        if tuple(header[:len(names)]) != names or not all(NAME.fullmatch(c) for c in rest) \
+                or len(set(rest)) != len(rest):
+            raise SpecError(f"the header is {','.join(names)} and distinct parameter names",
+                            value=",".join(header))
+    digest, rows = read_table(Path(base, *parts), entry["path"], columns, convert,
+                              entry.get("sha256"))
+    if entry.get("rows", rows) != rows:
+        raise error(f"the table has {rows} rows, not {entry['rows']}", file=entry["path"])
+    return {"path": entry["path"], "sha256": digest, "rows": rows}
 
 
 def _fail(message, value, fix=None):
     raise SpecError(message, value=value, fix=fix)
 
 
-def load_tables(raw, classes, taken, dims, base, normalized):
+def load_tables(raw, classes, taken, dims, base, signed):
     """Read the node and edge tables into finite node entries.
 
     Parameters
     ----------
     raw : dict
-        ``{nodes, edges}``: paths (a spec) or ``{path, sha256, rows}``
-        (a certificate, whose hashes and row counts must match).
+        ``{nodes, edges}``, each a path (a spec) or ``{path, sha256,
+        rows}`` (a certificate: the hash and row count must match).
     classes : dict
         Class name -> SubsystemClass.
     taken : set of str
@@ -149,32 +138,22 @@ def load_tables(raw, classes, taken, dims, base, normalized):
     dims : callable
         ``dims(ref)``: the output count of a finite node's or a
         SUBNET:INDEX cell's class, None if there is no such node.
-    base : str or Path
+    base : str or Path or None
         The directory the paths are relative to.
-    normalized : bool
-        Whether `raw` is the normalized form.
+    signed : bool
+        Whether `raw` is a certificate's: then each table has its hash.
 
     Returns
     -------
     (dict, dict)
-        Node name -> ``{class, neighbours, safe_set, parameters, row}``
-        in table order, and the normalized ``tables`` entry.
+        Node name -> ``{class, neighbours, safe_set, parameters, row,
+        bound}`` in table order (``bound``: the class with the node's
+        parameters put in), and the normalized ``tables`` entry.
     """
-    from .reading import exact_keys, integer
+    from .reading import exact_keys
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
-    refs = {}
-    for k in ("nodes", "edges"):
-        entry = raw[k]
-        if normalized:
-            entry = exact_keys(entry, f"tables.{k}", ("path", "sha256", "rows"))
-            integer(entry["rows"], f"tables.{k}.rows", 0, LIMITS["table_rows"])
-        refs[k] = entry if normalized else {"path": entry}
-        table_path(refs[k]["path"], f"tables.{k}", base)
-    if base is None:
-        raise SpecError("this network's nodes are in CSV tables", key="tables",
-                        fix="give the directory that holds them (certify check --data DIR)")
-    nodes, out = {}, {}
+    nodes, slots, bound = {}, {}, {}
 
     def node(n, cells, header):
         name, cls = cells[0], cells[1]
@@ -184,61 +163,45 @@ def load_tables(raw, classes, taken, dims, base, normalized):
         c = classes.get(cls) or _fail(f"unknown class {cls[:40]!r}", cls,
                                       f"use one of {sorted(classes)[:8]}")
         values = dict(zip(header[2:], cells[2:]))
-        for p in c.parameters:
-            if values.get(p, "") == "":
-                _fail(f"missing parameter {p!r} of class {cls}", name, f"give column {p}")
-        extra = [p for p, v in values.items() if v != "" and p not in c.parameters]
-        if extra:
-            _fail(f"class {cls} has no parameter {extra[0]!r}", name, "leave that cell empty")
+        bad = sorted(set(c.parameters) ^ {p for p, v in values.items() if v})
+        if bad:
+            _fail(f"{'missing' if bad[0] in c.parameters else 'unexpected'} parameter {bad[0]!r} "
+                  f"of class {cls}", name, "give every parameter of its class, and only those")
+        values = tuple(read_rational(values[p], key=p, decimals=True, error=SpecError)
+                       for p in c.parameters)
+        if (cls, values) not in bound:   # nodes that bind the same values share one class
+            bound[cls, values] = bind(c, values, f"{cls}[{name}]") if values else c
         nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n,
-                       "parameters": tuple(read_rational(values[p], key=p, decimals=True,
-                                                         error=SpecError) for p in c.parameters)}
-    paths = {k: table_path(refs[k]["path"], f"tables.{k}", base) for k in refs}
-    _, out["nodes"], rows = read_table(paths["nodes"], refs["nodes"]["path"],
-                                            _header(("name", "class")), node,
-                                            refs["nodes"].get("sha256"))
-    slots, first = {}, {}
-    names = sys.intern
+                       "parameters": values, "bound": bound[cls, values]}
 
     def edge(n, cells, _):
         target, slot, source = cells
         if target not in nodes:
             _fail("the target is not a node of the node table", target)
-        if not re.fullmatch(r"[1-9][0-9]{0,2}", slot) or int(slot) > LIMITS["offsets"]:
+        if not re.fullmatch(r"[1-9][0-9]?", slot) or int(slot) > LIMITS["offsets"]:
             _fail(f"slot is an integer 1..{LIMITS['offsets']}", slot)
         if source == target:
             _fail(f"node {target} lists itself as an in-neighbour", source, "N_i excludes i")
         if source not in nodes and dims(source) is None:
             _fail("edge from a missing node", source, "name a node or a cell such as G1:3")
-        got = slots.setdefault(target, {})
-        if int(slot) in got:
+        source = sys.intern(source)   # a million edges share their sources' names
+        if slots.setdefault(target, {}).setdefault(int(slot), source) is not source:
             _fail(f"slot {slot} of {target} is given twice", source)
-        got[int(slot)] = names(source)
-        first.setdefault(target, n)
-    _, out["edges"], erows = read_table(paths["edges"], refs["edges"]["path"],
-                                        _header(("target", "slot", "source")), edge,
-                                        refs["edges"].get("sha256"))
-    for k, count in (("nodes", rows), ("edges", erows)):
-        if normalized and refs[k]["sha256"] == out[k] and refs[k]["rows"] != count:
-            raise SpecError(f"the table has {count} rows, not {refs[k]['rows']}",
-                            file=refs[k]["path"])
+    refs = {"nodes": _read(raw["nodes"], "tables.nodes", base, ("name", "class"), node, signed),
+            "edges": _read(raw["edges"], "tables.edges", base, ("target", "slot", "source"), edge,
+                           signed)}
     for name, entry in nodes.items():
         got, cls = slots.get(name, {}), classes[entry["class"]]
-        where = (refs["edges"]["path"], first[name]) if name in first else \
-            (refs["nodes"]["path"], entry["row"])
-        if sorted(got) != list(range(1, len(got) + 1)):
-            raise SpecError(f"the slots of {name} are {sorted(got)}, not 1..{len(got)}",
-                            file=f"{where[0]}, row {where[1]}", fix="number slots from 1")
         entry["neighbours"] = [got[k] for k in sorted(got)]
         width = sum(len(classes[nodes[s]["class"]].outputs) if s in nodes else dims(s)
                     for s in entry["neighbours"])
-        if width != len(cls.internal):
-            raise SpecError(f"node {name} has {len(cls.internal)} internal inputs but its "
-                            f"{len(got)} edges bring {width} outputs", cls=cls.name,
-                            file=f"{where[0]}, row {where[1]}", equation="(2)",
-                            fix="give one edge per in-neighbour, slots 1..k")
-    return nodes, {k: {"path": refs[k]["path"], "sha256": out[k], "rows": c}
-                   for k, c in (("nodes", rows), ("edges", erows))}
+        if sorted(got) != list(range(1, len(got) + 1)) or width != len(cls.internal):
+            raise SpecError(f"node {name} has {len(cls.internal)} internal inputs but the edge "
+                            f"table brings {width} outputs in slots {sorted(got)}", cls=cls.name,
+                            file=f"{refs['nodes']['path']}, row {entry['row']}", equation="(2)",
+                            fix=f"give one row of {refs['edges']['path']} per in-neighbour "
+                            "output, in slots 1, 2, ...")
+    return nodes, refs
 
 
 def bind(cls, values, name):
@@ -249,14 +212,52 @@ def bind(cls, values, name):
     """
     env = {p: ("num", v) for p, v in zip(cls.parameters, values)}
 
-    def sub(t):
-        if t[0] == "var":
-            return env.get(t[1], t)
-        if t[0] == "num":
-            return t
-        if t[0] == "call":
-            return ("call", t[1], tuple(sub(a) for a in t[2]))
-        return (t[0], *(sub(a) if isinstance(a, tuple) else a for a in t[1:]))
+    def sub(t):   # a subtree without parameters is shared, not copied
+        if t[0] in ("var", "num"):
+            return env.get(t[1], t) if t[0] == "var" else t
+        new = (t[0], t[1], tuple(map(sub, t[2]))) if t[0] == "call" else \
+            (t[0], *(sub(a) if isinstance(a, tuple) else a for a in t[1:]))
+        return t if new == t else new
     return dataclasses.replace(cls, name=name, parameters=(), dynamics=tuple(map(sub, cls.dynamics)),
                                output_map=tuple(map(sub, cls.output_map)),
                                gains={g: sub(t) for g, t in cls.gains.items()})
+
+
+def merge_parameters(payload, network, quotient, base):
+    """Return the payload with its per-node parameters table read in.
+
+    The table (``parameters_table``: path, sha256, rows) has one row per
+    node of the node table, in its order: the node's numbers, φ per
+    sorted in-neighbour (space-separated), its SCC's λ and its σ. An
+    SCC with a table node must be all table nodes, with one λ.
+    """
+    from .errors import FormatError
+    from .obligations import sccs
+    order = [n for n, e in network.nodes.items() if "row" in e]
+    sources, classes, claims = quotient.in_neighbours(), dict(payload["classes"]), {}
+
+    def row(n, cells, _):
+        node, phi = cells[0], cells[6].split(" ") if cells[6] else []
+        if n > len(order) or node != order[n - 1]:
+            _fail("not the node of this row in the node table", node,
+                  "write one row per table node, in the node table's order")
+        if len(phi) != len(sources[node]):
+            _fail(f"phi gives {len(phi)} values for {len(sources[node])} in-neighbours", cells[6])
+        classes[node] = dict(zip(PARAMETER_COLUMNS[1:6], cells[1:6]),
+                             phi=dict(zip(sources[node], phi)))
+        claims[node] = cells[7:]
+    _read(payload["parameters_table"], "parameters_table", base, PARAMETER_COLUMNS, row, True,
+          FormatError)
+    if len(claims) != len(order):
+        raise FormatError(f"the parameters table has {len(claims)} rows for {len(order)} "
+                          "table nodes", key="parameters_table", fix="one row per table node")
+    small_gain = list(payload["small_gain"])
+    for scc in sccs(quotient):
+        inside = {n in claims for n in scc}
+        if inside == {True} and len({claims[n][0] for n in scc}) == 1:
+            small_gain.append({"scc": list(scc), "lambda": claims[scc[0]][0],
+                               "sigma": {n: claims[n][1] for n in scc}})
+        elif True in inside:
+            raise FormatError("an SCC with a table node needs all its nodes in the tables, "
+                              "with one λ", key="parameters_table", value=list(scc[:4]))
+    return {**payload, "classes": classes, "small_gain": small_gain}

@@ -14,7 +14,7 @@ import os
 import stat
 from dataclasses import dataclass
 
-from . import envelope, obligations, optimality
+from . import envelope, obligations, optimality, tables
 from .errors import CertifyError, FormatError
 from .network import load_network
 from .reading import exact_keys
@@ -25,7 +25,7 @@ __all__ = ["Verdict", "check_certificate", "check_payload", "check_files", "open
 FORMAT = "certify/1"
 PAYLOAD_KEYS = {"format", "network", "network_sha256", "precision", "epsilon",
                 "classes", "small_gain", "obligations", "design"}
-OPTIONAL_KEYS = {"optimality"}
+OPTIONAL_KEYS = {"optimality", "parameters_table"}
 MAX_KEY_BYTES = 16 << 10   # a PEM public key
 
 
@@ -102,8 +102,11 @@ def read_file(path, limit, error=FormatError):
     return data
 
 
-def check_files(cert, pub):
+def check_files(cert, pub, data=None):
     """Check a certificate file against a public-key file.
+
+    A network's CSV tables are read from `data`, by default the
+    certificate's directory; its parameters table from beside it.
 
     Returns
     -------
@@ -120,7 +123,9 @@ def check_files(cert, pub):
     except CertifyError as err:
         raise err.in_file(pub) from None
     try:
-        return check_certificate(read_file(cert, envelope.MAX_ENVELOPE_BYTES), pem)
+        beside = os.path.dirname(os.path.abspath(cert))
+        return check_certificate(read_file(cert, envelope.MAX_ENVELOPE_BYTES), pem,
+                                 data or beside, beside)
     except CertifyError as err:
         raise err.in_file(cert) from None
 
@@ -141,7 +146,7 @@ def _shape(payload):
         raise FormatError("network_sha256 must be a hex string", key="network_sha256")
 
 
-def check_certificate(envelope_bytes, public_key_pem):
+def check_certificate(envelope_bytes, public_key_pem, data=None, beside=None):
     """Check a signed certificate against a public key.
 
     Parameters
@@ -150,6 +155,9 @@ def check_certificate(envelope_bytes, public_key_pem):
         The certificate file (a DSSE envelope).
     public_key_pem : bytes
         The signer's Ed25519 public key, SubjectPublicKeyInfo PEM.
+    data, beside : str, optional
+        The directories of the network's tables and of the parameters
+        table (by default `data`).
 
     Returns
     -------
@@ -172,13 +180,13 @@ def check_certificate(envelope_bytes, public_key_pem):
     if envelope.canonical_json(payload) != env.payload:   # the signer writes RFC 8785 only
         raise FormatError("the payload is not canonical JSON (RFC 8785)", key="payload",
                           fix="sign the canonical form, as certify design does")
-    obs, problems, network, quotient, params = _check(payload)
+    obs, problems, network, quotient, params = _check(payload, data, beside)
     unverified = tuple(o.id for o in obs if o.holds is None)
     valid = not problems and all(o.holds is True for o in obs)
     return Verdict(valid, obs, payload, digest, unverified, problems, network, quotient, params)
 
 
-def check_payload(payload):
+def check_payload(payload, data=None, beside=None):
     """Discharge every obligation of a payload, signature aside.
 
     ``certify design`` runs it on what it is about to sign, so it never
@@ -189,24 +197,27 @@ def check_payload(payload):
     (tuple of Obligation, tuple of str)
         The obligations and the problems that are not obligations.
     """
-    return _check(payload)[:2]
+    return _check(payload, data, beside)[:2]
 
 
-def _check(payload):
+def _check(payload, data=None, beside=None):
     _shape(payload)
     try:
-        network = load_network(payload["network"])
+        network = load_network(payload["network"], base=data, signed=True)
         quotient = network.quotient()
     except CertifyError as err:
         raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
-                          fix=err.fix) from None
+                          fix=err.fix, file=err.file) from None
     problems = []
     claimed = payload["network_sha256"]
     actual = envelope.sha256_hex(envelope.canonical_json(payload["network"]))
     if claimed != actual:
         problems.append(f"network_sha256 is {claimed[:16]}... but the embedded network "
                         f"hashes to {actual[:16]}...")
-    params = obligations.read_parameters(payload, quotient)
+    # the table's text is read into exact numbers, then dropped before the obligations
+    params = obligations.read_parameters(tables.merge_parameters(
+        payload, network, quotient, beside or data) if "parameters_table" in payload else payload,
+        quotient)
     obs = obligations.discharge(payload, quotient, params)
     if "optimality" in payload:
         obs += tuple(optimality.check_optimality(payload, quotient, params))

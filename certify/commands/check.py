@@ -1,4 +1,4 @@
-"""``certify check CERT --pub PUB [--json]``: the trusted verdict, explained.
+"""``certify check CERT --pub PUB [--data DIR] [--json]``: the trusted verdict, explained.
 
 The kernel (`certify.check.verify`) decides; this command prints its
 verdict with the sentences of `certify.explain`. Exit 0 when the
@@ -24,6 +24,9 @@ def add_arguments(parser):
     """Declare the arguments of ``certify check``."""
     parser.add_argument("cert", help="the certificate (a DSSE envelope)")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
+    parser.add_argument("--data", metavar="DIR",
+                        help="the directory of the network's CSV tables (default: the "
+                        "certificate's directory)")
     parser.add_argument("--json", action="store_true", help="print the verdict as JSON")
     parser.add_argument("--allow-unverified", action="store_true",
                         help="accept obligations certify cannot decide (another V, nonlinear "
@@ -37,7 +40,7 @@ def run(args):
     if hasattr(sys.stdout, "reconfigure"):
         sys.stdout.reconfigure(errors="backslashreplace")
     try:
-        verdict = check_files(args.cert, args.pub)
+        verdict = check_files(args.cert, args.pub, args.data)
     except CertifyError as err:
         message = err.render()
         what = "the public key" if err.file == args.pub else "the certificate"

@@ -16,7 +16,6 @@ from fractions import Fraction
 
 from certify.check.controller import KINDS, check_controller, grid_limit, read_controller
 from certify.check.errors import CertifyError
-from certify.check.network import load_network
 from certify.check.verify import check_files, open_input
 
 __all__ = ["add_arguments", "run", "offence_json"]
@@ -66,7 +65,7 @@ def run(args):
             return _say(args, 1, dict(base, safe=False, error="the certificate does not verify",
                                       reasons=why),
                         "UNSAFE: the certificate does not verify: " + "; ".join(why))
-        network = load_network(verdict.payload["network"])  # K1: verdict.network once it lands
+        network = verdict.network   # parsed with its tables by the check
         quotient = network.quotient()
         try:
             node = network.node_of(args.cell) if args.cell else None

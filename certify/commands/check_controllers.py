@@ -24,7 +24,6 @@ def run(args):
     """Check every controller of ``args.controller``; return the exit code."""
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
     from certify.check.errors import CertifyError
-    from certify.check.network import load_network
     from certify.check.verify import check_files, read_file
     from certify.explain import detail
     from certify.commands.check_controller import offence_json
@@ -61,7 +60,7 @@ def run(args):
         else:
             print("UNSAFE: the certificate does not verify: " + "; ".join(why))
         return 1
-    network = load_network(verdict.payload["network"])
+    network = verdict.network
     rows = []
     for path in bar(files, desc="check-controller", unit="file", quiet=args.json):
         try:

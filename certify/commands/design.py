@@ -56,23 +56,46 @@ def add_arguments(parser):
 
 
 def build_payload(args):
-    """Return the payload that the options describe."""
+    """Return the payload that the options describe.
+
+    A network with CSV tables gets its parameters table, written beside
+    ``-o`` as ``<stem>.parameters.csv`` (without ``-o``, to a temporary
+    directory for the self-check only).
+    """
+    import tempfile
+    from pathlib import Path
+
+    from certify.certificate import tabulate
     from certify.check.errors import CertifyError
 
     try:
-        payload = _build(args)
-        _as_check_would(payload, getattr(args, "allow_unverified", False))
+        payload, network = _build(args)
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(args.output) if args.output else Path(tmp, Path(args.spec).stem)
+            payload, table = tabulate(payload, network, out.stem + ".parameters.csv")
+            if table is not None:
+                _write(out.with_name(out.stem + ".parameters.csv"), table)
+            _as_check_would(payload, getattr(args, "allow_unverified", False),
+                            Path(args.spec).parent, out.parent)
         return payload
     except CertifyError as err:
         raise err.in_file(args.spec)
 
 
-def _as_check_would(payload, allow_unverified):
+def _write(path, data):
+    try:
+        path.write_bytes(data)
+    except OSError as err:
+        raise CertifyError(f"cannot write the parameters table: {err.strerror}",
+                           file=str(path)) from None
+
+
+def _as_check_would(payload, allow_unverified, data=None, beside=None):
     """Refuse a payload that ``certify check`` would refuse, in its words."""
     from certify.explain import describe
     from certify.check.verify import check_payload
 
-    obs, problems = check_payload(payload)
+    obs, problems = check_payload(payload, data, beside)
     bad = [o for o in obs if o.holds is False or (o.holds is None and not allow_unverified)]
     if problems or bad:
         raise DesignError("certify check would refuse this design: "
@@ -91,7 +114,7 @@ def _build(args):
         if precision is None:
             raise _usage("--precision is required", "--precision",
                          "give the desired ϖ, e.g. --precision 4/5")
-        return certificate.algorithm1(network, precision, eta_x, eta_u, args.cells)
+        return certificate.algorithm1(network, precision, eta_x, eta_u, args.cells), network
 
     if args.optimize == "precision" and eta_x is None:
         raise _usage("--optimize precision needs --eta-x", "--eta-x",
@@ -100,7 +123,7 @@ def _build(args):
         raise _usage("--optimize grid needs --precision", "--precision",
                      "give the desired ϖ, e.g. --precision 4/5")
     return certificate.optimal(network, args.optimize, precision=precision, eta_x=eta_x,
-                               eta_u=eta_u, cost=args.cost, cells=args.cells)
+                               eta_u=eta_u, cost=args.cost, cells=args.cells), network
 
 
 def _table(payload):
@@ -153,4 +176,10 @@ def run(args):
         print(_table(payload))
         if args.output:
             print(f"signed certificate written to {args.output}")
+        if args.output and "parameters_table" in payload:
+            where = os.path.dirname(os.path.abspath(args.output))
+            data = os.path.dirname(os.path.abspath(args.spec))
+            print(f"its per-node parameters: {os.path.join(where, payload['parameters_table']['path'])}"
+                  + ("" if where == data else f"; the network's tables are in {data}: "
+                     f"certify check {args.output} --pub PUB --data {data}"))
     return 0

@@ -47,7 +47,6 @@ def run(args):
     from certify import __version__
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
     from certify.check.errors import FormatError
-    from certify.check.network import load_network
     from certify.check.verify import check_files, read_file
     from certify.explain import detail
     from certify.export import c_header, c_name, csv_text, write_npz
@@ -62,7 +61,7 @@ def run(args):
     if not verdict.valid:
         why = list(verdict.problems) + [f"{o.id}: {detail(o, verdict.quotient)}" for o in verdict.failed]
         return _fail(f"the certificate {args.cert} does not verify: " + "; ".join(why[:3]))
-    network = load_network(verdict.payload["network"])
+    network = verdict.network
     quotient = network.quotient()
     source = Path(args.controller)
     many = source.is_dir()

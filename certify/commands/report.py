@@ -46,7 +46,6 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
     from certify import __version__
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
     from certify.check.envelope import keyid, load_public_key
-    from certify.check.network import load_network
     from certify.check.verify import MAX_KEY_BYTES, check_files, read_file
     from certify.progress import bar
     from certify.report import ReportInput, read_trajectories
@@ -57,7 +56,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
     kid = keyid(load_public_key(pem))
     quotient = network = None
     if verdict.payload is not None:
-        network = load_network(verdict.payload["network"])
+        network = verdict.network
         quotient = network.quotient()
     ctrls, checks = {}, {}
     if controllers:

@@ -90,7 +90,15 @@ def prepare(network, cells=None):
             raise DesignError(why, key=f"classes.{node.cls.name}", cls=node.cls.name, value=name,
                               equation="(1)", fix="keep every divisor away from 0 on the "
                               "state, input and internal-input sets")
-    reports = tuple(validate_class(c) for c in network.classes.values())
+    # A parametric class is validated as each node binds it; one report per class
+    # (the first unverified binding, else the first) keeps the payload small.
+    bound = {id(n.cls): n.cls for n in quotient.nodes.values() if n.cls.name not in network.classes}
+    reports = {}
+    for c in [c for c in network.classes.values() if not c.parameters] + list(bound.values()):
+        r, base = validate_class(c), c.name.partition("[")[0]
+        if base not in reports or reports[base].verified and not r.verified:
+            reports[base] = r
+    reports = tuple(reports.values())
     linear = {name: linear_gains(node.cls) for name, node in quotient.nodes.items()}
     return Prepared(network, quotient, linear, reports, cells)
 

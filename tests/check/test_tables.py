@@ -1,0 +1,191 @@
+"""The kernel's CSV tables: streamed, hashed, refused by row, before work.
+
+A certificate of a table network embeds each table's path, sha256 and
+row count; `certify check` reads them from ``--data DIR`` (by default the
+certificate's directory) and its per-node parameters table from beside
+the certificate. Every table that differs from the signed hash, and
+every bad row of a re-signed table, is refused before any obligation.
+"""
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from certify.check import obligations, tables
+from certify.check.envelope import canonical_json, read_envelope
+from certify.check.errors import FormatError, SpecError
+from certify.check.verify import check_files
+from certify.cli import main
+from certify.signing import sign_payload
+from tests.test_tables_spec import edit, write_building
+
+
+@pytest.fixture(scope="module")
+def signed(tmp_path_factory):
+    """A 40-room building, designed and signed into out/b.cert."""
+    root = tmp_path_factory.mktemp("building")
+    spec = write_building(root, 40)
+    assert main(["keygen", str(root / "keys")]) == 0
+    (root / "out").mkdir()
+    assert main(["design", str(spec), "--precision", "1", "--key", str(root / "keys/certify.key"),
+                 "-o", str(root / "out/b.cert")]) == 0
+    return root
+
+
+def copy(signed, tmp_path):
+    shutil.copytree(signed, tmp_path / "b")
+    return tmp_path / "b"
+
+
+def check(root, *data):
+    return main(["check", str(root / "out/b.cert"), "--pub", str(root / "keys/certify.pub"), *data])
+
+
+def payload(root):
+    return json.loads(read_envelope((root / "out/b.cert").read_bytes()).payload)
+
+
+def resign(root, change):
+    p = payload(root)
+    change(p)
+    (root / "out/b.cert").write_bytes(sign_payload(p, root / "keys/certify.key"))
+
+
+def test_the_certificate_embeds_hashes_not_rows(signed, capsys):
+    p = payload(signed)
+    assert p["network"]["nodes"] == {} and p["classes"] == {} and p["small_gain"] == []
+    assert p["network"]["tables"]["nodes"] == {"path": "rooms.csv", "rows": 40, "sha256":
+                                               hashlib.sha256((signed / "rooms.csv").read_bytes()).hexdigest()}
+    table = (signed / "out/b.parameters.csv").read_bytes()
+    assert p["parameters_table"] == {"path": "b.parameters.csv", "rows": 40,
+                                     "sha256": hashlib.sha256(table).hexdigest()}
+    rows = table.decode().splitlines()
+    assert rows[0] == ",".join(tables.PARAMETER_COLUMNS) and rows[1].startswith("r0,")
+    assert len(rows[1].split(",")[6].split(" ")) == 2          # phi of r0's two in-neighbours
+
+
+def test_check_finds_the_tables_with_data_and_the_parameters_beside_the_certificate(signed, capsys):
+    assert check(signed, "--data", str(signed)) == 0
+    out = capsys.readouterr().out
+    assert "VALID: the signature verifies and all" in out and "small_gain:r0+r1+r2" in out
+    assert check(signed) == 2          # out/ holds no rooms.csv
+    assert "out/rooms.csv: the embedded network: cannot read" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name, line, text", [
+    ("rooms.csv", 2, "r1,room,0.11,1/20,0.5"),            # a legal row, another a
+    ("links.csv", 3, "r1,1,r0"),                             # a legal edge, another source
+    ("out/b.parameters.csv", 2, None),                       # a number of r1
+])
+def test_a_table_that_differs_from_its_hash_is_refused(signed, tmp_path, capsys, monkeypatch,
+                                                       name, line, text):
+    root = copy(signed, tmp_path)
+    rows = (root / name).read_text().splitlines()
+    edit(root, name, line, text or rows[line].replace("1/20", "1/21", 1).replace(",0,", ",1/99,"))
+    monkeypatch.setattr(obligations, "discharge", None)      # refused before any obligation
+    assert check(root, "--data", str(root)) == 2
+    err = capsys.readouterr().err
+    assert f"{Path(name).name}: the embedded network: sha256 is" in err or \
+        f"{Path(name).name}: sha256 is" in err
+    assert "but the certificate says" in err and "--data DIR" in err
+
+
+def test_a_re_signed_parameters_table_is_read_by_row(signed, tmp_path, capsys):
+    root = copy(signed, tmp_path)
+    table = root / "out/b.parameters.csv"
+    rows = table.read_text().splitlines()
+    rows[1], rows[2] = rows[2], rows[1]
+    table.write_text("\n".join(rows) + "\n")
+
+    def rehash(p):
+        p["parameters_table"]["sha256"] = hashlib.sha256(table.read_bytes()).hexdigest()
+    resign(root, rehash)
+    assert check(root, "--data", str(root)) == 2
+    assert "b.parameters.csv, row 1: not the node of this row in the node table (value: r1)" \
+        in capsys.readouterr().err
+
+
+def test_a_re_signed_lie_in_the_parameters_table_fails_its_obligation(signed, tmp_path, capsys):
+    root = copy(signed, tmp_path)
+    table = root / "out/b.parameters.csv"
+    rows = [r.split(",") for r in table.read_text().splitlines()]
+    rows[5][3] = rows[5][4] = "10"                     # eta_x of r4 far beyond (19)
+    table.write_text("\n".join(",".join(r) for r in rows) + "\n")
+    resign(root, lambda p: p["parameters_table"].update(
+        sha256=hashlib.sha256(table.read_bytes()).hexdigest()))
+    assert check(root, "--data", str(root)) == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out and "quantization:r4" in out and "INVALID" in out
+
+
+def test_a_row_count_that_differs_from_the_signed_one_is_refused(signed, tmp_path, capsys):
+    root = copy(signed, tmp_path)
+    resign(root, lambda p: p["network"]["tables"]["edges"].update(rows=79))
+    assert check(root, "--data", str(root)) == 2
+    assert "links.csv: the embedded network: the table has 80 rows, not 79" in capsys.readouterr().err
+
+
+def test_a_bad_row_is_reported_only_once_the_hash_matched(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_bytes(b"name,class\nok,room\nbad,room,extra\n")
+    def header(h):
+        assert h == ["name", "class"]
+    seen = []
+    with pytest.raises(SpecError, match="t.csv, row 2: 3 cells but the header has 2"):
+        tables.read_table(path, "t.csv", header, lambda n, c, h: seen.append(c))
+    with pytest.raises(SpecError, match="t.csv: sha256 is .* but the certificate says 00000000"):
+        tables.read_table(path, "t.csv", header, lambda n, c, h: None, "0" * 64)
+    assert seen == [["ok", "room"]]
+
+
+def test_a_table_is_streamed_and_hashed_as_its_bytes(tmp_path):
+    path = tmp_path / "t.csv"
+    data = b"name,class\n" + b"".join(b"n%d,room\r\n" % k for k in range(10_000))
+    path.write_bytes(data)
+    rows = []
+    digest, n = tables.read_table(path, "t.csv", lambda h: None,
+                                  lambda n, c, h: rows.append((n, c, h)))
+    assert n == 10_000 and rows[-1] == (10_000, ["n9999", "room"], ["name", "class"])
+    assert digest == hashlib.sha256(data).hexdigest()
+
+
+def test_a_fifo_or_a_huge_line_is_refused(tmp_path, monkeypatch):
+    import os
+    os.mkfifo(tmp_path / "fifo.csv")
+    with pytest.raises(SpecError, match="not a regular file"):
+        tables.read_table(tmp_path / "fifo.csv", "fifo.csv", lambda h: None, lambda *a: None)
+    (tmp_path / "t.csv").write_bytes(b"name," + b"x" * (tables.MAX_LINE + 1) + b"\n")
+    with pytest.raises(SpecError, match="t.csv, row 0: table over .* or a line over 65536 bytes"):
+        tables.read_table(tmp_path / "t.csv", "t.csv", lambda h: None, lambda *a: None)
+
+
+def test_a_certificate_without_its_directory_names_data(signed):
+    env = (signed / "out/b.cert").read_bytes()
+    from certify.check.verify import check_certificate
+    with pytest.raises(FormatError, match="nodes are in CSV tables.*--data DIR"):
+        check_certificate(env, (signed / "keys/certify.pub").read_bytes())
+    assert check_files(signed / "out/b.cert", signed / "keys/certify.pub", signed).valid
+
+
+def test_a_signed_network_must_pin_every_table_by_its_hash(signed, tmp_path, capsys):
+    root = copy(signed, tmp_path)
+
+    def unpin(p):
+        p["network"]["tables"]["nodes"] = "rooms.csv"
+        p["network_sha256"] = hashlib.sha256(canonical_json(p["network"])).hexdigest()
+    resign(root, unpin)
+    assert check(root, "--data", str(root)) == 2
+    assert "key 'tables.nodes': the embedded network: expected a table" in capsys.readouterr().err
+
+
+def test_the_kernel_alone_reads_the_tables_from_data(signed, capsys):
+    from certify.check.__main__ import main as kernel
+    cert, pub = str(signed / "out/b.cert"), str(signed / "keys/certify.pub")
+    assert kernel([cert, "--pub", pub, "--data", str(signed)]) == 0
+    assert capsys.readouterr().out.startswith("VALID: ")
+    assert kernel([cert, "--pub", pub]) == 2 and "rooms.csv" in capsys.readouterr().err
+    assert kernel([cert, "--pub", pub, "--dat", str(signed)]) == 2
+    assert "usage: python -m certify.check CERT --pub PUB [--data DIR]" in capsys.readouterr().err
