@@ -34,6 +34,7 @@ sys.path.insert(0, str(ROOT))
 from certify.check.envelope import canonical_json  # noqa: E402
 from certify.check.rational import write_rational  # noqa: E402
 from certify.check.tables import PARAMETER_COLUMNS  # noqa: E402
+from certify.check.verify import FORMAT  # noqa: E402
 from certify.signing import sign_payload  # noqa: E402
 from certify.spec import load_spec, normalize  # noqa: E402
 from tests.test_tables_spec import ROOM, write_building  # noqa: E402
@@ -74,9 +75,9 @@ def write(path, n):
     def ref(name, rows):
         return {"path": name, "sha256": hashlib.sha256(files[name]).hexdigest(), "rows": rows}
     network["tables"] = {"nodes": ref("rooms.csv", n), "edges": ref("links.csv", 2 * n)}
-    payload = {"format": "certify/1", "network": network,
+    payload = {"format": FORMAT, "network": network,
                "network_sha256": hashlib.sha256(canonical_json(network)).hexdigest(),
-               "precision": "1", "epsilon": "1", "classes": {}, "small_gain": [],
+               "precision": "1", "epsilon": "1", "parameters": {}, "small_gain": [],
                "obligations": [], "design": {"method": "by hand (benchmarks/bench_check_tables.py)"},
                "parameters_table": ref("b.parameters.csv", n)}
     if not (path / "keys").exists():

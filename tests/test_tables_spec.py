@@ -204,7 +204,7 @@ def test_design_json_of_a_table_network_validates_and_keeps_rows_out(tmp_path, c
     assert main(["design", str(spec), "--precision", "1", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     validator("design").validate(payload)
-    assert payload["classes"] == {} and payload["parameters_table"]["rows"] == 30
+    assert payload["parameters"] == {} and payload["parameters_table"]["rows"] == 30
     assert payload["network"]["tables"]["edges"]["rows"] == 60
     assert not any(o["id"].startswith("quantization:") for o in payload["obligations"])
     assert not (tmp_path / "building.parameters.csv").exists()   # without -o, only checked

@@ -234,7 +234,7 @@ def merge_parameters(payload, network, quotient, base):
     from .errors import FormatError
     from .obligations import sccs
     order = [n for n, e in network.nodes.items() if "row" in e]
-    sources, classes, claims = quotient.in_neighbours(), dict(payload["classes"]), {}
+    sources, classes, claims = quotient.in_neighbours(), dict(payload["parameters"]), {}
 
     def row(n, cells, _):
         node, phi = cells[0], cells[6].split(" ") if cells[6] else []
@@ -260,4 +260,4 @@ def merge_parameters(payload, network, quotient, base):
         elif True in inside:
             raise FormatError("an SCC with a table node needs all its nodes in the tables, "
                               "with one λ", key="parameters_table", value=list(scc[:4]))
-    return {**payload, "classes": classes, "small_gain": small_gain}
+    return {**payload, "parameters": classes, "small_gain": small_gain}

@@ -56,7 +56,7 @@ def resign(root, change):
 
 def test_the_certificate_embeds_hashes_not_rows(signed, capsys):
     p = payload(signed)
-    assert p["network"]["nodes"] == {} and p["classes"] == {} and p["small_gain"] == []
+    assert p["network"]["nodes"] == {} and p["parameters"] == {} and p["small_gain"] == []
     assert p["network"]["tables"]["nodes"] == {"path": "rooms.csv", "rows": 40, "sha256":
                                                hashlib.sha256((signed / "rooms.csv").read_bytes()).hexdigest()}
     table = (signed / "out/b.parameters.csv").read_bytes()
