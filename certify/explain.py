@@ -14,7 +14,7 @@ from fractions import Fraction
 from certify.check.obligations import NOT_LINEAR, sccs
 from certify.check.optimality import WHAT
 
-__all__ = ["detail", "describe", "subject", "node", "number", "values_json"]
+__all__ = ["detail", "describe", "subject", "node", "number", "values_json", "offence"]
 
 _SUBJECT = {"gain_kinf": "subsystem class", "kappa_below_id": "subsystem class",
             "gains_dominate_dynamics": "subsystem class", "uniform_alpha": "subsystem class",
@@ -244,3 +244,48 @@ def describe(ob, quotient=None):
     """Return the one-line verdict of an obligation, e.g. for (19)."""
     word = {True: "holds", False: "fails", None: "is unverified"}[ob.holds]
     return f"{ob.equation} {word} for {subject(ob, quotient)}: {detail(ob, quotient)}"
+
+
+# A controller's offence (certify.check.controller.Offence), by its reason.
+_OFFENCE = {
+    "unknown_node": "the network has no node {node!r}",
+    "other_node": "the controller is for {found}, not {label}",
+    "other_class": "the controller is for class {found}, not {label}",
+    "no_parameters": "the certificate has no parameters for {label}",
+    "dimensions": "the controller has {found} state dimensions, class {cls} has {need}",
+    "input_width": "the controller's inputs do not have the {need} components of class {cls}",
+    "coarse": "{at}grid spacing {eta} in dimension {dimension} is coarser than the "
+              "certificate's eta_x = {eta_x} for {label} (19)",
+    "input_set": "{at}allows input {input}, which is outside the input set of class {cls}",
+    "safe_set": "{at}is {image}, not inside the safe set of {label}",
+    "state_set": "{at}is not inside the state set of class {cls}",
+    "internal_unbounded": "the internal inputs of {label} cannot be enclosed "
+                          "(a divisor may be 0 on a safe set)",
+    "unbounded": "cell {cell}: f cannot be enclosed (a divisor may be 0)",
+    "outside_grid": "{at}with input {input} reaches {image}, outside the grid",
+    "not_winning": "{at}with input {input} reaches {image}, which meets cell {reaches} at "
+                   "{meets}, not winning",
+}
+
+
+def _vector(v):
+    return "(" + ", ".join(str(x) for x in v) + ")"
+
+
+def offence(o):
+    """Return the sentence for a controller's `Offence`.
+
+    E.g. ``cell 6 at (7/2) with input (1) reaches [(25/8), (35/8)], ...``.
+    """
+    v = dict(o.values, cell=o.cell, reaches=o.reaches)
+    v["label"] = f"node {v['node']} (class {v['cls']})"
+    v["at"] = "" if o.cell is None else f"cell {o.cell} at {_vector(o.point)} "
+    if o.reason == "coarse" and o.cell is not None:
+        v["at"] = v["at"][:-1] + ": "
+    if o.input is not None:
+        v["input"] = _vector(o.input)
+    if o.image is not None:
+        v["image"] = f"[{_vector(lo for lo, _ in o.image)}, {_vector(hi for _, hi in o.image)}]"
+    if "meets" in v:
+        v["meets"] = _vector(v["meets"])
+    return _OFFENCE[o.reason].format(**v)

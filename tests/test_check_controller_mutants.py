@@ -20,6 +20,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from certify.explain import offence as offence_text
 from certify.check import expr
 from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controller, Grid,
                                       _Counts, _cover, check_controller, image_box,
@@ -556,28 +557,28 @@ def offence(v):
 def test_wrong_node_class_and_parameters_are_named():
     net = network()
     o = offence(check_controller(net, "G.x", HALF, ctrl(ALL0)))
-    assert (o.kind, o.message) == ("node", "the network has no node 'G.x'")
+    assert (o.kind, offence_text(o)) == ("node", "the network has no node 'G.x'")
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, node="G.d")))
-    assert (o.kind, o.message) == ("node", "the controller is for G.d, not node G.c (class c)")
+    assert (o.kind, offence_text(o)) == ("node", "the controller is for G.d, not node G.c (class c)")
     assert check_controller(net, NODE, HALF, ctrl(ALL0, node=NODE, cls="c")).safe
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, cls="k")))
-    assert (o.kind, o.message) == ("class", "the controller is for class k, not node G.c (class c)")
+    assert (o.kind, offence_text(o)) == ("class", "the controller is for class k, not node G.c (class c)")
     for classes in ({}, {NODE: "1/2"}, {"G.d": {"eta_x": "1/2"}}):
         v = check_controller(net, NODE, classes, ctrl(ALL0))
         assert (v.node, v.cells, v.pairs) == (NODE, 7, 0)
         o = offence(v)
-        assert (o.kind, o.message) == ("node", "the certificate has no parameters for node G.c (class c)")
+        assert (o.kind, offence_text(o)) == ("node", "the certificate has no parameters for node G.c (class c)")
     with pytest.raises(FormatError) as info:
         check_controller(net, NODE, {NODE: {"eta_x": 0.5}}, ctrl(ALL0))
     assert info.value.key == "parameters.G.c.eta_x"
     o = offence(check_controller(net, NODE, HALF, ctrl({}, eta=(F(1, 2),) * 2, first=(1, 1),
                                                        count=(7, 7))))
-    assert (o.kind, o.message) == ("class", "the controller has 2 state dimensions, "
+    assert (o.kind, offence_text(o)) == ("class", "the controller has 2 state dimensions, "
                                             "class c has 1")
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, inputs=((F(0),), (F(0), F(1))))))
-    assert (o.kind, o.message) == ("class", "the controller's inputs do not have the 1 "
+    assert (o.kind, offence_text(o)) == ("class", "the controller's inputs do not have the 1 "
                                             "components of class c")
-    assert offence_json(o) == {"kind": "class", "message": o.message, "cell": None, "point": None,
+    assert offence_json(o) == {"kind": "class", "message": offence_text(o), "cell": None, "point": None,
                            "input": None, "image": None, "reaches": None, "equation": None}
 
 
@@ -586,20 +587,20 @@ def test_a_grid_coarser_than_eta_x_is_named_at_its_first_cell():
     assert check_controller(net, NODE, HALF, ctrl(ALL0)).safe            # η = η^x: fine
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "49/100"}}, ctrl(ALL0)))
     assert (o.kind, o.cell, o.point) == ("grid", 0, (F(1, 2),))
-    assert o.message == ("cell 0 at (1/2): grid spacing 1/2 in dimension x is coarser than "
+    assert offence_text(o) == ("cell 0 at (1/2): grid spacing 1/2 in dimension x is coarser than "
                          "the certificate's eta_x = 49/100 for node G.c (class c) (19)")
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}},
                                  ctrl({3: (0,), 5: (0,)})))
-    assert o.cell == 3 and o.message.startswith("cell 3 at (2): grid spacing 1/2")
+    assert o.cell == 3 and offence_text(o).startswith("cell 3 at (2): grid spacing 1/2")
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}}, ctrl({})))
     assert (o.cell, o.point) == (None, None)
-    assert o.message == ("grid spacing 1/2 in dimension x is coarser than the certificate's "
+    assert offence_text(o) == ("grid spacing 1/2 in dimension x is coarser than the certificate's "
                          "eta_x = 1/3 for node G.c (class c) (19)")
     # In two dimensions the coarse one is named.
     net2 = network({"x": "1/2*x + 1/4*w + 1/2 + u", "z": "1/2*z + 1"}, states=("x", "z"))
     c2 = ctrl({}, eta=(F(1, 4), F(1, 2)), first=(1, 1), count=(7, 7))
     o = offence(check_controller(net2, NODE, {NODE: {"eta_x": "1/4"}}, c2))
-    assert o.message.startswith("grid spacing 1/2 in dimension z is coarser")
+    assert offence_text(o).startswith("grid spacing 1/2 in dimension z is coarser")
 
 
 def test_an_inadmissible_input_is_named_only_where_used():
@@ -609,7 +610,7 @@ def test_an_inadmissible_input_is_named_only_where_used():
     o = offence(check_controller(net, NODE, HALF, ctrl({**ALL0, 4: (0, 1), 2: (1,)},
                                                         inputs=bad)))
     assert (o.kind, o.cell, o.point, o.input) == ("input", 2, (F(3, 2),), (F(1, 2),))
-    assert o.message == ("cell 2 at (3/2) allows input (1/2), which is outside the input set "
+    assert offence_text(o) == ("cell 2 at (3/2) allows input (1/2), which is outside the input set "
                          "of class c")
     assert offence_json(o)["input"] == ["1/2"] and offence_json(o)["equation"] is None
     # A box input set: its ends are admissible, beyond them not.
@@ -631,19 +632,19 @@ def test_a_cell_outside_the_safe_or_state_set_is_named():
     o = offence(check_controller(tight, NODE, HALF, ctrl(ALL0)))
     assert (o.kind, o.cell, o.point) == ("safe_set", 6, (F(7, 2),))
     assert o.image == ((F(13, 4), F(15, 4)),)
-    assert o.message == "cell 6 at (7/2) is [(13/4), (15/4)], not inside the safe set of node G.c (class c)"
+    assert offence_text(o) == "cell 6 at (7/2) is [(13/4), (15/4)], not inside the safe set of node G.c (class c)"
     assert offence_json(o)["equation"] == "Def. safety controller"
     assert offence_json(o)["image"] == [["13/4", "15/4"]]
     low = network(safe={"x": ["1/2", "4"]}, state_set={"x": ["0", "4"]})
     o = offence(check_controller(low, NODE, HALF, ctrl(ALL0)))
     assert (o.kind, o.cell) == ("safe_set", 0)
-    assert o.message == "cell 0 at (1/2) is [(1/4), (3/4)], not inside the safe set of node G.c (class c)"
+    assert offence_text(o) == "cell 0 at (1/2) is [(1/4), (3/4)], not inside the safe set of node G.c (class c)"
     # Safe set wider than the state set (the spec's promise broken): refused all the same.
     wide = network(safe={"x": ["0", "4"]}, state_set={"x": ["1/2", "7/2"]})
     for cells, at in (({1: (0,), 0: (0,)}, 0), ({6: (0,)}, 6)):
         o = offence(check_controller(wide, NODE, HALF, ctrl(cells)))
         assert (o.kind, o.cell, o.image) == ("safe_set", at, ctrl({}).grid.cell(at))
-        assert o.message == (f"cell {at} at ({F(at + 1, 2)}) is not inside the state set "
+        assert offence_text(o) == (f"cell {at} at ({F(at + 1, 2)}) is not inside the state set "
                              "of class c")
 
 
@@ -652,7 +653,7 @@ def test_an_image_outside_the_grid_is_named():
     assert (o.kind, o.cell, o.point, o.input, o.reaches) == \
         ("image", 6, (F(7, 2),), (F(1),), "outside the grid")
     assert o.image == ((F(25, 8), F(35, 8)),)
-    assert o.message == ("cell 6 at (7/2) with input (1) reaches [(25/8), (35/8)], "
+    assert offence_text(o) == ("cell 6 at (7/2) with input (1) reaches [(25/8), (35/8)], "
                          "outside the grid")
     j = offence_json(o)
     assert (j["image"], j["reaches"], j["point"], j["equation"]) == \
@@ -668,7 +669,7 @@ def test_a_hole_is_named_by_the_first_cell_reaching_it():
     o = offence(v)
     assert (v.cells, v.pairs) == (6, 0)
     assert (o.kind, o.cell, o.input, o.reaches) == ("image", 0, (F(0),), 3)
-    assert o.message == ("cell 0 at (1/2) with input (0) reaches [(5/8), (15/8)], which meets "
+    assert offence_text(o) == ("cell 0 at (1/2) with input (0) reaches [(5/8), (15/8)], which meets "
                          "cell 3 at (2), not winning")
     assert offence_json(o)["reaches"] == 3 and offence_json(o)["cell"] == 0
     # Two holes: the lower one is named.
@@ -718,7 +719,7 @@ def test_f_that_cannot_be_enclosed_is_named():
     net = network({"x": "1/(x - 1) + 2 + u"}, safe={"x": ["0", "4"]})
     o = offence(check_controller(net, NODE, HALF, ctrl({1: (1,), 2: (0,)})))
     assert (o.kind, o.cell, o.point, o.input) == ("image", 1, (F(1),), (F(1),))
-    assert o.message == "cell 1: f cannot be enclosed (a divisor may be 0)"
+    assert offence_text(o) == "cell 1: f cannot be enclosed (a divisor may be 0)"
     assert offence_json(o)["equation"] == "Def. safety controller"
 
 

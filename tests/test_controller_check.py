@@ -11,6 +11,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from certify.explain import offence as offence_text
 from certify.synthesis.abstraction import abstract
 from certify.check.controller import check_controller, internal_box, read_controller
 from certify.cli import main
@@ -226,12 +227,12 @@ def test_wrong_node_and_coarse_grid_are_named(tmp_path):
     net = affine_network(F(1, 2), F(1, 5), F(1), F(1), (0, 4))
     ctrl = synthesize_safety(abstract(net.quotient(), NODE, F(1, 4))).to_check()
     v = check_controller(net, NODE, {NODE: {"eta_x": "1/8"}}, ctrl)
-    assert v.offence.kind == "grid" and "coarser" in v.offence.message
+    assert v.offence.kind == "grid" and "coarser" in offence_text(v.offence)
     assert check_controller(net, NODE, {NODE: {"eta_x": "1/2"}}, ctrl).safe   # finer: fine
     v = check_controller(net, "G.other", {}, ctrl)
     assert v.offence.kind == "node"
     v = check_controller(net, NODE, {}, ctrl)
-    assert v.offence.kind == "node" and "no parameters" in v.offence.message
+    assert v.offence.kind == "node" and "no parameters" in offence_text(v.offence)
     with pytest.raises(Exception, match="not a certify-controller/1 file"):
         read_controller(json.dumps({"format": "x"}).encode())
 
@@ -306,4 +307,4 @@ def test_cells_outside_the_state_set_are_refused_and_never_synthesized():
     wide = synthesize_safety(abstract(base.quotient(), NODE, F(1, 4))).to_check()
     v = check_controller(narrow, NODE, params, wide)
     assert v.offence.kind == "safe_set" and v.offence.cell == 1
-    assert "not inside the state set of class c" in v.offence.message
+    assert "not inside the state set of class c" in offence_text(v.offence)

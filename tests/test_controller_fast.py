@@ -7,6 +7,7 @@ from itertools import product
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from certify.explain import offence as offence_text
 from certify.synthesis.abstraction import abstract
 from certify.check import expr
 from certify.spec import evaluate
@@ -93,4 +94,4 @@ def test_an_internal_box_that_cannot_be_enclosed_is_a_clear_refusal():
     grid = Grid((F(1, 2),), (-2,), (5,))
     ctrl = Controller("certify", None, None, None, grid, ((F(0),), (F(1),)), {2: (0,)})
     verdict = check_controller(net, NODE, {NODE: {"eta_x": "1/2"}}, ctrl)
-    assert verdict.offence.kind == "image" and "cannot be enclosed" in verdict.offence.message
+    assert verdict.offence.kind == "image" and "cannot be enclosed" in offence_text(verdict.offence)

@@ -133,15 +133,20 @@ class Controller:
 
 @dataclass(frozen=True)
 class Offence:
-    """Why a controller is not safe: the first offending cell or field."""
+    """Why a controller is not safe: the first offending cell or field.
+
+    `reason` names the check that failed; `values` holds the names and
+    numbers it refers to (``certify.explain.offence`` words them).
+    """
 
     kind: str            # node, class, grid, safe_set, input, image
-    message: str
+    reason: str
     cell: object = None  # cell index
     point: object = None
     input: object = None
     image: object = None
     reaches: object = None
+    values: dict = None
 
 
 @dataclass(frozen=True)
@@ -489,10 +494,6 @@ def _admissible(cls, u):
     return True
 
 
-def _show(v):
-    return "(" + ", ".join(str(x) for x in v) + ")"
-
-
 def grid_limit(quotient, parameters, node=None):
     """Return the most grid points a controller for a node may have.
 
@@ -534,57 +535,46 @@ def check_controller(network, node, parameters, controller, quotient=None):
         input, and where its image reaches.
     """
     quotient = network.quotient() if quotient is None else quotient
-    cells = len(controller.winning)
+    cells, grid = len(controller.winning), controller.grid
+    n = quotient.nodes.get(node)
+    cls = n and n.cls
 
-    def fail(kind, message, **kw):
-        return ControllerVerdict(node, cells, 0, Offence(kind, message, **kw))
+    def fail(kind, reason, cell=None, input=None, image=None, reaches=None, **values):
+        point = None if cell is None else grid.point(cell)
+        values.update(node=node, cls=cls and cls.name)
+        return ControllerVerdict(node, cells, 0, Offence(kind, reason, cell, point, input,
+                                                         image, reaches, values))
 
-    if node not in quotient.nodes:
-        return fail("node", f"the network has no node {node!r}")
-    n = quotient.nodes[node]
-    cls = n.cls
-    label = f"node {node} (class {cls.name})"
+    if n is None:
+        return fail("node", "unknown_node")
     if controller.node is not None and controller.node != node:
-        return fail("node", f"the controller is for {controller.node}, not {label}")
+        return fail("node", "other_node", found=controller.node)
     if controller.cls is not None and controller.cls != cls.name:
-        return fail("class", f"the controller is for class {controller.cls}, not {label}")
-    if node not in parameters or not isinstance(parameters[node], dict):
-        return fail("node", f"the certificate has no parameters for {label}")
+        return fail("class", "other_class", found=controller.cls)
+    if not isinstance(parameters.get(node), dict):
+        return fail("node", "no_parameters")
     eta_x = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    grid = controller.grid
     check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, parameters, node))
     if len(grid.eta) != len(cls.states):
-        return fail("class", f"the controller has {len(grid.eta)} state dimensions, "
-                    f"class {cls.name} has {len(cls.states)}")
+        return fail("class", "dimensions", found=len(grid.eta), need=len(cls.states))
     if any(len(u) != len(cls.inputs) for u in controller.inputs):
-        return fail("class", f"the controller's inputs do not have the "
-                    f"{len(cls.inputs)} components of class {cls.name}")
+        return fail("class", "input_width", need=len(cls.inputs))
     for d, e in enumerate(grid.eta):
         if e > eta_x:
-            i = min(controller.winning, default=None)
-            at = "" if i is None else f"cell {i} at {_show(grid.point(i))}: "
-            return fail("grid", f"{at}grid spacing {e} in dimension {cls.states[d]} is "
-                        f"coarser than the certificate's eta_x = {eta_x} for {label} (19)",
-                        cell=i, point=None if i is None else grid.point(i))
+            return fail("grid", "coarse", min(controller.winning, default=None),
+                        dimension=cls.states[d], eta=e, eta_x=eta_x)
     runs = _runs(grid, controller.winning)
     for j, u in enumerate(controller.inputs):
-        if not _admissible(cls, u):
-            users = [r[0] for r in runs if j in r[2]]
-            if users:
-                return fail("input", f"cell {users[0]} at {_show(grid.point(users[0]))} allows "
-                            f"input {_show(u)}, which is outside the input set of class "
-                            f"{cls.name}", cell=users[0], point=grid.point(users[0]), input=u)
+        users = [r[0] for r in runs if j in r[2]]
+        if users and not _admissible(cls, u):
+            return fail("input", "input_set", users[0], u)
 
     def outside(i):
         cell = grid.cell(i)
-        for box, what in ((n.safe_set, f"the safe set of {label}"),
-                          (cls.state_set, f"the state set of class {cls.name}")):
-            # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
+        # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
+        for box, reason in ((n.safe_set, "safe_set"), (cls.state_set, "state_set")):
             if any(lo < s_lo or hi > s_hi for (lo, hi), (s_lo, s_hi) in zip(cell, box)):
-                shown = f"is [{_show(c[0] for c in cell)}, {_show(c[1] for c in cell)}], " \
-                    if box is n.safe_set else "is "
-                return fail("safe_set", f"cell {i} at {_show(grid.point(i))} {shown}not "
-                            f"inside {what}", cell=i, point=grid.point(i), image=cell)
+                return fail("safe_set", reason, i, image=cell)
         return None
 
     # (i): every winning cell inside the safe set, as integer bounds on k.
@@ -602,8 +592,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
     try:
         image_of = _Image(cls, internal_box(quotient, node))
     except ZeroDivisionError:
-        return fail("image", f"the internal inputs of {label} cannot be enclosed "
-                    "(a divisor may be 0 on a safe set)")
+        return fail("image", "internal_unbounded")
     counts = _Counts(grid, runs)
 
     def offence(i, j):
@@ -611,21 +600,14 @@ def check_controller(network, node, parameters, controller, quotient=None):
         try:
             image = image_of(grid.cell(i), u)
         except ZeroDivisionError:
-            return fail("image", f"cell {i}: f cannot be enclosed (a divisor may be 0)",
-                        cell=i, point=grid.point(i), input=u)
+            return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)
-        where = f"cell {i} at {_show(grid.point(i))} with input {_show(u)}"
-        shown = f"[{_show(lo for lo, _ in image)}, {_show(hi for _, hi in image)}]"
-        kw = dict(cell=i, point=grid.point(i), input=u, image=image)
         if any(lo < f or hi > f + c - 1 for (lo, hi), f, c in zip(box, grid.first, grid.count)):
-            return fail("image", f"{where} reaches {shown}, outside the grid",
-                        reaches="outside the grid", **kw)
+            return fail("image", "outside_grid", i, u, image, "outside the grid")
         bad = counts.losing(box)
         if bad is not None:
-            k = grid.ravel(bad)
-            return fail("image", f"{where} reaches {shown}, which meets cell {k} at "
-                        f"{_show(tuple(b * e for b, e in zip(bad, grid.eta)))}, "
-                        "not winning", reaches=k, **kw)
+            return fail("image", "not_winning", i, u, image, grid.ravel(bad),
+                        meets=tuple(b * e for b, e in zip(bad, grid.eta)))
         return None
 
     if None in image_of.forms:     # not affine: an enclosure per (cell, input)

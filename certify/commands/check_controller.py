@@ -14,6 +14,7 @@ import json
 import sys
 from fractions import Fraction
 
+from certify import explain
 from certify.check.controller import KINDS, check_controller, grid_limit, read_controller
 from certify.check.errors import CertifyError
 from certify.check.network import load_network
@@ -39,8 +40,9 @@ def offence_json(offence):
         if isinstance(v, tuple):
             return [text(x) for x in v]
         return v
-    out = {k: text(getattr(offence, k)) for k in
-           ("kind", "message", "cell", "point", "input", "image", "reaches")}
+    out = {k: text(getattr(offence, k)) for k in ("kind", "cell", "point", "input", "image",
+                                                  "reaches")}
+    out["message"] = explain.offence(offence)
     out["equation"] = KINDS.get(offence.kind)
     return out
 
@@ -104,4 +106,4 @@ def run(args):
             text += f"\n  note: {note}"
         return _say(args, 0, report, text)
     report["offence"] = offence_json(result.offence)
-    return _say(args, 1, report, f"UNSAFE ({node}): {result.offence.message}")
+    return _say(args, 1, report, f"UNSAFE ({node}): {explain.offence(result.offence)}")

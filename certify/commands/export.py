@@ -46,6 +46,7 @@ def run(args):
     """Check, then export; return the exit code."""
     from certify import __version__
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
+    from certify import explain
     from certify.check.errors import FormatError
     from certify.check.network import load_network
     from certify.check.verify import check_files, read_file
@@ -81,7 +82,7 @@ def run(args):
         result = check_controller(network, node, verdict.payload["parameters"], ctrl)
         if not result.safe:
             return _fail(f"{path} fails certify check-controller for {node}: "
-                         f"{result.offence.message}; nothing was written")
+                         f"{explain.offence(result.offence)}; nothing was written")
         checked.append((node, LocalController.from_check(ctrl, node)))
     out = Path(args.output)
     if many:

@@ -45,6 +45,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
     """
     from certify import __version__
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
+    from certify import explain
     from certify.check.envelope import keyid, load_public_key
     from certify.check.network import load_network
     from certify.check.verify import MAX_KEY_BYTES, check_files, read_file
@@ -76,7 +77,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
                 result = check_controller(network, ctrl.node, verdict.payload["parameters"], ctrl)
                 checks[ctrl.node] = (result.safe, (
                     f"{result.cells} winning cells, {result.pairs} (cell, input) pairs "
-                    "exactly invariant" if result.safe else result.offence.message))
+                    "exactly invariant" if result.safe else explain.offence(result.offence)))
             else:
                 checks[ctrl.node] = (False, "not checked: the certificate is not valid")
     sim = read_trajectories(simulation) if simulation else None

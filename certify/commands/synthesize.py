@@ -57,13 +57,14 @@ def _checkable(ctrl):
 def self_check(network, node, payload, ctrl, quotient=None):
     """Run the trusted exact check on a fresh controller (a guard against bugs)."""
     from certify.check.controller import check_controller
+    from certify import explain
 
     # The check works on runs of cells: it costs about what synthesis does, so
     # every controller is checked, at every grid size.
     verdict = check_controller(network, node, payload["parameters"], _checkable(ctrl), quotient)
     if not verdict.safe:
         raise DesignError(f"internal error: the controller synthesized for {node} fails the "
-                          f"exact check: {verdict.offence.message}",
+                          f"exact check: {explain.offence(verdict.offence)}",
                           fix="report this as a bug in certify.synthesis")
     return "exact"
 
