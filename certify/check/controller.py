@@ -46,7 +46,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from functools import partial
 from itertools import accumulate
-from math import lcm
+from math import lcm, prod
 from operator import add
 
 from . import expr
@@ -86,10 +86,7 @@ class Grid:
     @property
     def size(self):
         """Return the number of grid points."""
-        n = 1
-        for c in self.count:
-            n *= c
-        return n
+        return prod(self.count)
 
     def unravel(self, index):
         """Return the integer grid coordinates k of a cell index."""
@@ -219,24 +216,13 @@ def check_grid(eta, first, count, most=MAX_GRID):
         raise FormatError("grid spacing must be positive", key="grid.eta",
                           value=[str(e) for e in eta])
     grid = Grid(tuple(eta), tuple(first), tuple(count))
-    table = 1
-    for c in count:
-        table *= c + 1
     # The check keeps a summed-area table of (count + 1) per dimension: bound that too.
+    table = prod(c + 1 for c in count)
     if any(c < 1 for c in count) or grid.size > min(most, MAX_GRID) or table > 2 * MAX_GRID:
         raise FormatError(f"a grid has 1 to {min(most, MAX_GRID)} points" + (
             "" if most >= MAX_GRID else " (the certificate's grid for the node)"),
             key="grid.count", value=list(count))
     return grid
-
-
-def _inputs_of(rows, width):
-    if not 1 <= len(rows) <= MAX_INPUTS:
-        raise FormatError(f"a controller has 1 to {MAX_INPUTS} inputs", key="input_values")
-    if any(len(r) != width for r in rows) or len(set(rows)) != len(rows):
-        raise FormatError("input values must be distinct vectors of one length",
-                          key="input_values")
-    return tuple(rows)
 
 
 def parse_certify(text, max_grid=MAX_GRID):
@@ -264,7 +250,13 @@ def parse_certify(text, max_grid=MAX_GRID):
     grid = check_grid(eta, first, count, max_grid)
     rows = [tuple(read_rational(v, key="input_values") for v in _list(r, "input_values", 64))
             for r in _list(data["input_values"], "input_values", MAX_INPUTS)]
-    inputs = _inputs_of(rows, len(_list(data["inputs"], "inputs", 64)))
+    if not 1 <= len(rows) <= MAX_INPUTS:
+        raise FormatError(f"a controller has 1 to {MAX_INPUTS} inputs", key="input_values")
+    width = len(_list(data["inputs"], "inputs", 64))
+    if any(len(r) != width for r in rows) or len(set(rows)) != len(rows):
+        raise FormatError("input values must be distinct vectors of one length",
+                          key="input_values")
+    inputs = tuple(rows)
     if len(_list(data["states"], "states", MAX_DIM)) != len(eta):
         raise FormatError("one grid dimension per state", key="states")
     winning, last = {}, -1
@@ -507,10 +499,9 @@ def grid_limit(quotient, parameters, node=None):
         return max([grid_limit(quotient, parameters, n) for n in quotient.nodes
                     if isinstance(parameters.get(n), dict)] or [1])
     eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    size = REFINE
-    for lo, hi in quotient.nodes[node].cls.state_set:
-        size *= _floor((hi - lo) / eta) + 2 if eta > 0 else 1
-    return min(size, MAX_GRID)
+    size = prod(_floor((hi - lo) / eta) + 2 if eta > 0 else 1
+                for lo, hi in quotient.nodes[node].cls.state_set)
+    return min(REFINE * size, MAX_GRID)
 
 
 def check_controller(network, node, parameters, controller, quotient=None):

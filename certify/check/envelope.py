@@ -72,14 +72,11 @@ def _pairs(pairs):
     return out
 
 
-def _no_float(text):
-    raise FormatError("JSON floats are refused", value=text[:40],
-                      fix='write exact numbers as "p/q" strings')
-
-
-def _no_constant(text):
-    raise FormatError("NaN or Infinity is refused", value=text,
-                      fix='write exact numbers as "p/q" strings')
+def _refused(what):
+    def hook(text):
+        raise FormatError(f"{what} refused", value=text[:40],
+                          fix='write exact numbers as "p/q" strings')
+    return hook
 
 
 def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
@@ -122,8 +119,8 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
         raise FormatError(f"{what}: integer with more than {MAX_DIGITS} digits",
                           value=digits.group()[:24].decode() + "...")
     try:
-        return json.loads(text, object_pairs_hook=_pairs, parse_float=_no_float,
-                          parse_constant=_no_constant)
+        return json.loads(text, object_pairs_hook=_pairs, parse_float=_refused("JSON floats are"),
+                          parse_constant=_refused("NaN or Infinity is"))
     except json.JSONDecodeError as err:
         msg = err.msg.removesuffix(" at")   # "Unterminated string starting at"
         raise FormatError(f"{what} is not JSON: {msg} at line {err.lineno} "

@@ -190,10 +190,9 @@ def cell_factors(quotient, counts):
     """Return a_c = n_c·|X_c| per node: count times state volume."""
     out = {}
     for name, node in quotient.nodes.items():
-        volume = _ONE
+        out[name] = counts[name]
         for lo, hi in node.cls.state_set:
-            volume *= hi - lo
-        out[name] = counts[name] * volume
+            out[name] *= hi - lo
     return out
 
 
@@ -230,15 +229,12 @@ def cells_bound(quotient, counts, lp, y, roots):
     (Fraction or None, str)
     """
     d = reduced_costs(lp, y)
-    for v, value in d.items():
-        if not v.startswith("eta_x:") and value < 0:
-            return None, f"reduced cost of {v} is {value} < 0"
+    neg = [v for v in lp.variables if d[v] < 0]
+    if neg:
+        return None, f"reduced cost of {neg[0]} is {d[neg[0]]} < 0"
     total, a = dual_bound(lp, y), cell_factors(quotient, counts)
     for n, node in quotient.nodes.items():
-        dim, r = len(node.cls.states), d[f"eta_x:{n}"]
-        q = roots.get(n, _ZERO)
-        if r < 0:
-            return None, f"reduced cost of eta_x:{n} is {r} < 0"
+        dim, r, q = len(node.cls.states), d[f"eta_x:{n}"], roots.get(n, _ZERO)
         if q < 0 or q ** (dim + 1) > a[n] * (r / dim) ** dim:
             return None, f"root for {n} is too large: {q}^{dim + 1} > a·(r/d)^d"
         total += (dim + 1) * q
@@ -247,11 +243,10 @@ def cells_bound(quotient, counts, lp, y, roots):
 
 def _design_point(nodes, precision, quotient, objective):
     """Map the certificate's parameters onto the LP's variables."""
-    x = {}
+    x, fixed = {}, "fixed_" if objective == "precision" else ""
     for n, e in nodes.items():
-        x[f"varpi:{n}"], x[f"vartheta:{n}"], x[f"fixed_eta_u:{n}"] = (e["varpi"], e["vartheta"],
-                                                                     e["eta_u"])
-        x[("fixed_" if objective == "precision" else "") + f"eta_x:{n}"] = e["eta_x"]
+        x.update({f"varpi:{n}": e["varpi"], f"vartheta:{n}": e["vartheta"],
+                  f"fixed_eta_u:{n}": e["eta_u"], f"{fixed}eta_x:{n}": e["eta_x"]})
         x.update((f"phi:{n}<-{j}", v) for j, v in e["phi"].items())
     if objective == "precision":
         x["varpi"] = precision

@@ -96,8 +96,8 @@ class Lines:
     """The non-blank lines of a stream, stripped, bounded in length and number."""
 
     def __init__(self, fh, head=b""):
-        self.fh, self.head, self.n, self.size, self.most = fh, io.BytesIO(head), 0, 0, \
-            MAX_HEADER_LINES
+        self.fh, self.head, self.n, self.size = fh, io.BytesIO(head), 0, 0
+        self.most = MAX_HEADER_LINES
 
     def read(self):
         while True:
@@ -124,7 +124,10 @@ class Lines:
         return line
 
     def expect(self, tag):
-        n, line = self.next(tag)
+        self.check(*self.next(tag), tag)
+
+    @staticmethod
+    def check(n, line, tag):
         if line != tag:
             raise FormatError(f"line {n}: expected {tag!r}", value=line[:40])
 
@@ -158,7 +161,7 @@ def _scots_grid(lines, what, most=MAX_GRID):
                          ("#VECTOR:ETA", "#VECTOR:LOWER_LEFT", "#VECTOR:UPPER_RIGHT"))
     if not len(eta) == len(lower) == len(upper) == dim:
         raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {dim} entries")
-    etas, first, count = [], [], []
+    grid = []
     for e_text, lo, hi in zip(eta, lower, upper):
         e, d_e = shortest_decimal(e_text), _double(e_text)
         if e <= 0:
@@ -169,10 +172,8 @@ def _scots_grid(lines, what, most=MAX_GRID):
                                                   _double(lo) + _nearest_double((k1 - k0) * d_e)))
         if k1 < k0 or k1 - k0 + 1 > MAX_GRID:
             raise FormatError(f"{what}: empty or too large grid", value=f"{lo}..{hi}")
-        etas.append(e)
-        first.append(k0)
-        count.append(k1 - k0 + 1)
-    return check_grid(etas, first, count, most)
+        grid.append((e, k0, k1 - k0 + 1))
+    return check_grid(*zip(*grid), most)
 
 
 def parse_scots(text, max_grid=MAX_GRID):
@@ -192,8 +193,7 @@ def parse_scots(text, max_grid=MAX_GRID):
     n, line = lines.next("#MATRIX:DATA")
     while line.startswith("#SCOTS:"):          # a comment line SCOTS writes
         n, line = lines.next("#MATRIX:DATA")
-    if line != "#MATRIX:DATA":
-        raise FormatError(f"line {n}: expected '#MATRIX:DATA'", value=line[:40])
+    lines.check(n, line, "#MATRIX:DATA")
     n, line = lines.next("#BEGIN:N M")
     m = re.fullmatch(r"#BEGIN:([0-9]{1,9})\s+([0-9]{1,5})", line)
     if not m or int(m.group(1)) != grid.size or int(m.group(2)) != ugrid.size:
