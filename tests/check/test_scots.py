@@ -17,7 +17,7 @@ from certify.synthesis.controller_file import read_local, scots_eta, scots_text
 from certify.spec import load_spec
 from certify.synthesis.safety import LocalController, synthesize_safety
 
-ROOT = Path(__file__).parent.parent
+ROOT = Path(__file__).parents[2]
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"
 SCOTS = ROOT / "tests" / "data" / "controllers" / "traffic_g1_odd_eta0.1.scs"
 F = Fraction
