@@ -198,9 +198,7 @@ def read_controller(data, name="controller", max_grid=MAX_GRID):
         if head.lstrip().startswith(b"#SCOTS:"):
             return parse_scots(Lines(data, head), max_grid)
     except FormatError as err:
-        err.file = name
-        err.args = (err.render(),)
-        raise
+        raise err.in_file(name)
     raise FormatError("neither a certify controller (JSON) nor a SCOTS v0.2 file",
                       file=name, fix="give a file written by certify synthesize or SCOTS v0.2")
 
@@ -287,6 +285,11 @@ def _hull(terms, lo, hi=None):
     return lo, hi
 
 
+def _join(p, q):
+    """Return the hull of two boxes, one interval per dimension."""
+    return [(min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(p, q)]
+
+
 def _range(tree, names, box):
     """Return the exact hull of an affine tree over a box, else an enclosure."""
     aff = expr.affine(tree, names)
@@ -313,8 +316,7 @@ def internal_box(quotient, name):
             src = quotient.nodes[s]
             box = dict(zip(src.cls.states, src.safe_set))
             ivs = [_range(t, src.cls.states, box) for t in src.cls.output_map]
-            hull = ivs if hull is None else [(min(a[0], b[0]), max(a[1], b[1]))
-                                             for a, b in zip(hull, ivs)]
+            hull = ivs if hull is None else _join(hull, ivs)
         out.extend(hull)
     return tuple(out)
 
@@ -601,31 +603,24 @@ def check_controller(network, node, parameters, controller, quotient=None):
                         meets=tuple(b * e for b, e in zip(bad, grid.eta)))
         return None
 
-    if None in image_of.forms:     # not affine: an enclosure per (cell, input)
-        for lo, hi, allowed in runs:
-            for i in range(lo, hi + 1):
-                for j in allowed:
-                    if bad := offence(i, j):
-                        return bad
-    else:
-        forms = [image_of.integer_forms(grid, u) for u in controller.inputs]
-        for lo, hi, allowed in runs:
-            first = grid.unravel(lo)
-            last = (first[0] + hi - lo,) + first[1:]
+    # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
+    forms = None if None in image_of.forms else \
+        [image_of.integer_forms(grid, u) for u in controller.inputs]
+    for lo, hi, allowed in runs:
+        first = grid.unravel(lo)
+        last = (first[0] + hi - lo,) + first[1:]
+        # Along a run the cover moves monotonically; if it moves in one
+        # dimension only, the union of the covers is the box of its ends.
+        if forms and all(sum(1 for f in forms[j] if f[2][0]) <= 1 and counts.full(
+                _join(_int_cover(forms[j], first), _int_cover(forms[j], last)))
+                for j in allowed):
+            continue
+        for i in range(lo, hi + 1):
+            ks = (first[0] + i - lo,) + first[1:]
             for j in allowed:
-                # Along a run the cover moves monotonically; if it moves in one
-                # dimension only, the union of the covers is the box of its ends.
-                if sum(1 for f in forms[j] if f[2][0]) <= 1:
-                    ends = zip(_int_cover(forms[j], first), _int_cover(forms[j], last))
-                    if counts.full([(min(a[0], b[0]), max(a[1], b[1])) for a, b in ends]):
-                        continue
-                for i in range(lo, hi + 1):
-                    ks = (first[0] + i - lo,) + first[1:]
-                    for jj in allowed:
-                        if not counts.full(_int_cover(forms[jj], ks)) and \
-                                (bad := offence(i, jj)):
-                            return bad
-                break
+                if not (forms and counts.full(_int_cover(forms[j], ks))) and \
+                        (bad := offence(i, j)):
+                    return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
     notes = () if controller.winning else ("the controller's domain is empty",)
     return ControllerVerdict(node, cells, pairs, None, notes)

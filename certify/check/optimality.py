@@ -229,7 +229,8 @@ def cells_bound(quotient, counts, lp, y, roots):
     (Fraction or None, str)
     """
     d = reduced_costs(lp, y)
-    neg = [v for v in lp.variables if d[v] < 0]
+    # The non-grid columns are named first.
+    neg = sorted((v for v in lp.variables if d[v] < 0), key=lambda v: v.startswith("eta_x:"))
     if neg:
         return None, f"reduced cost of {neg[0]} is {d[neg[0]]} < 0"
     total, a = dual_bound(lp, y), cell_factors(quotient, counts)
