@@ -3,7 +3,7 @@
 Run ``python tests/data/controllers/build.py`` to (re)write every file
 here from SCOTS's real controller (``traffic_g1_odd_eta0.1.scs``, as SCOTS
 v0.2 wrote it: see ``PROVENANCE.md``) and from certify's own synthesis;
-``tests/test_controller_check.py`` checks that
+``tests/check/test_controller.py`` checks that
 the committed files equal a fresh build and that ``certify
 check-controller`` gives each the verdict in ``expected.json``: the exit
 code and a phrase that names the offending cell.
