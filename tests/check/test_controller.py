@@ -861,25 +861,31 @@ def offence(v):
 def test_wrong_node_class_and_parameters_are_named():
     net = network()
     o = offence(check_controller(net, "G.x", HALF, ctrl(ALL0)))
+    assert o.reason == "unknown_node"
     assert (o.kind, offence_text(o)) == ("node", "the network has no node 'G.x'")
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, node="G.d")))
+    assert (o.reason, o.values["found"]) == ("other_node", "G.d")
     assert (o.kind, offence_text(o)) == ("node", "the controller is for G.d, not node G.c (class c)")
     assert check_controller(net, NODE, HALF, ctrl(ALL0, node=NODE, cls="c")).safe
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, cls="k")))
+    assert o.reason == "other_class"
     assert (o.kind, offence_text(o)) == ("class", "the controller is for class k, not node G.c (class c)")
     for classes in ({}, {NODE: "1/2"}, {"G.d": {"eta_x": "1/2"}}):
         v = check_controller(net, NODE, classes, ctrl(ALL0))
         assert (v.node, v.cells, v.pairs) == (NODE, 7, 0)
         o = offence(v)
+        assert o.reason == "no_parameters"
         assert (o.kind, offence_text(o)) == ("node", "the certificate has no parameters for node G.c (class c)")
     with pytest.raises(FormatError) as info:
         check_controller(net, NODE, {NODE: {"eta_x": 0.5}}, ctrl(ALL0))
     assert info.value.key == "parameters.G.c.eta_x"
     o = offence(check_controller(net, NODE, HALF, ctrl({}, eta=(F(1, 2),) * 2, first=(1, 1),
                                                        count=(7, 7))))
+    assert (o.reason, o.values["found"], o.values["need"]) == ("dimensions", 2, 1)
     assert (o.kind, offence_text(o)) == ("class", "the controller has 2 state dimensions, "
                                             "class c has 1")
     o = offence(check_controller(net, NODE, HALF, ctrl(ALL0, inputs=((F(0),), (F(0), F(1))))))
+    assert o.reason == "input_width"
     assert (o.kind, offence_text(o)) == ("class", "the controller's inputs do not have the 1 "
                                             "components of class c")
     assert offence_json(o) == {"kind": "class", "message": offence_text(o), "cell": None, "point": None,
@@ -891,19 +897,23 @@ def test_a_grid_coarser_than_eta_x_is_named_at_its_first_cell():
     assert check_controller(net, NODE, HALF, ctrl(ALL0)).safe            # η = η^x: fine
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "49/100"}}, ctrl(ALL0)))
     assert (o.kind, o.cell, o.point) == ("grid", 0, (F(1, 2),))
+    assert (o.reason, o.values["eta"], o.values["dimension"]) == ("coarse", F(1, 2), "x")
     assert offence_text(o) == ("cell 0 at (1/2): grid spacing 1/2 in dimension x is coarser than "
                          "the certificate's eta_x = 49/100 for node G.c (class c) (19)")
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}},
                                  ctrl({3: (0,), 5: (0,)})))
+    assert o.reason == "coarse"
     assert o.cell == 3 and offence_text(o).startswith("cell 3 at (2): grid spacing 1/2")
     o = offence(check_controller(net, NODE, {NODE: {"eta_x": "1/3"}}, ctrl({})))
     assert (o.cell, o.point) == (None, None)
+    assert o.reason == "coarse"
     assert offence_text(o) == ("grid spacing 1/2 in dimension x is coarser than the certificate's "
                          "eta_x = 1/3 for node G.c (class c) (19)")
     # In two dimensions the coarse one is named.
     net2 = network({"x": "1/2*x + 1/4*w + 1/2 + u", "z": "1/2*z + 1"}, states=("x", "z"))
     c2 = ctrl({}, eta=(F(1, 4), F(1, 2)), first=(1, 1), count=(7, 7))
     o = offence(check_controller(net2, NODE, {NODE: {"eta_x": "1/4"}}, c2))
+    assert o.reason == "coarse"
     assert offence_text(o).startswith("grid spacing 1/2 in dimension z is coarser")
 
 
@@ -914,6 +924,7 @@ def test_an_inadmissible_input_is_named_only_where_used():
     o = offence(check_controller(net, NODE, HALF, ctrl({**ALL0, 4: (0, 1), 2: (1,)},
                                                         inputs=bad)))
     assert (o.kind, o.cell, o.point, o.input) == ("input", 2, (F(3, 2),), (F(1, 2),))
+    assert o.reason == "input_set"
     assert offence_text(o) == ("cell 2 at (3/2) allows input (1/2), which is outside the input set "
                          "of class c")
     assert offence_json(o)["input"] == ["1/2"] and offence_json(o)["equation"] is None
@@ -936,18 +947,21 @@ def test_a_cell_outside_the_safe_or_state_set_is_named():
     o = offence(check_controller(tight, NODE, HALF, ctrl(ALL0)))
     assert (o.kind, o.cell, o.point) == ("safe_set", 6, (F(7, 2),))
     assert o.image == ((F(13, 4), F(15, 4)),)
+    assert o.reason == "safe_set"
     assert offence_text(o) == "cell 6 at (7/2) is [(13/4), (15/4)], not inside the safe set of node G.c (class c)"
     assert offence_json(o)["equation"] == "Def. safety controller"
     assert offence_json(o)["image"] == [["13/4", "15/4"]]
     low = network(safe={"x": ["1/2", "4"]}, state_set={"x": ["0", "4"]})
     o = offence(check_controller(low, NODE, HALF, ctrl(ALL0)))
     assert (o.kind, o.cell) == ("safe_set", 0)
+    assert o.reason == "safe_set"
     assert offence_text(o) == "cell 0 at (1/2) is [(1/4), (3/4)], not inside the safe set of node G.c (class c)"
     # Safe set wider than the state set (the spec's promise broken): refused all the same.
     wide = network(safe={"x": ["0", "4"]}, state_set={"x": ["1/2", "7/2"]})
     for cells, at in (({1: (0,), 0: (0,)}, 0), ({6: (0,)}, 6)):
         o = offence(check_controller(wide, NODE, HALF, ctrl(cells)))
         assert (o.kind, o.cell, o.image) == ("safe_set", at, ctrl({}).grid.cell(at))
+        assert o.reason == "state_set"
         assert offence_text(o) == (f"cell {at} at ({F(at + 1, 2)}) is not inside the state set "
                              "of class c")
 
@@ -957,6 +971,7 @@ def test_an_image_outside_the_grid_is_named():
     assert (o.kind, o.cell, o.point, o.input, o.reaches) == \
         ("image", 6, (F(7, 2),), (F(1),), "outside the grid")
     assert o.image == ((F(25, 8), F(35, 8)),)
+    assert o.reason == "outside_grid"
     assert offence_text(o) == ("cell 6 at (7/2) with input (1) reaches [(25/8), (35/8)], "
                          "outside the grid")
     j = offence_json(o)
@@ -973,6 +988,7 @@ def test_a_hole_is_named_by_the_first_cell_reaching_it():
     o = offence(v)
     assert (v.cells, v.pairs) == (6, 0)
     assert (o.kind, o.cell, o.input, o.reaches) == ("image", 0, (F(0),), 3)
+    assert o.reason == "not_winning"
     assert offence_text(o) == ("cell 0 at (1/2) with input (0) reaches [(5/8), (15/8)], which meets "
                          "cell 3 at (2), not winning")
     assert offence_json(o)["reaches"] == 3 and offence_json(o)["cell"] == 0
@@ -1023,6 +1039,7 @@ def test_f_that_cannot_be_enclosed_is_named():
     net = network({"x": "1/(x - 1) + 2 + u"}, safe={"x": ["0", "4"]})
     o = offence(check_controller(net, NODE, HALF, ctrl({1: (1,), 2: (0,)})))
     assert (o.kind, o.cell, o.point, o.input) == ("image", 1, (F(1),), (F(1),))
+    assert o.reason == "unbounded"
     assert offence_text(o) == "cell 1: f cannot be enclosed (a divisor may be 0)"
     assert offence_json(o)["equation"] == "Def. safety controller"
 
