@@ -280,7 +280,7 @@ def offence(o):
     v = dict(o.values, cell=o.cell, reaches=o.reaches)
     v["label"] = f"node {v['node']} (class {v['cls']})"
     v["at"] = "" if o.cell is None else f"cell {o.cell} at {_vector(o.point)} "
-    if o.reason == "coarse" and o.cell is not None:
+    if o.reason == "coarse" and o.cell is not None:   # "cell 0 at (1/2): grid spacing ..."
         v["at"] = v["at"][:-1] + ": "
     if o.input is not None:
         v["input"] = _vector(o.input)
