@@ -46,7 +46,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from functools import partial
 from itertools import accumulate
-from math import lcm
+from math import lcm, prod
 from operator import add
 
 from . import expr
@@ -86,10 +86,7 @@ class Grid:
     @property
     def size(self):
         """Return the number of grid points."""
-        n = 1
-        for c in self.count:
-            n *= c
-        return n
+        return prod(self.count)
 
     def unravel(self, index):
         """Return the integer grid coordinates k of a cell index."""
@@ -133,15 +130,20 @@ class Controller:
 
 @dataclass(frozen=True)
 class Offence:
-    """Why a controller is not safe: the first offending cell or field."""
+    """Why a controller is not safe: the first offending cell or field.
+
+    `reason` names the check that failed; `values` holds the names and
+    numbers it refers to (``certify.explain.offence`` words them).
+    """
 
     kind: str            # node, class, grid, safe_set, input, image
-    message: str
+    reason: str
     cell: object = None  # cell index
     point: object = None
     input: object = None
     image: object = None
     reaches: object = None
+    values: dict = None
 
 
 @dataclass(frozen=True)
@@ -196,9 +198,7 @@ def read_controller(data, name="controller", max_grid=MAX_GRID):
         if head.lstrip().startswith(b"#SCOTS:"):
             return parse_scots(Lines(data, head), max_grid)
     except FormatError as err:
-        err.file = name
-        err.args = (err.render(),)
-        raise
+        raise err.in_file(name)
     raise FormatError("neither a certify controller (JSON) nor a SCOTS v0.2 file",
                       file=name, fix="give a file written by certify synthesize or SCOTS v0.2")
 
@@ -214,24 +214,13 @@ def check_grid(eta, first, count, most=MAX_GRID):
         raise FormatError("grid spacing must be positive", key="grid.eta",
                           value=[str(e) for e in eta])
     grid = Grid(tuple(eta), tuple(first), tuple(count))
-    table = 1
-    for c in count:
-        table *= c + 1
     # The check keeps a summed-area table of (count + 1) per dimension: bound that too.
+    table = prod(c + 1 for c in count)
     if any(c < 1 for c in count) or grid.size > min(most, MAX_GRID) or table > 2 * MAX_GRID:
         raise FormatError(f"a grid has 1 to {min(most, MAX_GRID)} points" + (
             "" if most >= MAX_GRID else " (the certificate's grid for the node)"),
             key="grid.count", value=list(count))
     return grid
-
-
-def _inputs_of(rows, width):
-    if not 1 <= len(rows) <= MAX_INPUTS:
-        raise FormatError(f"a controller has 1 to {MAX_INPUTS} inputs", key="input_values")
-    if any(len(r) != width for r in rows) or len(set(rows)) != len(rows):
-        raise FormatError("input values must be distinct vectors of one length",
-                          key="input_values")
-    return tuple(rows)
 
 
 def parse_certify(text, max_grid=MAX_GRID):
@@ -259,7 +248,13 @@ def parse_certify(text, max_grid=MAX_GRID):
     grid = check_grid(eta, first, count, max_grid)
     rows = [tuple(read_rational(v, key="input_values") for v in _list(r, "input_values", 64))
             for r in _list(data["input_values"], "input_values", MAX_INPUTS)]
-    inputs = _inputs_of(rows, len(_list(data["inputs"], "inputs", 64)))
+    if not 1 <= len(rows) <= MAX_INPUTS:
+        raise FormatError(f"a controller has 1 to {MAX_INPUTS} inputs", key="input_values")
+    width = len(_list(data["inputs"], "inputs", 64))
+    if any(len(r) != width for r in rows) or len(set(rows)) != len(rows):
+        raise FormatError("input values must be distinct vectors of one length",
+                          key="input_values")
+    inputs = tuple(rows)
     if len(_list(data["states"], "states", MAX_DIM)) != len(eta):
         raise FormatError("one grid dimension per state", key="states")
     winning, last = {}, -1
@@ -290,6 +285,11 @@ def _hull(terms, lo, hi=None):
     return lo, hi
 
 
+def _join(p, q):
+    """Return the hull of two boxes, one interval per dimension."""
+    return [(min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(p, q)]
+
+
 def _range(tree, names, box):
     """Return the exact hull of an affine tree over a box, else an enclosure."""
     aff = expr.affine(tree, names)
@@ -316,8 +316,7 @@ def internal_box(quotient, name):
             src = quotient.nodes[s]
             box = dict(zip(src.cls.states, src.safe_set))
             ivs = [_range(t, src.cls.states, box) for t in src.cls.output_map]
-            hull = ivs if hull is None else [(min(a[0], b[0]), max(a[1], b[1]))
-                                             for a, b in zip(hull, ivs)]
+            hull = ivs if hull is None else _join(hull, ivs)
         out.extend(hull)
     return tuple(out)
 
@@ -489,10 +488,6 @@ def _admissible(cls, u):
     return True
 
 
-def _show(v):
-    return "(" + ", ".join(str(x) for x in v) + ")"
-
-
 def grid_limit(quotient, parameters, node=None):
     """Return the most grid points a controller for a node may have.
 
@@ -506,10 +501,9 @@ def grid_limit(quotient, parameters, node=None):
         return max([grid_limit(quotient, parameters, n) for n in quotient.nodes
                     if isinstance(parameters.get(n), dict)] or [1])
     eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    size = REFINE
-    for lo, hi in quotient.nodes[node].cls.state_set:
-        size *= _floor((hi - lo) / eta) + 2 if eta > 0 else 1
-    return min(size, MAX_GRID)
+    size = prod(_floor((hi - lo) / eta) + 2 if eta > 0 else 1
+                for lo, hi in quotient.nodes[node].cls.state_set)
+    return min(REFINE * size, MAX_GRID)
 
 
 def check_controller(network, node, parameters, controller, quotient=None):
@@ -534,57 +528,46 @@ def check_controller(network, node, parameters, controller, quotient=None):
         input, and where its image reaches.
     """
     quotient = network.quotient() if quotient is None else quotient
-    cells = len(controller.winning)
+    cells, grid = len(controller.winning), controller.grid
+    n = quotient.nodes.get(node)
+    cls = n and n.cls
 
-    def fail(kind, message, **kw):
-        return ControllerVerdict(node, cells, 0, Offence(kind, message, **kw))
+    def fail(kind, reason, cell=None, input=None, image=None, reaches=None, **values):
+        point = None if cell is None else grid.point(cell)
+        values.update(node=node, cls=cls and cls.name)
+        return ControllerVerdict(node, cells, 0, Offence(kind, reason, cell, point, input,
+                                                         image, reaches, values))
 
-    if node not in quotient.nodes:
-        return fail("node", f"the network has no node {node!r}")
-    n = quotient.nodes[node]
-    cls = n.cls
-    label = f"node {node} (class {cls.name})"
+    if n is None:
+        return fail("node", "unknown_node")
     if controller.node is not None and controller.node != node:
-        return fail("node", f"the controller is for {controller.node}, not {label}")
+        return fail("node", "other_node", found=controller.node)
     if controller.cls is not None and controller.cls != cls.name:
-        return fail("class", f"the controller is for class {controller.cls}, not {label}")
-    if node not in parameters or not isinstance(parameters[node], dict):
-        return fail("node", f"the certificate has no parameters for {label}")
+        return fail("class", "other_class", found=controller.cls)
+    if not isinstance(parameters.get(node), dict):
+        return fail("node", "no_parameters")
     eta_x = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    grid = controller.grid
     check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, parameters, node))
     if len(grid.eta) != len(cls.states):
-        return fail("class", f"the controller has {len(grid.eta)} state dimensions, "
-                    f"class {cls.name} has {len(cls.states)}")
+        return fail("class", "dimensions", found=len(grid.eta), need=len(cls.states))
     if any(len(u) != len(cls.inputs) for u in controller.inputs):
-        return fail("class", f"the controller's inputs do not have the "
-                    f"{len(cls.inputs)} components of class {cls.name}")
+        return fail("class", "input_width", need=len(cls.inputs))
     for d, e in enumerate(grid.eta):
         if e > eta_x:
-            i = min(controller.winning, default=None)
-            at = "" if i is None else f"cell {i} at {_show(grid.point(i))}: "
-            return fail("grid", f"{at}grid spacing {e} in dimension {cls.states[d]} is "
-                        f"coarser than the certificate's eta_x = {eta_x} for {label} (19)",
-                        cell=i, point=None if i is None else grid.point(i))
+            return fail("grid", "coarse", min(controller.winning, default=None),
+                        dimension=cls.states[d], eta=e, eta_x=eta_x)
     runs = _runs(grid, controller.winning)
     for j, u in enumerate(controller.inputs):
-        if not _admissible(cls, u):
-            users = [r[0] for r in runs if j in r[2]]
-            if users:
-                return fail("input", f"cell {users[0]} at {_show(grid.point(users[0]))} allows "
-                            f"input {_show(u)}, which is outside the input set of class "
-                            f"{cls.name}", cell=users[0], point=grid.point(users[0]), input=u)
+        users = [r[0] for r in runs if j in r[2]]
+        if users and not _admissible(cls, u):
+            return fail("input", "input_set", users[0], u)
 
     def outside(i):
         cell = grid.cell(i)
-        for box, what in ((n.safe_set, f"the safe set of {label}"),
-                          (cls.state_set, f"the state set of class {cls.name}")):
-            # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
+        # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
+        for box, reason in ((n.safe_set, "safe_set"), (cls.state_set, "state_set")):
             if any(lo < s_lo or hi > s_hi for (lo, hi), (s_lo, s_hi) in zip(cell, box)):
-                shown = f"is [{_show(c[0] for c in cell)}, {_show(c[1] for c in cell)}], " \
-                    if box is n.safe_set else "is "
-                return fail("safe_set", f"cell {i} at {_show(grid.point(i))} {shown}not "
-                            f"inside {what}", cell=i, point=grid.point(i), image=cell)
+                return fail("safe_set", reason, i, image=cell)
         return None
 
     # (i): every winning cell inside the safe set, as integer bounds on k.
@@ -602,8 +585,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
     try:
         image_of = _Image(cls, internal_box(quotient, node))
     except ZeroDivisionError:
-        return fail("image", f"the internal inputs of {label} cannot be enclosed "
-                    "(a divisor may be 0 on a safe set)")
+        return fail("image", "internal_unbounded")
     counts = _Counts(grid, runs)
 
     def offence(i, j):
@@ -611,48 +593,34 @@ def check_controller(network, node, parameters, controller, quotient=None):
         try:
             image = image_of(grid.cell(i), u)
         except ZeroDivisionError:
-            return fail("image", f"cell {i}: f cannot be enclosed (a divisor may be 0)",
-                        cell=i, point=grid.point(i), input=u)
+            return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)
-        where = f"cell {i} at {_show(grid.point(i))} with input {_show(u)}"
-        shown = f"[{_show(lo for lo, _ in image)}, {_show(hi for _, hi in image)}]"
-        kw = dict(cell=i, point=grid.point(i), input=u, image=image)
         if any(lo < f or hi > f + c - 1 for (lo, hi), f, c in zip(box, grid.first, grid.count)):
-            return fail("image", f"{where} reaches {shown}, outside the grid",
-                        reaches="outside the grid", **kw)
+            return fail("image", "outside_grid", i, u, image, "outside the grid")
         bad = counts.losing(box)
         if bad is not None:
-            k = grid.ravel(bad)
-            return fail("image", f"{where} reaches {shown}, which meets cell {k} at "
-                        f"{_show(tuple(b * e for b, e in zip(bad, grid.eta)))}, "
-                        "not winning", reaches=k, **kw)
+            return fail("image", "not_winning", i, u, image, grid.ravel(bad),
+                        meets=tuple(b * e for b, e in zip(bad, grid.eta)))
         return None
 
-    if None in image_of.forms:     # not affine: an enclosure per (cell, input)
-        for lo, hi, allowed in runs:
-            for i in range(lo, hi + 1):
-                for j in allowed:
-                    if bad := offence(i, j):
-                        return bad
-    else:
-        forms = [image_of.integer_forms(grid, u) for u in controller.inputs]
-        for lo, hi, allowed in runs:
-            first = grid.unravel(lo)
-            last = (first[0] + hi - lo,) + first[1:]
+    # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
+    forms = None if None in image_of.forms else \
+        [image_of.integer_forms(grid, u) for u in controller.inputs]
+    for lo, hi, allowed in runs:
+        first = grid.unravel(lo)
+        last = (first[0] + hi - lo,) + first[1:]
+        # Along a run the cover moves monotonically; if it moves in one
+        # dimension only, the union of the covers is the box of its ends.
+        if forms and all(sum(1 for f in forms[j] if f[2][0]) <= 1 and counts.full(
+                _join(_int_cover(forms[j], first), _int_cover(forms[j], last)))
+                for j in allowed):
+            continue
+        for i in range(lo, hi + 1):
+            ks = (first[0] + i - lo,) + first[1:]
             for j in allowed:
-                # Along a run the cover moves monotonically; if it moves in one
-                # dimension only, the union of the covers is the box of its ends.
-                if sum(1 for f in forms[j] if f[2][0]) <= 1:
-                    ends = zip(_int_cover(forms[j], first), _int_cover(forms[j], last))
-                    if counts.full([(min(a[0], b[0]), max(a[1], b[1])) for a, b in ends]):
-                        continue
-                for i in range(lo, hi + 1):
-                    ks = (first[0] + i - lo,) + first[1:]
-                    for jj in allowed:
-                        if not counts.full(_int_cover(forms[jj], ks)) and \
-                                (bad := offence(i, jj)):
-                            return bad
-                break
+                if not (forms and counts.full(_int_cover(forms[j], ks))) and \
+                        (bad := offence(i, j)):
+                    return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
     notes = () if controller.winning else ("the controller's domain is empty",)
     return ControllerVerdict(node, cells, pairs, None, notes)
