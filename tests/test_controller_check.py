@@ -106,8 +106,10 @@ def test_keygen_design_synthesize_check_flow(capsys, tmp_path):
     assert main(["synthesize", str(CASE), "--cert", str(cert), "--cell", "G1:3",
                  "--format", "scs", "-o", str(tmp_path / "g1.scs")]) == 0
     capsys.readouterr()
-    files = sorted((tmp_path / "c").glob("*.json"))
-    assert len(files) == 16
+    # The store: 16 nodes served by 9 distinct controllers (G2's nodes share G1's).
+    manifest = json.loads((tmp_path / "c" / "manifest.json").read_text())
+    assert len(manifest["nodes"]) == 16 and len(manifest["files"]) == 9
+    files = sorted(tmp_path / "c" / name for name in manifest["files"])
     for path in files + [tmp_path / "g1.scs"]:
         argv = ["check-controller", str(cert), str(path), "--pub", str(pub)]
         argv += ["--cell", "G1:3"] if path.suffix == ".scs" else []

@@ -195,7 +195,9 @@ def test_directory_export_writes_a_header_per_node_and_a_cell_map(controllers, t
     assert main(["export", str(controllers), "--cert", str(CERT), "--pub", str(PUB),
                  "--format", "c", "--cells", "4", "-o", str(out)]) == 0
     names = {p.name for p in out.glob("*.h")}
-    assert names == {p.stem + ".h" for p in controllers.glob("*.json")}
+    # One header per node of the store, also for nodes that share a controller file.
+    nodes = json.loads((controllers / "manifest.json").read_text())["nodes"]
+    assert names == {n.replace(":", "-") + ".h" for n in nodes} and len(names) == 16
     rows = list(csv.DictReader((out / "cell_map.csv").open()))
     from certify.spec import load_spec
     network = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")

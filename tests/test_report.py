@@ -1,5 +1,6 @@
 """certify report (HTML, LaTeX), check-controller DIR and trajectories."""
 
+import hashlib
 import json
 import os
 import shutil
@@ -154,10 +155,18 @@ def test_check_controller_on_a_directory(run, tmp_path, capsys):
     data = json.loads((bad / "G3.odd.json").read_text())
     data["winning"] = [[0, 150, [0, 1]]]
     (bad / "G3.odd.json").write_text(json.dumps(data))
+    # The store's manifest no longer matches the file: refused before any check.
+    assert main(["check-controller", str(CERT), str(bad), "--pub", str(PUB), "--json"]) == 2
+    assert "sha256 is not the one manifest.json lists" in capsys.readouterr().out
+    manifest = json.loads((bad / "manifest.json").read_text())
+    manifest["files"]["G3.odd.json"]["sha256"] = hashlib.sha256(
+        (bad / "G3.odd.json").read_bytes()).hexdigest()
+    (bad / "manifest.json").write_text(json.dumps(manifest))
     assert main(["check-controller", str(CERT), str(bad), "--pub", str(PUB), "--json"]) == 1
     doc = json.loads(capsys.readouterr().out)
-    assert doc["unsafe"] == 1 and [r["node"] for r in doc["controllers"] if not r["safe"]] == [
-        "G3.odd"]
+    # G4.odd shares G3.odd's file in the store, and the kernel checks it for both.
+    assert doc["unsafe"] == 2 and [r["node"] for r in doc["controllers"] if not r["safe"]] == [
+        "G3.odd", "G4.odd"]
     # Single files still go through the kernel's own command.
     assert main(["check-controller", str(CERT), str(run / "ctrl" / "G1.odd.json"),
                  "--pub", str(PUB)]) == 0

@@ -1,10 +1,14 @@
 """``certify check-controller CERT DIR``: every controller of a directory.
 
-The certificate is checked once by the kernel, then each ``*.json`` of
-DIR by `certify.check.controller.check_controller` for the node it names;
-one line per node and a summary (``--json``: one object). Exit 0 when all
-are safe, 1 when one is not or the certificate does not verify, 2 when a
-file cannot be read. Single files keep going through
+The certificate is checked once by the kernel, then every node of the
+store (``DIR/manifest.json``, `certify.synthesis.store`) by
+`certify.check.controller.check_controller` against the file the
+manifest names for it, after checking that file's sha256; a directory
+without a manifest has each ``*.json`` checked for the node it names.
+One line per node and a summary (``--json``: one object). Exit 0 when
+all are safe, 1 when one is not, a certified node has no controller in
+the store, or the certificate does not verify, 2 when a file cannot be
+read. Single files keep going through
 ``certify.commands.check_controller``; ``certify.cli`` dispatches here only
 for a directory.
 """
@@ -13,6 +17,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 __all__ = ["run", "MAX_FILES"]
@@ -48,10 +53,13 @@ def run(args):
         verdict = check_files(args.cert, args.pub)   # names the key or the certificate
     except CertifyError as err:
         return unreadable(err.render())
-    files = sorted(directory.glob("*.json"))[:MAX_FILES + 1]
-    if len(files) > MAX_FILES:
-        return unreadable(f"{directory}: more than {MAX_FILES} controller files")
-    if not files:
+    from certify.synthesis.store import entries, parameters_sha256, read_entry
+
+    try:
+        found, store = entries(directory, MAX_FILES)
+    except CertifyError as err:
+        return unreadable(err.render())
+    if not found:
         return unreadable(f"{directory}: no *.json controller files")
     if not verdict.valid:
         why = list(verdict.problems) + [f"{o.id}: {detail(o, verdict.quotient)}" for o in verdict.failed]
@@ -62,30 +70,54 @@ def run(args):
             print("UNSAFE: the certificate does not verify: " + "; ".join(why))
         return 1
     network = load_network(verdict.payload["network"])
-    rows = []
-    for path in bar(files, desc="check-controller", unit="file", quiet=args.json):
+    quotient = network.quotient()     # folded once, not once per controller
+    table = verdict.payload["classes"]
+    rows, parsed, notes = [], {}, []
+    # By file, so that a file serving many nodes is read and parsed once.
+    found = sorted(found, key=lambda e: (str(e.path), e.node or ""))
+    for entry in bar(found, desc="check-controller", unit="node", quiet=args.json):
+        path = entry.path
         try:
-            ctrl = read_controller(read_file(path, MAX_BYTES), str(path))
+            if path not in parsed:
+                parsed = {path: read_controller(read_entry(entry, MAX_BYTES), str(path))}
+            ctrl = parsed[path]
             if ctrl.node is None:
                 return unreadable(f"{path}: names no node (a SCOTS file: check it alone "
                                   "with --cell)")
-            result = check_controller(network, ctrl.node, verdict.payload["classes"], ctrl)
+            node = ctrl.node
+            if entry.node is not None:
+                # The store's file serves every node the manifest lists for it.
+                if ctrl.node == store.files[path.name].get("node"):
+                    ctrl = replace(ctrl, node=entry.node)
+                node = entry.node
+                if node in table and store.nodes[node].get("parameters_sha256") != \
+                        parameters_sha256(table[node]):
+                    notes.append(f"{node} was synthesized for other parameters")
+            result = check_controller(network, node, table, ctrl, quotient)
         except CertifyError as err:
             if err.file is None:
                 err.file = str(path)
             return unreadable(err.render())
-        rows.append({"file": path.name, "node": ctrl.node, "safe": result.safe,
+        rows.append({"file": path.name, "node": node, "safe": result.safe,
                      "cells": result.cells, "pairs": result.pairs,
                      "offence": None if result.safe else offence_json(result.offence)})
+    rows.sort(key=lambda r: (r["node"], r["file"]))
+    missing = []
+    if store is not None:
+        if store.payload_sha256 != verdict.payload_sha256:
+            notes.append("the store was synthesized for another certificate (payload sha256 "
+                         f"{store.payload_sha256[:16]}...)")
+        missing = sorted(n for n in quotient.nodes if n in table and n not in store.nodes)
     seen = {}
     for r in rows:
         seen.setdefault(r["node"], []).append(r["file"])
     twice = {n: fs for n, fs in seen.items() if len(fs) > 1}
     unsafe = [r for r in rows if not r["safe"]]
     if args.json:
-        print(json.dumps(dict(base, safe=not unsafe, payload_sha256=verdict.payload_sha256,
-                              controllers=rows, unsafe=len(unsafe),
-                              duplicate_nodes=twice), indent=1))
+        extra = {} if store is None else {"missing": missing, "notes": notes}
+        print(json.dumps(dict(base, safe=not unsafe and not missing,
+                              payload_sha256=verdict.payload_sha256, controllers=rows,
+                              unsafe=len(unsafe), duplicate_nodes=twice, **extra), indent=1))
     else:
         for r in rows:
             if r["safe"]:
@@ -95,7 +127,14 @@ def run(args):
                 print(f"UNSAFE  {r['node']:<16} {r['file']}: {r['offence']['message']}")
         for node, fs in sorted(twice.items()):
             print(f"note: {len(fs)} files are for {node}: {', '.join(fs)}")
+        for note in notes:
+            print(f"note: {note}")
+        if missing:
+            why = {n: store.failed[n] for n in missing if n in store.failed}
+            print(f"MISSING {len(missing)} nodes have no controller in the store: "
+                  + ", ".join(n + (f" (failed: {why[n]})" if n in why else "")
+                              for n in missing[:20]) + (" ..." if len(missing) > 20 else ""))
         print(f"{len(rows) - len(unsafe)} of {len(rows)} controllers SAFE under the "
               f"certificate {verdict.payload_sha256[:16]}..."
               + (f"; UNSAFE: {', '.join(r['node'] for r in unsafe)}" if unsafe else ""))
-    return 1 if unsafe else 0
+    return 1 if unsafe or missing else 0

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 __all__ = ["add_arguments", "run"]
@@ -66,19 +67,24 @@ def run(args):
     quotient = network.quotient()
     source = Path(args.controller)
     many = source.is_dir()
-    files = sorted(source.glob("*.json")) if many else [source]
-    if many and not files:
+    from certify.synthesis.store import Entry, entries, read_entry
+
+    found, store = entries(source, 1 << 20) if many else ([Entry(None, source)], None)
+    if many and not found:
         raise FormatError("no *.json controllers in the directory", file=str(source))
     if many and args.cell:
         raise FormatError("--cell is for one controller file, not a directory", key="--cell")
     checked = []
-    for path in bar(files, desc="check", unit="file", quiet=not many):
-        ctrl = read_controller(read_file(path, MAX_BYTES), str(path))
+    for entry in bar(found, desc="check", unit="node", quiet=not many):
+        path = entry.path
+        ctrl = read_controller(read_entry(entry, MAX_BYTES), str(path))
+        if entry.node is not None and ctrl.node == store.files[path.name].get("node"):
+            ctrl = replace(ctrl, node=entry.node)    # a store's file serves many nodes
         node = network.node_of(args.cell) if args.cell else ctrl.node
         if node is None:
             raise FormatError("a SCOTS file names no node", file=str(path), key="--cell",
                               fix="give --cell SUBNET:INDEX (e.g. --cell G1:3)")
-        result = check_controller(network, node, verdict.payload["classes"], ctrl)
+        result = check_controller(network, node, verdict.payload["classes"], ctrl, quotient)
         if not result.safe:
             return _fail(f"{path} fails certify check-controller for {node}: "
                          f"{result.offence.message}; nothing was written")

@@ -66,14 +66,24 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
             from certify.check.errors import FormatError
             raise FormatError("not a directory of controllers", file=str(directory),
                               fix="pass the --out directory of certify synthesize")
-        files = sorted(directory.glob("*.json"))
-        for path in bar(files, desc="check controllers", unit="file", quiet=not progress):
-            ctrl = read_controller(read_file(path, MAX_BYTES), str(path))
+        from dataclasses import replace
+
+        from certify.synthesis.store import entries, read_entry
+
+        found, store = entries(directory, 1 << 20)
+        parsed = {}
+        for entry in bar(found, desc="check controllers", unit="node", quiet=not progress):
+            if entry.path not in parsed:
+                parsed[entry.path] = read_controller(read_entry(entry, MAX_BYTES), str(entry.path))
+            ctrl = parsed[entry.path]
+            if entry.node is not None and ctrl.node == store.files[entry.path.name].get("node"):
+                ctrl = replace(ctrl, node=entry.node)    # a store's file serves many nodes
             if ctrl.node is None:
                 continue
             ctrls[ctrl.node] = LocalController.from_check(ctrl)
             if verdict.valid and network is not None:
-                result = check_controller(network, ctrl.node, verdict.payload["classes"], ctrl)
+                result = check_controller(network, ctrl.node, verdict.payload["classes"], ctrl,
+                                          quotient)
                 checks[ctrl.node] = (result.safe, (
                     f"{result.cells} winning cells, {result.pairs} (cell, input) pairs "
                     "exactly invariant" if result.safe else result.offence.message))

@@ -40,20 +40,36 @@ def add_arguments(parser):
 
 
 def load_controllers(directory):
-    """Read every ``*.json`` controller of a directory, by node."""
+    """Read a store's controllers (or every ``*.json`` of a directory), by node.
+
+    A store's file is read and hash-checked once, whatever the number of
+    nodes it serves (`certify.synthesis.store`).
+    """
+    from dataclasses import replace
+
+    from certify.check.controller import MAX_BYTES, read_controller
     from certify.synthesis.controller_file import read_local
+    from certify.synthesis.safety import LocalController
+    from certify.synthesis.store import entries, read_entry
 
     directory = Path(directory)
     if not directory.is_dir():
         raise DesignError("not a directory of controllers", file=str(directory),
                           fix="pass the --out directory of certify synthesize")
-    files = sorted(directory.glob("*.json"))[:MAX_CONTROLLERS + 1]
-    if len(files) > MAX_CONTROLLERS:
-        raise DesignError(f"more than {MAX_CONTROLLERS} controller files", file=str(directory))
-    out = {}
-    for path in files:
-        ctrl = read_local(path)
-        out[ctrl.node] = ctrl
+    found, store = entries(directory, MAX_CONTROLLERS)
+    if store is None:
+        return {(c := read_local(e.path)).node: c for e in found}
+    out, read = {}, {}
+    for e in found:
+        if not e.path.is_file():
+            gone = sorted(n for n, v in store.nodes.items() if v["file"] == e.path.name)
+            raise DesignError(f"no controller for {', '.join(gone[:8])}: {e.path.name}, "
+                              "which the store's manifest lists, is missing", file=str(e.path),
+                              fix="synthesize the store again")
+        if e.path not in read:
+            read[e.path] = LocalController.from_check(read_controller(
+                read_entry(e, MAX_BYTES), str(e.path)))
+        out[e.node] = replace(read[e.path], node=e.node)
     return out
 
 

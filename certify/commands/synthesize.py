@@ -21,13 +21,23 @@ from certify.check.errors import DesignError
 
 __all__ = ["add_arguments", "run", "self_check"]
 
+MAX_ROWS = 64     # nodes printed one line each; more get the summary alone
 
 
 def add_arguments(parser):
     """Declare the options of ``certify synthesize``."""
-    parser.add_argument("spec", help="the network spec (TOML)")
-    parser.add_argument("--cert", required=True, help="the certificate (certify design -o)")
-    parser.add_argument("--out", help="write one controller per node into this directory")
+    parser.add_argument("spec", help="the network spec (TOML); or, with --pub and no --cert, "
+                        "the certificate")
+    parser.add_argument("--cert", help="the certificate (certify design -o)")
+    parser.add_argument("--pub", help="check the certificate with this public key first (PEM)")
+    parser.add_argument("--out", help="write the controller store (a manifest and one "
+                        "controller per distinct node) into this directory")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="a Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local "
+                        "cluster with one worker per core)")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="worker processes of the local cluster (default: one per core; "
+                        "0: synthesize in this process)")
     parser.add_argument("--cell", help="only the node of this cell, e.g. G1:3")
     parser.add_argument("--format", choices=["certify", "scs"], default="certify",
                         help="with --cell: certify's JSON (default) or SCOTS v0.2 .scs")
@@ -60,12 +70,25 @@ def self_check(network, node, payload, ctrl, quotient=None):
 
     # The check works on runs of cells: it costs about what synthesis does, so
     # every controller is checked, at every grid size.
-    verdict = check_controller(network, node, payload["classes"], _checkable(ctrl), quotient)
+    verdict = check_controller(network, node, _parameters(payload), _checkable(ctrl), quotient)
     if not verdict.safe:
         raise DesignError(f"internal error: the controller synthesized for {node} fails the "
                           f"exact check: {verdict.offence.message}",
                           fix="report this as a bug in certify.synthesis")
     return "exact"
+
+
+def _verified(cert, pub):
+    """Return (network, payload, sha256) of a certificate the kernel accepts."""
+    from certify.check.network import load_network
+    from certify.check.verify import check_files
+
+    verdict = check_files(cert, pub)
+    if not verdict.valid:
+        raise DesignError("the certificate does not verify: "
+                          + "; ".join(list(verdict.problems) + [o.id for o in verdict.failed])[:400],
+                          file=str(cert), fix="run certify check on it; design a new one")
+    return load_network(verdict.payload["network"]), verdict.payload, verdict.payload_sha256
 
 
 def run(args):
@@ -75,12 +98,23 @@ def run(args):
     from certify.synthesis.payload import controller_for, node_grid, read_payload
     from certify.spec import normalize
 
-    network = load_spec(args.spec)
-    payload, sha = read_payload(args.cert)
-    if normalize(network) != payload["network"]:
-        raise DesignError("the spec is not the network the certificate was made for",
-                          file=args.spec, fix=f"pass the spec that designed {args.cert}, "
-                          "or design a new certificate")
+    if args.workers is not None and args.workers < 0:
+        raise DesignError("--workers is 0 (this process) or more", key="--workers",
+                          value=args.workers)
+    if args.cert is None:
+        if args.pub is None:
+            raise DesignError("give --cert CERT with the spec, or the certificate and --pub",
+                              key="--cert")
+        network, payload, sha = _verified(args.spec, args.pub)
+    else:
+        if args.pub is not None:
+            _verified(args.cert, args.pub)
+        network = load_spec(args.spec)
+        payload, sha = read_payload(args.cert)
+        if normalize(network) != payload["network"]:
+            raise DesignError("the spec is not the network the certificate was made for",
+                              file=args.spec, fix=f"pass the spec that designed {args.cert}, "
+                              "or design a new certificate")
     quotient = network.quotient()
     if args.cell:
         if not args.output:
@@ -108,35 +142,76 @@ def run(args):
         return 0
     if not args.out:
         raise DesignError("give --out DIR (or --cell with -o FILE)", key="--out")
+    return _store(args, network, payload, sha, quotient)
+
+
+def _store(args, network, payload, sha, quotient):
+    """Synthesize every node into the store ``args.out``; return the exit code."""
+    from certify.progress import shown
+    from certify.synthesis.controller_file import file_name
+    from certify.synthesis import distributed
+    from certify.synthesis.payload import node_grid
+    from certify.synthesis.store import parameters_sha256, write_file, write_manifest
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from certify.synthesis.safety import synthesize_design
-
-    etas = {}
-    for node in sorted(payload["classes"]):
-        if node in quotient.nodes:
-            etas[node] = node_grid(payload, node)
-    # All nodes in one vectorized batch (certify.synthesis.safety.synthesize_design).
+    table = _parameters(payload)
+    progress = shown()
     start = time.perf_counter()
-    ctrls = synthesize_design(quotient, etas, sha)
+    grids = {node: node_grid(payload, node) for node in sorted(table) if node in quotient.nodes}
+    tasks = distributed.plan(quotient, table, grids, progress)
+    workers = args.workers
+    if args.scheduler is None and workers is None and not _has_dask():
+        print("note: dask is not installed (pip install 'certify[dask]'): synthesizing in "
+              "this process", file=sys.stderr)
+        workers = 0
+    files, nodes, failed, rows, empty = {}, {}, {}, [], []
+    by_sig = {t.signature: t for t in tasks}
+    with distributed.cluster(args.scheduler, workers) as client:
+        where = "in this process" if client is None else \
+            f"on {len(client.scheduler_info()['workers'])} Dask workers"
+        for r in distributed.run_tasks(tasks, sha, client, solver=distributed.solve,
+                                       progress=progress):
+            task = by_sig[r.signature]
+            if r.error is not None:
+                failed.update(dict.fromkeys(task.members, f"{task.node}: {r.error}"))
+                continue
+            name = file_name(task.node)
+            files[name] = {"sha256": write_file(out, name, r.data), "signature": r.signature,
+                           "node": task.node}
+            for m in task.members:
+                nodes[m] = {"file": name, "parameters_sha256": parameters_sha256(table[m])}
+                rows.append((m, r))
+            if not r.winning:
+                empty.extend(task.members)
+    write_manifest(out, sha, files, nodes, failed)
     seconds = time.perf_counter() - start
-    print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} self-check")
-    empty = []
-    from certify.progress import bar
-
-    for node, ctrl in bar(list(ctrls.items()), desc="self-check", unit="node"):
-        checked = self_check(network, node, payload, ctrl, quotient)
-        cls = quotient.nodes[node].cls
-        write_certify(ctrl, out / file_name(node), cls.states, cls.inputs)
-        wins = int(ctrl.winning.sum())
-        multi = int((ctrl.allowed.sum(axis=1) > 1).sum())
-        print(f"{node:<14} {ctrl.grid.size:>9} {wins:>9} {multi:>11} {checked}")
-        if not wins:
-            empty.append(node)
-    print(f"synthesized {len(ctrls)} nodes in {seconds:.4f} s (one batch)")
+    if len(rows) <= MAX_ROWS:
+        print(f"{'node':<14} {'cells':>9} {'winning':>9} {'both inputs':>11} self-check")
+        for m, r in sorted(rows, key=lambda x: x[0]):
+            print(f"{m:<14} {r.cells:>9} {r.winning:>9} {r.multi:>11} exact")
+    print(f"synthesized {len(files)} distinct controllers for {len(nodes)} nodes in "
+          f"{seconds:.2f} s {where}; each checked exactly")
     if empty:
-        print(f"warning: no safety controller exists for {', '.join(empty)} "
-              "(the winning domain is empty)", file=sys.stderr)
-    print(f"wrote {out}/<node>.json (':' written as '-'); check them with certify "
-          "check-controller")
+        print(f"warning: no safety controller exists for {', '.join(sorted(empty)[:20])}"
+              + (f" and {len(empty) - 20} more" if len(empty) > 20 else "")
+              + " (the winning domain is empty)", file=sys.stderr)
+    print(f"wrote the store {out}/manifest.json and its controller files; check them "
+          "with certify check-controller CERT DIR")
+    if failed:
+        shown_ = sorted(failed)[:20]
+        print(f"error: {len(failed)} nodes have no controller: "
+              + "; ".join(f"{n} ({failed[n]})" for n in shown_), file=sys.stderr)
+        return 1
     return 0
+
+
+def _has_dask():
+    from importlib.util import find_spec
+
+    return find_spec("distributed") is not None
+
+
+def _parameters(payload):
+    """Return the payload's per-node parameters (``classes`` before certify/2)."""
+    return payload["parameters"] if "parameters" in payload else payload["classes"]
