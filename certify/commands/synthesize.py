@@ -3,12 +3,18 @@
 ``certify synthesize SPEC --cert CERT --out DIR`` builds, for every
 quotient node of the certificate, the local symbolic model at the
 certificate's η^x, η^u and its maximally permissive safety controller,
-and writes ``DIR/<node>.json`` (certify's controller format; a cell
-node's ``:`` is written ``-``, as in ``G1-2.json``, and readers take the
-node recorded inside the file). With
-``--cell G1:3 -o FILE`` it writes only that cell's node, ``--format scs``
-as a SCOTS v0.2 StaticController file. The certificate is read, not
-verified: ``certify check-controller`` has the last word.
+checks each exactly with the kernel, and writes the controller store DIR
+(`certify.synthesis.store`: one certify controller file per distinct
+synthesis problem, a cell node's ``:`` written ``-`` as in ``G1-2.json``,
+and ``manifest.json`` naming every node's file). The tasks run on Dask
+(`certify.synthesis.distributed`): ``--scheduler ADDRESS`` for a running
+cluster, else an embedded ``LocalCluster`` with ``--workers N`` worker
+processes (default one per core; 0 runs them in this process).
+``certify synthesize CERT --pub PUB --out DIR`` takes the network from a
+certificate the kernel checked first; without ``--pub`` the certificate
+is read, not verified, and ``certify check-controller`` has the last word.
+With ``--cell G1:3 -o FILE`` it writes only that cell's node (in this
+process), ``--format scs`` as a SCOTS v0.2 StaticController file.
 """
 
 from __future__ import annotations
@@ -108,9 +114,10 @@ def run(args):
         network, payload, sha = _verified(args.spec, args.pub)
     else:
         if args.pub is not None:
-            _verified(args.cert, args.pub)
+            _, payload, sha = _verified(args.cert, args.pub)
+        else:
+            payload, sha = read_payload(args.cert)
         network = load_spec(args.spec)
-        payload, sha = read_payload(args.cert)
         if normalize(network) != payload["network"]:
             raise DesignError("the spec is not the network the certificate was made for",
                               file=args.spec, fix=f"pass the spec that designed {args.cert}, "

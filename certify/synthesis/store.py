@@ -117,11 +117,13 @@ def read_store(directory):
     directory = Path(directory)
     if not (directory / MANIFEST).exists():
         return None
+    from ..check.envelope import read_json
+
     raw = read_file(directory / MANIFEST, MAX_MANIFEST_BYTES)
-    try:
-        data = json.loads(raw)
-    except ValueError as err:
-        _refuse(directory, f"not JSON: {err}")
+    try:     # bounded depth and numbers, no duplicate keys: a store may come from a stranger
+        data = read_json(raw, "manifest", MAX_MANIFEST_BYTES)
+    except FormatError as err:
+        _refuse(directory, err.render())
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         _refuse(directory, f"not a {FORMAT} manifest", key="format")
     if set(data) != {"format", "payload_sha256", "files", "nodes", "failed"}:
