@@ -20,7 +20,8 @@ the 2-worker time, both measured in this run.
 ``worker_cpu_*_s`` are the CPU seconds the workers spent in the tasks and
 ``cores_used_2`` their ratio to the 2-worker wall time: on a machine shared
 with other jobs (``load_average_1min``) two workers cannot get two cores,
-and the speedup is bounded by it.
+and the speedup is bounded by it. ``client_cpu_s`` is this process's CPU
+time per run (for the Dask runs: planning batches, pickling, receiving).
 
 Run ``python benchmarks/bench_distributed.py --rooms 5000 [--seed 1]``;
 prints JSON.
@@ -99,9 +100,14 @@ def building(rooms, seed):
     return Quotient(nodes, tuple(edges)), params, grids
 
 
-def _timed(fn):
-    start = time.perf_counter()
+CLIENT_CPU = {}
+
+
+def _timed(fn, name=None):
+    start, cpu = time.perf_counter(), time.process_time()
     out = fn()
+    if name:
+        CLIENT_CPU[name] = round(time.process_time() - cpu, 3)
     return out, time.perf_counter() - start
 
 
@@ -123,7 +129,8 @@ def _on(tasks, sha, workers, size):
     (local, client), boot = _timed(lambda: _boot(workers))
     try:
         results, seconds = _timed(lambda: list(run_tasks(tasks, sha, client, size=size,
-                                                          solver=timed_solve)))
+                                                          solver=timed_solve)),
+                                  f"workers_{workers}")
     finally:
         client.close()
         local.close()
@@ -152,7 +159,7 @@ def main(argv=None):
     tasks, t_plan = _timed(lambda: plan(quotient, params, grids))
     sha = "0" * 64
     size = chunk_size(tasks, 2)    # one batch size for both, so that only workers differ
-    local, t_local = _timed(lambda: list(run_tasks(tasks, sha, None, size=size)))
+    local, t_local = _timed(lambda: list(run_tasks(tasks, sha, None, size=size)), "in_process")
     one, t_one, boot_one = _on(tasks, sha, 1, size)
     two, t_two, boot_two = _on(tasks, sha, 2, size)
     digest = lambda rs: sorted((r.node, r.sha256, r.error) for r in rs)  # noqa: E731
@@ -170,6 +177,7 @@ def main(argv=None):
         "worker_cpu_1_s": round(_cpu(one), 3), "worker_cpu_2_s": round(_cpu(two), 3),
         # CPU seconds the workers got per wall second: 2 only on 2 otherwise idle cores.
         "cores_used_2": round(_cpu(two) / t_two, 3),
+        "client_cpu_s": CLIENT_CPU,      # this process's CPU seconds per run
         "load_average_1min": os.getloadavg()[0],
         "same_controllers": digest(local) == digest(one) == digest(two),
     }

@@ -13,10 +13,11 @@ echo "== design (Algorithm 1, precision 4/5, grid 1/10)"
 certify design "$SPEC" --precision 4/5 --eta-x 1/10 --key "$OUT/keys/certify.key" -o "$OUT/case.cert"
 echo "== check the certificate"
 certify check "$OUT/case.cert" --pub "$OUT/keys/certify.pub"
-echo "== synthesize local safety controllers"
+echo "== synthesize local safety controllers (a Dask LocalCluster, one worker per core)"
 certify synthesize "$SPEC" --cert "$OUT/case.cert" --out "$OUT/controllers"
-echo "== check every controller against the certificate"
-for f in "$OUT"/controllers/*; do
+echo "== check every controller file against the certificate (the node it names)"
+for f in "$OUT"/controllers/*.json; do
+  [ "$(basename "$f")" = manifest.json ] && continue   # the store's index, not a controller
   certify check-controller "$OUT/case.cert" "$f" --pub "$OUT/keys/certify.pub"
 done
 SCOTS=tests/data/controllers/traffic_g1_odd_eta0.1.scs   # written by SCOTS v0.2
@@ -28,7 +29,7 @@ echo "== simulate the closed loop"
 certify simulate "$SPEC" --cert "$OUT/case.cert" --controllers "$OUT/controllers" \
   --cells 20 --steps 60 --seed 1 --plot "$OUT/trajectories.png"
 echo "figure: $OUT/trajectories.png"
-echo "== check the whole directory of controllers at once"
+echo "== check the whole store at once: every node, against the file its manifest names"
 certify check-controller "$OUT/case.cert" "$OUT/controllers" --pub "$OUT/keys/certify.pub"
 echo "== the trajectories, for the report"
 certify simulate "$SPEC" --cert "$OUT/case.cert" --controllers "$OUT/controllers" \
