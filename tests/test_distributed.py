@@ -8,9 +8,12 @@ import hashlib
 import json
 import os
 import shutil
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
 
 from certify.check.controller import internal_box
 from certify.check.errors import DesignError, FormatError
@@ -85,6 +88,28 @@ def test_another_grid_is_another_problem(case):
     finer = dict(grids, **{"G2.odd": (grids["G2.odd"][0] / 2, grids["G2.odd"][1])})
     members = {t.node: t.members for t in plan(quotient, table, finer)}
     assert members["G1.odd"] == ("G1.odd",) and members["G2.odd"] == ("G2.odd",)
+
+
+NODES = sorted(load_spec(CASE).quotient().nodes)
+
+
+@given(st.lists(st.sampled_from([Fraction(1, 10), Fraction(1, 20)]), min_size=len(NODES),
+                max_size=len(NODES)))
+@example([Fraction(1, 10)] * len(NODES))
+def test_every_node_is_in_exactly_one_task_with_its_own_problem(etas):
+    quotient = load_spec(CASE).quotient()
+    grids = {n: (e, Fraction(0)) for n, e in zip(NODES, etas)}
+    table = {n: {"eta_x": str(e)} for n, e in zip(NODES, etas)}
+    tasks = plan(quotient, table, grids)
+    members = [m for t in tasks for m in t.members]
+    assert sorted(members) == NODES                 # each node once, none dropped
+    for t in tasks:
+        assert t.node == t.members[0] and list(t.members) == sorted(t.members)
+        for m in t.members:
+            assert grids[m] == t.eta and quotient.nodes[m].cls == quotient.nodes[t.node].cls
+            assert internal_box(quotient, m) == internal_box(t.quotient, t.node)
+    # Equal grids everywhere give the nine problems of the case study, never more.
+    assert len(tasks) >= 9 and (len(set(etas)) > 1 or len(tasks) == 9)
 
 
 # -- in this process ---------------------------------------------------------------
