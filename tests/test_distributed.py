@@ -201,6 +201,7 @@ def store(tmp_path_factory):
     (lambda m: m["files"].update({"../up.json": m["files"]["G1.odd.json"]}),
      "not a controller file name"),
     (lambda m: m["files"]["G1.odd.json"].update(sha256="ab"), "needs its sha256"),
+    (lambda m: m["nodes"]["G2.odd"].update(sha256="0" * 64), "not that of its file G1.odd.json"),
     (lambda m: m.pop("failed"), "expected exactly"),
 ])
 def test_a_bad_manifest_is_refused_with_its_key(store, tmp_path, edit, message, capsys):

@@ -9,8 +9,10 @@ in-neighbours share one, `certify.synthesis.distributed`) and, last,
      "payload_sha256": "<sha256 of the certificate payload>",
      "files": {"G1.odd.json": {"sha256": "<hex>", "signature": "<hex>",
                                "node": "G1.odd"}},
-     "nodes": {"G1.odd": {"file": "G1.odd.json", "parameters_sha256": "<hex>"},
-               "G2.odd": {"file": "G1.odd.json", "parameters_sha256": "<hex>"}},
+     "nodes": {"G1.odd": {"file": "G1.odd.json", "sha256": "<hex>",
+                          "parameters_sha256": "<hex>"},
+               "G2.odd": {"file": "G1.odd.json", "sha256": "<hex>",
+                          "parameters_sha256": "<hex>"}},
      "failed": {}}
 
 A file's ``node`` is the node it was synthesized and checked for; the
@@ -69,7 +71,7 @@ class Store:
     directory: Path
     payload_sha256: str
     files: dict           # file name -> {"sha256", "signature", "node"}
-    nodes: dict           # node -> {"file", "parameters_sha256"}
+    nodes: dict           # node -> {"file", "sha256", "parameters_sha256"}
     failed: dict          # node -> reason
 
 
@@ -91,9 +93,23 @@ def write_file(directory, name, data):
 
 
 def write_manifest(directory, payload_sha256, files, nodes, failed):
-    """Write the manifest (last: a store with a manifest is complete)."""
+    """Write the manifest (last: a store with a manifest is complete).
+
+    Parameters
+    ----------
+    directory : str or Path
+    payload_sha256 : str
+    files : dict
+        File name -> {"sha256", "signature", "node"}.
+    nodes : dict
+        Node -> {"file", "parameters_sha256"}; the file's sha256 is added.
+    failed : dict
+        Node -> reason.
+    """
+    nodes = {n: {"file": v["file"], "sha256": files[v["file"]]["sha256"],
+                 "parameters_sha256": v["parameters_sha256"]} for n, v in sorted(nodes.items())}
     data = {"format": FORMAT, "payload_sha256": payload_sha256,
-            "files": dict(sorted(files.items())), "nodes": dict(sorted(nodes.items())),
+            "files": dict(sorted(files.items())), "nodes": nodes,
             "failed": dict(sorted(failed.items()))}
     write_file(directory, MANIFEST, (json.dumps(data, indent=0) + "\n").encode())
 
@@ -144,6 +160,9 @@ def read_store(directory):
         if not isinstance(n, dict) or n.get("file") not in files:
             _refuse(directory, "a node names a file the manifest does not list",
                     key=f"nodes.{node}")
+        if n.get("sha256") != files[n["file"]]["sha256"]:
+            _refuse(directory, f"the node's sha256 is not that of its file {n['file']}",
+                    key=f"nodes.{node}.sha256")
     if not all(isinstance(v, str) for v in failed.values()):
         _refuse(directory, "a failed node needs its reason", key="failed")
     return Store(directory, data["payload_sha256"], files, nodes, failed)
