@@ -312,3 +312,15 @@ def test_a_failing_task_on_the_cluster_is_reported_by_node(client, case):
     failed = {r.node: r.error for r in results if r.error}
     assert failed == {"G1:4": "ValueError: no luck for G1:4"}
     assert len(results) == len(tasks) and all(isinstance(r, Result) for r in results)
+
+
+def test_without_dask_the_default_runs_in_this_process(tmp_path, capsys, monkeypatch):
+    from certify.commands import synthesize
+
+    monkeypatch.setattr(synthesize, "_has_dask", lambda: False)
+    assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(tmp_path / "s")]) == 0
+    out, err = capsys.readouterr()
+    assert "dask is not installed" in err and "in this process; each checked exactly" in out
+    assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(tmp_path / "t"),
+                 "--workers", "-1"]) == 1
+    assert "--workers is 0 (this process) or more" in capsys.readouterr().err

@@ -277,6 +277,13 @@ def run_tasks(tasks, payload_sha256, client=None, *, solver=solve, retries=1,
                         sum(len(t.members) for t in again), "retry")
 
 
+def _cores():
+    """Return the cores this process may run on (its affinity, else all)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
 @contextmanager
 def cluster(scheduler=None, workers=None, memory_limit="auto", timeout=30):
     """Yield a Dask client, or None for this process (``workers == 0``).
@@ -313,7 +320,7 @@ def cluster(scheduler=None, workers=None, memory_limit="auto", timeout=30):
         with client:
             yield client
         return
-    n = workers or os.cpu_count() or 1
+    n = workers or _cores()
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                       dashboard_address=None, memory_limit=memory_limit,
                       silence_logs=logging.ERROR) as local, Client(local) as client:
