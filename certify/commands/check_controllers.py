@@ -59,6 +59,9 @@ def run(args):
         found, store = entries(directory, MAX_FILES)
     except CertifyError as err:
         return unreadable(err.render())
+    if not found and store is not None:
+        return unreadable(f"{directory}: the store has no controller; failed: "
+                          + "; ".join(f"{n} ({r})" for n, r in list(store.failed.items())[:5]))
     if not found:
         return unreadable(f"{directory}: no *.json controller files")
     if not verdict.valid:
