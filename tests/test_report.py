@@ -159,8 +159,11 @@ def test_check_controller_on_a_directory(run, tmp_path, capsys):
     assert main(["check-controller", str(CERT), str(bad), "--pub", str(PUB), "--json"]) == 2
     assert "sha256 is not the one manifest.json lists" in capsys.readouterr().out
     manifest = json.loads((bad / "manifest.json").read_text())
-    manifest["files"]["G3.odd.json"]["sha256"] = hashlib.sha256(
-        (bad / "G3.odd.json").read_bytes()).hexdigest()
+    digest = hashlib.sha256((bad / "G3.odd.json").read_bytes()).hexdigest()
+    manifest["files"]["G3.odd.json"]["sha256"] = digest
+    for entry in manifest["nodes"].values():
+        if entry["file"] == "G3.odd.json":
+            entry["sha256"] = digest
     (bad / "manifest.json").write_text(json.dumps(manifest))
     assert main(["check-controller", str(CERT), str(bad), "--pub", str(PUB), "--json"]) == 1
     doc = json.loads(capsys.readouterr().out)
