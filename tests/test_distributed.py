@@ -34,7 +34,7 @@ PUB = ROOT / "tests" / "data" / "certificates" / "signer.pub"
 def case():
     quotient = load_spec(CASE).quotient()
     payload, sha = read_payload(CERT)
-    table = payload["classes"]
+    table = payload["parameters"]
     grids = {n: node_grid(payload, n) for n in sorted(table) if n in quotient.nodes}
     return quotient, table, grids, sha
 

@@ -74,7 +74,7 @@ def run(args):
         return 1
     network = load_network(verdict.payload["network"])
     quotient = network.quotient()     # folded once, not once per controller
-    table = verdict.payload["classes"]
+    table = verdict.payload["parameters"]
     rows, parsed, notes = [], {}, []
     # By file, so that a file serving many nodes is read and parsed once.
     found = sorted(found, key=lambda e: (str(e.path), e.node or ""))

@@ -82,7 +82,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
                 continue
             ctrls[ctrl.node] = LocalController.from_check(ctrl)
             if verdict.valid and network is not None:
-                result = check_controller(network, ctrl.node, verdict.payload["classes"], ctrl,
+                result = check_controller(network, ctrl.node, verdict.payload["parameters"], ctrl,
                                           quotient)
                 checks[ctrl.node] = (result.safe, (
                     f"{result.cells} winning cells, {result.pairs} (cell, input) pairs "

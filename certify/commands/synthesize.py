@@ -220,5 +220,5 @@ def _has_dask():
 
 
 def _parameters(payload):
-    """Return the payload's per-node parameters (``classes`` before certify/2)."""
-    return payload["parameters"] if "parameters" in payload else payload["classes"]
+    """Return the payload's per-node parameters."""
+    return payload["parameters"]
