@@ -12,3 +12,6 @@ settings.register_profile("thorough", max_examples=2000, deadline=None,
 settings.register_profile("mutation", derandomize=True, max_examples=10, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+# Commands synthesize in this process unless a test asks for Dask (--workers or
+# --scheduler): an embedded LocalCluster per command costs seconds.
+os.environ.setdefault("CERTIFY_WORKERS", "0")

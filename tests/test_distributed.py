@@ -318,6 +318,7 @@ def test_without_dask_the_default_runs_in_this_process(tmp_path, capsys, monkeyp
     from certify.commands import synthesize
 
     monkeypatch.setattr(synthesize, "_has_dask", lambda: False)
+    monkeypatch.delenv("CERTIFY_WORKERS", raising=False)   # conftest's in-process default
     assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(tmp_path / "s")]) == 0
     out, err = capsys.readouterr()
     assert "dask is not installed" in err and "in this process; each checked exactly" in out

@@ -19,6 +19,7 @@ process), ``--format scs`` as a SCOTS v0.2 StaticController file.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -42,8 +43,8 @@ def add_arguments(parser):
                         help="a Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local "
                         "cluster with one worker per core)")
     parser.add_argument("--workers", type=int, metavar="N",
-                        help="worker processes of the local cluster (default: one per core; "
-                        "0: synthesize in this process)")
+                        help="worker processes of the local cluster (default: one per core, "
+                        "or $CERTIFY_WORKERS; 0: synthesize in this process)")
     parser.add_argument("--cell", help="only the node of this cell, e.g. G1:3")
     parser.add_argument("--format", choices=["certify", "scs"], default="certify",
                         help="with --cell: certify's JSON (default) or SCOTS v0.2 .scs")
@@ -169,6 +170,8 @@ def _store(args, network, payload, sha, quotient):
     grids = {node: node_grid(payload, node) for node in sorted(table) if node in quotient.nodes}
     tasks = distributed.plan(quotient, table, grids, progress)
     workers = args.workers
+    if workers is None and os.environ.get("CERTIFY_WORKERS", "").isdigit():
+        workers = int(os.environ["CERTIFY_WORKERS"])   # a site's default, e.g. 0 in tests
     if args.scheduler is None and workers is None and not _has_dask():
         print("note: dask is not installed (pip install 'certify[dask]'): synthesizing in "
               "this process", file=sys.stderr)
