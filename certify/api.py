@@ -83,7 +83,7 @@ def load_spec(path):
     return _load(path)
 
 
-def design(network, precision, eta_x=None, eta_u=None, cells=None):
+def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
     """Design the parameters of a network by Algorithm 1.
 
     Parameters
@@ -96,6 +96,9 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None):
         A state grid to check against (19), and the input quantization.
     cells : int, optional
         Design for the truncation to this many cells per sub-network.
+    method : {"dense", "sparse"}, optional
+        The dense (exact r(Γ_k)) or sparse (near-linear) small-gain
+        search; by default sparse above ``SPARSE_ABOVE`` quotient nodes.
 
     Returns
     -------
@@ -104,7 +107,7 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None):
     """
     from .parameters.algorithm1 import design as _design
     return _design(network, exact(precision, "precision"), _maybe(eta_x, "eta_x"),
-                   _maybe(eta_u, "eta_u"), cells)
+                   _maybe(eta_u, "eta_u"), cells, method)
 
 
 def optimize(network, objective, *, precision=None, eta_x=None, eta_u=None,

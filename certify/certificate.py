@@ -123,10 +123,10 @@ def of_design(design):
                     design.epsilon, {})
 
 
-def algorithm1(network, precision, eta_x=None, eta_u=None, cells=None):
+def algorithm1(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
     """Return the payload of Algorithm 1's design (``certify design``)."""
     from .parameters.algorithm1 import design
-    return of_design(design(network, precision, eta_x, eta_u, cells))
+    return of_design(design(network, precision, eta_x, eta_u, cells, method))
 
 
 def optimal(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta",

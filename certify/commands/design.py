@@ -42,6 +42,9 @@ def add_arguments(parser):
                         help="input quantization η^u for classes with continuous input sets")
     parser.add_argument("--cells", type=int,
                         help="design for the truncation to N cells per sub-network")
+    parser.add_argument("--method", choices=["dense", "sparse"],
+                        help="small-gain search: dense (exact r(Γ), cubic) or sparse "
+                        "(near-linear); default: sparse above 200 quotient nodes")
     parser.add_argument("--optimize", choices=["precision", "grid"],
                         help="optimal class-uniform design by LP instead of Algorithm 1")
     parser.add_argument("--cost", choices=["min-eta", "cells"], default="min-eta",
@@ -91,7 +94,8 @@ def _build(args):
         if precision is None:
             raise _usage("--precision is required", "--precision",
                          "give the desired ϖ, e.g. --precision 4/5")
-        return certificate.algorithm1(network, precision, eta_x, eta_u, args.cells)
+        return certificate.algorithm1(network, precision, eta_x, eta_u, args.cells,
+                                      getattr(args, "method", None))
 
     if args.optimize == "precision" and eta_x is None:
         raise _usage("--optimize precision needs --eta-x", "--eta-x",

@@ -26,7 +26,8 @@ from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
 
 __all__ = ["Prepared", "Algorithm1Parameters", "Design", "prepare", "certify_small_gain",
-           "algorithm1", "choose_grid", "design", "design_payload"]
+           "algorithm1", "choose_grid", "design", "design_payload", "sparse_parameters",
+           "SPARSE_ABOVE"]
 
 
 @dataclass(frozen=True)
@@ -150,10 +151,7 @@ def algorithm1(prepared, small_gains, precision, eta_u=None):
                     need, sg.lam * (1 - g.kappa) * varpi[i] / g.rho_w)
             else:
                 vartheta[i] = Fraction(0)
-    etau = {}
-    for i, node in q.nodes.items():
-        finite = all(s[0] == "set" for s in node.cls.input_set)
-        etau[i] = Fraction(0) if finite or eta_u is None else Fraction(eta_u)
+    etau = _input_quantization(prepared, eta_u)
     eta_x_max = {}
     for i in q.nodes:
         g = lin[i]
@@ -203,7 +201,49 @@ def choose_grid(prepared, params, eta_x=None):
     return out
 
 
-def design(network, precision, eta_x=None, eta_u=None, cells=None):
+# Quotients larger than this go to the sparse method (certify.parameters.sparse):
+# the dense one is cubic per SCC (benchmarks/bench_scale.py measures both).
+SPARSE_ABOVE = 200
+
+
+def _input_quantization(prepared, eta_u):
+    """Return η^u_i per node: 0 for a finite input set (Û = U)."""
+    out = {}
+    for i, node in prepared.quotient.nodes.items():
+        finite = all(s[0] == "set" for s in node.cls.input_set)
+        out[i] = Fraction(0) if finite or eta_u is None else Fraction(eta_u)
+    return out
+
+
+def sparse_parameters(prepared, precision, eta_u=None):
+    """Return (small gains, Algorithm1Parameters) by the sparse method.
+
+    The same records as `certify_small_gain` and `algorithm1`, from
+    `certify.parameters.sparse.design_sparse`.
+    """
+    from .smallgain import SmallGain
+    from .sparse import design_sparse
+
+    q = prepared.quotient
+    names = list(q.nodes)
+    etau = _input_quantization(prepared, eta_u)
+    d = design_sparse(names, [(e.target, e.slot, e.source) for e in q.edges], prepared.linear,
+                      precision=precision, eta_u=etau)
+    members = d.members()
+    pos = {v: k for k, v in enumerate(names)}
+    sgs = tuple(SmallGain(tuple(sorted(members[k])), d.lam[k],
+                          {i: d.sigma[pos[i]] for i in sorted(members[k])}, None, None)
+                for k in d.order)
+    sources = q.in_neighbours()
+    order = [i for sg in sgs for i in sg.scc]
+    params = Algorithm1Parameters(
+        {i: d.varpi[pos[i]] for i in order}, {i: d.vartheta[pos[i]] for i in order},
+        {i: {j: Fraction(0) for j in sources[i]} for i in order},
+        {i: d.eta_u[pos[i]] for i in order}, {i: d.eta_x_max[pos[i]] for i in order})
+    return sgs, params
+
+
+def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
     """Run the whole pipeline and return the design.
 
     Parameters
@@ -215,6 +255,9 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None):
         A state grid to check against (19), and the input quantization.
     cells : int, optional
         Design for a truncation with this many cells per sub-network.
+    method : {"dense", "sparse"}, optional
+        How to find (26) and run Algorithm 1; by default the sparse
+        method above `SPARSE_ABOVE` quotient nodes, else the dense one.
 
     Returns
     -------
@@ -227,9 +270,16 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None):
     if eta_u is not None and Fraction(eta_u) < 0:
         raise DesignError("η^u must be >= 0", key="--eta-u", value=eta_u,
                           equation="Def. symbolic model")
+    if method not in (None, "dense", "sparse"):
+        raise DesignError("the method is dense or sparse", key="--method", value=method)
     prepared = prepare(network, cells)
-    sgs = certify_small_gain(prepared)
-    params = algorithm1(prepared, sgs, precision, eta_u)
+    if method is None:
+        method = "sparse" if len(prepared.quotient.nodes) > SPARSE_ABOVE else "dense"
+    if method == "sparse":
+        sgs, params = sparse_parameters(prepared, precision, eta_u)
+    else:
+        sgs = certify_small_gain(prepared)
+        params = algorithm1(prepared, sgs, precision, eta_u)
     grid = choose_grid(prepared, params, eta_x)
     epsilon = precision * max(g.alpha_inv for g in prepared.linear.values())
     result = Design(prepared, precision, epsilon, sgs, params, grid)
@@ -251,6 +301,6 @@ def _self_check(d):
                           fix="report this network to the certify developers")
 
 
-def design_payload(network, precision, eta_x=None, eta_u=None, cells=None):
+def design_payload(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
     """Return the certificate payload of `design` (a JSON-ready dict)."""
-    return design(network, precision, eta_x, eta_u, cells).payload()
+    return design(network, precision, eta_x, eta_u, cells, method).payload()

@@ -152,12 +152,37 @@ def _value(pi, pw):
     return eta, x, root, comp
 
 
-def _howard(n, tgt, src, w):
+def _toward_best(n, tgt, src, eta, label, policy):
+    """Point every node at the best cycle of its SCC by a BFS in-tree.
+
+    The multichain step of Howard's iteration, all at once: a node whose
+    cycle mean is below its SCC's best takes the breadth-first path from
+    a best node (a policy with a larger η), instead of gaining one hop of
+    it per round.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    top = np.full(label.max() + 1, -np.inf)
+    np.maximum.at(top, label, eta)
+    best = np.flatnonzero(eta >= top[label] - _TOL)
+    rows = np.concatenate([src, np.full(len(best), n)])
+    cols = np.concatenate([tgt, best])
+    graph = csr_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n + 1, n + 1))
+    _, pred = breadth_first_order(graph, n, directed=True, return_predecessors=True)
+    pred = pred[:n]
+    move = np.flatnonzero((pred >= 0) & (pred != n) & (eta < top[label] - _TOL))
+    new = policy.copy()
+    new[move] = np.searchsorted(tgt * n + src, move * n + pred[move])
+    return new
+
+
+def _howard(n, tgt, src, w, label):
     """Return (η, x, π, rounds): Howard's multichain policy iteration.
 
-    Every node has an in-edge; edges are sorted by target. At the end
-    η_j ≤ η_i on every edge j -> i, and w_ij + x_j ≤ η_i + x_i where
-    η_j = η_i, up to `_TOL`.
+    Every node has an in-edge; edges are sorted by (target, source) and
+    `label` is each node's SCC. At the end η_j ≤ η_i on every edge
+    j -> i, and w_ij + x_j ≤ η_i + x_i where η_j = η_i, up to `_TOL`.
     """
     n_edges = len(tgt)
     start = np.searchsorted(tgt, np.arange(n))
@@ -174,10 +199,10 @@ def _howard(n, tgt, src, w):
         better = ~up & (top2 > x + _TOL)
         if not up.any() and not better.any():
             return eta, x, pi, rounds
-        new = policy.copy()
         if up.any():
-            first = _first_per_node(eta_src >= top[tgt] - _TOL, start, n_edges)
-            new[up] = first[up]
+            policy = _toward_best(n, tgt, src, eta, label, policy)
+            continue
+        new = policy.copy()
         if better.any():
             first = _first_per_node(val >= top2[tgt] - _TOL, start, n_edges)
             new[better] = first[better]
@@ -324,10 +349,10 @@ def design_sparse(nodes, edges, coefficients, *, precision=None, eta_u=None):
         et = np.concatenate([local[itgt], local[lonely]])
         es = np.concatenate([local[isrc], local[lonely]])
         ew = np.concatenate([w, np.full(len(lonely), _DUMMY)])
-        by = np.argsort(et, kind="stable")
+        by = np.argsort(et * len(sub) + es)
         et, es, ew = et[by], es[by], ew[by]
-        eta, x, pi, rounds = _howard(len(sub), et, es, ew)
         slab = lab[sub]
+        eta, x, pi, rounds = _howard(len(sub), et, es, ew, slab)
         top = np.full(count, -np.inf)
         np.maximum.at(top, slab, eta)
         for k in np.flatnonzero(active).tolist():
