@@ -44,7 +44,7 @@ def add_arguments(parser):
                         help="design for the truncation to N cells per sub-network")
     parser.add_argument("--method", choices=["dense", "sparse"],
                         help="small-gain search: dense (exact r(Γ), cubic) or sparse "
-                        "(near-linear); default: sparse above 200 quotient nodes")
+                        "(near-linear); default: sparse above 50 quotient nodes")
     parser.add_argument("--optimize", choices=["precision", "grid"],
                         help="optimal class-uniform design by LP instead of Algorithm 1")
     parser.add_argument("--cost", choices=["min-eta", "cells"], default="min-eta",

@@ -202,8 +202,9 @@ def choose_grid(prepared, params, eta_x=None):
 
 
 # Quotients larger than this go to the sparse method (certify.parameters.sparse):
-# the dense one is cubic per SCC (benchmarks/bench_scale.py measures both).
-SPARSE_ABOVE = 200
+# the dense one is cubic per SCC: on one ring of 50 rooms it takes 0.5 s, of 100
+# rooms 7 s, of 200 rooms 59 s; the sparse one 0.03, 0.06 and 0.09 s.
+SPARSE_ABOVE = 50
 
 
 def _input_quantization(prepared, eta_u):
