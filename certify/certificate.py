@@ -129,6 +129,11 @@ def algorithm1(network, precision, eta_x=None, eta_u=None, cells=None, method=No
     return of_design(design(network, precision, eta_x, eta_u, cells, method))
 
 
+# The optimal design's exact simplex grows fast with the quotient: measured on
+# one ring of rooms, 10 s at 50 nodes, over 6 minutes at 100.
+OPTIMIZE_MAX_NODES = 50
+
+
 def optimal(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="min-eta",
             cells=None):
     """Return the payload of the optimal class-uniform design.
@@ -159,6 +164,13 @@ def optimal(network, objective, *, precision=None, eta_x=None, eta_u=None, cost=
     if objective == "grid" and precision is None:
         raise DesignError("--optimize grid needs --precision", key="--precision",
                           fix="give the desired ϖ, e.g. --precision 4/5")
+    size = len(network.quotient(cells).nodes)
+    if size > OPTIMIZE_MAX_NODES:
+        raise DesignError(f"--optimize handles at most {OPTIMIZE_MAX_NODES} quotient nodes; "
+                          f"this network has {size}", key="--optimize", value=size,
+                          fix="drop --optimize: Algorithm 1 (the sparse method) designs "
+                          "networks of 10^6 nodes; the exact simplex of the optimal design "
+                          "took 10 s at 50 nodes and over 6 minutes at 100")
     base = design(network, precision or Fraction(1), None, eta_u, cells)
     best = solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u,
                  cost=cost, cells=cells)

@@ -78,7 +78,7 @@ def draw(rng):
     """Return one room's parameters (a, b, c, T_e) as exact decimals."""
     a = Fraction(rng.randint(50, 150), 1000)
     b = Fraction(rng.randint(10, 40), 1000)
-    c = Fraction(rng.randint(300, 600), 1000)
+    c = Fraction(rng.randint(1600, 2400), 1000)   # enough heat at T_e = -10
     t_e = Fraction(rng.randint(-100, 150), 10)
     return a, b, c, t_e
 
