@@ -1,0 +1,92 @@
+"""examples/building/generate.py: reproducible buildings, in both forms."""
+
+import csv
+import subprocess
+import sys
+from fractions import Fraction as F
+from pathlib import Path
+
+import pytest
+
+from certify.check.errors import DesignError
+from certify.check.verify import check_payload
+from certify.parameters.algorithm1 import design
+from certify.spec import load_spec
+
+ROOT = Path(__file__).resolve().parent.parent
+GENERATE = ROOT / "examples" / "building" / "generate.py"
+
+
+def generate(out, rooms, seed, *extra):
+    subprocess.run([sys.executable, str(GENERATE), "--rooms", str(rooms), "--seed", str(seed),
+                    "--out", str(out), *extra], check=True, capture_output=True)
+    return {p.name: p.read_bytes() for p in sorted(Path(out).iterdir())}
+
+
+@pytest.mark.parametrize("extra", [(), ("--inline",)])
+def test_byte_identical_per_seed(tmp_path, extra):
+    one = generate(tmp_path / "a", 700, 3, *extra)
+    two = generate(tmp_path / "b", 700, 3, *extra)
+    other = generate(tmp_path / "c", 700, 4, *extra)
+    assert one == two
+    assert one != other and set(one) == set(other)
+    expected = {"building.toml"} if extra else {"building.toml", "rooms.csv", "links.csv"}
+    assert set(one) == expected
+
+
+def test_tables_follow_the_interface(tmp_path):
+    """Headers, one row per room, and slots that match each class."""
+    generate(tmp_path, 500, 1)
+    with open(tmp_path / "rooms.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["name", "class", "a", "b", "c", "T_e"]
+    rooms = {r[0]: r for r in rows[1:]}
+    assert len(rooms) == len(rows) - 1 == 500
+    with open(tmp_path / "links.csv", newline="") as fh:
+        links = list(csv.reader(fh))
+    assert links[0] == ["target", "slot", "source"]
+    slots = {}
+    for target, slot, source in links[1:]:
+        assert source in rooms and source != target
+        slots.setdefault(target, []).append(int(slot))
+    want = {"room": [1, 2], "end": [1]}
+    for name, (_, cls, a, b, c, t_e) in rooms.items():
+        assert slots[name] == want[cls], name
+        a, b = F(a), F(b)            # exact decimals; Σ a_j + b <= 1 per room
+        assert 0 < len(want[cls]) * a + b <= 1 and F(c) > 0
+    text = (tmp_path / "building.toml").read_text()
+    assert '[tables]\nnodes = "rooms.csv"\nedges = "links.csv"\n' in text
+    assert 'parameters = ["a", "b", "c", "T_e"]' in text
+    assert len({cls for _, cls, *_ in rooms.values()}) == 2     # rings and lines
+
+
+def test_many_sccs_of_different_sizes(tmp_path):
+    generate(tmp_path, 3000, 0, "--inline")
+    d = design(load_spec(tmp_path / "building.toml"), 1)
+    sizes = {len(sg.scc) for sg in d.small_gain}
+    assert len(d.small_gain) > 20 and len(sizes) > 10
+
+
+def test_inline_building_designs_and_checks(tmp_path):
+    """The sparse design of a 600-room building passes the kernel."""
+    generate(tmp_path, 600, 2, "--inline")
+    net = load_spec(tmp_path / "building.toml")
+    d = design(net, 1)                      # 600 nodes: the sparse method
+    assert all(sg.lp_lambda is None for sg in d.small_gain)
+    obs, problems = check_payload(d.payload())
+    assert not problems and obs and all(o.holds for o in obs)
+
+
+def test_inline_refused_above_its_limit(tmp_path):
+    r = subprocess.run([sys.executable, str(GENERATE), "--rooms", "5000", "--out",
+                        str(tmp_path), "--inline"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--inline writes at most 4096 rooms" in r.stderr
+    assert not any(tmp_path.iterdir())
+
+
+def test_optimize_refused_above_its_size(tmp_path):
+    generate(tmp_path, 60, 0, "--inline")
+    from certify.certificate import optimal
+    with pytest.raises(DesignError, match="--optimize handles at most 50 quotient nodes; "
+                                          "this network has 60"):
+        optimal(load_spec(tmp_path / "building.toml"), "grid", precision=F(1))
