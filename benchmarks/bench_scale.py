@@ -172,6 +172,11 @@ def measure(n, work, timeout, stages):
     return res
 
 
+def stage_time(result):
+    """Return a stage's own CPU seconds, else its child's."""
+    return result.get("design_s", result.get("scc_s", result["cpu_s"]))
+
+
 def slope(points):
     """Return the least-squares slope of log(time) against log(N)."""
     pts = [(math.log(n), math.log(t)) for n, t in points if t > 0]
@@ -191,12 +196,12 @@ def plot(results, path):
     fig, ax = plt.subplots(figsize=(7, 5))
     stages = sorted({s for r in results.values() for s in r})
     for s in stages:
-        pts = [(n, r[s]["cpu_s"]) for n, r in sorted(results.items())
-               if s in r and r[s].get("measured") and r[s]["cpu_s"] > 0]
+        pts = [(n, stage_time(r[s])) for n, r in sorted(results.items())
+               if s in r and r[s].get("measured") and stage_time(r[s]) > 0]
         if pts:
             ax.loglog(*zip(*pts), marker="o", label=s)
     ax.set_xlabel("rooms N")
-    ax.set_ylabel("CPU seconds")
+    ax.set_ylabel("CPU seconds (the stage's own where measured in-process)")
     ax.set_title("certify on the building example")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
@@ -236,9 +241,8 @@ def main():
         for v in r.values():
             v.pop("output", None)
     names = sorted({s for r in results.values() for s in r})
-    slopes = {s: slope([(n, r[s].get("design_s", r[s].get("scc_s", r[s]["cpu_s"])))
-                        for n, r in results.items() if s in r and r[s].get("measured")])
-              for s in names}
+    slopes = {s: slope([(n, stage_time(r[s])) for n, r in results.items()
+                        if s in r and r[s].get("measured")]) for s in names}
     report = {"rooms": sorted(results), "stages": {str(n): r for n, r in sorted(results.items())},
               "slope_vs_n": slopes, "baseline_dense_design_cli": baseline,
               "cores": os.cpu_count()}
