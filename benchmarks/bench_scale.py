@@ -1,4 +1,4 @@
-"""Benchmark: the building at N = 10^3 … 10^6 rooms, stage by stage.
+"""Benchmark: the building at 10^3 … 10^6 rooms, by stage.
 
 For each N, every stage runs in a fresh child process, so its time (wall
 and CPU, user + system) and peak memory (the child's maximum resident set,
@@ -49,7 +49,7 @@ NO_DASK = "Dask synthesis (helper p14b) is not on this branch: measured serially
 
 
 def run(cmd, timeout, cwd=None):
-    """Run a child; return its wall and CPU seconds, peak RSS and output."""
+    """Run a child; return its times, peak RSS and output."""
     t0 = time.perf_counter()
     with tempfile.TemporaryFile() as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd)
@@ -189,6 +189,7 @@ def slope(points):
 
 
 def plot(results, path):
+    """Write the log-log figure of every measured stage."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -210,6 +211,7 @@ def plot(results, path):
 
 
 def main():
+    """Measure every size and print the JSON report."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10 ** 3, 10 ** 4, 10 ** 5,
                                                                   10 ** 6])

@@ -217,7 +217,7 @@ def _input_quantization(prepared, eta_u):
 
 
 def sparse_parameters(prepared, precision, eta_u=None):
-    """Return (small gains, Algorithm1Parameters) by the sparse method.
+    """Return the small gains and parameters, sparse method.
 
     The same records as `certify_small_gain` and `algorithm1`, from
     `certify.parameters.sparse.design_sparse`.

@@ -1,4 +1,4 @@
-"""Small gain (26) and Algorithm 1 on large networks, in near-linear time.
+"""Small gain (26) and Algorithm 1 in near-linear time.
 
 The dense method (`certify.parameters.smallgain`) runs an LP, Karp's
 theorem and a max-times Floyd–Warshall per SCC: cubic, fine for a few
@@ -101,7 +101,7 @@ def _names(nodes, ids, most=8):
 
 
 def _sccs(n, src, tgt):
-    """Return (count, label per node) of the strongly connected components."""
+    """Return (count, label per node) of the SCCs."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -110,7 +110,7 @@ def _sccs(n, src, tgt):
 
 
 def _first_per_node(mask, start, n_edges):
-    """Return, per node's edge segment, the first edge where `mask` holds."""
+    """Return per node the first of its edges where `mask` holds."""
     idx = np.where(mask, np.arange(n_edges), n_edges)
     return np.minimum.reduceat(idx, start)
 
@@ -244,7 +244,7 @@ def _fail(nodes, members, cyc, a, b):
 
 
 def _lambda_above(r):
-    """Return m / 10^d just above r(1 + MARGIN) (or (1 + r)/2), below 1."""
+    """Return m / 10^d just above r, below 1."""
     target = min(r * (1 + MARGIN), r + (1 - r) / 2)
     digits = 9
     while 10.0 ** -digits > (1 - r) / 8 and digits < 15:
@@ -254,7 +254,7 @@ def _lambda_above(r):
 
 
 def _round_down(value, bits=_SHARE_BITS):
-    """Return a dyadic rational ≤ value > 0 with `bits` significant bits."""
+    """Return a dyadic rational ≤ value with `bits` bits."""
     e = bits - (value.numerator.bit_length() - value.denominator.bit_length())
     num, den = (value.numerator << e, value.denominator) if e >= 0 else \
         (value.numerator, value.denominator << -e)
@@ -262,7 +262,7 @@ def _round_down(value, bits=_SHARE_BITS):
 
 
 def _topological(count, lab_src, lab_tgt):
-    """Return SCC ids, downstream first (Kahn's algorithm on the condensation)."""
+    """Return SCC ids, downstream first (Kahn's algorithm)."""
     cross = lab_src != lab_tgt
     pairs = np.unique(lab_src[cross].astype(np.int64) * count + lab_tgt[cross])
     up, down = pairs // count, pairs % count
@@ -399,7 +399,7 @@ def design_sparse(nodes, edges, coefficients, *, precision=None, eta_u=None):
 
 
 def _prove(nodes, lab, lam, m, a, b, itgt, isrc):
-    """Prove γ_ij σ_j ≤ λ_k σ_i on every edge inside an SCC, in integers.
+    """Prove γ_ij σ_j ≤ λ_k σ_i on every SCC edge, in integers.
 
     With γ_ij = a_i b_j, σ = m / D and λ_k = p/q, cross-multiplied:
     per target L_i = num(a_i)·q and R_i = p·m_i·den(a_i), per source

@@ -100,7 +100,7 @@ def dec(x):
 
 
 def building(rooms, seed):
-    """Return (rooms, links): rows of name, class, a, b, c, T_e and target, slot, source."""
+    """Return the rows of the rooms and of the links tables."""
     rng = random.Random(seed)
     nodes, links = [], []
     k = 0
@@ -140,7 +140,7 @@ def _room_class(name, n_in, params=None, a=None, b=None, c=None, t_e=None):
 
 
 def write_tables(out, rooms, seed, nodes, links):
-    """Write building.toml, rooms.csv and links.csv (the table format)."""
+    """Write building.toml, rooms.csv and links.csv."""
     head = (f"# A building of {rooms} rooms on corridors, written by\n"
             f"# examples/building/generate.py --rooms {rooms} --seed {seed}\n\n")
     classes = sorted({cls for _, cls, *_ in nodes})
@@ -156,7 +156,7 @@ def write_tables(out, rooms, seed, nodes, links):
 
 
 def write_inline(out, rooms, seed, nodes, links):
-    """Write building.toml with plain [nodes.NAME] and a palette of classes."""
+    """Write building.toml with plain [nodes.NAME] nodes."""
     rng = random.Random(f"palette-{seed}")
     palette = [draw(rng) for _ in range(PALETTE)]
     n_in = {"room": 2, "end": 1, "alone": 0}
