@@ -1,0 +1,252 @@
+"""Derive a class's gains (16)–(18) from its dynamics (search side).
+
+The derivative bounds come from the kernel's own interval method
+(`certify.check.interval.lipschitz`), so the gains derived here are
+exactly what ``certify check`` proves for the same weights and splits.
+What is searched (untrusted, floats allowed): the weights of a weighted
+∞-norm (Perron vector, or bisection on κ with an LP feasibility test),
+the splits of the box that make the bounds tight, and, for ``auto``,
+the kind of V.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from ..check import expr
+from ..check.errors import SpecError
+from ..check.interval import internal_box, lipschitz
+
+__all__ = ["Derived", "derive_gains", "gains_for", "KINDS", "MAX_SEARCH_BOXES"]
+
+KINDS = ("inf_norm", "weighted_inf_norm", "quadratic")
+MAX_SEARCH_BOXES = 256       # the split search stops here (the kernel allows more)
+_GAIN_TOL = Fraction(1, 200)  # refine the splits while some gain still drops by 0.5 %
+_DENOMINATOR = 1000           # weights are rounded to this denominator
+
+
+@dataclass(frozen=True)
+class Derived:
+    """The derived V, gains and proof hints of one class."""
+
+    lyapunov: dict
+    gains: dict                 # gain name -> Fraction (the slope c of c*r)
+    proof: dict | None          # {"splits": {name: [Fraction, ...]}} or None
+    reason: str | None = None   # why this kind (auto) or why no kind works
+    kappa: dict = field(default_factory=dict)   # kind -> kappa, when kind == "auto"
+
+
+def _rows(bounds, rows, names):
+    return [[bounds[r][n] for n in names] for r in rows]
+
+
+def gains_for(cls, bounds, weights):
+    """Return the seven slopes an ∞-norm kind proves with these weights.
+
+    Parameters
+    ----------
+    cls : certify.check.network.SubsystemClass
+    bounds : dict
+        From `certify.check.interval.lipschitz`.
+    weights : sequence of Fraction
+        One positive weight per state (all 1 for ``inf_norm``).
+
+    Returns
+    -------
+    dict of str to Fraction
+    """
+    c = list(weights)
+    mx = _rows(bounds, cls.states, cls.states)
+
+    def row_max(names, scale):
+        rows = _rows(bounds, cls.states, names)
+        return max((c[k] * scale(rows[k]) for k in range(len(c))), default=Fraction(0))
+    kappa = max(c[k] * sum(m / cj for m, cj in zip(mx[k], c)) for k in range(len(c)))
+    ell = max((sum(r) for r in _rows(bounds, cls.outputs, cls.states)), default=Fraction(0))
+    return {"psi_lower": min(c), "psi_upper": max(c), "kappa": kappa,
+            "rho_w": row_max(cls.internal, sum), "rho_u": row_max(cls.inputs, sum),
+            "gamma_hat": max(c), "ell": ell}
+
+
+def _is_affine(cls):
+    names = cls.states + cls.inputs + cls.internal
+    return all(expr.affine(t, names) for t in cls.dynamics) and \
+        all(expr.affine(t, cls.states) for t in cls.output_map)
+
+
+def _box(cls, W):
+    inputs = [s[1:] if s[0] == "box" else (s[1][0], s[1][-1]) for s in cls.input_set]
+    return dict(zip(cls.states + cls.inputs + cls.internal,
+                    list(cls.state_set) + inputs + list(W)))
+
+
+def _uniform(lo, hi, pieces):
+    return [lo + (hi - lo) * Fraction(k, pieces) for k in range(pieces + 1)]
+
+
+def _search_splits(cls, W):
+    """Return (splits, bounds): refine uniform splits while they pay.
+
+    Affine maps have constant derivatives: no split can help. Otherwise
+    the variables of the nonlinear rows are split into 2, 4, 8, ...
+    pieces while the sub-box count stays within `MAX_SEARCH_BOXES` and
+    some derivative bound still drops by more than `_GAIN_TOL`.
+    """
+    bounds = lipschitz(cls, W)
+    if _is_affine(cls):
+        return {}, bounds
+    box = _box(cls, W)
+    wide = sorted(n for t in cls.dynamics + cls.output_map for n in expr.free_names(t)
+                  if box[n][1] > box[n][0])
+    wide = sorted(set(wide))
+    splits, pieces = {}, 2
+    while wide and pieces ** len(wide) <= MAX_SEARCH_BOXES:
+        trial = {n: _uniform(*box[n], pieces) for n in wide}
+        new = lipschitz(cls, W, trial)
+        drop = max(((bounds[r][n] - new[r][n]) / bounds[r][n]
+                    for r in bounds for n in bounds[r] if bounds[r][n] > 0), default=0)
+        if drop <= _GAIN_TOL:
+            break
+        splits, bounds, pieces = trial, new, pieces * 2
+    return splits, bounds
+
+
+def _round_weights(w):
+    """Round positive weights to rationals, normalized to min 1."""
+    w = np.asarray(w, dtype=float)
+    w = w / w.min()
+    return [max(Fraction(1), Fraction(float(x)).limit_denominator(_DENOMINATOR)) for x in w]
+
+
+def _irreducible(m):
+    n = len(m)
+    reach = (np.asarray(m) > 0).astype(int) + np.eye(n, dtype=int)
+    return bool((np.linalg.matrix_power(reach, n - 1) > 0).all())
+
+
+def _lp_weights(m):
+    """Bisect on kappa: find d >= 1 with M d <= kappa d (LP, cvxpy + Clarabel)."""
+    import cvxpy as cp
+    n, m = len(m), np.asarray(m, dtype=float)
+    d = cp.Variable(n)
+    lo, hi = 0.0, float(np.abs(m).sum(axis=1).max()) + 1e-9
+    best = np.ones(n)
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        prob = cp.Problem(cp.Minimize(0), [m @ d <= mid * d, d >= 1, d <= 1e6])
+        prob.solve(solver=cp.CLARABEL)
+        if prob.status in ("optimal", "optimal_inaccurate"):
+            hi, best = mid, np.maximum(d.value, 1)
+        else:
+            lo = mid
+        if hi - lo < 1e-6 * max(hi, 1):
+            break
+    return 1 / best   # c = 1/d
+
+
+def _weights(cls, bounds):
+    """Return weights that minimize kappa for the bound matrix M."""
+    m = np.array([[float(v) for v in row] for row in _rows(bounds, cls.states, cls.states)])
+    if len(m) == 1 or not m.any():
+        return [Fraction(1)] * len(m), "one state" if len(m) == 1 else "M = 0"
+    if _irreducible(m):
+        vals, vecs = np.linalg.eig(m)
+        v = np.abs(np.real(vecs[:, np.argmax(np.real(vals))]))
+        if (v > 0).all():
+            return _round_weights(1 / v), "Perron vector of the irreducible M"
+    return _round_weights(_lp_weights(m)), "bisection on kappa with an LP (M reducible)"
+
+
+def _score(cls, g):
+    """Return (r, -slack): a class's own edge gain (22) and slack of (19)."""
+    if g["kappa"] >= 1 or g["psi_lower"] <= 0:
+        return (math.inf, 0.0)
+    alpha_inv = g["ell"] / g["psi_lower"]
+    r = g["rho_w"] * alpha_inv / (1 - g["kappa"])
+    slack = (1 - g["kappa"] - g["rho_w"] * alpha_inv) / g["gamma_hat"]
+    return (float(r), -float(slack))
+
+
+def _table(kind, weights):
+    if kind == "weighted_inf_norm":
+        return {"kind": kind, "weights": dict(weights)}
+    return {"kind": kind}
+
+
+def derive_gains(network, class_name, kind):
+    """Derive V, gains and proof hints of one class.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    class_name : str
+    kind : str
+        ``"inf_norm"``, ``"weighted_inf_norm"``, ``"quadratic"`` or
+        ``"auto"``.
+
+    Returns
+    -------
+    Derived
+
+    Raises
+    ------
+    SpecError
+        If no node uses the class (W is then unknown), a derivative is
+        unbounded on the box, or a kind is unknown or unavailable.
+    """
+    cls = network.classes[class_name]
+    W = internal_box(network, class_name)
+    if W is None:
+        raise SpecError("no node of the network has this class, so its internal-input box W "
+                        "is unknown", key=f"classes.{class_name}", cls=class_name,
+                        fix="give the class's gains, or remove it")
+    if kind not in KINDS + ("auto",):
+        raise SpecError(f"unknown lyapunov kind {kind!r}", key=f"classes.{class_name}.lyapunov",
+                        cls=class_name, fix=f"use one of {list(KINDS) + ['auto']}")
+    tried, notes = {}, {}
+    if kind in ("inf_norm", "weighted_inf_norm", "auto"):
+        splits, bounds = _search_splits(cls, W)
+        proof = {"splits": splits} if splits else None
+        ones = [Fraction(1)] * len(cls.states)
+        tried["inf_norm"] = Derived(_table("inf_norm", ()), gains_for(cls, bounds, ones), proof)
+        if kind != "inf_norm" and len(cls.states) > 1:
+            w, why = _weights(cls, bounds)
+            tried["weighted_inf_norm"] = Derived(_table("weighted_inf_norm", zip(cls.states, w)),
+                                                 gains_for(cls, bounds, w), proof, why)
+        elif kind == "weighted_inf_norm":
+            tried["weighted_inf_norm"] = Derived(
+                _table("weighted_inf_norm", zip(cls.states, ones)), tried["inf_norm"].gains,
+                proof, "one state: the weight is 1")
+    if kind in ("quadratic", "auto"):
+        try:
+            from . import quadratic
+        except ImportError:
+            notes["quadratic"] = "not available (certify.parameters.quadratic is missing)"
+        else:
+            q = quadratic.derive(cls, W)
+            if q.P is None:
+                notes["quadratic"] = q.reason
+            else:
+                tried["quadratic"] = Derived({"kind": "quadratic", "P": q.P}, q.gains, None)
+            if q.kappa_float is not None:
+                notes.setdefault("quadratic", f"kappa {q.kappa_float:.4g}")
+    if kind != "auto":
+        if kind not in tried:
+            raise SpecError(f"no {kind} V: {notes.get(kind)}", key=f"classes.{class_name}",
+                            cls=class_name, equation="(17)", fix="choose another lyapunov kind")
+        return tried[kind]
+    kappas = {k: d.gains["kappa"] for k, d in tried.items()}
+    order = sorted(tried, key=lambda k: (_score(cls, tried[k].gains), KINDS.index(k)))
+    best = tried[order[0]]
+    shown = ", ".join(f"{k}: kappa {float(kappas[k]):.4g}, r {_score(cls, tried[k].gains)[0]:.4g}"
+                      for k in order)
+    shown += "".join(f"; {k}: {why}" for k, why in notes.items() if k not in tried)
+    if best.gains["kappa"] >= 1:
+        why = f"kappa >= 1 for every kind of V, so (17) fails ({shown})"
+    else:
+        why = f"chose {order[0]}: smallest r(Gamma), then largest slack in (19) ({shown})"
+    return Derived(best.lyapunov, best.gains, best.proof, why, kappas)
