@@ -1,0 +1,129 @@
+"""The kernel's interval method: enclosures, derivatives, covers."""
+
+import math
+from fractions import Fraction
+
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from certify.check import interval
+from certify.check.errors import SpecError
+from certify.check.expr import Undefined
+
+X, Y = ("var", "x"), ("var", "y")
+FLOATS = {"sin": math.sin, "cos": math.cos, "exp": math.exp, "log": math.log,
+          "sqrt": math.sqrt, "tanh": math.tanh}
+DOMAIN = {"exp": (-60, 60), "log": (Fraction(1, 1000), 10 ** 6), "sqrt": (0, 10 ** 6)}
+
+
+def call(f, arg=X):
+    return ("call", f, (arg,))
+
+
+def _tol(v):
+    return 1e-9 * max(1.0, abs(v))
+
+
+def rationals(lo=-200, hi=200):
+    return st.fractions(min_value=lo, max_value=hi, max_denominator=10 ** 6)
+
+
+@pytest.mark.parametrize("f", sorted(FLOATS))
+@given(data=st.data())
+def test_point_enclosures_contain_the_value_and_are_narrow(f, data):
+    x = data.draw(rationals(*DOMAIN.get(f, (-200, 200))))
+    lo, hi = interval.enclose(call(f), {"x": (x, x)})
+    v = FLOATS[f](float(x))
+    assert lo - _tol(v) <= v <= hi + _tol(v)
+    assert hi - lo <= _tol(v)
+
+
+@given(a=rationals(-20, 20), w=rationals(0, 10), t=st.floats(0, 1))
+@example(a=Fraction(0), w=Fraction(4), t=0.5)   # sin's maximum pi/2 inside
+def test_sin_and_cos_over_intervals_contain_every_sampled_value(a, w, t):
+    x = float(a + w * Fraction(t))
+    for f in ("sin", "cos"):
+        lo, hi = interval.enclose(call(f), {"x": (a, a + w)})
+        assert lo - 1e-12 <= FLOATS[f](x) <= hi + 1e-12
+
+
+def test_sin_over_0_4_reaches_its_maximum_exactly():
+    lo, hi = interval.enclose(call("sin"), {"x": (Fraction(0), Fraction(4))})
+    assert hi == 1 and abs(float(lo) - math.sin(4)) < 1e-15
+
+
+def test_pi_enclosure_brackets_pi():
+    assert interval.PI[0] < Fraction(math.pi) + Fraction(1, 10 ** 15)
+    assert float(interval.PI[0]) <= math.pi <= float(interval.PI[1])
+
+
+EXPRS = [("mul", X, call("sin", Y)), call("tanh", ("sub", X, Y)), ("call", "max", (X, Y)),
+         call("abs", ("sub", X, ("num", Fraction(1)))), ("div", X, ("add", Y, ("num", Fraction(3)))),
+         ("pow", ("sub", X, Y), 3), call("exp", ("mul", ("num", Fraction(1, 4)), X)),
+         call("cos", ("mul", X, Y)), call("sqrt", ("add", X, ("num", Fraction(3)))),
+         call("log", ("add", Y, ("num", Fraction(3))))]
+
+
+def _f(tree, x, y):
+    kind = tree[0]
+    if kind == "num":
+        return float(tree[1])
+    if kind == "var":
+        return {"x": x, "y": y}[tree[1]]
+    if kind == "call":
+        args = [_f(a, x, y) for a in tree[2]]
+        return {"max": max, "abs": abs}.get(tree[1], FLOATS.get(tree[1]))(*args)
+    if kind == "pow":
+        return _f(tree[1], x, y) ** tree[2]
+    a, b = _f(tree[1], x, y), _f(tree[2], x, y)
+    return {"add": a + b, "sub": a - b, "mul": a * b, "div": a / b if b else math.nan}[kind]
+
+
+@pytest.mark.parametrize("k", range(len(EXPRS)))
+@given(p=st.tuples(*[st.floats(-2, 2)] * 4))
+def test_sampled_difference_quotients_stay_inside_the_derivative_bound(k, p):
+    tree, box = EXPRS[k], {"x": (Fraction(-2), Fraction(2)), "y": (Fraction(-2), Fraction(2))}
+    (lo, hi), grad = interval.jet(tree, box, ("x", "y"))
+    x1, y1, x2, y2 = p
+    a, b = _f(tree, x1, y1), _f(tree, x2, y2)
+    assert lo - 1e-9 <= a <= hi + 1e-9
+    # Lebourg: |f(p) - f(q)| <= sum over names of sup|df/dz| |p_z - q_z|
+    sup = {n: float(max(-g[0], g[1])) for n, g in grad.items()}
+    bound = sup.get("x", 0) * abs(x1 - x2) + sup.get("y", 0) * abs(y1 - y2)
+    assert abs(a - b) <= bound + 1e-9
+
+
+def test_the_derivative_of_an_affine_tree_is_its_coefficient_exactly():
+    tree = ("add", ("mul", ("num", Fraction(17, 30)), X), ("mul", ("num", Fraction(-3, 20)), Y))
+    _, grad = interval.jet(tree, {"x": (Fraction(0), Fraction(50)), "y": (Fraction(1), Fraction(2))},
+                           ("x", "y"))
+    assert grad == {"x": (Fraction(17, 30),) * 2, "y": (Fraction(-3, 20),) * 2}
+
+
+def test_abs_at_zero_encloses_clarkes_gradient():
+    _, grad = interval.jet(call("abs"), {"x": (Fraction(-1), Fraction(1))}, ("x",))
+    assert grad["x"] == (-1, 1)
+    _, grad = interval.jet(call("abs"), {"x": (Fraction(0), Fraction(1))}, ("x",))
+    assert grad["x"] == (1, 1)
+
+
+@pytest.mark.parametrize("tree, box, why", [
+    (call("sqrt"), (0, 4), "unbounded derivative"),
+    (call("log"), (0, 4), "log of an interval reaching 0"),
+    (("div", ("num", Fraction(1)), X), (-1, 1), "divisor"),
+])
+def test_unbounded_or_undefined_derivatives_are_refused(tree, box, why):
+    with pytest.raises(Undefined, match=why):
+        interval.jet(tree, {"x": tuple(map(Fraction, box))}, ("x",))
+
+
+def test_sqrt_of_a_constant_needs_no_derivative():
+    tree = ("mul", call("sqrt", ("num", Fraction(2))), X)
+    _, grad = interval.jet(tree, {"x": (Fraction(0), Fraction(1))}, ("x",))
+    assert 1.41421356 <= float(grad["x"][0]) <= float(grad["x"][1]) <= 1.41421357
+
+
+def test_exp_of_a_huge_argument_is_refused_not_approximated():
+    with pytest.raises(Undefined, match="exp of an argument above"):
+        interval.enclose(call("exp"), {"x": (Fraction(0), Fraction(5000))})
