@@ -8,16 +8,17 @@ so ``0.1`` is 1/10, never the nearest double.
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from pathlib import Path
 
 from .check.errors import SpecError
-from .check.expr import Undefined
+from .check.expr import Undefined, parse
 from .check.network import INF_NORM, load_network
 from .check.rational import MAX_DIGITS, write_rational
 from .check.verify import read_file
 
-__all__ = ["load_spec", "normalize", "to_text", "evaluate", "MAX_SPEC_BYTES"]
+__all__ = ["load_spec", "normalize", "to_text", "evaluate", "derive_omitted", "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
 
@@ -52,7 +53,77 @@ def load_spec(path):
     except ValueError:       # int() refuses more than 4300 digits
         raise SpecError(f"integer with more than {MAX_DIGITS} digits", file=str(path)) from None
     _bounded_ints(data, str(path))
-    return load_network(data, file=str(path))
+    try:
+        return derive_omitted(load_network(data, file=str(path)))
+    except SpecError as err:
+        raise err.in_file(str(path))
+
+
+def _slope_tree(c):
+    """Return the tree of c*r that the text a user writes parses to."""
+    return ("var", "r") if c == 1 else ("num", c) if c == 0 else parse(f"{c}*r")
+
+
+def _lyapunov_text(table):
+    """Return the JSON form of a lyapunov table (rationals as text)."""
+    out = {"kind": table["kind"]}
+    if "weights" in table:
+        out["weights"] = {x: write_rational(c) for x, c in table["weights"].items()}
+    if "P" in table:
+        out["P"] = [[write_rational(v) for v in row] for row in table["P"]]
+    return out
+
+
+def derive_omitted(network):
+    """Derive the gains of every class that omits them (issue 12).
+
+    The derived slopes, the V they hold for and the cover's splits are
+    written into the class exactly as if the user had written them, so
+    the certificate carries them and the checker proves them.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+
+    Returns
+    -------
+    Network
+        The same network if every class gives its gains.
+
+    Raises
+    ------
+    SpecError
+        If a derivation fails, or κ ≥ 1 for every kind of V (naming the
+        best κ per kind and the property that fails).
+    """
+    from .parameters.derive import derive_gains
+
+    classes = dict(network.classes)
+    for name, cls in network.classes.items():
+        if cls.gains is not None:
+            continue
+        given = cls.lyapunov_given
+        kind = given["kind"] if isinstance(given, dict) else INF_NORM if given == INF_NORM else None
+        if kind is None:
+            raise SpecError("gains can be derived only for lyapunov = inf_norm, "
+                            "weighted_inf_norm, quadratic or auto", key=f"classes.{name}.gains",
+                            cls=name, equation="(16)–(18)", fix="give the gains, or a lyapunov kind")
+        d = derive_gains(network, name, kind)
+        if d.gains["kappa"] >= 1:
+            raise SpecError(d.reason or f"the derived kappa {d.gains['kappa']} is not below 1",
+                            key=f"classes.{name}.dynamics", cls=name, equation="(17)",
+                            fix="the dynamics are not contracting on the state set: shrink it "
+                            "or change the model")
+        lyap = {"kind": d.lyapunov["kind"]}
+        if "weights" in d.lyapunov:
+            lyap["weights"] = tuple(d.lyapunov["weights"][x] for x in cls.states)
+        if "P" in d.lyapunov:
+            lyap["P"] = tuple(tuple(r) for r in d.lyapunov["P"])
+        classes[name] = dataclasses.replace(
+            cls, gains={g: _slope_tree(c) for g, c in d.gains.items()},
+            lyapunov=INF_NORM if lyap["kind"] == INF_NORM else lyap, lyapunov_given=d.lyapunov,
+            proof=d.proof, derived=d.reason or True)
+    return dataclasses.replace(network, classes=classes)
 
 
 def _bounded_ints(data, path):
@@ -107,8 +178,12 @@ def normalize(network):
             "state_set": _rationals(c.state_set, c.states),
             "input_set": _rationals(c.input_set, c.inputs),
             "safe_set": _rationals(c.safe_set, c.states),
-            "lyapunov": lyap if lyap == INF_NORM else to_text(lyap),
+            "lyapunov": lyap if lyap == INF_NORM else _lyapunov_text(lyap)
+            if isinstance(lyap, dict) else to_text(lyap),
             "gains": {g: to_text(t) for g, t in c.gains.items()}}
+        if c.proof:
+            classes[name]["proof"] = {"splits": {n: [write_rational(v) for v in pts]
+                                                 for n, pts in c.proof["splits"].items()}}
     subnets = {}
     for name, sub in network.subnetworks.items():
         subnets[name] = {"period": sub["period"], "residues": list(sub["residues"]),
