@@ -181,7 +181,7 @@ def normalize(network):
             "lyapunov": lyap if lyap == INF_NORM else _lyapunov_text(lyap)
             if isinstance(lyap, dict) else to_text(lyap),
             "gains": {g: to_text(t) for g, t in c.gains.items()}}
-        if c.proof:
+        if getattr(c, "proof", None):   # TODO(k11): a SubsystemClass field
             classes[name]["proof"] = {"splits": {n: [write_rational(v) for v in pts]
                                                  for n, pts in c.proof["splits"].items()}}
     subnets = {}
