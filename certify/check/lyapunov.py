@@ -1,0 +1,143 @@
+"""The V of a class, its proof hints, and the proof of (16)–(18).
+
+``lyapunov`` is ``"inf_norm"`` (or an expression of the inf-norm
+distance), or a table: ``{kind = "inf_norm"}``,
+``{kind = "weighted_inf_norm", weights = {x = "3/2", ...}}``,
+``{kind = "quadratic", P = [[...], ...]}`` or, in a spec only,
+``{kind = "auto"}``. ``proof = {splits = {x = [...]}}`` lists the
+breakpoints of the cover of X × U × W for the ∞-norm kinds.
+
+For V = max_k c_k |x_k − x′_k| and M the sup of |∂f_k/∂z_j| over every
+sub-box of the cover (Lebourg's mean value theorem along each segment,
+piece by piece), (17) holds with κ = max_k c_k Σ_j M_kj / c_j,
+ρ_w = max_k c_k Σ_j M^w_kj, ρ_u = max_k c_k Σ_j M^u_kj; (16) with
+ψ̲ ≤ min c, ψ̄ ≥ max c; (18) with γ̂ ≥ max c (V is a norm); and
+|h(x) − h(x′)| ≤ ℓ |x − x′| with ℓ ≥ max_o Σ_j |∂h_o/∂x_j|.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from . import interval
+from .errors import SpecError
+from .rational import read_rational
+from .reading import exact_keys, listing, table
+
+__all__ = ["read_lyapunov", "read_proof", "prove", "KIND_NAMES"]
+
+KIND_NAMES = ("inf_norm", "weighted_inf_norm", "quadratic", "auto")
+
+
+def _num(v, key, cls):
+    return read_rational(v, key=key, decimals=True, error=SpecError)
+
+
+def read_lyapunov(raw, key, cls, states):
+    """Read a lyapunov table: (parsed, as written).
+
+    The parsed form is ``{"kind": k}`` plus ``weights`` (a tuple in
+    state order) or ``P`` (a tuple of tuples); the written form keeps
+    the weights by state name, for the certificate.
+    """
+    kind = table(raw, key, cls=cls).get("kind")
+    extra = {"weighted_inf_norm": ("weights",), "quadratic": ("P",)}.get(kind, ())
+    if kind not in KIND_NAMES:
+        raise SpecError(f"unknown lyapunov kind {str(kind)[:40]!r}", key=f"{key}.kind", cls=cls,
+                        fix=f"use one of {list(KIND_NAMES)}")
+    exact_keys(raw, key, ("kind",) + extra, cls=cls)
+    if kind == "weighted_inf_norm":
+        w = exact_keys(raw["weights"], f"{key}.weights", states, cls=cls,
+                       what=f"weights must give exactly {list(states)}")
+        w = {x: _num(w[x], f"{key}.weights.{x}", cls) for x in states}
+        if min(w.values()) <= 0:
+            raise SpecError("weights must be positive", key=f"{key}.weights", cls=cls,
+                            value=sorted(str(v) for v in w.values()), equation="(16)")
+        return {"kind": kind, "weights": tuple(w.values())}, {"kind": kind, "weights": w}
+    if kind == "quadratic":
+        rows = listing(raw["P"], f"{key}.P", len(states), "rows", cls=cls)
+        P = tuple(tuple(_num(v, f"{key}.P", cls) for v in
+                        listing(r, f"{key}.P", len(states), "entries", cls=cls)) for r in rows)
+        if len(P) != len(states) or any(len(r) != len(states) for r in P) or \
+                any(P[i][j] != P[j][i] for i in range(len(P)) for j in range(i)):
+            raise SpecError("P must be a symmetric matrix, one row and column per state",
+                            key=f"{key}.P", cls=cls, equation="(16)")
+        return {"kind": kind, "P": P}, {"kind": kind, "P": P}
+    return {"kind": kind}, {"kind": kind}
+
+
+def read_proof(raw, key, cls, names):
+    """Read ``proof = {splits = {name: [breakpoints]}}``."""
+    raw = exact_keys(raw, key, ("splits",), cls=cls)
+    splits = table(raw["splits"], f"{key}.splits", cls=cls)
+    unknown = sorted(set(splits) - set(names))
+    if unknown:
+        raise SpecError(f"unknown variable {unknown[0][:40]!r}", key=f"{key}.splits", cls=cls,
+                        fix=f"split only {list(names)}")
+    return {"splits": {n: tuple(_num(v, f"{key}.splits.{n}", cls) for v in
+                                listing(p, f"{key}.splits.{n}", interval.LIMITS["sub_boxes"] + 1,
+                                        "breakpoints", cls=cls))
+                       for n, p in splits.items()}}
+
+
+def _needs(cls, b, c):
+    """Return the slope each gain needs for weights c and bounds b."""
+    def row(k, names):
+        return c[k] * sum(b[cls.states[k]][n] for n in names)
+    n = range(len(c))
+    return {"psi_lower": min(c), "psi_upper": max(c), "gamma_hat": max(c),
+            "kappa": max(c[k] * sum(b[cls.states[k]][x] / cj for x, cj in zip(cls.states, c))
+                         for k in n),
+            "rho_w": max(row(k, cls.internal) for k in n),
+            "rho_u": max(row(k, cls.inputs) for k in n),
+            "ell": max((sum(b[o].values()) for o in cls.outputs), default=Fraction(0))}
+
+
+def prove(cls, coef, W):
+    """Prove (16)–(18) for a class's V and gains, or say why not.
+
+    Parameters
+    ----------
+    cls : SubsystemClass
+    coef : certify.check.gains.Coefficients
+    W : tuple of (Fraction, Fraction)
+        The class's internal-input box (`interval.internal_box`).
+
+    Returns
+    -------
+    list of Obligation
+        For the ∞-norm kinds one ``gains_dominate_dynamics`` obligation
+        whose values give each gain and the slope it needs; for
+        ``quadratic``, those of `certify.check.quadratic.prove`.
+    """
+    from .obligations import KINDS, Obligation
+
+    def ob(holds, reason="", **values):
+        return Obligation(f"gains_dominate_dynamics:{cls.name}", "gains_dominate_dynamics",
+                          KINDS["gains_dominate_dynamics"], holds, reason, values)
+    kind = cls.lyapunov["kind"] if isinstance(cls.lyapunov, dict) else \
+        "inf_norm" if cls.lyapunov == "inf_norm" else None
+    if kind == "quadratic":
+        try:
+            from . import quadratic
+        except ImportError:
+            return [ob(False, "this checker has no quadratic V prover")]
+        return quadratic.prove(cls, cls.lyapunov["P"], coef, W)
+    if kind == "auto":
+        return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
+    c = cls.lyapunov.get("weights") if kind != "inf_norm" else None
+    c = c or (Fraction(1),) * len(cls.states)
+    try:
+        b = interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
+    except SpecError as err:
+        return [ob(False, err.message)]
+    needs = _needs(cls, b, c)
+    if kind is None:   # an expression V other than the inf-norm: only ell is V-free
+        needs = {"ell": needs["ell"]}
+    bad = [g for g, v in needs.items() if (getattr(coef, g) > v if g == "psi_lower"
+                                           else getattr(coef, g) < v)]
+    vals = {g: getattr(coef, g) for g in needs}
+    vals.update((f"{g} needs", v) for g, v in needs.items())
+    return [ob(False if bad else None if kind is None else True,
+               "" if kind else "V is not the inf-norm distance (psi, gamma_hat, kappa, rho "
+               "unverified)", **vals)]
