@@ -20,7 +20,8 @@ _SUBJECT = {"gain_kinf": "subsystem class", "kappa_below_id": "subsystem class",
             "gains_dominate_dynamics": "subsystem class", "uniform_alpha": "subsystem class",
             "grid_span": "class", "quantization": "class", "uniform_varpi": "class",
             "compositional": "edge", "small_gain": "SCC"}
-# What each gain of (16)-(18) must dominate (or, for psi_lower, stay below).
+# What each gain of (16)-(18) must dominate (or, for psi_lower, stay below), named
+# for affine f and the inf-norm; in general the checker's derivative bounds.
 _WHAT = {"gamma_hat": "id", "psi_lower": "id", "psi_upper": "id", "kappa": "|A|_inf",
          "rho_w": "|D|_inf", "rho_u": "|B|_inf", "ell": "|C|_inf"}
 _LINEAR_ONLY = "certify reads gains c*r only (docs/certificate.md, gain language)"
@@ -75,6 +76,8 @@ def _dominate(ob, v):
             bad.append(f"{g} = {number(c)}*r but {number(b)}*r ({_WHAT[g]}) is needed")
     if bad:
         return "; ".join(bad)
+    if ob.holds is False:   # no bound proven: the cover, or a derivative, is the problem
+        return ob.reason
     if ob.holds is None:
         return ob.reason + ": those are the class's claim" + "".join(f"; {p}" for p in parts)
     return "; ".join(parts)

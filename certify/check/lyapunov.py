@@ -125,10 +125,10 @@ def prove(cls, coef, W):
         return quadratic.prove(cls, cls.lyapunov["P"], coef, W)
     if kind == "auto":
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
-    c = cls.lyapunov.get("weights") if kind != "inf_norm" else None
+    c = cls.lyapunov.get("weights") if isinstance(cls.lyapunov, dict) else None
     c = c or (Fraction(1),) * len(cls.states)
     try:
-        b = interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
+        b = interval.lipschitz(cls, W, (getattr(cls, "proof", None) or {}).get("splits"))
     except SpecError as err:
         return [ob(False, err.message)]
     needs = _needs(cls, b, c)

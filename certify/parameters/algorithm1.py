@@ -90,7 +90,7 @@ def prepare(network, cells=None):
             raise DesignError(why, key=f"classes.{node.cls.name}", cls=node.cls.name, value=name,
                               equation="(1)", fix="keep every divisor away from 0 on the "
                               "state, input and internal-input sets")
-    reports = tuple(validate_class(c) for c in network.classes.values())
+    reports = tuple(validate_class(c, network) for c in network.classes.values())
     linear = {name: linear_gains(node.cls) for name, node in quotient.nodes.items()}
     return Prepared(network, quotient, linear, reports, cells)
 

@@ -27,6 +27,7 @@ KINDS = ("inf_norm", "weighted_inf_norm", "quadratic")
 MAX_SEARCH_BOXES = 256       # the split search stops here (the kernel allows more)
 _GAIN_TOL = Fraction(1, 200)  # refine the splits while some gain still drops by 0.5 %
 _DENOMINATOR = 1000           # weights are rounded to this denominator
+_SIMPLE = 10 ** 6             # derived slopes are rounded (outward) to this denominator
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,16 @@ def gains_for(cls, bounds, weights):
             "gamma_hat": max(c), "ell": ell}
 
 
+def _simple(gains):
+    """Round slopes to denominators <= 10^6, on the side that stays proven."""
+    def side(g, v):
+        if v.denominator <= _SIMPLE:
+            return v
+        f = math.floor if g == "psi_lower" else math.ceil
+        return Fraction(f(v * _SIMPLE), _SIMPLE)
+    return {g: side(g, v) for g, v in gains.items()}
+
+
 def _is_affine(cls):
     names = cls.states + cls.inputs + cls.internal
     return all(expr.affine(t, names) for t in cls.dynamics) and \
@@ -88,31 +99,41 @@ def _uniform(lo, hi, pieces):
     return [lo + (hi - lo) * Fraction(k, pieces) for k in range(pieces + 1)]
 
 
+def _total(bounds):
+    return sum(v for row in bounds.values() for v in row.values())
+
+
 def _search_splits(cls, W):
     """Return (splits, bounds): refine uniform splits while they pay.
 
-    Affine maps have constant derivatives: no split can help. Otherwise
-    the variables of the nonlinear rows are split into 2, 4, 8, ...
-    pieces while the sub-box count stays within `MAX_SEARCH_BOXES` and
-    some derivative bound still drops by more than `_GAIN_TOL`.
+    Affine maps have constant derivatives: no split can help. Otherwise,
+    greedily, the variable whose pieces quadrupled lowers the sum of the
+    derivative bounds most is split (all of them at once when no single
+    one helps), while the sub-box count stays within `MAX_SEARCH_BOXES`
+    and the sum still drops by more than `_GAIN_TOL`.
     """
     bounds = lipschitz(cls, W)
     if _is_affine(cls):
         return {}, bounds
     box = _box(cls, W)
-    wide = sorted(n for t in cls.dynamics + cls.output_map for n in expr.free_names(t)
-                  if box[n][1] > box[n][0])
-    wide = sorted(set(wide))
-    splits, pieces = {}, 2
-    while wide and pieces ** len(wide) <= MAX_SEARCH_BOXES:
-        trial = {n: _uniform(*box[n], pieces) for n in wide}
-        new = lipschitz(cls, W, trial)
-        drop = max(((bounds[r][n] - new[r][n]) / bounds[r][n]
-                    for r in bounds for n in bounds[r] if bounds[r][n] > 0), default=0)
-        if drop <= _GAIN_TOL:
-            break
-        splits, bounds, pieces = trial, new, pieces * 2
-    return splits, bounds
+    wide = sorted({n for t in cls.dynamics + cls.output_map for n in expr.free_names(t)
+                   if box[n][1] > box[n][0]})
+    pieces, best = dict.fromkeys(wide, 1), (_total(bounds), {}, bounds)
+    while True:
+        trials = [{**pieces, n: 4 * pieces[n]} for n in wide] + [{n: 4 * p for n, p in
+                                                                 pieces.items()}]
+        got = []
+        for k, t in enumerate(trials):
+            if math.prod(t.values()) > MAX_SEARCH_BOXES or (k == len(wide) and got and
+                                                            got[0][0] < best[0] * (1 - _GAIN_TOL)):
+                continue
+            splits = {n: _uniform(*box[n], p) for n, p in t.items() if p > 1}
+            new = lipschitz(cls, W, splits)
+            got.append((_total(new), splits, new, t))
+            got.sort(key=lambda g: g[0])
+        if not got or got[0][0] >= best[0] * (1 - _GAIN_TOL):
+            return best[1], best[2]
+        best, pieces = got[0][:3], got[0][3]
 
 
 def _round_weights(w):
@@ -159,6 +180,28 @@ def _weights(cls, bounds):
         if (v > 0).all():
             return _round_weights(1 / v), "Perron vector of the irreducible M"
     return _round_weights(_lp_weights(m)), "bisection on kappa with an LP (M reducible)"
+
+
+def _small_gain_weights(cls, bounds, start):
+    """Return weights that minimize the class's own edge gain (22).
+
+    The weights of least κ can inflate ρ_w = max_k c_k Σ_j M^w_kj so much
+    that ρ_w α̲⁻¹ / (1 − κ) grows; a Nelder–Mead search over log c, from
+    those weights and from all ones, trades the two.
+    """
+    from scipy.optimize import minimize
+
+    def cost(z):
+        w = [Fraction(float(v)).limit_denominator(10 ** 6) for v in np.exp(z - z.min())]
+        r, slack = _score(cls, gains_for(cls, bounds, w))
+        return r if math.isfinite(r) else 1e6 + float(gains_for(cls, bounds, w)["kappa"])
+    best = None
+    for z0 in (np.log([float(v) for v in start]), np.zeros(len(start))):
+        got = minimize(cost, z0, method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-6,
+                                                                "maxiter": 400})
+        if best is None or got.fun < best.fun:
+            best = got
+    return _round_weights(np.exp(best.x - best.x.min()))
 
 
 def _score(cls, g):
@@ -212,11 +255,15 @@ def derive_gains(network, class_name, kind):
         splits, bounds = _search_splits(cls, W)
         proof = {"splits": splits} if splits else None
         ones = [Fraction(1)] * len(cls.states)
-        tried["inf_norm"] = Derived(_table("inf_norm", ()), gains_for(cls, bounds, ones), proof)
+        tried["inf_norm"] = Derived(_table("inf_norm", ()),
+                                    _simple(gains_for(cls, bounds, ones)), proof)
         if kind != "inf_norm" and len(cls.states) > 1:
             w, why = _weights(cls, bounds)
+            tuned = _small_gain_weights(cls, bounds, w)
+            if _score(cls, gains_for(cls, bounds, tuned)) < _score(cls, gains_for(cls, bounds, w)):
+                w, why = tuned, f"{why}, then tuned for the smallest own edge gain (22)"
             tried["weighted_inf_norm"] = Derived(_table("weighted_inf_norm", zip(cls.states, w)),
-                                                 gains_for(cls, bounds, w), proof, why)
+                                                 _simple(gains_for(cls, bounds, w)), proof, why)
         elif kind == "weighted_inf_norm":
             tried["weighted_inf_norm"] = Derived(
                 _table("weighted_inf_norm", zip(cls.states, ones)), tried["inf_norm"].gains,

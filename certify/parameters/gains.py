@@ -15,7 +15,9 @@ from fractions import Fraction
 from ..check import expr
 from ..check.errors import DesignError, SpecError
 from ..check.gains import Coefficients, coefficients
-from ..check.network import GAIN_NAMES, INF_NORM
+from ..check.interval import internal_box
+from ..check.lyapunov import prove
+from ..check.network import GAIN_NAMES
 from ..spec import to_text
 
 __all__ = ["LinearGains", "linear_gains", "validate_class", "ClassReport", "affine_norms"]
@@ -71,17 +73,20 @@ class ClassReport:
     note: str
 
 
-def validate_class(cls):
+def validate_class(cls, network=None):
     """Validate a class's gains; raise on a wrong claim.
 
     Every gain must be c·r with c > 0 (ρ_w may be 0 without internal
-    inputs and ρ_u 0 without inputs) and κ < 1. For affine dynamics with
-    V = ∞-norm distance, the gains must dominate the dynamics: κ ≥ ‖A‖∞,
-    ρ_w ≥ ‖D‖∞, ρ_u ≥ ‖B‖∞, γ̂ ≥ 1, ψ̲ ≤ 1 ≤ ψ̄ and ℓ ≥ ‖C‖∞.
+    inputs and ρ_u 0 without inputs) and κ < 1. Then the kernel's proof
+    of (16)–(18) (`certify.check.lyapunov.prove`) runs: a gain below the
+    bound it proves is refused with that bound (for affine dynamics and
+    V = ∞-norm distance: κ ≥ ‖A‖∞, ρ_w ≥ ‖D‖∞, ρ_u ≥ ‖B‖∞, ℓ ≥ ‖C‖∞).
 
     Parameters
     ----------
     cls : certify.check.network.SubsystemClass
+    network : certify.check.network.Network, optional
+        The network, for the class's internal-input box W.
 
     Returns
     -------
@@ -108,28 +113,31 @@ def validate_class(cls):
         raise SpecError(f"κ = {kappa} is not below id", key=f"classes.{cls.name}.gains.kappa",
                         cls=cls.name, value=kappa, equation="(17)",
                         fix="δ-ISS needs κ < id, e.g. κ = c*r with c < 1")
-    norms = affine_norms(cls)
-    if cls.lyapunov != INF_NORM or norms is None:
-        why = ("V is not the ∞-norm distance" if cls.lyapunov != INF_NORM
-               else "the dynamics are not affine")
+    W = None if network is None else internal_box(network, cls.name)
+    if W is None:
         return ClassReport(cls.name, False, f"gains of class {cls.name} are claims certify "
-                           f"cannot verify ({why}); the certificate rests on them")
-    needs = {"kappa": norms["kappa"], "rho_w": norms["rho_w"], "rho_u": norms["rho_u"],
-             "gamma_hat": Fraction(1), "psi_upper": Fraction(1), "ell": norms["ell"]}
-    for g, slope in needs.items():
-        if getattr(coef, g) < slope:
-            text = to_text(cls.gains[g])
-            raise SpecError(f"gain {_LABEL[g]} = {text} is smaller than the dynamics need "
-                            f"({slope}*r)", key=f"classes.{cls.name}.gains.{g}", cls=cls.name,
-                            value=text, equation="(17)" if g in ("kappa", "rho_w", "rho_u")
-                            else _EQ, fix=f"use {_LABEL[g]} >= {slope}*r")
-    if coef.psi_lower > 1:
-        text = to_text(cls.gains["psi_lower"])
-        raise SpecError(f"ψ̲ = {text} exceeds r, but V = |x - x'| needs ψ̲ <= r",
-                        key=f"classes.{cls.name}.gains.psi_lower", cls=cls.name, value=text,
-                        equation="(16)", fix="use psi_lower = \"r\"")
-    return ClassReport(cls.name, True, f"gains of class {cls.name} verified against its "
-                       "affine dynamics (V = ∞-norm distance)")
+                           "cannot verify (no node has the class); the certificate rests on them")
+    for ob in prove(cls, coef, W):   # the kernel's own proof, before any search
+        v = ob.values
+        bad = [g for g in GAIN_NAMES if f"{g} needs" in v and
+               (v[g] > v[f"{g} needs"] if g == "psi_lower" else v[g] < v[f"{g} needs"])]
+        if bad:
+            g, slope = bad[0], v[f"{bad[0]} needs"]
+            text, low = to_text(cls.gains[g]), g == "psi_lower"
+            raise SpecError(f"gain {_LABEL[g]} = {text} is {'larger' if low else 'smaller'} "
+                            f"than the dynamics allow: certify proves {slope}*r",
+                            key=f"classes.{cls.name}.gains.{g}", cls=cls.name, value=text,
+                            equation="(17)" if g in ("kappa", "rho_w", "rho_u") else _EQ,
+                            fix=f"use {_LABEL[g]} {'<=' if low else '>='} {slope}*r, or omit "
+                            "gains to have certify derive them")
+        if ob.holds is False:
+            raise SpecError(ob.reason, key=f"classes.{cls.name}", cls=cls.name,
+                            equation=ob.equation, fix="change the class's V, sets or proof")
+        if ob.holds is None:
+            return ClassReport(cls.name, False, f"gains of class {cls.name} are claims certify "
+                               f"cannot verify ({ob.reason}); the certificate rests on them")
+    return ClassReport(cls.name, True, f"gains of class {cls.name} proven against its "
+                       "dynamics (interval bounds of every derivative)")
 
 
 def linear_gains(cls):
