@@ -101,8 +101,8 @@ def _eval(node, env):
         return _eval(node[1], env) ** node[2]
     if kind == "call":
         vals = [_eval(a, env) for a in node[2]]
-        if node[1] == "abs":
-            return np.abs(vals[0])
+        if node[1] in ("abs", "sin", "cos", "exp", "log", "sqrt", "tanh"):
+            return getattr(np, node[1])(vals[0])
         pick = np.maximum if node[1] == "max" else np.minimum
         out = vals[0]
         for v in vals[1:]:

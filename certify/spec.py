@@ -122,7 +122,7 @@ def derive_omitted(network):
         classes[name] = dataclasses.replace(
             cls, gains={g: _slope_tree(c) for g, c in d.gains.items()},
             lyapunov=INF_NORM if lyap["kind"] == INF_NORM else lyap, lyapunov_given=d.lyapunov,
-            proof=d.proof, derived=d.reason or True)
+            proof=d.proof)
     return dataclasses.replace(network, classes=classes)
 
 
@@ -281,6 +281,9 @@ def evaluate(node, env):
         return evaluate(node[1], env) ** node[2]
     if kind == "call":
         vals = [evaluate(a, env) for a in node[2]]
+        if node[1] not in ("abs", "max", "min"):
+            raise Undefined(f"{node[1]} has no exact rational value: use an enclosure "
+                            "(certify.check.interval)")
         return abs(vals[0]) if node[1] == "abs" else (max if node[1] == "max" else min)(vals)
     a, b = evaluate(node[1], env), evaluate(node[2], env)
     if kind == "add":

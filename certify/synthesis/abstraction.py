@@ -319,6 +319,9 @@ def _compile_iv(node):
             lo, hi = inner(env)
             return -hi, -lo
         return neg
+    if kind == "call" and node[1] in _ELEMENTARY:
+        arg, f = _compile_iv(node[2][0]), node[1]
+        return lambda env: _elementary(f, *arg(env))
     if kind == "call":
         args = [_compile_iv(a) for a in node[2]]
         if node[1] == "abs":
@@ -373,6 +376,35 @@ def _compile_iv(node):
         lo, hi = _mul(a, inv)
         return np.where(zero, -np.inf, lo), np.where(zero, np.inf, hi)
     return div
+
+
+_ELEMENTARY = ("sin", "cos", "exp", "log", "sqrt", "tanh")
+_PAD = 4e-16   # numpy's sin, cos, exp, log, tanh are within a few ulps: pad 4 of them, relative
+
+
+def _elementary(f, lo, hi):
+    """Enclose an elementary function of [lo, hi], rounded outward.
+
+    exp, log, sqrt, tanh are increasing; sin and cos take the hull of the
+    endpoint values and of every extremum k*pi/2 (+-1) that may lie inside
+    (tested with a margin, so a rounding can only widen the result).
+    """
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        if f != "sin" and f != "cos":
+            fn = getattr(np, f)
+            a, b = fn(np.maximum(lo, 0.0) if f in ("log", "sqrt") else lo), fn(hi)
+            a = np.where(lo < 0, np.nan if f == "sqrt" else -np.inf, a) if f in ("log", "sqrt") \
+                else a
+            return a - np.abs(a) * _PAD - 1e-300, b + np.abs(b) * _PAD + 1e-300
+        shift = 0.5 if f == "cos" else 0.0   # cos x = sin(x + pi/2)
+        a, b = np.sin(lo + shift * np.pi), np.sin(hi + shift * np.pi)
+        out_lo = np.minimum(a, b) - 1e-15 - np.abs(lo) * 1e-15
+        out_hi = np.maximum(a, b) + 1e-15 + np.abs(hi) * 1e-15
+        t_lo, t_hi = lo / np.pi + shift - 1e-9, hi / np.pi + shift + 1e-9
+        # maxima of sin at 2k + 1/2 (in units of pi), minima at 2k + 3/2
+        top = np.floor((t_hi - 0.5) / 2) >= np.ceil((t_lo - 0.5) / 2)
+        bottom = np.floor((t_hi - 1.5) / 2) >= np.ceil((t_lo - 1.5) / 2)
+        return np.where(bottom, -1.0, out_lo), np.where(top, 1.0, out_hi)
 
 
 def _mul(a, b):
