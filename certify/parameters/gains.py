@@ -17,7 +17,7 @@ from ..check.errors import DesignError, SpecError
 from ..check.gains import Coefficients, coefficients
 from ..check.interval import internal_box
 from ..check.lyapunov import prove
-from ..check.network import GAIN_NAMES
+from ..check.network import GAIN_NAMES, INF_NORM
 from ..spec import to_text
 
 __all__ = ["LinearGains", "linear_gains", "validate_class", "ClassReport", "affine_norms"]
@@ -73,6 +73,22 @@ class ClassReport:
     note: str
 
 
+def _tightest(cls, W, gain, proven):
+    """Return the tightest bound of a gain certify proves with its own splits."""
+    from .derive import _search_splits, gains_for
+    kind = cls.lyapunov.get("kind") if isinstance(cls.lyapunov, dict) else cls.lyapunov
+    if gain in ("psi_lower", "psi_upper", "gamma_hat") or kind not in (INF_NORM,
+                                                                      "weighted_inf_norm"):
+        return proven
+    weights = (cls.lyapunov.get("weights") if isinstance(cls.lyapunov, dict) else None) or \
+        (Fraction(1),) * len(cls.states)
+    try:
+        tight = gains_for(cls, _search_splits(cls, W)[1], weights)[gain]
+    except SpecError:
+        return proven
+    return min(tight, proven)
+
+
 def validate_class(cls, network=None):
     """Validate a class's gains; raise on a wrong claim.
 
@@ -122,7 +138,7 @@ def validate_class(cls, network=None):
         bad = [g for g in GAIN_NAMES if f"{g} needs" in v and
                (v[g] > v[f"{g} needs"] if g == "psi_lower" else v[g] < v[f"{g} needs"])]
         if bad:
-            g, slope = bad[0], v[f"{bad[0]} needs"]
+            g, slope = bad[0], _tightest(cls, W, bad[0], v[f"{bad[0]} needs"])
             text, low = to_text(cls.gains[g]), g == "psi_lower"
             raise SpecError(f"gain {_LABEL[g]} = {text} is {'larger' if low else 'smaller'} "
                             f"than the dynamics allow: certify proves {slope}*r",
