@@ -121,7 +121,8 @@ def derive_omitted(network):
             lyap["P"] = tuple(tuple(r) for r in d.lyapunov["P"])
         classes[name] = dataclasses.replace(
             cls, gains={g: _slope_tree(c) for g, c in d.gains.items()},
-            lyapunov=INF_NORM if lyap["kind"] == INF_NORM else lyap, lyapunov_given=d.lyapunov,
+            lyapunov=INF_NORM if lyap["kind"] == INF_NORM else lyap,
+            lyapunov_given=INF_NORM if lyap["kind"] == INF_NORM else d.lyapunov,
             proof=d.proof)
     return dataclasses.replace(network, classes=classes)
 
@@ -181,7 +182,7 @@ def normalize(network):
             "lyapunov": lyap if lyap == INF_NORM else _lyapunov_text(lyap)
             if isinstance(lyap, dict) else to_text(lyap),
             "gains": {g: to_text(t) for g, t in c.gains.items()}}
-        if getattr(c, "proof", None):   # TODO(k11): a SubsystemClass field
+        if c.proof:
             classes[name]["proof"] = {"splits": {n: [write_rational(v) for v in pts]
                                                  for n, pts in c.proof["splits"].items()}}
     subnets = {}

@@ -226,7 +226,8 @@ def test_unexpected_character_names_it_and_its_position():
     assert err.message == "unexpected character '$' at position 2 in expression 'x $'"
     assert parse_error("x +   ;").message == \
         "unexpected character ';' at position 6 in expression 'x +   ;'"
-    assert err.fix == "use numbers, names, + - * / ^, abs, max, min"
+    assert err.fix == ("use numbers, names, + - * / ^ and the functions abs, max, min, sin, "
+                       "cos, exp, log, sqrt, tanh")
     assert parse_error("ab;c").message == "unexpected character ';' at position 2 in expression 'ab;c'"
     assert parse_error("'x").message == "unexpected character \"'\" at position 0 in expression \"'x\""
 
@@ -272,7 +273,8 @@ def test_text_length_bound():
     ("x^17", "exponent must be an integer 0..16"), ("x^1.5", "exponent must be an integer 0..16"),
     ("x^y", "exponent must be an integer 0..16"), ("x^(2)", "exponent must be an integer 0..16"),
     ("x^", "exponent must be an integer 0..16"),
-    ("foo(x)", "unknown function 'foo' (allowed: abs, max, min)"),
+    ("foo(x)", "unknown function 'foo' (allowed: abs, max, min, sin, cos, exp, log, sqrt, "
+               "tanh)"),
     ("abs(x, y)", "abs takes 1 argument"),
     ("abs", "function 'abs' needs arguments"), ("max + 1", "function 'max' needs arguments"),
     (")", "expected a number, a name or '('"), ("x * ,", "expected a number, a name or '('"),

@@ -315,14 +315,11 @@ def test_unverified_parts_of_the_dynamics_are_named():
     def square_f(net):
         for cls in net["classes"].values():
             cls["dynamics"]["x"] = "(17/30)*x^2"
-    ob = _check(square_f)["gains_dominate_dynamics:odd"]
-    assert ob.holds is None and detail(ob).startswith(
-        "f is not affine (kappa, rho_w, rho_u unverified): those are the class's claim; "
-        "gamma_hat = 1*r >= 1*r (id)")
+    ob = _check(square_f)["gains_dominate_dynamics:odd"]   # issue 12: proven, not unverified
+    assert ob.holds is False and detail(ob) == "kappa = 17/30*r but 170/3*r (|A|_inf) is needed"
 
     ob = _check(_set_class("output_map", {"y": "x^2"}))["gains_dominate_dynamics:odd"]
-    assert ob.holds is None and detail(ob).startswith(
-        "h is not affine (ell unverified): those are the class's claim; gamma_hat = 1*r")
+    assert ob.holds is False and detail(ob) == "ell = 1*r but 100*r (|C|_inf) is needed"
 
 
 def test_uniform_alpha_needs_a_kinf_ell_and_says_why():

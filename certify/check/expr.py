@@ -3,13 +3,14 @@
 The language is numbers (``3``, ``0.1``, ``1/3``, ``2e-3``, all read as
 exact rationals), names (a trailing ``'`` is allowed: ``x'``), the
 operators ``+ - * / ^`` (``**`` is accepted for ``^``, exponents are
-integer constants), parentheses, and the functions ``abs``, ``max`` and
-``min``. Nothing else is accepted, and nothing is ever passed to
+integer constants), parentheses, and the functions ``abs``, ``max``,
+``min``, ``sin``, ``cos``, ``exp``, ``log``, ``sqrt`` and ``tanh`` (enclosed
+by `certify.check.interval`). Nothing else is accepted, and nothing is ever passed to
 ``eval``. An expression is a tree of tuples:
 
 ``("num", Fraction)``, ``("var", name)``, ``("neg", a)``,
 ``("add" | "sub" | "mul" | "div", a, b)``, ``("pow", a, int)`` and
-``("call", "abs" | "max" | "min", (a, ...))``.
+``("call", name, (a, ...))``.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ MAX_DIGITS = LIMITS["literal_digits"]
 MAX_EXPONENT = LIMITS["exponent"]
 MAX_DEGREE = LIMITS["degree"]   # the one degree bound, here and in every caller
 _COEFF_BITS = (10 ** LIMITS["digits"]).bit_length()
-FUNCTIONS = {"abs": 1, "max": None, "min": None}
+FUNCTIONS = {"abs": 1, "max": None, "min": None, "sin": 1, "cos": 1, "exp": 1, "log": 1,
+             "sqrt": 1, "tanh": 1}
 
 _TOKEN = re.compile(r"\s*(?:([0-9]+(?:\.[0-9]*)?(?:[eE][-+]?[0-9]{1,3})?|\.[0-9]+(?:[eE][-+]?[0-9]{1,3})?)"
                     r"|([A-Za-z_][A-Za-z0-9_]*'?)|(\*\*|[-+*/^(),]))")
@@ -49,7 +51,8 @@ def _tokens(text):
             pos += len(text[pos:]) - len(text[pos:].lstrip())   # at the character, not the space
             raise SpecError(f"unexpected character {text[pos]!r} at "
                             f"position {pos} in expression {text!r}",
-                            fix="use numbers, names, + - * / ^, abs, max, min")
+                            fix="use numbers, names, + - * / ^ and the functions "
+                            f"{', '.join(FUNCTIONS)}")
         num, name, op = m.groups()
         if num is not None:
             if len(num) > MAX_DIGITS:
@@ -136,7 +139,7 @@ class _Parser:
                 self.fail(f"function {value!r} needs arguments")
             return ("var", value)
         if value not in FUNCTIONS:
-            self.fail(f"unknown function {value!r} (allowed: abs, max, min)")
+            self.fail(f"unknown function {value!r} (allowed: {', '.join(FUNCTIONS)})")
         self.take("(")
         args = [self.expr(depth + 1)]
         while self.peek() == ("op", ","):
@@ -369,6 +372,9 @@ def interval(node, box):
         (lo, hi), k = interval(node[1], box), node[2]
         a, b = sorted((lo ** k, hi ** k))
         return (Fraction(0) if 0 < k and k % 2 == 0 and lo <= 0 <= hi else a), b
+    if kind == "call" and node[1] not in ("abs", "max", "min"):
+        from .interval import enclose   # Taylor enclosures, rounded outward
+        return enclose(node, box)
     if kind == "call":
         ivs = [interval(a, box) for a in node[2]]
         if node[1] == "abs":

@@ -22,7 +22,6 @@ from .limits import LIMITS
 
 __all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "sub_boxes", "PI"]
 
-LIMITS = {"enclosure_bits": 64, "taylor_terms": 60, "sub_boxes": 4096, **LIMITS}  # TODO(k11): into limits.py
 _SCALE = 1 << LIMITS["enclosure_bits"]
 _EPS = Fraction(1, _SCALE * 4)
 _ONE, _ZERO = Fraction(1), Fraction(0)

@@ -22,4 +22,6 @@ LIMITS = {
     # expressions: text, nesting, tree height, literal, power, degree
     "expression_chars": 4000, "expression_depth": 64, "tree_height": 200,
     "literal_digits": 200, "exponent": 16, "degree": 64,
+    # interval proofs of (16)-(18): sub-boxes of a cover, Taylor terms, bits of a rounded bound
+    "sub_boxes": 4096, "taylor_terms": 60, "enclosure_bits": 64,
 }

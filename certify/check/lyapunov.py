@@ -128,7 +128,7 @@ def prove(cls, coef, W):
     c = cls.lyapunov.get("weights") if isinstance(cls.lyapunov, dict) else None
     c = c or (Fraction(1),) * len(cls.states)
     try:
-        b = interval.lipschitz(cls, W, (getattr(cls, "proof", None) or {}).get("splits"))
+        b = interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
     except SpecError as err:
         return [ob(False, err.message)]
     needs = _needs(cls, b, c)

@@ -35,7 +35,7 @@ import re
 from dataclasses import dataclass
 from functools import cached_property
 
-from . import expr
+from . import expr, lyapunov as lyap
 from .errors import SpecError
 from .limits import LIMITS
 from .rational import read_rational
@@ -64,9 +64,10 @@ class SubsystemClass:
     state_set: tuple       # (lo, hi) per state
     input_set: tuple       # ("box", lo, hi) or ("set", values) per input
     safe_set: tuple        # (lo, hi) per state
-    lyapunov: object       # INF_NORM or a tree over states and primed states
-    gains: dict            # gain name -> tree in r
-    lyapunov_given: object = None   # V as written (a tree, or INF_NORM)
+    lyapunov: object       # INF_NORM, a tree over states and primed states, or a kind table
+    gains: dict | None     # gain name -> tree in r; None: omitted in a spec, to derive
+    lyapunov_given: object = None   # V as written (a tree, INF_NORM or a table)
+    proof: dict | None = None       # {"splits": {name: breakpoints}} for the inf-norm kinds
 
 
 @dataclass(frozen=True)
@@ -352,12 +353,14 @@ def _box(value, key, cls, names, finite_ok=False):
 
 
 _CLASS_KEYS = ("states", "inputs", "internal", "outputs", "dynamics", "output_map",
-               "state_set", "input_set", "safe_set", "lyapunov", "gains")
+               "state_set", "input_set", "safe_set")
+_OPTIONAL = ("lyapunov", "gains", "proof")
 
 
 def _load_class(name, raw):
     key = f"classes.{name}"
-    raw = exact_keys(raw, key, _CLASS_KEYS, cls=name, fix=f"use only {sorted(_CLASS_KEYS)}")
+    raw = exact_keys(raw, key, _CLASS_KEYS, _OPTIONAL, cls=name,
+                     fix=f"use only {sorted(_CLASS_KEYS + _OPTIONAL)}")
     states, inputs, internal, outputs = (_names(raw[k], f"{key}.{k}", name) for k in _CLASS_KEYS[:4])
     if not states or len(set(states + inputs + internal)) != len(states + inputs + internal):
         raise SpecError("state, input and internal names must be distinct and states non-empty",
@@ -368,9 +371,27 @@ def _load_class(name, raw):
                         "output_map")
     boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
-    lyapunov = raw["lyapunov"]
-    if lyapunov != INF_NORM:
-        lyapunov = _expr(lyapunov, f"{key}.lyapunov", name, states + tuple(s + "'" for s in states))
+    given = lyapunov = raw.get("lyapunov", INF_NORM if "gains" in raw else {"kind": "auto"})
+    if isinstance(lyapunov, dict):
+        lyapunov, given = lyap.read_lyapunov(lyapunov, f"{key}.lyapunov", name, states)
+        if lyapunov["kind"] == INF_NORM:
+            lyapunov = INF_NORM
+    elif lyapunov != INF_NORM:
+        given = lyapunov = _expr(lyapunov, f"{key}.lyapunov", name,
+                                 states + tuple(s + "'" for s in states))
+    kind = lyapunov["kind"] if isinstance(lyapunov, dict) else lyapunov
+    proof = None
+    if "proof" in raw:
+        if kind not in (INF_NORM, "weighted_inf_norm"):
+            raise SpecError("proof splits are for the inf-norm kinds of V", key=f"{key}.proof",
+                            cls=name, fix="remove proof, or use an inf-norm lyapunov kind")
+        proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal)
+    if "gains" not in raw or kind == "auto":
+        if "gains" in raw:
+            raise SpecError("lyapunov kind auto derives the gains: omit them", key=f"{key}.gains",
+                            cls=name, fix="remove gains, or name the kind of V")
+        return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map,
+                              *boxes, lyapunov, None, given, proof)
     gains_raw = table(raw["gains"], f"{key}.gains", cls=name)
     if set(gains_raw) != set(GAIN_NAMES):
         diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
@@ -379,7 +400,7 @@ def _load_class(name, raw):
     gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",)) for g in GAIN_NAMES}
     return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map, *boxes,
                           INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov, gains,
-                          lyapunov)
+                          given, proof)
 
 
 def _is_inf_norm(tree, states):
@@ -387,8 +408,8 @@ def _is_inf_norm(tree, states):
     seen, todo = set(), [tree]
     while todo:
         t = todo.pop()
-        if t == INF_NORM:
-            return True
+        if t == INF_NORM or isinstance(t, dict):
+            return t == INF_NORM
         if t[:2] == ("call", "max"):
             todo += t[2]
             continue

@@ -24,11 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from . import expr
+from . import expr, interval, lyapunov
 from .controller import internal_box
 from .errors import FormatError
 from .gains import coefficients, linear
-from .network import GAIN_NAMES, INF_NORM
+from .network import GAIN_NAMES
 from .rational import read_rational
 from .reading import exact_keys, listing
 
@@ -49,7 +49,7 @@ KINDS = {
     "small_gain": "(26)",
 }
 _CLASS_KEYS = {"varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi"}
-_ZERO, _ONE = Fraction(0), Fraction(1)
+_ZERO = Fraction(0)
 NOT_LINEAR = "not c*r"
 
 
@@ -192,37 +192,6 @@ def _gain_kinf(cls, coef, bad):
     return _ob("gain_kinf", cls.name, not low, **vals, **({"gain": low[0]} if low else {}))
 
 
-def _norm(rows, names):
-    return max((sum(abs(coeffs[n]) for n in names) for coeffs, _ in rows), default=_ZERO)
-
-
-def _gains_dominate(cls, coef):
-    dyn = [expr.affine(t, cls.states + cls.internal + cls.inputs) for t in cls.dynamics]
-    out = [expr.affine(t, cls.states) for t in cls.output_map]
-    # gain -> the slope it needs: psi_lower at most, the others at least.
-    # Each is checked when known, so a nonlinear h cannot hide a false kappa.
-    needs, unknown = {}, []
-    if cls.lyapunov != INF_NORM:
-        unknown.append("V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified)")
-    else:
-        needs.update(gamma_hat=_ONE, psi_lower=_ONE, psi_upper=_ONE)
-        if None in dyn:
-            unknown.append("f is not affine (kappa, rho_w, rho_u unverified)")
-        else:
-            needs.update(kappa=_norm(dyn, cls.states), rho_w=_norm(dyn, cls.internal),
-                         rho_u=_norm(dyn, cls.inputs))
-    if None in out:
-        unknown.append("h is not affine (ell unverified)")
-    else:
-        needs["ell"] = _norm(out, cls.states)
-    bad = [g for g, b in needs.items()
-           if (getattr(coef, g) > b if g == "psi_lower" else getattr(coef, g) < b)]
-    vals = {g: getattr(coef, g) for g in needs}
-    vals.update((f"{g} needs", b) for g, b in needs.items())
-    holds = False if bad else None if unknown else True
-    return _ob("gains_dominate_dynamics", cls.name, holds, "; ".join(unknown), **vals)
-
-
 def _alpha_inv(cls):
     """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0)."""
     psi, ell = linear(cls.gains["psi_lower"]), linear(cls.gains["ell"])
@@ -363,7 +332,7 @@ def discharge(payload, quotient, params=None):
                     for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")]
             continue
         obs += [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa),
-                _gains_dominate(cls, coef),
+                *lyapunov.prove(cls, coef, interval.internal_box(None, name, quotient)),
                 _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
                     and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
                     psi_upper=coef.psi_upper, classes=len(facts))]

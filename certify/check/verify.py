@@ -201,6 +201,10 @@ def _check(payload):
     try:
         network = load_network(payload["network"])
         quotient = network.quotient()
+        bare = [c for c in network.classes.values() if c.gains is None]
+        if bare:   # a spec may omit gains (certify derives them); a certificate carries them
+            raise FormatError("a certificate must carry every class's gains",
+                              key=f"classes.{bare[0].name}.gains", fix="design it again")
     except CertifyError as err:
         raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
                           fix=err.fix) from None

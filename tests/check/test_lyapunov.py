@@ -1,0 +1,127 @@
+"""The kernel proves (16)–(18) for the inf-norm kinds; re-signed lies fail."""
+
+import importlib.util
+import sys
+from fractions import Fraction as F
+from pathlib import Path
+
+import pytest
+
+from certify.check import verify
+from certify.check.errors import FormatError, SpecError
+from certify.check.network import GAIN_NAMES, load_network
+
+ROOT = Path(__file__).resolve().parents[2]
+_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
+build = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(build)
+PUB = build.public_pem("signer")
+GD = "gains_dominate_dynamics:odd"
+ODD = ("odd", "even")
+
+
+def _check(only=("odd", "even", "single"), **edits):
+    """Check the re-signed case study after setting keys of its classes."""
+    p = build.case_study_payload()
+    for cls in (p["network"]["classes"][c] for c in only):
+        for key, value in edits.items():
+            if key in GAIN_NAMES:
+                cls["gains"][key] = value
+            else:
+                cls[key] = value
+    p["network_sha256"] = build.network_sha256(p["network"])
+    return {o.id: o for o in verify.check_certificate(build.sign(p), PUB).obligations}
+
+
+def test_the_case_study_gains_are_proven_with_the_bound_each_needs():
+    ob = _check()[GD]
+    assert ob.holds is True and ob.equation == "(16)–(18)"
+    assert (ob.values["kappa needs"], ob.values["rho_w needs"], ob.values["rho_u needs"]) == \
+        (F(17, 30), F(3, 10), 5)
+
+
+@pytest.mark.parametrize("gain, value, need", [("kappa", "1/2*r", F(17, 30)),
+                                               ("rho_w", "1/4*r", F(3, 10))])
+def test_a_smaller_kappa_or_rho_w_is_refused_with_the_proven_bound(gain, value, need):
+    ob = _check(**{gain: value})[GD]
+    assert ob.holds is False and ob.values[f"{gain} needs"] == need
+
+
+def test_a_weighted_v_needs_psi_upper_and_gamma_hat_at_least_the_largest_weight():
+    lyap = {"kind": "weighted_inf_norm", "weights": {"x": "2"}}
+    ob = _check(lyapunov=lyap)[GD]
+    assert ob.holds is False and ob.values["psi_upper needs"] == 2
+    ob = _check(lyapunov=lyap, psi_upper="2*r", gamma_hat="2*r")[GD]
+    assert ob.holds is False and ob.values["rho_w needs"] == F(3, 5)   # c_k times the row
+    ob = _check(lyapunov=lyap, psi_upper="2*r", gamma_hat="2*r", rho_w="3/5*r", rho_u="10*r")[GD]
+    assert ob.holds is True and ob.values["kappa needs"] == F(17, 30)
+
+
+@pytest.mark.parametrize("points", [["0", "20", "40"], ["10", "50"], ["0", "30", "20", "50"]])
+def test_a_cover_with_a_gap_is_refused(points):
+    ob = _check(proof={"splits": {"x": points}})[GD]
+    assert ob.holds is False and "the cover has a gap" in ob.reason
+
+
+def test_a_cover_that_covers_is_proven():
+    assert _check(proof={"splits": {"x": ["0", "25", "50"], "u": ["0", "1/2", "1"]}})[GD].holds
+
+
+def test_nonlinear_dynamics_are_proven_not_left_unverified():
+    dyn = {"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 1/100*sin(x)"}
+    assert _check(ODD, dynamics=dyn)[GD].holds is False           # kappa 17/30 < 17/30 + 1/100
+    ob = _check(ODD, dynamics=dyn, kappa="577/1000*r")[GD]
+    assert ob.holds is True and F(17, 30) < ob.values["kappa needs"] <= F(577, 1000)
+
+
+def test_an_unbounded_derivative_fails_naming_the_map_and_a_point():
+    ob = _check(ODD, dynamics={"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + sqrt(x)"})[GD]
+    assert ob.holds is False
+    assert "sqrt has an unbounded derivative" in ob.reason and "x = 0" in ob.reason
+
+
+def test_quadratic_without_its_prover_is_refused(monkeypatch):
+    monkeypatch.setitem(sys.modules, "certify.check.quadratic", None)
+    ob = _check(lyapunov={"kind": "quadratic", "P": [["1"]]})[GD]
+    assert ob.holds is False and "no quadratic V prover" in ob.reason
+
+
+def _class(**changes):
+    net = build.case_study_payload()["network"]
+    net["classes"]["odd"].update(changes)
+    return net
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"lyapunov": {"kind": "euclid"}}, "unknown lyapunov kind"),
+    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"x": "0"}}}, "weights must be positive"),
+    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"y": "1"}}}, "weights must give"),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1", "2"]]}}, "at most 1 entries"),
+    ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "P must be a symmetric matrix"),
+    ({"lyapunov": {"kind": "auto"}}, "auto derives the gains"),
+    ({"proof": {"splits": {"z": ["0", "1"]}}}, "unknown variable 'z'"),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1"]]}, "proof": {"splits": {}}},
+     "proof splits are for the inf-norm kinds"),
+])
+def test_bad_lyapunov_tables_and_proofs_are_refused_by_name(changes, match):
+    with pytest.raises(SpecError, match=match) as err:
+        load_network(_class(**changes))
+    assert err.value.cls == "odd"
+
+
+def test_a_class_without_gains_loads_for_the_spec_side_to_derive():
+    net = _class()
+    del net["classes"]["odd"]["gains"]
+    cls = load_network(net).classes["odd"]
+    assert cls.gains is None and cls.lyapunov == "inf_norm"
+    del net["classes"]["odd"]["lyapunov"]
+    assert load_network(net).classes["odd"].lyapunov == {"kind": "auto"}
+
+
+def test_a_certificate_without_gains_is_refused_before_any_obligation():
+    p = build.case_study_payload()
+    del p["network"]["classes"]["odd"]["gains"]
+    p["network_sha256"] = build.network_sha256(p["network"])
+    with pytest.raises(FormatError, match="must carry every class's gains") as err:
+        verify.check_certificate(build.sign(p), PUB)
+    assert err.value.key == "classes.odd.gains"
