@@ -112,7 +112,7 @@ REFUSALS = [
     pytest.param(S(C, LONG),
                  "net.json: key 'classes.single': class single: expected a table (value: 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx)", id="class_not_table"),
     pytest.param(S(C + ["zz"], 1),
-                 "net.json: key 'classes.single': class single: unknown key 'zz'. Fix: use only ['dynamics', 'gains', 'input_set', 'inputs', 'internal', 'lyapunov', 'output_map', 'outputs', 'safe_set', 'state_set', 'states']", id="class_extra"),
+                 "net.json: key 'classes.single': class single: unknown key 'zz'. Fix: use only ['dynamics', 'gains', 'input_set', 'inputs', 'internal', 'lyapunov', 'output_map', 'outputs', 'proof', 'safe_set', 'state_set', 'states']", id="class_extra"),
     pytest.param(D(C + ["safe_set"]),
                  "net.json: key 'classes.single': class single: missing key 'safe_set'", id="class_missing"),
     pytest.param(S(C + ["states"], LONG),

@@ -175,13 +175,14 @@ def test_a_nonlinear_h_does_not_hide_a_false_kappa(check, edit):
     assert "kappa = 1/100*r but 17/30*r (|A|_inf) is needed" in text
 
 
-def test_a_nonlinear_h_leaves_only_ell_unverified(check):
+def test_a_nonlinear_h_is_proven_against_ell_not_left_unverified(check):
+    # issue 12: sup |dh/dx| of x^2/50 over the state set [0, 50] is 2, so ell = r is refused
     net = chain()
     net["classes"]["c"]["output_map"] = {"y": "x^2/50"}
     rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
-    assert rc == 1, text   # unverified is not valid
-    assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in text and "ell unverified" in text
-    assert check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), "--allow-unverified")[0] == 0
+    assert rc == 1, text
+    assert "ell = 1*r but 2*r (|C|_inf) is needed" in text
+    assert check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), "--allow-unverified")[0] == 1
 
 
 def test_a_nonlinear_f_still_checks_ell_against_h(check):
