@@ -58,7 +58,8 @@ def test_dynamics_undefined_on_the_sets_fail_in_check_and_design(where, text, na
         cls[where][next(iter(cls[where]))] = text
     v = _verdict(edit)
     bad = [o for o in v.obligations if o.holds is False]
-    assert not v.valid and bad and all(o.kind == "grid_span" for o in bad)
+    # issue 12: the proof of (16)-(18) needs the derivatives there too, and fails with them
+    assert not v.valid and bad and {o.kind for o in bad} <= {"grid_span", "gains_dominate_dynamics"}
     assert any(detail(o).startswith(named) and "undefined on X x U x W" in detail(o) for o in bad)
     net = build.case_study_payload()["network"]
     edit(net["classes"]["odd"])

@@ -123,6 +123,9 @@ def prove(cls, coef, W):
         except ImportError:
             return [ob(False, "this checker has no quadratic V prover")]
         return quadratic.prove(cls, cls.lyapunov["P"], coef, W)
+    if W is None:
+        return [ob(False, "W is unknown: an in-neighbour's output map is undefined on its "
+                   "state set")]
     if kind == "auto":
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
     c = cls.lyapunov.get("weights") if isinstance(cls.lyapunov, dict) else None

@@ -192,6 +192,13 @@ def _gain_kinf(cls, coef, bad):
     return _ob("gain_kinf", cls.name, not low, **vals, **({"gain": low[0]} if low else {}))
 
 
+def _wbox(name, quotient):
+    try:
+        return interval.internal_box(None, name, quotient)
+    except ZeroDivisionError:   # an in-neighbour's h is undefined on its state set
+        return None
+
+
 def _alpha_inv(cls):
     """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0)."""
     psi, ell = linear(cls.gains["psi_lower"]), linear(cls.gains["ell"])
@@ -332,7 +339,7 @@ def discharge(payload, quotient, params=None):
                     for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")]
             continue
         obs += [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa),
-                *lyapunov.prove(cls, coef, interval.internal_box(None, name, quotient)),
+                *lyapunov.prove(cls, coef, _wbox(name, quotient)),
                 _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
                     and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
                     psi_upper=coef.psi_upper, classes=len(facts))]
