@@ -26,4 +26,6 @@ LIMITS = {
     "literal_digits": 200, "exponent": 16, "degree": 64,
     # a quadratic V: states, inputs or internal inputs (2^(n-1) vertices each)
     "quadratic_dim": 16,
+    # interval proofs of (16)-(18): sub-boxes of a cover, Taylor terms, bits of a rounded bound
+    "sub_boxes": 4096, "taylor_terms": 60, "enclosure_bits": 64,
 }

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ..check.errors import DesignError
+from ..check.interval import internal_boxes
 from ..check.obligations import undefined
 from .gains import linear_gains, validate_class
 from .smallgain import edge_gains, scc_order, small_gain
@@ -94,9 +95,9 @@ def prepare(network, cells=None):
     # A parametric class is validated as each node binds it; one report per class
     # (the first unverified binding, else the first) keeps the payload small.
     bound = {id(n.cls): n.cls for n in quotient.nodes.values() if n.cls.name not in network.classes}
-    reports = {}
+    reports, boxes = {}, internal_boxes(quotient)
     for c in [c for c in network.classes.values() if not c.parameters] + list(bound.values()):
-        r, base = validate_class(c), c.name.partition("[")[0]
+        r, base = validate_class(c, network, boxes), c.name.partition("[")[0]
         if base not in reports or reports[base].verified and not r.verified:
             reports[base] = r
     reports = tuple(reports.values())
