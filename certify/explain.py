@@ -79,6 +79,11 @@ def _dominate(ob, v):
     for g in _WHAT:
         if g not in v:
             continue
+        if f"{g} needs" not in v:   # a quadratic V's LDLᵀ test: no single bound to show
+            ok = ob.holds is True
+            (parts if ok else bad).append(f"{g} = {number(v[g])}*r" + (
+                " (exact LDLᵀ test)" if ok else f": {ob.reason or 'fails its exact LDLᵀ test'}"))
+            continue
         c, b, up = v[g], v[f"{g} needs"], g == "psi_lower"
         rel = "<=" if up else ">="
         if (c <= b) if up else (c >= b):

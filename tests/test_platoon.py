@@ -33,11 +33,11 @@ def test_the_spec_gains_are_proven_and_a_changed_P_or_smaller_kappa_is_refused()
     assert all(o.holds for o in prove(cls, Ps["follower"], c))
     lie = Coefficients(**{**c.__dict__, "kappa": c.kappa - F(1, 1000)})
     assert [o.id for o in prove(cls, Ps["follower"], lie) if not o.holds] == \
-        ["gains.follower.kappa"]
+        ["gains_dominate_dynamics:follower.kappa"]
     P = [list(r) for r in Ps["follower"]]
     P[1][1] -= F(1, 10)
     bad = [o.id for o in prove(cls, tuple(map(tuple, P)), c) if not o.holds]
-    assert "gains.follower.kappa" in bad
+    assert "gains_dominate_dynamics:follower.kappa" in bad
 
 
 def test_the_spec_holds_what_the_deriver_gives():

@@ -118,10 +118,7 @@ def prove(cls, coef, W):
     kind = cls.lyapunov["kind"] if isinstance(cls.lyapunov, dict) else \
         "inf_norm" if cls.lyapunov == "inf_norm" else None
     if kind == "quadratic":
-        try:
-            from . import quadratic
-        except ImportError:
-            return [ob(False, "this checker has no quadratic V prover")]
+        from . import quadratic   # here: quadratic imports obligations, which imports us
         return quadratic.prove(cls, cls.lyapunov["P"], coef, W)
     if W is None:
         return [ob(False, "W is unknown: an in-neighbour's output map is undefined on its "

@@ -116,7 +116,7 @@ def _root(cls, name, c, m):
 
 
 def _ob(cls, gain, holds, reason="", **values):
-    return obligations.Obligation(f"gains.{cls.name}.{gain}", KIND, _EQUATION[gain], holds,
+    return obligations.Obligation(f"{KIND}:{cls.name}.{gain}", KIND, _EQUATION[gain], holds,
                                   reason, values)
 
 
@@ -140,7 +140,7 @@ def prove(cls, P, c, W=None):
     Returns
     -------
     list of Obligation
-        One per gain, ids ``gains.<class>.<gain>``.
+        One per gain, ids ``gains_dominate_dynamics:<class>.<gain>``.
     """
     n, dim = len(cls.states), MAX_DIM
     bad = None

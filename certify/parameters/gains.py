@@ -160,8 +160,11 @@ def validate_class(cls, network=None, boxes=None):
         if ob.holds is None:
             return ClassReport(cls.name, False, f"gains of class {cls.name} are claims certify "
                                f"cannot verify ({ob.reason}); the certificate rests on them")
+    how = "exact LDLᵀ and vertex maxima for V = ‖x − x′‖_P" if \
+        isinstance(cls.lyapunov, dict) and cls.lyapunov.get("kind") == "quadratic" else \
+        "interval bounds of every derivative"
     return ClassReport(cls.name, True, f"gains of class {cls.name} proven against its "
-                       "dynamics (interval bounds of every derivative)")
+                       f"dynamics ({how})")
 
 
 def linear_gains(cls):

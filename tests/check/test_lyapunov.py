@@ -80,10 +80,15 @@ def test_an_unbounded_derivative_fails_naming_the_map_and_a_point():
     assert "sqrt has an unbounded derivative" in ob.reason and "x = 0" in ob.reason
 
 
-def test_quadratic_without_its_prover_is_refused(monkeypatch):
-    monkeypatch.setitem(sys.modules, "certify.check.quadratic", None)
-    ob = _check(lyapunov={"kind": "quadratic", "P": [["1"]]})[GD]
-    assert ob.holds is False and "no quadratic V prover" in ob.reason
+def test_a_quadratic_v_goes_to_its_prover():
+    # P = [[1]] is the case study's |x - x'|: every gain proven, one obligation each.
+    obs = _check(lyapunov={"kind": "quadratic", "P": [["1"]]})
+    mine = {k: o for k, o in obs.items() if k.startswith(GD + ".")}
+    assert set(mine) == {f"{GD}.{g}" for g in ("psi_lower", "psi_upper", "kappa", "rho_w",
+                                               "rho_u", "gamma_hat", "ell")}
+    assert all(o.holds is True for o in mine.values())
+    assert _check(lyapunov={"kind": "quadratic", "P": [["1"]]}, kappa="1/2*r")[
+        f"{GD}.kappa"].holds is False
 
 
 def _class(**changes):
