@@ -138,6 +138,7 @@ FINITE = st.floats(min_value=-1e150, max_value=1e150, allow_nan=False, allow_sub
 @example(1e-160, 1e-160, 1e-160, 1e-160, "mul")      # underflows to 0: must stay outward
 @example(0.1, 0.1, 0.2, 0.2, "add")
 @example(1 / 3, 1 / 3, 3.0, 3.0, "mul")
+@example(0.0, 4.414255764181519e+141, -1.0, -2.4555112764112615e-167, "div")   # -1.8e308: past the floats
 def test_float_interval_operations_round_outward(a, b, c, d, op):
     from certify.synthesis.abstraction import _compile_iv
     (a, b), (c, d) = sorted((a, b)), sorted((c, d))
@@ -149,4 +150,7 @@ def test_float_interval_operations_round_outward(a, b, c, d, op):
     exact = {"add": lambda x, y: x + y, "sub": lambda x, y: x - y,
              "mul": lambda x, y: x * y, "div": lambda x, y: x / y}[op]
     values = [exact(F(x), F(y)) for x in (a, b) for y in (c, d)]
-    assert F(float(lo)) <= min(values) and max(values) <= F(float(hi))
+    # A bound past the largest float is ±inf, which is still outward.
+    assert lo == -np.inf or F(float(lo)) <= min(values)
+    assert hi == np.inf or max(values) <= F(float(hi))
+    assert lo <= hi
