@@ -23,17 +23,16 @@ from pathlib import Path
 
 import pytest
 import rfc8785
-from hypothesis import HealthCheck, event, example, given, settings
-from hypothesis import strategies as st
 from hypothesis.control import currently_in_test_context
+from hypothesis import HealthCheck, event, example, given, settings, strategies as st
 
 from certify.check.envelope import PAYLOAD_TYPE, pae
-from certify.check.errors import CertifyError
 from certify.check.verify import check_certificate
 from certify.cli import main
 from certify.signing import load_private_key
-
-from .test_fuzz_spec import JSON, no_hang
+from tests.helpers import (GOOD_CERT as CERT, GOOD_JSON, HOSTILE, SCOTS, SCOTS_TEXT, _controller, _lower_left, run)
+from tests.strategies import edit_lines
+from tests.test_fuzz_spec import CASE_TOML, JSON, mutated_toml, no_hang
 
 DATA = Path(__file__).parent / "data" / "certificates"
 GOOD = (DATA / "good.cert").read_bytes()
@@ -371,3 +370,107 @@ def test_check_never_runs_code_from_the_certificate():
     payload = _with_gain(f"__import__('os').system('touch {marker}')")
     rc, _, err = run_check(sign(payload))
     assert rc == 2 and "unexpected character" in err and not marker.exists()
+
+
+# -------------------------- the property: mutated files never give a traceback
+
+POOL = [b"", b"0", b"-1", b"\\", b'"', b"[", b"]", b"{", b"}", b"\xff", b"\n", b" ",
+        b"9" * 30, b"1e999", b"0.5", b"#END", "\u0663".encode(), b"\x00"]
+
+
+@st.composite
+def byte_mutation(draw, data):
+    """Delete, insert, overwrite, duplicate or truncate spans of bytes."""
+    for _ in range(draw(st.integers(1, 4))):
+        i = draw(st.integers(0, len(data)))
+        j = min(len(data), i + draw(st.integers(0, 40)))
+        action = draw(st.sampled_from(["delete", "insert", "overwrite", "dup", "truncate"]))
+        if action == "delete":
+            data = data[:i] + data[j:]
+        elif action == "insert":
+            data = data[:i] + draw(st.sampled_from(POOL)) + data[i:]
+        elif action == "overwrite":
+            data = data[:i] + draw(st.binary(max_size=4)) + data[j:]
+        elif action == "dup":
+            data = data[:j] + data[i:j] + data[j:]
+        else:
+            data = data[:i]
+    return data
+
+
+def _edit(value, draw):
+    """One structural edit of a JSON value: delete, replace or duplicate a part."""
+    from .test_fuzz_spec import JSON, _paths
+    paths = list(_paths(value))[1:]
+    path = draw(st.sampled_from(paths))
+    node = value
+    for k in path[:-1]:
+        node = node[k]
+    action = draw(st.sampled_from(["delete", "replace", "dup"]))
+    if action == "delete":
+        del node[path[-1]]
+    elif action == "replace":
+        node[path[-1]] = draw(st.one_of(JSON, st.sampled_from(
+            ["1/10", "0", -1, 10 ** 7, [0, 10 ** 7, [0]], "G1.odd", "\u0663", [], {}])))
+    elif isinstance(node, list):
+        node.append(copy.deepcopy(node[path[-1]]))
+    return value
+
+
+_SCOTS_LINES = ["", "#END", "#BEGIN:1", "5.00000004", "1e999", "0.1", "-0.1", "99999999 0",
+                "\u0663 0", "#BEGIN:10000000 2", "15.1", "0 0 0"]
+
+
+@st.composite
+def scots_lines(draw):
+    """Delete, duplicate, swap or replace lines of the SCOTS file."""
+    replace = {"replace": lambda draw, line: draw(st.sampled_from(_SCOTS_LINES))}
+    return "\n".join(edit_lines(draw, SCOTS_TEXT.split("\n"), replace)).encode("utf-8")
+
+
+@st.composite
+def hostile_inputs(draw):
+    """(kind, bytes): a certificate, controller (JSON or SCOTS) or spec, mutated."""
+    kind = draw(st.sampled_from(["cert", "json", "scots", "spec"]))
+    structural = draw(st.booleans())
+    if kind == "cert":
+        data = sign(draw(structure_lies())) if structural else draw(byte_mutation(GOOD))
+    elif kind == "json":
+        if structural:
+            value = json.loads(GOOD_JSON)
+            for _ in range(draw(st.integers(1, 3))):
+                value = _edit(value, draw) if isinstance(value, (dict, list)) and value else value
+            data = json.dumps(value).encode()
+        else:
+            data = draw(byte_mutation(GOOD_JSON.encode()))
+    elif kind == "scots":
+        data = draw(scots_lines()) if structural else draw(byte_mutation(SCOTS_TEXT.encode()))
+    else:
+        data = draw(mutated_toml()) if structural else draw(byte_mutation(CASE_TOML))
+    return kind, data
+
+
+@example(("cert", HOSTILE))
+@example(("json", json.dumps(_controller(grid={"eta": ["1/10"], "first": [0],
+                                               "count": [10 ** 7]})).encode()))
+@example(("scots", _lower_left("5.00000004").encode()))
+@example(("spec", CASE_TOML.replace(b"period = 2", b"period = \xd9\xa3", 1)))
+@settings(suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                 HealthCheck.function_scoped_fixture])
+@given(hostile_inputs())
+def test_a_mutated_input_gets_a_verdict_or_a_clear_error(tmp_path, case):
+    kind, data = case
+    path = tmp_path / {"cert": "c.cert", "json": "c.json", "scots": "c.scs",
+                       "spec": "s.toml"}[kind]
+    path.write_bytes(data)
+    if kind == "cert":
+        code = run("check", path, "--pub", PUB)[0]
+        run("show", path)
+        run("check-controller", path, SCOTS, "--cell", "G1:3", "--pub", PUB)
+    elif kind == "spec":
+        code = run("design", path, "--precision", "4/5", "--json")[0]
+    else:
+        code, out, err = run("check-controller", CERT, path, "--cell", "G1:3", "--pub", PUB,
+                             "--json")
+        assert json.loads(out)["safe"] is (code == 0)
+    event(f"{kind}: exit {code}")

@@ -1,16 +1,18 @@
 """Key generation and signing on the search side."""
 
 import base64
+import io
 import json
 import stat
+from contextlib import redirect_stderr
 
 import pytest
 import rfc8785
 from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey, Ed25519PublicKey
 from cryptography.hazmat.primitives.serialization import load_pem_private_key, load_pem_public_key
 
-from certify.check import envelope
 from certify.check.errors import CertifyError, DesignError
+from certify.check import envelope
 from certify.signing import keygen, sign_payload
 
 PAYLOAD = {"format": "certify/2", "precision": "4/5", "parameters": {"G1.odd": {"eta_x": "1/10"}},
@@ -61,3 +63,18 @@ def test_sign_payload_refuses_floats_and_bad_keys(tmp_path):
     (tmp_path / "bad.key").write_bytes(b"not a key")
     with pytest.raises(CertifyError, match="not an unencrypted PEM private key"):
         sign_payload(PAYLOAD, tmp_path / "bad.key")
+
+
+def test_a_private_key_others_can_read_is_warned_about(tmp_path):
+    from certify.signing import keygen, load_private_key
+    key, _ = keygen(tmp_path / "keys")
+    assert stat.S_IMODE(key.stat().st_mode) == 0o600
+    err = io.StringIO()
+    with redirect_stderr(err):
+        load_private_key(key)
+    assert err.getvalue() == ""
+    key.chmod(0o640)
+    with redirect_stderr(err):
+        load_private_key(key)
+    assert err.getvalue() == (f"warning: the private key {key} is readable or writable by "
+                              f"group or others (mode 640); run chmod 600 {key}\n")

@@ -24,7 +24,7 @@ from certify.check.verify import check_certificate
 from certify.parameters.algorithm1 import design_payload
 from certify.spec import load_spec
 
-from .test_fuzz_check import NUMBER_PATHS, PUB, RATIONAL, _write, oracle, sign
+from tests.test_fuzz_check import NUMBER_PATHS, PUB, RATIONAL, _write, oracle, sign
 
 ROOT = Path(__file__).parent.parent
 NETWORK = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from certify.check import verify
 from certify.check.errors import FormatError
+from certify.check import verify
 from certify.explain import describe
 
 ROOT = Path(__file__).resolve().parents[2]

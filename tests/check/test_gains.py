@@ -1,23 +1,16 @@
 """Linear gains c*r: reading the slope exactly, refusing the rest, the cost guard."""
 
 import dataclasses
-import importlib.util
 from fractions import Fraction as F
-from pathlib import Path
 
 import pytest
 from hypothesis import example, given, strategies as st
 
 from certify.check.errors import SpecError
+from certify.check.network import load_network
 from certify.check import expr, gains
 from certify.spec import evaluate
-from certify.check.network import load_network
-
-
-_spec = importlib.util.spec_from_file_location(
-    "certbuild", Path(__file__).parent / "data" / "certificates" / "build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
+from tests.helpers import build
 
 
 @pytest.fixture
@@ -122,3 +115,26 @@ def test_nested_constant_powers_are_refused_not_computed():
     assert expr.guard(t).startswith("coefficients of up to")
     assert gains.linear(t) is None
     assert expr.affine(("mul", g, ("var", "x")), ["x"]) is None
+
+
+# --- gains -----------------------------------------------------------
+
+
+def test_a_product_with_a_zero_factor_is_not_read_as_linear():
+    # max(r, 1)*(r - r) is 0 on r >= 0, but max is outside the gain language.
+    assert gains.linear(expr.parse("max(r, 1)*(r - r)")) is None
+    assert gains.linear(expr.parse("(r + 1)*(r - r)")) == 0
+
+
+def test_max_of_constants_is_outside_the_gain_language():
+    assert gains.linear(expr.parse("max(1, 2)*r")) is None
+    assert gains.linear(expr.parse("(1 + 1)*r")) == 2
+
+
+def test_the_cost_guard_is_inclusive():
+    at = ("pow", ("pow", ("var", "r"), 16), 4)     # degree 64, the limit
+    zero_times = lambda t: ("add", ("mul", ("num", F(0)), t), ("var", "r"))   # noqa: E731
+    assert expr.guard(at) is None and gains.linear(zero_times(at)) == 1
+    past = ("mul", at, ("var", "r"))
+    assert expr.guard(past) == "degree bound 65 exceeds 64"
+    assert gains.linear(zero_times(past)) is None

@@ -6,24 +6,19 @@ network) with the same message.
 """
 
 import copy
-import importlib.util
 import json
 import re
 from fractions import Fraction
-from pathlib import Path
 
 import pytest
 
-from certify.check import verify
 from certify.check.errors import CertifyError, FormatError
 from certify.check.limits import LIMITS
+from certify.check import verify
 from certify.commands.design import _rational
 from certify.spec import load_spec
+from tests.helpers import ROOT, build
 
-ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
 PUB = build.public_pem("signer")
 BASE = build.case_study_payload()["network"]
 
@@ -92,8 +87,6 @@ def _degree(net, n):
 
 def _digits(net, n):
     net["classes"]["single"]["state_set"]["x"] = ["0", "9" * n]
-
-
 
 
 EDITS = {"classes": _classes, "period": _period, "variables": _variables,

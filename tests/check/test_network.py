@@ -12,19 +12,22 @@ networks whose LP optimum and dual are known by hand.
 import copy
 import dataclasses
 from fractions import Fraction as F
-from pathlib import Path
 
 import pytest
-from hypothesis import example, given
-from hypothesis import strategies as st
+from hypothesis import example, given, strategies as st
 
-from certify.check import optimality as opt
+from certify.check.controller import _range, internal_box
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import Quotient, load_network
+from certify.check.scots import parse_scots
+from certify.check import expr, optimality as opt
 from certify.explain import detail
 from certify.spec import load_spec, normalize
+from certify.synthesis.abstraction import abstract
+from certify.synthesis.safety import synthesize_safety
+from tests.helpers import ROOT, SCOTS_TEXT
+from tests.test_fuzz_spec import CASE as CASE_SPEC
 
-ROOT = Path(__file__).resolve().parents[1]
 CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
 BASE = normalize(CASE)
 LONG = "x" * 50
@@ -1169,3 +1172,85 @@ def test_a_negative_grid_reduced_cost_is_refused_after_the_other_columns():
     assert opt.reduced_costs(lp, y)["eta_x:P.p"] == -1
     assert opt.cells_bound(CELLSQ, counts, lp, y, {}) == (
         None, "reduced cost of vartheta:n is -1 < 0")
+
+
+def _cell2(exc_class, offsets):
+    """The case study with class odd renamed cell2 and G1's cell 2 edited."""
+    d = copy.deepcopy(BASE)
+    d["classes"]["cell2"] = d["classes"].pop("odd")
+    for s in d["subnetworks"].values():
+        s["residues"][0] = "cell2"
+        s["offsets"]["cell2"] = s["offsets"].pop("odd")
+    d["subnetworks"]["G1"]["exceptions"]["2"] = {"class": exc_class, "offsets": offsets}
+    return d
+
+
+def test_a_class_named_cell2_and_the_exceptional_cell_2_are_two_nodes():
+    q = load_network(_cell2("single", [-1])).quotient()
+    assert q.nodes["G1.cell2"].cls.name == "cell2"
+    assert q.nodes["G1.cell2"].key == ("G1", "class", "cell2")
+    assert q.nodes["G1:2"].cls.name == "single"
+    assert q.nodes["G1:2"].key == ("G1", "cell", 2)
+
+
+def test_a_cell_short_of_in_neighbours_is_refused_though_its_class_node_has_enough():
+    # Class cell2 needs two internal inputs; the exceptional cell 2 of that
+    # class has one in-neighbour. Merged into the regular node, it was hidden.
+    with pytest.raises(SpecError) as info:
+        load_network(_cell2("cell2", [-1])).quotient()
+    assert str(info.value) == (
+        "key 'classes.cell2.internal': class cell2: cell G1:2 has 2 internal inputs but "
+        "its in-neighbours provide 1 outputs (value: 2); breaks (2). Fix: give one internal "
+        "input per in-neighbour output")
+
+
+def test_an_exceptional_cell_of_a_class_with_too_few_offsets_is_refused():
+    # G1's regular odd cells read cells n+1, n+2; let cell 1 of class single
+    # (one internal input) sit at a regular odd residue of a period-1 net.
+    d = copy.deepcopy(BASE)
+    d["subnetworks"]["G1"]["exceptions"]["4"] = {"class": "odd", "offsets": [-1]}
+    with pytest.raises(SpecError, match="^key 'classes.odd.internal': class odd: cell G1:4 has 2"):
+        load_network(d).quotient()
+
+
+def _image(node):
+    box = dict(zip(node.cls.states, node.safe_set))
+    return [_range(t, node.cls.states, box) for t in node.cls.output_map]
+
+
+def test_every_case_study_cell_has_its_exact_internal_box():
+    q = CASE.quotient()
+    for subnet in CASE.subnetworks:
+        for n in range(1, 21):
+            exact = []
+            for ref in CASE.neighbours_of(subnet, n):
+                exact += _image(q.nodes[CASE.node_of(ref)])
+            assert internal_box(q, CASE.node_of((subnet, n))) == tuple(exact), (subnet, n)
+
+
+def test_g3_cell_2_reads_g2_cell_1_exactly():
+    assert CASE.node_of("G3:2") == "G3:2"
+    q = CASE.quotient()
+    assert q.slot_sources("G3:2") == [["G2:1"], ["G3.odd"]]
+    assert internal_box(q, "G3:2") == ((F(5), F(15)), (F(10), F(25)))
+    # With G3's cell 2 apart, G3.even keeps what G3.odd keeps (same safe set).
+    pairs = {n: int(synthesize_safety(abstract(q, n, F(1, 10))).allowed.sum())
+             for n in ("G3.even", "G3.odd", "G3:2")}
+    assert pairs["G3.even"] == pairs["G3.odd"] == 244 and pairs["G3:2"] >= 244
+
+
+def test_other_digits_name_no_cell_and_no_number():
+    spec = copy.deepcopy(CASE_SPEC)
+    spec["subnetworks"]["G1"]["exceptions"]["3\u0663"] = spec["subnetworks"]["G1"][
+        "exceptions"]["2"]
+    with pytest.raises(SpecError, match="an exceptional cell is a positive integer index"):
+        load_network(spec)
+    net = load_network(CASE_SPEC)
+    for ref in ("G1:\u0663", "G1:\uff13", "G1: 3"):
+        with pytest.raises(SpecError, match="unknown cell reference"):
+            net.node_of(ref)
+    for text in ("\u09ea*x", "x^\u0662", "1e\u0663"):
+        with pytest.raises(SpecError, match="unexpected character"):
+            expr.parse(text)
+    with pytest.raises(FormatError, match="line 88: not ASCII text"):
+        parse_scots(SCOTS_TEXT.replace("\n50 0 \n", "\n5\u0660 0 \n"))

@@ -1,23 +1,20 @@
 """Obligations on the case study, SCCs, and what a payload must list."""
 
-import importlib.util
+import dataclasses
 import re
 from collections import Counter
 from fractions import Fraction as F
-from pathlib import Path
 
 import pytest
 from hypothesis import given, strategies as st
 
-from certify.check import obligations
-from certify.check.errors import FormatError
+import proofs
+from certify.check.errors import DesignError, FormatError
 from certify.check.network import Edge, Quotient, load_network
+from certify.check import controller, expr, gains, obligations, verify
 from certify.explain import detail
-
-ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
+from certify.parameters.algorithm1 import design
+from tests.helpers import DATA, ROOT, SIGNER_PUB, build, signed as _signed
 
 
 @pytest.fixture
@@ -201,3 +198,465 @@ def test_small_gain_entries_are_read_in_linear_time(case):
     with pytest.raises(FormatError) as info:
         obligations.read_parameters(payload, q)
     assert info.value.key == "small_gain[1].scc"
+
+
+# --- obligations: alpha, its inverse and degenerate gains --------------
+
+
+def _with_gains(**changed):
+    """Check the case study after setting gains of every class."""
+    def edit(net):
+        for cls in net["classes"].values():
+            cls["gains"].update(changed)
+    return {o.id: o for o in verify.check_certificate(_signed(edit), SIGNER_PUB).obligations}
+
+
+def test_alpha_is_psi_over_ell_and_its_inverse_is_ell_of_v_over_psi():
+    # psi = r/2, ell = 2r: alpha = r/4, alpha^-1(4/5) = ell(8/5) = 16/5 and
+    # gamma = (3/10) / ((13/30) * (1/4)) = 36/13. With psi = ell = r (the
+    # case study) psi/ell = psi*ell and v/psi = v*psi: this tells them apart.
+    obs = _with_gains(psi_lower="1/2*r", ell="2*r")
+    acc = obs["accuracy:network"]
+    assert acc.holds is False and "< 16/5" in detail(acc)
+    comp = obs["compositional:G1.even<-G1.odd"]
+    assert comp.holds is False and "= 16/5 + 0 = 16/5 > 4/5" in detail(comp)
+    sg = obs["small_gain:G4.even+G4.odd+G4:2"]
+    assert sg.holds is False and "36/13*1 = 36/13 > 9/13" in detail(sg)
+
+
+@pytest.mark.parametrize("gain", ["psi_lower", "ell"])
+def test_a_zero_psi_or_ell_is_a_failure_not_a_crash(gain):
+    obs = _with_gains(**{gain: "0*r"})
+    assert obs["gain_kinf:odd"].holds is False
+    sg = obs["small_gain:G4.even+G4.odd+G4:2"]
+    assert sg.holds is False and "cannot decide the gain" in detail(sg)
+    if gain == "psi_lower":
+        assert obs["uniform_alpha:odd"].holds is False
+        assert obs["accuracy:network"].holds is False
+        assert "no exact form" in detail(obs["accuracy:network"])
+
+
+def test_a_nonlinear_psi_has_no_exact_inverse():
+    obs = _with_gains(psi_lower="r^2")
+    ua = obs["uniform_alpha:odd"]
+    assert ua.holds is False and ua.values == {"gain": "psi_lower"}
+    assert detail(ua).startswith("psi_lower is not c*r")
+    comp = obs["compositional:G1.even<-G1.odd"]
+    assert comp.holds is False and "no exact form" in detail(comp)
+
+
+@pytest.mark.parametrize("gain", ["rho_w", "rho_u"])
+def test_a_zero_rho_is_refused_where_the_class_has_those_inputs(gain):
+    obs = _with_gains(**{gain: "0*r"})
+    gk = obs["gain_kinf:odd"]
+    assert gk.holds is False and detail(gk) == f"{gain}: the zero gain is not K_inf"
+
+
+# --- obligations: kappa < id, gains vs dynamics, alpha, grid span -------
+
+
+def _check(net_edit=lambda net: None, payload_edit=lambda p: None):
+    """Check the signed case study after editing its network and payload."""
+    p = build.case_study_payload()
+    net_edit(p["network"])
+    payload_edit(p)
+    p["network_sha256"] = build.network_sha256(p["network"])
+    return {o.id: o for o in verify.check_certificate(build.sign(p), SIGNER_PUB).obligations}
+
+
+def _set_class(key, value):
+    def edit(net):
+        for cls in net["classes"].values():
+            cls[key] = value
+    return edit
+
+
+@pytest.mark.parametrize("kappa", ["min(1/2*r, r^2)", "r^3 - r^2 + r", "1/2*r + r^2"])
+def test_a_nonlinear_kappa_is_refused_not_analysed(kappa):
+    obs = _with_gains(kappa=kappa)
+    for kind in ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics"):
+        ob = obs[f"{kind}:odd"]
+        assert (ob.holds, ob.reason, ob.values) == (False, "not c*r", {"gain": "kappa"})
+
+
+def test_kappa_equal_to_id_is_refused():
+    ob = _with_gains(kappa="r")["kappa_below_id:odd"]
+    assert ob.holds is False and ob.values == {"kappa": 1}
+    assert detail(ob) == "kappa = 1*r >= r"
+
+
+def test_psi_lower_must_be_below_id_not_above():
+    ob = _with_gains(psi_lower="2*r")["gains_dominate_dynamics:odd"]
+    assert ob.holds is False and detail(ob) == "psi_lower = 2*r but 1*r (id) is needed"
+    ob = _with_gains(psi_lower="1/2*r")["gains_dominate_dynamics:odd"]
+    assert ob.holds is True and "psi_lower = 1/2*r <= 1*r (id)" in detail(ob)
+
+
+def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
+    # The issue's false gains hid behind V = abs(x - x'): it is the inf-norm, so checked.
+    for v in ["abs(x - x')", "abs(x' - x)", "max(abs(x - x'), abs(x' - x))"]:
+        assert _check(_set_class("lyapunov", v))["gains_dominate_dynamics:odd"].holds is True
+
+    def lie(net):
+        _set_class("lyapunov", "abs(x - x')")(net)
+        for cls in net["classes"].values():
+            cls["gains"]["kappa"] = "1/2*r"
+    ob = _check(lie)["gains_dominate_dynamics:odd"]
+    assert ob.holds is False and "kappa = 1/2*r but 17/30*r (|A|_inf) is needed" in detail(ob)
+
+
+def test_unverified_parts_of_the_dynamics_are_named():
+    obs = _check(_set_class("lyapunov", "2*abs(x - x')"))
+    ob = obs["gains_dominate_dynamics:odd"]
+    assert ob.holds is None and detail(ob).startswith(
+        "V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified): "
+        "those are the class's claim; ell = 1*r >= 1*r (|C|_inf)")
+
+    def square_f(net):
+        for cls in net["classes"].values():
+            cls["dynamics"]["x"] = "(17/30)*x^2"
+    ob = _check(square_f)["gains_dominate_dynamics:odd"]
+    assert ob.holds is None and detail(ob).startswith(
+        "f is not affine (kappa, rho_w, rho_u unverified): those are the class's claim; "
+        "gamma_hat = 1*r >= 1*r (id)")
+
+    ob = _check(_set_class("output_map", {"y": "x^2"}))["gains_dominate_dynamics:odd"]
+    assert ob.holds is None and detail(ob).startswith(
+        "h is not affine (ell unverified): those are the class's claim; gamma_hat = 1*r")
+
+
+def test_uniform_alpha_needs_a_kinf_ell_and_says_why():
+    ob = _with_gains(ell="max(r, 1)")["uniform_alpha:odd"]
+    assert ob.holds is False and ob.values == {"gain": "ell"}
+    ob = _with_gains(ell="0*r")["uniform_alpha:odd"]
+    assert ob.holds is False and detail(ob) == "ell = 0*r is not K_inf (c must be > 0)"
+    ob = _check()["uniform_alpha:odd"]
+    assert ob.holds is True and ob.values["classes"] == 3 and detail(ob) == (
+        "psi_lower = 1*r and ell = 1*r, so alpha_lower^-1(v) = 1*v exactly; "
+        "min and max over the 3 classes are K_inf")
+
+
+def test_grid_span_uses_the_width_of_the_state_and_input_sets():
+    def shifted(net):
+        for cls in net["classes"].values():
+            cls["state_set"] = {"x": ["2", "50"]}
+            cls["input_set"] = {"u": {"set": ["1", "2"]}}
+
+    def eta(node, **values):
+        return lambda p: p["parameters"][node].update(values)
+
+    ob = _check(shifted, eta("G1.odd", eta_x="49"))["grid_span:G1.odd"]
+    assert ob.holds is False and detail(ob).endswith("-- eta_x out of range")
+    assert _check(shifted, eta("G1.odd", eta_x="48"))["grid_span:G1.odd"].holds is True
+    ob = _check(shifted, eta("G1.odd", eta_u="2"))["grid_span:G1.odd"]
+    assert ob.holds is False and "<= 1 = span(U)" in detail(ob)
+
+
+def test_grid_span_names_the_first_bad_parameter():
+    def edit(**values):
+        return lambda p: p["parameters"]["G1:2"].update(values)
+
+    ob = _check(payload_edit=edit(eta_x="50", eta_u="2"))["grid_span:G1:2"]
+    assert detail(ob).endswith("-- eta_u out of range")
+    for eu in ("0", "1"):
+        ob = _check(payload_edit=edit(eta_x="50", eta_u=eu, phi={"G1:1": "-1"}))["grid_span:G1:2"]
+        assert ob.holds is False and detail(ob).endswith("-- phi from G1:1 is negative")
+    ob = _check()["grid_span:G1:2"]
+    assert ob.holds is True and detail(ob).endswith("phi >= 0 (G1:1: 0)")
+
+
+# --- obligations: quantization and read_parameters -----------------------
+
+
+def test_a_negative_vartheta_fails_quantization_and_zero_is_read():
+    def vt(value):
+        return lambda p: p["parameters"]["G1.odd"].update(vartheta=value)
+
+    ob = _check(payload_edit=vt("-1"))["quantization:G1.odd"]
+    assert (ob.kind, ob.holds) == ("quantization", False)
+    assert detail(ob) == "vartheta = -1 < 0 (rho_w is defined on r >= 0)"
+    ob = _check(payload_edit=vt("0"))["quantization:G1.odd"]
+    assert ob.holds is True and "rho_w(vartheta)" in detail(ob)
+
+
+def _set(path, value):
+    def edit(p):
+        *head, last = path
+        target = p
+        for k in head:
+            target = target[k]
+        target[last] = value
+    return edit
+
+
+@pytest.mark.parametrize("path,value,key", [
+    (("parameters", "G1.odd", "varpi"), "0.8", "parameters.G1.odd.varpi"),
+    (("parameters", "G1.odd", "phi", "G1.even"), "x", "parameters.G1.odd.phi.G1.even"),
+    (("parameters", "G1.odd", "phi"), [], "parameters.G1.odd.phi"),
+    (("parameters", "G1.odd"), [], "parameters.G1.odd"),
+    (("parameters", "G1.odd", "bogus"), "1", "parameters.G1.odd"),
+    (("parameters",), [], "parameters"),
+    (("small_gain", 0, "lambda"), "0.5", "small_gain[0].lambda"),
+    (("small_gain", 0, "sigma", "G4.odd"), "one", "small_gain[0].sigma.G4.odd"),
+    (("small_gain", 0, "sigma"), {"G4.odd": "1"}, "small_gain[0].sigma"),
+    (("small_gain", 0, "bogus"), 1, "small_gain[0]"),
+    (("small_gain", 0, "scc"), ["G4.odd", "G4.odd"], "small_gain[0].scc"),
+    (("small_gain", 1, "scc"), ["G4.odd", "G4.even", "G4:2"], "small_gain[1].scc"),
+    (("small_gain",), {}, "small_gain"),
+    (("precision",), "0.8", "precision"),
+    (("epsilon",), "0.8", "epsilon"),
+])
+def test_bad_parameters_name_their_key(path, value, key):
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(path, value))
+    assert info.value.key == key
+    assert info.value.message
+
+
+def test_object_errors_show_the_value_and_key_errors_the_fix():
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("parameters", "G1.odd"), [1]))
+    assert info.value.message == "expected a table" and info.value.value == "[1]"
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("small_gain", 0, "bogus"), 1))
+    assert info.value.fix == "give exactly ['lambda', 'scc', 'sigma']"
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("small_gain", 1, "scc"), ["G4.odd", "G4.even", "G4:2"]))
+    assert info.value.value == ["G4.odd", "G4.even", "G4:2"]
+
+
+def _gain_class(internal, inputs, **changed):
+    from types import SimpleNamespace
+    g = {n: "r" for n in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat",
+                          "ell")}
+    g.update(changed)
+    cls = SimpleNamespace(name="c", internal=internal, inputs=inputs,
+                          gains={n: expr.parse(t) for n, t in g.items()})
+    return (cls, *gains.coefficients(cls))
+
+
+def test_a_zero_rho_is_allowed_only_without_those_inputs():
+    from certify.check import obligations
+    ob = obligations._gain_kinf(*_gain_class((), ("u",), rho_w="0*r"))
+    assert ob.holds is True and detail(ob) == "all seven gains are c*r with c > 0"
+    ob = obligations._gain_kinf(*_gain_class(("w",), (), rho_u="0*r"))
+    assert ob.holds is True
+    ob = obligations._gain_kinf(*_gain_class(("w",), (), rho_w="0*r"))
+    assert ob.holds is False and detail(ob) == "rho_w: the zero gain is not K_inf"
+    ob = obligations._gain_kinf(*_gain_class(("w",), ("u",), ell="-1/2*r"))
+    assert ob.holds is False and detail(ob) == "ell = -1/2*r with c < 0 is not K_inf"
+
+
+def test_the_case_study_details_of_kappa_and_small_gain():
+    obs = _check()
+    assert detail(obs["kappa_below_id:odd"]) == "kappa = 17/30*r < r for r > 0"
+    # Every edge of the G4 SCC is tight: the first in order is named.
+    assert detail(obs["small_gain:G4.even+G4.odd+G4:2"]).endswith(
+        "; tightest G4.even<-G4.even: 9/13*1 <= 9/13*1")
+
+
+def test_an_scc_without_internal_edges_names_no_tightest_edge():
+    from fractions import Fraction
+
+    from certify.check import obligations
+    ob = obligations._small_gain(("n",), Fraction(1, 2), {"n": Fraction(1)}, [], {}, {}, None)
+    assert ob.holds is True and detail(ob) == (
+        "lambda = 1/2 in (0, 1), sigma > 0, 0 edges with gamma_ij*sigma_j <= lambda*sigma_i, "
+        "gamma_ij = rho_w/((1-kappa)*alpha_j)")
+
+
+def test_a_side_bound_uses_the_slope_of_its_side():
+    ob = _with_gains(psi_upper="1/2*r")["gains_dominate_dynamics:odd"]
+    assert ob.holds is False and detail(ob) == "psi_upper = 1/2*r but 1*r (id) is needed"
+    assert ob.values["psi_upper"] == F(1, 2) and ob.values["psi_upper needs"] == 1
+
+
+def test_quantization_subtracts_rho_u_and_names_an_unevaluable_gain():
+    def eta_u(p):
+        p["parameters"]["G1.odd"]["eta_u"] = "1/500"
+
+    ob = _check(payload_edit=eta_u)["quantization:G1.odd"]
+    assert ob.holds is False and detail(ob).startswith("gamma_hat(eta_x) = 1/10 > 29/300 = ")
+    assert ob.values["rho_u"] == F(1, 100)   # rho_u(eta_u) = 5 * 1/500
+    ob = _with_gains(rho_w="r/(r - 4/5)")["quantization:G1.odd"]
+    assert ob.holds is False and detail(ob).startswith("rho_w is not c*r")
+
+
+def test_small_gain_names_what_22_needs():
+    ob = _with_gains(rho_w="r^2")["small_gain:G4.even+G4.odd+G4:2"]
+    assert ob.holds is False and detail(ob) == (
+        "cannot decide the gain of G4.even<-G4.even exactly: (22) needs linear kappa, "
+        "rho_w, psi_lower and ell")
+
+
+def test_an_scc_given_as_a_string_is_refused_as_an_scc():
+    with pytest.raises(FormatError) as info:
+        _check(payload_edit=_set(("small_gain", 0, "scc"), "abc"))
+    assert (info.value.key, info.value.message) == (
+        "small_gain[0].scc", "scc must be a list of distinct node names")
+
+
+def drift(kinds, pairs):
+    """Return the pairs only the checker has and those only proofs/ has."""
+    checker = set(kinds.items())
+    return checker - pairs, pairs - checker
+
+
+def test_checker_and_proofs_state_the_same_obligations():
+    only_checker, only_proofs = drift(obligations.KINDS, proofs.obligation_pairs())
+    assert not only_checker, f"checked but stated in no proofs/ hypothesis: {only_checker}"
+    assert not only_proofs, f"stated in proofs/ but not checked: {only_proofs}"
+
+
+def test_every_kind_has_a_single_equation():
+    pairs = proofs.obligation_pairs()
+    assert len({k for k, _ in pairs}) == len(pairs)
+
+
+def test_removing_a_checker_obligation_is_caught(monkeypatch):
+    for kind in list(obligations.KINDS):
+        reduced = {k: v for k, v in obligations.KINDS.items() if k != kind}
+        monkeypatch.setattr(obligations, "KINDS", reduced)
+        only_checker, only_proofs = drift(obligations.KINDS, proofs.obligation_pairs())
+        assert not only_checker and only_proofs == {(kind, proofs_equation(kind))}
+        monkeypatch.undo()
+
+
+def proofs_equation(kind):
+    return next(e for k, e in proofs.obligation_pairs() if k == kind)
+
+
+def _without_kind(kind):
+    """Return every result with the hypotheses of one kind unmarked."""
+    out = []
+    for r in proofs.RESULTS:
+        hyps = tuple(dataclasses.replace(h, kind=None) if h.kind == kind else h
+                     for h in r.hypotheses)
+        out.append(dataclasses.replace(r, hypotheses=hyps))
+    return tuple(out)
+
+
+@pytest.mark.parametrize("kind", sorted(obligations.KINDS))
+def test_removing_a_proofs_hypothesis_is_caught(kind, monkeypatch):
+    monkeypatch.setattr(proofs, "RESULTS", _without_kind(kind))
+    only_checker, only_proofs = drift(obligations.KINDS, proofs.obligation_pairs(proofs.RESULTS))
+    assert only_checker == {(kind, obligations.KINDS[kind])} and not only_proofs
+
+
+def test_a_changed_equation_number_is_caught(monkeypatch):
+    monkeypatch.setitem(obligations.KINDS, "quantization", "(20)")
+    only_checker, only_proofs = drift(obligations.KINDS, proofs.obligation_pairs())
+    assert only_checker == {("quantization", "(20)")}
+    assert only_proofs == {("quantization", "(19)")}
+
+
+def test_what_the_checker_discharges_is_stated_in_proofs():
+    """On the case study the checker emits every kind, each stated in proofs/."""
+
+    from certify.check.verify import check_certificate
+    data = DATA / "certificates"
+    verdict = check_certificate((data / "good.cert").read_bytes(),
+                                (data / "signer.pub").read_bytes())
+    emitted = {(o.kind, o.equation) for o in verdict.obligations if o.kind != "optimality"}
+    assert emitted == proofs.obligation_pairs()
+
+CONTROLLER = "check-controller"
+
+
+def test_controller_checker_and_proposition_state_the_same_obligations():
+    pairs = proofs.obligation_pairs(checker=CONTROLLER)
+    assert pairs == set(controller.KINDS.items()) == {("safe_set", "Def. safety controller"),
+                                                     ("image", "Def. safety controller")}
+    # The certificate checker's pairs exclude them, and the reverse.
+    assert not pairs & proofs.obligation_pairs()
+
+
+@pytest.mark.parametrize("kind", sorted(controller.KINDS))
+def test_removing_a_controller_obligation_is_caught(kind, monkeypatch):
+    monkeypatch.setattr(proofs, "RESULTS", _without_kind(kind))
+    only_checker, only_proofs = drift(controller.KINDS,
+                                      proofs.obligation_pairs(proofs.RESULTS, CONTROLLER))
+    assert only_checker == {(kind, controller.KINDS[kind])} and not only_proofs
+    monkeypatch.undo()
+    reduced = {k: v for k, v in controller.KINDS.items() if k != kind}
+    only_checker, only_proofs = drift(reduced, proofs.obligation_pairs(checker=CONTROLLER))
+    assert not only_checker and only_proofs == {(kind, controller.KINDS[kind])}
+
+
+def test_what_the_controller_checker_refutes_is_stated_in_proofs():
+    """The known-bad controllers hit every obligation kind, and only those."""
+    import json
+    expected = json.loads((DATA / "controllers"
+                           / "expected.json").read_text())
+    refuted = {v["kind"] for v in expected.values() if v["exit"] == 1}
+    assert set(controller.KINDS) <= refuted
+    stated = {k for k, _ in proofs.obligation_pairs(checker=CONTROLLER)}
+    assert refuted - stated <= {"node", "class", "grid", "input"}
+
+
+def test_controller_kinds_are_the_table_of_the_contract():
+    import re
+    text = (ROOT / "docs" / "certificate.md").read_text(encoding="utf-8")
+    table = text[text.index("## Controller obligation kinds"):].split("\n## ")[0]
+    rows = re.findall(r"^\| `(\w+)` \| ([^|]+?) \|", table, flags=re.M)
+    assert dict(rows) == controller.KINDS
+
+
+PUB = build.public_pem("signer")
+
+
+def _verdict(edit):
+    p = build.case_study_payload()
+    edit(p["network"]["classes"]["odd"])
+    p["network_sha256"] = build.network_sha256(p["network"])
+    return verify.check_certificate(build.sign(p), PUB)
+
+
+def _obligation(verdict, oid):
+    return next(o for o in verdict.obligations if o.id == oid)
+
+
+def test_a_false_kappa_behind_zero_times_x_squared_fails():
+    def edit(cls):
+        cls["dynamics"]["x"] += " + 0*x*x"
+        cls["gains"]["kappa"] = "1/100*r"
+    v = _verdict(edit)
+    ob = _obligation(v, "gains_dominate_dynamics:odd")
+    assert not v.valid and ob.holds is False
+    assert "kappa = 1/100*r but 17/30*r (|A|_inf) is needed" in detail(ob)
+
+
+def test_false_gains_behind_abs_of_the_difference_fail():
+    def edit(cls):
+        cls["lyapunov"] = "abs(x - x')"
+        cls["gains"]["rho_u"] = "r"
+    v = _verdict(edit)
+    ob = _obligation(v, "gains_dominate_dynamics:odd")
+    assert not v.valid and ob.holds is False and "rho_u = 1*r but 5*r (|B|_inf) is needed" in detail(ob)
+
+
+@pytest.mark.parametrize("where, text, named", [
+    ("dynamics", "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + x/0", "x+ is "),
+    ("dynamics", "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 1/(x - 1)", "x+ is "),   # 1 is in X = [0, 50]
+    ("output_map", "x/(x - 20)", "y is "),
+])
+def test_dynamics_undefined_on_the_sets_fail_in_check_and_design(where, text, named):
+    def edit(cls):
+        cls[where][next(iter(cls[where]))] = text
+    v = _verdict(edit)
+    bad = [o for o in v.obligations if o.holds is False]
+    assert not v.valid and bad and all(o.kind == "grid_span" for o in bad)
+    assert any(detail(o).startswith(named) and "undefined on X x U x W" in detail(o) for o in bad)
+    net = build.case_study_payload()["network"]
+    edit(net["classes"]["odd"])
+    with pytest.raises(DesignError) as info:
+        design(load_network(net), "4/5")
+    assert info.value.cls == "odd" and info.value.equation == "(1)"
+    assert info.value.message.startswith(named) or "in-neighbour" in info.value.message
+
+
+def test_a_divisor_away_from_zero_is_defined():
+    def edit(cls):
+        cls["dynamics"]["x"] = "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 0*x/(x + 1)"
+    v = _verdict(edit)
+    assert all(o.holds is not False for o in v.obligations if o.kind == "grid_span")

@@ -1,27 +1,18 @@
-"""The command line: certify check, show and keygen, as a user runs them."""
+"""certify check, as a user runs it: verdicts, exits, files and keys."""
 
+import copy
 import json
 import os
-import re
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
+import rfc8785
 
+from certify.check import verify
+from certify.cli import main
 from certify.spec import normalize
-
-ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "tests/data/certificates"
-SEARCH_STACK = ("numpy", "sympy", "networkx", "cvxpy", "scipy", "clarabel")
-
-
-def certify(*args, flags=()):
-    proc = subprocess.run([sys.executable, *flags, "-m", "certify", *map(str, args)],
-                          capture_output=True, text=True, encoding="utf-8", cwd=ROOT,
-                          env={**os.environ, "PYTHONIOENCODING": "utf-8"}, timeout=60)
-    assert "Traceback" not in proc.stderr, proc.stderr
-    return proc
+from tests.helpers import (CERTS, CERTS as DATA, GOOD_CERT as CERT, ROOT, SCOTS, SEARCH_STACK, certify, run)
+from tests.test_fuzz_check import PAYLOAD, PUB, WORK, sign, sign_bytes
+from tests.test_fuzz_spec import no_hang
 
 
 def test_check_accepts_the_case_study():
@@ -85,25 +76,6 @@ def test_check_imports_none_of_the_search_stack():
     assert not modules & set(SEARCH_STACK), sorted(modules & set(SEARCH_STACK))
 
 
-def test_show_says_it_did_not_check():
-    proc = certify("show", DATA / "eta_x_one_fifth.cert")
-    assert proc.returncode == 0
-    assert proc.stdout.startswith("NOT CHECKED")
-    assert re.search(r"^G3\.odd\s+4/5\s+4/5\s+1/5\s+8/75\s+0\s+G3\.even: 0, G3\.odd: 0, G3:2: 0$",
-                     proc.stdout, flags=re.M)
-    bad = certify("show", DATA / "not_json.cert")
-    assert bad.returncode == 2 and "not JSON" in bad.stderr
-
-
-def test_keygen_cli_refuses_to_overwrite(tmp_path):
-    first = certify("keygen", tmp_path / "keys")
-    assert first.returncode == 0 and (tmp_path / "keys/certify.key").exists()
-    before = (tmp_path / "keys/certify.key").read_bytes()
-    second = certify("keygen", tmp_path / "keys")
-    assert second.returncode == 2 and "refusing to overwrite" in second.stderr
-    assert (tmp_path / "keys/certify.key").read_bytes() == before
-
-
 def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
     from certify.check.network import load_network
     from certify.parameters.algorithm1 import design_payload
@@ -131,49 +103,135 @@ def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
     assert as_json["warning"].startswith("valid only by --allow-unverified: 1 claim is unverified")
 
 
-def _build():
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("certbuild", DATA / "build.py")
-    build = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(build)
-    return build
+# --- the command lines, in process (mutmut leaves the subprocess tests out) ---
 
 
-def test_show_refuses_a_non_canonical_payload_as_check_does(tmp_path):
-    build = _build()
-    cert = tmp_path / "loose.cert"
-    cert.write_bytes(build.sign_bytes(json.dumps(build.case_study_payload()).encode(), "signer"))
-    for args in (("show", cert), ("check", cert, "--pub", DATA / "signer.pub")):
-        proc = certify(*args)
-        assert proc.returncode == 2 and "not canonical JSON (RFC 8785)" in proc.stderr, args
+def test_check_json_in_process(capsys):
+    from certify.cli import main
+    code = main(["check", str(CERTS / "good.cert"), "--pub", str(CERTS / "signer.pub"),
+                 "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["valid"] is True and len(report["obligations"]) == 103
+    assert report["certificate"] == str(CERTS / "good.cert") and report["problems"] == []
+    assert report["payload_sha256"] == verify.check_certificate(
+        (CERTS / "good.cert").read_bytes(), (CERTS / "signer.pub").read_bytes()).payload_sha256
 
 
-def kernel(*args):
-    return subprocess.run([sys.executable, "-m", "certify.check", *map(str, args)],
-                          capture_output=True, text=True, encoding="utf-8", cwd=ROOT, timeout=60)
+@pytest.fixture()
+def bad_pub(tmp_path):
+    path = tmp_path / "not_a_key.pub"
+    path.write_text("-----BEGIN PUBLIC KEY-----\nAAAA\n-----END PUBLIC KEY-----\n")
+    return path
 
 
-def test_the_kernel_front_end_says_valid_or_names_the_failing_obligations():
-    ok = kernel(DATA / "good.cert", "--pub", DATA / "signer.pub")
-    assert (ok.returncode, ok.stdout) == (0, "VALID: 103 obligations hold\n")
-    bad = kernel(DATA / "vartheta_too_small.cert", "--pub", DATA / "liar.pub")
-    lines = bad.stdout.splitlines()
-    assert bad.returncode == 1 and lines[0] == "INVALID"
-    assert "  compositional:G3.even<-G3.even (14) fails" in lines
-    assert all(line.startswith("  compositional:") for line in lines[1:])
-    lie = kernel(DATA / "good.cert", "--pub", DATA / "liar.pub")
-    assert lie.returncode == 1 and "signature does not verify" in lie.stdout
-    for args in ((DATA / "not_json.cert", "--pub", DATA / "signer.pub"), (DATA / "good.cert",)):
-        proc = kernel(*args)
-        assert proc.returncode == 2 and proc.stdout == "" and "Traceback" not in proc.stderr
+@pytest.mark.parametrize("argv", [
+    ["check", "{cert}", "--pub", "{pub}"],
+    ["check-controller", "{cert}", "--cell", "G1:3", "{scots}", "--pub", "{pub}"],
+    ["check-controller", "{cert}", "{dir}", "--pub", "{pub}"],
+    ["export", "{scots}", "--cert", "{cert}", "--pub", "{pub}", "--format", "csv",
+     "-o", "{out}"],
+    ["report", "{cert}", "--pub", "{pub}", "-o", "{out}"],
+])
+def test_a_bad_public_key_is_blamed_on_the_key_file(argv, bad_pub, tmp_path, capsys):
+    (tmp_path / "ctrls").mkdir()
+    subs = {"cert": CERT, "pub": bad_pub, "scots": SCOTS, "dir": tmp_path / "ctrls",
+            "out": tmp_path / "out.file"}
+    code = main([a.format(**subs) for a in argv])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "not_a_key.pub" in err and "Ed25519" in err
+    assert "good.cert" not in err.split("not_a_key.pub")[0]   # the key is named, not the certificate
 
 
-def test_the_kernel_front_end_imports_no_search_code():
-    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "certify.check",
-                           DATA / "good.cert", "--pub", DATA / "signer.pub"],
-                          capture_output=True, text=True, cwd=ROOT, timeout=60)
-    modules = {line.split("|")[-1].strip() for line in proc.stderr.splitlines()
-               if line.startswith("import time:")}
-    search = {m for m in modules if m.startswith("certify.") and not m.startswith("certify.check")}
-    assert proc.returncode == 0 and "certify.check.verify" in modules
-    assert not modules & set(SEARCH_STACK) and search <= {"certify.api"}, sorted(search)
+def test_the_good_inputs_pass():
+    assert run("check", CERT, "--pub", PUB)[0] == 0
+    assert run("show", CERT)[0] == 0
+    assert run("check-controller", CERT, SCOTS, "--cell", "G1:3", "--pub", PUB)[0] == 0
+
+
+# -------------------------- family 3: streamed reads, regular files, bounded grids
+
+def test_a_fifo_or_a_device_is_refused_not_read(tmp_path):
+    """Before: a FIFO as certificate blocked forever; design /dev/zero took 7.7 GB."""
+    fifo = tmp_path / "cert.fifo"
+    os.mkfifo(fifo)
+    with no_hang(10):
+        code, _, err = run("check", fifo, "--pub", PUB)
+        assert code == 2 and "not a regular file" in err and str(fifo) in err
+        code, _, err = run("check", CERT, "--pub", fifo)
+        assert code == 2 and "cannot read the public key" in err
+        code, _, err = run("check-controller", CERT, fifo, "--cell", "G1:3", "--pub", PUB)
+        assert code == 2 and "not a regular file" in err
+        code, _, err = run("design", "/dev/zero", "--precision", "4/5")
+        assert code == 2 and "/dev/zero: not a regular file" in err
+        code, _, err = run("show", tmp_path)
+        assert code == 2 and "not a regular file" in err
+
+
+def test_a_signed_certificate_with_other_digits_is_refused():
+    lie = copy.deepcopy(PAYLOAD)
+    lie["precision"] = "\u09ea/5"
+    code, _, err = _check_bytes(sign(lie))
+    assert code == 2 and "not an exact number" in err
+
+
+def _check_bytes(data):
+    path = WORK / "hardening.cert"
+    path.write_bytes(data)
+    return run("check", path, "--pub", PUB)
+
+
+def test_only_the_canonical_payload_is_accepted():
+    """docs/certificate.md: the payload bytes must be their own RFC 8785 form."""
+    assert _check_bytes(sign_bytes(rfc8785.dumps(PAYLOAD)))[0] == 0
+    for body in (json.dumps(PAYLOAD).encode(), rfc8785.dumps(PAYLOAD) + b"\n",
+                 json.dumps(dict(reversed(PAYLOAD.items())), separators=(",", ":")).encode(),
+                 rfc8785.dumps(PAYLOAD).replace(b'"4/5"', b'"\\u0034/5"')):
+        code, _, err = _check_bytes(sign_bytes(body))
+        assert code == 2 and "the payload is not canonical JSON (RFC 8785)" in err
+
+
+# ------------------------------------------- family 9: the right file, the right exit
+
+def _pems():
+    from cryptography.hazmat.primitives import serialization as s
+    from cryptography.hazmat.primitives.asymmetric import ec, ed25519, rsa
+    pub = lambda k: k.public_key().public_bytes(s.Encoding.PEM,  # noqa: E731
+                                                 s.PublicFormat.SubjectPublicKeyInfo)
+    return {"rsa": pub(rsa.generate_private_key(65537, 1024)),
+            "p256": pub(ec.generate_private_key(ec.SECP256R1())),
+            "truncated": PUB.read_bytes()[:60],
+            "private": ed25519.Ed25519PrivateKey.generate().private_bytes(
+                s.Encoding.PEM, s.PrivateFormat.PKCS8, s.NoEncryption())}
+
+
+def test_each_bad_key_form_is_blamed_on_the_key_file(tmp_path):
+    """Before: every bad --pub read "cannot read the certificate: good.cert"."""
+    for name, pem in _pems().items():
+        pub = tmp_path / f"{name}.pub"
+        pub.write_bytes(pem)
+        code, _, err = run("check", CERT, "--pub", pub)
+        assert code == 2 and err.startswith(f"certify check: cannot read the public key: {pub}: "
+                                            "not an Ed25519 PEM public key"), err
+        code, _, err = run("check-controller", CERT, SCOTS, "--cell", "G1:3", "--pub", pub)
+        assert code == 2 and f"cannot read: {pub}: not an Ed25519" in err
+
+
+def test_command_line_mistakes_name_the_argument_and_exit_2(tmp_path):
+    code, _, err = run("check-controller", CERT, SCOTS, "--cell", "G1:0", "--pub", PUB)
+    assert code == 2 and ("cannot read: argument --cell: key 'subnetworks.G1': cell 0 of "
+                          "sub-network G1 does not exist") in err
+    assert str(SCOTS) not in err
+    spec = ROOT / "examples" / "road_traffic" / "network.toml"
+    code, _, err = run("design", spec, "--precision", "abc")
+    assert code == 2 and "argument --precision: not an exact number (value: abc)" in err
+    assert "key 'argument'" not in err and str(spec) not in err
+    code, _, err = run("design", spec)
+    assert code == 2 and "argument --precision: --precision is required" in err
+    code, _, err = run("design", spec, "--precision", "4/5", "--key", tmp_path / "k", "-o",
+                       tmp_path)
+    assert code == 2 and f"argument -o: {tmp_path} is a directory" in err
+    regular = tmp_path / "file"
+    regular.write_text("")
+    code, _, err = run("keygen", regular)
+    assert code == 2 and f"{regular}: not a directory" in err and "overwrite" not in err
