@@ -1,0 +1,98 @@
+"""Exact wording of representative errors, pinned in one table.
+
+Other tests assert on an error's fields (key, class, value, equation);
+this table is where the rendered sentences themselves are pinned, so
+that a change of wording is one deliberate edit here. Each row gives
+the error's class, its fields and its text exactly as the user sees it.
+"""
+
+import copy
+
+import pytest
+
+from certify.check import envelope, expr, verify
+from certify.check.errors import CertifyError, FormatError, SpecError
+from certify.check.network import load_network
+from certify.check.rational import read_rational
+from tests.helpers import build, run
+from tests.test_fuzz_spec import CASE
+
+PEM = b"-----BEGIN PUBLIC KEY-----\nAAAA\n-----END PUBLIC KEY-----\n"
+
+
+def _raise(**fields):
+    raise CertifyError("gains must be c*r", **fields)
+
+
+def _spec(edit):
+    spec = copy.deepcopy(CASE)
+    edit(spec)
+    return lambda: load_network(spec)
+
+
+def _payload(**changed):
+    p = build.case_study_payload()
+    p.update(changed)
+    return lambda: verify._shape(p)
+
+
+# name, call, error class, fields, rendered text
+WORDING = [
+    ("every field", lambda: _raise(file="net.toml", key="classes.odd.gains.kappa", cls="odd",
+                                   value="r^2", equation="(14)", fix="write a linear gain"),
+     CertifyError, {"key": "classes.odd.gains.kappa", "cls": "odd", "equation": "(14)"},
+     "net.toml: key 'classes.odd.gains.kappa': class odd: gains must be c*r (value: r^2); "
+     "breaks (14). Fix: write a linear gain"),
+    ("json float", lambda: envelope.read_json(b"[0.125]", what="payload"),
+     FormatError, {"value": "0.125"},
+     'payload: JSON floats are refused (value: 0.125). Fix: write exact numbers as "p/q" '
+     "strings"),
+    ("duplicate key", lambda: envelope.read_json(b'{"a": 1, "a": 2}'),
+     FormatError, {"value": "a"},
+     "certificate: duplicate key in JSON object (value: a). Fix: write each key once"),
+    ("not a number", lambda: read_rational("4/x"),
+     FormatError, {"value": "4/x"},
+     'not an exact number (value: 4/x). Fix: write "p/q" or an integer'),
+    ("unexpected character", lambda: expr.parse("2 $ x"),
+     SpecError, {},
+     "unexpected character '$' at position 2 in expression '2 $ x'. Fix: use numbers, "
+     "names, + - * / ^, abs, max, min"),
+    ("unknown key", _spec(lambda s: s.update(zzz=1)),
+     SpecError, {"key": "network"},
+     "key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes and links"),
+    ("gain names", _spec(lambda s: s["classes"]["odd"]["gains"].pop("kappa")),
+     SpecError, {"key": "classes.odd.gains", "cls": "odd", "equation": "(16)–(18)"},
+     "key 'classes.odd.gains': class odd: gains must be exactly ['psi_lower', 'psi_upper', "
+     "'kappa', 'rho_w', 'rho_u', 'gamma_hat', 'ell']; check 'kappa'; breaks (16)–(18)"),
+    ("certify/1", _payload(format="certify/1"),
+     FormatError, {"key": "format"},
+     "key 'format': this is a certify/1 certificate, which this checker no longer reads. "
+     "Fix: regenerate it from its spec: certify design SPEC --key KEY -o CERT (certify/2 "
+     "keys node parameters by `parameters`)"),
+    ("unknown format", _payload(format="certify/9"),
+     FormatError, {"key": "format", "value": "'certify/9'"},
+     "key 'format': unknown format version (value: 'certify/9'). Fix: this checker reads "
+     "'certify/2'"),
+    ("public key", lambda: envelope.load_public_key(PEM),
+     FormatError, {},
+     "not an Ed25519 PEM public key. Fix: pass the certify.pub that certify keygen wrote"),
+]
+
+
+@pytest.mark.parametrize("name,call,kind,fields,text", WORDING, ids=[w[0] for w in WORDING])
+def test_an_error_reads_exactly(name, call, kind, fields, text):
+    with pytest.raises(CertifyError) as info:
+        call()
+    err = info.value
+    assert type(err) is kind
+    assert {f: getattr(err, f) for f in fields} == fields
+    assert str(err) == err.render() == text
+
+
+def test_the_command_line_prefixes_the_command_and_the_file(tmp_path):
+    pub = tmp_path / "bad.pub"
+    pub.write_bytes(PEM)
+    code, out, err = run("check", build.HERE / "good.cert", "--pub", pub)
+    assert (code, out) == (2, "")
+    assert err == (f"certify check: cannot read the public key: {pub}: not an Ed25519 PEM "
+                   "public key. Fix: pass the certify.pub that certify keygen wrote\n")
