@@ -1,16 +1,19 @@
 """Mutation score of the trusted checker, from a mutmut 3 run.
 
-``python benchmarks/mutation_score.py sample --fraction 1/5 --seed 5``
+``python benchmarks/mutation_score.py sample --fraction 1/20 --seed 5``
 prints a stratified random sample of mutant names (the same share of
 every file of certify/check/), to run with ``mutmut run $(...)`` when
-the whole set is too slow for the machine. ``python
-benchmarks/mutation_score.py score [--names FILE]`` reads mutmut's
-result files under ``mutants/`` and prints, as JSON, killed, survived,
-timed-out and untested mutants per file and the score, the share of
-the mutants run that the tests detect: (killed + timeout) / (killed +
-timeout + survived + no tests), over all mutants or over the names
-listed in FILE. Run both from the repository root after
-``mutmut run`` (configuration in pyproject.toml).
+the whole set is too slow for the machine; it reports its seed and
+sample size on stderr. ``python benchmarks/mutation_score.py score
+--fraction 1/20 --seed 5`` reads mutmut's result files under
+``mutants/``, draws the same sample again, and prints as JSON the seed,
+the fraction, the sample size, killed, survived, timed-out and
+untested mutants per file, the survivors by name, and the score: the
+share of the mutants run that the tests detect, (killed + timeout) /
+(killed + timeout + survived + no tests). Without ``--fraction`` it
+scores every mutant, or those listed in ``--names FILE``. Run both from
+the repository root after ``mutmut run`` (configuration in
+pyproject.toml).
 """
 
 from __future__ import annotations
@@ -79,18 +82,31 @@ def main(argv=None):
     sp.add_argument("--seed", type=int, default=5)
     sc = sub.add_parser("score")
     sc.add_argument("--names", type=Path, help="score only the mutants listed here")
+    sc.add_argument("--fraction", type=Fraction, help="score only this stratified sample")
+    sc.add_argument("--seed", type=int, default=5)
     args = ap.parse_args(argv)
     statuses = results()
     if not statuses:
         print("no mutmut results under mutants/: run `mutmut run` first", file=sys.stderr)
         return 2
     if args.cmd == "sample":
-        print("\n".join(sample(statuses, args.fraction, args.seed)))
+        picked = sample(statuses, args.fraction, args.seed)
+        print(f"seed {args.seed}, fraction {args.fraction}: {len(picked)} of "
+              f"{len(statuses)} mutants", file=sys.stderr)
+        print("\n".join(picked))
         return 0
-    if args.names:
+    drawn = {}
+    if args.fraction is not None:
+        picked = sample(statuses, args.fraction, args.seed)
+        drawn = {"seed": args.seed, "fraction": str(args.fraction), "sample": len(picked),
+                 "of": len(statuses)}
+        statuses = {n: statuses[n] for n in picked}
+    elif args.names:
         wanted = set(args.names.read_text().split())
         statuses = {n: s for n, s in statuses.items() if n in wanted}
-    print(json.dumps(score(statuses), indent=2))
+    out = {**drawn, **score(statuses),
+           "survivors": sorted(n for n, s in statuses.items() if s in ("survived", "no tests"))}
+    print(json.dumps(out, indent=2))
     return 0
 
 
