@@ -73,6 +73,9 @@ WORDING = [
      FormatError, {"key": "format", "value": "'certify/9'"},
      "key 'format': unknown format version (value: 'certify/9'). Fix: this checker reads "
      "'certify/2'"),
+    ("payload not an object", lambda: verify._shape([]),
+     FormatError, {"key": None},
+     "the payload is not a JSON object"),
     ("public key", lambda: envelope.load_public_key(PEM),
      FormatError, {},
      "not an Ed25519 PEM public key. Fix: pass the certify.pub that certify keygen wrote"),

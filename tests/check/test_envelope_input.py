@@ -171,3 +171,13 @@ def test_the_nesting_count_skips_strings_exactly(value, wrap):
             envelope.read_json(data)
     else:
         assert envelope.read_json(data) == value
+
+
+@pytest.mark.parametrize("sigs", [[], {}, "sig", [{"keyid": "", "sig": ""}] * 17])
+def test_a_signature_list_of_the_wrong_size_is_blamed_on_signatures(sigs):
+    env = {"payloadType": envelope.PAYLOAD_TYPE, "payload": "e30=", "signatures": sigs}
+    with pytest.raises(FormatError) as info:
+        envelope.read_envelope(json.dumps(env).encode())
+    assert info.value.key == "signatures"
+    assert info.value.message == (f"signatures must be a list of 1 to {envelope.MAX_SIGNATURES} "
+                                  "entries")

@@ -35,3 +35,30 @@ def test_the_kernel_front_end_imports_no_search_code():
     search = {m for m in modules if m.startswith("certify.") and not m.startswith("certify.check")}
     assert proc.returncode == 0 and "certify.check.verify" in modules
     assert not modules & set(SEARCH_STACK) and search <= {"certify.api"}, sorted(search)
+
+
+def test_the_front_end_in_process_prints_exactly_what_holds(capsys):
+    """In process, so that mutation testing sees it (a subprocess it cannot)."""
+    from certify.check.__main__ import main
+    from certify.check.verify import check_files
+    good, pub = DATA / "good.cert", DATA / "signer.pub"
+    assert main([str(good), "--pub", str(pub)]) == 0
+    n = len(check_files(good, pub).obligations)
+    assert capsys.readouterr() == (f"VALID: {n} obligations hold\n", "")
+    lie, liar = DATA / "eta_x_one_fifth.cert", DATA / "liar.pub"
+    assert main([str(lie), "--pub", str(liar)]) == 1
+    verdict = check_files(lie, liar)
+    failing = [f"  {o.id} {o.equation} fails\n" for o in verdict.obligations if o.holds is False]
+    assert failing and all(o.holds is not None for o in verdict.obligations)
+    assert capsys.readouterr().out == "INVALID\n" + "".join(failing)
+
+
+def test_the_front_end_in_process_refuses_bad_arguments_and_files(capsys, tmp_path):
+    from certify.check.__main__ import USAGE, main
+    for argv in ([], ["a", "--pub"], ["a", "--key", "b"], ["a", "--pub", "b", "c"]):
+        assert main(argv) == 2
+        assert capsys.readouterr() == ("", USAGE + "\n")
+    missing = tmp_path / "none.cert"
+    assert main([str(missing), "--pub", str(DATA / "signer.pub")]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith(f"UNREADABLE: {missing}: cannot read")

@@ -38,3 +38,17 @@ def test_a_scots_corner_is_the_double_of_a_grid_point_or_refused():
         assert parse_scots(body).grid.first == (51,)
     with pytest.raises(FormatError, match="LOWER_LEFT is not a grid point"):
         parse_scots(_lower_left("5.1000000000000014"))          # two doubles further
+
+
+def test_the_byte_bound_of_a_scots_file_is_inclusive(monkeypatch):
+    import io
+
+    from certify.check import scots
+    monkeypatch.setattr(scots, "MAX_BYTES", 10)
+    lines = scots.Lines(io.BytesIO(b"a\n" * 5))
+    assert [lines.read() for _ in range(6)] == [(n, "a") for n in range(1, 6)] + [None]
+    lines = scots.Lines(io.BytesIO(b"a\n" * 5 + b"b"))
+    [lines.read() for _ in range(5)]
+    with pytest.raises(FormatError) as info:
+        lines.read()
+    assert info.value.message == "line 6: the file passes 10 bytes"

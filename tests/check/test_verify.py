@@ -593,3 +593,26 @@ def test_valid_with_an_unverified_claim_does_not_say_all_obligations_hold(check)
     assert last == ("VALID ONLY BY --allow-unverified: the signature verifies and all 9 "
                     "verified obligations hold, but 1 claim is unverified (the certificate's "
                     "word only): gains_dominate_dynamics:c"), last
+
+
+def test_a_file_that_stops_being_regular_is_closed_and_refused(monkeypatch, tmp_path):
+    """The fstat after the open sees a swap; the file it opened is closed."""
+    import os
+    import stat as st_
+
+    path = tmp_path / "swapped.cert"
+    path.write_bytes(b"{}")
+    opened = []
+
+    def spy_open(*args, **kwargs):
+        opened.append(open(*args, **kwargs))
+        return opened[-1]
+
+    real_fstat = os.fstat
+    monkeypatch.setattr(verify, "open", spy_open, raising=False)
+    monkeypatch.setattr(verify.os, "fstat", lambda fd: os.stat_result(
+        (st_.S_IFIFO | 0o600,) + tuple(real_fstat(fd))[1:]))
+    with pytest.raises(FormatError) as info:
+        verify.open_input(path)
+    assert info.value.file == str(path) and "not a regular file" in info.value.message
+    assert len(opened) == 1 and opened[0].closed
