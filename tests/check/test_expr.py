@@ -560,3 +560,12 @@ def test_to_text_reads_back_with_its_value(tree, env):
     assert to_text(again) == text
     assert evaluate(again, env) == evaluate(tree, env)
     assert expr.free_names(again) == expr.free_names(tree)
+
+
+@pytest.mark.parametrize("text,cost", [
+    ("x + 1", (1, 3, 1)), ("x - 1", (1, 3, 1)), ("x + y", (1, 2, 0)),
+    ("2*x", (1, 4, 1)), ("x^3", (3, 7, 0)), ("-x", (1, 1, 0)),
+])
+def test_the_cost_of_a_tree_exactly(text, cost):
+    """A sum needs one more bit than its larger term over the common denominator."""
+    assert expr._cost(expr.parse(text)) == cost
