@@ -56,10 +56,11 @@ WORDING = [
     ("unexpected character", lambda: expr.parse("2 $ x"),
      SpecError, {},
      "unexpected character '$' at position 2 in expression '2 $ x'. Fix: use numbers, "
-     "names, + - * / ^, abs, max, min"),
+     "names, + - * / ^ and the functions abs, max, min, sin, cos, exp, log, sqrt, tanh"),
     ("unknown key", _spec(lambda s: s.update(zzz=1)),
      SpecError, {"key": "network"},
-     "key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes and links"),
+     "key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes, links and "
+     "tables"),
     ("gain names", _spec(lambda s: s["classes"]["odd"]["gains"].pop("kappa")),
      SpecError, {"key": "classes.odd.gains", "cls": "odd", "equation": "(16)–(18)"},
      "key 'classes.odd.gains': class odd: gains must be exactly ['psi_lower', 'psi_upper', "
