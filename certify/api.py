@@ -235,7 +235,8 @@ def check_controller(verdict, node_or_cell, controller):
             raise FormatError("not a controller", value=type(controller).__name__,
                               fix="pass the file's bytes, or a controller from synthesize")
         controller = to_check()
-    return _check(network, node, verdict.payload["parameters"], controller)
+    from .synthesis.payload import node_parameters
+    return _check(network, node, node_parameters(verdict), controller)
 
 
 def simulate(verdict, controllers, cells=20, steps=100, seed=0):

@@ -90,3 +90,36 @@ def test_optimize_refused_above_its_size(tmp_path):
     with pytest.raises(DesignError, match="--optimize handles at most 50 quotient nodes; "
                                           "this network has 60"):
         optimal(load_spec(tmp_path / "building.toml"), "grid", precision=F(1))
+
+
+def test_a_table_building_runs_design_to_checked_controllers(tmp_path, capsys):
+    """The tables reach synthesis and the controller check (--data), not only check."""
+    import json
+
+    from certify.cli import main
+
+    generate(tmp_path / "b", 40, 5)
+    (tmp_path / "cert").mkdir()
+    assert main(["keygen", str(tmp_path / "k")]) == 0
+    cert, pub = tmp_path / "cert" / "b.cert", tmp_path / "k" / "certify.pub"
+    assert main(["design", str(tmp_path / "b" / "building.toml"), "--precision", "1",
+                 "--key", str(tmp_path / "k" / "certify.key"), "-o", str(cert)]) == 0
+    data = ["--data", str(tmp_path / "b")]
+    # Without --data the tables are looked for beside the certificate, and are not there.
+    assert main(["synthesize", str(cert), "--pub", str(pub), "--out", str(tmp_path / "x"),
+                 "--workers", "0"]) == 2
+    assert "rooms.csv" in capsys.readouterr().err
+    assert main(["synthesize", str(cert), "--pub", str(pub), "--out", str(tmp_path / "c"),
+                 "--workers", "0", *data]) == 0
+    manifest = json.loads((tmp_path / "c" / "manifest.json").read_text())
+    assert len(manifest["nodes"]) == 40 and not manifest.get("failed")
+    capsys.readouterr()
+    assert main(["check-controller", str(cert), str(tmp_path / "c"), "--pub", str(pub),
+                 *data, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["safe"] and len(out["controllers"]) == 40 and out["missing"] == []
+    # A controller file changed after the store was written is refused.
+    victim = tmp_path / "c" / manifest["nodes"]["r0"]["file"]
+    victim.write_bytes(victim.read_bytes().replace(b'"r0"', b'"r1"', 1))
+    assert main(["check-controller", str(cert), str(tmp_path / "c"), "--pub", str(pub),
+                 *data]) != 0

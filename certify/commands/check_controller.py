@@ -18,6 +18,7 @@ from certify import explain
 from certify.check.controller import KINDS, check_controller, grid_limit, read_controller
 from certify.check.errors import CertifyError
 from certify.check.verify import check_files, open_input
+from certify.synthesis.payload import node_parameters
 
 __all__ = ["add_arguments", "run", "offence_json"]
 
@@ -28,6 +29,9 @@ def add_arguments(parser):
     parser.add_argument("controller", help="a certify controller (.json) or SCOTS v0.2 file")
     parser.add_argument("--cell", help="the cell it is for, e.g. G1:3 (required for SCOTS)")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
+    parser.add_argument("--data", metavar="DIR",
+                        help="the directory of the network's CSV tables (default: the "
+                        "certificate's directory)")
     parser.add_argument("--json", action="store_true", help="print the verdict as JSON")
 
 
@@ -60,7 +64,7 @@ def run(args):
         sys.stdout.reconfigure(errors="backslashreplace")
     base = {"certificate": args.cert, "controller": args.controller}
     try:
-        verdict = check_files(args.cert, args.pub)
+        verdict = check_files(args.cert, args.pub, args.data)
         if not verdict.valid:
             why = list(verdict.problems) + [f"{o.id} {o.equation}" for o in verdict.obligations
                                             if o.holds is not True]
@@ -74,7 +78,7 @@ def run(args):
         except CertifyError as err:
             raise err.in_file("argument --cell") from None
         # Bound the grid by the certificate's before a cell of the file is read.
-        limit = grid_limit(quotient, verdict.payload["parameters"], node)
+        limit = grid_limit(quotient, node_parameters(verdict), node)
         with open_input(args.controller) as fh:
             controller = read_controller(fh, args.controller, limit)
         node = controller.node if node is None else node
@@ -82,7 +86,7 @@ def run(args):
             return _say(args, 2, dict(base, safe=False, error="a SCOTS file needs --cell"),
                         "certify check-controller: a SCOTS file names no node: give --cell "
                         "SUBNET:INDEX (e.g. --cell G1:3)")
-        result = check_controller(network, node, verdict.payload["parameters"], controller,
+        result = check_controller(network, node, node_parameters(verdict), controller,
                                   quotient)
     except CertifyError as err:
         if err.file is None:

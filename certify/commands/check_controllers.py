@@ -30,6 +30,7 @@ def run(args):
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
     from certify.check.errors import CertifyError
     from certify.check.verify import check_files, read_file
+    from certify.synthesis.payload import node_parameters
     from certify.explain import detail
     from certify.commands.check_controller import offence_json
     from certify.progress import bar
@@ -49,7 +50,7 @@ def run(args):
     if args.cell:
         return unreadable("--cell names one cell; it cannot apply to a directory")
     try:
-        verdict = check_files(args.cert, args.pub)   # names the key or the certificate
+        verdict = check_files(args.cert, args.pub, getattr(args, "data", None))   # names the key or the certificate
     except CertifyError as err:
         return unreadable(err.render())
     from certify.synthesis.store import entries, parameters_sha256, read_entry
@@ -73,7 +74,7 @@ def run(args):
         return 1
     network = verdict.network       # carries the tables (--data)
     quotient = verdict.quotient     # folded once by the check, not once per controller
-    table = verdict.payload["parameters"]
+    table = node_parameters(verdict)
     rows, parsed, notes = [], {}, []
     # By file, so that a file serving many nodes is read and parsed once.
     found = sorted(found, key=lambda e: (str(e.path), e.node or ""))

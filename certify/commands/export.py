@@ -54,6 +54,7 @@ def run(args):
     from certify.export import c_header, c_name, csv_text, write_npz
     from certify.progress import bar
     from certify.synthesis.controller_file import file_name
+    from certify.synthesis.payload import node_parameters
     from certify.synthesis.safety import LocalController
 
     if args.prefix is not None and (not args.prefix.isidentifier() or not args.prefix.isascii()):
@@ -84,7 +85,7 @@ def run(args):
         if node is None:
             raise FormatError("a SCOTS file names no node", file=str(path), key="--cell",
                               fix="give --cell SUBNET:INDEX (e.g. --cell G1:3)")
-        result = check_controller(network, node, verdict.payload["parameters"], ctrl, quotient)
+        result = check_controller(network, node, node_parameters(verdict), ctrl, quotient)
         if not result.safe:
             return _fail(f"{path} fails certify check-controller for {node}: "
                          f"{explain.offence(result.offence)}; nothing was written")

@@ -50,6 +50,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
     from certify.check.verify import MAX_KEY_BYTES, check_files, read_file
     from certify.progress import bar
     from certify.report import ReportInput, read_trajectories
+    from certify.synthesis.payload import node_parameters
     from certify.synthesis.safety import LocalController
 
     verdict = check_files(cert, pub)   # names the key or the certificate
@@ -82,7 +83,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
                 continue
             ctrls[ctrl.node] = LocalController.from_check(ctrl)
             if verdict.valid and network is not None:
-                result = check_controller(network, ctrl.node, verdict.payload["parameters"], ctrl,
+                result = check_controller(network, ctrl.node, node_parameters(verdict), ctrl,
                                           quotient)
                 checks[ctrl.node] = (result.safe, (
                     f"{result.cells} winning cells, {result.pairs} (cell, input) pairs "

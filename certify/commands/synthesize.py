@@ -45,6 +45,9 @@ def add_arguments(parser):
     parser.add_argument("--workers", type=int, metavar="N",
                         help="worker processes of the local cluster (default: one per core, "
                         "or $CERTIFY_WORKERS; 0: synthesize in this process)")
+    parser.add_argument("--data", metavar="DIR",
+                        help="with --pub: the directory of the network's CSV tables (default: "
+                        "the certificate's directory)")
     parser.add_argument("--cell", help="only the node of this cell, e.g. G1:3")
     parser.add_argument("--format", choices=["certify", "scs"], default="certify",
                         help="with --cell: certify's JSON (default) or SCOTS v0.2 .scs")
@@ -86,17 +89,20 @@ def self_check(network, node, payload, ctrl, quotient=None):
     return "exact"
 
 
-def _verified(cert, pub):
+def _verified(cert, pub, data=None):
     """Return (network, payload, sha256) of a certificate the kernel accepts."""
-    from certify.check.network import load_network
     from certify.check.verify import check_files
+    from certify.synthesis.payload import node_parameters
 
-    verdict = check_files(cert, pub)
+    verdict = check_files(cert, pub, data)
     if not verdict.valid:
         raise DesignError("the certificate does not verify: "
                           + "; ".join(list(verdict.problems) + [o.id for o in verdict.failed])[:400],
                           file=str(cert), fix="run certify check on it; design a new one")
-    return load_network(verdict.payload["network"]), verdict.payload, verdict.payload_sha256
+    # The verdict's network carries the CSV tables the check read (--data), and its
+    # parameters those of the table nodes, which the payload leaves to its CSV.
+    payload = dict(verdict.payload, parameters=node_parameters(verdict))
+    return verdict.network, payload, verdict.payload_sha256
 
 
 def run(args):
@@ -113,10 +119,10 @@ def run(args):
         if args.pub is None:
             raise DesignError("give --cert CERT with the spec, or the certificate and --pub",
                               key="--cert")
-        network, payload, sha = _verified(args.spec, args.pub)
+        network, payload, sha = _verified(args.spec, args.pub, args.data)
     else:
         if args.pub is not None:
-            _, payload, sha = _verified(args.cert, args.pub)
+            _, payload, sha = _verified(args.cert, args.pub, args.data)
         else:
             payload, sha = read_payload(args.cert)
         network = load_spec(args.spec)

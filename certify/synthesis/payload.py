@@ -8,7 +8,7 @@ node's η^x and η^u, and the payload's hash to record in the controllers.
 from __future__ import annotations
 
 from ..check.errors import DesignError, FormatError
-from ..check.rational import read_rational
+from ..check.rational import read_rational, write_rational
 
 __all__ = ["read_payload", "node_grid", "controller_for", "MAX_CERT_BYTES"]
 
@@ -26,6 +26,25 @@ def read_payload(path):
             or "network" not in payload:
         raise FormatError("the payload has no parameters or network", file=str(path))
     return payload, envelope.sha256_hex(env.payload)
+
+
+def node_parameters(verdict):
+    """Return every node's parameters as the payload writes them.
+
+    The payload lists the nodes outside tables; the nodes of a node table
+    have theirs in the signed parameters table, which the check read
+    (``verdict.parameters``). Both come back in the payload's form.
+    """
+    table = dict(verdict.payload["parameters"])
+    if verdict.parameters is None:
+        return table
+
+    def text(v):
+        return {k: text(x) for k, x in v.items()} if isinstance(v, dict) else write_rational(v)
+    for node, entry in verdict.parameters.nodes.items():
+        if node not in table:
+            table[node] = text(entry)
+    return table
 
 
 def node_grid(payload, node):
