@@ -1399,6 +1399,8 @@ def test_cli_arguments():
         "controller": ("a certify controller (.json) or SCOTS v0.2 file", True),
         "cell": ("the cell it is for, e.g. G1:3 (required for SCOTS)", False),
         "pub": ("the signer's Ed25519 public key (PEM)", True),
+        "data": ("the directory of the network's CSV tables (default: the certificate's "
+                 "directory)", False),
         "json": ("print the verdict as JSON", False)}
 
 

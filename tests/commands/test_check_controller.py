@@ -19,7 +19,7 @@ def test_check_controller_escapes_what_stdout_cannot_encode(monkeypatch):
     from certify.commands import check_controller as controller_cli
     # Optimality details carry ϖ and η; a stdout in ASCII must not crash on them.
     lie = verify.Verdict(False, (), None, "0" * 64, (), ("ϖ ≤ 4/5 fails",))
-    monkeypatch.setattr(controller_cli, "check_files", lambda cert, pub: lie)
+    monkeypatch.setattr(controller_cli, "check_files", lambda cert, pub, data=None: lie)
     out = io.TextIOWrapper(io.BytesIO(), encoding="ascii")
     monkeypatch.setattr(sys, "stdout", out)
     code = main(["check-controller", str(CERTS / "good.cert"), str(SCS), "--pub",
