@@ -360,36 +360,5 @@ def interval(node, box):
         A `SpecError` (and a ZeroDivisionError) when a divisor's
         interval contains 0.
     """
-    kind = node[0]
-    if kind == "num":
-        return node[1], node[1]
-    if kind == "var":
-        return box[node[1]]
-    if kind == "neg":
-        lo, hi = interval(node[1], box)
-        return -hi, -lo
-    if kind == "pow":   # x^0 = 1; an even power of an interval around 0 starts at 0
-        (lo, hi), k = interval(node[1], box), node[2]
-        a, b = sorted((lo ** k, hi ** k))
-        return (Fraction(0) if 0 < k and k % 2 == 0 and lo <= 0 <= hi else a), b
-    if kind == "call" and node[1] not in ("abs", "max", "min"):
-        from .interval import enclose   # Taylor enclosures, rounded outward
-        return enclose(node, box)
-    if kind == "call":
-        ivs = [interval(a, box) for a in node[2]]
-        if node[1] == "abs":
-            lo, hi = ivs[0]
-            return max(lo, -hi, Fraction(0)), max(-lo, hi)
-        pick = max if node[1] == "max" else min
-        return pick(i[0] for i in ivs), pick(i[1] for i in ivs)
-    (alo, ahi), (blo, bhi) = interval(node[1], box), interval(node[2], box)
-    if kind == "add":
-        return alo + blo, ahi + bhi
-    if kind == "sub":
-        return alo - bhi, ahi - blo
-    if kind == "div":
-        if blo <= 0 <= bhi:
-            raise Undefined("divisor interval contains zero")
-        blo, bhi = 1 / bhi, 1 / blo
-    products = (alo * blo, alo * bhi, ahi * blo, ahi * bhi)
-    return min(products), max(products)
+    from .interval import enclose   # one evaluator: the jet without derivatives
+    return enclose(node, box)
