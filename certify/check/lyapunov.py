@@ -21,16 +21,12 @@ from fractions import Fraction
 
 from . import interval
 from .errors import SpecError
-from .rational import read_rational
+from .rational import read_decimal
 from .reading import exact_keys, listing, table
 
 __all__ = ["read_lyapunov", "read_proof", "prove", "KIND_NAMES"]
 
 KIND_NAMES = ("inf_norm", "weighted_inf_norm", "quadratic", "auto")
-
-
-def _num(v, key, cls):
-    return read_rational(v, key=key, decimals=True, error=SpecError)
 
 
 def read_lyapunov(raw, key, cls, states):
@@ -49,14 +45,14 @@ def read_lyapunov(raw, key, cls, states):
     if kind == "weighted_inf_norm":
         w = exact_keys(raw["weights"], f"{key}.weights", states, cls=cls,
                        what=f"weights must give exactly {list(states)}")
-        w = {x: _num(w[x], f"{key}.weights.{x}", cls) for x in states}
+        w = {x: read_decimal(w[x], f"{key}.weights.{x}") for x in states}
         if min(w.values()) <= 0:
             raise SpecError("weights must be positive", key=f"{key}.weights", cls=cls,
                             value=sorted(str(v) for v in w.values()), equation="(16)")
         return {"kind": kind, "weights": tuple(w.values())}, {"kind": kind, "weights": w}
     if kind == "quadratic":
         rows = listing(raw["P"], f"{key}.P", len(states), "rows", cls=cls)
-        P = tuple(tuple(_num(v, f"{key}.P", cls) for v in
+        P = tuple(tuple(read_decimal(v, f"{key}.P") for v in
                         listing(r, f"{key}.P", len(states), "entries", cls=cls)) for r in rows)
         if len(P) != len(states) or any(len(r) != len(states) for r in P) or \
                 any(P[i][j] != P[j][i] for i in range(len(P)) for j in range(i)):
@@ -74,7 +70,7 @@ def read_proof(raw, key, cls, names):
     if unknown:
         raise SpecError(f"unknown variable {unknown[0][:40]!r}", key=f"{key}.splits", cls=cls,
                         fix=f"split only {list(names)}")
-    return {"splits": {n: tuple(_num(v, f"{key}.splits.{n}", cls) for v in
+    return {"splits": {n: tuple(read_decimal(v, f"{key}.splits.{n}") for v in
                                 listing(p, f"{key}.splits.{n}", interval.LIMITS["sub_boxes"] + 1,
                                         "breakpoints", cls=cls))
                        for n, p in splits.items()}}

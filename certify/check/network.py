@@ -38,7 +38,7 @@ from functools import cached_property
 from . import expr, lyapunov as lyap, tables
 from .errors import SpecError
 from .limits import LIMITS
-from .rational import read_rational
+from .rational import read_decimal
 from .reading import exact_keys, integer, listing, table
 
 __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
@@ -333,10 +333,6 @@ def _exprs(raw, key, cls, names, allowed, what):
     return tuple(_expr(raw[n], f"{key}.{n}", cls, allowed) for n in names)
 
 
-def _bound(x, key, cls):
-    return read_rational(x, key=key, decimals=True, error=SpecError)
-
-
 def _box(value, key, cls, names, finite_ok=False):
     value = exact_keys(value, key, names, what=f"expected bounds for exactly {list(names)}",
                        cls=cls)
@@ -347,11 +343,11 @@ def _box(value, key, cls, names, finite_ok=False):
             vals = v.get("set")
             if set(v) != {"set"} or not isinstance(vals, list) or not 1 <= len(vals) <= 4096:
                 raise SpecError("a finite set is {set = [v1, v2, ...]}", key=at, cls=cls)
-            out.append(("set", tuple(sorted({_bound(x, at, cls) for x in vals}))))
+            out.append(("set", tuple(sorted({read_decimal(x, at) for x in vals}))))
             continue
         if not isinstance(v, list) or len(v) != 2:
             raise SpecError("an interval is [lo, hi]", key=at, cls=cls, value=repr(v))
-        lo, hi = (_bound(x, at, cls) for x in v)
+        lo, hi = (read_decimal(x, at) for x in v)
         if lo > hi:
             raise SpecError("empty interval (lo > hi)", key=at, cls=cls,
                             value=f"[{lo}, {hi}]", fix="swap the bounds")

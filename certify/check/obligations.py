@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from . import expr, interval, lyapunov
+from . import interval, lyapunov
 from .controller import internal_box
 from .errors import FormatError
 from .gains import coefficients, linear
@@ -217,18 +217,15 @@ def undefined(node, quotient):
         todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
     if not todo:
         return None
-    box = dict(zip(cls.states, cls.state_set))
-    box.update((n, s[1:] if s[0] == "box" else (s[1][0], s[1][-1]))
-               for n, s in zip(cls.inputs, cls.input_set))
     rows = list(zip(cls.outputs, cls.output_map)) + [(f"{x}+", t) for x, t in
                                                       zip(cls.states, cls.dynamics)]
     try:
-        box.update(zip(cls.internal, internal_box(quotient, node.name)))
+        box = interval.class_box(cls, internal_box(quotient, node.name))
     except ZeroDivisionError:
         return "the output map of an in-neighbour is undefined on its safe set"
     for text, tree in rows:
         try:
-            expr.interval(tree, box)
+            interval.enclose(tree, box)
         except ZeroDivisionError:
             return f"{text} is undefined on X x U x W (a divisor's enclosure contains 0)"
     return None

@@ -9,10 +9,10 @@ from __future__ import annotations
 import re
 from fractions import Fraction
 
-from .errors import FormatError
+from .errors import FormatError, SpecError
 from .limits import LIMITS
 
-__all__ = ["read_rational", "write_rational", "MAX_DIGITS"]
+__all__ = ["read_rational", "read_decimal", "write_rational", "MAX_DIGITS"]
 
 MAX_DIGITS = LIMITS["digits"]   # digits in a numerator or denominator
 _TOO_BIG = 10 ** MAX_DIGITS      # the least number with one digit too many
@@ -70,6 +70,11 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
         raise _too_big(error, key, value)
     raise error("not an exact number", key=key, value=value,
                 fix='write "p/q" or an integer' + (' or a decimal' if decimals else ''))
+
+
+def read_decimal(value, key):
+    """Read a spec's exact number: ``p/q``, an integer or a decimal."""
+    return read_rational(value, key=key, decimals=True, error=SpecError)
 
 
 def write_rational(value):

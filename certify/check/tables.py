@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .errors import SpecError
 from .limits import LIMITS
-from .rational import read_rational
+from .rational import read_decimal
 
 __all__ = ["read_table", "load_tables", "bind", "merge_parameters", "PARAMETER_COLUMNS"]
 
@@ -167,7 +167,7 @@ def load_tables(raw, classes, taken, dims, base, signed):
         if bad:
             _fail(f"{'missing' if bad[0] in c.parameters else 'unexpected'} parameter {bad[0]!r} "
                   f"of class {cls}", name, "give every parameter of its class, and only those")
-        values = tuple(read_rational(values[p], key=p, decimals=True, error=SpecError)
+        values = tuple(read_decimal(values[p], p)
                        for p in c.parameters)
         if (cls, values) not in bound:   # nodes that bind the same values share one class
             bound[cls, values] = bind(c, values, f"{cls}[{name}]") if values else c
