@@ -46,7 +46,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from functools import partial
 from itertools import accumulate
-from math import lcm, prod
+from math import ceil, floor, lcm, prod
 from operator import add
 
 from . import expr
@@ -388,15 +388,11 @@ def image_box(cls, cell, u, wbox):
     return _Image(cls, wbox)(cell, u)
 
 
-def _floor(q):
-    return q.numerator // q.denominator
-
-
 def _cover(image, eta):
     """Return per dimension the grid range [k_lo, k_hi] of cells the box meets."""
     out = []
     for (lo, hi), e in zip(image, eta):
-        k_lo, k_hi = _floor(lo / e + Fraction(1, 2)), -_floor(-(hi / e - Fraction(1, 2)))
+        k_lo, k_hi = floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2))
         out.append((min(k_lo, k_hi), max(k_lo, k_hi)))   # flat on a face: both sides
     return out
 
@@ -480,12 +476,8 @@ def _runs(grid, winning):
 
 
 def _admissible(cls, u):
-    for value, spec in zip(u, cls.input_set):
-        if spec[0] == "set" and value not in spec[1]:
-            return False
-        if spec[0] == "box" and not spec[1] <= value <= spec[2]:
-            return False
-    return True
+    return all(v in spec[1] if spec[0] == "set" else spec[1] <= v <= spec[2]
+               for v, spec in zip(u, cls.input_set))
 
 
 def grid_limit(quotient, parameters, node=None):
@@ -501,7 +493,7 @@ def grid_limit(quotient, parameters, node=None):
         return max([grid_limit(quotient, parameters, n) for n in quotient.nodes
                     if isinstance(parameters.get(n), dict)] or [1])
     eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    size = prod(_floor((hi - lo) / eta) + 2 if eta > 0 else 1
+    size = prod(floor((hi - lo) / eta) + 2 if eta > 0 else 1
                 for lo, hi in quotient.nodes[node].cls.state_set)
     return min(REFINE * size, MAX_GRID)
 
@@ -571,8 +563,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
         return None
 
     # (i): every winning cell inside the safe set, as integer bounds on k.
-    bounds = [(-_floor(-(max(s[0], x[0]) / e + Fraction(1, 2))),
-               _floor(min(s[1], x[1]) / e - Fraction(1, 2)))
+    bounds = [(ceil(max(s[0], x[0]) / e + Fraction(1, 2)), floor(min(s[1], x[1]) / e - Fraction(1, 2)))
               for s, x, e in zip(n.safe_set, cls.state_set, grid.eta)]
     inside = lambda ks: all(a <= k <= b for k, (a, b) in zip(ks, bounds))  # noqa: E731
     for lo, hi, _ in runs:

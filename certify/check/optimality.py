@@ -326,9 +326,8 @@ def check_optimality(payload, quotient, params=None):
     objective = opt["objective"]
     eta_u = read_rational(opt.get("eta_u", "0"), key="optimality.eta_u")
     fixed = {"objective": objective, "eta_u": eta_u}   # what explain.py words the verdicts by
-    fixed["eta_x" if objective == "precision" else "precision"] = read_rational(
-        opt.get("eta_x" if objective == "precision" else "precision"),
-        key="optimality.eta_x" if objective == "precision" else "optimality.precision")
+    given_name = "eta_x" if objective == "precision" else "precision"
+    fixed[given_name] = read_rational(opt.get(given_name), key=f"optimality.{given_name}")
     eta_x, precision = fixed.get("eta_x"), fixed.get("precision")
     lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=eta_u, precision=precision)
     if lp is None:

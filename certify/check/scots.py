@@ -35,14 +35,6 @@ def _floor_log(q, base):
     return e
 
 
-def _round_half_even(q):
-    n = q.numerator // q.denominator
-    rest = q - n
-    if rest > Fraction(1, 2) or (rest == Fraction(1, 2) and n % 2):
-        n += 1
-    return n
-
-
 def _nearest_double(q):
     """Round a rational to the nearest IEEE double, exactly."""
     if q == 0:
@@ -50,7 +42,7 @@ def _nearest_double(q):
     sign, q = (1, q) if q > 0 else (-1, -q)
     e = max(_floor_log(q, 2), -1022)     # below 2^-1022 the spacing stays 2^-1074
     scale = Fraction(2) ** (e - 52)
-    value = _round_half_even(q / scale) * scale
+    value = round(q / scale) * scale
     if value >= Fraction(2) ** 1024:
         # str() of the rational could pass Python's 4300-digit limit: give its size.
         raise FormatError("number too large for a double", value=f"about 2^{e}",
@@ -86,7 +78,7 @@ def shortest_decimal(text):
     top = _floor_log(v, 10)
     for digits in range(1, 18):
         step = Fraction(10) ** (top - digits + 1)
-        candidate = _round_half_even(v / step) * step
+        candidate = round(v / step) * step
         if candidate < Fraction(2) ** 1024 and _nearest_double(candidate) == v:
             return sign * candidate
     return sign * v   # unreachable: 17 digits always round-trip
@@ -166,7 +158,7 @@ def _scots_grid(lines, what, most=MAX_GRID):
         e, d_e = shortest_decimal(e_text), _double(e_text)
         if e <= 0:
             raise FormatError(f"{what}: grid spacing must be positive", value=str(e))
-        k0, k1 = _round_half_even(_double(lo) / e), _round_half_even(_double(hi) / e)
+        k0, k1 = round(_double(lo) / e), round(_double(hi) / e)
         _on_grid(what, "LOWER_LEFT", lo, k0, e, (k0 * e, k0 * d_e))
         _on_grid(what, "UPPER_RIGHT", hi, k1, e, (k1 * e, k1 * d_e,
                                                   _double(lo) + _nearest_double((k1 - k0) * d_e)))
