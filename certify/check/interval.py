@@ -20,7 +20,8 @@ from .errors import SpecError
 from .expr import Undefined, free_names
 from .limits import LIMITS
 
-__all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "sub_boxes", "PI"]
+__all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "input_hull", "sub_boxes",
+           "PI"]
 
 _SCALE = 1 << LIMITS["enclosure_bits"]
 _EPS = Fraction(1, _SCALE * 4)
@@ -237,7 +238,8 @@ def enclose(node, box):
     return jet(node, box)[0]
 
 
-def _hull_inputs(cls):
+def input_hull(cls):
+    """Return the hull of U of a class, one interval per input."""
     return [s[1:] if s[0] == "box" else (s[1][0], s[1][-1]) for s in cls.input_set]
 
 
@@ -291,7 +293,7 @@ def internal_boxes(q):
 def class_box(cls, W):
     """Return X × hull(U) × W of a class as a dict of intervals."""
     return dict(zip(cls.states + cls.inputs + cls.internal,
-                    list(cls.state_set) + _hull_inputs(cls) + list(W)))
+                    list(cls.state_set) + input_hull(cls) + list(W)))
 
 
 def sub_boxes(cls, box, splits):

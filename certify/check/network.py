@@ -100,10 +100,7 @@ class Quotient:
 
     def in_neighbours(self):
         """Return every node's sorted in-neighbour names, in one pass."""
-        out = {n: set() for n in self.nodes}
-        for e in self.edges:   # quotients may have many edges: never one pass per node
-            out[e.target].add(e.source)
-        return {n: sorted(s) for n, s in out.items()}
+        return {n: sorted(set().union(*self._slots.get(n, {}).values())) for n in self.nodes}
 
     @cached_property
     def _slots(self):

@@ -236,16 +236,12 @@ def state_span(cls):
     return min(hi - lo for lo, hi in cls.state_set)
 
 
-def _span_inputs(cls):
-    spans = [(s[2] - s[1]) if s[0] == "box" else (max(s[1]) - min(s[1])) for s in cls.input_set]
-    return min(spans, default=_ZERO)
-
-
 def _grid_span(node, cls, p, quotient):
     bad_f = undefined(quotient.nodes[node], quotient)
     if bad_f:   # the symbolic model needs f on every cell of X
         return _ob("grid_span", node, False, bad_f)
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), _span_inputs(cls)
+    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), min(
+        (hi - lo for lo, hi in interval.input_hull(cls)), default=_ZERO)
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})

@@ -21,6 +21,7 @@ from pathlib import Path
 from .errors import SpecError
 from .limits import LIMITS
 from .rational import read_decimal
+from .reading import exact_keys
 
 __all__ = ["read_table", "load_tables", "bind", "merge_parameters", "PARAMETER_COLUMNS"]
 
@@ -95,7 +96,6 @@ def read_table(path, shown, columns, convert, sha256=None):
 
 def _read(entry, key, base, names, convert, signed, error=SpecError):
     """Read one table of a spec (a path) or certificate ({path, sha256, rows})."""
-    from .reading import exact_keys
     entry = exact_keys(entry, key, ("path", "sha256", "rows"), error=error) \
         if signed or isinstance(entry, dict) else {"path": entry}
     parts = entry["path"].split("/") if isinstance(entry["path"], str) else [""]
@@ -150,7 +150,6 @@ def load_tables(raw, classes, taken, dims, base, signed):
         bound}`` in table order (``bound``: the class with the node's
         parameters put in), and the normalized ``tables`` entry.
     """
-    from .reading import exact_keys
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
     nodes, slots, bound = {}, {}, {}
