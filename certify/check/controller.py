@@ -51,6 +51,7 @@ from operator import add
 
 from . import expr
 from .envelope import read_json
+from .interval import slot_hulls
 from .errors import FormatError
 from .rational import read_rational
 from .reading import exact_keys, integer, listing
@@ -309,16 +310,11 @@ def internal_box(quotient, name):
     tuple of (Fraction, Fraction)
         One interval per internal input of the node's class, in order.
     """
-    out = []
-    for sources in quotient.slot_sources(name):
-        hull = None
-        for s in sources:
-            src = quotient.nodes[s]
-            box = dict(zip(src.cls.states, src.safe_set))
-            ivs = [_range(t, src.cls.states, box) for t in src.cls.output_map]
-            hull = ivs if hull is None else _join(hull, ivs)
-        out.extend(hull)
-    return tuple(out)
+    def image(s):
+        src = quotient.nodes[s]
+        box = dict(zip(src.cls.states, src.safe_set))
+        return [_range(t, src.cls.states, box) for t in src.cls.output_map]
+    return slot_hulls(quotient, name, image)
 
 
 class _Image:

@@ -268,26 +268,32 @@ def internal_boxes(q):
     the ZeroDivisionError instead of a box.
     """
     out, ranges = {}, {}
+
+    def image(s):
+        if s not in ranges:
+            src = q.nodes[s].cls
+            ranges[s] = [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
+        return ranges[s]
     for name, node in q.nodes.items():
         c = node.cls.name
         if isinstance(out.get(c), ZeroDivisionError):
             continue
         try:
-            ivs = []
-            for sources in q.slot_sources(name):
-                for k, s in enumerate(sources):
-                    if s not in ranges:
-                        src = q.nodes[s].cls
-                        box = dict(zip(src.states, src.state_set))
-                        ranges[s] = [enclose(t, box) for t in src.output_map]
-                    got = ranges[s]
-                    hull = got if k == 0 else [_hull(a, b) for a, b in zip(hull, got)]
-                ivs += hull
+            ivs = slot_hulls(q, name, image)
         except ZeroDivisionError as err:
             out[c] = err
             continue
         out[c] = tuple(ivs) if c not in out else tuple(_hull(a, b) for a, b in zip(out[c], ivs))
     return out
+
+
+def slot_hulls(q, name, image):
+    """Return per internal-input slot the hull of image(source)."""
+    out = []
+    for sources in q.slot_sources(name):
+        images = [image(s) for s in sources]
+        out += [(min(a for a, _ in col), max(b for _, b in col)) for col in zip(*images)]
+    return tuple(out)
 
 
 def class_box(cls, W):
