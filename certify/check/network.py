@@ -387,21 +387,20 @@ def _load_class(name, raw):
             raise SpecError("proof splits are for the inf-norm kinds of V", key=f"{key}.proof",
                             cls=name, fix="remove proof, or use an inf-norm lyapunov kind")
         proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal)
-    if "gains" not in raw or kind == "auto":
-        if "gains" in raw:
+    gains = None   # omitted in a spec: certify derives them
+    if "gains" in raw:
+        if kind == "auto":
             raise SpecError("lyapunov kind auto derives the gains: omit them", key=f"{key}.gains",
                             cls=name, fix="remove gains, or name the kind of V")
-        return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map,
-                              *boxes, lyapunov, None, given, proof, par)
-    gains_raw = table(raw["gains"], f"{key}.gains", cls=name)
-    if set(gains_raw) != set(GAIN_NAMES):
-        diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
-        raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
-                        key=f"{key}.gains", cls=name, equation="(16)–(18)")
-    gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}
+        gains_raw = table(raw["gains"], f"{key}.gains", cls=name)
+        if set(gains_raw) != set(GAIN_NAMES):
+            diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
+            raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
+                            key=f"{key}.gains", cls=name, equation="(16)–(18)")
+        gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}
+        lyapunov = INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov
     return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map, *boxes,
-                          INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov, gains,
-                          given, proof, par)
+                          lyapunov, gains, given, proof, par)
 
 
 def _is_inf_norm(tree, states):
