@@ -89,7 +89,7 @@ def building(rooms, seed):
                     dynamics=(dyn,), state_set=((F(15), F(27)),),
                     input_set=(("set", tuple(F(j, 4) for j in range(5))),))
             safe = rng.choice((((F(18), F(24)),), ((F(37, 2), F(47, 2)),)))
-            nodes[name] = Node(name, classes[key], safe, "generated", ("node", name))
+            nodes[name] = Node(name, classes[key], safe, ("node", name))
             # The last corridor may be shorter than 3: a room then reads itself.
             edges.append(Edge(name, ring[k - 1], 0))
             edges.append(Edge(name, ring[(k + 1) % length], 1))

@@ -541,7 +541,7 @@ def test_a_cell_no_link_feeds_is_refused_naming_the_link_to_add():
 def test_a_finite_node_name_is_its_own_reference():
     net = load_network(edited(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"]})))
     assert net.node_of("n") == "n"
-    assert net.quotient().nodes["n"].where == "node n"
+    assert net.quotient().nodes["n"].key == ("node", "n")
 
 
 def test_links_are_followed_at_most_four_deep():
@@ -600,10 +600,8 @@ def test_the_case_study_folds_to_16_nodes_and_38_edges():
     assert q.in_neighbours()["G1:2"] == ["G1:1"]
     assert q.in_neighbours() == {n: sorted({e.source for e in q.edges if e.target == n})
                                  for n in q.nodes}
-    where = {n: node.where for n, node in q.nodes.items()}
-    assert where["G1:2"] == "G1 cell 2" and where["G3:2"] == "G3 cell 2"
-    assert where["G1.even"] == "G1 cells n = 0 mod 2"
-    assert where["G3.odd"] == "G3 cells n = 1 mod 2"
+    key = {n: node.key for n, node in q.nodes.items()}
+    assert key["G1:2"] == ("G1", "cell", 2) and key["G1.even"] == ("G1", "class", "even")
     assert q.nodes["G3.odd"].safe_set == ((F(10), F(25)),)
     assert q.nodes["G1.odd"].safe_set == ((F(5), F(15)),)
     assert q.nodes["G1.odd"].cls is CASE.classes["odd"]
@@ -614,9 +612,9 @@ def test_the_case_study_folds_to_16_nodes_and_38_edges():
 
 def test_a_period_three_fold_names_each_residue():
     q = load_network(_period3()).quotient()
-    assert {n: node.where for n, node in q.nodes.items()} == {
-        "A.a": "A cells n = 1 mod 3", "A.b": "A cells n = 2 mod 3",
-        "A.c": "A cells n = 0 mod 3", "A:4": "A cell 4", "A:5": "A cell 5"}
+    assert {n: node.key for n, node in q.nodes.items()} == {
+        "A.a": ("A", "class", "a"), "A.b": ("A", "class", "b"), "A.c": ("A", "class", "c"),
+        "A:4": ("A", "cell", 4), "A:5": ("A", "cell", 5)}
     assert [(e.target, e.source, e.slot) for e in q.edges] == [
         ("A.a", "A.b", 0), ("A.b", "A.a", 0), ("A.c", "A.a", 0), ("A.c", "A:4", 0),
         ("A:4", "A:5", 0), ("A:5", "A.a", 0)]

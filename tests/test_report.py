@@ -193,7 +193,7 @@ def _large(n):
 
     cls = load_spec(CASE).quotient().nodes["G1:2"].cls   # one internal input: a ring
     names = [f"n{k:06d}" for k in range(n)]
-    nodes = {m: Node(m, cls, cls.safe_set, "synthetic") for m in names}
+    nodes = {m: Node(m, cls, cls.safe_set) for m in names}
     # One ring, so one SCC: the kernel reads small_gain entries pairwise (see the report).
     edges = tuple(Edge(names[k], names[k - 1], 0) for k in range(n))
     q = Quotient(nodes, edges)

@@ -78,7 +78,6 @@ class Node:
     name: str
     cls: SubsystemClass
     safe_set: tuple
-    where: str
     key: tuple = ()        # structural identity; `name` is node_name(key)
 
 
@@ -228,9 +227,9 @@ class Network:
         """
         nodes, edges, seen = {}, set(), {}
 
-        def visit(key, label, safe, where, refs):
+        def visit(key, label, safe, refs):
             cls, name = self._class_of(key), node_name(key)
-            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where, key))
+            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, key))
             keys = [self.node_key(r) for r in refs]
             sources, dims = [node_name(k) for k in keys], tuple(len(self._class_of(k).outputs) for k in keys)
             if sum(dims) != len(cls.internal):
@@ -254,14 +253,10 @@ class Network:
             if cells is not None:
                 last = min(cells, last + span)
             for cell in range(1, last + 1):
-                key = self.node_key((subnet, cell))
-                where = (f"{subnet} cell {cell}" if key[1] == "cell" else
-                         f"{subnet} cells n = {cell % sub['period']} mod {sub['period']}")
-                visit(key, f"cell {subnet}:{cell}", sub["safe_set"], where,
+                visit(self.node_key((subnet, cell)), f"cell {subnet}:{cell}", sub["safe_set"],
                       self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():
-            visit(("node", name), f"node {name}", spec["safe_set"], f"node {name}",
-                  spec["neighbours"])
+            visit(("node", name), f"node {name}", spec["safe_set"], spec["neighbours"])
         return Quotient(dict(sorted(nodes.items())),
                         tuple(sorted(edges, key=lambda e: (e.target, e.source, e.slot))))
 
