@@ -107,6 +107,10 @@ class Grid:
             stride *= count
         return index
 
+    def holds(self, box):
+        """Return whether a box of grid coordinates lies in the grid."""
+        return all(f <= lo and hi < f + c for (lo, hi), f, c in zip(box, self.first, self.count))
+
     def cell(self, index):
         """Return the closed cell of an index, as (lo, hi) per dimension."""
         return tuple((k * e - e / 2, k * e + e / 2) for k, e in zip(self.unravel(index), self.eta))
@@ -440,12 +444,7 @@ class _Counts:
 
     def full(self, box):
         """Return whether a box lies in the grid and is wholly winning."""
-        volume = 1
-        for (lo, hi), f, c in zip(box, self.grid.first, self.grid.count):
-            if lo < f or hi > f + c - 1:
-                return False
-            volume *= hi - lo + 1
-        return self.count(box) == volume
+        return self.grid.holds(box) and self.count(box) == prod(hi - lo + 1 for lo, hi in box)
 
     def losing(self, box):
         """Return one non-winning cell of a box (grid coordinates), or None."""
@@ -582,7 +581,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
         except ZeroDivisionError:
             return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)
-        if any(lo < f or hi > f + c - 1 for (lo, hi), f, c in zip(box, grid.first, grid.count)):
+        if not grid.holds(box):
             return fail("image", "outside_grid", i, u, image, "outside the grid")
         bad = counts.losing(box)
         if bad is not None:
