@@ -29,6 +29,7 @@ _ONE, _ZERO = Fraction(1), Fraction(0)
 # pi to 37 decimals, from below and above
 PI = (Fraction(31415926535897932384626433832795028841, 10 ** 37),
       Fraction(31415926535897932384626433832795028842, 10 ** 37))
+_HALF_PI = (PI[0] / 2, PI[1] / 2)
 _TRIG_MAX, _EXP_MAX = 1 << 20, 1 << 10   # beyond: [-1, 1] for sin, refused for exp
 
 
@@ -82,9 +83,8 @@ def _log_pt(x):
 
 def _sincos_pt(x, shift):
     """Enclose sin(x + shift*pi/2) at a rational point."""
-    half = (PI[0] / 2, PI[1] / 2)
-    k = round(x / half[0])
-    r = sorted((x - k * half[0], x - k * half[1]))
+    k = round(x / _HALF_PI[0])
+    r = sorted((x - k * _HALF_PI[0], x - k * _HALF_PI[1]))
     rg = _out(r[0], r[1])[0]
     sin, ts = _taylor(lambda n, y: -y * y / ((2 * n + 2) * (2 * n + 3)), rg)
     cos, tc = _taylor(lambda n, y: -y * y / ((2 * n + 1) * (2 * n + 2)), rg)
@@ -101,9 +101,8 @@ def _sincos(a, shift):
         return -_ONE, _ONE
     (l1, h1), (l2, h2) = _sincos_pt(lo, shift), _sincos_pt(hi, shift)
     out = [min(l1, l2), max(h1, h2)]
-    half = (PI[0] / 2, PI[1] / 2)
-    for j in range(math.floor(lo / half[1]) - 2, math.ceil(hi / half[0]) + 3):
-        c = sorted((j * half[0], j * half[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
+    for j in range(math.floor(lo / _HALF_PI[1]) - 2, math.ceil(hi / _HALF_PI[0]) + 3):
+        c = sorted((j * _HALF_PI[0], j * _HALF_PI[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
         if (j + shift) % 2 and c[1] >= lo and c[0] <= hi:
             out[(j + shift) % 4 == 1] = _ONE if (j + shift) % 4 == 1 else -_ONE
     return max(out[0], -_ONE), min(out[1], _ONE)

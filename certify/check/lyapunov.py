@@ -18,6 +18,7 @@ piece by piece), (17) holds with κ = max_k c_k Σ_j M_kj / c_j,
 from __future__ import annotations
 
 from fractions import Fraction
+from functools import partial
 
 from . import interval
 from .errors import SpecError
@@ -106,11 +107,8 @@ def prove(cls, coef, W):
         whose values give each gain and the slope it needs; for
         ``quadratic``, those of `certify.check.quadratic.prove`.
     """
-    from .obligations import KINDS, Obligation
-
-    def ob(holds, reason="", **values):
-        return Obligation(f"gains_dominate_dynamics:{cls.name}", "gains_dominate_dynamics",
-                          KINDS["gains_dominate_dynamics"], holds, reason, values)
+    from .obligations import _ob   # here: obligations imports us
+    ob = partial(_ob, "gains_dominate_dynamics", cls.name)
     kind = cls.lyapunov["kind"] if isinstance(cls.lyapunov, dict) else \
         "inf_norm" if cls.lyapunov == "inf_norm" else None
     if kind == "quadratic":
