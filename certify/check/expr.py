@@ -255,11 +255,8 @@ def free_names(node):
     """Return the set of variable names in a tree."""
     if node[0] == "var":
         return {node[1]}
-    if node[0] == "num":
-        return set()
-    if node[0] == "call":
-        return set().union(*(free_names(a) for a in node[2]))
-    return set().union(*(free_names(a) for a in node[1:] if isinstance(a, tuple)))
+    kids = node[2] if node[0] == "call" else node[1:]   # a number's value is no tree
+    return set().union(*(free_names(a) for a in kids if isinstance(a, tuple)))
 
 
 def _const(form):
