@@ -46,11 +46,12 @@ from dataclasses import dataclass
 from fractions import Fraction
 from functools import partial
 from itertools import accumulate
-from math import lcm, prod
+from math import ceil, floor, lcm, prod
 from operator import add
 
 from . import expr
 from .envelope import read_json
+from .interval import slot_hulls
 from .errors import FormatError
 from .rational import read_rational
 from .reading import exact_keys, integer, listing
@@ -105,6 +106,10 @@ class Grid:
             index += (k - first) * stride
             stride *= count
         return index
+
+    def holds(self, box):
+        """Return whether a box of grid coordinates lies in the grid."""
+        return all(f <= lo and hi < f + c for (lo, hi), f, c in zip(box, self.first, self.count))
 
     def cell(self, index):
         """Return the closed cell of an index, as (lo, hi) per dimension."""
@@ -309,16 +314,11 @@ def internal_box(quotient, name):
     tuple of (Fraction, Fraction)
         One interval per internal input of the node's class, in order.
     """
-    out = []
-    for sources in quotient.slot_sources(name):
-        hull = None
-        for s in sources:
-            src = quotient.nodes[s]
-            box = dict(zip(src.cls.states, src.safe_set))
-            ivs = [_range(t, src.cls.states, box) for t in src.cls.output_map]
-            hull = ivs if hull is None else _join(hull, ivs)
-        out.extend(hull)
-    return tuple(out)
+    def image(s):
+        src = quotient.nodes[s]
+        box = dict(zip(src.cls.states, src.safe_set))
+        return [_range(t, src.cls.states, box) for t in src.cls.output_map]
+    return slot_hulls(quotient, name, image)
 
 
 class _Image:
@@ -388,15 +388,11 @@ def image_box(cls, cell, u, wbox):
     return _Image(cls, wbox)(cell, u)
 
 
-def _floor(q):
-    return q.numerator // q.denominator
-
-
 def _cover(image, eta):
     """Return per dimension the grid range [k_lo, k_hi] of cells the box meets."""
     out = []
     for (lo, hi), e in zip(image, eta):
-        k_lo, k_hi = _floor(lo / e + Fraction(1, 2)), -_floor(-(hi / e - Fraction(1, 2)))
+        k_lo, k_hi = floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2))
         out.append((min(k_lo, k_hi), max(k_lo, k_hi)))   # flat on a face: both sides
     return out
 
@@ -448,12 +444,7 @@ class _Counts:
 
     def full(self, box):
         """Return whether a box lies in the grid and is wholly winning."""
-        volume = 1
-        for (lo, hi), f, c in zip(box, self.grid.first, self.grid.count):
-            if lo < f or hi > f + c - 1:
-                return False
-            volume *= hi - lo + 1
-        return self.count(box) == volume
+        return self.grid.holds(box) and self.count(box) == prod(hi - lo + 1 for lo, hi in box)
 
     def losing(self, box):
         """Return one non-winning cell of a box (grid coordinates), or None."""
@@ -480,12 +471,8 @@ def _runs(grid, winning):
 
 
 def _admissible(cls, u):
-    for value, spec in zip(u, cls.input_set):
-        if spec[0] == "set" and value not in spec[1]:
-            return False
-        if spec[0] == "box" and not spec[1] <= value <= spec[2]:
-            return False
-    return True
+    return all(v in spec[1] if spec[0] == "set" else spec[1] <= v <= spec[2]
+               for v, spec in zip(u, cls.input_set))
 
 
 def grid_limit(quotient, parameters, node=None):
@@ -501,7 +488,7 @@ def grid_limit(quotient, parameters, node=None):
         return max([grid_limit(quotient, parameters, n) for n in quotient.nodes
                     if isinstance(parameters.get(n), dict)] or [1])
     eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    size = prod(_floor((hi - lo) / eta) + 2 if eta > 0 else 1
+    size = prod(floor((hi - lo) / eta) + 2 if eta > 0 else 1
                 for lo, hi in quotient.nodes[node].cls.state_set)
     return min(REFINE * size, MAX_GRID)
 
@@ -571,8 +558,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
         return None
 
     # (i): every winning cell inside the safe set, as integer bounds on k.
-    bounds = [(-_floor(-(max(s[0], x[0]) / e + Fraction(1, 2))),
-               _floor(min(s[1], x[1]) / e - Fraction(1, 2)))
+    bounds = [(ceil(max(s[0], x[0]) / e + Fraction(1, 2)), floor(min(s[1], x[1]) / e - Fraction(1, 2)))
               for s, x, e in zip(n.safe_set, cls.state_set, grid.eta)]
     inside = lambda ks: all(a <= k <= b for k, (a, b) in zip(ks, bounds))  # noqa: E731
     for lo, hi, _ in runs:
@@ -595,7 +581,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
         except ZeroDivisionError:
             return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)
-        if any(lo < f or hi > f + c - 1 for (lo, hi), f, c in zip(box, grid.first, grid.count)):
+        if not grid.holds(box):
             return fail("image", "outside_grid", i, u, image, "outside the grid")
         bad = counts.losing(box)
         if bad is not None:

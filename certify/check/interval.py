@@ -20,7 +20,8 @@ from .errors import SpecError
 from .expr import Undefined, free_names
 from .limits import LIMITS
 
-__all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "sub_boxes", "PI"]
+__all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "input_hull", "sub_boxes",
+           "PI"]
 
 _SCALE = 1 << LIMITS["enclosure_bits"]
 _EPS = Fraction(1, _SCALE * 4)
@@ -28,6 +29,7 @@ _ONE, _ZERO = Fraction(1), Fraction(0)
 # pi to 37 decimals, from below and above
 PI = (Fraction(31415926535897932384626433832795028841, 10 ** 37),
       Fraction(31415926535897932384626433832795028842, 10 ** 37))
+_HALF_PI = (PI[0] / 2, PI[1] / 2)
 _TRIG_MAX, _EXP_MAX = 1 << 20, 1 << 10   # beyond: [-1, 1] for sin, refused for exp
 
 
@@ -81,9 +83,8 @@ def _log_pt(x):
 
 def _sincos_pt(x, shift):
     """Enclose sin(x + shift*pi/2) at a rational point."""
-    half = (PI[0] / 2, PI[1] / 2)
-    k = round(x / half[0])
-    r = sorted((x - k * half[0], x - k * half[1]))
+    k = round(x / _HALF_PI[0])
+    r = sorted((x - k * _HALF_PI[0], x - k * _HALF_PI[1]))
     rg = _out(r[0], r[1])[0]
     sin, ts = _taylor(lambda n, y: -y * y / ((2 * n + 2) * (2 * n + 3)), rg)
     cos, tc = _taylor(lambda n, y: -y * y / ((2 * n + 1) * (2 * n + 2)), rg)
@@ -100,9 +101,8 @@ def _sincos(a, shift):
         return -_ONE, _ONE
     (l1, h1), (l2, h2) = _sincos_pt(lo, shift), _sincos_pt(hi, shift)
     out = [min(l1, l2), max(h1, h2)]
-    half = (PI[0] / 2, PI[1] / 2)
-    for j in range(math.floor(lo / half[1]) - 2, math.ceil(hi / half[0]) + 3):
-        c = sorted((j * half[0], j * half[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
+    for j in range(math.floor(lo / _HALF_PI[1]) - 2, math.ceil(hi / _HALF_PI[0]) + 3):
+        c = sorted((j * _HALF_PI[0], j * _HALF_PI[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
         if (j + shift) % 2 and c[1] >= lo and c[0] <= hi:
             out[(j + shift) % 4 == 1] = _ONE if (j + shift) % 4 == 1 else -_ONE
     return max(out[0], -_ONE), min(out[1], _ONE)
@@ -237,7 +237,8 @@ def enclose(node, box):
     return jet(node, box)[0]
 
 
-def _hull_inputs(cls):
+def input_hull(cls):
+    """Return the hull of U of a class, one interval per input."""
     return [s[1:] if s[0] == "box" else (s[1][0], s[1][-1]) for s in cls.input_set]
 
 
@@ -266,21 +267,18 @@ def internal_boxes(q):
     the ZeroDivisionError instead of a box.
     """
     out, ranges = {}, {}
+
+    def image(s):
+        if s not in ranges:
+            src = q.nodes[s].cls
+            ranges[s] = [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
+        return ranges[s]
     for name, node in q.nodes.items():
         c = node.cls.name
         if isinstance(out.get(c), ZeroDivisionError):
             continue
         try:
-            ivs = []
-            for sources in q.slot_sources(name):
-                for k, s in enumerate(sources):
-                    if s not in ranges:
-                        src = q.nodes[s].cls
-                        box = dict(zip(src.states, src.state_set))
-                        ranges[s] = [enclose(t, box) for t in src.output_map]
-                    got = ranges[s]
-                    hull = got if k == 0 else [_hull(a, b) for a, b in zip(hull, got)]
-                ivs += hull
+            ivs = slot_hulls(q, name, image)
         except ZeroDivisionError as err:
             out[c] = err
             continue
@@ -288,10 +286,19 @@ def internal_boxes(q):
     return out
 
 
+def slot_hulls(q, name, image):
+    """Return per internal-input slot the hull of image(source)."""
+    out = []
+    for sources in q.slot_sources(name):
+        images = [image(s) for s in sources]
+        out += [(min(a for a, _ in col), max(b for _, b in col)) for col in zip(*images)]
+    return tuple(out)
+
+
 def class_box(cls, W):
     """Return X × hull(U) × W of a class as a dict of intervals."""
     return dict(zip(cls.states + cls.inputs + cls.internal,
-                    list(cls.state_set) + _hull_inputs(cls) + list(W)))
+                    list(cls.state_set) + input_hull(cls) + list(W)))
 
 
 def sub_boxes(cls, box, splits):

@@ -38,7 +38,7 @@ from functools import cached_property
 from . import expr, lyapunov as lyap, tables
 from .errors import SpecError
 from .limits import LIMITS
-from .rational import read_rational
+from .rational import read_decimal
 from .reading import exact_keys, integer, listing, table
 
 __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
@@ -78,7 +78,6 @@ class Node:
     name: str
     cls: SubsystemClass
     safe_set: tuple
-    where: str
     key: tuple = ()        # structural identity; `name` is node_name(key)
 
 
@@ -100,10 +99,7 @@ class Quotient:
 
     def in_neighbours(self):
         """Return every node's sorted in-neighbour names, in one pass."""
-        out = {n: set() for n in self.nodes}
-        for e in self.edges:   # quotients may have many edges: never one pass per node
-            out[e.target].add(e.source)
-        return {n: sorted(s) for n, s in out.items()}
+        return {n: sorted(set().union(*self._slots.get(n, {}).values())) for n in self.nodes}
 
     @cached_property
     def _slots(self):
@@ -231,9 +227,9 @@ class Network:
         """
         nodes, edges, seen = {}, set(), {}
 
-        def visit(key, label, safe, where, refs):
+        def visit(key, label, safe, refs):
             cls, name = self._class_of(key), node_name(key)
-            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, where, key))
+            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, key))
             keys = [self.node_key(r) for r in refs]
             sources, dims = [node_name(k) for k in keys], tuple(len(self._class_of(k).outputs) for k in keys)
             if sum(dims) != len(cls.internal):
@@ -257,14 +253,10 @@ class Network:
             if cells is not None:
                 last = min(cells, last + span)
             for cell in range(1, last + 1):
-                key = self.node_key((subnet, cell))
-                where = (f"{subnet} cell {cell}" if key[1] == "cell" else
-                         f"{subnet} cells n = {cell % sub['period']} mod {sub['period']}")
-                visit(key, f"cell {subnet}:{cell}", sub["safe_set"], where,
+                visit(self.node_key((subnet, cell)), f"cell {subnet}:{cell}", sub["safe_set"],
                       self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():
-            visit(("node", name), f"node {name}", spec["safe_set"], f"node {name}",
-                  spec["neighbours"])
+            visit(("node", name), f"node {name}", spec["safe_set"], spec["neighbours"])
         return Quotient(dict(sorted(nodes.items())),
                         tuple(sorted(edges, key=lambda e: (e.target, e.source, e.slot))))
 
@@ -333,10 +325,6 @@ def _exprs(raw, key, cls, names, allowed, what):
     return tuple(_expr(raw[n], f"{key}.{n}", cls, allowed) for n in names)
 
 
-def _bound(x, key, cls):
-    return read_rational(x, key=key, decimals=True, error=SpecError)
-
-
 def _box(value, key, cls, names, finite_ok=False):
     value = exact_keys(value, key, names, what=f"expected bounds for exactly {list(names)}",
                        cls=cls)
@@ -347,11 +335,11 @@ def _box(value, key, cls, names, finite_ok=False):
             vals = v.get("set")
             if set(v) != {"set"} or not isinstance(vals, list) or not 1 <= len(vals) <= 4096:
                 raise SpecError("a finite set is {set = [v1, v2, ...]}", key=at, cls=cls)
-            out.append(("set", tuple(sorted({_bound(x, at, cls) for x in vals}))))
+            out.append(("set", tuple(sorted({read_decimal(x, at) for x in vals}))))
             continue
         if not isinstance(v, list) or len(v) != 2:
             raise SpecError("an interval is [lo, hi]", key=at, cls=cls, value=repr(v))
-        lo, hi = (_bound(x, at, cls) for x in v)
+        lo, hi = (read_decimal(x, at) for x in v)
         if lo > hi:
             raise SpecError("empty interval (lo > hi)", key=at, cls=cls,
                             value=f"[{lo}, {hi}]", fix="swap the bounds")
@@ -394,21 +382,20 @@ def _load_class(name, raw):
             raise SpecError("proof splits are for the inf-norm kinds of V", key=f"{key}.proof",
                             cls=name, fix="remove proof, or use an inf-norm lyapunov kind")
         proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal)
-    if "gains" not in raw or kind == "auto":
-        if "gains" in raw:
+    gains = None   # omitted in a spec: certify derives them
+    if "gains" in raw:
+        if kind == "auto":
             raise SpecError("lyapunov kind auto derives the gains: omit them", key=f"{key}.gains",
                             cls=name, fix="remove gains, or name the kind of V")
-        return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map,
-                              *boxes, lyapunov, None, given, proof, par)
-    gains_raw = table(raw["gains"], f"{key}.gains", cls=name)
-    if set(gains_raw) != set(GAIN_NAMES):
-        diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
-        raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
-                        key=f"{key}.gains", cls=name, equation="(16)–(18)")
-    gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}
+        gains_raw = table(raw["gains"], f"{key}.gains", cls=name)
+        if set(gains_raw) != set(GAIN_NAMES):
+            diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
+            raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
+                            key=f"{key}.gains", cls=name, equation="(16)–(18)")
+        gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}
+        lyapunov = INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov
     return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map, *boxes,
-                          INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov, gains,
-                          given, proof, par)
+                          lyapunov, gains, given, proof, par)
 
 
 def _is_inf_norm(tree, states):

@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from . import expr, interval, lyapunov
+from . import interval, lyapunov
 from .controller import internal_box
 from .errors import FormatError
 from .gains import coefficients, linear
@@ -217,18 +217,15 @@ def undefined(node, quotient):
         todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
     if not todo:
         return None
-    box = dict(zip(cls.states, cls.state_set))
-    box.update((n, s[1:] if s[0] == "box" else (s[1][0], s[1][-1]))
-               for n, s in zip(cls.inputs, cls.input_set))
     rows = list(zip(cls.outputs, cls.output_map)) + [(f"{x}+", t) for x, t in
                                                       zip(cls.states, cls.dynamics)]
     try:
-        box.update(zip(cls.internal, internal_box(quotient, node.name)))
+        box = interval.class_box(cls, internal_box(quotient, node.name))
     except ZeroDivisionError:
         return "the output map of an in-neighbour is undefined on its safe set"
     for text, tree in rows:
         try:
-            expr.interval(tree, box)
+            interval.enclose(tree, box)
         except ZeroDivisionError:
             return f"{text} is undefined on X x U x W (a divisor's enclosure contains 0)"
     return None
@@ -239,16 +236,12 @@ def state_span(cls):
     return min(hi - lo for lo, hi in cls.state_set)
 
 
-def _span_inputs(cls):
-    spans = [(s[2] - s[1]) if s[0] == "box" else (max(s[1]) - min(s[1])) for s in cls.input_set]
-    return min(spans, default=_ZERO)
-
-
 def _grid_span(node, cls, p, quotient):
     bad_f = undefined(quotient.nodes[node], quotient)
     if bad_f:   # the symbolic model needs f on every cell of X
         return _ob("grid_span", node, False, bad_f)
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), _span_inputs(cls)
+    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), min(
+        (hi - lo for lo, hi in interval.input_hull(cls)), default=_ZERO)
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})
