@@ -42,7 +42,7 @@ __all__ = ["Task", "Result", "plan", "solve", "run_tasks", "cluster", "chunk_siz
            "MAX_CHUNK"]
 
 MAX_CHUNK = 256     # tasks per batch: large enough to amortize numpy and Dask overheads
-_IDENTITY = {"name", "where", "key"}   # a node's fields that name it, not its problem
+_IDENTITY = {"name", "key"}   # a node's fields that name it, not its problem
 
 
 @dataclass(frozen=True)
