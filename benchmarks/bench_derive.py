@@ -26,30 +26,8 @@ sys.path.insert(0, str(ROOT))
 from certify.check.interval import internal_box, lipschitz  # noqa: E402
 from certify.check.network import load_network  # noqa: E402
 from certify.parameters.derive import derive_gains, gains_for  # noqa: E402
+from certify.simulation import evaluate_numpy  # noqa: E402
 from certify.spec import load_spec  # noqa: E402
-
-_NP = {"sin": np.sin, "cos": np.cos, "exp": np.exp, "log": np.log, "sqrt": np.sqrt,
-       "tanh": np.tanh, "abs": np.abs}
-
-
-def _eval(tree, env):
-    kind = tree[0]
-    if kind == "num":
-        return float(tree[1])
-    if kind == "var":
-        return env[tree[1]]
-    if kind == "neg":
-        return -_eval(tree[1], env)
-    if kind == "pow":
-        return _eval(tree[1], env) ** tree[2]
-    if kind == "call":
-        args = [_eval(a, env) for a in tree[2]]
-        if tree[1] in ("max", "min"):
-            return (np.maximum if tree[1] == "max" else np.minimum).reduce(np.broadcast_arrays(*args))
-        return _NP[tree[1]](args[0])
-    a, b = _eval(tree[1], env), _eval(tree[2], env)
-    return {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide}[kind](a, b)
-
 
 def _sampled_bounds(cls, W, points=9):
     """Estimate sup |derivative| per row and variable on a dense grid."""
@@ -67,8 +45,8 @@ def _sampled_bounds(cls, W, points=9):
         dn = {**env, n: np.maximum(env[n] - h, box[n][0])}
         width = up[n] - dn[n]
         for r, tree in rows:
-            d = (np.broadcast_to(_eval(tree, up), width.shape) -
-                 np.broadcast_to(_eval(tree, dn), width.shape)) / np.where(width > 0, width, 1)
+            d = (np.broadcast_to(evaluate_numpy(tree, up), width.shape) -
+                 np.broadcast_to(evaluate_numpy(tree, dn), width.shape)) / np.where(width > 0, width, 1)
             out[r][n] = Fraction(float(np.max(np.abs(d))))
     return out
 

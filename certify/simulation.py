@@ -26,7 +26,7 @@ import numpy as np
 from .check.errors import DesignError
 
 __all__ = ["Truncation", "Run", "truncate", "simulate", "plot_run", "trajectories",
-           "write_trajectories", "TRAJECTORY_FORMAT"]
+           "write_trajectories", "evaluate_numpy", "TRAJECTORY_FORMAT"]
 
 
 @dataclass(frozen=True)
@@ -89,18 +89,27 @@ def truncate(network, n):
     return Truncation(tuple(labels), tuple(subnets), tuple(nodes), tuple(sources))
 
 
-def _eval(node, env):
+def evaluate_numpy(node, env):
+    """Evaluate a tree in floats on numpy arrays (the search side only).
+
+    Parameters
+    ----------
+    node : tuple
+        An expression tree.
+    env : dict of str to float or numpy.ndarray
+        A value (or an array of values) for every free name.
+    """
     kind = node[0]
     if kind == "num":
         return float(node[1])
     if kind == "var":
         return env[node[1]]
     if kind == "neg":
-        return -_eval(node[1], env)
+        return -evaluate_numpy(node[1], env)
     if kind == "pow":
-        return _eval(node[1], env) ** node[2]
+        return evaluate_numpy(node[1], env) ** node[2]
     if kind == "call":
-        vals = [_eval(a, env) for a in node[2]]
+        vals = [evaluate_numpy(a, env) for a in node[2]]
         if node[1] in ("abs", "sin", "cos", "exp", "log", "sqrt", "tanh"):
             return getattr(np, node[1])(vals[0])
         pick = np.maximum if node[1] == "max" else np.minimum
@@ -108,7 +117,7 @@ def _eval(node, env):
         for v in vals[1:]:
             out = pick(out, v)
         return out
-    a, b = _eval(node[1], env), _eval(node[2], env)
+    a, b = evaluate_numpy(node[1], env), evaluate_numpy(node[2], env)
     return {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide}[kind](a, b)
 
 
@@ -220,7 +229,7 @@ def simulate(network, controllers, n, steps, seed=0, progress=False):
             cls = classes[ks[0]]
             env = {s_: x[ks, d] for d, s_ in enumerate(cls.states)}
             for d, tree in enumerate(cls.output_map):
-                y[ks, d] = np.broadcast_to(_eval(tree, env), (len(ks),))
+                y[ks, d] = np.broadcast_to(evaluate_numpy(tree, env), (len(ks),))
         for q, ks in groups.items():
             cls, ctrl = classes[ks[0]], controllers[q]
             sd = len(cls.states)
@@ -244,12 +253,12 @@ def simulate(network, controllers, n, steps, seed=0, progress=False):
                     node = quotient.nodes[ref]
                     z = _sample_box(rng, node.safe_set, 1)[0]
                     zenv = dict(zip(node.cls.states, z))
-                    w[r, col:col + d_s] = [float(_eval(tree, zenv)) for tree in node.cls.output_map]
+                    w[r, col:col + d_s] = [float(evaluate_numpy(tree, zenv)) for tree in node.cls.output_map]
                 col += d_s
             env = {s_: x[ks, d] for d, s_ in enumerate(cls.states)}
             env.update({name: u[:, d] for d, name in enumerate(cls.inputs)})
             env.update({name: w[:, d] for d, name in enumerate(cls.internal)})
-            nxt = [np.broadcast_to(_eval(tree, env), (len(ks),)) for tree in cls.dynamics]
+            nxt = [np.broadcast_to(evaluate_numpy(tree, env), (len(ks),)) for tree in cls.dynamics]
             states[t + 1, ks, :sd] = np.stack(nxt, axis=1)
             if cls.inputs:
                 inputs[t, ks, :len(cls.inputs)] = u

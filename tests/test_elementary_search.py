@@ -6,7 +6,7 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from certify.check.expr import Undefined, parse
-from certify.simulation import _eval
+from certify.simulation import evaluate_numpy
 from certify.spec import evaluate
 from certify.synthesis.abstraction import _elementary
 
@@ -30,6 +30,6 @@ def test_sin_over_a_maximum_reaches_one():
 
 def test_simulation_evaluates_elementary_functions_and_exact_evaluation_refuses():
     tree = parse("sin(x) + tanh(x)")
-    assert abs(_eval(tree, {"x": 0.5}) - (np.sin(0.5) + np.tanh(0.5))) < 1e-15
+    assert abs(evaluate_numpy(tree, {"x": 0.5}) - (np.sin(0.5) + np.tanh(0.5))) < 1e-15
     with pytest.raises(Undefined, match="no exact rational value"):
         evaluate(tree, {"x": 1})
