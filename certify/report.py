@@ -554,6 +554,12 @@ _TITLES = {"verdict": "Verdict", "graph": "Quotient graph", "parameters": "Param
            "simulation": "Simulation", "optimality": "Optimality"}
 
 
+def _parameters_of(v, quotient):
+    """Return the numbers the check read (a table network's come from its CSV)."""
+    from .check.obligations import read_parameters
+    return v.parameters if v.parameters is not None else read_parameters(v.payload, quotient)
+
+
 def render_html(inp, progress=None):
     """Return the report as one self-contained HTML document.
 
@@ -574,9 +580,7 @@ def render_html(inp, progress=None):
         for name in SECTIONS[1:]:
             body[name] = skipped
     else:
-        from .check.obligations import read_parameters
-
-        params = read_parameters(v.payload, inp.quotient)
+        params = _parameters_of(v, inp.quotient)
         margins = slack_mod.slacks(v.payload, inp.quotient, params)
         gamma = slack_mod.edge_gains(inp.quotient)
         critical = slack_mod.critical_cycles(inp.quotient, gamma)
@@ -642,9 +646,7 @@ def render_tex(inp):
     if v.payload is None or inp.quotient is None:
         out.append("% the signature does not verify: no tables")
         return "\n".join(out) + "\n"
-    from .check.obligations import read_parameters
-
-    params = read_parameters(v.payload, inp.quotient)
+    params = _parameters_of(v, inp.quotient)
     margins = slack_mod.slacks(v.payload, inp.quotient, params)
     per_node = slack_mod.node_slack(margins)
     nodes = sorted(params.nodes)

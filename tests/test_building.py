@@ -118,6 +118,14 @@ def test_a_table_building_runs_design_to_checked_controllers(tmp_path, capsys):
                  *data, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["safe"] and len(out["controllers"]) == 40 and out["missing"] == []
+    # report and export check the certificate through the same tables.
+    assert main(["report", str(cert), "--pub", str(pub), "--controllers", str(tmp_path / "c"),
+                 *data, "-o", str(tmp_path / "r.html")]) == 0
+    assert "40 controllers checked, 0 unsafe" in capsys.readouterr().out
+    assert main(["report", str(cert), "--pub", str(pub), "-o", str(tmp_path / "r2.html")]) == 2
+    assert main(["export", str(tmp_path / "c"), "--cert", str(cert), "--pub", str(pub), *data,
+                 "--format", "csv", "-o", str(tmp_path / "e")]) == 0
+    assert len(list((tmp_path / "e").glob("*.csv"))) == 40
     # A controller file changed after the store was written is refused.
     victim = tmp_path / "c" / manifest["nodes"]["r0"]["file"]
     victim.write_bytes(victim.read_bytes().replace(b'"r0"', b'"r1"', 1))

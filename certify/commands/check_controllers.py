@@ -50,7 +50,8 @@ def run(args):
     if args.cell:
         return unreadable("--cell names one cell; it cannot apply to a directory")
     try:
-        verdict = check_files(args.cert, args.pub, getattr(args, "data", None))   # names the key or the certificate
+        # check_files names the key or the certificate that is at fault
+        verdict = check_files(args.cert, args.pub, getattr(args, "data", None))
     except CertifyError as err:
         return unreadable(err.render())
     from certify.synthesis.store import entries, parameters_sha256, read_entry

@@ -27,6 +27,9 @@ def add_arguments(parser):
                         "directory of them (certify synthesize --out)")
     parser.add_argument("--cert", required=True, help="the certificate it was checked for")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
+    parser.add_argument("--data", metavar="DIR",
+                        help="the directory of the network's CSV tables (default: the "
+                        "certificate's directory)")
     parser.add_argument("--format", choices=sorted(_SUFFIX), required=True,
                         help="c: one C99 header; csv: one row per winning cell; npz: numpy")
     parser.add_argument("--prefix", help="C names: PREFIX_controller, PREFIX_DIM, "
@@ -60,7 +63,7 @@ def run(args):
     if args.prefix is not None and (not args.prefix.isidentifier() or not args.prefix.isascii()):
         raise FormatError("not a C identifier", key="--prefix", value=args.prefix,
                           fix="use letters, digits and _, not starting with a digit")
-    verdict = check_files(args.cert, args.pub)   # names the key or the certificate
+    verdict = check_files(args.cert, args.pub, args.data)   # names the key or the certificate
     if not verdict.valid:
         why = list(verdict.problems) + [f"{o.id}: {detail(o, verdict.quotient)}" for o in verdict.failed]
         return _fail(f"the certificate {args.cert} does not verify: " + "; ".join(why[:3]))

@@ -21,6 +21,9 @@ def add_arguments(parser):
     """Declare the options of ``certify report``."""
     parser.add_argument("cert", help="the certificate (a DSSE envelope)")
     parser.add_argument("--pub", required=True, help="the signer's Ed25519 public key (PEM)")
+    parser.add_argument("--data", metavar="DIR",
+                        help="the directory of the network's CSV tables (default: the "
+                        "certificate's directory)")
     parser.add_argument("--controllers", metavar="DIR",
                         help="a directory of controllers (certify synthesize --out)")
     parser.add_argument("--simulation", metavar="FILE",
@@ -31,7 +34,7 @@ def add_arguments(parser):
     parser.add_argument("-o", "--output", help="where to write (default report.html / .tex)")
 
 
-def gather(cert, pub, controllers=None, simulation=None, progress=False):
+def gather(cert, pub, controllers=None, simulation=None, progress=False, data=None):
     """Run the kernel and read the inputs of a report.
 
     Returns
@@ -53,7 +56,7 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False):
     from certify.synthesis.payload import node_parameters
     from certify.synthesis.safety import LocalController
 
-    verdict = check_files(cert, pub)   # names the key or the certificate
+    verdict = check_files(cert, pub, data)   # names the key or the certificate
     pem = read_file(pub, MAX_KEY_BYTES)
     kid = keyid(load_public_key(pem))
     quotient = network = None
@@ -99,7 +102,8 @@ def run(args):
     from certify.progress import bar, shown
     from certify.report import SECTIONS, render_html, render_tex
 
-    inp = gather(args.cert, args.pub, args.controllers, args.simulation, progress=shown())
+    inp = gather(args.cert, args.pub, args.controllers, args.simulation, progress=shown(),
+                 data=args.data)
     out = Path(args.output or ("report.tex" if args.format == "tex" else "report.html"))
     if args.format == "tex":
         text = render_tex(inp)
