@@ -18,7 +18,7 @@ from .check.errors import DesignError
 from .check.rational import write_rational
 from .check.tables import PARAMETER_COLUMNS
 from .check.verify import FORMAT
-from .spec import normalize
+from .spec import derivation, normalize
 
 __all__ = ["algorithm1", "optimal", "of_design", "assemble", "fragments",
            "describe_obligations", "canonical_sha256", "tabulate", "FORMAT"]
@@ -74,6 +74,9 @@ def _design_info(prepared, small_gains):
             "unverified_classes": sorted(r.name for r in prepared.reports if not r.verified)}
     if prepared.cells is not None:
         info["cells"] = prepared.cells
+    chosen = derivation(prepared.network)
+    if chosen:   # which V auto chose per class, and why (certify design prints it)
+        info["lyapunov"] = chosen
     return info
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
+import weakref
 from pathlib import Path
 
 from .check.errors import SpecError
@@ -22,7 +23,8 @@ from .check.rational import MAX_DIGITS, write_rational
 from .check.verify import read_file
 from .matrices import expand as expand_matrices
 
-__all__ = ["load_spec", "normalize", "to_text", "evaluate", "derive_omitted", "MAX_SPEC_BYTES"]
+__all__ = ["load_spec", "normalize", "to_text", "evaluate", "derive_omitted", "derivation",
+           "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
 
@@ -84,7 +86,10 @@ def derive_omitted(network):
 
     The derived slopes, the V they hold for and the cover's splits are
     written into the class exactly as if the user had written them, so
-    the certificate carries them and the checker proves them.
+    the certificate carries them and the checker proves them. For the
+    ``auto`` classes the kind of V is chosen for the whole network
+    (`certify.parameters.derive.choose_kinds`); `derivation` tells which
+    and why.
 
     Parameters
     ----------
@@ -101,9 +106,9 @@ def derive_omitted(network):
         If a derivation fails, or κ ≥ 1 for every kind of V (naming the
         best κ per kind and the property that fails).
     """
-    from .parameters.derive import derive_gains
+    from .parameters.derive import choose_kinds, derive_gains
 
-    classes = dict(network.classes)
+    derived = {}
     for name, cls in network.classes.items():
         if cls.gains is not None:
             continue
@@ -119,6 +124,14 @@ def derive_omitted(network):
                             key=f"classes.{name}.dynamics", cls=name, equation="(17)",
                             fix="the dynamics are not contracting on the state set: shrink it "
                             "or change the model")
+        derived[name] = d
+    notes = {}
+    for name, (kind, why) in choose_kinds(network, derived).items():
+        derived[name] = dataclasses.replace(derived[name].candidates[kind], reason=why)
+        notes[name] = {"kind": kind, "reason": why}
+    classes = dict(network.classes)
+    for name, d in derived.items():
+        cls = network.classes[name]
         lyap = {"kind": d.lyapunov["kind"]}
         if "weights" in d.lyapunov:
             lyap["weights"] = tuple(d.lyapunov["weights"][x] for x in cls.states)
@@ -129,7 +142,38 @@ def derive_omitted(network):
             lyapunov=INF_NORM if lyap["kind"] == INF_NORM else lyap,
             lyapunov_given=INF_NORM if lyap["kind"] == INF_NORM else d.lyapunov,
             proof=d.proof)
-    return dataclasses.replace(network, classes=classes)
+    if not derived:
+        return network
+    out = dataclasses.replace(network, classes=classes)
+    _remember(out, notes)
+    return out
+
+
+_NOTES = {}   # id(network) -> {class: {kind, reason}}, dropped with the network
+
+
+def _remember(network, notes):
+    if notes:
+        _NOTES[id(network)] = notes
+        weakref.finalize(network, _NOTES.pop, id(network), None)
+
+
+def derivation(network):
+    """Return which kind of V ``auto`` chose per class, and why.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+        From `load_spec` (or `derive_omitted`).
+
+    Returns
+    -------
+    dict
+        Class name -> ``{"kind", "reason"}`` for every class whose spec
+        says ``lyapunov = {kind = "auto"}`` (or omits V and gains); empty
+        for a network whose V were all written.
+    """
+    return dict(_NOTES.get(id(network), {}))
 
 
 def _bounded_ints(data, path):

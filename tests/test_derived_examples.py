@@ -30,6 +30,7 @@ def test_the_case_study_without_gains_gives_the_identical_design(tmp_path):
     hand = api.design(load_spec(ROOT / "examples/road_traffic/network.toml"), "4/5", "1/10").payload()
     derived = api.design(load_spec(tmp_path / "bare.toml"), "4/5", "1/10").payload()
     assert derived["network"] == hand["network"]   # the gains and V as written by hand
+    assert derived["design"].pop("lyapunov")["odd"]["kind"] == "inf_norm"   # auto's choice, why
     assert {k: v for k, v in derived.items() if k != "created"} == \
         {k: v for k, v in hand.items() if k != "created"}
 

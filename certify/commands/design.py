@@ -149,6 +149,8 @@ def _table(payload):
         lines.append(f"optimal among class-uniform parameters: {info.get('summary', '')}")
         if "algorithm1" in info:
             lines.append(f"Algorithm 1 for comparison: {json.dumps(info['algorithm1'])}")
+    for cls, chosen in sorted(info.get("lyapunov", {}).items()):
+        lines.append(f"class {cls}: V = {chosen['kind']} (lyapunov auto) -- {chosen['reason']}")
     for note in info.get("claims", []):
         lines.append(f"note: {note}")
     return "\n".join(lines)

@@ -20,14 +20,19 @@ import numpy as np
 from ..check import expr
 from ..check.errors import SpecError
 from ..check.interval import internal_box, lipschitz
+from ..check.network import GAIN_NAMES
 
-__all__ = ["Derived", "derive_gains", "gains_for", "KINDS", "MAX_SEARCH_BOXES"]
+__all__ = ["Derived", "derive_gains", "gains_for", "choose_kinds", "network_radius",
+           "KINDS", "MAX_SEARCH_BOXES", "MAX_CHOICE_NODES", "MAX_COMBINATIONS"]
 
 KINDS = ("inf_norm", "weighted_inf_norm", "quadratic")
 MAX_SEARCH_BOXES = 256       # the split search stops here (the kernel allows more)
 _GAIN_TOL = Fraction(1, 200)  # refine the splits while some gain still drops by 0.5 %
 _DENOMINATOR = 1000           # weights are rounded to this denominator
 _SIMPLE = 10 ** 6             # derived slopes are rounded (outward) to this denominator
+MAX_CHOICE_NODES = 2000       # auto compares kinds on the quotient up to this size
+MAX_COMBINATIONS = 243        # every combination of kinds up to this many, else one class at a time
+_SAME = 1e-9                  # radii this close (relatively) tie, and (19)'s slack decides
 
 
 @dataclass(frozen=True)
@@ -39,6 +44,8 @@ class Derived:
     proof: dict | None          # {"splits": {name: [Fraction, ...]}} or None
     reason: str | None = None   # why this kind (auto) or why no kind works
     kappa: dict = field(default_factory=dict)   # kind -> kappa, when kind == "auto"
+    candidates: dict = field(default_factory=dict)   # kind -> Derived (κ < 1), when "auto"
+    skipped: dict = field(default_factory=dict)      # kind -> why it is no candidate
 
 
 def _rows(bounds, rows, names):
@@ -296,4 +303,160 @@ def derive_gains(network, class_name, kind):
         why = f"kappa >= 1 for every kind of V, so (17) fails ({shown})"
     else:
         why = f"chose {order[0]}: smallest r(Gamma), then largest slack in (19) ({shown})"
-    return Derived(best.lyapunov, best.gains, best.proof, why, kappas)
+    good = {k: d for k, d in tried.items() if d.gains["kappa"] < 1 and d.gains["psi_lower"] > 0}
+    skipped = {k: notes.get(k) or (f"kappa {float(kappas[k]):.4g} >= 1" if k in kappas else
+                                   "one state: the same V as inf_norm")
+               for k in KINDS if k not in good}
+    return Derived(best.lyapunov, best.gains, best.proof, why, kappas, good, skipped)
+
+
+def network_radius(quotient, slopes):
+    """Return the network's r(Γ) (23) and the slack of (19), in floats.
+
+    r(Γ) is the largest cycle geometric mean of the edge gains (22) over
+    the whole quotient (Karp's theorem, all start nodes at once, in the
+    log domain); 0 when no cycle has positive gains. The slack is
+    min_i (1 − κ_i − ρ_wi max_j α̲_j⁻¹) / γ̂_i over the nodes i and their
+    in-neighbours j: the largest η^x that (19) allows at ϖ = ϑ/α̲⁻¹ = 1,
+    φ = 0 and η^u = 0, for the node that forces the finest grid.
+
+    Parameters
+    ----------
+    quotient : certify.check.network.Quotient
+    slopes : dict
+        Class name (unbound) -> dict of the seven slopes.
+
+    Returns
+    -------
+    (float, float)
+    """
+    names = list(quotient.nodes)
+    index = {n: k for k, n in enumerate(names)}
+    g = [slopes[quotient.nodes[n].cls.name.partition("[")[0]] for n in names]
+    alpha_inv = [float(c["ell"] / c["psi_lower"]) for c in g]
+    own = [float(c["rho_w"] / (1 - c["kappa"])) for c in g]
+    tgt, src, logw, worst = [], [], [], [0.0] * len(names)
+    for e in quotient.edges:
+        i, j = index[e.target], index[e.source]
+        worst[i] = max(worst[i], alpha_inv[j])
+        if own[i] * alpha_inv[j] > 0:
+            tgt.append(i), src.append(j), logw.append(math.log(own[i] * alpha_inv[j]))
+    slack = min((float(1 - c["kappa"] - c["rho_w"] * w) / float(c["gamma_hat"])
+                 for c, w in zip(g, worst)), default=math.inf)
+    n = len(names)
+    if not tgt:
+        return 0.0, slack
+    tgt, src, logw = np.array(tgt), np.array(src), np.array(logw)
+    walks = [np.zeros(n)]            # walks[k][v]: the heaviest k-edge walk ending at v
+    for _ in range(n):
+        nxt = np.full(n, -np.inf)
+        np.maximum.at(nxt, tgt, walks[-1][src] + logw)
+        walks.append(nxt)
+    last, best = walks[n], -np.inf
+    with np.errstate(invalid="ignore"):
+        ratios = np.array([(last - walks[k]) / (n - k) for k in range(n)])
+    ratios[np.isnan(ratios)] = np.inf
+    finite = np.isfinite(last)
+    if finite.any():
+        best = ratios[:, finite].min(axis=0).max()
+    return (math.exp(best) if np.isfinite(best) else 0.0), slack
+
+
+def _fixed_slopes(network, derived):
+    """Return the slopes of every class a choice does not change, or None."""
+    from ..check.gains import coefficients
+    out = {}
+    for name, cls in network.classes.items():
+        if name in derived:
+            out[name] = derived[name].gains
+        elif cls.gains is not None:
+            coef, _ = coefficients(cls)
+            if coef is None or coef.psi_lower <= 0 or coef.kappa >= 1:
+                return None
+            out[name] = {g: getattr(coef, g) for g in GAIN_NAMES}
+    return out
+
+
+def _rank(score, kinds):
+    """Order key: smaller r(Γ), then larger slack, then kinds toward inf_norm."""
+    r, slack = score
+    return (round(math.log(r), 9) if r > 0 else -math.inf, -slack,
+            tuple(KINDS.index(k) for k in kinds))
+
+
+def choose_kinds(network, derived):
+    """Choose, per ``auto`` class, the kind of V whose design is best.
+
+    Best is the network's: the smallest r(Γ) (23) over the quotient with
+    every class's gains, then the largest slack of (19)
+    (`network_radius`), ties to ``inf_norm``. With at most
+    `MAX_COMBINATIONS` combinations every one is compared; otherwise
+    each class in turn takes its best kind with the others fixed, until
+    nothing changes. Above `MAX_CHOICE_NODES` quotient nodes, or when a
+    written gain is not c·r, each class keeps its own ranking by its
+    edge gain (22), and the reason says so.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    derived : dict
+        Class name -> `Derived`, every class whose gains were derived;
+        the ``auto`` ones carry their ``candidates``.
+
+    Returns
+    -------
+    dict
+        Class name -> (kind, reason) for every ``auto`` class.
+    """
+    auto = {c: d.candidates for c, d in derived.items() if d.candidates}
+    if not auto:
+        return {}
+    quotient = network.quotient()
+    fixed = _fixed_slopes(network, derived)
+    if fixed is None or len(quotient.nodes) > MAX_CHOICE_NODES:
+        why = ("a written gain is not c·r" if fixed is None else
+               f"the quotient has {len(quotient.nodes)} > {MAX_CHOICE_NODES} nodes")
+        return {c: (derived[c].lyapunov["kind"], f"{derived[c].reason}; the network's r(Γ) "
+                    f"was not compared ({why}), so each class's own edge gain (22) ranked")
+                for c in auto}
+    names = sorted(auto)
+
+    def score(pick):
+        return network_radius(quotient, {**fixed, **{c: auto[c][k].gains
+                                                     for c, k in pick.items()}})
+    cache = {}
+
+    def key(pick):
+        t = tuple(pick[c] for c in names)
+        if t not in cache:
+            cache[t] = score(pick)
+        return _rank(cache[t], t)
+    if math.prod(len(auto[c]) for c in names) <= MAX_COMBINATIONS:
+        import itertools
+        picks = [dict(zip(names, t)) for t in itertools.product(*(list(auto[c]) for c in names))]
+        pick = min(picks, key=key)
+    else:
+        pick = {c: derived[c].lyapunov["kind"] for c in names}
+        for _ in range(2 * len(names)):
+            before = dict(pick)
+            for c in names:
+                pick[c] = min(auto[c], key=lambda k: key({**pick, c: k}))
+            if pick == before:
+                break
+    r, slack = cache[tuple(pick[c] for c in names)]
+    out = {}
+    for c in names:
+        others = []
+        for k in sorted(auto[c], key=KINDS.index):
+            if k != pick[c]:
+                key({**pick, c: k})
+                ro, so = cache[tuple({**pick, c: k}[n] for n in names)]
+                others.append(f"{k}: r(Γ) {ro:.6g}, slack {so:.6g}")
+        kappas = ", ".join(f"{k} {float(d.gains['kappa']):.4g}" for k, d in
+                           sorted(auto[c].items(), key=lambda kv: KINDS.index(kv[0])))
+        out[c] = (pick[c], f"chose {pick[c]}: the network's r(Γ) is {r:.6g} and the slack "
+                  f"of (19) {slack:.6g} with it (smallest r(Γ), then largest slack, ties to "
+                  f"inf_norm); " + "; ".join(others + [f"{k}: {w}" for k, w in
+                                                       derived[c].skipped.items()])
+                  + f"; κ by kind: {kappas}")
+    return out
