@@ -10,6 +10,7 @@ canonical JSON, so search and check hash the same bytes.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from fractions import Fraction
 
@@ -168,28 +169,32 @@ def optimal(network, objective, *, precision=None, eta_x=None, eta_u=None, cost=
     if objective == "grid" and precision is None:
         raise DesignError("--optimize grid needs --precision", key="--precision",
                           fix="give the desired ϖ, e.g. --precision 4/5")
-    size = len(network.quotient(cells).nodes)
+    if cells is not None:   # the certificate embeds the finite network that is designed
+        from .parameters.truncation import truncated
+        network = truncated(network, cells)
+    size = len(network.quotient().nodes)
     if size > OPTIMIZE_MAX_NODES:
         raise DesignError(f"--optimize handles at most {OPTIMIZE_MAX_NODES} quotient nodes; "
                           f"this network has {size}", key="--optimize", value=size,
                           fix="drop --optimize: Algorithm 1 (the sparse method) designs "
                           "networks of 10^6 nodes; the exact simplex of the optimal design "
                           "took 10 s at 50 nodes and over 6 minutes at 100")
-    base = design(network, precision or Fraction(1), None, eta_u, cells)
-    best = solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u,
-                 cost=cost, cells=cells)
+    base = design(network, precision or Fraction(1), None, eta_u)
+    base = dataclasses.replace(base, prepared=dataclasses.replace(base.prepared, cells=cells))
+    best = solve(network, objective, precision=precision, eta_x=eta_x, eta_u=eta_u, cost=cost)
     return assemble(base.prepared, base.small_gain, best.nodes, best.precision, best.epsilon,
                     best.fragments["design"], best.fragments["optimality"])
 
 
-def describe_obligations(prepared, classes, precision, epsilon, lambdas):
+def describe_obligations(prepared, nodes, precision, epsilon, lambdas):
     """List the obligations of a design, instantiated, for humans.
 
     Parameters
     ----------
     prepared : certify.parameters.algorithm1.Prepared
-    classes : dict
-        node -> ``{varpi, vartheta, eta_x, eta_u, phi}`` as Fractions.
+    nodes : dict
+        Quotient node -> its parameters ``{varpi, vartheta, eta_x, eta_u,
+        phi}`` as Fractions.
     precision, epsilon : Fraction
     lambdas : list of (scc, λ)
 
@@ -205,11 +210,11 @@ def describe_obligations(prepared, classes, precision, epsilon, lambdas):
         if (i, j) in seen:
             continue
         seen.add((i, j))
-        ci, cj = classes[i], classes[j]
+        ci, cj = nodes[i], nodes[j]
         out.append({"id": f"compositional:{i}<-{j}", "equation": "(14)",
                     "statement": f"α̲⁻¹({cj['varpi']}) + {ci['phi'][j]} = "
                     f"{lin[j].alpha_inv * cj['varpi'] + ci['phi'][j]} <= ϑ = {ci['vartheta']}"})
-    for i, c in classes.items():
+    for i, c in nodes.items():
         g = lin[i]
         rhs = (1 - g.kappa) * c["varpi"] - g.rho_w * c["vartheta"] - g.rho_u * c["eta_u"]
         out.append({"id": f"quantization:{i}", "equation": "(19)",

@@ -24,6 +24,7 @@ from .check.verify import read_file
 from .matrices import expand as expand_matrices
 
 __all__ = ["load_spec", "normalize", "to_text", "evaluate", "derive_omitted", "derivation",
+           "to_toml",
            "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
@@ -258,6 +259,44 @@ def normalize(network):
     if network.tables:
         out["tables"] = network.tables
     return out
+
+
+def to_toml(normalized, comment=""):
+    """Write a normalized network (`normalize`) as a TOML spec.
+
+    Every value of the normalized form is a string, an integer, a list or
+    a table, so inline TOML (JSON's string escapes are TOML's) reads back
+    the same form: `load_spec` of the text normalizes to `normalized`.
+
+    Parameters
+    ----------
+    normalized : dict
+    comment : str, optional
+        Lines put first, each as a TOML comment.
+
+    Returns
+    -------
+    str
+    """
+    import json
+
+    def value(v):
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{json.dumps(k)} = {value(x)}" for k, x in v.items()) + "}"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        if isinstance(v, bool) or not isinstance(v, (str, int)):
+            raise TypeError(f"not a normalized value: {v!r}")
+        return json.dumps(v)
+    head = "".join(f"# {line}\n" for line in comment.splitlines())
+    out = [head + (f"tables = {value(normalized['tables'])}\n" if "tables" in normalized else "")]
+    for section in ("classes", "subnetworks", "nodes"):
+        for name, body in normalized.get(section, {}).items():
+            out.append(f"[{section}.{name}]\n" + "".join(f"{k} = {value(v)}\n"
+                                                         for k, v in body.items()))
+    for link in normalized.get("links", []):
+        out.append("[[links]]\n" + "".join(f"{k} = {value(v)}\n" for k, v in link.items()))
+    return "\n".join(out)
 
 
 _PREC = {"add": 1, "sub": 1, "mul": 2, "div": 2, "neg": 3, "pow": 4}

@@ -41,7 +41,8 @@ def add_arguments(parser):
     parser.add_argument("--eta-u", type=str,
                         help="input quantization η^u for classes with continuous input sets")
     parser.add_argument("--cells", type=int,
-                        help="design for the truncation to N cells per sub-network")
+                        help="design the finite network of N cells per sub-network (with -o, "
+                        "its spec is written beside the certificate as STEM.network.toml)")
     parser.add_argument("--method", choices=["dense", "sparse"],
                         help="small-gain search: dense (exact r(Γ), cubic) or sparse "
                         "(near-linear); default: sparse above 50 quotient nodes")
@@ -89,7 +90,7 @@ def _write(path, data):
     try:
         path.write_bytes(data)
     except OSError as err:
-        raise CertifyError(f"cannot write the parameters table: {err.strerror}",
+        raise CertifyError(f"cannot write {path.name}: {err.strerror}",
                            file=str(path)) from None
 
 
@@ -165,6 +166,18 @@ def run(args):
         raise _usage(f"{args.output} is a directory", "-o", "name the certificate file to "
                      "write, e.g. -o case.cert")
     payload = build_payload(args)
+    spec = None
+    if args.output and args.cells is not None:   # simulate needs the network that was designed
+        from pathlib import Path
+
+        from certify.spec import to_toml
+        spec = Path(args.output).with_name(Path(args.output).stem + ".network.toml")
+        _write(spec, to_toml(payload["network"], (
+            f"The finite network of {args.spec} truncated to {args.cells} cells per "
+            f"sub-network,\nwritten by certify design --cells {args.cells}: the network "
+            f"{args.output} certifies.\nCell n of sub-network G is the node G_n; a cell "
+            "beyond the cut that a kept cell reads\nis a free node of class <class>_free "
+            "(anywhere in its safe set).")).encode())
     if args.key:
         from certify.signing import sign_payload
 
@@ -182,6 +195,9 @@ def run(args):
         print(_table(payload))
         if args.output:
             print(f"signed certificate written to {args.output}")
+        if spec is not None:
+            print(f"the truncated network it certifies: {spec} (certify simulate {spec} "
+                  f"--cert {args.output} ...)")
         if args.output and "parameters_table" in payload:
             where = os.path.dirname(os.path.abspath(args.output))
             data = os.path.dirname(os.path.abspath(args.spec))

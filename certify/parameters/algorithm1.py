@@ -17,6 +17,7 @@ tolerate, (ϑ_i − φ_ij)·α̲_j / σ_j, and φ uses (1 − κ_i), as in (29).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -264,7 +265,9 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
     eta_x, eta_u : Fraction, optional
         A state grid to check against (19), and the input quantization.
     cells : int, optional
-        Design for a truncation with this many cells per sub-network.
+        Design the finite network of the truncation to this many cells
+        per sub-network (`certify.parameters.truncation`): its payload
+        embeds that network, not the infinite one.
     method : {"dense", "sparse"}, optional
         How to find (26) and run Algorithm 1; by default the sparse
         method above `SPARSE_ABOVE` quotient nodes, else the dense one.
@@ -282,7 +285,10 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
                           equation="Def. symbolic model")
     if method not in (None, "dense", "sparse"):
         raise DesignError("the method is dense or sparse", key="--method", value=method)
-    prepared = prepare(network, cells)
+    if cells is not None:   # the certificate embeds the finite network that is designed
+        from .truncation import truncated
+        network = truncated(network, cells)
+    prepared = dataclasses.replace(prepare(network), cells=cells)
     if method is None:
         method = "sparse" if len(prepared.quotient.nodes) > SPARSE_ABOVE else "dense"
     if method == "sparse":
