@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+from certify.check import expr
 from certify.check.obligations import NOT_LINEAR, sccs
 from certify.check.optimality import WHAT
 
@@ -20,10 +21,20 @@ _SUBJECT = {"gain_kinf": "subsystem class", "kappa_below_id": "subsystem class",
             "gains_dominate_dynamics": "subsystem class", "uniform_alpha": "subsystem class",
             "compositional": "edge", "small_gain": "SCC"}
 _NODE_KINDS = {"grid_span", "quantization", "uniform_varpi"}   # about one quotient node
-# What each gain of (16)-(18) must dominate (or, for psi_lower, stay below), named
-# for affine f and the inf-norm; in general the checker's derivative bounds.
+# What each gain of (16)-(18) must dominate (or, for psi_lower, stay below), per
+# kind of V. x+ = Ax + Dw + Bu + e and y = Cx + e' name the affine case; otherwise
+# the kernel bounds the derivatives over X × U × W (W the class's internal-input
+# box, the hull of its in-neighbours' h over their state sets), on its cover.
 _WHAT = {"gamma_hat": "id", "psi_lower": "id", "psi_upper": "id", "kappa": "|A|_inf",
          "rho_w": "|D|_inf", "rho_u": "|B|_inf", "ell": "|C|_inf"}
+_NONLINEAR = {**_WHAT, "kappa": "sup |∂f/∂x|_inf on X×U×W", "rho_w": "sup |∂f/∂w|_inf on X×U×W",
+              "rho_u": "sup |∂f/∂u|_inf on X×U×W", "ell": "sup |∂h/∂x|_inf on X"}
+_WEIGHTED = {"gamma_hat": "the largest weight", "psi_lower": "the smallest weight",
+             "psi_upper": "the largest weight", "kappa": "max_k c_k Σ_j sup|∂f_k/∂x_j|/c_j",
+             "rho_w": "max_k c_k Σ sup|∂f_k/∂w|", "rho_u": "max_k c_k Σ sup|∂f_k/∂u|",
+             "ell": "sup |∂h/∂x|_inf on X"}
+_QUADRATIC = {**_WHAT, "gamma_hat": "√ of the vertex max of P", "psi_upper": "√ of the vertex max of P",
+              "rho_w": "√ of the vertex max of DᵀPD", "rho_u": "√ of the vertex max of BᵀPB"}
 _LINEAR_ONLY = "certify reads gains c*r only (docs/certificate.md, gain language)"
 
 
@@ -74,8 +85,31 @@ def _gain_kinf(v, holds):
         f"{g} = {number(c)}*r with c < 0 is not K_inf"
 
 
-def _dominate(ob, v):
+def _labels(ob, quotient):
+    """Return what each gain is compared with, for the obligation's class.
+
+    Without the quotient the class is unknown, and the affine ∞-norm
+    names are used (the bounds themselves are the kernel's in any case).
+    """
+    name = ob.subject.partition(".")[0] if ob.subject else None
+    cls = next((n.cls for n in (quotient.nodes.values() if quotient is not None else ())
+                if n.cls.name.partition("[")[0] == name), None)
+    if cls is None:
+        return _WHAT
+    kind = cls.lyapunov.get("kind") if isinstance(cls.lyapunov, dict) else cls.lyapunov
+    if kind == "quadratic":
+        return _QUADRATIC
+    if kind == "weighted_inf_norm":
+        return _WEIGHTED
+    names = cls.states + cls.inputs + cls.internal
+    affine = all(expr.affine(t, names) for t in cls.dynamics) and \
+        all(expr.affine(t, cls.states) for t in cls.output_map)
+    return _WHAT if affine else _NONLINEAR
+
+
+def _dominate(ob, v, quotient=None):
     parts, bad = [], []
+    what = _labels(ob, quotient)
     for g in _WHAT:
         if g not in v:
             continue
@@ -87,9 +121,9 @@ def _dominate(ob, v):
         c, b, up = v[g], v[f"{g} needs"], g == "psi_lower"
         rel = "<=" if up else ">="
         if (c <= b) if up else (c >= b):
-            parts.append(f"{g} = {number(c)}*r {rel} {number(b)}*r ({_WHAT[g]})")
+            parts.append(f"{g} = {number(c)}*r {rel} {number(b)}*r ({what[g]})")
         else:
-            bad.append(f"{g} = {number(c)}*r but {number(b)}*r ({_WHAT[g]}) is needed")
+            bad.append(f"{g} = {number(c)}*r but {number(b)}*r ({what[g]}) is needed")
     if bad:
         return "; ".join(bad)
     if ob.holds is False:   # no bound proven: the cover, or a derivative, is the problem
@@ -199,7 +233,7 @@ def detail(ob, quotient=None):
         k = number(v["kappa"])
         return f"kappa = {k}*r < r for r > 0" if holds else f"kappa = {k}*r >= r"
     if ob.kind == "gains_dominate_dynamics":
-        return _dominate(ob, v)
+        return _dominate(ob, v, quotient)
     if ob.kind == "uniform_alpha":
         if not holds:
             g = next(g for g in ("psi_lower", "ell", "psi_upper") if v[g] <= 0)
