@@ -1,17 +1,12 @@
 """Benchmark: synthesis + exact controller checks on 1 and 2 Dask workers.
 
-A finite network of N heterogeneous rooms is generated here (seeded):
-rooms on corridors (rings) of 3 to 60 rooms, each room reading its two
-corridor neighbours, with the affine room model
-
-    T⁺ = (1 − 2a − b)·T + a·(w₁ + w₂) + b·T_e + c·u,   u ∈ {0, 1/4, …, 1},
-
-a, b, c drawn per room from small grids (so some rooms share a class and
-the planner's deduplication has work to do), T_e = 10, state set
-[15, 27], safe set [18, 24] or [18.5, 23.5], and η^x = 1/10 or 1/20 per
-room. The quotient is built directly (no certificate: the check reads
-only η^x per node), then `certify.synthesis.distributed` plans the tasks
-and runs them (synthesis, file bytes, the kernel's read-back and exact
+The network is the building of ``examples/building/generate.py``, run
+through its command line (``--rooms N --seed S --out DIR``, the CSV table
+format), loaded with `certify.spec.load_spec` and designed by Algorithm 1
+(the sparse method, ``--precision``, default 1): the benchmark
+synthesizes the controllers that design's η^x and η^u ask for, on the
+design's quotient. `certify.synthesis.distributed` plans the tasks and
+runs them (synthesis, file bytes, the kernel's read-back and exact
 check) in this process, on a LocalCluster of 1 worker and of 2 workers.
 Cluster start-up (and the workers' first import of certify) is timed
 apart; all three runs use one batch size. ``speedup`` is the 1-worker time over
@@ -23,8 +18,8 @@ with other jobs (``load_average_1min``) two workers cannot get two cores,
 and the speedup is bounded by it. ``client_cpu_s`` is this process's CPU
 time per run (for the Dask runs: planning batches, pickling, receiving).
 
-Run ``python benchmarks/bench_distributed.py --rooms 5000 [--seed 1]``;
-prints JSON.
+Run ``python benchmarks/bench_distributed.py --rooms 5000 [--seed 1]
+[--precision 1]``; prints JSON.
 """
 
 from __future__ import annotations
@@ -34,70 +29,51 @@ import json
 import logging
 import os
 import platform
-import random
+import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import replace
-from fractions import Fraction as F
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from certify.check.network import Edge, Node, Quotient  # noqa: E402
+from certify.check.rational import read_rational  # noqa: E402
+from certify.parameters.algorithm1 import design  # noqa: E402
 from certify.spec import load_spec  # noqa: E402
 from certify.synthesis.distributed import chunk_size, plan, run_tasks  # noqa: E402
+from certify.synthesis.payload import node_grid  # noqa: E402
+
+GENERATOR = ROOT / "examples" / "building" / "generate.py"
 
 
-def _num(v):
-    return ("num", F(v))
+def generate(rooms, seed, out):
+    """Write the building with the example's generator; return its spec."""
+    subprocess.run([sys.executable, str(GENERATOR), "--rooms", str(rooms), "--seed", str(seed),
+                    "--out", str(out)], check=True, capture_output=True, text=True)
+    specs = sorted(Path(out).glob("*.toml"))
+    if len(specs) != 1:
+        raise SystemExit(f"{GENERATOR.name} wrote {len(specs)} specs to {out}, expected one")
+    return specs[0]
 
 
-def _term(c, name):
-    return ("mul", _num(c), ("var", name))
+def building(rooms, seed, precision=1):
+    """Return (quotient, parameters, grids, seconds) of a designed building.
 
-
-def _sum(*terms):
-    out = terms[0]
-    for t in terms[1:]:
-        out = ("add", out, t)
-    return out
-
-
-def building(rooms, seed):
-    """Return (quotient, parameters, grids) of a generated building."""
-    rng = random.Random(seed)
-    # A two-input class of the case study as the template (names, V, gains).
-    template = load_spec(ROOT / "examples" / "road_traffic" / "network.toml") \
-        .quotient().nodes["G1.odd"].cls
-    classes, nodes, edges, params, grids = {}, {}, [], {}, {}
-    names = [f"r{k:06d}" for k in range(rooms)]
-    start = 0
-    while start < rooms:
-        length = min(rng.randint(3, 60), rooms - start)
-        ring = names[start:start + length]
-        for k, name in enumerate(ring):
-            a = F(rng.randint(5, 15), 100)
-            b = F(rng.choice((1, 2, 3)), 100)
-            c = F(rng.choice((40, 50, 60)), 100)
-            key = (a, b, c)
-            if key not in classes:
-                dyn = _sum(_term(1 - 2 * a - b, "x"), _term(a, "w1"), _term(a, "w2"),
-                           _num(b * 10), _term(c, "u"))
-                classes[key] = replace(
-                    template, name=f"room_{a.numerator}_{b.numerator}_{c.numerator}",
-                    dynamics=(dyn,), state_set=((F(15), F(27)),),
-                    input_set=(("set", tuple(F(j, 4) for j in range(5))),))
-            safe = rng.choice((((F(18), F(24)),), ((F(37, 2), F(47, 2)),)))
-            nodes[name] = Node(name, classes[key], safe, ("node", name))
-            # The last corridor may be shorter than 3: a room then reads itself.
-            edges.append(Edge(name, ring[k - 1], 0))
-            edges.append(Edge(name, ring[(k + 1) % length], 1))
-            eta = F(1, rng.choice((10, 20)))
-            params[name] = {"eta_x": str(eta), "eta_u": "0"}
-            grids[name] = (eta, F(0))
-        start += length
-    return Quotient(nodes, tuple(edges)), params, grids
+    ``seconds`` holds the generator's, the loader's and the design's wall
+    times.
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        spec, t_gen = _timed(lambda: generate(rooms, seed, tmp))
+        network, t_load = _timed(lambda: load_spec(spec))
+    d, t_design = _timed(lambda: design(network, read_rational(str(precision))))
+    payload = d.payload()
+    quotient = d.prepared.quotient
+    params = {n: payload["parameters"][n] for n in quotient.nodes}
+    grids = {n: node_grid(payload, n) for n in quotient.nodes}
+    return quotient, params, grids, {"generate_s": round(t_gen, 3), "load_s": round(t_load, 3),
+                                     "design_s": round(t_design, 3)}
 
 
 CLIENT_CPU = {}
@@ -154,8 +130,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rooms", type=int, default=5000)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--precision", default="1", help="the design's ϖ (default 1)")
     args = parser.parse_args(argv)
-    (quotient, params, grids), t_gen = _timed(lambda: building(args.rooms, args.seed))
+    quotient, params, grids, stages = building(args.rooms, args.seed, args.precision)
     tasks, t_plan = _timed(lambda: plan(quotient, params, grids))
     sha = "0" * 64
     size = chunk_size(tasks, 2)    # one batch size for both, so that only workers differ
@@ -169,7 +146,7 @@ def main(argv=None):
         "rooms": args.rooms, "seed": args.seed, "edges": len(quotient.edges),
         "distinct_problems": len(tasks), "batch_size": size,
         "cells": sum(r.cells for r in local), "failed": sum(r.error is not None for r in local),
-        "generate_s": round(t_gen, 3), "plan_s": round(t_plan, 3),
+        "precision": args.precision, **stages, "plan_s": round(t_plan, 3),
         "in_process_s": round(t_local, 3),
         "workers_1_s": round(t_one, 3), "workers_2_s": round(t_two, 3),
         "cluster_start_1_s": round(boot_one, 3), "cluster_start_2_s": round(boot_two, 3),

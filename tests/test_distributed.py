@@ -16,7 +16,7 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from certify.check.controller import internal_box
-from certify.check.errors import DesignError, FormatError
+from certify.check.errors import CertifyError, DesignError, FormatError
 from certify.cli import main
 from certify.spec import load_spec
 from certify.synthesis import distributed
@@ -241,7 +241,7 @@ def test_simulate_reads_the_store_and_names_a_missing_file(store, tmp_path, caps
 
 def test_an_unreachable_scheduler_is_a_clear_error():
     pytest.importorskip("distributed")
-    with pytest.raises(DesignError, match="cannot reach the Dask scheduler"):
+    with pytest.raises(CertifyError, match="cannot reach the Dask scheduler"):
         with cluster("tcp://127.0.0.1:9", timeout=2):
             pass
 

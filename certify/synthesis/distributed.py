@@ -35,7 +35,7 @@ import os
 from contextlib import contextmanager
 from dataclasses import dataclass, fields
 
-from ..check.errors import DesignError
+from ..check.errors import CertifyError, DesignError
 from ..check.network import Quotient
 
 __all__ = ["Task", "Result", "plan", "solve", "run_tasks", "cluster", "chunk_size",
@@ -284,6 +284,47 @@ def _cores():
     return os.cpu_count() or 1
 
 
+PROBE_SECONDS = 3   # a scheduler that does not answer a TCP connect in this long is down
+
+
+def _unreachable(address, why):
+    return CertifyError(f"cannot reach the Dask scheduler at {address}: {why}",
+                        key="--scheduler", value=address,
+                        fix="check the address (tcp://HOST:PORT, default port 8786), start a "
+                        "scheduler there (dask scheduler; then dask worker ADDRESS), or omit "
+                        "--scheduler for a local cluster (--workers 0: this process)")
+
+
+def _reachable(address, seconds):
+    """Refuse within `seconds` a scheduler whose TCP port does not answer.
+
+    Dask's own connect retries until its timeout (30 s) and then fails
+    with a generic error; a TCP connect fails at once on a refused port
+    and within `seconds` on an unroutable host. Other schemes (inproc,
+    ucx) are left to Dask.
+    """
+    import socket
+    from urllib.parse import urlsplit
+
+    scheme, sep, _ = address.partition("://")
+    if sep and scheme not in ("tcp", "tls"):
+        return
+    try:
+        parts = urlsplit(address if sep else f"tcp://{address}")
+        host, port = parts.hostname, parts.port or 8786
+    except ValueError as err:
+        raise _unreachable(address, f"not an address ({err})") from None
+    if not host:
+        raise _unreachable(address, "no host in the address")
+    try:
+        socket.create_connection((host, port), timeout=seconds).close()
+    except socket.timeout:
+        raise _unreachable(address, f"no answer from {host}:{port} within {seconds:g} s") \
+            from None
+    except OSError as err:
+        raise _unreachable(address, f"{host}:{port}: {err.strerror or err}") from None
+
+
 @contextmanager
 def cluster(scheduler=None, workers=None, memory_limit="auto", timeout=30):
     """Yield a Dask client, or None for this process (``workers == 0``).
@@ -310,13 +351,11 @@ def cluster(scheduler=None, workers=None, memory_limit="auto", timeout=30):
                           fix="pip install 'certify[dask]', or pass --workers 0 to "
                           "synthesize in this process") from None
     if scheduler is not None:
+        _reachable(scheduler, min(PROBE_SECONDS, timeout))
         try:
             client = Client(scheduler, timeout=timeout)
         except (OSError, TimeoutError, ValueError) as err:
-            raise DesignError(f"cannot reach the Dask scheduler: {str(err)[:200]}",
-                              key="--scheduler", value=scheduler,
-                              fix="start one (dask scheduler; dask worker ADDRESS) or omit "
-                              "--scheduler for a local cluster") from None
+            raise _unreachable(scheduler, str(err)[:200]) from None
         with client:
             yield client
         return
