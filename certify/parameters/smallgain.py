@@ -261,6 +261,10 @@ def small_gain(scc, weight):
     nodes = list(scc)
     if not weight:   # a single node without self-influence: Γ_k = 0
         return SmallGain(tuple(scc), Fraction(1, 2), {v: Fraction(1) for v in scc}, None, None)
+    if nx.is_directed_acyclic_graph(nx.DiGraph(list(weight))):
+        # The positive gains form no cycle (the SCC is held together by zero-gain
+        # edges): Γ_k is nilpotent, r(Γ_k) = 0 and the LP is unbounded below.
+        return _acyclic(scc, weight)
     lp_lam, tight = _lp(scc, weight)
     cycle = _cycle_of(nodes, weight, tight)
     _, bad = _closure(nodes, weight)
@@ -287,6 +291,25 @@ def small_gain(scc, weight):
         if w * sigma[j] > lam * sigma[i]:
             raise DesignError(f"internal error: (26) fails on {i} <- {j}", equation="(26)")
     return SmallGain(tuple(scc), lam, sigma, lp_lam, cycle)
+
+
+def _acyclic(scc, weight, lam=Fraction(1, 2)):
+    """Return (26) for an SCC whose positive gains form no cycle.
+
+    σ_i = max(1, max_j γ_ij σ_j / λ), in an order where every j comes
+    before the i it influences, so Γ_k(σ) ≤ λσ holds edge by edge.
+    """
+    graph = nx.DiGraph()
+    graph.add_nodes_from(scc)
+    graph.add_edges_from((j, i) for (i, j) in weight)   # j influences i
+    sigma = {}
+    for i in nx.lexicographical_topological_sort(graph):
+        sigma[i] = max([Fraction(1)] + [weight[(i, j)] * sigma[j] / lam
+                                        for j in graph.predecessors(i)])
+    for (i, j), w in weight.items():   # verify (26) edge by edge, exactly
+        if w * sigma[j] > lam * sigma[i]:
+            raise DesignError(f"internal error: (26) fails on {i} <- {j}", equation="(26)")
+    return SmallGain(tuple(scc), lam, sigma, None, None)
 
 
 def _exact_bad_cycle(nodes, weight):
