@@ -24,7 +24,7 @@ from .check.verify import read_file
 from .matrices import expand as expand_matrices
 
 __all__ = ["load_spec", "normalize", "to_text", "evaluate", "derive_omitted", "derivation",
-           "to_toml",
+           "to_toml", "bind_nodes",
            "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
@@ -62,9 +62,105 @@ def load_spec(path):
     _bounded_ints(data, str(path))
     data = expand_matrices(data, file=str(path))   # classes given as matrices (issue 12)
     try:
+        data = bind_nodes(data)   # [nodes.X] parameters = {...} (issue 14)
         return derive_omitted(load_network(data, file=str(path), base=path.parent))
     except SpecError as err:
         raise err.in_file(str(path))
+
+
+def bind_nodes(data):
+    """Bind the parameters a ``[nodes.NAME]`` node gives, in the spec.
+
+    A node of a parametric class gives ``parameters = {a = "1/5", ...}``,
+    one exact value per parameter of its class. The values go into the
+    class's dynamics, output map and gains, as the node table binds them
+    (`certify.check.tables.bind`), and the node gets that bound class:
+    an ordinary class named ``CLASS__NODE`` after the first node that
+    binds those values, which the certificate embeds like any other.
+    A parametric class that only such nodes use is dropped (a node table
+    still binds it otherwise).
+
+    Parameters
+    ----------
+    data : dict
+        The spec as read from TOML.
+
+    Returns
+    -------
+    dict
+        The spec with those nodes' classes bound; `data` itself when no
+        node gives parameters.
+
+    Raises
+    ------
+    SpecError
+        A node that gives parameters its class does not have, misses one,
+        or gives a value that is not an exact number.
+    """
+    nodes, classes = data.get("nodes"), data.get("classes")
+    if not isinstance(nodes, dict) or not isinstance(classes, dict) or not any(
+            isinstance(n, dict) and "parameters" in n for n in nodes.values()):
+        return data
+    from .check.rational import read_rational
+
+    nodes, classes, bound, used = dict(nodes), dict(classes), {}, set()
+    for name, node in nodes.items():
+        if not isinstance(node, dict):
+            continue
+        cname = node.get("class")
+        if "parameters" not in node:
+            used.add(cname)
+            continue
+        key = f"nodes.{name}.parameters"
+        cls, given = classes.get(cname), node["parameters"]
+        names = cls.get("parameters") if isinstance(cls, dict) else None
+        if not isinstance(names, list) or not names:
+            raise SpecError(f"class {cname!r} has no parameters to bind"[:120], key=key,
+                            fix="drop parameters, or declare them in the class")
+        if not isinstance(given, dict) or set(given) != set(names):
+            have = sorted(given) if isinstance(given, dict) else repr(given)[:40]
+            raise SpecError(f"the node must bind exactly the parameters {names} of class "
+                            f"{cname}, not {have}", key=key, cls=cname,
+                            fix="give one exact value per parameter, e.g. "
+                            + ", ".join(f'{p} = "1/5"' for p in names[:3]))
+        values = tuple(read_rational(given[p], key=f"{key}.{p}", decimals=True,
+                                     error=SpecError) for p in names)
+        if (cname, values) not in bound:
+            bound[(cname, values)] = f"{cname}__{name}"
+            classes[bound[(cname, values)]] = _bound_class(cls, dict(zip(names, values)))
+        nodes[name] = {k: v for k, v in node.items() if k != "parameters"}
+        nodes[name]["class"] = bound[(cname, values)]
+    for data_key in ("subnetworks",):
+        for sub in (data.get(data_key) or {}).values():
+            if isinstance(sub, dict):
+                used.update(sub.get("residues") or [])
+                used.update(e.get("class") for e in (sub.get("exceptions") or {}).values()
+                            if isinstance(e, dict))
+    if "tables" not in data:   # a node table may still bind the class
+        for cname, _ in bound:
+            if cname not in used:
+                classes.pop(cname, None)
+    return {**data, "classes": classes, "nodes": nodes}
+
+
+def _bound_class(raw, env):
+    """Return a class's raw spec with the parameters put into its texts."""
+    def sub(t):
+        if t[0] == "var":
+            return ("num", env[t[1]]) if t[1] in env else t
+        if t[0] == "num":
+            return t
+        if t[0] == "call":
+            return (t[0], t[1], tuple(map(sub, t[2])))
+        return (t[0], *(sub(a) if isinstance(a, tuple) else a for a in t[1:]))
+
+    def text(value):
+        return to_text(sub(parse(value))) if isinstance(value, str) else value
+    out = {k: v for k, v in raw.items() if k != "parameters"}
+    for part in ("dynamics", "output_map", "gains"):
+        if isinstance(raw.get(part), dict):
+            out[part] = {k: text(v) for k, v in raw[part].items()}
+    return out
 
 
 def _slope_tree(c):
