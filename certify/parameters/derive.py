@@ -324,7 +324,8 @@ def network_radius(quotient, slopes):
     ----------
     quotient : certify.check.network.Quotient
     slopes : dict
-        Class name (unbound) -> dict of the seven slopes.
+        Class name -> dict of the seven slopes: a node's own class name
+        (``room[r0]`` for a node bound by a table), else its unbound name.
 
     Returns
     -------
@@ -332,7 +333,8 @@ def network_radius(quotient, slopes):
     """
     names = list(quotient.nodes)
     index = {n: k for k, n in enumerate(names)}
-    g = [slopes[quotient.nodes[n].cls.name.partition("[")[0]] for n in names]
+    g = [slopes.get(quotient.nodes[n].cls.name) or slopes[quotient.nodes[n].cls.name.partition("[")[0]]
+         for n in names]
     alpha_inv = [float(c["ell"] / c["psi_lower"]) for c in g]
     own = [float(c["rho_w"] / (1 - c["kappa"])) for c in g]
     tgt, src, logw, worst = [], [], [], [0.0] * len(names)
@@ -362,19 +364,19 @@ def network_radius(quotient, slopes):
     return (math.exp(best) if np.isfinite(best) else 0.0), slack
 
 
-def _fixed_slopes(network, derived):
-    """Return the slopes of every class a choice does not change, or None."""
+def _fixed_slopes(quotient, derived):
+    """Return the slopes of every node class a choice does not change, or None."""
     from ..check.gains import coefficients
     out = {}
-    for name, cls in network.classes.items():
-        if name in derived:
-            out[name] = derived[name].gains
-        elif cls.gains is not None:
-            coef, _ = coefficients(cls)
-            if coef is None or coef.psi_lower <= 0 or coef.kappa >= 1:
-                return None
-            out[name] = {g: getattr(coef, g) for g in GAIN_NAMES}
-    return out
+    for node in quotient.nodes.values():
+        name = node.cls.name
+        if name in out or name.partition("[")[0] in derived:
+            continue
+        coef, _ = coefficients(node.cls)
+        if coef is None or coef.psi_lower <= 0 or coef.kappa >= 1:
+            return None
+        out[name] = {g: getattr(coef, g) for g in GAIN_NAMES}
+    return {**out, **{c: d.gains for c, d in derived.items()}}
 
 
 def _rank(score, kinds):
@@ -412,10 +414,11 @@ def choose_kinds(network, derived):
     if not auto:
         return {}
     quotient = network.quotient()
-    fixed = _fixed_slopes(network, derived)
-    if fixed is None or len(quotient.nodes) > MAX_CHOICE_NODES:
-        why = ("a written gain is not c·r" if fixed is None else
-               f"the quotient has {len(quotient.nodes)} > {MAX_CHOICE_NODES} nodes")
+    fixed = None if len(quotient.nodes) > MAX_CHOICE_NODES else _fixed_slopes(quotient, derived)
+    if fixed is None:
+        why = (f"the quotient has {len(quotient.nodes)} > {MAX_CHOICE_NODES} nodes"
+               if len(quotient.nodes) > MAX_CHOICE_NODES else
+               "a written gain is not c·r, or its κ is not below 1")
         return {c: (derived[c].lyapunov["kind"], f"{derived[c].reason}; the network's r(Γ) "
                     f"was not compared ({why}), so each class's own edge gain (22) ranked")
                 for c in auto}
