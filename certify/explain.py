@@ -102,9 +102,9 @@ def _labels(ob, quotient):
     if kind == "weighted_inf_norm":
         return _WEIGHTED
     names = cls.states + cls.inputs + cls.internal
-    affine = all(expr.affine(t, names) for t in cls.dynamics) and \
-        all(expr.affine(t, cls.states) for t in cls.output_map)
-    return _WHAT if affine else _NONLINEAR
+    f = _WHAT if all(expr.affine(t, names) for t in cls.dynamics) else _NONLINEAR
+    h = _WHAT if all(expr.affine(t, cls.states) for t in cls.output_map) else _NONLINEAR
+    return {**f, "ell": h["ell"]}
 
 
 def _dominate(ob, v, quotient=None):

@@ -542,7 +542,7 @@ def test_a_nonlinear_h_is_proven_against_ell_not_left_unverified(check):
     net["classes"]["c"]["output_map"] = {"y": "x^2/50"}
     rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
     assert rc == 1, text
-    assert "ell = 1*r but 2*r (|C|_inf) is needed" in text
+    assert "ell = 1*r but 2*r (sup |∂h/∂x|_inf on X) is needed" in text
     assert check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), "--allow-unverified")[0] == 1
 
 
