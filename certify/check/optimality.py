@@ -125,49 +125,37 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
     fixed_u = {n: (eta_u if any(s[0] == "box" for s in node.cls.input_set) else _ZERO)
                for n, node in quotient.nodes.items()}
     pairs = sorted({(e.target, e.source) for e in quotient.edges})   # one φ_ij per in-neighbour
-    variables, rows = [], []
-    if objective == "precision":
-        variables.append("varpi")
+    fixed = objective == "precision"
+    variables, rows = ["varpi"] if fixed else [], []
     for n in quotient.nodes:
-        variables += [f"varpi:{n}", f"vartheta:{n}"]
-        if objective != "precision":
-            variables.append(f"eta_x:{n}")
-    variables += [f"phi:{i}<-{j}" for i, j in pairs]
-    if objective == "grid":
-        variables.append("t")
+        variables += [f"varpi:{n}", f"vartheta:{n}"] + ([] if fixed else [f"eta_x:{n}"])
+    variables += [f"phi:{i}<-{j}" for i, j in pairs] + (["t"] if objective == "grid" else [])
+
+    def row(rid, terms, rhs, equation):
+        rows.append(Row(rid, tuple(sorted((v, a) for v, a in terms.items() if a)), rhs, equation))
     for i, j in pairs:
         # (14): α̲_j⁻¹(ϖ_j) + φ_ij ≤ ϑ_i.
-        terms = {f"varpi:{j}": coef[j].alpha_inv, f"phi:{i}<-{j}": _ONE, f"vartheta:{i}": -_ONE}
-        rows.append(Row(f"compositional:{i}<-{j}", _pack(terms), _ZERO, "(14)"))
+        row(f"compositional:{i}<-{j}", {f"varpi:{j}": coef[j].alpha_inv, f"phi:{i}<-{j}": _ONE,
+                                        f"vartheta:{i}": -_ONE}, _ZERO, "(14)")
     for n, node in quotient.nodes.items():
         c = coef[n]
         # (19): γ̂ η^x_i ≤ (1 − κ) ϖ_i − ρ_w ϑ_i − ρ_u η^u_i.
         terms = {f"varpi:{n}": c.kappa - 1, f"vartheta:{n}": c.rho_w}
-        rhs = -c.rho_u * fixed_u[n]
-        if objective == "precision":
-            rhs -= c.gamma_hat * eta_x
-        else:
+        if not fixed:
             terms[f"eta_x:{n}"] = c.gamma_hat
-        rows.append(Row(f"quantization:{n}", _pack(terms), rhs, "(19)"))
+        row(f"quantization:{n}", terms,
+            -c.rho_u * fixed_u[n] - (c.gamma_hat * eta_x if fixed else 0), "(19)")
         # (13): ϖ_i ≤ ϖ.
-        if objective == "precision":
-            rows.append(Row(f"uniform_varpi:{n}", _pack({f"varpi:{n}": _ONE, "varpi": -_ONE}),
-                            _ZERO, "(13)"))
-        else:
-            rows.append(Row(f"uniform_varpi:{n}", _pack({f"varpi:{n}": _ONE}), precision, "(13)"))
-            rows.append(Row(f"grid_span:{n}", _pack({f"eta_x:{n}": _ONE}),
-                            state_span(node.cls), "Def. symbolic model"))
-            if objective == "grid":
-                rows.append(Row(f"min_grid:{n}", _pack({"t": _ONE, f"eta_x:{n}": -_ONE}),
-                                _ZERO, "t ≤ η^x_i"))
-    goal = {"varpi": _ONE} if objective == "precision" else {"t": -_ONE} if objective == "grid" else {}
+        if fixed:
+            row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE, "varpi": -_ONE}, _ZERO, "(13)")
+            continue
+        row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE}, precision, "(13)")
+        row(f"grid_span:{n}", {f"eta_x:{n}": _ONE}, state_span(node.cls), "Def. symbolic model")
+        if objective == "grid":
+            row(f"min_grid:{n}", {"t": _ONE, f"eta_x:{n}": -_ONE}, _ZERO, "t ≤ η^x_i")
+    goal = {"varpi": _ONE} if fixed else {"t": -_ONE} if objective == "grid" else {}
     return LinearProgram(tuple(variables), tuple(rows), goal,
-                         {n: eta_x for n in quotient.nodes} if objective == "precision" else {},
-                         fixed_u, precision)
-
-
-def _pack(terms):
-    return tuple(sorted((v, a) for v, a in terms.items() if a != 0))
+                         {n: eta_x for n in quotient.nodes} if fixed else {}, fixed_u, precision)
 
 
 def reduced_costs(lp, y):
@@ -212,6 +200,12 @@ def cells_cost(quotient, counts, eta):
                _ZERO)
 
 
+def _negative(lp, d):
+    """Return why some reduced cost is < 0 (non-grid columns first), or ''."""
+    neg = sorted((v for v in lp.variables if d[v] < 0), key=lambda v: v.startswith("eta_x:"))
+    return f"reduced cost of {neg[0]} is {d[neg[0]]} < 0" if neg else ""
+
+
 def cells_bound(quotient, counts, lp, y, roots):
     """Return the Lagrangian bound on the cells cost, or a reason.
 
@@ -229,10 +223,8 @@ def cells_bound(quotient, counts, lp, y, roots):
     (Fraction or None, str)
     """
     d = reduced_costs(lp, y)
-    # The non-grid columns are named first.
-    neg = sorted((v for v in lp.variables if d[v] < 0), key=lambda v: v.startswith("eta_x:"))
-    if neg:
-        return None, f"reduced cost of {neg[0]} is {d[neg[0]]} < 0"
+    if why := _negative(lp, d):
+        return None, why
     total, a = dual_bound(lp, y), cell_factors(quotient, counts)
     for n, node in quotient.nodes.items():
         dim, r, q = len(node.cls.states), d[f"eta_x:{n}"], roots.get(n, _ZERO)
@@ -259,10 +251,9 @@ def _design_point(nodes, precision, quotient, objective):
 def _feasible(lp, x, quotient):
     """Return the first violated condition of the LP at x, or ''."""
     for n in quotient.nodes:
-        if x[f"fixed_eta_u:{n}"] != lp.eta_u[n]:
-            return f"eta_u of {n} is {x[f'fixed_eta_u:{n}']}, the LP fixes {lp.eta_u[n]}"
-        if lp.eta_x and x[f"fixed_eta_x:{n}"] != lp.eta_x[n]:
-            return f"eta_x of {n} is {x[f'fixed_eta_x:{n}']}, the LP fixes {lp.eta_x[n]}"
+        for name, fixed in (("eta_u", lp.eta_u), ("eta_x", lp.eta_x)):
+            if fixed and x[f"fixed_{name}:{n}"] != fixed[n]:
+                return f"{name} of {n} is {x[f'fixed_{name}:{n}']}, the LP fixes {fixed[n]}"
         if lp.eta_x and not _ZERO < lp.eta_x[n] <= state_span(quotient.nodes[n].cls):
             return f"eta_x of {n} is outside (0, span(X)]"
     for v in lp.variables:
@@ -275,15 +266,13 @@ def _feasible(lp, x, quotient):
     return ""
 
 
-def _multipliers(raw, lp, key):
-    if not isinstance(raw, dict) or len(raw) > len(lp.rows):
-        raise FormatError("multipliers maps LP row ids to \"p/q\" values", key=key,
-                          value=type(raw).__name__)
-    known = {r.id for r in lp.rows}
-    y = {rid: read_rational(value, key=f"{key}.{rid}") for rid, value in raw.items()}
-    bad = next((f"unknown row {r!r}" if r not in known else f"multiplier of {r} is {w} < 0"
-                for r, w in y.items() if r not in known or w < 0), "")
-    return y, bad
+def _rationals(opt, name, most, what, shown=False):
+    """Read optimality.<name>, a table of at most `most` "p/q" values."""
+    raw = opt.get(name)
+    if not isinstance(raw, dict) or len(raw) > most:
+        raise FormatError(f"{name} maps {what} to \"p/q\" values", key=f"optimality.{name}",
+                          value=type(raw).__name__ if shown else None)
+    return {k: read_rational(v, key=f"optimality.{name}.{k}") for k, v in raw.items()}
 
 
 def _ob(subject, holds, reason, **values):
@@ -319,17 +308,16 @@ def check_optimality(payload, quotient, params=None):
         If the ``optimality`` object is malformed.
     """
     opt = payload.get("optimality")
-    if not isinstance(opt, dict) or opt.get("objective") not in OBJECTIVES:
+    objective = opt.get("objective") if isinstance(opt, dict) else None
+    if objective not in OBJECTIVES:
         raise FormatError(f"optimality needs an objective in {list(OBJECTIVES)}",
-                          key="optimality.objective",
-                          value=opt.get("objective") if isinstance(opt, dict) else None)
-    objective = opt["objective"]
-    eta_u = read_rational(opt.get("eta_u", "0"), key="optimality.eta_u")
-    fixed = {"objective": objective, "eta_u": eta_u}   # what explain.py words the verdicts by
+                          key="optimality.objective", value=objective)
     given_name = "eta_x" if objective == "precision" else "precision"
-    fixed[given_name] = read_rational(opt.get(given_name), key=f"optimality.{given_name}")
+    fixed = {"objective": objective}   # what explain.py words the verdicts by
+    for name, default in (("eta_u", "0"), (given_name, None)):
+        fixed[name] = read_rational(opt.get(name, default), key=f"optimality.{name}")
     eta_x, precision = fixed.get("eta_x"), fixed.get("precision")
-    lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=eta_u, precision=precision)
+    lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=fixed["eta_u"], precision=precision)
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
     claimed = fixed["claimed"] = read_rational(opt.get("value"), key="optimality.value")
@@ -347,19 +335,17 @@ def check_optimality(payload, quotient, params=None):
     if not why and value != claimed:
         why = f"the design's {WHAT[objective]} is {value}, the certificate claims {claimed}"
     out = [_ob("design", not why, why, value=value, **fixed)]
-    y, bad = _multipliers(opt.get("multipliers"), lp, "optimality.multipliers")
+    y = _rationals(opt, "multipliers", len(lp.rows), "LP row ids", shown=True)
+    known = {r.id for r in lp.rows}
+    bad = next((f"unknown row {r!r}" if r not in known else f"multiplier of {r} is {w} < 0"
+                for r, w in y.items() if r not in known or w < 0), "")
     if objective == "cells":
-        roots = opt.get("roots")
-        if not isinstance(roots, dict) or len(roots) > len(quotient.nodes):
-            raise FormatError("roots maps node names to \"p/q\" values", key="optimality.roots")
-        q = {n: read_rational(v, key=f"optimality.roots.{n}") for n, v in roots.items()}
+        q = _rationals(opt, "roots", len(quotient.nodes), "node names")
         bound, why = (None, bad) if bad else cells_bound(quotient, counts, lp, y, q)
         return out + [_ob("dual", bound is not None, why, **fixed),
                       _ob("bound", bound is not None and bound <= claimed, "", bound=bound,
                           **fixed)]
-    d = reduced_costs(lp, y)
-    neg = [v for v in lp.variables if d[v] < 0]
-    bad = bad or (f"reduced cost of {neg[0]} is {d[neg[0]]} < 0" if neg else "")
+    bad = bad or _negative(lp, reduced_costs(lp, y))
     bound = dual_bound(lp, y) * (-1 if objective == "grid" else 1)   # min −t ≥ −yᵀb: t ≤ yᵀb
     return out + [_ob("dual", not bad, bad, **fixed),
                   _ob("bound", not bad and not why and bound == claimed,
