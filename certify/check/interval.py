@@ -12,6 +12,7 @@ Lagrange bound), rounded outward to denominators 2^bits.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from fractions import Fraction
@@ -127,28 +128,22 @@ def _log(a):
     return _log_pt(lo if lo > 0 else a[0])[0], _log_pt(hi)[1]
 
 
-_VALUE = {"sin": lambda a: _sincos(a, 0), "cos": lambda a: _sincos(a, 1),
-          "exp": lambda a: (_exp_pt(_out(*a)[0])[0], _exp_pt(_out(*a)[1])[1]), "log": _log, "sqrt": _sqrt,
-          "tanh": _tanh}
-
-
-def _slope(f, a, v):
-    """Return an enclosure of f' over a, given f's enclosure v there."""
-    if f == "sin":
-        return _sincos(a, 1)
-    if f == "cos":
-        s = _sincos(a, 0)
-        return -s[1], -s[0]
-    if f == "exp":
-        return v
-    if f == "tanh":
-        sq = _pow(v, 2)
-        return _ONE - sq[1], _ONE - sq[0]
-    if f == "log":   # a[0] > 0 here
-        return 1 / a[1], 1 / a[0]
+def _dsqrt(a, v):
     if v[0] <= 0:
         raise Undefined("sqrt has an unbounded derivative where its argument reaches 0")
     return 1 / (2 * v[1]), 1 / (2 * v[0])
+
+
+# f -> (its enclosure over a, an enclosure of f' over a given f's enclosure v there);
+# sin(x + k·pi/2) is cos for k = 1 and −sin for k = 2.
+_FUNCTIONS = {
+    "sin": (lambda a: _sincos(a, 0), lambda a, v: _sincos(a, 1)),
+    "cos": (lambda a: _sincos(a, 1), lambda a, v: _sincos(a, 2)),
+    "exp": (lambda a: (_exp_pt(_out(*a)[0])[0], _exp_pt(_out(*a)[1])[1]), lambda a, v: v),
+    "log": (_log, lambda a, v: (1 / a[1], 1 / a[0])),   # a[0] > 0 here
+    "sqrt": (_sqrt, _dsqrt),
+    "tanh": (_tanh, lambda a, v: (_ONE - _pow(v, 2)[1], _ONE - _pow(v, 2)[0])),
+}
 
 
 def _scale(grad, d):
@@ -216,8 +211,9 @@ def jet(node, box, names=()):
         if f == "abs":
             d = (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE)
             return (max(a[0], -a[1], _ZERO), max(-a[0], a[1])), _scale(g, d)
-        v = _VALUE[f](a)
-        return v, _scale(g, _slope(f, a, v)) if g else {}
+        value, slope = _FUNCTIONS[f]
+        v = value(a)
+        return v, _scale(g, slope(a, v)) if g else {}
     (a, ga), (b, gb) = jet(node[1], box, names), jet(node[2], box, names)
     if kind in ("add", "sub"):
         if kind == "sub":
@@ -266,23 +262,21 @@ def internal_boxes(q):
     A class whose in-neighbour's h is undefined on its state set maps to
     the ZeroDivisionError instead of a box.
     """
-    out, ranges = {}, {}
+    out = {}
 
+    @functools.cache   # h_j(X_j) once per source node
     def image(s):
-        if s not in ranges:
-            src = q.nodes[s].cls
-            ranges[s] = [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
-        return ranges[s]
+        src = q.nodes[s].cls
+        return [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
     for name, node in q.nodes.items():
         c = node.cls.name
         if isinstance(out.get(c), ZeroDivisionError):
             continue
         try:
             ivs = slot_hulls(q, name, image)
+            out[c] = ivs if c not in out else tuple(_hull(a, b) for a, b in zip(out[c], ivs))
         except ZeroDivisionError as err:
             out[c] = err
-            continue
-        out[c] = tuple(ivs) if c not in out else tuple(_hull(a, b) for a, b in zip(out[c], ivs))
     return out
 
 
