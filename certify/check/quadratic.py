@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 from math import isqrt, lcm
+from operator import mul
 
 from . import expr, obligations
 from .limits import LIMITS
@@ -95,17 +96,10 @@ def root_up(x):
     return Fraction(r + (r * r != p * q), q)
 
 
-def _mul(X, Y):
-    return [[sum((a * b for a, b in zip(r, c)), Fraction(0)) for c in zip(*Y)] for r in X]
-
-
-def _t(X):
-    return [list(c) for c in zip(*X)]
-
-
 def _gram(P, X):
     """Return XᵀPX."""
-    return _mul(_mul(_t(X), P), X) if X and X[0] else []
+    PX = [[sum(map(mul, r, c), Fraction(0)) for c in zip(*X)] for r in P]
+    return [[sum(map(mul, r, c), Fraction(0)) for c in zip(*PX)] for r in zip(*X)]
 
 
 def _root(cls, name, c, m):
@@ -113,6 +107,13 @@ def _root(cls, name, c, m):
     if m is None:
         return _ob(cls, name, False, f"denominators of more than {MAX_BITS} bits")
     return _ob(cls, name, c >= 0 and c * c >= m, **{name: c, f"{name} needs": root_up(m)})
+
+
+def _psd(cls, name, c, M):
+    """Prove a gain by M ⪰ 0 and c > 0 (ψ̲) or c ≥ 0 (κ)."""
+    pivot = psd(M)
+    ok = pivot is None and (c > 0 if name == "psi_lower" else c >= 0)
+    return _ob(cls, name, ok, **{name: c}, **({} if pivot is None else {"failed pivot": pivot}))
 
 
 def _ob(cls, gain, holds, reason="", **values):
@@ -142,10 +143,9 @@ def prove(cls, P, c, W=None):
     list of Obligation
         One per gain, ids ``gains_dominate_dynamics:<class>.<gain>``.
     """
-    n, dim = len(cls.states), MAX_DIM
-    bad = None
-    if max(n, len(cls.inputs), len(cls.internal)) > dim:
-        bad = f"more than {dim} states, inputs or internal inputs for a quadratic V"
+    n, bad = len(cls.states), None
+    if max(n, len(cls.inputs), len(cls.internal)) > MAX_DIM:
+        bad = f"more than {MAX_DIM} states, inputs or internal inputs for a quadratic V"
     elif not isinstance(P, (tuple, list)) or len(P) != n or any(
             not isinstance(r, (tuple, list)) or len(r) != n for r in P) or any(
             not isinstance(x, Fraction) for r in P for x in r):
@@ -154,11 +154,9 @@ def prove(cls, P, c, W=None):
         bad = "P is not symmetric"
     if bad:
         return [_ob(cls, g, False, bad) for g in _EQUATION]
-    P = [list(r) for r in P]
-    obs, g = [], c.psi_lower
-    pivot = psd([[x - (g * g if i == j else 0) for j, x in enumerate(r)] for i, r in enumerate(P)])
-    obs.append(_ob(cls, "psi_lower", g > 0 and pivot is None, psi_lower=g,
-                   **({} if pivot is None else {"failed pivot": pivot})))
+    P, g = [list(r) for r in P], c.psi_lower
+    obs = [_psd(cls, "psi_lower", g, [[x - (g * g if i == j else 0) for j, x in enumerate(r)]
+                                      for i, r in enumerate(P)])]
     top = vertex_max(P)
     for name in ("psi_upper", "gamma_hat"):
         obs.append(_root(cls, name, getattr(c, name), top))
@@ -167,11 +165,9 @@ def prove(cls, P, c, W=None):
         why = "dynamics not affine in (x, u, w): a quadratic V needs x+ = Ax + Bu + Ew + e"
         obs += [_ob(cls, name, False, why) for name in ("kappa", "rho_w", "rho_u")]
     else:
-        A, k = _matrix(rows, cls.states), c.kappa
-        AtPA = _gram(P, A)
-        pivot = psd([[k * k * p - a for p, a in zip(rp, ra)] for rp, ra in zip(P, AtPA)])
-        obs.append(_ob(cls, "kappa", k >= 0 and pivot is None, kappa=k,
-                       **({} if pivot is None else {"failed pivot": pivot})))
+        AtPA, k = _gram(P, _matrix(rows, cls.states)), c.kappa
+        obs.append(_psd(cls, "kappa", k, [[k * k * p - a for p, a in zip(rp, ra)]
+                                          for rp, ra in zip(P, AtPA)]))
         for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs)):
             m = vertex_max(_gram(P, _matrix(rows, names)))
             obs.append(_root(cls, name, getattr(c, name), m))
@@ -181,5 +177,4 @@ def prove(cls, P, c, W=None):
     else:
         need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
         obs.append(_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need}))
-    order = list(_EQUATION)
-    return sorted(obs, key=lambda o: order.index(o.id.rsplit(".", 1)[1]))
+    return sorted(obs, key=lambda o: list(_EQUATION).index(o.id.rsplit(".", 1)[1]))
