@@ -53,7 +53,7 @@ def _nearest_double(q):
 def _double(text):
     """Return the double nearest to a decimal, exactly."""
     if len(text) > 40 or not _DECIMAL.fullmatch(text):
-        raise FormatError("not a decimal number", value=text[:40])
+        raise FormatError("not a decimal number", value=text)
     return _nearest_double(Fraction(text))
 
 
@@ -115,20 +115,19 @@ class Lines:
             raise FormatError(f"unexpected end of file, expected {what}")
         return line
 
-    def expect(self, tag):
-        self.check(*self.next(tag), tag)
-
-    @staticmethod
-    def check(n, line, tag):
+    def expect(self, tag, comments=False):
+        n, line = self.next(tag)
+        while comments and line.startswith("#SCOTS:"):   # a comment line SCOTS writes
+            n, line = self.next(tag)
         if line != tag:
-            raise FormatError(f"line {n}: expected {tag!r}", value=line[:40])
+            raise FormatError(f"line {n}: expected {tag!r}", value=line)
 
     def block(self, tag):
         self.expect(tag)
         n, line = self.next("#BEGIN:n")
         m = re.fullmatch(r"#BEGIN:([0-9]{1,2})", line)
         if not m:
-            raise FormatError(f"line {n}: expected #BEGIN:n after {tag}", value=line[:40])
+            raise FormatError(f"line {n}: expected #BEGIN:n after {tag}", value=line)
         values = [self.next("a number")[1] for _ in range(int(m.group(1)))]
         self.expect("#END")
         return values
@@ -172,9 +171,8 @@ def parse_scots(text, max_grid=MAX_GRID):
     """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
     lines = text if isinstance(text, Lines) else Lines(io.BytesIO(text.encode("utf-8",
                                                                               "replace")))
-    lines.expect("#SCOTS:v0.2")
-    lines.expect("#TYPE:STATICCONTROLLER")
-    lines.expect("#SCOTS:STATE_SPACE")
+    for tag in ("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER", "#SCOTS:STATE_SPACE"):
+        lines.expect(tag)
     grid = _scots_grid(lines, "state space", max_grid)
     lines.expect("#SCOTS:INPUT_SPACE")
     ugrid = _scots_grid(lines, "input space")
@@ -182,15 +180,12 @@ def parse_scots(text, max_grid=MAX_GRID):
         raise FormatError(f"more than {MAX_INPUTS} inputs", value=ugrid.size)
     inputs = tuple(ugrid.point(j) for j in range(ugrid.size))
     lines.expect("#TYPE:WINNINGDOMAIN")
-    n, line = lines.next("#MATRIX:DATA")
-    while line.startswith("#SCOTS:"):          # a comment line SCOTS writes
-        n, line = lines.next("#MATRIX:DATA")
-    lines.check(n, line, "#MATRIX:DATA")
+    lines.expect("#MATRIX:DATA", comments=True)
     n, line = lines.next("#BEGIN:N M")
     m = re.fullmatch(r"#BEGIN:([0-9]{1,9})\s+([0-9]{1,5})", line)
     if not m or int(m.group(1)) != grid.size or int(m.group(2)) != ugrid.size:
         raise FormatError(f"line {n}: expected #BEGIN:{grid.size} {ugrid.size} "
-                          "(grid points and inputs)", value=line[:40])
+                          "(grid points and inputs)", value=line)
     lines.most = n + grid.size + MAX_HEADER_LINES      # one line per grid point at most
     winning = {}
     while True:
@@ -199,17 +194,16 @@ def parse_scots(text, max_grid=MAX_GRID):
             break
         fields = line.split()
         if not all(re.fullmatch(r"[0-9]{1,9}", f) for f in fields) or len(fields) > ugrid.size + 1:
-            raise FormatError(f"line {n}: expected 'state input input ...' indices",
-                              value=line[:40])
+            raise FormatError(f"line {n}: expected 'state input input ...' indices", value=line)
         i, allowed = int(fields[0]), sorted({int(f) for f in fields[1:]})
         if i >= grid.size or i in winning or any(j >= ugrid.size for j in allowed) \
                 or len(allowed) != len(fields) - 1:
             raise FormatError(f"line {n}: state index out of range, repeated, or bad inputs",
-                              value=line[:40])
+                              value=line)
         if allowed:
             winning[i] = tuple(allowed)
     extra = lines.read()
     if extra is not None:
-        raise FormatError(f"line {extra[0]}: unexpected text after #END", value=extra[1][:40])
+        raise FormatError(f"line {extra[0]}: unexpected text after #END", value=extra[1])
     return Controller("scots", None, None, None, grid, inputs, winning)
 
