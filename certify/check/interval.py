@@ -191,9 +191,8 @@ def jet(node, box, names=()):
         return (node[1], node[1]), {}
     if kind == "var":
         return box[node[1]], ({node[1]: (_ONE, _ONE)} if node[1] in names else {})
-    if kind == "neg":
-        (lo, hi), g = jet(node[1], box, names)
-        return (-hi, -lo), _scale(g, (-_ONE, -_ONE))
+    if kind == "neg":   # as 0 − a: the same intervals
+        return jet(("sub", ("num", _ZERO), node[1]), box, names)
     if kind == "pow":
         (a, g), k = jet(node[1], box, names), node[2]
         return _pow(a, k), _scale(g, _mul((k, k), _pow(a, k - 1))) if k else {}
