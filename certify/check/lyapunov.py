@@ -109,18 +109,18 @@ def prove(cls, coef, W):
     """
     from .obligations import _ob   # here: obligations imports us
     ob = partial(_ob, "gains_dominate_dynamics", cls.name)
-    kind = cls.lyapunov["kind"] if isinstance(cls.lyapunov, dict) else \
-        "inf_norm" if cls.lyapunov == "inf_norm" else None
+    lyap = cls.lyapunov if isinstance(cls.lyapunov, dict) else \
+        {"kind": "inf_norm" if cls.lyapunov == "inf_norm" else None}
+    kind = lyap["kind"]
     if kind == "quadratic":
         from . import quadratic   # here: quadratic imports obligations, which imports us
-        return quadratic.prove(cls, cls.lyapunov["P"], coef, W)
+        return quadratic.prove(cls, lyap["P"], coef, W)
     if W is None:
         return [ob(False, "W is unknown: an in-neighbour's output map is undefined on its "
                    "state set")]
     if kind == "auto":
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
-    c = cls.lyapunov.get("weights") if isinstance(cls.lyapunov, dict) else None
-    c = c or (Fraction(1),) * len(cls.states)
+    c = lyap.get("weights") or (Fraction(1),) * len(cls.states)
     try:
         b = interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
     except SpecError as err:
@@ -128,10 +128,9 @@ def prove(cls, coef, W):
     needs = _needs(cls, b, c)
     if kind is None:   # an expression V other than the inf-norm: only ell is V-free
         needs = {"ell": needs["ell"]}
-    bad = [g for g, v in needs.items() if (getattr(coef, g) > v if g == "psi_lower"
-                                           else getattr(coef, g) < v)]
-    vals = {g: getattr(coef, g) for g in needs}
-    vals.update((f"{g} needs", v) for g, v in needs.items())
+    have = {g: getattr(coef, g) for g in needs}
+    bad = [g for g, v in needs.items() if (have[g] > v if g == "psi_lower" else have[g] < v)]
+    vals = {**have, **{f"{g} needs": v for g, v in needs.items()}}
     return [ob(False if bad else None if kind is None else True,
                "" if kind else "V is not the inf-norm distance (psi, gamma_hat, kappa, rho "
                "unverified)", **vals)]
