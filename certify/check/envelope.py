@@ -189,14 +189,12 @@ def load_public_key(pem):
     than a general parser, and it spares importing one.
     """
     from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PublicKey
-    lines = pem.decode("ascii", "replace").strip().splitlines()
-    body = b""
-    if len(lines) >= 3 and lines[0].strip() == "-----BEGIN PUBLIC KEY-----" \
-            and lines[-1].strip() == "-----END PUBLIC KEY-----":
-        try:
-            body = base64.b64decode("".join(x.strip() for x in lines[1:-1]), validate=True)
+    lines, body = [x.strip() for x in pem.decode("ascii", "replace").strip().splitlines()], b""
+    if lines[:1] + lines[-1:] == ["-----BEGIN PUBLIC KEY-----", "-----END PUBLIC KEY-----"]:
+        try:   # an empty body (two lines) is refused by its length below
+            body = base64.b64decode("".join(lines[1:-1]), validate=True)
         except (binascii.Error, ValueError):
-            body = b""
+            pass
     if len(body) != len(_SPKI_ED25519) + 32 or not body.startswith(_SPKI_ED25519):
         raise FormatError("not an Ed25519 PEM public key", fix="pass the certify.pub that "
                           "certify keygen wrote")
