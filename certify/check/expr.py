@@ -140,10 +140,9 @@ class _Parser:
             return ("var", value)
         if value not in FUNCTIONS:
             self.fail(f"unknown function {value!r} (allowed: {', '.join(FUNCTIONS)})")
-        self.take("(")
-        args = [self.expr(depth + 1)]
-        while self.peek() == ("op", ","):
-            self.take()
+        args = []
+        while not args or self.peek() == ("op", ","):
+            self.take()   # the "(", then each ","
             args.append(self.expr(depth + 1))
         self.take(")")
         if FUNCTIONS[value] is not None and len(args) != FUNCTIONS[value]:
