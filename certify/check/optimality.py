@@ -162,10 +162,8 @@ def reduced_costs(lp, y):
     """Return c + Aᵀy per variable, y keyed by row id."""
     d = {v: lp.objective.get(v, _ZERO) for v in lp.variables}
     for row in lp.rows:
-        w = y.get(row.id, _ZERO)
-        if w:
-            for v, a in row.coeffs:
-                d[v] += w * a
+        for v, a in row.coeffs:
+            d[v] += y.get(row.id, _ZERO) * a
     return d
 
 
