@@ -188,10 +188,8 @@ def parse_scots(text, max_grid=MAX_GRID):
                           "(grid points and inputs)", value=line)
     lines.most = n + grid.size + MAX_HEADER_LINES      # one line per grid point at most
     winning = {}
-    while True:
-        n, line = lines.next("#END")
-        if line == "#END":
-            break
+    while (row := lines.next("#END"))[1] != "#END":
+        n, line = row
         fields = line.split()
         if not all(re.fullmatch(r"[0-9]{1,9}", f) for f in fields) or len(fields) > ugrid.size + 1:
             raise FormatError(f"line {n}: expected 'state input input ...' indices", value=line)
@@ -202,8 +200,7 @@ def parse_scots(text, max_grid=MAX_GRID):
                               value=line)
         if allowed:
             winning[i] = tuple(allowed)
-    extra = lines.read()
-    if extra is not None:
+    if (extra := lines.read()) is not None:
         raise FormatError(f"line {extra[0]}: unexpected text after #END", value=extra[1])
     return Controller("scots", None, None, None, grid, inputs, winning)
 
