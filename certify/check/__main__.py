@@ -35,8 +35,7 @@ def main(argv=None):
         print(f"  {problem}")
     for ob in verdict.obligations:
         if ob.holds is not True:
-            word = "fails" if ob.holds is False else "unverified"
-            print(f"  {ob.id} {ob.equation} {word}")
+            print(f"  {ob.id} {ob.equation} {'fails' if ob.holds is False else 'unverified'}")
     return 1
 
 
