@@ -100,8 +100,7 @@ def _sincos(a, shift):
     lo, hi = a
     if hi - lo >= 2 * PI[0] or max(-lo, hi) > _TRIG_MAX:
         return -_ONE, _ONE
-    (l1, h1), (l2, h2) = _sincos_pt(lo, shift), _sincos_pt(hi, shift)
-    out = [min(l1, l2), max(h1, h2)]
+    out = list(_hull(_sincos_pt(lo, shift), _sincos_pt(hi, shift)))
     for j in range(math.floor(lo / _HALF_PI[1]) - 2, math.ceil(hi / _HALF_PI[0]) + 3):
         c = sorted((j * _HALF_PI[0], j * _HALF_PI[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
         if (j + shift) % 2 and c[1] >= lo and c[0] <= hi:

@@ -35,8 +35,7 @@ def exact_keys(value, key, required, optional=(), *, what=None, error=SpecError,
     missing one.
     """
     value = table(value, key, error, cls)
-    known = set(required) | set(optional)
-    extra, missing = sorted(set(value) - known), sorted(set(required) - set(value))
+    extra, missing = sorted(set(value) - {*required, *optional}), sorted(set(required) - set(value))
     if what and (extra or missing):
         raise error(what, key=key, cls=cls, value=sorted(value)[:12], fix=fix, equation=equation)
     if extra or missing:
