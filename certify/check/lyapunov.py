@@ -66,10 +66,7 @@ def read_lyapunov(raw, key, cls, states):
 def read_proof(raw, key, cls, names):
     """Read ``proof = {splits = {name: [breakpoints]}}``."""
     raw = exact_keys(raw, key, ("splits",), cls=cls)
-    splits = table(raw["splits"], f"{key}.splits", cls=cls)
-    unknown = sorted(set(splits) - set(names))
-    if unknown:
-        raise SpecError(f"unknown variable {unknown[0][:40]!r}", key=f"{key}.splits", cls=cls,
+    splits = exact_keys(raw["splits"], f"{key}.splits", (), names, cls=cls, noun="variable",
                         fix=f"split only {list(names)}")
     return {"splits": {n: tuple(read_decimal(v, f"{key}.splits.{n}") for v in
                                 listing(p, f"{key}.splits.{n}", interval.LIMITS["sub_boxes"] + 1,

@@ -27,19 +27,20 @@ def listing(value, key, most, what="entries", error=SpecError, cls=None):
 
 
 def exact_keys(value, key, required, optional=(), *, what=None, error=SpecError,
-               cls=None, fix=None, equation=None):
+               cls=None, fix=None, equation=None, noun="key"):
     """Return a table whose keys are `required` and some of `optional`.
 
     Raises `error`: with `what`, that sentence and the keys found;
-    otherwise naming the first unknown key (with `fix`), else the first
-    missing one.
+    otherwise naming the first unknown key (with `fix`; `noun` says what
+    a key is, its name cut to 40 characters), else the first missing one.
     """
     value = table(value, key, error, cls)
     extra, missing = sorted(set(value) - {*required, *optional}), sorted(set(required) - set(value))
     if what and (extra or missing):
         raise error(what, key=key, cls=cls, value=sorted(value)[:12], fix=fix, equation=equation)
     if extra or missing:
-        raise error(f"unknown key {extra[0]!r}" if extra else f"missing key {missing[0]!r}",
+        raise error(f"unknown {noun} {str(extra[0])[:40]!r}" if extra else
+                    f"missing {noun} {missing[0]!r}",
                     key=key, cls=cls, fix=fix if extra else None)
     return value
 
