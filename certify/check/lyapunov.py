@@ -38,10 +38,10 @@ def read_lyapunov(raw, key, cls, states):
     the weights by state name, for the certificate.
     """
     kind = table(raw, key, cls=cls).get("kind")
-    extra = {"weighted_inf_norm": ("weights",), "quadratic": ("P",)}.get(kind, ())
-    if kind not in KIND_NAMES:
+    if kind not in KIND_NAMES:   # before any lookup by kind: a list is no dict key
         raise SpecError(f"unknown lyapunov kind {str(kind)[:40]!r}", key=f"{key}.kind", cls=cls,
                         fix=f"use one of {list(KIND_NAMES)}")
+    extra = {"weighted_inf_norm": ("weights",), "quadratic": ("P",)}.get(kind, ())
     exact_keys(raw, key, ("kind",) + extra, cls=cls)
     if kind == "weighted_inf_norm":
         w = exact_keys(raw["weights"], f"{key}.weights", states, cls=cls,
