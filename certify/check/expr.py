@@ -171,8 +171,7 @@ def parse(text):
     if not isinstance(text, str):
         raise SpecError("an expression must be a string", value=repr(text)[:40])
     if len(text) > MAX_TEXT:
-        raise SpecError(f"expression longer than {MAX_TEXT} characters",
-                        value=text[:30] + "...")
+        raise SpecError(f"expression longer than {MAX_TEXT} characters", value=text[:30] + "...")
     p = _Parser(text)
     node = p.expr(0)
     if p.peek()[0] != "end":

@@ -169,8 +169,7 @@ def _scots_grid(lines, what, most=MAX_GRID):
 
 def parse_scots(text, max_grid=MAX_GRID):
     """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
-    lines = text if isinstance(text, Lines) else Lines(io.BytesIO(text.encode("utf-8",
-                                                                              "replace")))
+    lines = text if isinstance(text, Lines) else Lines(io.BytesIO(text.encode("utf-8", "replace")))
     for tag in ("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER", "#SCOTS:STATE_SPACE"):
         lines.expect(tag)
     grid = _scots_grid(lines, "state space", max_grid)
