@@ -200,11 +200,9 @@ def jet(node, box, names=()):
         if f in ("max", "min"):
             pick = max if f == "max" else min
             v = pick(a[0] for a, _ in args), pick(a[1] for a, _ in args)
-            grad = None   # the hull of the gradients of every argument that may be active
-            for a, g in args:
-                if (a[1] >= v[0]) if f == "max" else (a[0] <= v[1]):
-                    grad = g if grad is None else _merge(_hull, grad, g)
-            return v, grad
+            # The hull of the gradients of every argument that may be active (one is).
+            active = [g for a, g in args if ((a[1] >= v[0]) if f == "max" else (a[0] <= v[1]))]
+            return v, functools.reduce(functools.partial(_merge, _hull), active)
         a, g = args[0]
         if f == "abs":
             d = (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE)
