@@ -278,11 +278,8 @@ def internal_boxes(q):
 
 def slot_hulls(q, name, image):
     """Return per internal-input slot the hull of image(source)."""
-    out = []
-    for sources in q.slot_sources(name):
-        images = [image(s) for s in sources]
-        out += [(min(a for a, _ in col), max(b for _, b in col)) for col in zip(*images)]
-    return tuple(out)
+    return tuple(functools.reduce(_hull, col) for sources in q.slot_sources(name)
+                 for col in zip(*(image(s) for s in sources)))
 
 
 def class_box(cls, W):
