@@ -53,16 +53,14 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
         if abs(value) >= _TOO_BIG:
             raise _too_big(error, key, None)
         return Fraction(value)
-    # No strip: a number with spaces is refused.
-    m = _RATIONAL.fullmatch(value) if len(value) <= 2 * MAX_DIGITS + 2 else None
-    if m:
+    if len(value) > 2 * MAX_DIGITS + 2:
+        raise _too_big(error, key, value)
+    if m := _RATIONAL.fullmatch(value):   # no strip: a number with spaces is refused
         if max(len(m[1]), len(m[2] or "")) > MAX_DIGITS:
             raise _too_big(error, key, value)
         if m[2] is not None and int(m[2]) == 0:
             raise error("zero denominator", key=key, value=value)
         return Fraction(int(m[1]) * (-1 if value[0] == "-" else 1), int(m[2] or 1))
-    if len(value) > 2 * MAX_DIGITS + 2:
-        raise _too_big(error, key, value)
     if decimals and _DECIMAL.fullmatch(value):   # 1e999 is short text but 1000 digits
         out = Fraction(value)
         if max(abs(out.numerator), out.denominator) < _TOO_BIG:
