@@ -299,9 +299,8 @@ def _affine(node):
         return _scale(b, ca) if ca is not None else _scale(a, cb) if cb is not None else False
     if a is False or b is False:
         return False
-    out = dict(a)
-    for n, c in b.items():
-        out[n] = out.get(n, 0) + (c if kind == "add" else -c)
+    b = b if kind == "add" else _scale(b, -1)
+    out = {n: a.get(n, 0) + b.get(n, 0) for n in {**a, **b}}
     return {n: c for n, c in out.items() if c}
 
 
