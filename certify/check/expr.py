@@ -178,8 +178,7 @@ def parse(text):
         p.fail(f"unexpected {str(p.peek()[1])!r}")
     if _height(node) > MAX_HEIGHT:
         p.fail(f"tree deeper than {MAX_HEIGHT} (split a long sum or product)")
-    why = guard(node)
-    if why:
+    if why := guard(node):
         raise SpecError(f"expression too costly to expand ({why}) in expression {text!r}",
                         fix="use a lower power or fewer terms (docs/limits.md lists the limits)")
     return node
