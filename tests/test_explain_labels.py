@@ -47,7 +47,7 @@ def test_a_bilinear_class_names_the_derivative_bounds():
 def test_a_quadratic_v_names_the_vertex_maxima():
     v = _verdict("platoon", "1/2")
     text = describe(_gd(v, "follower.rho_w"), v.quotient)
-    assert "(√ of the vertex max of DᵀPD)" in text and text.startswith("(17) holds")
+    assert "(√ of the vertex max of DᵀPD)" in text and text.startswith("(16)–(18) holds")
     assert "√ of the vertex max of P" in detail(_gd(v, "follower.psi_upper"), v.quotient)
 
 

@@ -40,8 +40,8 @@ KIND = "gains_dominate_dynamics"
 _ROOT_SCALE = 10 ** 6
 MAX_BITS = 1 << 15   # of the common denominator a vertex maximum works over
 MAX_DIM = LIMITS["quadratic_dim"]   # states, inputs or internal inputs
-_EQUATION = {"psi_lower": "(16)", "psi_upper": "(16)", "kappa": "(17)", "rho_w": "(17)",
-             "rho_u": "(17)", "gamma_hat": "(18)", "ell": "(10)"}
+# One obligation per gain, in this order, each of the kind's (16)–(18) (the id names the gain).
+_GAINS = ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat", "ell")
 
 
 def psd(M):
@@ -117,7 +117,7 @@ def _psd(cls, name, c, M):
 
 
 def _ob(cls, gain, holds, reason="", **values):
-    return obligations.Obligation(f"{KIND}:{cls.name}.{gain}", KIND, _EQUATION[gain], holds,
+    return obligations.Obligation(f"{KIND}:{cls.name}.{gain}", KIND, obligations.KINDS[KIND], holds,
                                   reason, values)
 
 
@@ -153,7 +153,7 @@ def prove(cls, P, c, W=None):
     elif any(P[i][j] != P[j][i] for i in range(n) for j in range(i)):
         bad = "P is not symmetric"
     if bad:
-        return [_ob(cls, g, False, bad) for g in _EQUATION]
+        return [_ob(cls, g, False, bad) for g in _GAINS]
     P, g = [list(r) for r in P], c.psi_lower
     obs = [_psd(cls, "psi_lower", g, [[x - (g * g if i == j else 0) for j, x in enumerate(r)]
                                       for i, r in enumerate(P)])]
@@ -177,4 +177,4 @@ def prove(cls, P, c, W=None):
     else:
         need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
         obs.append(_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need}))
-    return sorted(obs, key=lambda o: list(_EQUATION).index(o.id.rsplit(".", 1)[1]))
+    return sorted(obs, key=lambda o: _GAINS.index(o.id.rsplit(".", 1)[1]))

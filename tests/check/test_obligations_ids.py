@@ -62,9 +62,6 @@ def test_every_id_is_kind_colon_subject():
             assert re.fullmatch(rf"{o.kind}:[\w.+<:-]+", o.id), o.id
 
 
-@pytest.mark.xfail(strict=True, reason="drift: certify/check/quadratic.py gives each gain's "
-                   "obligation its own equation ((16), (17), (18), (10)) under the kind "
-                   "gains_dominate_dynamics, which KINDS and proofs/ state as (16)–(18)")
 def test_a_quadratic_v_states_the_equations_proofs_states():
     pairs = {(o.kind, o.equation) for o in _verdict(*CASES[0]).obligations}
     assert pairs <= proofs.obligation_pairs() | {("optimality", None)}

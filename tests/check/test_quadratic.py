@@ -120,7 +120,9 @@ def test_road_traffic_class_with_P_one_proves_the_case_study_gains():
     good = coef(kappa=F(17, 30), rho_w=F(3, 10), rho_u=5)
     obs = prove(cls, mat([[1]]), good)
     assert all(o.holds for o in obs), obs
-    assert [o.equation for o in obs] == ["(16)", "(16)", "(17)", "(17)", "(17)", "(18)", "(10)"]
+    assert [o.equation for o in obs] == ["(16)–(18)"] * 7
+    assert [o.id.rsplit(".", 1)[1] for o in obs] == ["psi_lower", "psi_upper", "kappa", "rho_w",
+                                                      "rho_u", "gamma_hat", "ell"]
     assert obs[0].id == "gains_dominate_dynamics:c.psi_lower" and obs[0].kind == "gains_dominate_dynamics"
     for lie, gain in ((dict(kappa=F(16, 30)), "kappa"), (dict(rho_w=F(29, 100)), "rho_w"),
                       (dict(rho_u=F(49, 10)), "rho_u"), (dict(psi_upper=F(99, 100)), "psi_upper"),

@@ -53,13 +53,13 @@ def _set_p(i, j, value):
 
 @pytest.mark.parametrize("edit, failed, equations", [
     # a changed diagonal entry of P: κ²P − AᵀPA and P − ψ̲²I lose their LDLᵀ
-    (_set_p(0, 0, "10"), {"kappa", "psi_lower"}, {"(17)", "(16)"}),
+    (_set_p(0, 0, "10"), {"kappa", "psi_lower"}, {"(16)–(18)"}),
     # a changed off-diagonal entry (kept symmetric): κ²P − AᵀPA has a zero pivot
-    (_set_p(0, 1, "3"), {"kappa"}, {"(17)"}),
+    (_set_p(0, 1, "3"), {"kappa"}, {"(16)–(18)"}),
     # κ below what P proves
-    (lambda c: c["gains"].__setitem__("kappa", "(43/50)*r"), {"kappa"}, {"(17)"}),
+    (lambda c: c["gains"].__setitem__("kappa", "(43/50)*r"), {"kappa"}, {"(16)–(18)"}),
     # ρ_w below the vertex maximum of EᵀPE
-    (lambda c: c["gains"].__setitem__("rho_w", "(3/100)*r"), {"rho_w"}, {"(17)"}),
+    (lambda c: c["gains"].__setitem__("rho_w", "(3/100)*r"), {"rho_w"}, {"(16)–(18)"}),
 ])
 def test_a_resigned_lie_names_the_gain_and_its_equation(edit, failed, equations):
     v = _resigned(edit)
