@@ -326,8 +326,9 @@ def normalize(network):
             "input_set": _rationals(c.input_set, c.inputs),
             "safe_set": _rationals(c.safe_set, c.states),
             "lyapunov": lyap if lyap == INF_NORM else _lyapunov_text(lyap)
-            if isinstance(lyap, dict) else to_text(lyap),
-            "gains": {g: to_text(t) for g, t in c.gains.items()}}
+            if isinstance(lyap, dict) else to_text(lyap)}
+        if c.gains is not None:   # omitted: a spec whose gains load_spec derives
+            classes[name]["gains"] = {g: to_text(t) for g, t in c.gains.items()}
         if c.parameters:
             classes[name]["parameters"] = list(c.parameters)
         if c.proof:

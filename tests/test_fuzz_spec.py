@@ -270,8 +270,15 @@ def test_a_list_as_a_name_gets_a_clear_error(where):
     assert only_clear_errors(_load_and_fold, data) is None
 
 
+def _without_gains(cls):
+    data = copy.deepcopy(CASE)
+    del data["classes"][cls]["gains"]
+    return data
+
+
 @example({"classes": {}, "subnetworks": {}})
 @example({"classes": {"a": None}})
+@example(_without_gains("odd"))   # found by fuzzing: normalize read the gains load_spec derives
 @example([])
 @example({"links": [{"source": "G1:1", "target": "G1", "cell": 0}] * 2})
 @FUZZ
