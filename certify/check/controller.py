@@ -67,6 +67,7 @@ MAX_JSON_BYTES = 8 << 20   # a certify controller, parsed whole
 MAX_GRID = 10_000_000      # grid points of one controller
 MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
+MAX_MEMO = 1 << 16         # summand enclosures kept (`_Image`)
 REFINE = 16                # a controller's grid points per point of the certificate's
 # Offence kind -> the hypothesis of the controller Proposition it refutes
 # (proofs/controller.py; the drift test keeps the two equal). The other
@@ -321,11 +322,25 @@ def internal_box(quotient, name):
     return slot_hulls(quotient, name, image)
 
 
+def _summands(tree, sign=1):
+    """Return a tree's summands as (sign, tree), splitting + and −."""
+    if tree[0] in ("add", "sub"):
+        return _summands(tree[1], sign) + _summands(tree[2], -sign if tree[0] == "sub" else sign)
+    return _summands(tree[1], -sign) if tree[0] == "neg" else [(sign, tree)]
+
+
 class _Image:
-    """The image hull of a cell under f, with the affine forms read once."""
+    """The image hull of a cell under f, for a box of inputs.
+
+    An affine component is hulled exactly from its coefficients. Any
+    other is enclosed summand by summand: `expr.interval` of a sum is the
+    sum of its summands' enclosures, so this is the enclosure of the
+    whole tree, and each summand's is kept per box of the names it reads
+    (``sin(v)`` once per row of cells, ``u/10`` once per input).
+    """
 
     def __init__(self, cls, wbox):
-        self.cls, self.wbox, self.forms = cls, wbox, []
+        self.cls, self.wbox, self.forms, self.sums, self.memo = cls, wbox, [], [], {}
         for tree in cls.dynamics:
             aff = expr.affine(tree, cls.states + cls.inputs + cls.internal)
             # The internal inputs add a fixed interval: fold it into the constant.
@@ -333,18 +348,27 @@ class _Image:
                                        [aff[0][n] for n in cls.inputs],
                                        _hull(((aff[0][n], ab) for n, ab in
                                               zip(cls.internal, wbox)), aff[1])))
+            self.sums.append(None if aff else [(sign, t, sorted(expr.free_names(t)))
+                                               for sign, t in _summands(tree)])
 
-    def __call__(self, cell, u):
+    def __call__(self, cell, ubox):
+        box = dict(zip(self.cls.states, cell))
+        box.update(zip(self.cls.inputs, ubox))
+        box.update(zip(self.cls.internal, self.wbox))
         out = []
-        for tree, form in zip(self.cls.dynamics, self.forms):
-            if form is None:
-                box = dict(zip(self.cls.states, cell))
-                box.update((n, (v, v)) for n, v in zip(self.cls.inputs, u))
-                box.update(zip(self.cls.internal, self.wbox))
-                out.append(expr.interval(tree, box))
-            else:
-                shift = sum((c * v for c, v in zip(form[1], u)), Fraction(0))
-                out.append(_hull(zip(form[0], cell), form[2][0] + shift, form[2][1] + shift))
+        for form, terms in zip(self.forms, self.sums):
+            if form:
+                out.append(_hull(zip(form[0], cell), *_hull(zip(form[1], ubox), *form[2])))
+                continue
+            lo = hi = Fraction(0)
+            for sign, tree, names in terms:
+                key = (id(tree), *(box[n] for n in names))   # the tree lives as long as cls
+                if (ab := self.memo.get(key)) is None:
+                    if len(self.memo) > MAX_MEMO:
+                        self.memo.clear()
+                    ab = self.memo[key] = expr.interval(tree, box)
+                lo, hi = (lo + ab[0], hi + ab[1]) if sign > 0 else (lo - ab[1], hi - ab[0])
+            out.append((lo, hi))
         return tuple(out)
 
     def integer_forms(self, grid, u):
@@ -385,7 +409,7 @@ def image_box(cls, cell, u, wbox):
     tuple of (Fraction, Fraction)
         Exact for affine f (the interval hull), a sound enclosure otherwise.
     """
-    return _Image(cls, wbox)(cell, u)
+    return _Image(cls, wbox)(cell, [(v, v) for v in u])
 
 
 def _cover(image, eta):
@@ -577,7 +601,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
     def offence(i, j):
         u = controller.inputs[j]
         try:
-            image = image_of(grid.cell(i), u)
+            image = image_of(grid.cell(i), [(v, v) for v in u])
         except ZeroDivisionError:
             return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)
@@ -588,6 +612,12 @@ def check_controller(network, node, parameters, controller, quotient=None):
             return fail("image", "not_winning", i, u, image, grid.ravel(bad),
                         meets=tuple(b * e for b, e in zip(bad, grid.eta)))
         return None
+
+    def fits(i, ubox):
+        try:
+            return counts.full(_cover(image_of(grid.cell(i), ubox), grid.eta))
+        except ZeroDivisionError:
+            return False
 
     # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
     forms = None if None in image_of.forms else \
@@ -601,8 +631,12 @@ def check_controller(network, node, parameters, controller, quotient=None):
                 _join(_int_cover(forms[j], first), _int_cover(forms[j], last)))
                 for j in allowed):
             continue
+        # Else one enclosure for all the allowed inputs decides most cells.
+        ubox = [(min(c), max(c)) for c in zip(*(controller.inputs[j] for j in allowed))]
         for i in range(lo, hi + 1):
             ks = (first[0] + i - lo,) + first[1:]
+            if not forms and fits(i, ubox):
+                continue
             for j in allowed:
                 if not (forms and counts.full(_int_cover(forms[j], ks))) and \
                         (bad := offence(i, j)):
