@@ -235,50 +235,46 @@ def parse_certify(text, max_grid=MAX_GRID):
                      "controller JSON", MAX_JSON_BYTES)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise FormatError(f"not a {FORMAT} file", key="format",
-                          value=repr(data.get("format") if isinstance(data, dict) else data)[:40])
+                          value=repr(data.get("format") if isinstance(data, dict) else data))
     need = {"format", "node", "class", "payload_sha256", "states", "inputs", "grid",
             "input_values", "winning"}
     exact_keys(data, None, need, what=f"expected exactly the keys {sorted(need)}",
                error=FormatError)
     for key in ("node", "class", "payload_sha256"):
         if not isinstance(data[key], str) or len(data[key]) > 200:
-            raise FormatError("expected a string", key=key, value=repr(data[key])[:40])
-    grid_raw = data["grid"]
-    if not isinstance(grid_raw, dict) or set(grid_raw) != {"eta", "first", "count"}:
+            raise FormatError("expected a string", key=key, value=repr(data[key]))
+    raw = data["grid"]
+    if not isinstance(raw, dict) or set(raw) != {"eta", "first", "count"}:
         raise FormatError("grid is {eta, first, count}", key="grid")
-    eta = [read_rational(v, key="grid.eta") for v in _list(grid_raw["eta"], "grid.eta", MAX_DIM)]
-    first = [_int(v, "grid.first", -(1 << 62), 1 << 62)
-             for v in _list(grid_raw["first"], "grid.first", MAX_DIM)]
-    count = [_int(v, "grid.count", 1, MAX_GRID)
-             for v in _list(grid_raw["count"], "grid.count", MAX_DIM)]
-    grid = check_grid(eta, first, count, max_grid)
+    eta, first, count = (_list(raw[k], f"grid.{k}", MAX_DIM) for k in ("eta", "first", "count"))
+    grid = check_grid([read_rational(v, key="grid.eta") for v in eta],
+                      [_int(v, "grid.first", -(1 << 62), 1 << 62) for v in first],
+                      [_int(v, "grid.count", 1, MAX_GRID) for v in count], max_grid)
     rows = [tuple(read_rational(v, key="input_values") for v in _list(r, "input_values", 64))
             for r in _list(data["input_values"], "input_values", MAX_INPUTS)]
-    if not 1 <= len(rows) <= MAX_INPUTS:
+    if not rows:
         raise FormatError(f"a controller has 1 to {MAX_INPUTS} inputs", key="input_values")
     width = len(_list(data["inputs"], "inputs", 64))
     if any(len(r) != width for r in rows) or len(set(rows)) != len(rows):
         raise FormatError("input values must be distinct vectors of one length",
                           key="input_values")
-    inputs = tuple(rows)
-    if len(_list(data["states"], "states", MAX_DIM)) != len(eta):
+    if len(_list(data["states"], "states", MAX_DIM)) != len(grid.eta):
         raise FormatError("one grid dimension per state", key="states")
     winning, last = {}, -1
     for run in _list(data["winning"], "winning", MAX_GRID):
         if not isinstance(run, list) or len(run) != 3:
             raise FormatError("a winning run is [first cell, last cell, [inputs]]",
-                              key="winning", value=repr(run)[:40])
+                              key="winning", value=repr(run))
         lo = _int(run[0], "winning", last + 1, grid.size - 1)
-        hi = _int(run[1], "winning", lo, grid.size - 1)
-        allowed = tuple(_int(j, "winning", 0, len(inputs) - 1)
-                        for j in _list(run[2], "winning", len(inputs)))
+        last = _int(run[1], "winning", lo, grid.size - 1)
+        allowed = tuple(_int(j, "winning", 0, len(rows) - 1)
+                        for j in _list(run[2], "winning", len(rows)))
         if not allowed or list(allowed) != sorted(set(allowed)):
             raise FormatError("a run allows a non-empty, sorted set of inputs", key="winning",
-                              value=repr(run)[:40])
-        winning.update(dict.fromkeys(range(lo, hi + 1), allowed))
-        last = hi
+                              value=repr(run))
+        winning.update(dict.fromkeys(range(lo, last + 1), allowed))
     return Controller("certify", data["node"], data["class"], data["payload_sha256"],
-                      grid, inputs, winning)
+                      grid, tuple(rows), winning)
 
 
 # -- the exact check --------------------------------------------------------
@@ -296,12 +292,32 @@ def _join(p, q):
     return [(min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(p, q)]
 
 
+def _summands(tree, sign=1):
+    """Return a tree's summands as (sign, tree), splitting + and −."""
+    if tree[0] in ("add", "sub"):
+        return _summands(tree[1], sign) + _summands(tree[2], -sign if tree[0] == "sub" else sign)
+    return _summands(tree[1], -sign) if tree[0] == "neg" else [(sign, tree)]
+
+
+def _split(tree, names):
+    """Return the affine summands of a tree as one form, and the others."""
+    coef, const, rest = dict.fromkeys(names, Fraction(0)), Fraction(0), []
+    for sign, t in _summands(tree):
+        aff = expr.affine(t, names)
+        if aff is None:
+            rest.append((sign, t))
+            continue
+        const += sign * aff[1]
+        for n, c in aff[0].items():
+            coef[n] += sign * c
+    return coef, const, rest
+
+
 def _range(tree, names, box):
-    """Return the exact hull of an affine tree over a box, else an enclosure."""
-    aff = expr.affine(tree, names)
-    if aff is None:
-        return expr.interval(tree, box)
-    return _hull(((c, box[n]) for n, c in aff[0].items()), aff[1])
+    """Return the exact hull of the affine summands plus an enclosure of the rest."""
+    coef, const, rest = _split(tree, names)
+    return _hull([(c, box[n]) for n, c in coef.items()] +
+                 [(sign, expr.interval(t, box)) for sign, t in rest], const)
 
 
 def internal_box(quotient, name):
@@ -322,54 +338,43 @@ def internal_box(quotient, name):
     return slot_hulls(quotient, name, image)
 
 
-def _summands(tree, sign=1):
-    """Return a tree's summands as (sign, tree), splitting + and −."""
-    if tree[0] in ("add", "sub"):
-        return _summands(tree[1], sign) + _summands(tree[2], -sign if tree[0] == "sub" else sign)
-    return _summands(tree[1], -sign) if tree[0] == "neg" else [(sign, tree)]
-
-
 class _Image:
     """The image hull of a cell under f, for a box of inputs.
 
-    An affine component is hulled exactly from its coefficients. Any
-    other is enclosed summand by summand: `expr.interval` of a sum is the
-    sum of its summands' enclosures, so this is the enclosure of the
-    whole tree, and each summand's is kept per box of the names it reads
-    (``sin(v)`` once per row of cells, ``u/10`` once per input).
+    Per component, the affine summands are hulled exactly from their
+    coefficients (all of f, when f is affine) and each other summand is
+    enclosed by `expr.interval`, kept per box of the names it reads:
+    ``sin(v)`` once per row of cells, not once per cell and input.
     """
 
     def __init__(self, cls, wbox):
-        self.cls, self.wbox, self.forms, self.sums, self.memo = cls, wbox, [], [], {}
+        self.cls, self.wbox, self.forms, self.rests, self.memo = cls, wbox, [], [], {}
         for tree in cls.dynamics:
-            aff = expr.affine(tree, cls.states + cls.inputs + cls.internal)
+            coef, const, rest = _split(tree, cls.states + cls.inputs + cls.internal)
             # The internal inputs add a fixed interval: fold it into the constant.
-            self.forms.append(aff and ([aff[0][n] for n in cls.states],
-                                       [aff[0][n] for n in cls.inputs],
-                                       _hull(((aff[0][n], ab) for n, ab in
-                                              zip(cls.internal, wbox)), aff[1])))
-            self.sums.append(None if aff else [(sign, t, sorted(expr.free_names(t)))
-                                               for sign, t in _summands(tree)])
+            self.forms.append(([coef[n] for n in cls.states], [coef[n] for n in cls.inputs],
+                               _hull(((coef[n], ab) for n, ab in zip(cls.internal, wbox)),
+                                     const)))
+            self.rests.append([(sign, t, sorted(expr.free_names(t))) for sign, t in rest])
 
     def __call__(self, cell, ubox):
-        box = dict(zip(self.cls.states, cell))
-        box.update(zip(self.cls.inputs, ubox))
-        box.update(zip(self.cls.internal, self.wbox))
+        box = dict(zip(self.cls.states + self.cls.inputs + self.cls.internal,
+                       (*cell, *ubox, *self.wbox)))
         out = []
-        for form, terms in zip(self.forms, self.sums):
-            if form:
-                out.append(_hull(zip(form[0], cell), *_hull(zip(form[1], ubox), *form[2])))
-                continue
-            lo = hi = Fraction(0)
-            for sign, tree, names in terms:
-                key = (id(tree), *(box[n] for n in names))   # the tree lives as long as cls
-                if (ab := self.memo.get(key)) is None:
-                    if len(self.memo) > MAX_MEMO:
-                        self.memo.clear()
-                    ab = self.memo[key] = expr.interval(tree, box)
-                lo, hi = (lo + ab[0], hi + ab[1]) if sign > 0 else (lo - ab[1], hi - ab[0])
-            out.append((lo, hi))
+        for (xs, us, w), rest in zip(self.forms, self.rests):
+            lo, hi = _hull(zip(xs + us, (*cell, *ubox)), *w)
+            out.append(_hull(((sign, self.enclose(t, names, box)) for sign, t, names in rest),
+                             lo, hi))
         return tuple(out)
+
+    def enclose(self, tree, names, box):
+        """Return `expr.interval` of a summand, kept per box of its names."""
+        key = (id(tree), *(box[n] for n in names))   # the tree lives as long as cls
+        if key not in self.memo:
+            if len(self.memo) > MAX_MEMO:
+                self.memo.clear()
+            self.memo[key] = expr.interval(tree, box)
+        return self.memo[key]
 
     def integer_forms(self, grid, u):
         """Return per dimension (a_lo, a_hi, b, D): the cover as integers.
@@ -573,24 +578,17 @@ def check_controller(network, node, parameters, controller, quotient=None):
         if users and not _admissible(cls, u):
             return fail("input", "input_set", users[0], u)
 
-    def outside(i):
-        cell = grid.cell(i)
-        # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
-        for box, reason in ((n.safe_set, "safe_set"), (cls.state_set, "state_set")):
-            if any(lo < s_lo or hi > s_hi for (lo, hi), (s_lo, s_hi) in zip(cell, box)):
-                return fail("safe_set", reason, i, image=cell)
-        return None
-
-    # (i): every winning cell inside the safe set, as integer bounds on k.
+    # (i): every winning cell inside S_i, and inside X_i (S_i ⊆ X_i is the spec's promise).
     bounds = [(ceil(max(s[0], x[0]) / e + Fraction(1, 2)), floor(min(s[1], x[1]) / e - Fraction(1, 2)))
               for s, x, e in zip(n.safe_set, cls.state_set, grid.eta)]
-    inside = lambda ks: all(a <= k <= b for k, (a, b) in zip(ks, bounds))  # noqa: E731
     for lo, hi, _ in runs:
-        first = grid.unravel(lo)
-        if not inside(first) or not inside((first[0] + hi - lo,) + first[1:]):
-            for i in range(lo, hi + 1):
-                if not inside((first[0] + i - lo,) + first[1:]) and (bad := outside(i)):
-                    return bad
+        ks = grid.unravel(lo)
+        out = not all(a <= k <= b for k, (a, b) in zip(ks, bounds))
+        if out or ks[0] + hi - lo > bounds[0][1]:   # the first cell, or the first past the end
+            i = lo if out else lo + bounds[0][1] - ks[0] + 1
+            cell = grid.cell(i)
+            safe = all(s[0] <= a and b <= s[1] for (a, b), s in zip(cell, n.safe_set))
+            return fail("safe_set", "state_set" if safe else "safe_set", i, image=cell)
     # (ii): every allowed input keeps the whole cell in the winning cells.
     try:
         image_of = _Image(cls, internal_box(quotient, node))
@@ -608,10 +606,8 @@ def check_controller(network, node, parameters, controller, quotient=None):
         if not grid.holds(box):
             return fail("image", "outside_grid", i, u, image, "outside the grid")
         bad = counts.losing(box)
-        if bad is not None:
-            return fail("image", "not_winning", i, u, image, grid.ravel(bad),
-                        meets=tuple(b * e for b, e in zip(bad, grid.eta)))
-        return None
+        return bad and fail("image", "not_winning", i, u, image, grid.ravel(bad),
+                            meets=tuple(b * e for b, e in zip(bad, grid.eta)))
 
     def fits(i, ubox):
         try:
@@ -620,7 +616,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
             return False
 
     # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
-    forms = None if None in image_of.forms else \
+    forms = None if any(image_of.rests) else \
         [image_of.integer_forms(grid, u) for u in controller.inputs]
     for lo, hi, allowed in runs:
         first = grid.unravel(lo)

@@ -565,7 +565,7 @@ def test_a_top_level_non_object_names_itself():
     assert str(info.value) == "key 'format': not a certify-controller/1 file (value: [1, 2])"
     with pytest.raises(FormatError) as info:
         parse_certify(json.dumps([LONG]))
-    assert info.value.value == repr([LONG])[:40]
+    assert info.value.value[:SHOWN_CHARS] == repr([LONG])[:40]   # render cuts it
 
 
 def test_many_unknown_keys_show_twelve():
@@ -1547,7 +1547,7 @@ def test_an_unsorted_run_shows_forty_characters_of_itself():
     data["winning"] = [run]
     err = refusal(data)
     assert len(repr(run)) > 41
-    assert (err.key, err.message, err.value) == ("winning", SET, repr(run)[:40])
+    assert (err.key, err.message, err.value[:SHOWN_CHARS]) == ("winning", SET, repr(run)[:40])
 
 
 def test_leading_white_space_does_not_hide_the_format():
