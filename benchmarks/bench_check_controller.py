@@ -45,7 +45,8 @@ def baseline(network, node, controller, sample):
     pairs = pairs[::max(1, len(pairs) // sample)]
     start = time.perf_counter()
     for i, j in pairs:
-        assert counts.full(_cover(image_of(grid.cell(i), controller.inputs[j]), grid.eta))
+        point = [(v, v) for v in controller.inputs[j]]
+        assert counts.full(_cover(image_of(grid.cell(i), point), grid.eta))
     return len(pairs), time.perf_counter() - start
 
 

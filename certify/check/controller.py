@@ -19,9 +19,10 @@ spacing, one index k per state dimension; the point k·η stands for the
 closed cell [k·η − η/2, k·η + η/2]. Cells are numbered from the first
 grid point with the first dimension running fastest.
 
-Images: for affine f the image box is the exact interval hull (from the
-affine coefficients); otherwise ``expr.interval`` gives a sound rational
-enclosure. A box lies in the union of winning cells when every cell whose
+Images: per component of f, the summands affine in the states, inputs
+and internal inputs give the exact interval hull (from their
+coefficients); every other summand is enclosed by ``expr.interval``, a
+sound rational enclosure (for affine f the image box is exact). A box lies in the union of winning cells when every cell whose
 interior it meets is winning; an image that is flat on a cell face must be
 covered on both sides (conservative only on that measure-zero case).
 
@@ -31,11 +32,15 @@ image is an integer affine function of the cell's grid coordinates over
 one common denominator (no Fraction in the loop), monotone along a run,
 and a box query costs O(1) on a summed-area table of the winning cells.
 When the cover moves in one dimension only, a run is checked at its two
-ends. An offence is then recomputed, and reported, in exact Fractions.
+ends. For other f, a summand's enclosure is kept per box of the names
+it reads (``sin(v)`` once per row of cells), and one image over the hull
+of the inputs a cell allows, which contains each input's image, decides
+the cell when it fits; only the other cells are checked input by input.
+An offence is recomputed, and reported, for one input in exact Fractions.
 
 Files: certify's own JSON format (``certify-controller/1``, see
-``certify/synthesis/controller_file.py``, ``docs/controllers.md``) and SCOTS v0.2 StaticController text
-(`certify.check.scots`).
+``certify/synthesis/controller_file.py``, ``docs/controllers.md``) and
+SCOTS v0.2 StaticController text (`certify.check.scots`).
 """
 
 from __future__ import annotations
@@ -579,7 +584,8 @@ def check_controller(network, node, parameters, controller, quotient=None):
             return fail("input", "input_set", users[0], u)
 
     # (i): every winning cell inside S_i, and inside X_i (S_i ⊆ X_i is the spec's promise).
-    bounds = [(ceil(max(s[0], x[0]) / e + Fraction(1, 2)), floor(min(s[1], x[1]) / e - Fraction(1, 2)))
+    half = Fraction(1, 2)
+    bounds = [(ceil(max(s[0], x[0]) / e + half), floor(min(s[1], x[1]) / e - half))
               for s, x, e in zip(n.safe_set, cls.state_set, grid.eta)]
     for lo, hi, _ in runs:
         ks = grid.unravel(lo)
