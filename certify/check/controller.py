@@ -105,13 +105,9 @@ class Grid:
 
     def ravel(self, ks):
         """Return the cell index of grid coordinates, or None if outside."""
-        index, stride = 0, 1
-        for k, first, count in zip(ks, self.first, self.count):
-            if not first <= k < first + count:
-                return None
-            index += (k - first) * stride
-            stride *= count
-        return index
+        if not self.holds([(k, k) for k in ks]):
+            return None
+        return sum((k - f) * prod(self.count[:d]) for d, (k, f) in enumerate(zip(ks, self.first)))
 
     def holds(self, box):
         """Return whether a box of grid coordinates lies in the grid."""
@@ -367,7 +363,7 @@ class _Image:
                        (*cell, *ubox, *self.wbox)))
         out = []
         for (xs, us, w), rest in zip(self.forms, self.rests):
-            lo, hi = _hull(zip(xs + us, (*cell, *ubox)), *w)
+            lo, hi = _hull(((c, ab) for c, ab in zip(xs + us, (*cell, *ubox)) if c), *w)
             out.append(_hull(((sign, self.enclose(t, names, box)) for sign, t, names in rest),
                              lo, hi))
         return tuple(out)
@@ -424,11 +420,9 @@ def image_box(cls, cell, u, wbox):
 
 def _cover(image, eta):
     """Return per dimension the grid range [k_lo, k_hi] of cells the box meets."""
-    out = []
-    for (lo, hi), e in zip(image, eta):
-        k_lo, k_hi = floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2))
-        out.append((min(k_lo, k_hi), max(k_lo, k_hi)))   # flat on a face: both sides
-    return out
+    ends = [(floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2)))
+            for (lo, hi), e in zip(image, eta)]
+    return [(min(k), max(k)) for k in ends]   # flat on a face: both sides
 
 
 def _int_cover(forms, ks):
@@ -602,10 +596,10 @@ def check_controller(network, node, parameters, controller, quotient=None):
         return fail("image", "internal_unbounded")
     counts = _Counts(grid, runs)
 
-    def offence(i, j):
-        u = controller.inputs[j]
+    def offence(i, u, ubox=None):
+        """Return the offence of input u at cell i (or of every input in ubox)."""
         try:
-            image = image_of(grid.cell(i), [(v, v) for v in u])
+            image = image_of(grid.cell(i), ubox or [(v, v) for v in u])
         except ZeroDivisionError:
             return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)
@@ -614,12 +608,6 @@ def check_controller(network, node, parameters, controller, quotient=None):
         bad = counts.losing(box)
         return bad and fail("image", "not_winning", i, u, image, grid.ravel(bad),
                             meets=tuple(b * e for b, e in zip(bad, grid.eta)))
-
-    def fits(i, ubox):
-        try:
-            return counts.full(_cover(image_of(grid.cell(i), ubox), grid.eta))
-        except ZeroDivisionError:
-            return False
 
     # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
     forms = None if any(image_of.rests) else \
@@ -637,11 +625,11 @@ def check_controller(network, node, parameters, controller, quotient=None):
         ubox = [(min(c), max(c)) for c in zip(*(controller.inputs[j] for j in allowed))]
         for i in range(lo, hi + 1):
             ks = (first[0] + i - lo,) + first[1:]
-            if not forms and fits(i, ubox):
+            if not forms and not offence(i, None, ubox):
                 continue
             for j in allowed:
                 if not (forms and counts.full(_int_cover(forms[j], ks))) and \
-                        (bad := offence(i, j)):
+                        (bad := offence(i, controller.inputs[j])):
                     return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
     notes = () if controller.winning else ("the controller's domain is empty",)
