@@ -131,6 +131,7 @@ class Run:
     violations: int         # (cell, step) pairs outside the safe set
     domain_exits: int       # (cell, step) pairs outside the controller's domain
     safe_sets: tuple        # per cell, the safe box as float pairs
+    names: tuple = ()       # per cell, (state names, input names) of its class
 
 
 def _slot_dim(quotient, name, slot):
@@ -269,7 +270,16 @@ def simulate(network, controllers, n, steps, seed=0, progress=False):
             bar.update(1)
     if bar is not None:
         bar.close()
-    return Run(trunc, states, inputs, violations, exits, safe)
+    return Run(trunc, states, inputs, violations, exits, safe,
+               tuple((tuple(c.states), tuple(c.inputs)) for c in classes))
+
+
+def _axis_names(run, k):
+    """Return the labels of a cell's state and input axes, from the spec."""
+    states, inputs = run.names[k] if run.names else (("x",), ("u",))
+    more = lambda names: f" (of {', '.join(names)})" if len(names) > 1 else ""  # noqa: E731
+    return (f"state {states[0]}{more(states)}",
+            f"input {inputs[0]}{more(inputs)}" if inputs else "no input")
 
 
 def plot_run(run, path, samples=3):
@@ -277,7 +287,7 @@ def plot_run(run, path, samples=3):
 
     One panel per sub-network (and one for the finite nodes): the first
     state of sample cells over time with the safe band dashed, and below
-    it their first input (the traffic light: 1 green, 0 red).
+    it their first input, each axis labelled with the spec's name of it.
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -304,11 +314,11 @@ def plot_run(run, path, samples=3):
         lo, hi = run.safe_sets[ks[0]][0]
         for v in (lo, hi):
             top.axhline(v, color="k", ls="--", lw=0.8)
-        top.set_ylabel("density x (vehicles per cell)")
+        state, control = _axis_names(run, ks[0])
+        top.set_ylabel(state)
         top.set_title(f"trajectories in {name}")
         top.legend(loc="upper right", fontsize=7, ncol=len(pick))
-        bottom.set_ylabel("light u")
-        bottom.set_yticks([0, 1], ["red", "green"])
+        bottom.set_ylabel(control)
         bottom.set_xlabel("time step k")
     for sub in subs[len(names):]:
         sub.set_facecolor("none")

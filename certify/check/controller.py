@@ -302,16 +302,11 @@ def _summands(tree, sign=1):
 
 def _split(tree, names):
     """Return the affine summands of a tree as one form, and the others."""
-    coef, const, rest = dict.fromkeys(names, Fraction(0)), Fraction(0), []
-    for sign, t in _summands(tree):
-        aff = expr.affine(t, names)
-        if aff is None:
-            rest.append((sign, t))
-            continue
-        const += sign * aff[1]
-        for n, c in aff[0].items():
-            coef[n] += sign * c
-    return coef, const, rest
+    parts = [(sign, t, expr.affine(t, names)) for sign, t in _summands(tree)]
+    lin = [(sign, aff) for sign, _, aff in parts if aff is not None]
+    coef = {n: sum((sign * aff[0][n] for sign, aff in lin), Fraction(0)) for n in names}
+    const = sum((sign * aff[1] for sign, aff in lin), Fraction(0))
+    return coef, const, [(sign, t) for sign, t, aff in parts if aff is None]
 
 
 def _range(tree, names, box):
@@ -498,11 +493,6 @@ def _runs(grid, winning):
     return runs
 
 
-def _admissible(cls, u):
-    return all(v in spec[1] if spec[0] == "set" else spec[1] <= v <= spec[2]
-               for v, spec in zip(u, cls.input_set))
-
-
 def grid_limit(quotient, parameters, node=None):
     """Return the most grid points a controller for a node may have.
 
@@ -574,7 +564,8 @@ def check_controller(network, node, parameters, controller, quotient=None):
     runs = _runs(grid, controller.winning)
     for j, u in enumerate(controller.inputs):
         users = [r[0] for r in runs if j in r[2]]
-        if users and not _admissible(cls, u):
+        if users and not all(v in s[1] if s[0] == "set" else s[1] <= v <= s[2]
+                             for v, s in zip(u, cls.input_set)):
             return fail("input", "input_set", users[0], u)
 
     # (i): every winning cell inside S_i, and inside X_i (S_i ⊆ X_i is the spec's promise).
