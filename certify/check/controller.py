@@ -22,9 +22,10 @@ grid point with the first dimension running fastest.
 Images: per component of f, the summands affine in the states, inputs
 and internal inputs give the exact interval hull (from their
 coefficients); every other summand is enclosed by ``expr.interval``, a
-sound rational enclosure (for affine f the image box is exact). A box lies in the union of winning cells when every cell whose
-interior it meets is winning; an image that is flat on a cell face must be
-covered on both sides (conservative only on that measure-zero case).
+sound rational enclosure (for affine f the image box is exact). A box
+lies in the union of winning cells when every cell whose interior it
+meets is winning; an image that is flat on a cell face must be covered
+on both sides (conservative only on that measure-zero case).
 
 Speed: the check works on runs of winning cells along the first
 dimension that allow the same inputs. For affine f the cover of a cell's
@@ -435,10 +436,9 @@ class _Counts:
 
     def __init__(self, grid, runs):
         runs = _runs(grid, runs) if isinstance(runs, dict) else runs   # or winning cells
-        self.grid, self.shape, self.strides = grid, [c + 1 for c in grid.count], [1]
-        for s in self.shape[:-1]:
-            self.strides.append(self.strides[-1] * s)
-        total = self.strides[-1] * self.shape[-1]
+        self.grid, self.shape = grid, [c + 1 for c in grid.count]
+        self.strides = [prod(self.shape[:d]) for d in range(len(self.shape))]
+        total = prod(self.shape)
         table = array("q", bytes(8 * total))
         for lo, hi, _ in runs:       # a run is a segment along the first dimension
             p = sum((k - f + 1) * st for k, f, st in zip(grid.unravel(lo), grid.first,
