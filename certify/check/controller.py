@@ -590,7 +590,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
     def offence(i, u, ubox=None):
         """Return the offence of input u at cell i (or of every input in ubox)."""
         try:
-            image = image_of(grid.cell(i), ubox or [(v, v) for v in u])
+            image = image_of(grid.cell(i), [(v, v) for v in u] if ubox is None else ubox)
         except ZeroDivisionError:
             return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)

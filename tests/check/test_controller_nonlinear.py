@@ -187,3 +187,40 @@ def test_affine_summands_are_hulled_exactly():
     x = expr.parse("x - x/2 + sin(y) - sin(y)")
     lo, hi = _range(x, ["x", "y"], {"x": (F(0), F(1)), "y": (F(0), F(0))})
     assert (lo, hi) == (F(0), F(1, 2))
+
+
+NO_INPUT = """
+[classes.cell]
+states = ["x"]
+inputs = []
+internal = ["w"]
+outputs = ["y"]
+dynamics = { x = "sin(x)/2 + w/4" }
+output_map = { y = "x" }
+state_set = { x = [-1, 1] }
+input_set = {}
+safe_set = { x = [-0.5, 0.5] }
+lyapunov = { kind = "auto" }
+
+[subnetworks.chain]
+period = 1
+residues = ["cell"]
+offsets = { cell = [1] }
+"""
+
+
+def test_a_nonlinear_class_without_inputs_is_checked(tmp_path):
+    path = tmp_path / "n.toml"
+    path.write_text(NO_INPUT)
+    net = load_spec(path)
+    q = net.quotient()
+    ctrl = synthesize_safety(abstract(q, NODE, ETA)).to_check()
+    v = check_controller(net, NODE, {NODE: {"eta_x": str(ETA)}}, ctrl, q)
+    # |sin(x)/2 + w/4| <= sin(1/2)/2 + 1/8 < 0.37 on S: the 19 cells inside S win.
+    assert ctrl.inputs == ((),) and v.safe and (v.cells, v.pairs) == (19, 19)
+    # Without the cell at x = 0, into which the images contract, some do not fit.
+    zero = ctrl.grid.ravel((0,))
+    kept = {i: a for i, a in ctrl.winning.items() if i != zero}
+    o = check_controller(net, NODE, {NODE: {"eta_x": str(ETA)}}, _with(ctrl, kept), q).offence
+    assert (o.kind, o.reason, o.input, o.reaches) == ("image", "not_winning", (), zero)
+    assert o.cell in kept
