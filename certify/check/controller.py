@@ -367,11 +367,12 @@ class _Image:
     def enclose(self, tree, names, box):
         """Return `expr.interval` of a summand, kept per box of its names."""
         key = (id(tree), *(box[n] for n in names))   # the tree lives as long as cls
-        if key not in self.memo:
+        ab = self.memo.get(key)   # one lookup: a Fraction's hash costs a modular inverse
+        if ab is None:
             if len(self.memo) > MAX_MEMO:
                 self.memo.clear()
-            self.memo[key] = expr.interval(tree, box)
-        return self.memo[key]
+            ab = self.memo[key] = expr.interval(tree, box)
+        return ab
 
     def integer_forms(self, grid, u):
         """Return per dimension (a_lo, a_hi, b, D): the cover as integers.
