@@ -39,7 +39,7 @@ def test_tables_follow_the_interface(tmp_path):
     generate(tmp_path, 500, 1)
     with open(tmp_path / "rooms.csv", newline="") as fh:
         rows = list(csv.reader(fh))
-    assert rows[0] == ["name", "class", "a", "b", "c", "T_e"]
+    assert rows[0] == ["name", "class", "a1", "a2", "a3", "a4", "a5", "a6", "b", "c", "T_e"]
     rooms = {r[0]: r for r in rows[1:]}
     assert len(rooms) == len(rows) - 1 == 500
     with open(tmp_path / "links.csv", newline="") as fh:
@@ -49,22 +49,37 @@ def test_tables_follow_the_interface(tmp_path):
     for target, slot, source in links[1:]:
         assert source in rooms and source != target
         slots.setdefault(target, []).append(int(slot))
-    want = {"room": [1, 2], "end": [1]}
-    for name, (_, cls, a, b, c, t_e) in rooms.items():
-        assert slots[name] == want[cls], name
-        a, b = F(a), F(b)            # exact decimals; Σ a_j + b <= 1 per room
-        assert 0 < len(want[cls]) * a + b <= 1 and F(c) > 0
+    for name, (_, cls, *cells) in rooms.items():
+        k = int(cls.removeprefix("room"))
+        assert slots.get(name, []) == list(range(1, k + 1)), name
+        a, (b, c, t_e) = [F(x) for x in cells[:k]], map(F, cells[6:])
+        assert cells[k:6] == [""] * (6 - k)       # only the class's own parameters
+        assert sum(a) + b + c <= 1 and b > 0 and c >= b * (23 - t_e), name
     text = (tmp_path / "building.toml").read_text()
     assert '[tables]\nnodes = "rooms.csv"\nedges = "links.csv"\n' in text
-    assert 'parameters = ["a", "b", "c", "T_e"]' in text
-    assert len({cls for _, cls, *_ in rooms.values()}) == 2     # rings and lines
+    assert 'parameters = ["a1", "a2", "a3", "a4", "a5", "a6", "b", "c", "T_e"]' in text
+    # 500 rooms: 8 floors of 7 x 9; corners of the end floors have 3 neighbours, inner rooms 6
+    assert {cls for _, cls, *_ in rooms.values()} == {"room3", "room4", "room5", "room6"}
 
 
-def test_many_sccs_of_different_sizes(tmp_path):
+def test_a_grid_of_floors_with_six_neighbours(tmp_path):
+    """Neighbours on the floor and above and below, coupled both ways: one SCC."""
     generate(tmp_path, 3000, 0, "--inline")
-    d = design(load_spec(tmp_path / "building.toml"), 1)
-    sizes = {len(sg.scc) for sg in d.small_gain}
-    assert len(d.small_gain) > 20 and len(sizes) > 10
+    net = load_spec(tmp_path / "building.toml")
+    d = design(net, 1)
+    assert len(d.small_gain) == 1 and len(d.small_gain[0].scc) == 3000
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("generate", GENERATE)
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    layout, neighbours = gen.layout, gen.neighbours
+    assert layout(3000) == (14, 14, 16)
+    floor = 14 * 16
+    middle = floor + 16 + 1                      # floor 1, row 1, column 1
+    assert neighbours(middle, 3000, 14, 16) == [middle - 1, middle + 1, middle - 16,
+                                                middle + 16, middle - floor, middle + floor]
+    assert neighbours(0, 3000, 14, 16) == [1, 16, floor]
+    assert neighbours(2999, 3000, 14, 16) == [2998, 2999 - 16, 2999 - floor]
 
 
 def test_inline_building_designs_and_checks(tmp_path):

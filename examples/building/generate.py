@@ -4,31 +4,40 @@ Usage::
 
     python examples/building/generate.py --rooms N --seed S --out DIR
 
-Rooms lie on corridors: rings (every room between two others) and lines
-(the two end rooms have one neighbour), of random lengths, so the network
-has many strongly connected components of different sizes. Each room has
-its own wall coupling a, loss b, heater gain c and outside temperature
-T_e, and follows the affine room model
+The rooms are floors of rooms in a grid: floor f has rows x columns
+rooms, filled floor by floor, row by row, so that only the top floor may
+be partial. A room is coupled to its neighbours on the floor (up to 4)
+and to the rooms above and below (so up to six neighbours). Room i with
+neighbours w_1 .. w_K follows the affine room model
 
-    T+ = (1 - 2a - b) T + a (w1 + w2) + b T_e + c u,   u in {0, 1/4, ..., 1}
+    T+ = (1 - Σ_j a_j - b) T + Σ_j a_j w_j + b T_e + c u,
+    u in {0, 1/4, 1/2, 3/4, 1},
 
-(an end room: (1 - a - b) T + a w1 + b T_e + c u). The bilinear model of
-the issue, where the heater term is c u (T_h - T), is left for a later
-stop. 2a + b <= 1 keeps κ = 1 - 2a - b >= 0, and every edge gain
-γ = ρ_w / (1 - κ) = 2a / (2a + b) is below 1, so r(Γ) < 1 (asserted).
+with its own couplings a_j (one per wall), loss b, heater gain c and
+outside temperature T_e, drawn at random with Σ_j a_j + b + c <= 1. The
+class of a room with K neighbours is ``roomK``, with parameters
+a1 .. aK, b, c, T_e (empty cells in the node table for the others).
+With V = |T - T'| the gains are the norms of the dynamics:
+κ = (1 - Σ a_j - b)·r, ρ_w = (Σ a_j)·r, ρ_u = c·r.
 
-The default output follows the table format (``[tables]`` with
-``rooms.csv`` and ``links.csv``). ``--inline`` writes plain
-``[nodes.NAME]`` nodes instead (at most 4,096 rooms), whose rooms draw
-their parameters from a palette of 64 variants, one class each: the
-form that the spec loader reads before the table format lands.
+r(Γ) < 1 is asserted exactly: (26) is max-type, so r(Γ) is the largest
+cycle mean of Γ (geometric, over the cycle's edges), which is at most
+the largest entry γ_ij = ρ_w,i / (1 - κ_i) = Σ a_j / (Σ a_j + b); every
+entry is checked to be below 1 in exact fractions.
 
-The output is byte-identical for a given seed and size.
+The input grid is the five heater levels above: coarse, so each room's
+local synthesis is small, yet fine enough for a controller to exist
+(c >= b (23 - T_e) heats a room to 23 degrees with every neighbour at
+the safe set's bounds). ``--inline`` writes plain ``[nodes.NAME]``
+nodes instead (at most 4,096 rooms), each room taking one of 64
+parameter variants of its class. The output is byte-identical for a
+given seed and size.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import random
 import sys
 from fractions import Fraction
@@ -37,6 +46,8 @@ from pathlib import Path
 INLINE_MAX = 4096
 PALETTE = 64
 INPUTS = '["0", "1/4", "1/2", "3/4", "1"]'
+MAX_K = 6
+COLUMNS = [f"a{j}" for j in range(1, MAX_K + 1)] + ["b", "c", "T_e"]
 
 _CLASS = """[classes.{name}]
 {params}states = ["T"]
@@ -54,127 +65,132 @@ rho_u = "{c}*r", gamma_hat = "r", ell = "r" }}
 """
 
 
-def corridors(rooms, rng):
-    """Return corridors as (kind, length), lengths summing to `rooms`."""
-    out, left = [], rooms
-    while left:
-        kind = "ring" if rng.random() < 0.7 else "line"
-        length = min(left, rng.randint(3, 120) if kind == "ring" else rng.randint(2, 60))
-        if length < 3:
-            kind = "line"
-        if length == 1:       # a room alone joins the previous corridor's count
-            if out:
-                k, n = out.pop()
-                out.append(("line" if k == "line" else "ring", n + 1))
-            else:
-                out.append(("line", 1))
-            break
-        out.append((kind, length))
-        left -= length
+def layout(rooms):
+    """Return (floors, rows, columns) of a building of `rooms` rooms."""
+    floors = max(1, round(rooms ** (1 / 3)))
+    per_floor = math.ceil(rooms / floors)
+    rows = math.isqrt(per_floor)
+    cols = math.ceil(per_floor / rows)
+    return floors, rows, cols
+
+
+def neighbours(k, rooms, rows, cols):
+    """Return the rooms coupled to room k: west, east, north, south, below, above."""
+    per = rows * cols
+    f, rest = divmod(k, per)
+    i, j = divmod(rest, cols)
+    out = []
+    for di, dj, df in ((0, -1, 0), (0, 1, 0), (-1, 0, 0), (1, 0, 0), (0, 0, -1), (0, 0, 1)):
+        ii, jj, ff = i + di, j + dj, f + df
+        if 0 <= ii < rows and 0 <= jj < cols and ff >= 0:
+            m = ff * per + ii * cols + jj
+            if m < rooms:
+                out.append(m)
     return out
 
 
-def draw(rng):
-    """Return one room's parameters (a, b, c, T_e) as exact decimals."""
-    a = Fraction(rng.randint(50, 150), 1000)
-    b = Fraction(rng.randint(10, 40), 1000)
-    c = Fraction(rng.randint(1600, 2400), 1000)   # enough heat at T_e = -10
-    t_e = Fraction(rng.randint(-100, 150), 10)
-    return a, b, c, t_e
+def draw(rng, k):
+    """Return a room's (a_1..a_K, b, c, T_e) in thousandths (T_e in tenths)."""
+    a = [rng.randint(40, 100) for _ in range(k)]          # a_j in [0.04, 0.1]
+    b = rng.randint(5, 12)                                 # b in [0.005, 0.012]
+    t_e = rng.randint(-50, 120)                            # T_e in [-5, 12] (tenths)
+    low = -(-b * (230 - t_e) // 10)                        # c >= b (23 - T_e), rounded up
+    high = 1000 - sum(a) - b                               # Σ a_j + b + c <= 1
+    assert low <= high
+    return a, b, rng.randint(low, high), t_e
 
 
-def dec(x):
-    """Write an exact rational with a finite decimal expansion."""
-    sign, x = ("-", -x) if x < 0 else ("", x)
-    whole, frac = divmod(x.numerator, x.denominator)
-    if frac == 0:
+def dec(units, scale=1000):
+    """Write units/scale as an exact decimal."""
+    sign, units = ("-", -units) if units < 0 else ("", units)
+    whole, frac = divmod(units, scale)
+    if not frac:
         return f"{sign}{whole}"
-    digits = ""
-    while frac:
-        frac *= 10
-        d, frac = divmod(frac, x.denominator)
-        digits += str(d)
-        if len(digits) > 12:
-            raise ValueError(f"{x} has no short decimal expansion")
+    digits = str(frac).rjust(len(str(scale)) - 1, "0").rstrip("0")
     return f"{sign}{whole}.{digits}"
 
 
+def check_room(a, b, c):
+    """Assert Σ a_j + b + c <= 1, κ >= 0 and every γ_ij < 1, exactly."""
+    sa, b, c = Fraction(sum(a), 1000), Fraction(b, 1000), Fraction(c, 1000)
+    assert sa + b + c <= 1 and 1 - sa - b >= 0 and b > 0
+    assert sa / (sa + b) < 1   # the largest entry of Γ in this row, so r(Γ) < 1
+
+
 def building(rooms, seed):
-    """Return the rows of the rooms and of the links tables."""
+    """Return the node rows (name, K, params) and the links of the building."""
     rng = random.Random(seed)
+    _, rows, cols = layout(rooms)
     nodes, links = [], []
-    k = 0
-    for kind, length in corridors(rooms, rng):
-        names = [f"r{k + m}" for m in range(length)]
-        for m, name in enumerate(names):
-            if kind == "ring":
-                sources = [names[m - 1], names[(m + 1) % length]]
-            else:
-                sources = [names[s] for s in (m - 1, m + 1) if 0 <= s < length]
-            cls = {2: "room", 1: "end", 0: "alone"}[len(sources)]
-            nodes.append((name, cls) + draw(rng))
-            links.extend((name, slot, s) for slot, s in enumerate(sources, 1))
-        k += length
-    for name, cls, a, b, c, t_e in nodes:   # every edge gain below 1, so r(Γ) < 1
-        n_in = {"room": 2, "end": 1, "alone": 0}[cls]
-        assert 0 <= 1 - n_in * a - b and n_in * a / (n_in * a + b) < 1, name
+    for k in range(rooms):
+        sources = neighbours(k, rooms, rows, cols)
+        a, b, c, t_e = draw(rng, len(sources))
+        check_room(a, b, c)
+        nodes.append((f"r{k}", len(sources), a, b, c, t_e))
+        links.extend((f"r{k}", slot, f"r{s}") for slot, s in enumerate(sources, 1))
     return nodes, links
 
 
-def _room_class(name, n_in, params=None, a=None, b=None, c=None, t_e=None):
-    internal = ", ".join(f'"w{k}"' for k in range(1, n_in + 1))
-    if params:
-        ws = " + ".join(f"a*w{k}" for k in range(1, n_in + 1))
-        kappa = f"(1 - {n_in}*a - b)" if n_in else "(1 - b)"
+def _room_class(name, k, values=None):
+    internal = ", ".join(f'"w{j}"' for j in range(1, k + 1))
+    if values is None:
+        sa = " + ".join(f"a{j}" for j in range(1, k + 1))
+        ws = " + ".join(f"a{j}*w{j}" for j in range(1, k + 1))
+        kappa = "(1 - " + "".join(f"a{j} - " for j in range(1, k + 1)) + "b)"
+        params = ", ".join(f'"{p}"' for p in COLUMNS[:k] + COLUMNS[MAX_K:])
         dyn = f"{kappa}*T + " + (f"{ws} + " if ws else "") + "b*T_e + c*u"
-        return _CLASS.format(name=name, params='parameters = ["a", "b", "c", "T_e"]\n',
-                             internal=internal, dynamics=dyn, inputs=INPUTS, kappa=kappa,
-                             rho_w=f"{n_in}*a" if n_in else "0", c="c")
-    kappa = 1 - n_in * a - b
-    ws = " + ".join(f"{dec(a)}*w{k}" for k in range(1, n_in + 1))
-    offset = b * t_e
+        return _CLASS.format(name=name, params=f"parameters = [{params}]\n", internal=internal,
+                             dynamics=dyn, inputs=INPUTS, kappa=kappa,
+                             rho_w=f"({sa})" if k else "0", c="c")
+    a, b, c, t_e = values
+    kappa = 1000 - sum(a) - b
+    ws = " + ".join(f"{dec(x)}*w{j}" for j, x in enumerate(a, 1))
+    offset = b * t_e                                       # in 1/10000
     dyn = f"{dec(kappa)}*T + " + (f"{ws} " if ws else "") + \
-        f"{'-' if offset < 0 else '+'} {dec(abs(offset))} + {dec(c)}*u"
-    return _CLASS.format(name=name, params="", internal=internal, dynamics=dyn,
-                         inputs=INPUTS, kappa=dec(kappa), rho_w=dec(n_in * a), c=dec(c))
+        f"{'-' if offset < 0 else '+'} {dec(abs(offset), 10000)} + {dec(c)}*u"
+    return _CLASS.format(name=name, params="", internal=internal, dynamics=dyn, inputs=INPUTS,
+                         kappa=dec(kappa), rho_w=dec(sum(a)), c=dec(c))
+
+
+def _head(rooms, seed, inline):
+    floors, rows, cols = layout(rooms)
+    return (f"# A building of {rooms} rooms on {floors} floors of {rows} x {cols}, written by\n"
+            f"# examples/building/generate.py --rooms {rooms} --seed {seed}"
+            f"{' --inline' if inline else ''}\n\n")
 
 
 def write_tables(out, rooms, seed, nodes, links):
     """Write building.toml, rooms.csv and links.csv."""
-    head = (f"# A building of {rooms} rooms on corridors, written by\n"
-            f"# examples/building/generate.py --rooms {rooms} --seed {seed}\n\n")
-    classes = sorted({cls for _, cls, *_ in nodes})
-    n_in = {"room": 2, "end": 1, "alone": 0}
-    text = head + "\n".join(_room_class(c, n_in[c], params=True) for c in classes)
+    ks = sorted({k for _, k, *_ in nodes})
+    text = _head(rooms, seed, False) + "\n".join(_room_class(f"room{k}", k) for k in ks)
     text += '\n[tables]\nnodes = "rooms.csv"\nedges = "links.csv"\n'
     (out / "building.toml").write_bytes(text.encode())
-    rows = ["name,class,a,b,c,T_e"] + [",".join([n, cls] + [dec(v) for v in p])
-                                        for n, cls, *p in nodes]
-    (out / "rooms.csv").write_bytes(("\n".join(rows) + "\n").encode())
-    rows = ["target,slot,source"] + [f"{t},{s},{src}" for t, s, src in links]
-    (out / "links.csv").write_bytes(("\n".join(rows) + "\n").encode())
+    with open(out / "rooms.csv", "wb") as fh:
+        fh.write(("name,class," + ",".join(COLUMNS) + "\n").encode())
+        for name, k, a, b, c, t_e in nodes:
+            cells = [dec(x) for x in a] + [""] * (MAX_K - k) + [dec(b), dec(c), dec(t_e, 10)]
+            fh.write(f"{name},room{k},{','.join(cells)}\n".encode())
+    with open(out / "links.csv", "wb") as fh:
+        fh.write(b"target,slot,source\n")
+        fh.write("".join(f"{t},{s},{src}\n" for t, s, src in links).encode())
 
 
 def write_inline(out, rooms, seed, nodes, links):
     """Write building.toml with plain [nodes.NAME] nodes."""
     rng = random.Random(f"palette-{seed}")
-    palette = [draw(rng) for _ in range(PALETTE)]
-    n_in = {"room": 2, "end": 1, "alone": 0}
+    palette = {k: [draw(rng, k) for _ in range(PALETTE)] for k in range(MAX_K + 1)}
     neigh = {}
     for t, _, s in links:
         neigh.setdefault(t, []).append(s)
     used, lines = {}, []
-    for k, (name, cls, *_) in enumerate(nodes):
-        variant = f"{cls}{k % PALETTE}"
-        used[variant] = (cls, palette[k % PALETTE])
+    for n, (name, k, *_) in enumerate(nodes):
+        variant = f"room{k}_{n % PALETTE}"
+        used[variant] = (k, palette[k][n % PALETTE])
         ref = ", ".join(f'"{s}"' for s in neigh.get(name, []))
         lines.append(f'[nodes.{name}]\nclass = "{variant}"\nneighbours = [{ref}]\n')
-    head = (f"# A building of {rooms} rooms on corridors, written by\n"
-            f"# examples/building/generate.py --rooms {rooms} --seed {seed} --inline\n"
-            f"# (each room takes one of {PALETTE} parameter variants)\n\n")
-    text = head + "\n".join(_room_class(v, n_in[c], None, *p) for v, (c, p) in
-                            sorted(used.items())) + "\n" + "\n".join(lines)
-    (out / "building.toml").write_bytes(text.encode())
+    text = _head(rooms, seed, True) + f"# (each room takes one of {PALETTE} variants)\n\n"
+    text += "\n".join(_room_class(v, k, p) for v, (k, p) in sorted(used.items()))
+    (out / "building.toml").write_bytes((text + "\n" + "\n".join(lines)).encode())
 
 
 def main(argv=None):
