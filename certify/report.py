@@ -170,7 +170,7 @@ def read_trajectories(path):
 
 def _verdict(inp):
     v = inp.verdict
-    n, k = len(v.obligations), len(v.unverified)
+    n, k = sum(v.counts.values()), len(v.unverified)
     if v.valid:
         word, css = "VALID", "ok"
         why = (f"the signature verifies and all {n - k} verified obligations hold"
@@ -331,13 +331,17 @@ def _obligations(inp, fams):
     rows = []
     for f in fams:
         t = f.tightest
-        rows.append([f.equation, f.kind, f.count, f.failed or "", f.unverified or "",
+        rows.append([f.equation, f.kind, inp.verdict.counts.get(f.kind, f.count),
+                     f.failed or "", f.unverified or "",
                      "" if t is None else t.subject, "" if t is None else _qf(t.value),
                      "" if t is None else t.what])
     text = ("<p>Every obligation below was discharged now, in exact rationals, by the "
             "kernel. The slack is right side minus left side of the tightest instance "
             "(0: the inequality is tight; negative: it fails); families without a slack "
             "are qualitative (K∞, the form of a gain).</p>")
+    if sum(inp.verdict.counts.values()) > len(inp.verdict.obligations):
+        text += ("<p>This network is large: the kernel checked every obligation counted "
+                 "here but kept only those that fail and the tightest of each kind.</p>")
     return text + _table(["equation", "family", "count", "fail", "unverified", "tightest",
                           "slack", "slack is"], rows)
 
@@ -681,7 +685,8 @@ def render_tex(inp):
     for f in slack_mod.families(v, margins):
         t = f.tightest
         out.append(f"{_tex_escape(f.equation).replace('–', '--')} & {_tex_escape(f.kind)} & "
-                   f"{'' if t is None else _tex_escape(t.subject)} & {f.count} & "
+                   f"{'' if t is None else _tex_escape(t.subject)} & "
+                   f"{v.counts.get(f.kind, f.count)} & "
                    f"{'' if t is None else _tq(t.value)} \\\\")
     out += [r"\hline", r"\end{tabular}", r"\end{table}"]
     return "\n".join(out) + "\n"

@@ -32,7 +32,7 @@ the fold visits is checked to get exactly its internal inputs (2).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 from . import expr, lyapunov as lyap, tables
@@ -73,12 +73,29 @@ class SubsystemClass:
 
 @dataclass(frozen=True, slots=True)
 class Node:
-    """A quotient node: a (sub-network, class), exceptional cell or node."""
+    """A quotient node: a (sub-network, class), exceptional cell or node.
+
+    A table node keeps its class as written (`base`) and the parameter
+    values its row binds; `cls` binds them on first use only, so a check
+    of a million rooms never copies a million trees.
+    """
 
     name: str
-    cls: SubsystemClass
+    base: SubsystemClass
     safe_set: tuple
     key: tuple = ()        # structural identity; `name` is node_name(key)
+    values: tuple = ()     # the parameters a table row binds, in base.parameters order
+    label: str = ""        # the bound class's name, shared by nodes with equal values
+    _bound: object = field(default=None, compare=False, repr=False)
+
+    @property
+    def cls(self):
+        """Return the node's class, with its parameters put in."""
+        if not self.values:
+            return self.base
+        if self._bound is None:
+            object.__setattr__(self, "_bound", tables.bind(self.base, self.values, self.label))
+        return self._bound
 
 
 @dataclass(frozen=True, order=True, slots=True)
@@ -107,6 +124,41 @@ class Quotient:
         for e in self.edges:   # one pass for all nodes: never one pass per node
             out.setdefault(e.target, {}).setdefault(e.slot, set()).add(e.source)
         return out
+
+    @cached_property
+    def sccs(self):
+        """Return the SCCs as sorted tuples (Kosaraju), computed once.
+
+        Iterative, so a large quotient cannot exhaust the recursion limit.
+        """
+        succ, pred = {n: [] for n in self.nodes}, {n: [] for n in self.nodes}
+        for e in self.edges:
+            succ[e.source].append(e.target)
+            pred[e.target].append(e.source)
+        order, seen = [], set()
+        for root in self.nodes:   # post-order of a depth-first search along the edges
+            stack = [] if root in seen else [(root, iter(succ[root]))]
+            seen.add(root)
+            while stack:
+                nxt = next((m for m in stack[-1][1] if m not in seen), None)
+                if nxt is None:
+                    order.append(stack.pop()[0])
+                else:
+                    seen.add(nxt)
+                    stack.append((nxt, iter(succ[nxt])))
+        comp = {}
+        for root in reversed(order):   # what reaches each root, against the edges
+            todo = [] if root in comp else [root]
+            comp.setdefault(root, root)
+            while todo:
+                for m in pred[todo.pop()]:
+                    if m not in comp:
+                        comp[m] = root
+                        todo.append(m)
+        groups = {}
+        for n, root in comp.items():
+            groups.setdefault(root, []).append(n)
+        return sorted(tuple(sorted(g)) for g in groups.values())
 
     def slot_sources(self, target):
         """Return, per internal-input slot, the sorted source names."""
@@ -198,7 +250,7 @@ class Network:
 
     def _class_of(self, key):
         if key[0] == "node":
-            return self.nodes[key[1]].get("bound") or self.classes[self.nodes[key[1]]["class"]]
+            return self.classes[self.nodes[key[1]]["class"]]
         return self.classes[key[2] if key[1] == "class" else _cell(self.subnetworks[key[0]], key[2])[0]]
 
     def neighbours_of(self, subnet, cell):
@@ -229,7 +281,9 @@ class Network:
 
         def visit(key, label, safe, refs):
             cls, name = self._class_of(key), node_name(key)
-            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, key))
+            row = self.nodes[key[1]] if key[0] == "node" else {}
+            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, key,
+                                        *row.get("bound", ())))
             keys = [self.node_key(r) for r in refs]
             sources, dims = [node_name(k) for k in keys], tuple(len(self._class_of(k).outputs) for k in keys)
             if sum(dims) != len(cls.internal):

@@ -24,11 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from . import interval, lyapunov
+from . import expr, interval, lyapunov
 from .controller import internal_box
 from .errors import FormatError
-from .gains import coefficients, linear
-from .network import GAIN_NAMES
+from .gains import Coefficients, coefficients, linear
+from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
 from .reading import exact_keys, listing
 
@@ -149,47 +149,120 @@ def read_parameters(payload, quotient):
 
 
 def sccs(quotient):
-    """Return the SCCs of the quotient as sorted tuples (Kosaraju).
-
-    Iterative, so a large quotient cannot exhaust the recursion limit.
-    """
-    succ, pred = {n: [] for n in quotient.nodes}, {n: [] for n in quotient.nodes}
-    for e in quotient.edges:
-        succ[e.source].append(e.target)
-        pred[e.target].append(e.source)
-    order, seen = [], set()
-    for root in quotient.nodes:   # post-order of a depth-first search along the edges
-        stack = [] if root in seen else [(root, iter(succ[root]))]
-        seen.add(root)
-        while stack:
-            nxt = next((m for m in stack[-1][1] if m not in seen), None)
-            if nxt is None:
-                order.append(stack.pop()[0])
-            else:
-                seen.add(nxt)
-                stack.append((nxt, iter(succ[nxt])))
-    comp = {}
-    for root in reversed(order):   # what reaches each root, against the edges
-        todo = [] if root in comp else [root]
-        comp.setdefault(root, root)
-        while todo:
-            for m in pred[todo.pop()]:
-                if m not in comp:
-                    comp[m] = root
-                    todo.append(m)
-    groups = {}
-    for n, root in comp.items():
-        groups.setdefault(root, []).append(n)
-    return sorted(tuple(sorted(g)) for g in groups.values())
+    """Return the SCCs of the quotient as sorted tuples (`Quotient.sccs`)."""
+    return quotient.sccs
 
 
-def _gain_kinf(cls, coef, bad):
+def _gain_kinf(cls, coef, bad, name=None):
+    name = name or cls.name
     if coef is None:
-        return _ob("gain_kinf", cls.name, False, NOT_LINEAR, gain=bad)
+        return _ob("gain_kinf", name, False, NOT_LINEAR, gain=bad)
     zero_ok = {"rho_w": not cls.internal, "rho_u": not cls.inputs}
     vals = {g: getattr(coef, g) for g in GAIN_NAMES}
     low = [g for g, c in vals.items() if not (c > 0 or c == 0 and zero_ok.get(g))]
-    return _ob("gain_kinf", cls.name, not low, **vals, **({"gain": low[0]} if low else {}))
+    return _ob("gain_kinf", name, not low, **vals, **({"gain": low[0]} if low else {}))
+
+
+def _form(t, names, params):
+    """Return {(name or None, parameter or None): c} of a tree, or None.
+
+    The tree must be a sum of c·v·p terms: affine in `names` with
+    coefficients affine in `params`. Each table row's parameters then
+    give its coefficients by one dot product, without binding a tree.
+    """
+    if t[0] in ("num", "var"):
+        m = (None, None) if t[0] == "num" else (t[1], None) if t[1] in names else \
+            (None, t[1]) if t[1] in params else None
+        return None if m is None else {m: Fraction(1) if t[0] == "var" else t[1]}
+    a, b = (_form(x, names, params) if isinstance(x, tuple) else None for x in (t + (0, 0))[1:3])
+    if a is None or t[0] not in ("neg", "add", "sub", "mul", "div") or t[0] != "neg" and b is None:
+        return None
+    if t[0] in ("mul", "div"):   # by a nonzero constant, or two factors of different kinds
+        b = {k: 1 / c for k, c in b.items()} if t[0] == "div" and set(b) == {(None, None)} and \
+            b[None, None] else b if t[0] == "mul" else None
+        out = {}
+        for (v, p), c in ({} if b is None else a).items():
+            for (w, q), d in b.items():
+                if v and w or p and q and (v or w):
+                    return None
+                m = (v or w, "?" if p and q else p or q)   # "?": a constant we never need
+                out[m] = out.get(m, 0) + c * d
+        return None if b is None else out
+    out = dict(a) if t[0] != "neg" else {}
+    for k, c in (a if t[0] == "neg" else b).items():
+        out[k] = out.get(k, 0) + (c if t[0] == "add" else -c)
+    return out
+
+
+def _coefficient(terms, env):
+    return sum((c if p is None else c * env[p] for p, c in terms), _ZERO)
+
+
+_FORMS = {}
+
+
+def _forms(cls):
+    """Return a parametric class's forms, or None where binding is needed."""
+    hit = _FORMS.get(id(cls))
+    if hit is None or hit[0] is not cls:   # classes are unhashable: by identity
+        hit = _FORMS[id(cls)] = (cls, cls.parameters and _make_forms(cls))
+    return hit[1]
+
+
+def _make_forms(cls):
+    names, par = cls.states + cls.inputs + cls.internal, cls.parameters
+    rows = [(x, _form(t, names, par)) for x, t in zip(cls.states, cls.dynamics)] + \
+        [(o, _form(t, cls.states, par)) for o, t in zip(cls.outputs, cls.output_map)]
+    gains = {g: _form(t, ("r",), par) for g, t in cls.gains.items()}
+    if cls.lyapunov != INF_NORM or any(f is None or any(p == "?" and v for v, p in f)
+                                       for _, f in rows) or \
+            any(not f or any(v is None for v, _ in f) for f in gains.values()):
+        return None
+
+    def group(f):
+        out = {}
+        for (v, p), c in f.items():
+            out.setdefault(v, []).append((p, c))
+        return out
+    return [(x, group(f)) for x, f in rows], {g: group(f)["r"] if f else [] for g, f in gains.items()}
+
+
+def _facts(node, W, classes):
+    """Return the class obligations of a node's class, its coefficients and the gain not c·r.
+
+    A parametric class whose trees are `_form`s is evaluated per row; it
+    proves (16)–(18) as `lyapunov.prove` does for V the ∞-norm: for
+    affine f and h every derivative is a coefficient, so the interval
+    bound of each is its absolute value.
+    """
+    name, cls = node.label or node.base.name, node.base
+    forms = node.values and _forms(cls)
+    if forms:
+        env = dict(zip(cls.parameters, node.values))
+        coef, bad = Coefficients(**{g: _coefficient(t, env) for g, t in forms[1].items()}), None
+    else:
+        cls = node.cls
+        coef, bad = coefficients(cls)
+    obs = [_gain_kinf(cls, coef, bad, name)]
+    if coef is None:
+        return obs + [_ob(k, name, False, NOT_LINEAR, gain=bad)
+                      for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")], \
+            None, bad
+    if forms and W is not None:   # W: True, or the box
+        b = {x: dict.fromkeys(cls.states + cls.inputs + cls.internal, _ZERO) for x, _ in forms[0]}
+        for x, f in forms[0]:
+            b[x].update((v, abs(_coefficient(t, env))) for v, t in f.items() if v)
+        needs = lyapunov._needs(cls, b, (Fraction(1),) * len(cls.states))
+        low = [g for g, v in needs.items() if (getattr(coef, g) > v if g == "psi_lower"
+                                               else getattr(coef, g) < v)]
+        proof = [_ob("gains_dominate_dynamics", name, not low, **{g: getattr(coef, g) for g in needs},
+                     **{f"{g} needs": v for g, v in needs.items()})]
+    else:
+        proof = lyapunov.prove(node.cls, coef, W)
+    return obs + [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa), *proof,
+                  _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
+                      and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
+                      psi_upper=coef.psi_upper, classes=classes)], coef, None
 
 
 def _wbox(boxes, name):
@@ -209,14 +282,15 @@ def undefined(node, quotient):
     W is the node's internal-input box; a divisor whose interval
     enclosure over the box contains 0 counts as undefined.
     """
-    cls, todo = node.cls, [*node.cls.dynamics, *node.cls.output_map, *(
+    todo = [*node.base.dynamics, *node.base.output_map, *(   # binding adds no division
         t for slot in quotient.slot_sources(node.name) for s in slot
-        for t in quotient.nodes[s].cls.output_map)]
+        for t in quotient.nodes[s].base.output_map)]
     while todo and todo[-1][0] != "div":   # no division: defined everywhere, no boxes needed
         t = todo.pop()
         todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
     if not todo:
         return None
+    cls = node.cls
     rows = list(zip(cls.outputs, cls.output_map)) + [(f"{x}+", t) for x, t in
                                                       zip(cls.states, cls.dynamics)]
     try:
@@ -240,6 +314,7 @@ def _grid_span(node, cls, p, quotient):
     bad_f = undefined(quotient.nodes[node], quotient)
     if bad_f:   # the symbolic model needs f on every cell of X
         return _ob("grid_span", node, False, bad_f)
+    cls = cls.base
     ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), min(
         (hi - lo for lo, hi in interval.input_hull(cls)), default=_ZERO)
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
@@ -271,34 +346,129 @@ def _accuracy(alphas, params):
         return _ob("accuracy", "network", False, NOT_LINEAR,
                    cls=min(n for n, a in alphas.items() if a is None))
     worst = max(alphas.values()) * params.precision
+    shown = sorted(alphas) if len(alphas) <= 64 else [max(alphas, key=alphas.get)]
     return _ob("accuracy", "network", params.epsilon >= worst, epsilon=params.epsilon,
                alpha_inv=worst, varpi=params.precision,
-               **{f"class {n}": a * params.precision for n, a in sorted(alphas.items())})
+               **{f"class {n}": alphas[n] * params.precision for n in shown})
 
 
-def _small_gain(scc, lam, sigma, pairs, facts, alphas, quotient):
-    subject = "+".join(scc)
+def _small_gain(scc, lam, sigma, pairs=(), facts=None, alphas=None, quotient=None):
+    """Return the obligation (26) of one SCC over its inside edges `pairs`."""
+    st = _sg_start(scc, lam, sigma)
+    for i, j in pairs if isinstance(st, list) else ():
+        st = _edge_gain(st, i, j, facts, quotient) or st
+    return _sg_end(st)
+
+
+def _sg_end(st):
+    return st if isinstance(st, Obligation) else _ob(
+        "small_gain", st[0], True, edges=st[4], **{"lambda": st[1], **st[3]})
+
+
+def _sg_start(scc, lam, sigma):
+    """Return the failing obligation of an SCC entry, or its running state."""
+    subject = "+".join(scc) if len(scc) <= 64 else f"{scc[0]}+...({len(scc)} nodes)"
     if not 0 < lam < 1:
         return _ob("small_gain", subject, False, **{"lambda": lam})
     low = [n for n in scc if sigma[n] <= 0]
     if low:
         return _ob("small_gain", subject, False, node=low[0], sigma=sigma[low[0]])
-    tight = {}
-    for i, j in pairs:
-        ci, aj = facts[quotient.nodes[i].cls.name][1], alphas[quotient.nodes[j].cls.name]
-        if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
-            return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
-        if ci.kappa >= 1:
-            return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
-        # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j
-        gamma = ci.rho_w * aj / (1 - ci.kappa)
-        vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": gamma * sigma[j],
-                "lambda": lam, "sigma_i": sigma[i], "rhs": lam * sigma[i]}
-        if vals["lhs"] > vals["rhs"]:
+    return [subject, lam, sigma, {}, 0]
+
+
+def _edge_gain(state, i, j, facts, quotient):
+    """Check (26) on one edge of an SCC; return a failing obligation or None."""
+    subject, lam, sigma, tight, _ = state
+    ci, aj = facts[_label(quotient.nodes[i])][0], facts[_label(quotient.nodes[j])][2]
+    if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
+        return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
+    if ci.kappa >= 1:
+        return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
+    # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j
+    gamma = ci.rho_w * aj / (1 - ci.kappa)
+    lhs, rhs = gamma * sigma[j], lam * sigma[i]
+    state[4] += 1
+    if lhs > rhs or not tight or rhs - lhs < tight["rhs"] - tight["lhs"]:
+        vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": lhs,
+                "lambda": lam, "sigma_i": sigma[i], "rhs": rhs}
+        if lhs > rhs:
             return _ob("small_gain", subject, False, **vals)
-        if not tight or vals["rhs"] - vals["lhs"] < tight["rhs"] - tight["lhs"]:
-            tight = vals
-    return _ob("small_gain", subject, True, edges=len(pairs), **{"lambda": lam, **tight})
+        state[3] = vals
+    return None
+
+
+def _label(node):
+    return node.label or node.base.name
+
+
+def _boxes(quotient):
+    """Return {class: W} as `interval.internal_boxes`, binding no table row.
+
+    A parametric class proven by its forms needs only to know that W
+    exists (True): its derivatives do not depend on W.
+    """
+    out, ranges, plain = {}, {}, {}
+
+    def image(s):
+        n = quotient.nodes[s]
+        if n.base.name not in plain:   # class names are unique in a network
+            plain[n.base.name] = not set(n.base.parameters) & set().union(
+                *map(expr.free_names, n.base.output_map))
+        key = n.base.name if plain[n.base.name] else _label(n)
+        if key not in ranges:
+            c = n.base if plain[n.base.name] else n.cls
+            ranges[key] = [interval.enclose(t, dict(zip(c.states, c.state_set)))
+                           for t in c.output_map]
+        return ranges[key]
+    for name, node in quotient.nodes.items():
+        c = _label(node)
+        if isinstance(out.get(c), ZeroDivisionError):
+            continue
+        try:
+            ivs = interval.slot_hulls(quotient, name, image)
+        except ZeroDivisionError as err:
+            out[c] = err
+            continue
+        out[c] = True if node.values and _forms(node.base) else tuple(ivs) if c not in out \
+            else tuple((min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(out[c], ivs))
+    return out
+
+
+# kind -> (a, b): an obligation that holds has slack values[a] - values[b] >= 0
+SLACK = {"kappa_below_id": None, "grid_span": ("span_x", "eta_x"),
+         "quantization": ("rhs", "gamma_hat_max"), "compositional": ("vartheta", "lhs"),
+         "uniform_varpi": ("varpi", "varpi_i"), "small_gain": ("rhs", "lhs")}
+LIST_ALL = 4096   # quotient nodes up to which every obligation is listed
+
+
+class Listing(tuple):
+    """The obligations listed, and ``counts``: kind -> how many were checked.
+
+    Up to `LIST_ALL` quotient nodes every obligation is listed; above,
+    only those that fail or are unverified, and per kind the tightest
+    that holds (the smallest slack, `SLACK`; else the first).
+    """
+
+    counts: dict
+
+
+def _listing(obs, every):
+    counts, kept, tight = {}, [], {}
+    for o in obs:
+        counts[o.kind] = counts.get(o.kind, 0) + 1
+        if every or o.holds is not True:
+            kept.append(o)
+            continue
+        ab = SLACK.get(o.kind)
+        slack = ab and ab[0] in o.values and o.values[ab[0]] - o.values[ab[1]]
+        if o.kind not in tight or slack is not None and slack is not False and \
+                (tight[o.kind][0] is None or slack < tight[o.kind][0]):
+            tight[o.kind] = (slack if ab else None, o)
+    order = list(KINDS)
+    out = Listing(sorted(kept + [o for _, o in tight.values()],
+                         key=lambda o: (order.index(o.kind) if o.kind in KINDS else len(order), o.id)))
+    out.counts = counts
+    return out
 
 
 def discharge(payload, quotient, params=None):
@@ -315,8 +485,10 @@ def discharge(payload, quotient, params=None):
 
     Returns
     -------
-    tuple of Obligation
-        In the order of `KINDS`, then by subject.
+    Listing
+        A tuple of Obligation in the order of `KINDS`, then by subject
+        (all of them, or for a large quotient the failing and tightest
+        ones), with ``counts`` per kind.
 
     Raises
     ------
@@ -324,52 +496,50 @@ def discharge(payload, quotient, params=None):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    classes = {node.cls.name: node.cls for node in quotient.nodes.values()}
-    # class name -> (class, Coefficients or None, first gain not c*r)
-    facts = {name: (cls, *coefficients(cls)) for name, cls in classes.items()}
-    alphas = {name: _alpha_inv(f[0]) for name, f in facts.items()}
-    obs, boxes = [], interval.internal_boxes(quotient)
-    for name in sorted(facts):
-        cls, coef, bad = facts[name]
-        obs.append(_gain_kinf(cls, coef, bad))
-        if coef is None:
-            obs += [_ob(k, name, False, NOT_LINEAR, gain=bad)
-                    for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")]
-            continue
-        obs += [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa),
-                *lyapunov.prove(cls, coef, _wbox(boxes, name)),
-                _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
-                    and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
-                    psi_upper=coef.psi_upper, classes=len(facts))]
+    return _listing(_obligations(params, quotient), len(quotient.nodes) <= LIST_ALL)
+
+
+def _obligations(params, quotient):
+    facts, boxes = {}, _boxes(quotient)
+    classes = len({_label(n) for n in quotient.nodes.values()})
     for node, p in params.nodes.items():
-        cls = quotient.nodes[node].cls
-        coef = facts[cls.name][1]
-        obs.append(_grid_span(node, cls, p, quotient))
-        obs.append(_quantization(node, coef, p) if coef else
-                   _ob("quantization", node, False, NOT_LINEAR, gain=facts[cls.name][2]))
-        obs.append(_ob("uniform_varpi", node, 0 < p["varpi"] <= params.precision,
-                       varpi_i=p["varpi"], varpi=params.precision))
-    pairs = sorted({(e.target, e.source) for e in quotient.edges})
-    inverses = {j: None if alphas[quotient.nodes[j].cls.name] is None
-                else alphas[quotient.nodes[j].cls.name] * p["varpi"]
-                for j, p in params.nodes.items()}
-    for target, source in pairs:
-        obs.append(_compositional(target, source, inverses[source], params.nodes[target]))
-    obs.append(_accuracy(alphas, params))
-    truth = sccs(quotient)
+        nd = quotient.nodes[node]
+        name = _label(nd)
+        if name not in facts:   # the class obligations, once per (bound) class
+            obs, coef, bad = _facts(nd, _wbox(boxes, name), classes)
+            yield from obs
+            facts[name] = (coef, bad, _alpha_inv(nd.cls) if coef is None else
+                           coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else None)
+        coef, bad, _ = facts[name]
+        yield _grid_span(node, nd, p, quotient)
+        yield _quantization(node, coef, p) if coef else \
+            _ob("quantization", node, False, NOT_LINEAR, gain=bad)
+        yield _ob("uniform_varpi", node, 0 < p["varpi"] <= params.precision,
+                  varpi_i=p["varpi"], varpi=params.precision)
+    yield _accuracy({n: f[2] for n, f in facts.items()}, params)
+    truth = quotient.sccs
     scc_of = {n: scc for scc in truth for n in scc}
-    inside = {scc: [] for scc in truth}   # the edges of (26): both ends in one SCC
-    for i, j in pairs:
-        if scc_of[i] == scc_of[j]:
-            inside[scc_of[i]].append((i, j))
     claimed = {scc: (lam, sigma) for scc, lam, sigma in params.small_gain}
+    state = {}
     for scc in truth:
         if scc in claimed:
-            obs.append(_small_gain(scc, *claimed[scc], inside[scc], facts, alphas, quotient))
+            state[scc] = _sg_start(scc, *claimed[scc])
         else:
-            obs.append(_ob("small_gain", "+".join(scc), False, "no small_gain entry"))
+            yield _ob("small_gain", "+".join(scc[:64]), False, "no small_gain entry")
     for scc in claimed:
         if not scc or scc_of.get(scc[0]) != scc:
-            obs.append(_ob("small_gain", "+".join(scc), False, "not an SCC of the quotient"))
-    order = list(KINDS)
-    return tuple(sorted(obs, key=lambda o: (order.index(o.kind), o.id)))
+            yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
+    last = None
+    for e in quotient.edges:   # sorted by target, source: each pair once
+        if (e.target, e.source) == last:
+            continue
+        i, j = last = e.target, e.source
+        pj = params.nodes[j]
+        aj = facts[_label(quotient.nodes[j])][2]
+        yield _compositional(i, j, None if aj is None else aj * pj["varpi"], params.nodes[i])
+        st = state.get(scc_of[i])
+        if isinstance(st, list) and scc_of[j] is scc_of[i]:
+            fail = _edge_gain(st, i, j, facts, quotient)
+            if fail:
+                state[scc_of[i]] = fail
+    yield from map(_sg_end, state.values())

@@ -146,13 +146,13 @@ def load_tables(raw, classes, taken, dims, base, signed):
     Returns
     -------
     (dict, dict)
-        Node name -> ``{class, neighbours, safe_set, parameters, row,
-        bound}`` in table order (``bound``: the class with the node's
-        parameters put in), and the normalized ``tables`` entry.
+        Node name -> ``{class, neighbours, safe_set, row, bound}`` in
+        table order (``bound``: the node's parameter values and the name
+        of its bound class, or ``()``), and the normalized ``tables`` entry.
     """
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
-    nodes, slots, bound = {}, {}, {}
+    nodes, slots, bound, numbers = {}, {}, {}, {}
 
     def node(n, cells, header):
         name, cls = cells[0], cells[1]
@@ -166,12 +166,14 @@ def load_tables(raw, classes, taken, dims, base, signed):
         if bad:
             _fail(f"{'missing' if bad[0] in c.parameters else 'unexpected'} parameter {bad[0]!r} "
                   f"of class {cls}", name, "give every parameter of its class, and only those")
-        values = tuple(read_decimal(values[p], p)
-                       for p in c.parameters)
-        if (cls, values) not in bound:   # nodes that bind the same values share one class
-            bound[cls, values] = bind(c, values, f"{cls}[{name}]") if values else c
+        for p in c.parameters:   # a million rows share a few thousand distinct numbers
+            if values[p] not in numbers:
+                numbers[values[p]] = read_decimal(values[p], p)
+        values = tuple(numbers[values[p]] for p in c.parameters)
+        # nodes that bind the same values share one bound class name (and tuple)
         nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n,
-                       "parameters": values, "bound": bound[cls, values]}
+                       "bound": bound.setdefault((cls, values), (values, f"{cls}[{name}]")
+                                                 if values else ())}
 
     def edge(n, cells, _):
         target, slot, source = cells

@@ -39,7 +39,10 @@ class Verdict:
         The signature verifies, `problems` is empty and every obligation
         holds: one that fails or is unverified makes it False.
     obligations : tuple of Obligation
-        Every obligation discharged, in a stable order.
+        The obligations discharged, in a stable order: all of them, or
+        above `obligations.LIST_ALL` quotient nodes those that fail or
+        are unverified and the tightest of each kind (`counts` says how
+        many of each kind were checked).
     payload : dict or None
         The payload, once the signature verified.
     payload_sha256 : str
@@ -66,6 +69,12 @@ class Verdict:
     network: object = None
     quotient: object = None
     parameters: object = None
+
+    @property
+    def counts(self):
+        """Return kind -> how many obligations were checked (listed or not)."""
+        return getattr(self.obligations, "counts", None) or {
+            k: sum(o.kind == k for o in self.obligations) for k in {o.kind for o in self.obligations}}
 
     @property
     def failed(self):
@@ -228,5 +237,7 @@ def _check(payload, data=None, beside=None):
         quotient)
     obs = obligations.discharge(payload, quotient, params)
     if "optimality" in payload:
-        obs += tuple(optimality.check_optimality(payload, quotient, params))
+        more = tuple(optimality.check_optimality(payload, quotient, params))
+        obs, counts = obligations.Listing(obs + more), obs.counts
+        obs.counts = {**counts, **{o.kind: sum(m.kind == o.kind for m in more) for o in more}}
     return obs, tuple(problems), network, quotient, params

@@ -53,7 +53,8 @@ def run(args):
         and verdict.payload is not None
     ok = verdict.valid or lenient
     unverified = ", ".join(verdict.unverified)
-    n, k = len(verdict.obligations), len(verdict.unverified)
+    n, k = sum(verdict.counts.values()), len(verdict.unverified)
+    listed = "all" if n == len(verdict.obligations) else "failing and tightest per kind"
     claims = "1 claim is" if k == 1 else f"{k} claims are"
     q = verdict.quotient
     if args.json:
@@ -63,6 +64,8 @@ def run(args):
             "obligations": [{"id": o.id, "kind": o.kind, "equation": o.equation,
                              "holds": o.holds, "detail": detail(o, q), "subject": o.subject,
                              "values": values_json(o)} for o in verdict.obligations],
+            "checked": verdict.counts,
+            "listed": listed,
             "unverified": list(verdict.unverified),
             "problems": list(verdict.problems),
             "payload_sha256": verdict.payload_sha256,
@@ -73,6 +76,10 @@ def run(args):
         return 0 if ok else 1
     mark = {True: "ok  ", False: "FAIL", None: "??  "}
     print(f"certificate {args.cert} (payload sha256 {verdict.payload_sha256})")
+    if listed != "all":
+        print(f"  {n} obligations checked; listed: those that fail or are unverified and the "
+              "tightest of each kind (" + ", ".join(f"{c} {kind}" for kind, c in
+                                                     sorted(verdict.counts.items())) + ")")
     for ob in verdict.obligations:
         print(f"  {mark[ob.holds]} {ob.equation:<19} {ob.id}: {detail(ob, q)}")
     for problem in verdict.problems:

@@ -1,0 +1,69 @@
+"""The per-class forms of a parametric class give what binding gives.
+
+`obligations._forms` evaluates a table row's coefficients without
+binding its class; every obligation must come out exactly as the bound
+class's interval proof makes it, for holding and failing designs alike.
+"""
+
+import subprocess
+import sys
+from fractions import Fraction as F
+from pathlib import Path
+
+import pytest
+
+from certify.check import obligations
+from certify.check.verify import check_payload
+from certify.parameters.algorithm1 import design
+from certify.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[2]
+GENERATE = ROOT / "examples" / "building" / "generate.py"
+
+
+@pytest.fixture(scope="module")
+def building(tmp_path_factory):
+    out = tmp_path_factory.mktemp("forms")
+    subprocess.run([sys.executable, str(GENERATE), "--rooms", "60", "--seed", "7", "--out",
+                    str(out)], check=True)
+    net = load_spec(out / "building.toml")
+    return net, design(net, 1).payload()
+
+
+def _all(payload, quotient):
+    return {o.id: (o.holds, o.reason, o.values) for o in obligations.discharge(payload, quotient)}
+
+
+def test_forms_exist_for_the_building_classes(building):
+    net, _ = building
+    assert all(obligations._forms(c) for c in net.classes.values())
+
+
+@pytest.mark.parametrize("edit", [None, "kappa", "rho_w"])
+def test_forms_and_binding_agree(building, monkeypatch, edit):
+    net, payload = building
+    q = net.quotient()
+    if edit:   # a gain that no longer dominates: the same failures both ways
+        cls = net.classes["room6"]
+        gains = dict(cls.gains, **{edit: ("mul", ("num", F(1, 100)), ("var", "r"))})
+        object.__setattr__(cls, "gains", gains)
+        obligations._FORMS.clear()
+    fast = _all(payload, q)
+    monkeypatch.setattr(obligations, "_forms", lambda cls: None)
+    slow = _all(payload, q)
+    assert fast == slow
+    holds = {h for h, _, _ in fast.values()}
+    assert holds == ({True} if edit is None else {True, False})
+    assert len(fast) > 10 * 60 // 2
+
+
+def test_form_refuses_what_it_cannot_evaluate():
+    x, a, b = ("var", "x"), ("var", "a"), ("var", "b")
+    assert obligations._form(("mul", a, x), ("x",), ("a",)) == {("x", "a"): 1}
+    assert obligations._form(("mul", x, x), ("x",), ()) is None          # not affine
+    # a*b*x: its coefficient is not affine in the parameters, which _forms refuses
+    assert obligations._form(("mul", ("mul", a, b), x), ("x",), ("a", "b")) == {("x", "?"): 1}
+    assert obligations._form(("mul", a, b), ("x",), ("a", "b")) == {(None, "?"): 1}
+    assert obligations._form(("div", x, a), ("x",), ("a",)) is None     # by a parameter
+    assert obligations._form(("div", x, ("num", F(2))), ("x",), ()) == {("x", None): F(1, 2)}
+    assert obligations._form(("call", "abs", (x,)), ("x",), ()) is None
