@@ -21,6 +21,7 @@ a human reads are written on the search side (``certify.explain``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -194,8 +195,10 @@ def _form(t, names, params):
     return out
 
 
-def _coefficient(terms, env):
-    return sum((c if p is None else c * env[p] for p, c in terms), _ZERO)
+def _coefficient(form, nums, d):
+    """Return Σ c·p over one common denominator: integers, one Fraction."""
+    e, terms = form
+    return Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
 
 
 _FORMS = {}
@@ -219,12 +222,14 @@ def _make_forms(cls):
             any(not f or any(v is None for v, _ in f) for f in gains.values()):
         return None
 
-    def group(f):
+    def group(f):   # {v: (e, [(parameter index or None, integer c·e)])}
         out = {}
         for (v, p), c in f.items():
             out.setdefault(v, []).append((p, c))
-        return out
-    return [(x, group(f)) for x, f in rows], {g: group(f)["r"] if f else [] for g, f in gains.items()}
+        return {v: (e := math.lcm(*(c.denominator for _, c in t)), [
+            (None if p is None else par.index(p), int(c * e)) for p, c in t]) for v, t in out.items()
+            if v}
+    return [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
 
 
 def _facts(node, W, classes):
@@ -238,8 +243,9 @@ def _facts(node, W, classes):
     name, cls = node.label or node.base.name, node.base
     forms = node.values and _forms(cls)
     if forms:
-        env = dict(zip(cls.parameters, node.values))
-        coef, bad = Coefficients(**{g: _coefficient(t, env) for g, t in forms[1].items()}), None
+        d = math.lcm(*(v.denominator for v in node.values))
+        nums = [v.numerator * (d // v.denominator) for v in node.values]
+        coef, bad = Coefficients(**{g: _coefficient(t, nums, d) for g, t in forms[1].items()}), None
     else:
         cls = node.cls
         coef, bad = coefficients(cls)
@@ -251,7 +257,7 @@ def _facts(node, W, classes):
     if forms and W is not None:   # W: True, or the box
         b = {x: dict.fromkeys(cls.states + cls.inputs + cls.internal, _ZERO) for x, _ in forms[0]}
         for x, f in forms[0]:
-            b[x].update((v, abs(_coefficient(t, env))) for v, t in f.items() if v)
+            b[x].update((v, abs(_coefficient(t, nums, d))) for v, t in f.items())
         needs = lyapunov._needs(cls, b, (Fraction(1),) * len(cls.states))
         low = [g for g, v in needs.items() if (getattr(coef, g) > v if g == "psi_lower"
                                                else getattr(coef, g) < v)]
@@ -282,13 +288,9 @@ def undefined(node, quotient):
     W is the node's internal-input box; a divisor whose interval
     enclosure over the box contains 0 counts as undefined.
     """
-    todo = [*node.base.dynamics, *node.base.output_map, *(   # binding adds no division
-        t for slot in quotient.slot_sources(node.name) for s in slot
-        for t in quotient.nodes[s].base.output_map)]
-    while todo and todo[-1][0] != "div":   # no division: defined everywhere, no boxes needed
-        t = todo.pop()
-        todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
-    if not todo:
+    if not any(map(_division, (node.base.dynamics, node.base.output_map, *(
+            quotient.nodes[s].base.output_map for slot in quotient.slot_sources(node.name)
+            for s in slot)))):   # no division: defined everywhere, no boxes needed
         return None
     cls = node.cls
     rows = list(zip(cls.outputs, cls.output_map)) + [(f"{x}+", t) for x, t in
@@ -303,6 +305,21 @@ def undefined(node, quotient):
         except ZeroDivisionError:
             return f"{text} is undefined on X x U x W (a divisor's enclosure contains 0)"
     return None
+
+
+_DIVISION = {}
+
+
+def _division(trees):
+    """Tell whether trees hold a division; once per tuple (binding adds none)."""
+    hit = _DIVISION.get(id(trees))
+    if hit is None or hit[0] is not trees:
+        todo = list(trees)
+        while todo and todo[-1][0] != "div":
+            t = todo.pop()
+            todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
+        hit = _DIVISION[id(trees)] = (trees, bool(todo))
+    return hit[1]
 
 
 def state_span(cls):
@@ -373,27 +390,27 @@ def _sg_start(scc, lam, sigma):
     low = [n for n in scc if sigma[n] <= 0]
     if low:
         return _ob("small_gain", subject, False, node=low[0], sigma=sigma[low[0]])
-    return [subject, lam, sigma, {}, 0]
+    return [subject, lam, sigma, {}, 0, None]
 
 
 def _edge_gain(state, i, j, facts, quotient):
     """Check (26) on one edge of an SCC; return a failing obligation or None."""
-    subject, lam, sigma, tight, _ = state
+    subject, lam, sigma, tight, _, least = state
     ci, aj = facts[_label(quotient.nodes[i])][0], facts[_label(quotient.nodes[j])][2]
     if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
     # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j
-    gamma = ci.rho_w * aj / (1 - ci.kappa)
+    gamma = facts[_label(quotient.nodes[i])][3] * aj
     lhs, rhs = gamma * sigma[j], lam * sigma[i]
     state[4] += 1
-    if lhs > rhs or not tight or rhs - lhs < tight["rhs"] - tight["lhs"]:
+    if least is None or rhs - lhs < least:
         vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": lhs,
                 "lambda": lam, "sigma_i": sigma[i], "rhs": rhs}
         if lhs > rhs:
             return _ob("small_gain", subject, False, **vals)
-        state[3] = vals
+        state[3], state[5] = vals, rhs - lhs
     return None
 
 
@@ -509,8 +526,9 @@ def _obligations(params, quotient):
             obs, coef, bad = _facts(nd, _wbox(boxes, name), classes)
             yield from obs
             facts[name] = (coef, bad, _alpha_inv(nd.cls) if coef is None else
-                           coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else None)
-        coef, bad, _ = facts[name]
+                           coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else
+                           None, coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
+        coef, bad = facts[name][:2]
         yield _grid_span(node, nd, p, quotient)
         yield _quantization(node, coef, p) if coef else \
             _ob("quantization", node, False, NOT_LINEAR, gain=bad)
@@ -518,28 +536,26 @@ def _obligations(params, quotient):
                   varpi_i=p["varpi"], varpi=params.precision)
     yield _accuracy({n: f[2] for n, f in facts.items()}, params)
     truth = quotient.sccs
-    scc_of = {n: scc for scc in truth for n in scc}
-    claimed = {scc: (lam, sigma) for scc, lam, sigma in params.small_gain}
+    scc_of = {n: k for k, scc in enumerate(truth) for n in scc}   # an index: hashing a
+    claimed = {scc: (lam, sigma) for scc, lam, sigma in params.small_gain}   # tuple is O(n)
     state = {}
-    for scc in truth:
+    for k, scc in enumerate(truth):
         if scc in claimed:
-            state[scc] = _sg_start(scc, *claimed[scc])
+            state[k] = _sg_start(scc, *claimed[scc])
         else:
             yield _ob("small_gain", "+".join(scc[:64]), False, "no small_gain entry")
     for scc in claimed:
-        if not scc or scc_of.get(scc[0]) != scc:
+        if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
     last = None
     for e in quotient.edges:   # sorted by target, source: each pair once
         if (e.target, e.source) == last:
             continue
         i, j = last = e.target, e.source
-        pj = params.nodes[j]
         aj = facts[_label(quotient.nodes[j])][2]
-        yield _compositional(i, j, None if aj is None else aj * pj["varpi"], params.nodes[i])
+        yield _compositional(i, j, None if aj is None else aj * params.nodes[j]["varpi"],
+                             params.nodes[i])
         st = state.get(scc_of[i])
-        if isinstance(st, list) and scc_of[j] is scc_of[i]:
-            fail = _edge_gain(st, i, j, facts, quotient)
-            if fail:
-                state[scc_of[i]] = fail
+        if isinstance(st, list) and scc_of[j] == scc_of[i]:
+            state[scc_of[i]] = _edge_gain(st, i, j, facts, quotient) or st
     yield from map(_sg_end, state.values())
