@@ -2,16 +2,17 @@
 
 Usage: ``python benchmarks/bench_check_tables.py [N ...] [--dir DIR]``
 (default N = 10^4 and 10^5). Prints JSON: per N, the wall and CPU
-seconds and the peak RSS of the ``certify check`` process, and the fitted
-slope of CPU time against N between consecutive sizes (1 is linear).
+seconds and the peak RSS of the ``certify check`` process, how many
+obligations it checked, and the fitted slope of CPU time against N
+between consecutive sizes (1 is linear).
 
-Each building is rooms on rings of 3, 4 and 5, every room with its own
-wall coupling a ∈ [0.1, 0.12), loss b ∈ [0.05, 0.1] and heater gain c:
-T⁺ = (1 − 2a − b)T + a(w1 + w2) + 10b + cu. So that the benchmark times
+The building is ``examples/building/generate.py --rooms N --seed 0``:
+floors of rooms in a grid, up to six neighbours, every room with its
+own couplings a_j, loss b and heater gain c. So that the benchmark times
 the checker, not a design, the certificate is written directly with a
-design that is exact by hand: ϖ_i = ϑ_i = 1, φ = 0, η^u = 0,
-η^x = b (then (19) holds with equality: 1 − κ − ρ_w = b), σ = 1 and λ
-the largest γ = 2a/(2a + b) of the ring. ``certify check`` recomputes
+design that is exact by hand: ϖ_i = ϑ_i = 1, φ = 0, η^u = 0, η^x = b
+(then (19) holds with equality: 1 − κ − ρ_w = b), σ = 1 and λ the
+largest γ = Σa/(Σa + b) of the building. ``certify check`` recomputes
 every obligation of every room from the tables; nothing here is trusted.
 """
 
@@ -21,6 +22,8 @@ import argparse
 import hashlib
 import json
 import math
+import os
+import re
 import resource
 import subprocess
 import sys
@@ -37,49 +40,33 @@ from certify.check.tables import PARAMETER_COLUMNS  # noqa: E402
 from certify.check.verify import FORMAT  # noqa: E402
 from certify.signing import sign_payload  # noqa: E402
 from certify.spec import load_spec, normalize  # noqa: E402
-from tests.test_tables_spec import ROOM, write_building  # noqa: E402
 
-
-def room(k):
-    """Return the exact (a, b, c) of room k, as decimals and Fractions."""
-    text = (f"0.{10000 + (k % 997) * 2:05d}", f"0.{500 + (k % 101) * 5:04d}", f"0.{50 + k % 7}")
-    return text, tuple(Fraction(t) for t in text)
+GENERATE = ROOT / "examples" / "building" / "generate.py"
 
 
 def write(path, n):
-    """Write building.toml, the tables and the signed certificate for n rooms."""
-    nodes, edges, params = ["name,class,a,b,c"], ["target,slot,source"], [",".join(PARAMETER_COLUMNS)]
-    k = 0
-    while k < n:
-        length = min(3 + (k // 3) % 3, n - k) if n - k >= 3 else n - k
-        ring = range(k, k + length)
-        lam = max(2 * room(j)[1][0] / (2 * room(j)[1][0] + room(j)[1][1]) for j in ring)
-        for j in ring:
-            (ta, tb, tc), (a, b, c) = room(j)
-            nodes.append(f"r{j},room,{ta},{tb},{tc}")
-            nxt, prv = k + (j - k + 1) % length, k + (j - k - 1) % length
-            edges += [f"r{j},1,r{nxt}", f"r{j},2,r{prv}"]
-            params.append(f"r{j},1,1,{write_rational(b)},{write_rational(b)},0,0 0,"
-                          f"{write_rational(lam)},1")
-        k += length
-    files = {}
-    for name, rows in (("rooms.csv", nodes), ("links.csv", edges), ("b.parameters.csv", params)):
-        files[name] = ("\n".join(rows) + "\n").encode()
-        (path / name).write_bytes(files[name])
-    small = path / "small"
-    small.mkdir(exist_ok=True)
-    network = normalize(load_spec(write_building(small, 12)))   # the class, normalized
-    (path / "building.toml").write_text(ROOM + '\n[tables]\nnodes = "rooms.csv"\n'
-                                        'edges = "links.csv"\n')
-
-    def ref(name, rows):
-        return {"path": name, "sha256": hashlib.sha256(files[name]).hexdigest(), "rows": rows}
-    network["tables"] = {"nodes": ref("rooms.csv", n), "edges": ref("links.csv", 2 * n)}
+    """Write the building's tables, its parameters table and the signed certificate."""
+    subprocess.run([sys.executable, str(GENERATE), "--rooms", str(n), "--seed", "0", "--out",
+                    str(path)], check=True)
+    rows = (path / "rooms.csv").read_text().splitlines()[1:]
+    lam, params = Fraction(0), [",".join(PARAMETER_COLUMNS)]
+    for row in rows:
+        name, _, *cells = row.split(",")
+        a = sum(Fraction(x) for x in cells[:6] if x)
+        b, k = Fraction(cells[6]), sum(1 for x in cells[:6] if x)
+        lam = max(lam, a / (a + b))
+        eta = write_rational(b)
+        params.append(f"{name},1,1,{eta},{eta},0,{' '.join(['0'] * k)},LAMBDA,1")
+    lam = write_rational(lam if lam > 0 else Fraction(1, 2))
+    text = ("\n".join(params) + "\n").replace("LAMBDA", lam).encode()
+    (path / "b.parameters.csv").write_bytes(text)
+    network = normalize(load_spec(path / "building.toml"))   # the tables, hashed
     payload = {"format": FORMAT, "network": network,
                "network_sha256": hashlib.sha256(canonical_json(network)).hexdigest(),
                "precision": "1", "epsilon": "1", "parameters": {}, "small_gain": [],
                "obligations": [], "design": {"method": "by hand (benchmarks/bench_check_tables.py)"},
-               "parameters_table": ref("b.parameters.csv", n)}
+               "parameters_table": {"path": "b.parameters.csv", "rows": n,
+                                    "sha256": hashlib.sha256(text).hexdigest()}}
     if not (path / "keys").exists():
         subprocess.run([sys.executable, "-m", "certify", "keygen", str(path / "keys")],
                        check=True, capture_output=True)
@@ -95,7 +82,10 @@ def measure(path):
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     last = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
-    return {"exit": proc.returncode, "verdict": last, "wall_s": round(wall, 2),
+    checked = re.search(r"all (\d+) obligations", last)
+    return {"exit": proc.returncode, "verdict": last[:200], "wall_s": round(wall, 2),
+            "obligations": int(checked.group(1)) if checked else None,
+            "load_average": [round(x, 2) for x in os.getloadavg()],
             "cpu_s": round(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime, 2),
             "peak_rss_mb": round(after.ru_maxrss / 1024)}
 

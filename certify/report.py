@@ -341,7 +341,7 @@ def _obligations(inp, fams):
             "are qualitative (K∞, the form of a gain).</p>")
     if sum(inp.verdict.counts.values()) > len(inp.verdict.obligations):
         text += ("<p>This network is large: the kernel checked every obligation counted "
-                 "here but kept only those that fail and the tightest of each kind.</p>")
+                 "here but kept only those that fail and the 100 tightest of each kind.</p>")
     return text + _table(["equation", "family", "count", "fail", "unverified", "tightest",
                           "slack", "slack is"], rows)
 

@@ -211,7 +211,7 @@ def test_a_report_of_1e5_nodes_summarizes_under_10_mb(tmp_path):
     from certify.report import TIGHTEST, ReportInput, render_html, render_tex
 
     q, verdict = _large(100_000)
-    assert verdict.valid and len(verdict.obligations) > 300_000
+    assert verdict.valid and sum(verdict.counts.values()) > 300_000
     inp = ReportInput("synthetic.cert", verdict, "cd" * 32, q, version="test")
     text = render_html(inp)
     assert len(text.encode()) < 10 << 20

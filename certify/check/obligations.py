@@ -456,14 +456,15 @@ SLACK = {"kappa_below_id": None, "grid_span": ("span_x", "eta_x"),
          "quantization": ("rhs", "gamma_hat_max"), "compositional": ("vartheta", "lhs"),
          "uniform_varpi": ("varpi", "varpi_i"), "small_gain": ("rhs", "lhs")}
 LIST_ALL = 4096   # quotient nodes up to which every obligation is listed
+TIGHT = 100       # above: per kind, how many of the tightest that hold are listed
 
 
 class Listing(tuple):
     """The obligations listed, and ``counts``: kind -> how many were checked.
 
     Up to `LIST_ALL` quotient nodes every obligation is listed; above,
-    only those that fail or are unverified, and per kind the tightest
-    that holds (the smallest slack, `SLACK`; else the first).
+    only those that fail or are unverified, and per kind the `TIGHT`
+    tightest that hold (the smallest slack, `SLACK`; else the first ids).
     """
 
     counts: dict
@@ -471,19 +472,25 @@ class Listing(tuple):
 
 def _listing(obs, every):
     counts, kept, tight = {}, [], {}
+
+    def key(entry):
+        return entry[0] is None, entry[0] or 0, entry[1]
     for o in obs:
         counts[o.kind] = counts.get(o.kind, 0) + 1
         if every or o.holds is not True:
             kept.append(o)
             continue
         ab = SLACK.get(o.kind)
-        slack = ab and ab[0] in o.values and o.values[ab[0]] - o.values[ab[1]]
-        if o.kind not in tight or slack is not None and slack is not False and \
-                (tight[o.kind][0] is None or slack < tight[o.kind][0]):
-            tight[o.kind] = (slack if ab else None, o)
+        near = tight.setdefault(o.kind, [])
+        near.append((o.values[ab[0]] - o.values[ab[1]] if ab and ab[0] in o.values else None,
+                     o.id, o))
+        if len(near) >= 2 * TIGHT:   # keep the TIGHT smallest: O(n log TIGHT) in all
+            near.sort(key=key)
+            del near[TIGHT:]
+    kept += [e[2] for near in tight.values() for e in sorted(near, key=key)[:TIGHT]]
     order = list(KINDS)
-    out = Listing(sorted(kept + [o for _, o in tight.values()],
-                         key=lambda o: (order.index(o.kind) if o.kind in KINDS else len(order), o.id)))
+    out = Listing(sorted(kept, key=lambda o: (order.index(o.kind) if o.kind in KINDS
+                                              else len(order), o.id)))
     out.counts = counts
     return out
 

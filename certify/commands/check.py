@@ -14,6 +14,7 @@ import json
 import sys
 
 from certify.check.errors import CertifyError
+from certify.check.obligations import TIGHT
 from certify.check.verify import check_files
 from certify.explain import describe, detail, values_json
 
@@ -54,7 +55,7 @@ def run(args):
     ok = verdict.valid or lenient
     unverified = ", ".join(verdict.unverified)
     n, k = sum(verdict.counts.values()), len(verdict.unverified)
-    listed = "all" if n == len(verdict.obligations) else "failing and tightest per kind"
+    listed = "all" if n == len(verdict.obligations) else f"failing and the {TIGHT} tightest per kind"
     claims = "1 claim is" if k == 1 else f"{k} claims are"
     q = verdict.quotient
     if args.json:
@@ -78,7 +79,7 @@ def run(args):
     print(f"certificate {args.cert} (payload sha256 {verdict.payload_sha256})")
     if listed != "all":
         print(f"  {n} obligations checked; listed: those that fail or are unverified and the "
-              "tightest of each kind (" + ", ".join(f"{c} {kind}" for kind, c in
+              f"{TIGHT} tightest of each kind (" + ", ".join(f"{c} {kind}" for kind, c in
                                                      sorted(verdict.counts.items())) + ")")
     for ob in verdict.obligations:
         print(f"  {mark[ob.holds]} {ob.equation:<19} {ob.id}: {detail(ob, q)}")
