@@ -121,8 +121,8 @@ class Quotient:
     @cached_property
     def _slots(self):
         out = {}
-        for e in self.edges:   # one pass for all nodes: never one pass per node
-            out.setdefault(e.target, {}).setdefault(e.slot, set()).add(e.source)
+        for e in self.edges:   # one pass for all nodes; edges are distinct: lists, not sets
+            out.setdefault(e.target, {}).setdefault(e.slot, []).append(e.source)
         return out
 
     @cached_property

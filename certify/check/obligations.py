@@ -96,14 +96,20 @@ def _keys(value, key, keys):
 
 def read_nodes(value, quotient, optional=()):
     """Read the payload's ``parameters``: exact numbers per quotient node."""
-    sources, nodes = quotient.in_neighbours(), {}
+    sources, nodes, seen = quotient.in_neighbours(), {}, {}
+
+    def num(text, key):   # a million rows repeat few numbers: share one Fraction each
+        if not isinstance(text, str) or text not in seen:
+            return seen.setdefault(text, read_rational(text, key=key)) if isinstance(text, str) \
+                else read_rational(text, key=key)
+        return seen[text]
     for node, raw in _keys(value, "parameters", quotient.nodes).items():
         key = f"parameters.{node}"
         raw = exact_keys(raw, key, _CLASS_KEYS - set(optional), optional, error=FormatError,
                          fix=f"give exactly {sorted(_CLASS_KEYS)}")
-        entry = {k: read_rational(raw[k], key=f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
+        entry = {k: num(raw[k], f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
         phi = _keys(raw["phi"], f"{key}.phi", sources[node])
-        entry["phi"] = {j: read_rational(v, key=f"{key}.phi.{j}") for j, v in sorted(phi.items())}
+        entry["phi"] = {j: num(v, f"{key}.phi.{j}") for j, v in sorted(phi.items())}
         nodes[node] = entry
     return nodes
 
@@ -471,7 +477,7 @@ class Listing(tuple):
 
 
 def _listing(obs, every):
-    counts, kept, tight = {}, [], {}
+    counts, kept, tight, cut = {}, [], {}, {}
 
     def key(entry):
         return entry[0] is None, entry[0] or 0, entry[1]
@@ -481,12 +487,14 @@ def _listing(obs, every):
             kept.append(o)
             continue
         ab = SLACK.get(o.kind)
+        entry = (o.values[ab[0]] - o.values[ab[1]] if ab and ab[0] in o.values else None, o.id, o)
         near = tight.setdefault(o.kind, [])
-        near.append((o.values[ab[0]] - o.values[ab[1]] if ab and ab[0] in o.values else None,
-                     o.id, o))
-        if len(near) >= 2 * TIGHT:   # keep the TIGHT smallest: O(n log TIGHT) in all
+        if o.kind not in cut or key(entry) < cut[o.kind]:
+            near.append(entry)
+        if len(near) >= 2 * TIGHT:   # keep the TIGHT smallest: few sorts, one test each
             near.sort(key=key)
             del near[TIGHT:]
+            cut[o.kind] = key(near[-1])
     kept += [e[2] for near in tight.values() for e in sorted(near, key=key)[:TIGHT]]
     order = list(KINDS)
     out = Listing(sorted(kept, key=lambda o: (order.index(o.kind) if o.kind in KINDS
