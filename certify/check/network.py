@@ -32,8 +32,10 @@ the fold visits is checked to get exactly its internal inputs (2).
 from __future__ import annotations
 
 import re
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
 from functools import cached_property
+from operator import attrgetter
 
 from . import expr, lyapunov as lyap, tables
 from .errors import SpecError
@@ -114,15 +116,15 @@ class Quotient:
     nodes: dict
     edges: tuple
 
+    def __post_init__(self):   # sorted by target, source, slot: slot_sources bisects
+        object.__setattr__(self, "edges", tuple(sorted(self.edges)))
+
     def in_neighbours(self):
         """Return every node's sorted in-neighbour names, in one pass."""
-        return {n: sorted(set().union(*self._slots.get(n, {}).values())) for n in self.nodes}
-
-    @cached_property
-    def _slots(self):
-        out = {}
-        for e in self.edges:   # one pass for all nodes; edges are distinct: lists, not sets
-            out.setdefault(e.target, {}).setdefault(e.slot, []).append(e.source)
+        out = {n: [] for n in self.nodes}
+        for e in self.edges:   # sorted: a repeated source is the last one
+            if not out[e.target] or out[e.target][-1] != e.source:
+                out[e.target].append(e.source)
         return out
 
     @cached_property
@@ -162,8 +164,11 @@ class Quotient:
 
     def slot_sources(self, target):
         """Return, per internal-input slot, the sorted source names."""
-        slots = self._slots.get(target, {})
-        return [sorted(slots[k]) for k in sorted(slots)]
+        slots, key = {}, attrgetter("target")
+        for e in self.edges[bisect_left(self.edges, target, key=key):
+                            bisect_right(self.edges, target, key=key)]:
+            slots.setdefault(e.slot, []).append(e.source)
+        return [slots[k] for k in sorted(slots)]
 
 
 @dataclass(frozen=True)
@@ -311,8 +316,7 @@ class Network:
                       self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():
             visit(("node", name), f"node {name}", spec["safe_set"], spec["neighbours"])
-        return Quotient(dict(sorted(nodes.items())),
-                        tuple(sorted(edges, key=lambda e: (e.target, e.source, e.slot))))
+        return Quotient(dict(sorted(nodes.items())), tuple(edges))
 
     def fold_size(self):
         """Return how many cells `quotient` visits, to bound it first."""
