@@ -407,9 +407,10 @@ def _edge_gain(state, i, j, facts, quotient):
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
-    # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j
-    gamma = facts[_label(quotient.nodes[i])][3] * aj
-    lhs, rhs = gamma * sigma[j], lam * sigma[i]
+    # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j; × 1 is common and costly
+    gamma = facts[_label(quotient.nodes[i])][3]
+    gamma = gamma if aj == 1 else gamma * aj
+    lhs, rhs = gamma if sigma[j] == 1 else gamma * sigma[j], lam if sigma[i] == 1 else lam * sigma[i]
     state[4] += 1
     if least is None or rhs - lhs < least:
         vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": lhs,
@@ -562,14 +563,15 @@ def _obligations(params, quotient):
     for scc in claimed:
         if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
-    last = None
+    last, inverses = None, {}
     for e in quotient.edges:   # sorted by target, source: each pair once
         if (e.target, e.source) == last:
             continue
         i, j = last = e.target, e.source
-        aj = facts[_label(quotient.nodes[j])][2]
-        yield _compositional(i, j, None if aj is None else aj * params.nodes[j]["varpi"],
-                             params.nodes[i])
+        if j not in inverses:
+            aj = facts[_label(quotient.nodes[j])][2]
+            inverses[j] = None if aj is None else aj * params.nodes[j]["varpi"]
+        yield _compositional(i, j, inverses[j], params.nodes[i])
         st = state.get(scc_of[i])
         if isinstance(st, list) and scc_of[j] == scc_of[i]:
             state[scc_of[i]] = _edge_gain(st, i, j, facts, quotient) or st
