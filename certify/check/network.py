@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import re
 from bisect import bisect_left, bisect_right
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from operator import attrgetter
 
@@ -88,16 +88,20 @@ class Node:
     key: tuple = ()        # structural identity; `name` is node_name(key)
     values: tuple = ()     # the parameters a table row binds, in base.parameters order
     label: str = ""        # the bound class's name, shared by nodes with equal values
-    _bound: object = field(default=None, compare=False, repr=False)
 
     @property
     def cls(self):
-        """Return the node's class, with its parameters put in."""
+        """Return the node's class, with its parameters put in (one per label)."""
         if not self.values:
             return self.base
-        if self._bound is None:
-            object.__setattr__(self, "_bound", tables.bind(self.base, self.values, self.label))
-        return self._bound
+        hit = _BOUND.get((id(self.base), self.label, self.values))
+        if hit is None or hit[0] is not self.base:   # classes are unhashable: by identity
+            hit = _BOUND[id(self.base), self.label, self.values] = (
+                self.base, tables.bind(self.base, self.values, self.label))
+        return hit[1]
+
+
+_BOUND = {}
 
 
 @dataclass(frozen=True, order=True, slots=True)
