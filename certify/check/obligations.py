@@ -204,7 +204,8 @@ def _form(t, names, params):
 def _coefficient(form, nums, d):
     """Return Σ c·p over one common denominator: integers, one Fraction."""
     e, terms = form
-    return Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
+    return e if terms is None else \
+        Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
 
 
 _FORMS = {}
@@ -232,9 +233,10 @@ def _make_forms(cls):
         out = {}
         for (v, p), c in f.items():
             out.setdefault(v, []).append((p, c))
-        return {v: (e := math.lcm(*(c.denominator for _, c in t)), [
-            (None if p is None else par.index(p), int(c * e)) for p, c in t]) for v, t in out.items()
-            if v}
+        return {v: (sum(c for _, c in t), None) if {p for p, _ in t} == {None} else (
+            e := math.lcm(*(c.denominator for _, c in t)), [
+                (None if p is None else par.index(p), int(c * e)) for p, c in t])
+            for v, t in out.items() if v}   # (c, None): a coefficient without parameters
     return [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from certify.check import obligations
+from certify.check import network, obligations
 from certify.check.verify import check_payload
 from certify.parameters.algorithm1 import design
 from certify.spec import load_spec
@@ -47,7 +47,8 @@ def test_forms_and_binding_agree(building, monkeypatch, edit):
         cls = net.classes["room6"]
         gains = dict(cls.gains, **{edit: ("mul", ("num", F(1, 100)), ("var", "r"))})
         object.__setattr__(cls, "gains", gains)
-        obligations._FORMS.clear()
+        obligations._FORMS.clear()   # the class changed in place: drop what was read of it
+        network._BOUND.clear()
     fast = _all(payload, q)
     monkeypatch.setattr(obligations, "_forms", lambda cls: None)
     slow = _all(payload, q)
