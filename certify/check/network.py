@@ -102,6 +102,7 @@ class Node:
 
 
 _BOUND = {}
+_EDGE_ORDER = attrgetter("target", "source", "slot")   # C-level keys: a sort of 6e6 edges
 
 
 @dataclass(frozen=True, order=True, slots=True)
@@ -121,7 +122,7 @@ class Quotient:
     edges: tuple
 
     def __post_init__(self):   # sorted by target, source, slot: slot_sources bisects
-        object.__setattr__(self, "edges", tuple(sorted(self.edges)))
+        object.__setattr__(self, "edges", tuple(sorted(self.edges, key=_EDGE_ORDER)))
 
     def in_neighbours(self):
         """Return every node's sorted in-neighbour names, in one pass."""
