@@ -2,7 +2,8 @@
 
 For each N, every stage runs in a fresh child process, so its time (wall
 and CPU, user + system) and peak memory (the child's maximum resident set,
-from ``os.wait4``) are its own:
+from ``os.wait4``) are its own; each result also gives the load average
+at its end (the machine is shared: CPU time is the fairer figure):
 
 - ``generate``: ``examples/building/generate.py`` writing the tables;
 - ``design_sparse``: `certify.parameters.sparse.design_sparse` on the
@@ -11,20 +12,21 @@ from ``os.wait4``) are its own:
   beside that of reading the tables);
 - ``scc_scipy`` / ``scc_networkx``: the strongly connected components of
   the same graph, both ways (the sparse design uses the faster);
-- ``design_cli``, ``check``, ``synthesize``, ``check_controller``: the
-  commands on the same building written as plain ``[nodes.NAME]`` nodes
-  (``generate.py --inline``), signed with a fresh key; ``design_cli``
-  includes the kernel's own discharge of every obligation.
+- ``design_cli``: ``certify design building.toml --key ... -o b.cert``
+  through the tables, including its own exact check of what it signs;
+- ``check``: ``certify check b.cert --pub ...`` through the tables.
 
-Stages that cannot run on this branch are reported ``"measured": false``
-with the reason, never estimated. The baseline, measured in the same run,
-is the dense method (``certify design --method dense``) on the smallest N.
-Each stage's log-log slope of time against N is fitted over the sizes it
-ran at: of the child's CPU time, or for the in-memory stages of the
-stage's own CPU time (``design_s``, ``scc_s``: no interpreter start-up). Prints JSON; ``--plot`` writes the log-log figure.
+Stages that cannot run are reported ``"measured": false`` with the
+reason, never estimated. The baseline, measured in the same run, is the
+dense method (``certify design --method dense``) on the plain-node form
+of the smallest N. Each stage's log-log slope of time against N is
+fitted over the sizes it ran at: of the child's CPU time, or for the
+in-memory stages of the stage's own CPU time (``design_s``, ``scc_s``:
+no interpreter start-up). Prints JSON; ``--plot`` writes the log-log
+figure.
 
 Run: ``.venv/bin/python benchmarks/bench_scale.py [--sizes 1000 10000 100000 1000000]
-[--plot scale.png] [--timeout 1800]``
+[--plot scale.png] [--timeout 1800] [--skip design_cli scc_networkx ...]``
 """
 
 from __future__ import annotations
@@ -42,10 +44,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 GENERATE = ROOT / "examples" / "building" / "generate.py"
 INLINE_MAX = 4096          # plain [nodes.NAME] specs stop here (certify/check/limits.py)
-SYNTH_MAX = 100_000
-NO_TABLES = ("the spec loader on this branch reads no [tables] (the table format is "
-             "helper p14a's); plain [nodes.NAME] specs stop at 4,096 nodes")
-NO_DASK = "Dask synthesis (helper p14b) is not on this branch: measured serially"
 
 
 def run(cmd, timeout, cwd=None):
@@ -68,8 +66,10 @@ def run(cmd, timeout, cwd=None):
         text = out.read().decode(errors="replace")
     code = os.waitstatus_to_exitcode(status)
     if code != 0:
-        return {"measured": False, "reason": f"exit {code}: {text[-400:]}"}
+        return {"measured": False, "reason": f"exit {code}: {text[-400:]}",
+                "wall_s": round(wall, 3), "cpu_s": round(usage.ru_utime + usage.ru_stime, 3)}
     return {"measured": True, "wall_s": round(wall, 3),
+            "load_average": [round(x, 2) for x in os.getloadavg()],
             "cpu_s": round(usage.ru_utime + usage.ru_stime, 3),
             "peak_rss_mb": round(usage.ru_maxrss / 1024, 1), "output": text}
 
@@ -85,12 +85,11 @@ def child_design(directory):
     t0 = time.process_time()
     one = Fraction(1)
     coef, nodes, edges = {}, [], []
-    n_in = {"room": 2, "end": 1, "alone": 0}
     with open(Path(directory) / "rooms.csv", newline="") as fh:
         for row in csv.DictReader(fh):
-            a, b, c = Fraction(row["a"]), Fraction(row["b"]), Fraction(row["c"])
-            k = n_in[row["class"]]
-            coef[row["name"]] = Coefficients(one, one, 1 - k * a - b, k * a, c, one, one)
+            a = sum(Fraction(row[f"a{j}"]) for j in range(1, 7) if row[f"a{j}"])
+            b, c = Fraction(row["b"]), Fraction(row["c"])
+            coef[row["name"]] = Coefficients(one, one, 1 - a - b, a, c, one, one)
             nodes.append(row["name"])
     with open(Path(directory) / "links.csv", newline="") as fh:
         edges = [(r["target"], int(r["slot"]), r["source"]) for r in csv.DictReader(fh)]
@@ -148,27 +147,17 @@ def measure(n, work, timeout, stages):
                 r.update(json.loads(r.pop("output").strip().splitlines()[-1]))
             res[f"scc_{how}"] = r
     cli = [py, "-m", "certify"]
-    if n > INLINE_MAX:
-        for s in ("design_cli", "check", "synthesize", "check_controller"):
-            res[s] = {"measured": False, "reason": NO_TABLES}
-        if n > SYNTH_MAX:
-            res["synthesize"]["reason"] = res["check_controller"]["reason"] = \
-                "not asked: synthesis is measured up to 10^5 rooms (issue 14)"
-        return res
-    inline = work / f"n{n}-inline"
-    run([py, str(GENERATE), "--rooms", str(n), "--seed", "0", "--out", str(inline), "--inline"],
-        timeout)
-    run(cli + ["keygen", str(inline / "keys")], timeout)
-    spec, cert, pub = inline / "building.toml", inline / "b.cert", inline / "keys/certify.pub"
-    res["design_cli"] = run(cli + ["design", str(spec), "--precision", "1", "--key",
-                                   str(inline / "keys/certify.key"), "-o", str(cert)], timeout)
-    res["check"] = run(cli + ["check", str(cert), "--pub", str(pub)], timeout)
-    if "synthesize" in stages:
-        res["synthesize"] = run(cli + ["synthesize", str(spec), "--cert", str(cert), "--out",
-                                       str(inline / "ctl")], timeout)
-        res["synthesize"]["note"] = NO_DASK
-        res["check_controller"] = run(cli + ["check-controller", str(cert), str(inline / "ctl"),
-                                             "--pub", str(pub)], timeout)
+    if "design_cli" in stages:
+        run(cli + ["keygen", str(out / "keys")], timeout)
+        cert, pub = out / "b.cert", out / "keys/certify.pub"
+        res["design_cli"] = run(cli + ["design", str(out / "building.toml"), "--precision", "1",
+                                       "--key", str(out / "keys/certify.key"), "-o", str(cert)],
+                                timeout)
+        res["check"] = run(cli + ["check", str(cert), "--pub", str(pub)], timeout) \
+            if res["design_cli"]["measured"] else {"measured": False, "reason": "no certificate"}
+    if n <= INLINE_MAX and n == stages.get("smallest"):
+        run([py, str(GENERATE), "--rooms", str(n), "--seed", "0", "--out",
+             str(work / f"n{n}-inline"), "--inline"], timeout)
     return res
 
 
@@ -226,7 +215,9 @@ def main():
         how, directory = args.child
         child_design(directory) if how == "design" else child_scc(directory, how)
         return 0
-    stages = {"design_sparse", "scc_scipy", "scc_networkx", "synthesize"} - set(args.skip)
+    stages = dict.fromkeys({"design_sparse", "scc_scipy", "scc_networkx", "design_cli"}
+                           - set(args.skip))
+    stages["smallest"] = min(args.sizes)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(args.work or tmp)
         work.mkdir(parents=True, exist_ok=True)
