@@ -1,0 +1,53 @@
+"""Above LIST_ALL quotient nodes the verdict lists the failing and the tightest.
+
+Every obligation is still discharged and counted per kind; what is kept is
+each one that fails or is unverified, and per kind the TIGHT tightest that
+hold, so a million rooms never hold a million Obligation objects.
+"""
+
+from pathlib import Path
+
+from certify.check import obligations
+from certify.check.network import Edge, Node, Quotient
+from certify.spec import load_spec
+
+CASE = Path(__file__).resolve().parents[2] / "examples" / "road_traffic" / "network.toml"
+
+
+def ring(n, bad=None):
+    """A ring of n copies of a one-input class; node `bad` gets a too coarse grid."""
+    cls = load_spec(CASE).quotient().nodes["G1:2"].cls
+    names = [f"n{k:05d}" for k in range(n)]
+    q = Quotient({m: Node(m, cls, cls.safe_set) for m in names},
+                 tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
+    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": f"1/{10 + (k % 97)}",
+                  "eta_x_max": "8/75", "eta_u": "0", "phi": {names[k - 1]: "0"}}
+              for k, m in enumerate(names)}
+    if bad is not None:
+        params[names[bad]]["eta_x_max"] = "1"      # (19) fails at this node only
+    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params,
+               "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
+    return obligations.discharge(payload, q)
+
+
+def test_a_small_network_lists_every_obligation():
+    obs = ring(50)
+    assert len(obs) == sum(obs.counts.values()) and obs.counts["quantization"] == 50
+
+
+def test_a_large_network_lists_the_failing_and_the_tightest():
+    n = obligations.LIST_ALL + 904
+    obs = ring(n, bad=1234)
+    assert obs.counts["quantization"] == obs.counts["compositional"] == n
+    assert sum(obs.counts.values()) > 3 * n > len(obs)
+    failing = [o.id for o in obs if o.holds is not True]
+    assert failing == ["quantization:n01234"]
+    quant = [o for o in obs if o.kind == "quantization" and o.holds]
+    assert len(quant) == obligations.TIGHT
+    # (19) binds at eta_x_max, equal everywhere: ties go to the first ids.
+    assert {o.subject for o in quant} == {f"n{k:05d}" for k in range(obligations.TIGHT)}
+    # span(X) - eta_x is least where eta_x is largest: k % 97 == 0, then k % 97 == 1.
+    kept = {int(o.subject[1:]) for o in obs if o.kind == "grid_span"}
+    zero = {k for k in range(n) if k % 97 == 0}
+    assert len(kept) == obligations.TIGHT and zero <= kept
+    assert kept - zero == set(sorted(k for k in range(n) if k % 97 == 1)[:len(kept) - len(zero)])
