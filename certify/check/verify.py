@@ -10,6 +10,7 @@ rationals. A verdict or derived number in the certificate is never read.
 
 from __future__ import annotations
 
+import gc
 import os
 import stat
 from dataclasses import dataclass
@@ -214,6 +215,16 @@ def check_payload(payload, data=None, beside=None):
 
 
 def _check(payload, data=None, beside=None):
+    on = gc.isenabled()
+    gc.disable()   # millions of acyclic objects: a collector pass per allocation burst is O(n)
+    try:
+        return _discharge(payload, data, beside)
+    finally:
+        if on:
+            gc.enable()
+
+
+def _discharge(payload, data, beside):
     _shape(payload)
     try:
         network = load_network(payload["network"], base=data, signed=True)
