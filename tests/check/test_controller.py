@@ -25,8 +25,8 @@ from hypothesis import strategies as st
 
 from certify.check import expr
 from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controller, Grid,
-                                      _Counts, _cover, check_controller, image_box,
-                                      internal_box, parse_certify, read_controller)
+                                      _Counts, _cover, check_controller, grid_limit,
+                                      image_box, internal_box, parse_certify, read_controller)
 from certify.check.errors import SHOWN as SHOWN_CHARS, FormatError
 from certify.check.network import load_network
 from certify.check.scots import shortest_decimal
@@ -38,6 +38,7 @@ from certify.spec import evaluate, load_spec, normalize
 from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import LocalController, synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
+from certify.check.verify import check_files
 
 ROOT = Path(__file__).parents[2]
 CERTS = ROOT / "tests" / "data" / "certificates"
@@ -1669,3 +1670,16 @@ def test_an_internal_box_that_cannot_be_enclosed_is_a_clear_refusal():
     ctrl = Controller("certify", None, None, None, grid, ((F(0),), (F(1),)), {2: (0,)})
     verdict = check_controller(net, NODE, {NODE: {"eta_x": "1/2"}}, ctrl)
     assert verdict.offence.kind == "image" and "cannot be enclosed" in offence_text(verdict.offence)
+
+
+# --- the reader's bounds and refusals (from the former test_controller_input.py) ---
+
+
+def test_with_no_certified_node_a_controller_may_have_one_grid_point():
+    verdict = check_files(CERTS / "good.cert", CERTS / "signer.pub")
+    quotient = verdict.quotient
+    assert grid_limit(quotient, {}) == 1
+    assert grid_limit(quotient, {n: "not a table" for n in quotient.nodes}, "G1.odd") == 1
+    most = grid_limit(quotient, verdict.payload["parameters"])
+    assert most > 1 and most == max(grid_limit(quotient, verdict.payload["parameters"], n)
+                                    for n in quotient.nodes)
