@@ -119,6 +119,41 @@ def refused(fn, *args, error=CertifyError, **kwargs):
     return info.value
 
 
+def fields(err, *names):
+    """Return the error's class name and the named fields, as a dict.
+
+    Tests assert on these (kind, file, key, cls, value, equation) rather
+    than on words of the message; tests/test_wording.py pins the words.
+    """
+    return {"kind": type(err).__name__, **{n: getattr(err, n) for n in names}}
+
+
+@contextmanager
+def shown_errors():
+    """Collect every CertifyError rendered in the block, in order."""
+    seen, render = [], CertifyError.render
+
+    def recording(self):
+        seen.append(self)
+        return render(self)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(CertifyError, "render", recording)
+        yield seen
+
+
+def run_error(*argv, seconds=60):
+    """Run ``certify ARGV`` in process: (code, stdout, stderr, error).
+
+    `error` is the last CertifyError whose text the command printed
+    (None if it printed none), so a test can assert on its fields and
+    that the output shows it whole.
+    """
+    with shown_errors() as seen:
+        code, out, err = run(*argv, seconds=seconds)
+    printed = [e for e in seen if CertifyError.render(e) in out + err]
+    return code, out, err, printed[-1] if printed else None
+
+
 SEARCH_STACK = ("numpy", "sympy", "networkx", "cvxpy", "scipy", "clarabel")
 
 

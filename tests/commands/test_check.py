@@ -8,9 +8,12 @@ import pytest
 import rfc8785
 
 from certify.check import verify
+from certify.check.errors import CertifyError, FormatError, SpecError
 from certify.cli import main
+from certify.explain import describe
 from certify.spec import normalize
-from tests.helpers import (CERTS, CERTS as DATA, GOOD_CERT as CERT, ROOT, SCOTS, SEARCH_STACK, certify, run)
+from tests.helpers import (CERTS, CERTS as DATA, GOOD_CERT as CERT, ROOT, SCOTS, SEARCH_STACK, certify,
+                           fields, refused, run, run_error)
 from tests.test_fuzz_check import PAYLOAD, PUB, WORK, sign, sign_bytes
 from tests.test_fuzz_spec import no_hang
 
@@ -21,8 +24,10 @@ def test_check_accepts_the_case_study():
     lines = proc.stdout.splitlines()
     assert sum(line.startswith("  ok ") for line in lines) == 103
     assert lines[-1] == "VALID: the signature verifies and all 103 obligations hold"
-    assert any("(19)" in line and "quantization:G3.odd" in line and "1/10 <= 8/75" in line
-               for line in lines)
+    # One row per obligation: mark, equation, id, then its detail.
+    row = next(line for line in lines if " quantization:G3.odd: " in line)
+    assert row.split()[:3] == ["ok", "(19)", "quantization:G3.odd:"]
+    assert row.split(": ", 1)[1].startswith("gamma_hat(eta_x) = 1/10 <= 8/75 = ")
 
 
 def test_check_names_the_failing_obligation():
@@ -36,21 +41,36 @@ def test_check_names_the_failing_obligation():
 
 def test_check_wrong_key_is_invalid():
     proc = certify("check", DATA / "good.cert", "--pub", DATA / "liar.pub")
-    assert proc.returncode == 1 and "signature does not verify" in proc.stdout
+    verdict = verify.check_files(str(DATA / "good.cert"), str(DATA / "liar.pub"))
+    assert verdict.valid is False and verdict.obligations == () and len(verdict.problems) == 1
+    lines = proc.stdout.splitlines()
+    assert proc.returncode == 1 and lines[-2:] == ["INVALID:", f"  {verdict.problems[0]}"]
+    assert f"  FAIL {verdict.problems[0]}" in lines
 
 
-@pytest.mark.parametrize("name,says", [("truncated.cert", "not JSON"),
-                                       ("unknown_format.cert", "unknown format version"),
-                                       ("huge_number.cert", "more than 400 digits")])
-def test_check_unreadable_exits_2_with_a_message(name, says):
-    proc = certify("check", DATA / name, "--pub", DATA / "signer.pub")
-    assert proc.returncode == 2 and says in proc.stderr and str(DATA / name) in proc.stderr
+@pytest.mark.parametrize("name,key,value", [("truncated.cert", None, None),
+                                             ("unknown_format.cert", "format", "'certify/3'"),
+                                             ("huge_number.cert", "parameters.G1.odd.eta_x",
+                                              "1/" + "9" * 1000)])
+def test_check_unreadable_exits_2_with_a_message(name, key, value):
+    cert, pub = str(DATA / name), str(DATA / "signer.pub")
+    err = refused(verify.check_files, cert, pub, error=FormatError)
+    assert fields(err, "file", "key", "value") == {"kind": "FormatError", "file": cert,
+                                                   "key": key, "value": value}
+    proc = certify("check", cert, "--pub", pub)
+    assert proc.returncode == 2
+    assert proc.stderr == f"certify check: cannot read the certificate: {err}\n"
 
 
 def test_check_missing_files_exit_2(tmp_path):
     assert certify("check", tmp_path / "none.cert", "--pub", DATA / "signer.pub").returncode == 2
     proc = certify("check", DATA / "good.cert", "--pub", DATA / "good.cert")
-    assert proc.returncode == 2 and "not an Ed25519 PEM public key" in proc.stderr
+    err = refused(verify.check_files, str(CERT), str(CERT), error=FormatError)
+    assert fields(err, "file", "key", "value") == {"kind": "FormatError", "file": str(CERT),
+                                                   "key": None, "value": None}
+    assert proc.returncode == 2
+    # The file given as --pub is blamed as the key, although it is a certificate.
+    assert proc.stderr == f"certify check: cannot read the public key: {err}\n"
 
 
 def test_check_json():
@@ -90,8 +110,14 @@ def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
     cert = tmp_path / "claim.cert"
     cert.write_bytes(sign_payload(payload, key))
     default = certify("check", cert, "--pub", pub)
-    assert default.returncode == 1 and "INVALID:" in default.stdout
-    assert "is unverified for subsystem class odd" in default.stdout
+    verdict = verify.check_files(str(cert), str(pub))
+    claim = [o for o in verdict.obligations if o.holds is None]
+    assert verdict.unverified == ("gains_dominate_dynamics:odd",) and len(claim) == 1
+    assert claim[0].subject == "odd" and claim[0].id == verdict.unverified[0]
+    lines = default.stdout.splitlines()
+    assert default.returncode == 1 and lines[-3] == "INVALID:"
+    assert lines[-2] == "  " + describe(claim[0], verdict.quotient)
+    assert lines[-1].startswith("  (1 claim is unverified; ")
     assert certify("check", cert, "--pub", pub, "--strict").returncode == 1   # a no-op alias
     lenient = certify("check", cert, "--pub", pub, "--allow-unverified")
     assert lenient.returncode == 0
@@ -136,11 +162,11 @@ def test_a_bad_public_key_is_blamed_on_the_key_file(argv, bad_pub, tmp_path, cap
     (tmp_path / "ctrls").mkdir()
     subs = {"cert": CERT, "pub": bad_pub, "scots": SCOTS, "dir": tmp_path / "ctrls",
             "out": tmp_path / "out.file"}
-    code = main([a.format(**subs) for a in argv])
-    err = capsys.readouterr().err
-    assert code == 2
-    assert "not_a_key.pub" in err and "Ed25519" in err
-    assert "good.cert" not in err.split("not_a_key.pub")[0]   # the key is named, not the certificate
+    code, _, err, error = run_error(*[a.format(**subs) for a in argv])
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "FormatError", "file": str(bad_pub), "key": None, "value": None}
+    assert err.endswith(f": {error}\n")
+    assert "good.cert" not in err   # the key is named, not the certificate
 
 
 def test_the_good_inputs_pass():
@@ -156,29 +182,39 @@ def test_a_fifo_or_a_device_is_refused_not_read(tmp_path):
     fifo = tmp_path / "cert.fifo"
     os.mkfifo(fifo)
     with no_hang(10):
-        code, _, err = run("check", fifo, "--pub", PUB)
-        assert code == 2 and "not a regular file" in err and str(fifo) in err
-        code, _, err = run("check", CERT, "--pub", fifo)
-        assert code == 2 and "cannot read the public key" in err
-        code, _, err = run("check-controller", CERT, fifo, "--cell", "G1:3", "--pub", PUB)
-        assert code == 2 and "not a regular file" in err
-        code, _, err = run("design", "/dev/zero", "--precision", "4/5")
-        assert code == 2 and "/dev/zero: not a regular file" in err
-        code, _, err = run("show", tmp_path)
-        assert code == 2 and "not a regular file" in err
+        for argv, kind, blamed, says in [
+                (("check", fifo, "--pub", PUB), FormatError, fifo,
+                 "certify check: cannot read the certificate: "),
+                (("check", CERT, "--pub", fifo), FormatError, fifo,
+                 "certify check: cannot read the public key: "),
+                (("check-controller", CERT, fifo, "--cell", "G1:3", "--pub", PUB), FormatError,
+                 fifo, "certify check-controller: cannot read: "),
+                (("design", "/dev/zero", "--precision", "4/5"), SpecError, "/dev/zero",
+                 "certify design: error: "),
+                (("show", tmp_path), FormatError, tmp_path, "certify show: error: ")]:
+            code, _, err, error = run_error(*argv)
+            assert code == 2 and type(error) is kind and error.file == str(blamed), argv
+            assert (error.key, error.value) == (None, None)
+            assert err.startswith(says + f"{error}")
+        # All five are the same refusal, worded once.
+        assert len({(e.message, e.fix) for e in [run_error(*a)[3] for a in (
+            ("check", fifo, "--pub", PUB), ("show", tmp_path))]}) == 1
 
 
 def test_a_signed_certificate_with_other_digits_is_refused():
     lie = copy.deepcopy(PAYLOAD)
     lie["precision"] = "\u09ea/5"
-    code, _, err = _check_bytes(sign(lie))
-    assert code == 2 and "not an exact number" in err
+    code, _, err, error = _check_bytes(sign(lie))
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "FormatError", "file": str(WORK / "hardening.cert"), "key": "precision",
+        "value": "\u09ea/5"}
+    assert err == f"certify check: cannot read the certificate: {error}\n"
 
 
 def _check_bytes(data):
     path = WORK / "hardening.cert"
     path.write_bytes(data)
-    return run("check", path, "--pub", PUB)
+    return run_error("check", path, "--pub", PUB)
 
 
 def test_only_the_canonical_payload_is_accepted():
@@ -187,8 +223,10 @@ def test_only_the_canonical_payload_is_accepted():
     for body in (json.dumps(PAYLOAD).encode(), rfc8785.dumps(PAYLOAD) + b"\n",
                  json.dumps(dict(reversed(PAYLOAD.items())), separators=(",", ":")).encode(),
                  rfc8785.dumps(PAYLOAD).replace(b'"4/5"', b'"\\u0034/5"')):
-        code, _, err = _check_bytes(sign_bytes(body))
-        assert code == 2 and "the payload is not canonical JSON (RFC 8785)" in err
+        code, _, err, error = _check_bytes(sign_bytes(body))
+        assert code == 2 and fields(error, "key", "value") == {
+            "kind": "FormatError", "key": "payload", "value": None}
+        assert err.endswith(f": {error}\n")
 
 
 # ------------------------------------------- family 9: the right file, the right exit
@@ -210,28 +248,40 @@ def test_each_bad_key_form_is_blamed_on_the_key_file(tmp_path):
     for name, pem in _pems().items():
         pub = tmp_path / f"{name}.pub"
         pub.write_bytes(pem)
-        code, _, err = run("check", CERT, "--pub", pub)
-        assert code == 2 and err.startswith(f"certify check: cannot read the public key: {pub}: "
-                                            "not an Ed25519 PEM public key"), err
-        code, _, err = run("check-controller", CERT, SCOTS, "--cell", "G1:3", "--pub", pub)
-        assert code == 2 and f"cannot read: {pub}: not an Ed25519" in err
+        code, _, err, error = run_error("check", CERT, "--pub", pub)
+        assert code == 2 and fields(error, "file", "key") == {
+            "kind": "FormatError", "file": str(pub), "key": None}
+        assert err == f"certify check: cannot read the public key: {error}\n", err
+        code, _, err, other = run_error("check-controller", CERT, SCOTS, "--cell", "G1:3",
+                                        "--pub", pub)
+        assert code == 2 and fields(other, "file", "key", "message") == fields(
+            error, "file", "key", "message")
+        assert err == f"certify check-controller: cannot read: {other}\n"
 
 
 def test_command_line_mistakes_name_the_argument_and_exit_2(tmp_path):
-    code, _, err = run("check-controller", CERT, SCOTS, "--cell", "G1:0", "--pub", PUB)
-    assert code == 2 and ("cannot read: argument --cell: key 'subnetworks.G1': cell 0 of "
-                          "sub-network G1 does not exist") in err
-    assert str(SCOTS) not in err
+    code, _, err, error = run_error("check-controller", CERT, SCOTS, "--cell", "G1:0",
+                                    "--pub", PUB)
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "SpecError", "file": "argument --cell", "key": "subnetworks.G1", "value": 0}
+    assert err == f"certify check-controller: cannot read: {error}\n"   # not the SCOTS file
     spec = ROOT / "examples" / "road_traffic" / "network.toml"
-    code, _, err = run("design", spec, "--precision", "abc")
-    assert code == 2 and "argument --precision: not an exact number (value: abc)" in err
-    assert "key 'argument'" not in err and str(spec) not in err
-    code, _, err = run("design", spec)
-    assert code == 2 and "argument --precision: --precision is required" in err
-    code, _, err = run("design", spec, "--precision", "4/5", "--key", tmp_path / "k", "-o",
-                       tmp_path)
-    assert code == 2 and f"argument -o: {tmp_path} is a directory" in err
+    code, _, err, error = run_error("design", spec, "--precision", "abc")
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "CertifyError", "file": "argument --precision", "key": None, "value": "abc"}
+    assert err == f"certify design: error: {error}\n"   # neither the spec nor a key
+    code, _, err, required = run_error("design", spec)
+    assert code == 2 and fields(required, "file", "key", "value") == {
+        "kind": "CertifyError", "file": "argument --precision", "key": None, "value": None}
+    assert required.message != error.message and err == f"certify design: error: {required}\n"
+    code, _, err, error = run_error("design", spec, "--precision", "4/5", "--key",
+                                    tmp_path / "k", "-o", tmp_path)
+    assert code == 2 and fields(error, "file", "key") == {
+        "kind": "CertifyError", "file": "argument -o", "key": None}
+    assert str(tmp_path) in error.message and err == f"certify design: error: {error}\n"
     regular = tmp_path / "file"
     regular.write_text("")
-    code, _, err = run("keygen", regular)
-    assert code == 2 and f"{regular}: not a directory" in err and "overwrite" not in err
+    code, _, err, error = run_error("keygen", regular)
+    assert code == 2 and fields(error, "file", "key") == {
+        "kind": "CertifyError", "file": str(regular), "key": None}
+    assert err == f"certify keygen: error: {error}\n" and "overwrite" not in err
