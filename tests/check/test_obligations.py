@@ -38,13 +38,21 @@ def test_case_study_every_obligation_holds_with_the_papers_numbers(case):
         "gain_kinf": 3, "kappa_below_id": 3, "gains_dominate_dynamics": 3, "uniform_alpha": 3,
         "grid_span": 16, "quantization": 16, "uniform_varpi": 16, "compositional": 38,
         "accuracy": 1, "small_gain": 4}
-    assert "1/10 <= 8/75 = varpi - kappa(varpi) - rho_w(vartheta) - rho_u(eta_u) = " \
-           "4/5 - 34/75 - 6/25 - 0" in detail(by_id["quantization:G3.odd"])
-    assert "9/13*1 <= 9/13*1" in detail(by_id["small_gain:G3.even+G3.odd+G3:2"])
-    assert "4/5 + 0 = 4/5 <= 4/5" in detail(by_id["compositional:G3:2<-G2:1"])
-    assert "epsilon = 4/5 >= 4/5" in detail(by_id["accuracy:network"])
-    assert "kappa = 17/30*r >= 17/30*r (|A|_inf)" in detail(by_id["gains_dominate_dynamics:odd"])
-    assert "rho_u = 5*r >= 5*r (|B|_inf)" in detail(by_id["gains_dominate_dynamics:single"])
+    # The paper's numbers (its README, case study), as the verdict records them.
+    assert by_id["quantization:G3.odd"].values == {
+        "gamma_hat": F(1, 10), "rhs": F(8, 75), "varpi": F(4, 5), "kappa": F(34, 75),
+        "rho_w": F(6, 25), "rho_u": 0, "eta_x_max": F(8, 75), "gamma_hat_max": F(8, 75)}
+    sg = by_id["small_gain:G3.even+G3.odd+G3:2"].values
+    assert (sg["lhs"], sg["rhs"], sg["lambda"], sg["edges"]) == (F(9, 13), F(9, 13), F(9, 13), 7)
+    assert by_id["compositional:G3:2<-G2:1"].values == {
+        "alpha_inv": F(4, 5), "phi": 0, "lhs": F(4, 5), "vartheta": F(4, 5)}
+    acc = by_id["accuracy:network"].values
+    assert (acc["epsilon"], acc["varpi"]) == (F(4, 5), F(4, 5))
+    for cls in ("odd", "single"):
+        dom = by_id[f"gains_dominate_dynamics:{cls}"].values
+        assert (dom["kappa"], dom["kappa needs"], dom["rho_u"], dom["rho_u needs"]) == (
+            F(17, 30), F(17, 30), 5, 5)
+    assert all(o.reason == "" for o in obs)   # numbers say why; no prose reason
     assert all(o.equation == obligations.KINDS[o.kind] for o in obs)
 
 
@@ -59,22 +67,30 @@ def test_the_boundary_of_19_is_exact(case):
     payload["parameters"]["G1.odd"]["eta_x"] = "8/75"
     payload["parameters"]["G1.odd"]["eta_x_max"] = "2667/25000"
     ob = {o.id: o for o in obligations.discharge(payload, q)}["quantization:G1.odd"]
-    assert ob.holds is False and "eta_x_max = 2667/25000 breaks it" in detail(ob)
+    assert ob.holds is False and ob.values["eta_x_max"] == F(2667, 25000) > ob.values["rhs"]
+    assert ob.values["gamma_hat"] == F(8, 75) == ob.values["rhs"]   # eta_x alone holds, at its edge
 
 
-@pytest.mark.parametrize("edit,says", [
-    (lambda p: p["parameters"].pop("G3.odd"), "missing key 'G3.odd'"),
-    (lambda p: p["parameters"]["G3.odd"]["phi"].pop("G3.even"), "missing key 'G3.even'"),
-    (lambda p: p["parameters"]["G3.odd"]["phi"].update(G1=0), "unknown key 'G1'"),
-    (lambda p: p["parameters"]["G3.odd"].update(eta_x=0.1), "exact number"),
-    (lambda p: p["small_gain"][0]["sigma"].pop("G4.odd"), "missing key 'G4.odd'"),
-    (lambda p: p["small_gain"].append(dict(p["small_gain"][0])), "two entries for the same SCC"),
+@pytest.mark.parametrize("edit,key,value,named", [
+    (lambda p: p["parameters"].pop("G3.odd"), "parameters", None, "G3.odd"),
+    (lambda p: p["parameters"]["G3.odd"]["phi"].pop("G3.even"), "parameters.G3.odd.phi", None,
+     "G3.even"),
+    (lambda p: p["parameters"]["G3.odd"]["phi"].update(G1=0), "parameters.G3.odd.phi", None,
+     "G1"),
+    (lambda p: p["parameters"]["G3.odd"].update(eta_x=0.1), "parameters.G3.odd.eta_x", "0.1",
+     None),
+    (lambda p: p["small_gain"][0]["sigma"].pop("G4.odd"), "small_gain[0].sigma", None, "G4.odd"),
+    (lambda p: p["small_gain"].append(dict(p["small_gain"][0])), "small_gain[4].scc",
+     ["G4.even", "G4.odd", "G4:2"], None),
 ])
-def test_payloads_that_do_not_match_the_quotient_are_unreadable(case, edit, says):
+def test_payloads_that_do_not_match_the_quotient_are_unreadable(case, edit, key, value, named):
     payload, q = case
     edit(payload)
-    with pytest.raises(FormatError, match=says):
+    with pytest.raises(FormatError) as info:
         obligations.discharge(payload, q)
+    assert (info.value.key, info.value.value) == (key, value)
+    if named:   # a missing or unknown key is named in the message, quoted
+        assert f"key '{named}'" in info.value.message
 
 
 def _lyapunov_and_gain(payload, lyapunov=None, gain=None):
@@ -90,7 +106,8 @@ def test_other_lyapunov_function_is_unverified_not_failed(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], lyapunov="2*abs(x - x')"))
     by_id = {o.id: o for o in obs}
     assert by_id["gains_dominate_dynamics:odd"].holds is None
-    assert "unverified" in detail(by_id["gains_dominate_dynamics:odd"])
+    assert by_id["gains_dominate_dynamics:odd"].reason.endswith("unverified)")
+    assert by_id["gains_dominate_dynamics:odd"].values == {"ell": 1, "ell needs": 1}
     assert all(o.holds for o in obs if o.id != "gains_dominate_dynamics:odd")
 
 
@@ -119,7 +136,7 @@ def test_nonlinear_gain_in_a_cycle_cannot_pass_26(case):
     by_id = {o.id: o for o in obs}
     sg = by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"]
     assert sg.holds is False and sg.reason == obligations.NOT_LINEAR
-    assert "needs linear" in detail(sg)
+    assert sg.values == {"edge": "G1.odd<-G1.even"}   # the edge whose gain is not linear
     assert by_id["quantization:G1.odd"].holds is False
     assert by_id["gains_dominate_dynamics:odd"].values == {"gain": "rho_w"}
 
@@ -149,7 +166,8 @@ def test_kappa_at_least_one_fails_without_dividing_by_zero(case):
     obs = obligations.discharge(*_lyapunov_and_gain(case[0], gain={"kappa": "r"}))
     by_id = {o.id: o for o in obs}
     assert by_id["kappa_below_id:odd"].holds is False
-    assert "needs kappa < 1" in detail(by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"])
+    sg = by_id["small_gain:G1.even+G1.odd+G1:1+G1:2+G1:4"]
+    assert sg.holds is False and sg.reason == "" and sg.values == {"node": "G1.odd", "kappa": 1}
 
 
 def test_huge_values_are_reported_not_printed(case):
@@ -168,9 +186,10 @@ def test_grid_span_uses_the_narrowest_side_and_the_input_span(case):
     payload["parameters"]["G1.odd"]["eta_u"] = "1/10"
     q = load_network(payload["network"]).quotient()
     by_id = {o.id: o for o in obligations.discharge(payload, q)}
-    assert by_id["grid_span:G1.odd"].holds is False
-    assert "0 <= eta_u = 1/10 <= 1/20 = span(U)" in detail(by_id["grid_span:G1.odd"])
-    assert "eta_u out of range" in detail(by_id["grid_span:G1.odd"])
+    span = by_id["grid_span:G1.odd"]
+    assert span.holds is False and span.reason == ""
+    assert {k: span.values[k] for k in ("eta_x", "span_x", "eta_u", "span_u")} == {
+        "eta_x": F(1, 10), "span_x": 50, "eta_u": F(1, 10), "span_u": F(1, 20)}
     payload["parameters"]["G1.odd"]["eta_u"] = "1/20"
     payload["parameters"]["G1.odd"]["eta_x"] = "50"
     by_id = {o.id: o for o in obligations.discharge(payload, q)}
@@ -183,7 +202,7 @@ def test_an_empty_or_foreign_scc_entry_fails_26(case):
     payload["small_gain"].append({"scc": ["G9.odd"], "lambda": "1/2", "sigma": {"G9.odd": "1"}})
     failed = [o for o in obligations.discharge(payload, q) if o.holds is False]
     assert [o.id for o in failed] == ["small_gain:", "small_gain:G9.odd"]
-    assert all("not an SCC of the quotient" in detail(o) for o in failed)
+    assert [(o.reason, o.values) for o in failed] == [("not an SCC of the quotient", {})] * 2
 
 
 def test_small_gain_entries_are_read_in_linear_time(case):
@@ -191,8 +210,9 @@ def test_small_gain_entries_are_read_in_linear_time(case):
     payload, q = _lyapunov_and_gain(case[0])
     first = payload["small_gain"][0]
     payload["small_gain"] = [first, dict(first, scc=list(reversed(first["scc"])))]
-    with pytest.raises(FormatError, match="two entries for the same SCC"):
+    with pytest.raises(FormatError) as info:
         obligations.read_parameters(payload, q)
+    assert (info.value.key, info.value.value) == ("small_gain[1].scc", first["scc"][::-1])
     entries = payload["small_gain"][:1] * 3
     payload["small_gain"] = entries
     with pytest.raises(FormatError) as info:
@@ -217,11 +237,14 @@ def test_alpha_is_psi_over_ell_and_its_inverse_is_ell_of_v_over_psi():
     # case study) psi/ell = psi*ell and v/psi = v*psi: this tells them apart.
     obs = _with_gains(psi_lower="1/2*r", ell="2*r")
     acc = obs["accuracy:network"]
-    assert acc.holds is False and "< 16/5" in detail(acc)
+    assert acc.holds is False and (acc.values["epsilon"], acc.values["alpha_inv"]) == (
+        F(4, 5), F(16, 5))
     comp = obs["compositional:G1.even<-G1.odd"]
-    assert comp.holds is False and "= 16/5 + 0 = 16/5 > 4/5" in detail(comp)
+    assert comp.holds is False and comp.values == {
+        "alpha_inv": F(16, 5), "phi": 0, "lhs": F(16, 5), "vartheta": F(4, 5)}
     sg = obs["small_gain:G4.even+G4.odd+G4:2"]
-    assert sg.holds is False and "36/13*1 = 36/13 > 9/13" in detail(sg)
+    assert sg.holds is False and (sg.values["gamma"], sg.values["lhs"], sg.values["rhs"]) == (
+        F(36, 13), F(36, 13), F(9, 13))
 
 
 @pytest.mark.parametrize("gain", ["psi_lower", "ell"])
@@ -229,11 +252,13 @@ def test_a_zero_psi_or_ell_is_a_failure_not_a_crash(gain):
     obs = _with_gains(**{gain: "0*r"})
     assert obs["gain_kinf:odd"].holds is False
     sg = obs["small_gain:G4.even+G4.odd+G4:2"]
-    assert sg.holds is False and "cannot decide the gain" in detail(sg)
+    assert sg.holds is False and sg.reason == obligations.NOT_LINEAR
+    assert sg.values == {"edge": "G4.even<-G4.even"}
     if gain == "psi_lower":
         assert obs["uniform_alpha:odd"].holds is False
-        assert obs["accuracy:network"].holds is False
-        assert "no exact form" in detail(obs["accuracy:network"])
+        acc = obs["accuracy:network"]
+        assert acc.holds is False and (acc.reason, acc.values) == (obligations.NOT_LINEAR,
+                                                                   {"cls": "even"})
 
 
 def test_a_nonlinear_psi_has_no_exact_inverse():
@@ -242,7 +267,8 @@ def test_a_nonlinear_psi_has_no_exact_inverse():
     assert ua.holds is False and ua.values == {"gain": "psi_lower"}
     assert detail(ua).startswith("psi_lower is not c*r")
     comp = obs["compositional:G1.even<-G1.odd"]
-    assert comp.holds is False and "no exact form" in detail(comp)
+    assert comp.holds is False and (comp.reason, comp.values) == (obligations.NOT_LINEAR,
+                                                                  {"node": "G1.odd"})
 
 
 @pytest.mark.parametrize("gain", ["rho_w", "rho_u"])
@@ -289,7 +315,8 @@ def test_psi_lower_must_be_below_id_not_above():
     ob = _with_gains(psi_lower="2*r")["gains_dominate_dynamics:odd"]
     assert ob.holds is False and detail(ob) == "psi_lower = 2*r but 1*r (id) is needed"
     ob = _with_gains(psi_lower="1/2*r")["gains_dominate_dynamics:odd"]
-    assert ob.holds is True and "psi_lower = 1/2*r <= 1*r (id)" in detail(ob)
+    assert ob.holds is True and (ob.values["psi_lower"], ob.values["psi_lower needs"]) == (
+        F(1, 2), 1)
 
 
 def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
@@ -302,7 +329,8 @@ def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
         for cls in net["classes"].values():
             cls["gains"]["kappa"] = "1/2*r"
     ob = _check(lie)["gains_dominate_dynamics:odd"]
-    assert ob.holds is False and "kappa = 1/2*r but 17/30*r (|A|_inf) is needed" in detail(ob)
+    assert ob.holds is False and (ob.values["kappa"], ob.values["kappa needs"]) == (
+        F(1, 2), F(17, 30))
 
 
 def test_unverified_parts_of_the_dynamics_are_named():
@@ -620,7 +648,7 @@ def test_a_false_kappa_behind_zero_times_x_squared_fails():
     v = _verdict(edit)
     ob = _obligation(v, "gains_dominate_dynamics:odd")
     assert not v.valid and ob.holds is False
-    assert "kappa = 1/100*r but 17/30*r (|A|_inf) is needed" in detail(ob)
+    assert (ob.values["kappa"], ob.values["kappa needs"]) == (F(1, 100), F(17, 30))
 
 
 def test_false_gains_behind_abs_of_the_difference_fail():
@@ -629,7 +657,8 @@ def test_false_gains_behind_abs_of_the_difference_fail():
         cls["gains"]["rho_u"] = "r"
     v = _verdict(edit)
     ob = _obligation(v, "gains_dominate_dynamics:odd")
-    assert not v.valid and ob.holds is False and "rho_u = 1*r but 5*r (|B|_inf) is needed" in detail(ob)
+    assert not v.valid and ob.holds is False
+    assert (ob.values["rho_u"], ob.values["rho_u needs"]) == (1, 5)
 
 
 @pytest.mark.parametrize("where, text, named", [
