@@ -39,6 +39,7 @@ from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import LocalController, synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 from certify.check.verify import check_files
+from tests.helpers import fields, run_error
 
 ROOT = Path(__file__).parents[2]
 CERTS = ROOT / "tests" / "data" / "certificates"
@@ -65,11 +66,19 @@ def test_the_scots_file_passes_for_g1_3(capsys):
 
 def test_the_scots_file_for_another_class(capsys):
     # G1:2 reads one neighbour with weight 3/10: the same disturbance [3/2, 9/2].
-    code, out = check(capsys, SCOTS, "G1:2")
-    assert code == 0 and "of G1:2 are" in out
+    code, out = check(capsys, SCOTS, "G1:2", js=True)
+    assert code == 0 and {k: v for k, v in json.loads(out).items() if k in (
+        "safe", "node", "cells", "pairs")} == {"safe": True, "node": "G1:2", "cells": 99,
+                                              "pairs": 131}
     # G3's safe set is [10, 25]: the first winning cell, 5.1, sticks out.
+    code, out = check(capsys, SCOTS, "G3:1", js=True)
+    report = json.loads(out)
+    assert code == 1 and (report["safe"], report["node"]) == (False, "G3.odd")
+    offence = report["offence"]
+    assert (offence["kind"], offence["cell"], offence["point"], offence["image"]) == (
+        "safe_set", 1, ["51/10"], [["101/20", "103/20"]])
     code, out = check(capsys, SCOTS, "G3:1")
-    assert code == 1 and "cell 1 at (51/10) is [(101/20), (103/20)], not inside" in out
+    assert code == 1 and out == f"UNSAFE (G3.odd): {offence['message']}\n"
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
@@ -100,20 +109,29 @@ def test_known_bad_files_equal_a_fresh_build():
 
 
 def test_a_certificate_that_does_not_verify_fails(capsys):
+    code, out = check(capsys, SCOTS, "G1:3", pub="liar.pub", js=True)
+    report = json.loads(out)
+    verdict = check_files(str(CERTS / "good.cert"), str(CERTS / "liar.pub"))
+    assert code == 1 and report["safe"] is False and "offence" not in report
+    assert report["reasons"] == list(verdict.problems) and len(verdict.problems) == 1
     code, out = check(capsys, SCOTS, "G1:3", pub="liar.pub")
-    assert code == 1 and "does not verify" in out
+    assert code == 1 and out.startswith("UNSAFE: ") and out.endswith(f": {verdict.problems[0]}\n")
 
 
 def test_a_scots_file_needs_a_cell_and_unreadable_input_exits_2(capsys, tmp_path):
     code, out = check(capsys, SCOTS)
     assert code == 2 and "--cell" in out
-    code, out = check(capsys, tmp_path / "missing.scs", "G1:3")
-    assert code == 2 and "cannot read" in out
-    code, out = check(capsys, SCOTS, "G9:3")
-    assert code == 2 and "unknown cell reference" in out
-    (tmp_path / "bin").write_bytes(b"\xff\xfe")
-    code, out = check(capsys, tmp_path / "bin", "G1:3")
-    assert code == 2 and "neither a certify controller" in out
+    pub = ("--pub", CERTS / "signer.pub")
+    missing, binary = tmp_path / "missing.scs", tmp_path / "bin"
+    binary.write_bytes(b"\xff\xfe")
+    for path, cell, kind, file in [(missing, "G1:3", "FormatError", str(missing)),
+                                   (SCOTS, "G9:3", "SpecError", "argument --cell"),
+                                   (binary, "G1:3", "FormatError", str(binary))]:
+        code, _, err, error = run_error("check-controller", CERTS / "good.cert", path,
+                                        "--cell", cell, *pub)
+        assert code == 2 and fields(error, "file", "key", "value") == {
+            "kind": kind, "file": file, "key": None, "value": None}
+        assert err == f"certify check-controller: cannot read: {error}\n"
 
 
 def test_keygen_design_synthesize_check_flow(capsys, tmp_path):
@@ -250,14 +268,19 @@ def test_wrong_node_and_coarse_grid_are_named(tmp_path):
     net = affine_network(F(1, 2), F(1, 5), F(1), F(1), (0, 4))
     ctrl = synthesize_safety(abstract(net.quotient(), NODE, F(1, 4))).to_check()
     v = check_controller(net, NODE, {NODE: {"eta_x": "1/8"}}, ctrl)
-    assert v.offence.kind == "grid" and "coarser" in offence_text(v.offence)
+    assert (v.offence.kind, v.offence.reason, v.offence.cell) == ("grid", "coarse", 1)
+    assert v.offence.values == {"dimension": "x", "eta": F(1, 4), "eta_x": F(1, 8),
+                                "node": NODE, "cls": "c"}
     assert check_controller(net, NODE, {NODE: {"eta_x": "1/2"}}, ctrl).safe   # finer: fine
     v = check_controller(net, "G.other", {}, ctrl)
-    assert v.offence.kind == "node"
+    assert (v.offence.kind, v.offence.reason) == ("node", "unknown_node")
+    assert v.offence.values == {"node": "G.other", "cls": None}
     v = check_controller(net, NODE, {}, ctrl)
-    assert v.offence.kind == "node" and "no parameters" in offence_text(v.offence)
-    with pytest.raises(Exception, match="not a certify-controller/1 file"):
+    assert (v.offence.kind, v.offence.reason) == ("node", "no_parameters")
+    assert v.offence.values == {"node": NODE, "cls": "c"}
+    with pytest.raises(FormatError) as info:
         read_controller(json.dumps({"format": "x"}).encode())
+    assert (info.value.key, info.value.value) == ("format", "'x'")
 
 
 # -- the checker stays trusted, and never shows a traceback ------------------
@@ -307,15 +330,18 @@ def test_mangled_scots_files_never_raise(tmp_path_factory, edits):
 def test_a_grid_too_large_for_the_check_is_refused():
     text = SCOTS.read_text().replace("#VECTOR:UPPER_RIGHT\n#BEGIN:1\n15\n",
                                      "#VECTOR:UPPER_RIGHT\n#BEGIN:1\n2000000\n")
-    with pytest.raises(Exception, match="too large grid"):
+    with pytest.raises(FormatError) as info:
         read_controller(text.encode())
+    assert (info.value.key, info.value.value) == (None, "5..2000000")
     # Eight dimensions: 10^6 points, but a summed-area table of 2^7·(10^6 + 1).
     data = {"format": "certify-controller/1", "node": "n", "class": "c", "payload_sha256": "",
             "states": list("abcdefgh"), "inputs": [],
             "grid": {"eta": ["1"] * 8, "first": [0] * 8, "count": [1] * 7 + [10 ** 6]},
             "input_values": [[]], "winning": []}
-    with pytest.raises(Exception, match="a grid has 1 to"):
+    with pytest.raises(FormatError) as info:
         read_controller(json.dumps(data).encode())
+    assert (info.value.key, info.value.value) == ("grid.count", [1] * 7 + [10 ** 6])
+    assert str(MAX_GRID) in info.value.message   # the bound is named
 
 
 def test_cells_outside_the_state_set_are_refused_and_never_synthesized():
@@ -329,8 +355,8 @@ def test_cells_outside_the_state_set_are_refused_and_never_synthesized():
     assert ours.winning.any() and check_controller(narrow, NODE, params, ours.to_check()).safe
     wide = synthesize_safety(abstract(base.quotient(), NODE, F(1, 4))).to_check()
     v = check_controller(narrow, NODE, params, wide)
-    assert v.offence.kind == "safe_set" and v.offence.cell == 1
-    assert "not inside the state set of class c" in offence_text(v.offence)
+    assert (v.offence.kind, v.offence.reason, v.offence.cell) == ("safe_set", "state_set", 1)
+    assert v.offence.image == ((F(1, 8), F(3, 8)),) and v.offence.values["cls"] == "c"
 
 
 # -- refusals and verdicts, pinned exactly ----------------------------------
@@ -1669,7 +1695,7 @@ def test_an_internal_box_that_cannot_be_enclosed_is_a_clear_refusal():
     grid = Grid((F(1, 2),), (-2,), (5,))
     ctrl = Controller("certify", None, None, None, grid, ((F(0),), (F(1),)), {2: (0,)})
     verdict = check_controller(net, NODE, {NODE: {"eta_x": "1/2"}}, ctrl)
-    assert verdict.offence.kind == "image" and "cannot be enclosed" in offence_text(verdict.offence)
+    assert (verdict.offence.kind, verdict.offence.reason) == ("image", "internal_unbounded")
 
 
 # --- the reader's bounds and refusals (from the former test_controller_input.py) ---
