@@ -20,6 +20,7 @@ from certify.check.errors import FormatError, SpecError
 from certify.check.verify import check_files
 from certify.cli import main
 from certify.signing import sign_payload
+from tests.helpers import fields, refused, run_error
 from tests.test_tables_spec import edit, write_building
 
 
@@ -42,6 +43,14 @@ def copy(signed, tmp_path):
 
 def check(root, *data):
     return main(["check", str(root / "out/b.cert"), "--pub", str(root / "keys/certify.pub"), *data])
+
+
+def refusal(root, *data):
+    """Run ``certify check`` on root's certificate: (code, stderr, the error shown)."""
+    code, _, err, error = run_error("check", root / "out/b.cert", "--pub",
+                                    root / "keys/certify.pub", *data)
+    assert err == f"certify check: cannot read the certificate: {error}\n"
+    return code, error
 
 
 def payload(root):
@@ -69,10 +78,15 @@ def test_the_certificate_embeds_hashes_not_rows(signed, capsys):
 
 def test_check_finds_the_tables_with_data_and_the_parameters_beside_the_certificate(signed, capsys):
     assert check(signed, "--data", str(signed)) == 0
-    out = capsys.readouterr().out
-    assert "VALID: the signature verifies and all" in out and "small_gain:r0+r1+r2" in out
-    assert check(signed) == 2          # out/ holds no rooms.csv
-    assert "out/rooms.csv: the embedded network: cannot read" in capsys.readouterr().err
+    lines = capsys.readouterr().out.splitlines()
+    verdict = check_files(str(signed / "out/b.cert"), str(signed / "keys/certify.pub"),
+                          str(signed))
+    assert verdict.valid and "small_gain:r0+r1+r2" in [o.id for o in verdict.obligations]
+    assert lines[-1] == f"VALID: the signature verifies and all {len(verdict.obligations)} " \
+        "obligations hold"
+    code, error = refusal(signed)          # out/ holds no rooms.csv
+    assert code == 2 and fields(error, "file", "key") == {
+        "kind": "FormatError", "file": str(signed / "out/rooms.csv"), "key": None}
 
 
 @pytest.mark.parametrize("name, line, text", [
@@ -86,11 +100,12 @@ def test_a_table_that_differs_from_its_hash_is_refused(signed, tmp_path, capsys,
     rows = (root / name).read_text().splitlines()
     edit(root, name, line, text or rows[line].replace("1/20", "1/21", 1).replace(",0,", ",1/99,"))
     monkeypatch.setattr(obligations, "discharge", None)      # refused before any obligation
-    assert check(root, "--data", str(root)) == 2
-    err = capsys.readouterr().err
-    assert f"{Path(name).name}: the embedded network: sha256 is" in err or \
-        f"{Path(name).name}: sha256 is" in err
-    assert "but the certificate says" in err and "--data DIR" in err
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and (error.file, error.key, error.value) == (Path(name).name, None, None)
+    found = hashlib.sha256((root / name).read_bytes()).hexdigest()
+    signed_for = hashlib.sha256((signed / name).read_bytes()).hexdigest()
+    assert f"{found[:16]}..." in error.message and f"{signed_for[:16]}..." in error.message
+    assert "--data DIR" in error.fix
 
 
 def test_a_re_signed_parameters_table_is_read_by_row(signed, tmp_path, capsys):
@@ -103,9 +118,9 @@ def test_a_re_signed_parameters_table_is_read_by_row(signed, tmp_path, capsys):
     def rehash(p):
         p["parameters_table"]["sha256"] = hashlib.sha256(table.read_bytes()).hexdigest()
     resign(root, rehash)
-    assert check(root, "--data", str(root)) == 2
-    assert "b.parameters.csv, row 1: not the node of this row in the node table (value: r1)" \
-        in capsys.readouterr().err
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "SpecError", "file": "b.parameters.csv, row 1", "key": None, "value": "r1"}
 
 
 def test_a_re_signed_lie_in_the_parameters_table_fails_its_obligation(signed, tmp_path, capsys):
@@ -117,15 +132,20 @@ def test_a_re_signed_lie_in_the_parameters_table_fails_its_obligation(signed, tm
     resign(root, lambda p: p["parameters_table"].update(
         sha256=hashlib.sha256(table.read_bytes()).hexdigest()))
     assert check(root, "--data", str(root)) == 1
-    out = capsys.readouterr().out
-    assert "FAIL" in out and "quantization:r4" in out and "INVALID" in out
+    lines = capsys.readouterr().out.splitlines()
+    verdict = check_files(str(root / "out/b.cert"), str(root / "keys/certify.pub"), str(root))
+    assert [o.id for o in verdict.obligations if o.holds is not True] == ["quantization:r4"]
+    assert "INVALID:" in lines and any(line.split()[:3] == ["FAIL", "(19)", "quantization:r4:"]
+                                       for line in lines)
 
 
 def test_a_row_count_that_differs_from_the_signed_one_is_refused(signed, tmp_path, capsys):
     root = copy(signed, tmp_path)
     resign(root, lambda p: p["network"]["tables"]["edges"].update(rows=79))
-    assert check(root, "--data", str(root)) == 2
-    assert "links.csv: the embedded network: the table has 80 rows, not 79" in capsys.readouterr().err
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "FormatError", "file": "links.csv", "key": None, "value": None}
+    assert "80" in error.message and "79" in error.message   # the count found and the signed
 
 
 def test_a_bad_row_is_reported_only_once_the_hash_matched(tmp_path):
@@ -134,10 +154,13 @@ def test_a_bad_row_is_reported_only_once_the_hash_matched(tmp_path):
     def header(h):
         assert h == ["name", "class"]
     seen = []
-    with pytest.raises(SpecError, match="t.csv, row 2: 3 cells but the header has 2"):
-        tables.read_table(path, "t.csv", header, lambda n, c, h: seen.append(c))
-    with pytest.raises(SpecError, match="t.csv: sha256 is .* but the certificate says 00000000"):
-        tables.read_table(path, "t.csv", header, lambda n, c, h: None, "0" * 64)
+    error = refused(tables.read_table, path, "t.csv", header, lambda n, c, h: seen.append(c),
+                    error=SpecError)
+    assert (error.file, error.key, error.value) == ("t.csv, row 2", None, None)
+    error = refused(tables.read_table, path, "t.csv", header, lambda n, c, h: None, "0" * 64,
+                    error=SpecError)
+    assert error.file == "t.csv" and "0" * 16 + "..." in error.message
+    assert hashlib.sha256(path.read_bytes()).hexdigest()[:16] in error.message
     assert seen == [["ok", "room"]]
 
 
@@ -155,18 +178,22 @@ def test_a_table_is_streamed_and_hashed_as_its_bytes(tmp_path):
 def test_a_fifo_or_a_huge_line_is_refused(tmp_path, monkeypatch):
     import os
     os.mkfifo(tmp_path / "fifo.csv")
-    with pytest.raises(SpecError, match="not a regular file"):
-        tables.read_table(tmp_path / "fifo.csv", "fifo.csv", lambda h: None, lambda *a: None)
+    error = refused(tables.read_table, tmp_path / "fifo.csv", "fifo.csv", lambda h: None,
+                    lambda *a: None, error=SpecError)
+    assert error.file == str(tmp_path / "fifo.csv")   # refused before a row is read
     (tmp_path / "t.csv").write_bytes(b"name," + b"x" * (tables.MAX_LINE + 1) + b"\n")
-    with pytest.raises(SpecError, match="t.csv, row 0: table over .* or a line over 65536 bytes"):
-        tables.read_table(tmp_path / "t.csv", "t.csv", lambda h: None, lambda *a: None)
+    error = refused(tables.read_table, tmp_path / "t.csv", "t.csv", lambda h: None,
+                    lambda *a: None, error=SpecError)
+    assert error.file == "t.csv, row 0" and str(tables.MAX_LINE) in error.message
 
 
 def test_a_certificate_without_its_directory_names_data(signed):
     env = (signed / "out/b.cert").read_bytes()
     from certify.check.verify import check_certificate
-    with pytest.raises(FormatError, match="nodes are in CSV tables.*--data DIR"):
-        check_certificate(env, (signed / "keys/certify.pub").read_bytes())
+    error = refused(check_certificate, env, (signed / "keys/certify.pub").read_bytes(),
+                    error=FormatError)
+    assert (error.file, error.key, error.value) == (None, "tables.nodes", None)
+    assert "--data DIR" in error.render()
     assert check_files(signed / "out/b.cert", signed / "keys/certify.pub", signed).valid
 
 
@@ -177,8 +204,10 @@ def test_a_signed_network_must_pin_every_table_by_its_hash(signed, tmp_path, cap
         p["network"]["tables"]["nodes"] = "rooms.csv"
         p["network_sha256"] = hashlib.sha256(canonical_json(p["network"])).hexdigest()
     resign(root, unpin)
-    assert check(root, "--data", str(root)) == 2
-    assert "key 'tables.nodes': the embedded network: expected a table" in capsys.readouterr().err
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "FormatError", "file": str(root / "out/b.cert"), "key": "tables.nodes",
+        "value": "'rooms.csv'"}
 
 
 def test_the_kernel_alone_reads_the_tables_from_data(signed, capsys):
