@@ -22,7 +22,8 @@ from certify.check import verify
 from certify.cli import main
 from certify.explain import describe, detail
 from certify.signing import keygen, sign_payload
-from tests.helpers import CERTS as DATA, ROOT, SIGNER_PUB, build, signed as _signed
+from certify.check import obligations
+from tests.helpers import CERTS as DATA, ROOT, SIGNER_PUB, build, refused, signed as _signed
 
 MANIFEST = json.loads((DATA / "expected.json").read_text(encoding="utf-8"))
 
@@ -98,10 +99,11 @@ def test_read_file_bounds_and_names_the_file(tmp_path):
     f = tmp_path / "c.cert"
     f.write_bytes(b"x" * 11)
     assert read_file(f, 11) == b"x" * 11
-    with pytest.raises(FormatError, match="larger than 10 bytes"):
-        read_file(f, 10)
-    with pytest.raises(FormatError, match="cannot read"):
-        read_file(tmp_path / "missing", 10)
+    big = refused(read_file, f, 10, error=FormatError)
+    assert (big.file, big.key, big.value) == (str(f), None, None) and "10 bytes" in big.message
+    missing = refused(read_file, tmp_path / "missing", 10, error=FormatError)
+    assert (missing.file, missing.key) == (str(tmp_path / "missing"), None)
+    assert missing.message != big.message
 
 
 def test_round_trip_design_sign_check(tmp_path):
@@ -118,8 +120,10 @@ def test_round_trip_design_sign_check(tmp_path):
     assert v.valid, [describe(o) for o in v.failed] + list(v.problems)
     assert v.payload == json.loads(rfc8785.dumps(payload))
     by_id = {o.id: o for o in v.obligations}
-    assert "1/10 <= 8/75" in detail(by_id["quantization:G3.odd"])
-    assert "epsilon = 4/5 >= 4/5" in detail(by_id["accuracy:network"])
+    q = by_id["quantization:G3.odd"].values
+    assert (q["gamma_hat"], q["rhs"]) == (F(1, 10), F(8, 75))
+    acc = by_id["accuracy:network"].values
+    assert (acc["epsilon"], acc["varpi"]) == (F(4, 5), F(4, 5))
     # design's own claim of the same network, and another key, are both refused.
     assert not check_certificate(cert, build.public_pem("liar")).valid
 
@@ -227,8 +231,9 @@ def test_a_network_too_costly_to_fold_is_refused_before_folding():
         p["network"]["subnetworks"]["G1"]["exceptions"][str(999_990 + k)] = {
             "class": "single", "offsets": [-1]}
     p["network_sha256"] = build.network_sha256(p["network"])
-    code, text = outcome(build.sign(p), SIGNER_PUB)
-    assert code == 2 and "cells to fold, more than 100000" in text
+    err = refused(verify.check_certificate, build.sign(p), SIGNER_PUB, error=FormatError)
+    assert (err.key, err.value) == ("subnetworks", None)
+    assert "1000018" in err.message and str(LIMITS["fold_cells"]) in err.message
 
 
 def test_the_verdict_carries_the_parsed_network_quotient_and_parameters():
@@ -276,8 +281,8 @@ def test_read_file_never_reads_unbounded(monkeypatch, tmp_path):
             return b"\0" * n
 
     monkeypatch.setattr(verify, "open_input", lambda path, error: Endless())
-    with pytest.raises(FormatError, match="larger than 7 bytes"):
-        verify.read_file(tmp_path / "zero", 7)
+    err = refused(verify.read_file, tmp_path / "zero", 7, error=FormatError)
+    assert err.file == str(tmp_path / "zero") and "7 bytes" in err.message
     assert asked and all(isinstance(n, int) for n in asked)
 
 
@@ -345,8 +350,8 @@ def test_the_optimality_checker_is_a_plain_import():
     assert verify.optimality is importlib.import_module("certify.check.optimality")
     p = build.case_study_payload()
     p["optimality"] = {"objective": "precision"}
-    with pytest.raises(FormatError, match="not an exact number|expected an exact number"):
-        verify.check_certificate(build.sign(p), SIGNER_PUB)
+    err = refused(verify.check_certificate, build.sign(p), SIGNER_PUB, error=FormatError)
+    assert (err.key, err.value) == ("optimality.eta_x", "None")
 
 
 def test_wrong_network_hash_shows_sixteen_hex_digits():
@@ -426,6 +431,14 @@ def check(tmp_path):
         with redirect_stdout(out), redirect_stderr(err):
             rc = main(["check", str(cert), "--pub", str(pub), *flags])
         return rc, out.getvalue() + err.getvalue()
+
+    def judge(p):
+        """Return the kernel's verdict on p signed, or the error it raised."""
+        try:
+            return check_certificate(sign_payload(p, key), pub.read_bytes())
+        except FormatError as err:
+            return err
+    run.judge = judge
     return run
 
 
@@ -446,11 +459,16 @@ def test_a_class_named_like_an_exceptional_cell_cannot_hide_it(check):
     net["classes"] = {"cell2": _cls(), "bad": _cls(kappa="2*r", a="2")}
     net["subnetworks"]["G"].update(residues=["cell2"], offsets={"cell2": [1]},
                                    exceptions={"2": {"class": "bad", "offsets": [1]}})
-    rc, text = check(payload(net, {"G.cell2": ["G.cell2"]}, [["G.cell2"]]))
-    assert rc == 2 and "missing key 'G:1'" in text, text
-    rc, text = check(payload(net, {"G.cell2": ["G.cell2"], "G:1": ["G:2"], "G:2": ["G.cell2"]},
-                             [["G.cell2"], ["G:1"], ["G:2"]]))
-    assert rc == 1 and "class bad" in text, text
+    p = payload(net, {"G.cell2": ["G.cell2"]}, [["G.cell2"]])
+    err = check.judge(p)
+    assert check(p)[0] == 2 and (err.key, err.message) == ("parameters", "missing key 'G:1'")
+    p = payload(net, {"G.cell2": ["G.cell2"], "G:1": ["G:2"], "G:2": ["G.cell2"]},
+                [["G.cell2"], ["G:1"], ["G:2"]])
+    verdict = check.judge(p)
+    assert check(p)[0] == 1 and not verdict.valid
+    assert {(o.id, o.holds) for o in verdict.failed} >= {("kappa_below_id:bad", False),
+                                                         ("quantization:G:2", False)}
+    assert {o.id for o in verdict.failed if o.id.endswith(("cell2", "G:1"))} == set()
 
 
 # ---------------------------------------------------------------- crashes
@@ -459,9 +477,11 @@ def test_a_long_sum_in_a_gain_is_refused_not_a_recursion_error(check):
     # 1999 terms parse into a tree 1999 deep; walking it overflowed the stack.
     net = chain()
     net["classes"]["c"]["gains"]["gamma_hat"] = "+".join(["r"] * 1999)
-    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
-    assert rc == 2, text
-    assert "gains.gamma_hat" in text and "deeper than" in text
+    p = payload(net, {"G.c": ["G.c"]}, [["G.c"]])
+    rc, text = check(p)
+    err = check.judge(p)
+    assert rc == 2 and (err.key, err.value) == ("classes.c.gains.gamma_hat", None), text
+    assert str(LIMITS["tree_height"]) in err.message
 
 
 @pytest.mark.parametrize("where", ["residues", "exception", "node", "link"])
@@ -476,9 +496,13 @@ def test_a_list_where_a_name_belongs_is_a_clear_error(check, where):
         net["nodes"] = {"N": {"class": {"c": 1}, "neighbours": []}}
     else:
         net["links"] = [{"source": "G:1", "target": ["G"], "cell": 0}]
-    rc, text = check(payload(copy.deepcopy(net), {"G.c": ["G.c"]}, [["G.c"]]))
-    assert rc == 2, text
-    assert "cannot read the certificate" in text
+    p = payload(copy.deepcopy(net), {"G.c": ["G.c"]}, [["G.c"]])
+    rc, text = check(p)
+    err = check.judge(p)
+    key = {"residues": "subnetworks.G.residues", "exception": "subnetworks.G.exceptions.2.class",
+           "node": "nodes.N.class", "link": "links[0].target"}[where]
+    assert rc == 2 and isinstance(err, FormatError) and err.key == key, text
+    assert text.startswith("certify check: cannot read the certificate: ") and str(err) in text
 
 
 def test_payload_helper_hashes_like_the_signer():
@@ -505,19 +529,25 @@ def test_a_costly_gain_at_a_huge_argument_is_refused_not_computed(check):
     heavy = "+".join(f"(r+{k}/{k + 1})^16*(r+1)^16*(r+3)^16*(r+5)^16" for k in (2, 3))
     p = _coupled(3, heavy)
     p["parameters"]["N0"]["varpi"] = f"{10**399 + 7}/{10**398 + 3}"
-    rc, text = check(p)
-    assert rc == 1, text
-    assert "(14) fails for edge N1<-N0: cannot compute alpha_lower^-1" in text
-    # Gains are c*r only: the costly ell is refused by name, never evaluated.
-    assert "ell is not c*r" in text
+    assert check(p)[0] == 1
+    _refused_by_name(check.judge(p))
+
+
+def _refused_by_name(verdict):
+    """Gains are c*r only: the costly ell is refused by name, never evaluated."""
+    by_id = {o.id: o for o in verdict.obligations}
+    comp = by_id["compositional:N1<-N0"]
+    assert (comp.holds, comp.reason) == (False, obligations.NOT_LINEAR)
+    for kind in ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics"):
+        ob = by_id[f"{kind}:c"]
+        assert (ob.holds, ob.reason, ob.values) == (False, obligations.NOT_LINEAR, {"gain": "ell"})
 
 
 def test_the_same_gain_at_a_small_argument_is_refused_the_same_way(check):
     # The refusal is about the gain language, not the argument: ϖ = 4/5 too.
     heavy = "+".join(f"(r+{k}/{k + 1})^16*(r+1)^16*(r+3)^16*(r+5)^16" for k in (2, 3))
-    rc, text = check(_coupled(3, heavy))
-    assert rc == 1 and "(14) fails for edge N1<-N0: cannot compute alpha_lower^-1" in text
-    assert "ell is not c*r" in text
+    assert check(_coupled(3, heavy))[0] == 1
+    _refused_by_name(check.judge(_coupled(3, heavy)))
 
 
 @pytest.mark.parametrize("edit", [
@@ -531,18 +561,21 @@ def test_a_nonlinear_h_does_not_hide_a_false_kappa(check, edit):
     net = chain()
     net["classes"]["c"].update(edit)
     net["classes"]["c"]["gains"]["kappa"] = "1/100*r"
-    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
-    assert rc == 1, text
-    assert "kappa = 1/100*r but 17/30*r (|A|_inf) is needed" in text
+    p = payload(net, {"G.c": ["G.c"]}, [["G.c"]])
+    assert check(p)[0] == 1
+    (ob,) = check.judge(p).failed
+    assert ob.id == "gains_dominate_dynamics:c"
+    assert (ob.values["kappa"], ob.values["kappa needs"]) == (F(1, 100), F(17, 30))
 
 
 def test_a_nonlinear_h_is_proven_against_ell_not_left_unverified(check):
     # issue 12: sup |dh/dx| of x^2/50 over the state set [0, 50] is 2, so ell = r is refused
     net = chain()
     net["classes"]["c"]["output_map"] = {"y": "x^2/50"}
-    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
-    assert rc == 1, text
-    assert "ell = 1*r but 2*r (|C|_inf) is needed" in text
+    p = payload(net, {"G.c": ["G.c"]}, [["G.c"]])
+    assert check(p)[0] == 1
+    (ob,) = check.judge(p).failed
+    assert ob.id == "gains_dominate_dynamics:c" and (ob.values["ell"], ob.values["ell needs"]) == (1, 2)
     assert check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), "--allow-unverified")[0] == 1
 
 
@@ -551,9 +584,10 @@ def test_a_nonlinear_f_still_checks_ell_against_h(check):
     net = chain()
     net["classes"]["c"].update(dynamics={"x": "17/30*x + 3/10*w + 5*u + x^2/1000"},
                                output_map={"y": "2*x"}, lyapunov="abs(x - x')")
-    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]))
-    assert rc == 1, text
-    assert "ell = 1*r but 2*r (|C|_inf) is needed" in text
+    p = payload(net, {"G.c": ["G.c"]}, [["G.c"]])
+    assert check(p)[0] == 1
+    (ob,) = check.judge(p).failed
+    assert ob.id == "gains_dominate_dynamics:c" and (ob.values["ell"], ob.values["ell needs"]) == (1, 2)
 
 
 def test_the_slot_check_of_the_fold_is_not_quadratic():
