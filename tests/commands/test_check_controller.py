@@ -8,7 +8,8 @@ import tracemalloc
 from certify.check.controller import MAX_JSON_BYTES, grid_limit
 from certify.check.network import load_network
 from certify.check import verify
-from tests.helpers import CERTS, GOOD_CERT as CERT, GOOD_JSON, SCOTS as SCS, _controller, run
+from tests.helpers import (CERTS, GOOD_CERT as CERT, GOOD_JSON, SCOTS as SCS, _controller, fields,
+                           run, run_error)
 from tests.test_fuzz_check import GOOD, PUB
 
 
@@ -44,18 +45,22 @@ def test_a_controller_may_claim_no_bigger_grid_than_the_certificate_has(tmp_path
     assert huge.stat().st_size < 300
     tracemalloc.start()
     try:
-        code, _, err = run("check-controller", CERT, huge, "--pub", PUB, seconds=20)
+        code, _, err, error = run_error("check-controller", CERT, huge, "--pub", PUB, seconds=20)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert code == 2 and "a grid has 1 to 8032 points (the certificate's grid" in err
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "FormatError", "file": str(huge), "key": "grid.count", "value": [10 ** 7]}
+    assert "8032" in error.message and err == f"certify check-controller: cannot read: {error}\n"
     assert peak < 64 << 20          # refused before a cell was allocated
     # A grid 16 times finer than eta_x fits and is judged.
     fine = tmp_path / "fine.json"
     fine.write_text(json.dumps(_controller(grid={"eta": ["1/160"], "first": [800],
                                                  "count": [1601]}, winning=[])))
-    code, out, _ = run("check-controller", CERT, fine, "--pub", PUB)
-    assert code == 0 and "SAFE: 0 winning cells" in out
+    code, out, _ = run("check-controller", CERT, fine, "--pub", PUB, "--json")
+    report = json.loads(out)
+    assert code == 0 and (report["safe"], report["cells"], report["pairs"]) == (True, 0, 0)
+    assert run("check-controller", CERT, fine, "--pub", PUB)[1].startswith("SAFE: 0 winning cells")
 
 
 def test_a_big_controller_json_is_refused_unparsed(tmp_path):
@@ -63,12 +68,17 @@ def test_a_big_controller_json_is_refused_unparsed(tmp_path):
     big = tmp_path / "big.json"
     text = GOOD_JSON.rstrip()[:-1] + ',"pad":"' + "x" * MAX_JSON_BYTES + '"}'
     big.write_text(text)
-    code, _, err = run("check-controller", CERT, big, "--pub", PUB, seconds=20)
-    assert code == 2 and f"larger than {MAX_JSON_BYTES} bytes" in err
+    code, _, err, error = run_error("check-controller", CERT, big, "--pub", PUB, seconds=20)
+    assert code == 2 and fields(error, "file", "key") == {
+        "kind": "FormatError", "file": str(big), "key": None}
+    assert error.value == MAX_JSON_BYTES + 1 and str(MAX_JSON_BYTES) in error.message
+    assert err == f"certify check-controller: cannot read: {error}\n"
 
 
 def test_a_duplicate_key_in_a_controller_is_refused(tmp_path):
     path = tmp_path / "dup.json"
     path.write_text(GOOD_JSON.replace('"node":"G1.odd"', '"node":"G1.odd","node":"G2.odd"'))
-    code, _, err = run("check-controller", CERT, path, "--pub", PUB)
-    assert code == 2 and "duplicate key in JSON object (value: node)" in err
+    code, _, err, error = run_error("check-controller", CERT, path, "--pub", PUB)
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "FormatError", "file": str(path), "key": None, "value": "node"}
+    assert err == f"certify check-controller: cannot read: {error}\n"

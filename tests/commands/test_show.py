@@ -3,7 +3,7 @@
 import json
 import re
 
-from tests.helpers import CERTS as DATA, certify
+from tests.helpers import CERTS as DATA, certify, fields, run_error
 
 
 def test_show_says_it_did_not_check():
@@ -13,7 +13,10 @@ def test_show_says_it_did_not_check():
     assert re.search(r"^G3\.odd\s+4/5\s+4/5\s+1/5\s+8/75\s+0\s+G3\.even: 0, G3\.odd: 0, G3:2: 0$",
                      proc.stdout, flags=re.M)
     bad = certify("show", DATA / "not_json.cert")
-    assert bad.returncode == 2 and "not JSON" in bad.stderr
+    code, _, err, error = run_error("show", DATA / "not_json.cert")
+    assert code == bad.returncode == 2 and bad.stderr == err == f"certify show: error: {error}\n"
+    assert fields(error, "file", "key", "value") == {
+        "kind": "FormatError", "file": str(DATA / "not_json.cert"), "key": None, "value": None}
 
 
 def _build():
@@ -28,6 +31,12 @@ def test_show_refuses_a_non_canonical_payload_as_check_does(tmp_path):
     build = _build()
     cert = tmp_path / "loose.cert"
     cert.write_bytes(build.sign_bytes(json.dumps(build.case_study_payload()).encode(), "signer"))
+    shown = []
     for args in (("show", cert), ("check", cert, "--pub", DATA / "signer.pub")):
         proc = certify(*args)
-        assert proc.returncode == 2 and "not canonical JSON (RFC 8785)" in proc.stderr, args
+        code, _, err, error = run_error(*args)
+        assert proc.returncode == code == 2 and proc.stderr == err, args
+        assert fields(error, "file", "key") == {"kind": "FormatError", "file": str(cert),
+                                                "key": "payload"}
+        shown.append((error.message, error.fix))
+    assert shown[0] == shown[1]   # the same refusal
