@@ -11,7 +11,8 @@ from hypothesis import example, given, strategies as st
 
 from certify.check import envelope
 from certify.check.errors import FormatError
-from tests.helpers import HOSTILE, SCOTS, SIGNER_PUB, build, refusal as _refusal, run
+from tests.helpers import (HOSTILE, SCOTS, SIGNER_PUB, build, fields, refusal as _refusal, refused,
+                           run, run_error)
 from tests.test_fuzz_check import PUB
 from tests.test_fuzz_spec import no_hang
 
@@ -252,12 +253,15 @@ def test_an_unterminated_string_of_escaped_quotes_is_refused_at_once(tmp_path):
     path.write_bytes(HOSTILE)
     assert len(HOSTILE) > 200_000
     with no_hang(10):
-        code, _, err = run("check", path, "--pub", PUB)
-        assert code == 2 and "not JSON: Unterminated string" in err and str(path) in err
-        code, _, err = run("show", path)
-        assert code == 2 and "Unterminated string" in err
-        code, _, err = run("check-controller", path, SCOTS, "--cell", "G1:3", "--pub", PUB)
-        assert code == 2 and "Unterminated string" in err
+        refusal = refused(envelope.read_envelope, HOSTILE, error=FormatError)
+        assert (refusal.key, refusal.value) == (None, None)
+        for argv in (("check", path, "--pub", PUB), ("show", path),
+                     ("check-controller", path, SCOTS, "--cell", "G1:3", "--pub", PUB)):
+            code, _, err, error = run_error(*argv)
+            assert code == 2 and fields(error, "file", "key", "message") == {
+                "kind": "FormatError", "file": str(path), "key": None,
+                "message": refusal.message}, argv
+            assert err.endswith(f": {error}\n")
 
 
 def _depth(value):
