@@ -25,7 +25,7 @@ from certify.explain import detail
 from certify.spec import load_spec, normalize
 from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import synthesize_safety
-from tests.helpers import ROOT, SCOTS_TEXT
+from tests.helpers import ROOT, SCOTS_TEXT, fields
 from tests.test_fuzz_spec import CASE as CASE_SPEC
 
 CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
@@ -537,8 +537,10 @@ def test_a_cell_no_link_feeds_is_refused_naming_the_link_to_add():
     assert str(err) == ("key 'subnetworks.G3': cell -1 of sub-network G3 does not exist and no "
                         "link feeds it (value: -1). Fix: add a [[links]] entry with target = "
                         "\"G3\" and cell = -1, or change the offsets")
-    with pytest.raises(SpecError, match="^key 'subnetworks.G1': cell 0 of sub-network G1 "):
+    with pytest.raises(SpecError) as info:
         CASE.node_of(("G1", 0))
+    assert (info.value.key, info.value.value) == ("subnetworks.G1", 0)
+    assert info.value.message == err.message.replace("G3", "G1").replace("-1", "0")
 
 
 def test_a_finite_node_name_is_its_own_reference():
@@ -554,8 +556,9 @@ def test_links_are_followed_at_most_four_deep():
     chain = tuple(("A", -k, f"A:{-k - 1}") for k in range(4)) + (("A", -4, "A:1"),)
     deep = dataclasses.replace(net, links=chain)
     assert deep.node_of("A:-1") == "A.a"
-    with pytest.raises(SpecError, match="cell -4 of sub-network A does not exist"):
+    with pytest.raises(SpecError) as info:
         deep.node_of("A:0")
+    assert (info.value.key, info.value.value) == ("subnetworks.A", -4)   # four links followed
 
 
 def test_neighbours_of_lists_one_reference_per_slot():
@@ -989,8 +992,10 @@ def test_a_tampered_dual_is_refused_with_its_reason(base, change, dual, bound):
 
 def test_an_absent_phi_is_refused_as_check_refuses_it():
     # φ_ij is read as obligations.read_parameters reads it: one per in-neighbour.
-    with pytest.raises(FormatError, match="missing key 'S.c'"):
+    with pytest.raises(FormatError) as info:
         _check(PRECISION, S(["parameters", "n", "phi"], {}))
+    assert (info.value.key, info.value.value) == ("parameters.n.phi", None)
+    assert "'S.c'" in info.value.message   # the missing in-neighbour, named
 
 
 def test_a_zero_multiplier_is_allowed_and_an_absent_row_is_zero():
@@ -1207,8 +1212,12 @@ def test_an_exceptional_cell_of_a_class_with_too_few_offsets_is_refused():
     # (one internal input) sit at a regular odd residue of a period-1 net.
     d = copy.deepcopy(BASE)
     d["subnetworks"]["G1"]["exceptions"]["4"] = {"class": "odd", "offsets": [-1]}
-    with pytest.raises(SpecError, match="^key 'classes.odd.internal': class odd: cell G1:4 has 2"):
+    with pytest.raises(SpecError) as info:
         load_network(d).quotient()
+    assert fields(info.value, "key", "cls", "value", "equation") == {
+        "kind": "SpecError", "key": "classes.odd.internal", "cls": "odd", "value": 2,
+        "equation": "(2)"}
+    assert info.value.message.startswith("cell G1:4 ")
 
 
 def _image(node):
@@ -1241,14 +1250,18 @@ def test_other_digits_name_no_cell_and_no_number():
     spec = copy.deepcopy(CASE_SPEC)
     spec["subnetworks"]["G1"]["exceptions"]["3\u0663"] = spec["subnetworks"]["G1"][
         "exceptions"]["2"]
-    with pytest.raises(SpecError, match="an exceptional cell is a positive integer index"):
+    with pytest.raises(SpecError) as info:
         load_network(spec)
+    assert (info.value.key, info.value.value) == ("subnetworks.G1.exceptions.3\u0663", "3\u0663")
     net = load_network(CASE_SPEC)
     for ref in ("G1:\u0663", "G1:\uff13", "G1: 3"):
-        with pytest.raises(SpecError, match="unknown cell reference"):
+        with pytest.raises(SpecError) as info:
             net.node_of(ref)
-    for text in ("\u09ea*x", "x^\u0662", "1e\u0663"):
-        with pytest.raises(SpecError, match="unexpected character"):
+        assert repr(ref) in info.value.message and info.value.key is None
+    for text, at in (("\u09ea*x", 0), ("x^\u0662", 2), ("1e\u0663", 2)):
+        with pytest.raises(SpecError) as info:
             expr.parse(text)
-    with pytest.raises(FormatError, match="line 88: not ASCII text"):
+        assert f"{text[at]!r} at position {at} " in info.value.message
+    with pytest.raises(FormatError) as info:
         parse_scots(SCOTS_TEXT.replace("\n50 0 \n", "\n5\u0660 0 \n"))
+    assert info.value.message.startswith("line 88: ")   # the line of the digit
