@@ -60,7 +60,7 @@ def test_a_weighted_v_needs_psi_upper_and_gamma_hat_at_least_the_largest_weight(
 @pytest.mark.parametrize("points", [["0", "20", "40"], ["10", "50"], ["0", "30", "20", "50"]])
 def test_a_cover_with_a_gap_is_refused(points):
     ob = _check(proof={"splits": {"x": points}})[GD]
-    assert ob.holds is False and "the cover has a gap" in ob.reason
+    assert ob.holds is False and ob.reason.startswith("the cover has a gap")
 
 
 def test_a_cover_that_covers_is_proven():
@@ -97,23 +97,24 @@ def _class(**changes):
     return net
 
 
-@pytest.mark.parametrize("changes, match", [
-    ({"lyapunov": {"kind": "euclid"}}, "unknown lyapunov kind"),
-    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"x": "0"}}}, "weights must be positive"),
-    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"y": "1"}}}, "weights must give"),
-    ({"lyapunov": {"kind": "quadratic", "P": [["1", "2"]]}}, "at most 1 entries"),
-    ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "P must be a symmetric matrix"),
-    ({"lyapunov": {"kind": "auto"}}, "auto derives the gains"),
-    ({"proof": {"splits": {"z": ["0", "1"]}}}, "unknown variable 'z'"),
-    ({"lyapunov": {"kind": "quadratic", "P": [["1"]]}, "proof": {"splits": {}}},
-     "proof splits are for the inf-norm kinds"),
+@pytest.mark.parametrize("changes, key, value", [
+    ({"lyapunov": {"kind": "euclid"}}, "lyapunov.kind", None),
+    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"x": "0"}}}, "lyapunov.weights",
+     ["0"]),
+    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"y": "1"}}}, "lyapunov.weights",
+     ["y"]),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1", "2"]]}}, "lyapunov.P", "['1', '2']"),
+    ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "lyapunov.P", None),
+    ({"lyapunov": {"kind": "auto"}}, "gains", None),
+    ({"proof": {"splits": {"z": ["0", "1"]}}}, "proof.splits", None),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1"]]}, "proof": {"splits": {}}}, "proof", None),
 ])
-def test_bad_lyapunov_tables_and_proofs_are_refused_by_name(changes, match):
-    with pytest.raises(SpecError, match=match) as err:
+def test_bad_lyapunov_tables_and_proofs_are_refused_by_name(changes, key, value):
+    with pytest.raises(SpecError) as err:
         load_network(_class(**changes))
-    assert err.value.cls == "odd"
-
-
+    assert (err.value.cls, err.value.key, err.value.value) == ("odd", f"classes.odd.{key}", value)
+    named = {"lyapunov.kind": "'euclid'", "proof.splits": "'z'"}.get(key)
+    assert named is None or named in err.value.message   # an unknown name is quoted
 def test_a_class_without_gains_loads_for_the_spec_side_to_derive():
     net = _class()
     del net["classes"]["odd"]["gains"]

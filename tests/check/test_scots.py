@@ -109,20 +109,23 @@ def test_scots_eta_is_never_coarser(eta):
     assert shortest_decimal(format(float(e), ".17g")) == e
 
 
-@pytest.mark.parametrize("edit, phrase", [
-    (lambda t: t.replace("#BEGIN:101 2", "#BEGIN:100 2"), "expected #BEGIN:101 2"),
-    (lambda t: t.replace("\n99 0 \n", "\n99 0 \n101 0 \n"), "out of range"),
-    (lambda t: t.replace("\n98 0 \n", "\n98 0 \n98 0 \n"), "repeated"),
-    (lambda t: t.replace("\n98 0 \n", "\n98 0 7 \n"), "bad inputs"),
-    (lambda t: t.replace("\n15\n", "\n15.05\n", 1), "not a grid point"),
-    (lambda t: t.replace("0.10000000000000001", "-0.1"), "positive"),
-    (lambda t: t + "extra\n", "after #END"),
-    (lambda t: t.replace("#MEMBER:DIM\n1", "#MEMBER:DIM\n12", 1), "dimension"),
+@pytest.mark.parametrize("edit, line, value", [
+    (lambda t: t.replace("#BEGIN:101 2", "#BEGIN:100 2"), 38, "#BEGIN:100 2"),
+    (lambda t: t.replace("\n99 0 \n", "\n99 0 \n101 0 \n"), 138, "101 0"),    # out of range
+    (lambda t: t.replace("\n98 0 \n", "\n98 0 \n98 0 \n"), 137, "98 0"),      # repeated
+    (lambda t: t.replace("\n98 0 \n", "\n98 0 7 \n"), 136, "98 0 7"),        # a bad input
+    (lambda t: t.replace("\n15\n", "\n15.05\n", 1), None, "15.05"),         # not a grid point
+    (lambda t: t.replace("0.10000000000000001", "-0.1"), None, "-1/10"),      # eta not positive
+    (lambda t: t + "extra\n", 139, "extra"),                                  # after #END
+    (lambda t: t.replace("#MEMBER:DIM\n1", "#MEMBER:DIM\n12", 1), 6, "12"),    # dimension
 ])
-def test_malformed_scots_files_are_refused(edit, phrase):
+def test_malformed_scots_files_are_refused(edit, line, value):
     text = edit(SCOTS.read_text())
-    with pytest.raises(FormatError, match=phrase):
+    with pytest.raises(FormatError) as info:
         parse_scots(text)
+    assert (info.value.key, info.value.value) == (None, value)
+    # The line of the fault, or the header block it is in.
+    assert info.value.message.startswith(f"line {line}: " if line else "state space: ")
 
 
 def test_scots_lower_left_printed_as_a_double_product_snaps_to_the_grid():
