@@ -127,3 +127,17 @@ def test_sqrt_of_a_constant_needs_no_derivative():
 def test_exp_of_a_huge_argument_is_refused_not_approximated():
     with pytest.raises(Undefined, match="exp of an argument above"):
         interval.enclose(call("exp"), {"x": (Fraction(0), Fraction(5000))})
+
+
+def test_log_at_a_point_encloses_the_true_value_both_ways():
+    # ln 2 = 0.69314718055994530941723212145817656807...; log(2^k m) adds k ln 2,
+    # so at 2^100 an error of 2^-68 in a bound of ln 2 outgrows the 2^-64
+    # rounding. Each bound of the atanh series is needed (a mutant once
+    # returned the lower bound twice).
+    ln2 = Fraction(6931471805599453094172321214581765681, 10 ** 37)
+    for k in (1, -1, 3, 100, -100):
+        x, true = Fraction(2) ** k, k * ln2
+        lo, hi = interval.enclose(call("log"), {"x": (x, x)})
+        assert lo < true - Fraction(1, 10 ** 34) and true + Fraction(1, 10 ** 34) < hi, k
+        if k > 0:   # below 2^-64 the argument itself is rounded outward, to 0 and 2^-64
+            assert hi - lo < Fraction(1, 10 ** 15)

@@ -131,3 +131,23 @@ def test_a_certificate_without_gains_is_refused_before_any_obligation():
     with pytest.raises(FormatError, match="must carry every class's gains") as err:
         verify.check_certificate(build.sign(p), PUB)
     assert err.value.key == "classes.odd.gains"
+
+
+def test_lyapunov_tables_are_read_with_their_class_and_written_back_as_given():
+    # An extra key in a lyapunov table is blamed on the class too.
+    with pytest.raises(SpecError) as err:
+        load_network(_class(lyapunov={"kind": "auto", "extra": 1}))
+    assert (err.value.key, err.value.cls) == ("classes.odd.lyapunov", "odd")
+    # A P that is not symmetric breaks (16), whose V it is.
+    with pytest.raises(SpecError) as err:
+        load_network(_class(lyapunov={"kind": "quadratic", "P": [[]]}))
+    assert (err.value.key, err.value.equation) == ("classes.odd.lyapunov.P", "(16)")
+    # The written form keeps the kind (spec.normalize writes it back).
+    net = _class(lyapunov={"kind": "quadratic", "P": [["1"]]})
+    del net["classes"]["odd"]["gains"]
+    cls = load_network(net).classes["odd"]
+    assert cls.lyapunov_given == {"kind": "quadratic", "P": ((1,),)} == cls.lyapunov
+    # An unknown split variable: the fix lists the names a split may use.
+    with pytest.raises(SpecError) as err:
+        load_network(_class(proof={"splits": {"z": ["0", "1"]}}))
+    assert err.value.fix == f"split only {['x', 'u', 'w1', 'w2']}"   # states, inputs, internal
