@@ -130,7 +130,7 @@ def test_a_certificate_without_gains_is_refused_before_any_obligation():
     p["network_sha256"] = build.network_sha256(p["network"])
     with pytest.raises(FormatError, match="must carry every class's gains") as err:
         verify.check_certificate(build.sign(p), PUB)
-    assert err.value.key == "classes.odd.gains"
+    assert (err.value.key, err.value.fix) == ("classes.odd.gains", "design it again")
 
 
 def test_lyapunov_tables_are_read_with_their_class_and_written_back_as_given():

@@ -205,3 +205,19 @@ def test_sixteen_dimensions_are_within_reach():
     got = verdicts(prove(cls, P, coef(psi_lower=F(0), psi_upper=root_up(top),
                                        gamma_hat=root_up(top), rho_u=root_up(top))))
     assert got["psi_upper"] and got["gamma_hat"] and got["rho_u"] and got["kappa"]
+
+
+def test_each_gain_records_exactly_the_numbers_its_verdict_rests_on():
+    cls = make_class({"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u"}, inputs=["u"],
+                     internal=["w1", "w2"], outputs={"y": "2*x"})
+    obs = {o.id.rsplit(".", 1)[1]: o for o in prove(cls, mat([[1]]), coef(kappa=F(17, 30),
+                                                                         ell=F(2)))}
+    # A pivot is recorded only when the LDL^T test fails; ell names what it needs.
+    assert obs["psi_lower"].values == {"psi_lower": 1} and obs["psi_lower"].holds
+    assert obs["kappa"].values == {"kappa": F(17, 30)} and obs["kappa"].holds
+    assert obs["ell"].values == {"ell": 2, "ell needs": 2} and obs["ell"].holds
+    low = {o.id.rsplit(".", 1)[1]: o for o in prove(cls, mat([[1]]), coef(psi_lower=2,
+                                                                        kappa=F(1, 2)))}
+    assert set(low["psi_lower"].values) == {"psi_lower", "failed pivot"}
+    assert set(low["kappa"].values) == {"kappa", "failed pivot"}
+    assert not low["psi_lower"].holds and not low["kappa"].holds

@@ -181,3 +181,30 @@ def test_the_byte_bound_of_a_scots_file_is_inclusive(monkeypatch):
     with pytest.raises(FormatError) as info:
         lines.read()
     assert info.value.message == "line 6: the file passes 10 bytes"
+
+
+def test_an_upper_right_corner_as_scots_multiplies_it_in_doubles_is_read():
+    # 51 * 0.1 in doubles is 5.1000000000000005, not the double nearest 51/10
+    # (5.1), nor 5 + 1 * 0.1: SCOTS writes k * eta computed in doubles.
+    import io
+
+    from certify.check import scots
+
+    def grid(hi):
+        text = ("#TYPE:UNIFORMGRID\n#MEMBER:DIM\n1\n#VECTOR:ETA\n#BEGIN:1\n0.1\n#END\n"
+                "#VECTOR:LOWER_LEFT\n#BEGIN:1\n5\n#END\n"
+                f"#VECTOR:UPPER_RIGHT\n#BEGIN:1\n{hi}\n#END\n")
+        return scots._scots_grid(scots.Lines(io.BytesIO(text.encode())), "state space")
+    assert repr(51 * 0.1) == "5.1000000000000005"
+    for hi in ("5.1", "5.1000000000000005"):
+        assert (grid(hi).first, grid(hi).count) == ((50,), (2,)), hi
+    with pytest.raises(FormatError) as info:
+        grid("5.100000000000001")                    # two doubles further
+    assert info.value.value == "5.100000000000001"
+
+
+def test_a_long_begin_line_is_shown_cut_to_forty_characters():
+    long = "#BEGIN:100 2" + " " * 60 + "x"
+    with pytest.raises(FormatError) as info:
+        parse_scots(SCOTS_TEXT.replace("#BEGIN:101 2", long))
+    assert info.value.value == long[:40]

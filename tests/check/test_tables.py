@@ -218,3 +218,64 @@ def test_the_kernel_alone_reads_the_tables_from_data(signed, capsys):
     assert kernel([cert, "--pub", pub]) == 2 and "rooms.csv" in capsys.readouterr().err
     assert kernel([cert, "--pub", pub, "--dat", str(signed)]) == 2
     assert "usage: python -m certify.check CERT --pub PUB [--data DIR]" in capsys.readouterr().err
+
+
+def _rewrite_parameters(root, change):
+    """Change the rows of the parameters table, then re-sign its hash."""
+    table = root / "out/b.parameters.csv"
+    rows = table.read_text().splitlines()
+    table.write_text("\n".join(change(rows)) + "\n")
+    resign(root, lambda p: p["parameters_table"].update(
+        sha256=hashlib.sha256(table.read_bytes()).hexdigest()))
+
+
+def test_the_parameters_table_is_refused_row_by_row_with_its_fix(signed, tmp_path):
+    root = copy(signed, tmp_path)
+
+    def swap(rows):
+        rows[1], rows[2] = rows[2], rows[1]
+        return rows
+    _rewrite_parameters(root, swap)
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and error.fix is not None and "order" in error.fix
+
+
+def test_a_phi_with_the_wrong_count_is_refused_with_the_cell(signed, tmp_path):
+    root = copy(signed, tmp_path)
+    cells = {}
+
+    def widen(rows):
+        cells.update(enumerate(rows[1].split(",")))
+        cells[6] += " 0"                     # r0 has two in-neighbours: three values
+        rows[1] = ",".join(cells[k] for k in sorted(cells))
+        return rows
+    _rewrite_parameters(root, widen)
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and fields(error, "file", "key", "value") == {
+        "kind": "SpecError", "file": "b.parameters.csv, row 1", "key": None, "value": cells[6]}
+    assert "3" in error.message and "2" in error.message   # values given and in-neighbours
+
+
+def test_a_parameters_table_short_of_rows_is_refused(signed, tmp_path):
+    root = copy(signed, tmp_path)
+    _rewrite_parameters(root, lambda rows: rows[:-1])
+    resign(root, lambda p: p["parameters_table"].update(rows=39))
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and fields(error, "key", "value") == {
+        "kind": "FormatError", "key": "parameters_table", "value": None}
+    assert "39" in error.message and "40" in error.message and error.fix is not None
+
+
+def test_a_table_entry_with_another_key_is_a_format_error(signed, tmp_path):
+    root = copy(signed, tmp_path)
+    resign(root, lambda p: p["parameters_table"].update(extra=1))
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and fields(error, "key", "value") == {
+        "kind": "FormatError", "key": "parameters_table", "value": None}
+
+
+def test_an_empty_table_names_its_file(tmp_path):
+    (tmp_path / "t.csv").write_bytes(b"")
+    error = refused(tables.read_table, tmp_path / "t.csv", "t.csv", lambda h: None,
+                    lambda *a: None, error=SpecError)
+    assert (error.file, error.key, error.value) == ("t.csv", None, None)

@@ -363,17 +363,19 @@ def test_wrong_network_hash_shows_sixteen_hex_digits():
                        f"hashes to {actual[:16]}...")
 
 
-@pytest.mark.parametrize("edit,says", [
-    (lambda p: p.pop("epsilon"), "missing key 'epsilon'"),
-    (lambda p: p.update(obligations={}), "obligations must be a list and design an object"),
-    (lambda p: p.update(network_sha256=5), "network_sha256 must be a hex string"),
+@pytest.mark.parametrize("edit,says,key", [
+    (lambda p: p.pop("epsilon"), "missing key 'epsilon'", "payload"),
+    (lambda p: p.update(obligations={}), "obligations must be a list and design an object",
+     "payload"),
+    (lambda p: p.update(network_sha256=5), "network_sha256 must be a hex string",
+     "network_sha256"),
 ])
-def test_payload_shape_errors(edit, says):
+def test_payload_shape_errors(edit, says, key):
     p = build.case_study_payload()
     edit(p)
     with pytest.raises(FormatError) as info:
         verify.check_certificate(build.sign(p), SIGNER_PUB)
-    assert info.value.message == says
+    assert (info.value.message, info.value.key, info.value.value) == (says, key, None)
 
 
 def test_an_unknown_format_says_which_the_checker_reads():
