@@ -16,10 +16,10 @@ from tests.helpers import refused
                                   "\u0664", "4/5\n"])
 def test_a_number_is_ascii_digits_without_spaces(text):
     """Before: precision "৪/5" (Bengali four) checked as 4/5; " 4/5" was stripped."""
-    with pytest.raises(FormatError, match="not an exact number"):
-        read_rational(text)
-    with pytest.raises(FormatError, match="not an exact number"):
-        read_rational(text, decimals=True)
+    for decimals in (False, True):
+        with pytest.raises(FormatError) as info:
+            read_rational(text, decimals=decimals)
+        assert (info.value.key, info.value.value) == (None, text)
 
 
 # --------------------------------------------------------------- rationals
