@@ -131,17 +131,21 @@ def test_design_arguments_obey_the_digit_limit_as_check_does():
     ok = "9" * LIMITS["digits"]
     assert _rational(SimpleNamespace(precision=ok), "--precision") == int(ok)
     for text in ["1e999", ok + "99"]:
-        with pytest.raises(CertifyError, match=r"number with more than 400 digits") as err:
+        with pytest.raises(CertifyError) as err:
             _rational(SimpleNamespace(precision=text), "--precision")
-        assert err.value.file == "argument --precision"
+        assert (err.value.file, err.value.key, err.value.value) == ("argument --precision", None,
+                                                                    text)
+        assert str(LIMITS["digits"]) in err.value.message
 
 
 def test_a_toml_integer_past_the_digit_limit_is_refused_not_a_crash(tmp_path):
     for digits in [401, 5000]:
         path = tmp_path / "big.toml"
         path.write_text(f"x = 1{'0' * digits}\n")
-        with pytest.raises(CertifyError, match="integer with more than 400 digits"):
+        with pytest.raises(CertifyError) as err:
             load_spec(path)
+        assert (err.value.file, err.value.key) == (str(path), "x")
+        assert str(LIMITS["digits"]) in err.value.message
 
 
 @pytest.mark.parametrize("where, text, why", [
