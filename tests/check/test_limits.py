@@ -139,12 +139,13 @@ def test_design_arguments_obey_the_digit_limit_as_check_does():
 
 
 def test_a_toml_integer_past_the_digit_limit_is_refused_not_a_crash(tmp_path):
-    for digits in [401, 5000]:
+    # Past Python's own 4300-digit limit, the TOML reader refuses it before a key is known.
+    for digits, key in [(401, "x"), (5000, None)]:
         path = tmp_path / "big.toml"
         path.write_text(f"x = 1{'0' * digits}\n")
         with pytest.raises(CertifyError) as err:
             load_spec(path)
-        assert (err.value.file, err.value.key) == (str(path), "x")
+        assert (err.value.file, err.value.key) == (str(path), key)
         assert str(LIMITS["digits"]) in err.value.message
 
 
