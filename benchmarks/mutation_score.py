@@ -1,5 +1,8 @@
 """Mutation score of the trusted checker, from a mutmut 3 run.
 
+``python benchmarks/mutation_score.py generate`` writes every mutant
+under ``mutants/`` (mutmut's own generation step) and runs no test, so
+that a sample can be drawn before the first ``mutmut run``.
 ``python benchmarks/mutation_score.py sample --fraction 1/20 --seed 5``
 prints a stratified random sample of mutant names (the same share of
 every file of certify/check/), to run with ``mutmut run $(...)`` when
@@ -26,7 +29,24 @@ from collections import Counter, defaultdict
 from fractions import Fraction
 from pathlib import Path
 
-__all__ = ["results", "sample", "score"]
+__all__ = ["generate", "results", "sample", "score"]
+
+
+def generate():
+    """Write mutmut's mutants under ``mutants/`` without running a test.
+
+    The steps ``mutmut run`` takes before its stats run (mutmut 3's own
+    functions); the run that follows finds the mutants there.
+    """
+    from mutmut import __main__ as mm
+    mm.set_mutant_under_test("mutant_generation")
+    mm.config()
+    mm.makedirs(mm.get_mutants_dir(), exist_ok=True)
+    mm.copy_src_dir()
+    mm.copy_also_copy_files()
+    mm.setup_source_paths()
+    mm.store_lines_covered_by_tests()
+    return mm.create_mutants(2)
 
 def results(root=Path("mutants")):
     """Return {mutant name: status} from mutmut's ``.meta`` files."""
@@ -77,6 +97,7 @@ def main(argv=None):
     """Run the ``sample`` or ``score`` command."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("generate")
     sp = sub.add_parser("sample")
     sp.add_argument("--fraction", type=Fraction, default=Fraction(1, 5))
     sp.add_argument("--seed", type=int, default=5)
@@ -85,6 +106,10 @@ def main(argv=None):
     sc.add_argument("--fraction", type=Fraction, help="score only this stratified sample")
     sc.add_argument("--seed", type=int, default=5)
     args = ap.parse_args(argv)
+    if args.cmd == "generate":
+        stats = generate()
+        print(f"mutants written for {stats.mutated} files", file=sys.stderr)
+        return 0
     statuses = results()
     if not statuses:
         print("no mutmut results under mutants/: run `mutmut run` first", file=sys.stderr)

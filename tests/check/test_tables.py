@@ -263,7 +263,7 @@ def test_a_parameters_table_short_of_rows_is_refused(signed, tmp_path):
     code, error = refusal(root, "--data", str(root))
     assert code == 2 and fields(error, "key", "value") == {
         "kind": "FormatError", "key": "parameters_table", "value": None}
-    assert "39" in error.message and "40" in error.message and error.fix is not None
+    assert error.message == "the parameters table has 39 rows for 40 table nodes" and error.fix
 
 
 def test_a_table_entry_with_another_key_is_a_format_error(signed, tmp_path):
