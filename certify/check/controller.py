@@ -19,11 +19,13 @@ spacing, one index k per state dimension; the point k·η stands for the
 closed cell [k·η − η/2, k·η + η/2]. Cells are numbered from the first
 grid point with the first dimension running fastest.
 
-Images: for affine f the image box is the exact interval hull (from the
-affine coefficients); otherwise ``expr.interval`` gives a sound rational
-enclosure. A box lies in the union of winning cells when every cell whose
-interior it meets is winning; an image that is flat on a cell face must be
-covered on both sides (conservative only on that measure-zero case).
+Images: per component of f, the summands affine in the states, inputs
+and internal inputs give the exact interval hull (from their
+coefficients); every other summand is enclosed by ``expr.interval``, a
+sound rational enclosure (for affine f the image box is exact). A box
+lies in the union of winning cells when every cell whose interior it
+meets is winning; an image that is flat on a cell face must be covered
+on both sides (conservative only on that measure-zero case).
 
 Speed: the check works on runs of winning cells along the first
 dimension that allow the same inputs. For affine f the cover of a cell's
@@ -31,11 +33,15 @@ image is an integer affine function of the cell's grid coordinates over
 one common denominator (no Fraction in the loop), monotone along a run,
 and a box query costs O(1) on a summed-area table of the winning cells.
 When the cover moves in one dimension only, a run is checked at its two
-ends. An offence is then recomputed, and reported, in exact Fractions.
+ends. For other f, a summand's enclosure is kept per box of the names
+it reads (``sin(v)`` once per row of cells), and one image over the hull
+of the inputs a cell allows, which contains each input's image, decides
+the cell when it fits; only the other cells are checked input by input.
+An offence is recomputed, and reported, for one input in exact Fractions.
 
 Files: certify's own JSON format (``certify-controller/1``, see
-``certify/synthesis/controller_file.py``, ``docs/controllers.md``) and SCOTS v0.2 StaticController text
-(`certify.check.scots`).
+``certify/synthesis/controller_file.py``, ``docs/controllers.md``) and
+SCOTS v0.2 StaticController text (`certify.check.scots`).
 """
 
 from __future__ import annotations
@@ -67,6 +73,7 @@ MAX_JSON_BYTES = 8 << 20   # a certify controller, parsed whole
 MAX_GRID = 10_000_000      # grid points of one controller
 MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
+MAX_MEMO = 1 << 16         # summand enclosures kept (`_Image`)
 REFINE = 16                # a controller's grid points per point of the certificate's
 # Offence kind -> the hypothesis of the controller Proposition it refutes
 # (proofs/controller.py; the drift test keeps the two equal). The other
@@ -99,13 +106,9 @@ class Grid:
 
     def ravel(self, ks):
         """Return the cell index of grid coordinates, or None if outside."""
-        index, stride = 0, 1
-        for k, first, count in zip(ks, self.first, self.count):
-            if not first <= k < first + count:
-                return None
-            index += (k - first) * stride
-            stride *= count
-        return index
+        if not self.holds([(k, k) for k in ks]):
+            return None
+        return sum((k - f) * prod(self.count[:d]) for d, (k, f) in enumerate(zip(ks, self.first)))
 
     def holds(self, box):
         """Return whether a box of grid coordinates lies in the grid."""
@@ -234,50 +237,46 @@ def parse_certify(text, max_grid=MAX_GRID):
                      "controller JSON", MAX_JSON_BYTES)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise FormatError(f"not a {FORMAT} file", key="format",
-                          value=repr(data.get("format") if isinstance(data, dict) else data)[:40])
+                          value=repr(data.get("format") if isinstance(data, dict) else data))
     need = {"format", "node", "class", "payload_sha256", "states", "inputs", "grid",
             "input_values", "winning"}
     exact_keys(data, None, need, what=f"expected exactly the keys {sorted(need)}",
                error=FormatError)
     for key in ("node", "class", "payload_sha256"):
         if not isinstance(data[key], str) or len(data[key]) > 200:
-            raise FormatError("expected a string", key=key, value=repr(data[key])[:40])
-    grid_raw = data["grid"]
-    if not isinstance(grid_raw, dict) or set(grid_raw) != {"eta", "first", "count"}:
+            raise FormatError("expected a string", key=key, value=repr(data[key]))
+    raw = data["grid"]
+    if not isinstance(raw, dict) or set(raw) != {"eta", "first", "count"}:
         raise FormatError("grid is {eta, first, count}", key="grid")
-    eta = [read_rational(v, key="grid.eta") for v in _list(grid_raw["eta"], "grid.eta", MAX_DIM)]
-    first = [_int(v, "grid.first", -(1 << 62), 1 << 62)
-             for v in _list(grid_raw["first"], "grid.first", MAX_DIM)]
-    count = [_int(v, "grid.count", 1, MAX_GRID)
-             for v in _list(grid_raw["count"], "grid.count", MAX_DIM)]
-    grid = check_grid(eta, first, count, max_grid)
+    eta, first, count = (_list(raw[k], f"grid.{k}", MAX_DIM) for k in ("eta", "first", "count"))
+    grid = check_grid([read_rational(v, key="grid.eta") for v in eta],
+                      [_int(v, "grid.first", -(1 << 62), 1 << 62) for v in first],
+                      [_int(v, "grid.count", 1, MAX_GRID) for v in count], max_grid)
     rows = [tuple(read_rational(v, key="input_values") for v in _list(r, "input_values", 64))
             for r in _list(data["input_values"], "input_values", MAX_INPUTS)]
-    if not 1 <= len(rows) <= MAX_INPUTS:
+    if not rows:
         raise FormatError(f"a controller has 1 to {MAX_INPUTS} inputs", key="input_values")
     width = len(_list(data["inputs"], "inputs", 64))
     if any(len(r) != width for r in rows) or len(set(rows)) != len(rows):
         raise FormatError("input values must be distinct vectors of one length",
                           key="input_values")
-    inputs = tuple(rows)
-    if len(_list(data["states"], "states", MAX_DIM)) != len(eta):
+    if len(_list(data["states"], "states", MAX_DIM)) != len(grid.eta):
         raise FormatError("one grid dimension per state", key="states")
     winning, last = {}, -1
     for run in _list(data["winning"], "winning", MAX_GRID):
         if not isinstance(run, list) or len(run) != 3:
             raise FormatError("a winning run is [first cell, last cell, [inputs]]",
-                              key="winning", value=repr(run)[:40])
+                              key="winning", value=repr(run))
         lo = _int(run[0], "winning", last + 1, grid.size - 1)
-        hi = _int(run[1], "winning", lo, grid.size - 1)
-        allowed = tuple(_int(j, "winning", 0, len(inputs) - 1)
-                        for j in _list(run[2], "winning", len(inputs)))
+        last = _int(run[1], "winning", lo, grid.size - 1)
+        allowed = tuple(_int(j, "winning", 0, len(rows) - 1)
+                        for j in _list(run[2], "winning", len(rows)))
         if not allowed or list(allowed) != sorted(set(allowed)):
             raise FormatError("a run allows a non-empty, sorted set of inputs", key="winning",
-                              value=repr(run)[:40])
-        winning.update(dict.fromkeys(range(lo, hi + 1), allowed))
-        last = hi
+                              value=repr(run))
+        winning.update(dict.fromkeys(range(lo, last + 1), allowed))
     return Controller("certify", data["node"], data["class"], data["payload_sha256"],
-                      grid, inputs, winning)
+                      grid, tuple(rows), winning)
 
 
 # -- the exact check --------------------------------------------------------
@@ -295,12 +294,27 @@ def _join(p, q):
     return [(min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(p, q)]
 
 
+def _summands(tree, sign=1):
+    """Return a tree's summands as (sign, tree), splitting + and −."""
+    if tree[0] in ("add", "sub"):
+        return _summands(tree[1], sign) + _summands(tree[2], -sign if tree[0] == "sub" else sign)
+    return _summands(tree[1], -sign) if tree[0] == "neg" else [(sign, tree)]
+
+
+def _split(tree, names):
+    """Return the affine summands of a tree as one form, and the others."""
+    parts = [(sign, t, expr.affine(t, names)) for sign, t in _summands(tree)]
+    lin = [(sign, aff) for sign, _, aff in parts if aff is not None]
+    coef = {n: sum((sign * aff[0][n] for sign, aff in lin), Fraction(0)) for n in names}
+    const = sum((sign * aff[1] for sign, aff in lin), Fraction(0))
+    return coef, const, [(sign, t) for sign, t, aff in parts if aff is None]
+
+
 def _range(tree, names, box):
-    """Return the exact hull of an affine tree over a box, else an enclosure."""
-    aff = expr.affine(tree, names)
-    if aff is None:
-        return expr.interval(tree, box)
-    return _hull(((c, box[n]) for n, c in aff[0].items()), aff[1])
+    """Return the exact hull of the affine summands plus an enclosure of the rest."""
+    coef, const, rest = _split(tree, names)
+    return _hull([(c, box[n]) for n, c in coef.items()] +
+                 [(sign, expr.interval(t, box)) for sign, t in rest], const)
 
 
 def internal_box(quotient, name):
@@ -322,30 +336,43 @@ def internal_box(quotient, name):
 
 
 class _Image:
-    """The image hull of a cell under f, with the affine forms read once."""
+    """The image hull of a cell under f, for a box of inputs.
+
+    Per component, the affine summands are hulled exactly from their
+    coefficients (all of f, when f is affine) and each other summand is
+    enclosed by `expr.interval`, kept per box of the names it reads:
+    ``sin(v)`` once per row of cells, not once per cell and input.
+    """
 
     def __init__(self, cls, wbox):
-        self.cls, self.wbox, self.forms = cls, wbox, []
+        self.cls, self.wbox, self.forms, self.rests, self.memo = cls, wbox, [], [], {}
         for tree in cls.dynamics:
-            aff = expr.affine(tree, cls.states + cls.inputs + cls.internal)
+            coef, const, rest = _split(tree, cls.states + cls.inputs + cls.internal)
             # The internal inputs add a fixed interval: fold it into the constant.
-            self.forms.append(aff and ([aff[0][n] for n in cls.states],
-                                       [aff[0][n] for n in cls.inputs],
-                                       _hull(((aff[0][n], ab) for n, ab in
-                                              zip(cls.internal, wbox)), aff[1])))
+            self.forms.append(([coef[n] for n in cls.states], [coef[n] for n in cls.inputs],
+                               _hull(((coef[n], ab) for n, ab in zip(cls.internal, wbox)),
+                                     const)))
+            self.rests.append([(sign, t, sorted(expr.free_names(t))) for sign, t in rest])
 
-    def __call__(self, cell, u):
+    def __call__(self, cell, ubox):
+        box = dict(zip(self.cls.states + self.cls.inputs + self.cls.internal,
+                       (*cell, *ubox, *self.wbox)))
         out = []
-        for tree, form in zip(self.cls.dynamics, self.forms):
-            if form is None:
-                box = dict(zip(self.cls.states, cell))
-                box.update((n, (v, v)) for n, v in zip(self.cls.inputs, u))
-                box.update(zip(self.cls.internal, self.wbox))
-                out.append(expr.interval(tree, box))
-            else:
-                shift = sum((c * v for c, v in zip(form[1], u)), Fraction(0))
-                out.append(_hull(zip(form[0], cell), form[2][0] + shift, form[2][1] + shift))
+        for (xs, us, w), rest in zip(self.forms, self.rests):
+            lo, hi = _hull(((c, ab) for c, ab in zip(xs + us, (*cell, *ubox)) if c), *w)
+            out.append(_hull(((sign, self.enclose(t, names, box)) for sign, t, names in rest),
+                             lo, hi))
         return tuple(out)
+
+    def enclose(self, tree, names, box):
+        """Return `expr.interval` of a summand, kept per box of its names."""
+        key = (id(tree), *(box[n] for n in names))   # the tree lives as long as cls
+        ab = self.memo.get(key)   # one lookup: a Fraction's hash costs a modular inverse
+        if ab is None:
+            if len(self.memo) > MAX_MEMO:
+                self.memo.clear()
+            ab = self.memo[key] = expr.interval(tree, box)
+        return ab
 
     def integer_forms(self, grid, u):
         """Return per dimension (a_lo, a_hi, b, D): the cover as integers.
@@ -385,16 +412,14 @@ def image_box(cls, cell, u, wbox):
     tuple of (Fraction, Fraction)
         Exact for affine f (the interval hull), a sound enclosure otherwise.
     """
-    return _Image(cls, wbox)(cell, u)
+    return _Image(cls, wbox)(cell, [(v, v) for v in u])
 
 
 def _cover(image, eta):
     """Return per dimension the grid range [k_lo, k_hi] of cells the box meets."""
-    out = []
-    for (lo, hi), e in zip(image, eta):
-        k_lo, k_hi = floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2))
-        out.append((min(k_lo, k_hi), max(k_lo, k_hi)))   # flat on a face: both sides
-    return out
+    ends = [(floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2)))
+            for (lo, hi), e in zip(image, eta)]
+    return [(min(k), max(k)) for k in ends]   # flat on a face: both sides
 
 
 def _int_cover(forms, ks):
@@ -412,10 +437,9 @@ class _Counts:
 
     def __init__(self, grid, runs):
         runs = _runs(grid, runs) if isinstance(runs, dict) else runs   # or winning cells
-        self.grid, self.shape, self.strides = grid, [c + 1 for c in grid.count], [1]
-        for s in self.shape[:-1]:
-            self.strides.append(self.strides[-1] * s)
-        total = self.strides[-1] * self.shape[-1]
+        self.grid, self.shape = grid, [c + 1 for c in grid.count]
+        self.strides = [prod(self.shape[:d]) for d in range(len(self.shape))]
+        total = prod(self.shape)
         table = array("q", bytes(8 * total))
         for lo, hi, _ in runs:       # a run is a segment along the first dimension
             p = sum((k - f + 1) * st for k, f, st in zip(grid.unravel(lo), grid.first,
@@ -468,11 +492,6 @@ def _runs(grid, winning):
         else:
             runs.append([i, i, a])
     return runs
-
-
-def _admissible(cls, u):
-    return all(v in spec[1] if spec[0] == "set" else spec[1] <= v <= spec[2]
-               for v, spec in zip(u, cls.input_set))
 
 
 def grid_limit(quotient, parameters, node=None):
@@ -546,27 +565,22 @@ def check_controller(network, node, parameters, controller, quotient=None):
     runs = _runs(grid, controller.winning)
     for j, u in enumerate(controller.inputs):
         users = [r[0] for r in runs if j in r[2]]
-        if users and not _admissible(cls, u):
+        if users and not all(v in s[1] if s[0] == "set" else s[1] <= v <= s[2]
+                             for v, s in zip(u, cls.input_set)):
             return fail("input", "input_set", users[0], u)
 
-    def outside(i):
-        cell = grid.cell(i)
-        # S_i ⊆ X_i is the spec's promise; a cell outside X_i is refused all the same.
-        for box, reason in ((n.safe_set, "safe_set"), (cls.state_set, "state_set")):
-            if any(lo < s_lo or hi > s_hi for (lo, hi), (s_lo, s_hi) in zip(cell, box)):
-                return fail("safe_set", reason, i, image=cell)
-        return None
-
-    # (i): every winning cell inside the safe set, as integer bounds on k.
-    bounds = [(ceil(max(s[0], x[0]) / e + Fraction(1, 2)), floor(min(s[1], x[1]) / e - Fraction(1, 2)))
+    # (i): every winning cell inside S_i, and inside X_i (S_i ⊆ X_i is the spec's promise).
+    half = Fraction(1, 2)
+    bounds = [(ceil(max(s[0], x[0]) / e + half), floor(min(s[1], x[1]) / e - half))
               for s, x, e in zip(n.safe_set, cls.state_set, grid.eta)]
-    inside = lambda ks: all(a <= k <= b for k, (a, b) in zip(ks, bounds))  # noqa: E731
     for lo, hi, _ in runs:
-        first = grid.unravel(lo)
-        if not inside(first) or not inside((first[0] + hi - lo,) + first[1:]):
-            for i in range(lo, hi + 1):
-                if not inside((first[0] + i - lo,) + first[1:]) and (bad := outside(i)):
-                    return bad
+        ks = grid.unravel(lo)
+        out = not all(a <= k <= b for k, (a, b) in zip(ks, bounds))
+        if out or ks[0] + hi - lo > bounds[0][1]:   # the first cell, or the first past the end
+            i = lo if out else lo + bounds[0][1] - ks[0] + 1
+            cell = grid.cell(i)
+            safe = all(s[0] <= a and b <= s[1] for (a, b), s in zip(cell, n.safe_set))
+            return fail("safe_set", "state_set" if safe else "safe_set", i, image=cell)
     # (ii): every allowed input keeps the whole cell in the winning cells.
     try:
         image_of = _Image(cls, internal_box(quotient, node))
@@ -574,23 +588,21 @@ def check_controller(network, node, parameters, controller, quotient=None):
         return fail("image", "internal_unbounded")
     counts = _Counts(grid, runs)
 
-    def offence(i, j):
-        u = controller.inputs[j]
+    def offence(i, u, ubox=None):
+        """Return the offence of input u at cell i (or of every input in ubox)."""
         try:
-            image = image_of(grid.cell(i), u)
+            image = image_of(grid.cell(i), [(v, v) for v in u] if ubox is None else ubox)
         except ZeroDivisionError:
             return fail("image", "unbounded", i, u)
         box = _cover(image, grid.eta)
         if not grid.holds(box):
             return fail("image", "outside_grid", i, u, image, "outside the grid")
         bad = counts.losing(box)
-        if bad is not None:
-            return fail("image", "not_winning", i, u, image, grid.ravel(bad),
-                        meets=tuple(b * e for b, e in zip(bad, grid.eta)))
-        return None
+        return bad and fail("image", "not_winning", i, u, image, grid.ravel(bad),
+                            meets=tuple(b * e for b, e in zip(bad, grid.eta)))
 
     # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
-    forms = None if None in image_of.forms else \
+    forms = None if any(image_of.rests) else \
         [image_of.integer_forms(grid, u) for u in controller.inputs]
     for lo, hi, allowed in runs:
         first = grid.unravel(lo)
@@ -601,11 +613,15 @@ def check_controller(network, node, parameters, controller, quotient=None):
                 _join(_int_cover(forms[j], first), _int_cover(forms[j], last)))
                 for j in allowed):
             continue
+        # Else one enclosure for all the allowed inputs decides most cells.
+        ubox = [(min(c), max(c)) for c in zip(*(controller.inputs[j] for j in allowed))]
         for i in range(lo, hi + 1):
             ks = (first[0] + i - lo,) + first[1:]
+            if not forms and not offence(i, None, ubox):
+                continue
             for j in allowed:
                 if not (forms and counts.full(_int_cover(forms[j], ks))) and \
-                        (bad := offence(i, j)):
+                        (bad := offence(i, controller.inputs[j])):
                     return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
     notes = () if controller.winning else ("the controller's domain is empty",)
