@@ -72,21 +72,23 @@ def test_keyid_is_sha256_of_the_raw_key():
     assert envelope.keyid(pub) == envelope.sha256_hex(raw)
 
 
-@pytest.mark.parametrize("data,says", [
-    (b'[]', "not a DSSE envelope"),
-    (b'{"payloadType": "application/vnd.certify.certificate+json", "payload": "e30=", '
-     b'"signatures": [], "x": 1}', "not a DSSE envelope"),
-    (b'{"payloadType": "text/plain", "payload": "e30=", "signatures": []}', "not a certify"),
-    (b'{"payloadType": "application/vnd.certify.certificate+json", "payload": "e30=", '
-     b'"signatures": []}', "1 to 16"),
-    (b'{"payloadType": "application/vnd.certify.certificate+json", "payload": "%%%", '
-     b'"signatures": [{"sig": "AA=="}]}', "not valid base64"),
-    (b'{"payloadType": "application/vnd.certify.certificate+json", "payload": "e30=", '
-     b'"signatures": [{"sig": "AA==", "cert": 1}]}', "a signature is"),
+_ENV = b'{"payloadType": "application/vnd.certify.certificate+json", "payload": '
+
+
+@pytest.mark.parametrize("data,key,value", [
+    (b'[]', None, "list"),
+    (_ENV + b'"e30=", "signatures": [], "x": 1}', None, ["payload", "payloadType", "signatures",
+                                                        "x"]),
+    (b'{"payloadType": "text/plain", "payload": "e30=", "signatures": []}', "payloadType",
+     "text/plain"),
+    (_ENV + b'"e30=", "signatures": []}', "signatures", None),
+    (_ENV + b'"%%%", "signatures": [{"sig": "AA=="}]}', "payload", "%%%"),
+    (_ENV + b'"e30=", "signatures": [{"sig": "AA==", "cert": 1}]}', "signatures[0]", None),
 ])
-def test_read_envelope_refuses(data, says):
-    with pytest.raises(FormatError, match=says):
+def test_read_envelope_refuses(data, key, value):
+    with pytest.raises(FormatError) as info:
         envelope.read_envelope(data)
+    assert (info.value.key, info.value.value, info.value.file) == (key, value, None)
 
 
 def test_load_public_key_refuses_garbage():
