@@ -141,3 +141,26 @@ def test_log_at_a_point_encloses_the_true_value_both_ways():
         assert lo < true - Fraction(1, 10 ** 34) and true + Fraction(1, 10 ** 34) < hi, k
         if k > 0:   # below 2^-64 the argument itself is rounded outward, to 0 and 2^-64
             assert hi - lo < Fraction(1, 10 ** 15)
+
+
+def test_the_slope_of_cos_is_minus_sin_both_bounds():
+    _, grad = interval.jet(call("cos"), {"x": (Fraction(0), Fraction(1))}, ("x",))
+    lo, hi = grad["x"]
+    # -sin over [0, 1] is [-sin 1, 0]; sin 1 = 0.8414709848...
+    assert lo <= Fraction(-8414709848, 10 ** 10) and hi >= 0 and hi - lo < 1
+
+
+def test_exp_far_below_its_range_is_zero_to_the_rounding_step():
+    for x in (Fraction(-1025), Fraction(-2000), Fraction(-10 ** 9)):
+        assert interval.enclose(call("exp"), {"x": (x, x)}) == (0, Fraction(1, 2 ** 64))
+
+
+def test_a_gap_in_the_cover_names_the_box_to_cover():
+    from certify.check.network import load_network
+    from tests.helpers import build
+    cls = load_network(build.case_study_payload()["network"]).classes["odd"]
+    with pytest.raises(SpecError) as info:
+        interval.sub_boxes(cls, {"x": (Fraction(0), Fraction(50))}, {"x": [Fraction(0),
+                                                                          Fraction(20)]})
+    assert (info.value.key, info.value.value, info.value.fix) == (
+        "classes.odd.proof.splits.x", ["0", "20"], "cover [0, 50]")

@@ -151,3 +151,11 @@ def test_lyapunov_tables_are_read_with_their_class_and_written_back_as_given():
     with pytest.raises(SpecError) as err:
         load_network(_class(proof={"splits": {"z": ["0", "1"]}}))
     assert err.value.fix == f"split only {['x', 'u', 'w1', 'w2']}"   # states, inputs, internal
+
+
+def test_a_negative_derivative_counts_by_its_size():
+    # x+ = -17/30 x + ... + sin(x)/100: |df/dx| <= 17/30 + 1/100 though df/dx < 0.
+    dyn = {"x": "-17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 1/100*sin(x)"}
+    assert _check(ODD, dynamics=dyn)[GD].holds is False
+    ob = _check(ODD, dynamics=dyn, kappa="577/1000*r")[GD]
+    assert ob.holds is True and F(17, 30) < ob.values["kappa needs"] <= F(577, 1000)

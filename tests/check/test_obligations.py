@@ -687,3 +687,20 @@ def test_a_divisor_away_from_zero_is_defined():
         cls["dynamics"]["x"] = "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 0*x/(x + 1)"
     v = _verdict(edit)
     assert all(o.holds is not False for o in v.obligations if o.kind == "grid_span")
+
+
+def test_a_network_without_inputs_has_an_input_span_of_zero():
+    payload = build.case_study_payload()
+    for cls in payload["network"]["classes"].values():
+        cls["inputs"], cls["input_set"] = [], {}
+        cls["dynamics"] = {k: v.replace(" + 5*u", "") for k, v in cls["dynamics"].items()}
+        cls["gains"]["rho_u"] = "0*r"
+    for params in payload["parameters"].values():
+        params["eta_u"] = "0"
+    assert all("u" not in v for c in payload["network"]["classes"].values()
+               for v in c["dynamics"].values())
+    obs = {o.id: o for o in obligations.discharge(
+        payload, load_network(payload["network"]).quotient())}
+    assert all(o.holds for o in obs.values())
+    span = obs["grid_span:G1.odd"].values
+    assert (span["eta_u"], span["span_u"]) == (0, 0)

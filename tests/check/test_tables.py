@@ -279,3 +279,39 @@ def test_an_empty_table_names_its_file(tmp_path):
     error = refused(tables.read_table, tmp_path / "t.csv", "t.csv", lambda h: None,
                     lambda *a: None, error=SpecError)
     assert (error.file, error.key, error.value) == ("t.csv", None, None)
+
+
+def test_a_spec_table_header_and_path_are_named(tmp_path):
+    from certify.spec import load_spec
+    spec = write_building(tmp_path, 4)
+    edit(tmp_path, "rooms.csv", 0, "name,klass,a,b,c")
+    error = refused(load_spec, spec, error=SpecError)
+    assert (error.value, error.file) == ("name,klass,a,b,c", "rooms.csv, header")
+    edit(tmp_path, "rooms.csv", 0, "name,class,a,b,c")
+    spec.write_text(spec.read_text().replace('edges = "links.csv"', 'edges = "../links.csv"'))
+    error = refused(load_spec, spec, error=SpecError)
+    assert (error.key, error.value) == ("tables.edges", "'../links.csv'")
+
+
+def test_an_scc_with_two_lambdas_is_refused_by_its_nodes(signed, tmp_path):
+    root = copy(signed, tmp_path)
+
+    def relabel(rows):
+        cells = rows[1].split(",")
+        cells[7] = "1/3" if cells[7] != "1/3" else "1/4"     # r0's lambda, not its ring's
+        rows[1] = ",".join(cells)
+        return rows
+    _rewrite_parameters(root, relabel)
+    code, error = refusal(root, "--data", str(root))
+    assert code == 2 and (error.key, error.value) == ("parameters_table", ["r0", "r1", "r2"])
+
+
+def test_the_byte_bound_of_a_table_is_inclusive(tmp_path, monkeypatch):
+    path = tmp_path / "t.csv"
+    path.write_bytes(b"name,class\nok,room\n")
+    monkeypatch.setitem(tables.LIMITS, "table_bytes", len(path.read_bytes()))
+    assert tables.read_table(path, "t.csv", lambda h: None, lambda *a: None)[1] == 1
+    monkeypatch.setitem(tables.LIMITS, "table_bytes", len(path.read_bytes()) - 1)
+    error = refused(tables.read_table, path, "t.csv", lambda h: None, lambda *a: None,
+                    error=SpecError)
+    assert error.file == "t.csv, row 1" and "docs/limits.md" in error.fix
