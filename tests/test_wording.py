@@ -36,6 +36,13 @@ def _payload(**changed):
     return lambda: verify._shape(p)
 
 
+def _nested(depth):
+    value = 0
+    for _ in range(depth):
+        value = [value]
+    return value
+
+
 # name, call, error class, fields, rendered text
 WORDING = [
     ("every field", lambda: _raise(file="net.toml", key="classes.odd.gains.kappa", cls="odd",
@@ -77,6 +84,14 @@ WORDING = [
     ("payload not an object", lambda: verify._shape([]),
      FormatError, {"key": None},
      "the payload is not a JSON object"),
+    ("proof splits", _spec(lambda s: s["classes"]["odd"].update(
+        lyapunov={"kind": "quadratic", "P": [["1"]]}, proof={"splits": {}})),
+     SpecError, {"key": "classes.odd.proof", "cls": "odd"},
+     "key 'classes.odd.proof': class odd: proof splits are for the inf-norm kinds of V. "
+     "Fix: remove proof, or use an inf-norm lyapunov kind"),
+    ("too deep to canonicalize", lambda: envelope.canonical_json(_nested(envelope.MAX_DEPTH + 1)),
+     FormatError, {"value": None},
+     "value nests too deep for canonical JSON"),
     ("public key", lambda: envelope.load_public_key(PEM),
      FormatError, {},
      "not an Ed25519 PEM public key. Fix: pass the certify.pub that certify keygen wrote"),

@@ -304,3 +304,13 @@ def test_a_signature_list_of_the_wrong_size_is_blamed_on_signatures(sigs):
     assert info.value.key == "signatures"
     assert info.value.message == (f"signatures must be a list of 1 to {envelope.MAX_SIGNATURES} "
                                   "entries")
+
+
+def test_canonical_json_nests_to_its_depth_bound_and_no_further():
+    value = 0
+    for _ in range(envelope.MAX_DEPTH):
+        value = [value]
+    assert envelope.canonical_json(value) == b"[" * 32 + b"0" + b"]" * 32
+    with pytest.raises(FormatError) as info:
+        envelope.canonical_json([value])
+    assert (info.value.key, info.value.value) == (None, None)
