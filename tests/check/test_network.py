@@ -1265,3 +1265,11 @@ def test_other_digits_name_no_cell_and_no_number():
     with pytest.raises(FormatError) as info:
         parse_scots(SCOTS_TEXT.replace("\n50 0 \n", "\n5\u0660 0 \n"))
     assert info.value.message.startswith("line 88: ")   # the line of the digit
+
+
+def test_a_sub_network_safe_set_covers_its_exceptional_cells_too():
+    spec = copy.deepcopy(CASE_SPEC)
+    spec["subnetworks"]["G1"]["safe_set"] = {"x": ["10", "25"]}   # G1 has an exception, cell 2
+    q = load_network(spec).quotient()
+    assert q.nodes["G1:2"].safe_set == q.nodes["G1.odd"].safe_set == ((F(10), F(25)),)
+    assert q.nodes["G2.odd"].safe_set == ((F(5), F(15)),)          # other sub-networks keep theirs
