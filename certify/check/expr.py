@@ -140,10 +140,9 @@ class _Parser:
             return ("var", value)
         if value not in FUNCTIONS:
             self.fail(f"unknown function {value!r} (allowed: {', '.join(FUNCTIONS)})")
-        self.take("(")
-        args = [self.expr(depth + 1)]
-        while self.peek() == ("op", ","):
-            self.take()
+        args = []
+        while not args or self.peek() == ("op", ","):
+            self.take()   # the "(", then each ","
             args.append(self.expr(depth + 1))
         self.take(")")
         if FUNCTIONS[value] is not None and len(args) != FUNCTIONS[value]:
@@ -172,16 +171,14 @@ def parse(text):
     if not isinstance(text, str):
         raise SpecError("an expression must be a string", value=repr(text)[:40])
     if len(text) > MAX_TEXT:
-        raise SpecError(f"expression longer than {MAX_TEXT} characters",
-                        value=text[:30] + "...")
+        raise SpecError(f"expression longer than {MAX_TEXT} characters", value=text[:30] + "...")
     p = _Parser(text)
     node = p.expr(0)
     if p.peek()[0] != "end":
         p.fail(f"unexpected {str(p.peek()[1])!r}")
     if _height(node) > MAX_HEIGHT:
         p.fail(f"tree deeper than {MAX_HEIGHT} (split a long sum or product)")
-    why = guard(node)
-    if why:
+    if why := guard(node):
         raise SpecError(f"expression too costly to expand ({why}) in expression {text!r}",
                         fix="use a lower power or fewer terms (docs/limits.md lists the limits)")
     return node
@@ -301,9 +298,8 @@ def _affine(node):
         return _scale(b, ca) if ca is not None else _scale(a, cb) if cb is not None else False
     if a is False or b is False:
         return False
-    out = dict(a)
-    for n, c in b.items():
-        out[n] = out.get(n, 0) + (c if kind == "add" else -c)
+    b = b if kind == "add" else _scale(b, -1)
+    out = {n: a.get(n, 0) + b.get(n, 0) for n in {**a, **b}}
     return {n: c for n, c in out.items() if c}
 
 

@@ -12,6 +12,7 @@ Lagrange bound), rounded outward to denominators 2^bits.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from fractions import Fraction
@@ -99,8 +100,7 @@ def _sincos(a, shift):
     lo, hi = a
     if hi - lo >= 2 * PI[0] or max(-lo, hi) > _TRIG_MAX:
         return -_ONE, _ONE
-    (l1, h1), (l2, h2) = _sincos_pt(lo, shift), _sincos_pt(hi, shift)
-    out = [min(l1, l2), max(h1, h2)]
+    out = list(_hull(_sincos_pt(lo, shift), _sincos_pt(hi, shift)))
     for j in range(math.floor(lo / _HALF_PI[1]) - 2, math.ceil(hi / _HALF_PI[0]) + 3):
         c = sorted((j * _HALF_PI[0], j * _HALF_PI[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
         if (j + shift) % 2 and c[1] >= lo and c[0] <= hi:
@@ -127,28 +127,22 @@ def _log(a):
     return _log_pt(lo if lo > 0 else a[0])[0], _log_pt(hi)[1]
 
 
-_VALUE = {"sin": lambda a: _sincos(a, 0), "cos": lambda a: _sincos(a, 1),
-          "exp": lambda a: (_exp_pt(_out(*a)[0])[0], _exp_pt(_out(*a)[1])[1]), "log": _log, "sqrt": _sqrt,
-          "tanh": _tanh}
-
-
-def _slope(f, a, v):
-    """Return an enclosure of f' over a, given f's enclosure v there."""
-    if f == "sin":
-        return _sincos(a, 1)
-    if f == "cos":
-        s = _sincos(a, 0)
-        return -s[1], -s[0]
-    if f == "exp":
-        return v
-    if f == "tanh":
-        sq = _pow(v, 2)
-        return _ONE - sq[1], _ONE - sq[0]
-    if f == "log":   # a[0] > 0 here
-        return 1 / a[1], 1 / a[0]
+def _dsqrt(a, v):
     if v[0] <= 0:
         raise Undefined("sqrt has an unbounded derivative where its argument reaches 0")
     return 1 / (2 * v[1]), 1 / (2 * v[0])
+
+
+# f -> (its enclosure over a, an enclosure of f' over a given f's enclosure v there);
+# sin(x + k·pi/2) is cos for k = 1 and −sin for k = 2.
+_FUNCTIONS = {
+    "sin": (lambda a: _sincos(a, 0), lambda a, v: _sincos(a, 1)),
+    "cos": (lambda a: _sincos(a, 1), lambda a, v: _sincos(a, 2)),
+    "exp": (lambda a: (_exp_pt(_out(*a)[0])[0], _exp_pt(_out(*a)[1])[1]), lambda a, v: v),
+    "log": (_log, lambda a, v: (1 / a[1], 1 / a[0])),   # a[0] > 0 here
+    "sqrt": (_sqrt, _dsqrt),
+    "tanh": (_tanh, lambda a, v: (_ONE - _pow(v, 2)[1], _ONE - _pow(v, 2)[0])),
+}
 
 
 def _scale(grad, d):
@@ -196,9 +190,8 @@ def jet(node, box, names=()):
         return (node[1], node[1]), {}
     if kind == "var":
         return box[node[1]], ({node[1]: (_ONE, _ONE)} if node[1] in names else {})
-    if kind == "neg":
-        (lo, hi), g = jet(node[1], box, names)
-        return (-hi, -lo), _scale(g, (-_ONE, -_ONE))
+    if kind == "neg":   # as 0 − a: the same intervals
+        return jet(("sub", ("num", _ZERO), node[1]), box, names)
     if kind == "pow":
         (a, g), k = jet(node[1], box, names), node[2]
         return _pow(a, k), _scale(g, _mul((k, k), _pow(a, k - 1))) if k else {}
@@ -207,17 +200,16 @@ def jet(node, box, names=()):
         if f in ("max", "min"):
             pick = max if f == "max" else min
             v = pick(a[0] for a, _ in args), pick(a[1] for a, _ in args)
-            grad = None   # the hull of the gradients of every argument that may be active
-            for a, g in args:
-                if (a[1] >= v[0]) if f == "max" else (a[0] <= v[1]):
-                    grad = g if grad is None else _merge(_hull, grad, g)
-            return v, grad
+            # The hull of the gradients of every argument that may be active (one is).
+            active = [g for a, g in args if ((a[1] >= v[0]) if f == "max" else (a[0] <= v[1]))]
+            return v, functools.reduce(functools.partial(_merge, _hull), active)
         a, g = args[0]
         if f == "abs":
             d = (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE)
             return (max(a[0], -a[1], _ZERO), max(-a[0], a[1])), _scale(g, d)
-        v = _VALUE[f](a)
-        return v, _scale(g, _slope(f, a, v)) if g else {}
+        value, slope = _FUNCTIONS[f]
+        v = value(a)
+        return v, _scale(g, slope(a, v)) if g else {}
     (a, ga), (b, gb) = jet(node[1], box, names), jet(node[2], box, names)
     if kind in ("add", "sub"):
         if kind == "sub":
@@ -266,33 +258,28 @@ def internal_boxes(q):
     A class whose in-neighbour's h is undefined on its state set maps to
     the ZeroDivisionError instead of a box.
     """
-    out, ranges = {}, {}
+    out = {}
 
+    @functools.cache   # h_j(X_j) once per source node
     def image(s):
-        if s not in ranges:
-            src = q.nodes[s].cls
-            ranges[s] = [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
-        return ranges[s]
+        src = q.nodes[s].cls
+        return [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
     for name, node in q.nodes.items():
         c = node.cls.name
         if isinstance(out.get(c), ZeroDivisionError):
             continue
         try:
             ivs = slot_hulls(q, name, image)
+            out[c] = ivs if c not in out else tuple(_hull(a, b) for a, b in zip(out[c], ivs))
         except ZeroDivisionError as err:
             out[c] = err
-            continue
-        out[c] = tuple(ivs) if c not in out else tuple(_hull(a, b) for a, b in zip(out[c], ivs))
     return out
 
 
 def slot_hulls(q, name, image):
     """Return per internal-input slot the hull of image(source)."""
-    out = []
-    for sources in q.slot_sources(name):
-        images = [image(s) for s in sources]
-        out += [(min(a for a, _ in col), max(b for _, b in col)) for col in zip(*images)]
-    return tuple(out)
+    return tuple(functools.reduce(_hull, col) for sources in q.slot_sources(name)
+                 for col in zip(*(image(s) for s in sources)))
 
 
 def class_box(cls, W):
