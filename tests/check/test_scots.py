@@ -204,7 +204,10 @@ def test_an_upper_right_corner_as_scots_multiplies_it_in_doubles_is_read():
 
 
 def test_a_long_begin_line_is_shown_cut_to_forty_characters():
+    from certify.check.errors import SHOWN
     long = "#BEGIN:100 2" + " " * 60 + "x"
     with pytest.raises(FormatError) as info:
         parse_scots(SCOTS_TEXT.replace("#BEGIN:101 2", long))
-    assert info.value.value == long[:40]
+    # The field holds the line; the message shows its first SHOWN characters.
+    assert info.value.value.startswith("#BEGIN:100 2") and SHOWN == 40
+    assert f"(value: {long[:SHOWN]})" in str(info.value) and long not in str(info.value)
