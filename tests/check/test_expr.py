@@ -569,6 +569,7 @@ def test_to_text_reads_back_with_its_value(tree, env):
     ("2*x", (1, 4, 1)), ("x^3", (3, 7, 0)), ("-x", (1, 1, 0)),
     # over the common denominator 1024: 1 + 1024^2 needs 22 bits, one more for the sum
     ("1/1024 + 1024", (0, 23, 12)), ("1024 + 1/1024", (0, 23, 12)),
+    ("x - y", (1, 2, 0)), ("x*y", (2, 3, 0)),      # a difference costs as a sum, not a product
 ])
 def test_the_cost_of_a_tree_exactly(text, cost):
     """A sum needs one more bit than its larger term over the common denominator."""

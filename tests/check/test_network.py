@@ -751,6 +751,7 @@ def test_the_hand_solved_precision_lp_is_certified_optimal():
         ("optimality:design", "optimality", "LP duality", True),
         ("optimality:dual", "optimality", "LP duality", True),
         ("optimality:bound", "optimality", "LP duality", True)]
+    assert [o.reason for o in obs] == ["", "", ""]   # the numbers say why
     assert [detail(o) for o in obs] == [
         "the design is feasible with η^x = 1/10, η^u = 1/10; its ϖ is 6/5",
         "y ≥ 0 and c + Aᵀy ≥ 0 (weak duality applies)",

@@ -315,3 +315,20 @@ def test_the_byte_bound_of_a_table_is_inclusive(tmp_path, monkeypatch):
     error = refused(tables.read_table, path, "t.csv", lambda h: None, lambda *a: None,
                     error=SpecError)
     assert error.file == "t.csv, row 1" and "docs/limits.md" in error.fix
+
+
+def test_a_row_keeps_its_trailing_blanks_and_loses_only_its_line_end(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_bytes(b"name,class\r\nok,room \r\nnext,\troom\n")
+    rows = []
+    tables.read_table(path, "t.csv", lambda h: None, lambda n, c, h: rows.append(c))
+    assert rows == [["ok", "room "], ["next", "\troom"]]   # so "room " is no class name
+
+
+def test_an_edge_from_a_missing_node_says_what_a_source_is(tmp_path):
+    from certify.spec import load_spec
+    spec = write_building(tmp_path, 4)
+    edit(tmp_path, "links.csv", 4, "r1,2,r99")
+    error = refused(load_spec, spec, error=SpecError)
+    assert (error.file, error.value) == ("links.csv, row 4", "r99")
+    assert error.fix == "name a node or a cell such as G1:3"
