@@ -775,6 +775,8 @@ def test_the_hand_solved_cells_bound_is_twelve():
         "optimality:dual": (True, "y ≥ 0 and every reduced cost of a non-grid variable ≥ 0"),
         "optimality:bound": (True, "no class-uniform design with ϖ ≤ 1, η^u = 0 has fewer "
                                    "than 12 cells per period (this one: 208, gap 196)")}
+    obs = opt.check_optimality(copy.deepcopy(CELLS), CELLSQ)
+    assert [o.reason for o in obs] == ["", "", ""] and obs[-1].values["bound"] == 12
 
 
 def test_the_lp_is_written_row_by_row():
