@@ -32,8 +32,10 @@ the fold visits is checked to get exactly its internal inputs (2).
 from __future__ import annotations
 
 import re
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from functools import cached_property
+from operator import attrgetter
 
 from . import expr, lyapunov as lyap, tables
 from .errors import SpecError
@@ -73,12 +75,34 @@ class SubsystemClass:
 
 @dataclass(frozen=True, slots=True)
 class Node:
-    """A quotient node: a (sub-network, class), exceptional cell or node."""
+    """A quotient node: a (sub-network, class), exceptional cell or node.
+
+    A table node keeps its class as written (`base`) and the parameter
+    values its row binds; `cls` binds them on first use only, so a check
+    of a million rooms never copies a million trees.
+    """
 
     name: str
-    cls: SubsystemClass
+    base: SubsystemClass
     safe_set: tuple
     key: tuple = ()        # structural identity; `name` is node_name(key)
+    values: tuple = ()     # the parameters a table row binds, in base.parameters order
+    label: str = ""        # the bound class's name, shared by nodes with equal values
+
+    @property
+    def cls(self):
+        """Return the node's class, with its parameters put in (one per label)."""
+        if not self.values:
+            return self.base
+        hit = _BOUND.get((id(self.base), self.label, self.values))
+        if hit is None or hit[0] is not self.base:   # classes are unhashable: by identity
+            hit = _BOUND[id(self.base), self.label, self.values] = (
+                self.base, tables.bind(self.base, self.values, self.label))
+        return hit[1]
+
+
+_BOUND = {}
+_EDGE_ORDER = attrgetter("target", "source", "slot")   # C-level keys: a sort of 6e6 edges
 
 
 @dataclass(frozen=True, order=True, slots=True)
@@ -97,21 +121,59 @@ class Quotient:
     nodes: dict
     edges: tuple
 
+    def __post_init__(self):   # sorted by target, source, slot: slot_sources bisects
+        object.__setattr__(self, "edges", tuple(sorted(self.edges, key=_EDGE_ORDER)))
+
     def in_neighbours(self):
         """Return every node's sorted in-neighbour names, in one pass."""
-        return {n: sorted(set().union(*self._slots.get(n, {}).values())) for n in self.nodes}
+        out = {n: [] for n in self.nodes}
+        for e in self.edges:   # sorted: a repeated source is the last one
+            if not out[e.target] or out[e.target][-1] != e.source:
+                out[e.target].append(e.source)
+        return out
 
     @cached_property
-    def _slots(self):
-        out = {}
-        for e in self.edges:   # one pass for all nodes: never one pass per node
-            out.setdefault(e.target, {}).setdefault(e.slot, set()).add(e.source)
-        return out
+    def sccs(self):
+        """Return the SCCs as sorted tuples (Kosaraju), computed once.
+
+        Iterative, so a large quotient cannot exhaust the recursion limit.
+        """
+        succ, pred = {n: [] for n in self.nodes}, {n: [] for n in self.nodes}
+        for e in self.edges:
+            succ[e.source].append(e.target)
+            pred[e.target].append(e.source)
+        order, seen = [], set()
+        for root in self.nodes:   # post-order of a depth-first search along the edges
+            stack = [] if root in seen else [(root, iter(succ[root]))]
+            seen.add(root)
+            while stack:
+                nxt = next((m for m in stack[-1][1] if m not in seen), None)
+                if nxt is None:
+                    order.append(stack.pop()[0])
+                else:
+                    seen.add(nxt)
+                    stack.append((nxt, iter(succ[nxt])))
+        comp = {}
+        for root in reversed(order):   # what reaches each root, against the edges
+            todo = [] if root in comp else [root]
+            comp.setdefault(root, root)
+            while todo:
+                for m in pred[todo.pop()]:
+                    if m not in comp:
+                        comp[m] = root
+                        todo.append(m)
+        groups = {}
+        for n, root in comp.items():
+            groups.setdefault(root, []).append(n)
+        return sorted(tuple(sorted(g)) for g in groups.values())
 
     def slot_sources(self, target):
         """Return, per internal-input slot, the sorted source names."""
-        slots = self._slots.get(target, {})
-        return [sorted(slots[k]) for k in sorted(slots)]
+        slots, key = {}, attrgetter("target")
+        for e in self.edges[bisect_left(self.edges, target, key=key):
+                            bisect_right(self.edges, target, key=key)]:
+            slots.setdefault(e.slot, []).append(e.source)
+        return [slots[k] for k in sorted(slots)]
 
 
 @dataclass(frozen=True)
@@ -198,7 +260,7 @@ class Network:
 
     def _class_of(self, key):
         if key[0] == "node":
-            return self.nodes[key[1]].get("bound") or self.classes[self.nodes[key[1]]["class"]]
+            return self.classes[self.nodes[key[1]]["class"]]
         return self.classes[key[2] if key[1] == "class" else _cell(self.subnetworks[key[0]], key[2])[0]]
 
     def neighbours_of(self, subnet, cell):
@@ -229,7 +291,9 @@ class Network:
 
         def visit(key, label, safe, refs):
             cls, name = self._class_of(key), node_name(key)
-            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, key))
+            row = self.nodes[key[1]] if key[0] == "node" else {}
+            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, key,
+                                        *row.get("bound", ())))
             keys = [self.node_key(r) for r in refs]
             sources, dims = [node_name(k) for k in keys], tuple(len(self._class_of(k).outputs) for k in keys)
             if sum(dims) != len(cls.internal):
@@ -257,8 +321,7 @@ class Network:
                       self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():
             visit(("node", name), f"node {name}", spec["safe_set"], spec["neighbours"])
-        return Quotient(dict(sorted(nodes.items())),
-                        tuple(sorted(edges, key=lambda e: (e.target, e.source, e.slot))))
+        return Quotient(dict(sorted(nodes.items())), tuple(edges))
 
     def fold_size(self):
         """Return how many cells `quotient` visits, to bound it first."""
