@@ -77,7 +77,15 @@ def test_nonlinear_dynamics_are_proven_not_left_unverified():
 def test_an_unbounded_derivative_fails_naming_the_map_and_a_point():
     ob = _check(ODD, dynamics={"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + sqrt(x)"})[GD]
     assert ob.holds is False
-    assert "sqrt has an unbounded derivative" in ob.reason and "x = 0" in ob.reason
+    assert ob.reason == ("sqrt has an unbounded derivative where its argument reaches 0 in "
+                         "dynamics.x, near x = 0, u = 0, w1 = 0, w2 = 0")
+    # At the other end of X = [0, 50] the bisection finds the other end.
+    ob = _check(ODD, dynamics={"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + sqrt(50 - x)"})[GD]
+    assert ob.holds is False and ob.reason.endswith(", near x = 50, u = 0, w1 = 0, w2 = 0")
+    # Inside X: bisection closes in on x = 40 (1275/32 = 39.84...), not an end of X.
+    ob = _check(ODD, dynamics={"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + "
+                                    "1/100*sqrt(abs(x - 40))"})[GD]
+    assert ob.holds is False and ", near x = 1275/32, u = 0," in ob.reason
 
 
 def test_a_quadratic_v_goes_to_its_prover():
@@ -104,6 +112,7 @@ def _class(**changes):
     ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"y": "1"}}}, "lyapunov.weights",
      ["y"]),
     ({"lyapunov": {"kind": "quadratic", "P": [["1", "2"]]}}, "lyapunov.P", "['1', '2']"),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1"], ["1"]]}}, "lyapunov.P", "[['1'], ['1']]"),
     ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "lyapunov.P", None),
     ({"lyapunov": {"kind": "auto"}}, "gains", None),
     ({"proof": {"splits": {"z": ["0", "1"]}}}, "proof.splits", None),
