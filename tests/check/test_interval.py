@@ -164,3 +164,27 @@ def test_a_gap_in_the_cover_names_the_box_to_cover():
                                                                           Fraction(20)]})
     assert (info.value.key, info.value.value, info.value.fix) == (
         "classes.odd.proof.splits.x", ["0", "20"], "cover [0, 50]")
+
+
+def test_a_class_w_is_the_hull_over_all_its_nodes():
+    # Two nodes of class c read a source on [0, 1] and one on [2, 3]: W_c = [0, 3].
+    from certify.check.network import load_network
+
+    def cls(lo, hi, internal=()):
+        return {"states": ["s"], "inputs": [], "internal": list(internal), "outputs": ["y"],
+                "dynamics": {"s": "s/2" + "".join(f" + {w}/4" for w in internal)},
+                "output_map": {"y": "s"}, "state_set": {"s": [lo, hi]},
+                "input_set": {}, "safe_set": {"s": [lo, hi]}, "lyapunov": "inf_norm",
+                "gains": {g: "1/2*r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w",
+                                                 "rho_u", "gamma_hat", "ell")}}
+    nodes = {"A": {"class": "a", "neighbours": []}, "B": {"class": "b", "neighbours": []},
+             "N1": {"class": "c", "neighbours": ["A"]}, "N2": {"class": "c", "neighbours": ["B"]}}
+    q = load_network({"classes": {"a": cls(0, 1), "b": cls(2, 3), "c": cls(0, 9, ["w"])},
+                      "nodes": nodes}).quotient()
+    assert interval.internal_boxes(q)["c"] == ((Fraction(0), Fraction(3)),)
+    # With the sources swapped between N1 and N2, the hull is the same.
+    swapped = {**nodes, "N1": {"class": "c", "neighbours": ["B"]},
+               "N2": {"class": "c", "neighbours": ["A"]}}
+    q2 = load_network({"classes": {"a": cls(0, 1), "b": cls(2, 3), "c": cls(0, 9, ["w"])},
+                       "nodes": swapped}).quotient()
+    assert interval.internal_boxes(q2)["c"] == ((Fraction(0), Fraction(3)),)

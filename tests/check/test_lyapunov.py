@@ -168,3 +168,16 @@ def test_a_negative_derivative_counts_by_its_size():
     assert _check(ODD, dynamics=dyn)[GD].holds is False
     ob = _check(ODD, dynamics=dyn, kappa="577/1000*r")[GD]
     assert ob.holds is True and F(17, 30) < ob.values["kappa needs"] <= F(577, 1000)
+
+
+def test_a_class_of_kind_auto_is_not_proven_in_a_certificate():
+    from certify.check import lyapunov
+    from certify.check.gains import Coefficients
+    net = _class(lyapunov={"kind": "auto"})
+    del net["classes"]["odd"]["gains"]
+    cls = load_network(net).classes["odd"]
+    one = dict.fromkeys(("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat",
+                         "ell"), F(1))
+    (ob,) = lyapunov.prove(cls, Coefficients(**one), ((F(0), F(50)), (F(0), F(50))))
+    assert (ob.id, ob.holds) == (GD, False)
+    assert ob.reason == "lyapunov kind auto is for specs; a certificate names the kind"
