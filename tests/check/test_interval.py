@@ -162,8 +162,11 @@ def test_a_gap_in_the_cover_names_the_box_to_cover():
     with pytest.raises(SpecError) as info:
         interval.sub_boxes(cls, {"x": (Fraction(0), Fraction(50))}, {"x": [Fraction(0),
                                                                           Fraction(20)]})
-    assert (info.value.key, info.value.value, info.value.fix) == (
-        "classes.odd.proof.splits.x", ["0", "20"], "cover [0, 50]")
+    assert (info.value.key, info.value.cls, info.value.value, info.value.fix) == (
+        "classes.odd.proof.splits.x", "odd", ["0", "20"], "cover [0, 50]")
+    # Two breakpoints, the box's own ends, are one piece: no gap.
+    whole = {"x": (Fraction(0), Fraction(50))}
+    assert interval.sub_boxes(cls, whole, {"x": [Fraction(0), Fraction(50)]}) == [whole]
 
 
 def test_a_class_w_is_the_hull_over_all_its_nodes():
