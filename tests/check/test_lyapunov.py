@@ -181,3 +181,11 @@ def test_a_class_of_kind_auto_is_not_proven_in_a_certificate():
     (ob,) = lyapunov.prove(cls, Coefficients(**one), ((F(0), F(50)), (F(0), F(50))))
     assert (ob.id, ob.holds) == (GD, False)
     assert ob.reason == "lyapunov kind auto is for specs; a certificate names the kind"
+
+
+@pytest.mark.parametrize("v", ["abs(2*x - x')", "abs(x^2 - x')", "abs(x - 2*x')"])
+def test_an_abs_of_a_difference_of_other_terms_is_not_the_inf_norm(v):
+    # Only abs(s - s') of a state and its primed copy is the inf-norm; a scaled
+    # term on either side is another V, whose gains are unverified (holds None).
+    ob = _check(lyapunov=v)[GD]
+    assert ob.holds is None and set(ob.values) == {"ell", "ell needs"}
