@@ -570,6 +570,7 @@ def test_to_text_reads_back_with_its_value(tree, env):
     # over the common denominator 1024: 1 + 1024^2 needs 22 bits, one more for the sum
     ("1/1024 + 1024", (0, 23, 12)), ("1024 + 1/1024", (0, 23, 12)),
     ("x - y", (1, 2, 0)), ("x*y", (2, 3, 0)),      # a difference costs as a sum, not a product
+    ("x/1024", (1, 3, 11)),                        # dividing by p/q multiplies by q/p
 ])
 def test_the_cost_of_a_tree_exactly(text, cost):
     """A sum needs one more bit than its larger term over the common denominator."""
