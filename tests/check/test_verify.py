@@ -284,6 +284,7 @@ def test_read_file_never_reads_unbounded(monkeypatch, tmp_path):
     err = refused(verify.read_file, tmp_path / "zero", 7, error=FormatError)
     assert err.file == str(tmp_path / "zero") and "7 bytes" in err.message
     assert asked and all(isinstance(n, int) for n in asked)
+    assert asked[0] == 7 + 1   # one byte past the limit tells it is passed
 
 
 # --- verify.check_certificate ----------------------------------------

@@ -194,7 +194,7 @@ def test_a_fifo_or_a_device_is_refused_not_read(tmp_path):
                 (("show", tmp_path), FormatError, tmp_path, "certify show: error: ")]:
             code, _, err, error = run_error(*argv)
             assert code == 2 and type(error) is kind and error.file == str(blamed), argv
-            assert (error.key, error.value) == (None, None)
+            assert (error.key, error.value) == (None, None) and error.fix is not None
             assert err.startswith(says + f"{error}")
         # All five are the same refusal, worded once.
         assert len({(e.message, e.fix) for e in [run_error(*a)[3] for a in (
