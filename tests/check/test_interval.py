@@ -127,3 +127,67 @@ def test_sqrt_of_a_constant_needs_no_derivative():
 def test_exp_of_a_huge_argument_is_refused_not_approximated():
     with pytest.raises(Undefined, match="exp of an argument above"):
         interval.enclose(call("exp"), {"x": (Fraction(0), Fraction(5000))})
+
+
+def test_log_at_a_point_encloses_the_true_value_both_ways():
+    # ln 2 = 0.69314718055994530941723212145817656807...; log(2^k m) adds k ln 2,
+    # so at 2^100 an error of 2^-68 in a bound of ln 2 outgrows the 2^-64
+    # rounding. Each bound of the atanh series is needed (a mutant once
+    # returned the lower bound twice).
+    ln2 = Fraction(6931471805599453094172321214581765681, 10 ** 37)
+    for k in (1, -1, 3, 100, -100):
+        x, true = Fraction(2) ** k, k * ln2
+        lo, hi = interval.enclose(call("log"), {"x": (x, x)})
+        assert lo < true - Fraction(1, 10 ** 34) and true + Fraction(1, 10 ** 34) < hi, k
+        if k > 0:   # below 2^-64 the argument itself is rounded outward, to 0 and 2^-64
+            assert hi - lo < Fraction(1, 10 ** 15)
+
+
+def test_the_slope_of_cos_is_minus_sin_both_bounds():
+    _, grad = interval.jet(call("cos"), {"x": (Fraction(0), Fraction(1))}, ("x",))
+    lo, hi = grad["x"]
+    # -sin over [0, 1] is [-sin 1, 0]; sin 1 = 0.8414709848...
+    assert lo <= Fraction(-8414709848, 10 ** 10) and hi >= 0 and hi - lo < 1
+
+
+def test_exp_far_below_its_range_is_zero_to_the_rounding_step():
+    for x in (Fraction(-1025), Fraction(-2000), Fraction(-10 ** 9)):
+        assert interval.enclose(call("exp"), {"x": (x, x)}) == (0, Fraction(1, 2 ** 64))
+
+
+def test_a_gap_in_the_cover_names_the_box_to_cover():
+    from certify.check.network import load_network
+    from tests.helpers import build
+    cls = load_network(build.case_study_payload()["network"]).classes["odd"]
+    with pytest.raises(SpecError) as info:
+        interval.sub_boxes(cls, {"x": (Fraction(0), Fraction(50))}, {"x": [Fraction(0),
+                                                                          Fraction(20)]})
+    assert (info.value.key, info.value.cls, info.value.value, info.value.fix) == (
+        "classes.odd.proof.splits.x", "odd", ["0", "20"], "cover [0, 50]")
+    # Two breakpoints, the box's own ends, are one piece: no gap.
+    whole = {"x": (Fraction(0), Fraction(50))}
+    assert interval.sub_boxes(cls, whole, {"x": [Fraction(0), Fraction(50)]}) == [whole]
+
+
+def test_a_class_w_is_the_hull_over_all_its_nodes():
+    # Two nodes of class c read a source on [0, 1] and one on [2, 3]: W_c = [0, 3].
+    from certify.check.network import load_network
+
+    def cls(lo, hi, internal=()):
+        return {"states": ["s"], "inputs": [], "internal": list(internal), "outputs": ["y"],
+                "dynamics": {"s": "s/2" + "".join(f" + {w}/4" for w in internal)},
+                "output_map": {"y": "s"}, "state_set": {"s": [lo, hi]},
+                "input_set": {}, "safe_set": {"s": [lo, hi]}, "lyapunov": "inf_norm",
+                "gains": {g: "1/2*r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w",
+                                                 "rho_u", "gamma_hat", "ell")}}
+    nodes = {"A": {"class": "a", "neighbours": []}, "B": {"class": "b", "neighbours": []},
+             "N1": {"class": "c", "neighbours": ["A"]}, "N2": {"class": "c", "neighbours": ["B"]}}
+    q = load_network({"classes": {"a": cls(0, 1), "b": cls(2, 3), "c": cls(0, 9, ["w"])},
+                      "nodes": nodes}).quotient()
+    assert interval.internal_boxes(q)["c"] == ((Fraction(0), Fraction(3)),)
+    # With the sources swapped between N1 and N2, the hull is the same.
+    swapped = {**nodes, "N1": {"class": "c", "neighbours": ["B"]},
+               "N2": {"class": "c", "neighbours": ["A"]}}
+    q2 = load_network({"classes": {"a": cls(0, 1), "b": cls(2, 3), "c": cls(0, 9, ["w"])},
+                       "nodes": swapped}).quotient()
+    assert interval.internal_boxes(q2)["c"] == ((Fraction(0), Fraction(3)),)

@@ -60,7 +60,7 @@ def test_a_weighted_v_needs_psi_upper_and_gamma_hat_at_least_the_largest_weight(
 @pytest.mark.parametrize("points", [["0", "20", "40"], ["10", "50"], ["0", "30", "20", "50"]])
 def test_a_cover_with_a_gap_is_refused(points):
     ob = _check(proof={"splits": {"x": points}})[GD]
-    assert ob.holds is False and "the cover has a gap" in ob.reason
+    assert ob.holds is False and ob.reason.startswith("the cover has a gap")
 
 
 def test_a_cover_that_covers_is_proven():
@@ -77,7 +77,15 @@ def test_nonlinear_dynamics_are_proven_not_left_unverified():
 def test_an_unbounded_derivative_fails_naming_the_map_and_a_point():
     ob = _check(ODD, dynamics={"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + sqrt(x)"})[GD]
     assert ob.holds is False
-    assert "sqrt has an unbounded derivative" in ob.reason and "x = 0" in ob.reason
+    assert ob.reason == ("sqrt has an unbounded derivative where its argument reaches 0 in "
+                         "dynamics.x, near x = 0, u = 0, w1 = 0, w2 = 0")
+    # At the other end of X = [0, 50] the bisection finds the other end.
+    ob = _check(ODD, dynamics={"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + sqrt(50 - x)"})[GD]
+    assert ob.holds is False and ob.reason.endswith(", near x = 50, u = 0, w1 = 0, w2 = 0")
+    # Inside X: bisection closes in on x = 40 (1275/32 = 39.84...), not an end of X.
+    ob = _check(ODD, dynamics={"x": "17/30*x + 3/20*w1 + 3/20*w2 + 5*u + "
+                                    "1/100*sqrt(abs(x - 40))"})[GD]
+    assert ob.holds is False and ", near x = 1275/32, u = 0," in ob.reason
 
 
 def test_a_quadratic_v_goes_to_its_prover():
@@ -97,23 +105,25 @@ def _class(**changes):
     return net
 
 
-@pytest.mark.parametrize("changes, match", [
-    ({"lyapunov": {"kind": "euclid"}}, "unknown lyapunov kind"),
-    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"x": "0"}}}, "weights must be positive"),
-    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"y": "1"}}}, "weights must give"),
-    ({"lyapunov": {"kind": "quadratic", "P": [["1", "2"]]}}, "at most 1 entries"),
-    ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "P must be a symmetric matrix"),
-    ({"lyapunov": {"kind": "auto"}}, "auto derives the gains"),
-    ({"proof": {"splits": {"z": ["0", "1"]}}}, "unknown variable 'z'"),
-    ({"lyapunov": {"kind": "quadratic", "P": [["1"]]}, "proof": {"splits": {}}},
-     "proof splits are for the inf-norm kinds"),
+@pytest.mark.parametrize("changes, key, value", [
+    ({"lyapunov": {"kind": "euclid"}}, "lyapunov.kind", None),
+    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"x": "0"}}}, "lyapunov.weights",
+     ["0"]),
+    ({"lyapunov": {"kind": "weighted_inf_norm", "weights": {"y": "1"}}}, "lyapunov.weights",
+     ["y"]),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1", "2"]]}}, "lyapunov.P", "['1', '2']"),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1"], ["1"]]}}, "lyapunov.P", "[['1'], ['1']]"),
+    ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "lyapunov.P", None),
+    ({"lyapunov": {"kind": "auto"}}, "gains", None),
+    ({"proof": {"splits": {"z": ["0", "1"]}}}, "proof.splits", None),
+    ({"lyapunov": {"kind": "quadratic", "P": [["1"]]}, "proof": {"splits": {}}}, "proof", None),
 ])
-def test_bad_lyapunov_tables_and_proofs_are_refused_by_name(changes, match):
-    with pytest.raises(SpecError, match=match) as err:
+def test_bad_lyapunov_tables_and_proofs_are_refused_by_name(changes, key, value):
+    with pytest.raises(SpecError) as err:
         load_network(_class(**changes))
-    assert err.value.cls == "odd"
-
-
+    assert (err.value.cls, err.value.key, err.value.value) == ("odd", f"classes.odd.{key}", value)
+    named = {"lyapunov.kind": "'euclid'", "proof.splits": "'z'"}.get(key)
+    assert named is None or named in err.value.message   # an unknown name is quoted
 def test_a_class_without_gains_loads_for_the_spec_side_to_derive():
     net = _class()
     del net["classes"]["odd"]["gains"]
@@ -129,4 +139,53 @@ def test_a_certificate_without_gains_is_refused_before_any_obligation():
     p["network_sha256"] = build.network_sha256(p["network"])
     with pytest.raises(FormatError, match="must carry every class's gains") as err:
         verify.check_certificate(build.sign(p), PUB)
-    assert err.value.key == "classes.odd.gains"
+    assert (err.value.key, err.value.fix) == ("classes.odd.gains", "design it again")
+
+
+def test_lyapunov_tables_are_read_with_their_class_and_written_back_as_given():
+    # An extra key in a lyapunov table is blamed on the class too.
+    with pytest.raises(SpecError) as err:
+        load_network(_class(lyapunov={"kind": "auto", "extra": 1}))
+    assert (err.value.key, err.value.cls) == ("classes.odd.lyapunov", "odd")
+    # A P that is not symmetric breaks (16), whose V it is.
+    with pytest.raises(SpecError) as err:
+        load_network(_class(lyapunov={"kind": "quadratic", "P": [[]]}))
+    assert (err.value.key, err.value.equation) == ("classes.odd.lyapunov.P", "(16)")
+    # The written form keeps the kind (spec.normalize writes it back).
+    net = _class(lyapunov={"kind": "quadratic", "P": [["1"]]})
+    del net["classes"]["odd"]["gains"]
+    cls = load_network(net).classes["odd"]
+    assert cls.lyapunov_given == {"kind": "quadratic", "P": ((1,),)} == cls.lyapunov
+    # An unknown split variable: the fix lists the names a split may use.
+    with pytest.raises(SpecError) as err:
+        load_network(_class(proof={"splits": {"z": ["0", "1"]}}))
+    assert err.value.fix == f"split only {['x', 'u', 'w1', 'w2']}"   # states, inputs, internal
+
+
+def test_a_negative_derivative_counts_by_its_size():
+    # x+ = -17/30 x + ... + sin(x)/100: |df/dx| <= 17/30 + 1/100 though df/dx < 0.
+    dyn = {"x": "-17/30*x + 3/20*w1 + 3/20*w2 + 5*u + 1/100*sin(x)"}
+    assert _check(ODD, dynamics=dyn)[GD].holds is False
+    ob = _check(ODD, dynamics=dyn, kappa="577/1000*r")[GD]
+    assert ob.holds is True and F(17, 30) < ob.values["kappa needs"] <= F(577, 1000)
+
+
+def test_a_class_of_kind_auto_is_not_proven_in_a_certificate():
+    from certify.check import lyapunov
+    from certify.check.gains import Coefficients
+    net = _class(lyapunov={"kind": "auto"})
+    del net["classes"]["odd"]["gains"]
+    cls = load_network(net).classes["odd"]
+    one = dict.fromkeys(("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat",
+                         "ell"), F(1))
+    (ob,) = lyapunov.prove(cls, Coefficients(**one), ((F(0), F(50)), (F(0), F(50))))
+    assert (ob.id, ob.holds) == (GD, False)
+    assert ob.reason == "lyapunov kind auto is for specs; a certificate names the kind"
+
+
+@pytest.mark.parametrize("v", ["abs(2*x - x')", "abs(x^2 - x')", "abs(x - 2*x')"])
+def test_an_abs_of_a_difference_of_other_terms_is_not_the_inf_norm(v):
+    # Only abs(s - s') of a state and its primed copy is the inf-norm; a scaled
+    # term on either side is another V, whose gains are unverified (holds None).
+    ob = _check(lyapunov=v)[GD]
+    assert ob.holds is None and set(ob.values) == {"ell", "ell needs"}
