@@ -35,7 +35,7 @@ class CertifyError(Exception):
     def in_file(self, file):
         """Return this error with the file named, if it names none yet."""
         if file and not self.file:
-            self.file = file
+            self.file = str(file)
             self.args = (self.render(),)
         return self
 
