@@ -18,7 +18,7 @@ LIMITS = {
     "classes": 256, "variables": 32, "subnetworks": 256, "period": 256, "offsets": 32,
     "offset": 10_000, "exceptions": 256, "links": 1024, "nodes": 4096, "fold_cells": 100_000,
     # CSV tables (nodes, edges, per-node parameters): bytes and data rows of one table
-    "table_bytes": 1 << 28, "table_rows": 4_000_000,
+    "table_bytes": 1 << 28, "table_rows": 8_000_000,
     # numbers: digits of a numerator or denominator, anywhere
     "digits": 400,
     # expressions: text, nesting, tree height, literal, power, degree
