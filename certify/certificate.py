@@ -128,10 +128,11 @@ def of_design(design):
                     design.epsilon, {})
 
 
-def algorithm1(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
+def algorithm1(network, precision, eta_x=None, eta_u=None, cells=None, method=None,
+               self_check=True):
     """Return the payload of Algorithm 1's design (``certify design``)."""
     from .parameters.algorithm1 import design
-    return of_design(design(network, precision, eta_x, eta_u, cells, method))
+    return of_design(design(network, precision, eta_x, eta_u, cells, method, self_check))
 
 
 # The optimal design's exact simplex grows fast with the quotient: measured on

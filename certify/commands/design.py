@@ -118,8 +118,9 @@ def _build(args):
         if precision is None:
             raise _usage("--precision is required", "--precision",
                          "give the desired ϖ, e.g. --precision 4/5")
+        # build_payload runs the kernel's whole check before signing (`_as_check_would`).
         return certificate.algorithm1(network, precision, eta_x, eta_u, args.cells,
-                                      getattr(args, "method", None)), network
+                                      getattr(args, "method", None), self_check=False), network
 
     if args.optimize == "precision" and eta_x is None:
         raise _usage("--optimize precision needs --eta-x", "--eta-x",

@@ -254,7 +254,8 @@ def sparse_parameters(prepared, precision, eta_u=None):
     return sgs, params
 
 
-def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
+def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None,
+           self_check=True):
     """Run the whole pipeline and return the design.
 
     Parameters
@@ -271,6 +272,11 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
     method : {"dense", "sparse"}, optional
         How to find (26) and run Algorithm 1; by default the sparse
         method above `SPARSE_ABOVE` quotient nodes, else the dense one.
+    self_check : bool
+        Discharge the kernel's obligations on the payload before
+        returning (`_self_check`). ``certify design`` passes False: it
+        runs the kernel's whole check on the payload it signs instead, so
+        one exact check is enough.
 
     Returns
     -------
@@ -299,7 +305,8 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None):
     grid = choose_grid(prepared, params, eta_x)
     epsilon = precision * max(g.alpha_inv for g in prepared.linear.values())
     result = Design(prepared, precision, epsilon, sgs, params, grid)
-    _self_check(result)
+    if self_check:
+        _self_check(result)
     return result
 
 
