@@ -85,17 +85,32 @@ def _gain_kinf(v, holds):
         f"{g} = {number(c)}*r with c < 0 is not K_inf"
 
 
+_FIRST = [None, {}]   # the last quotient asked about, and its first node per class
+
+
+def _first_nodes(quotient):
+    """Return {class name: its first node} of a quotient, built once per quotient."""
+    if quotient is None:
+        return {}
+    if _FIRST[0] is not quotient:   # one pass, without binding any table row's class
+        first = {}
+        for n in quotient.nodes.values():
+            first.setdefault(n.base.name, n)
+        _FIRST[:] = [quotient, first]
+    return _FIRST[1]
+
+
 def _labels(ob, quotient):
     """Return what each gain is compared with, for the obligation's class.
 
     Without the quotient the class is unknown, and the affine ∞-norm
     names are used (the bounds themselves are the kernel's in any case).
     """
-    name = ob.subject.partition(".")[0] if ob.subject else None
-    cls = next((n.cls for n in (quotient.nodes.values() if quotient is not None else ())
-                if n.cls.name.partition("[")[0] == name), None)
-    if cls is None:
+    name = ob.subject.partition(".")[0].partition("[")[0] if ob.subject else None
+    node = _first_nodes(quotient).get(name)
+    if node is None:
         return _WHAT
+    cls = node.cls   # a table class bound to one row: its structure is every row's
     kind = cls.lyapunov.get("kind") if isinstance(cls.lyapunov, dict) else cls.lyapunov
     if kind == "quadratic":
         return _QUADRATIC
