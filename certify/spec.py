@@ -209,6 +209,12 @@ def derive_omitted(network):
     for name, cls in network.classes.items():
         if cls.gains is not None:
             continue
+        if cls.parameters:   # each table row would need its own derivation
+            raise SpecError("a class with parameters must give its gains, as formulas in its "
+                            "parameters (they are not derived per table row)",
+                            key=f"classes.{name}.gains", cls=name, equation="(16)–(18)",
+                            fix="write gains = {kappa = \"(1 - a - b)*r\", ...} in the "
+                            "parameters, as examples/building/generate.py does")
         given = cls.lyapunov_given
         kind = given["kind"] if isinstance(given, dict) else INF_NORM if given == INF_NORM else None
         if kind is None:
