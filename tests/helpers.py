@@ -12,6 +12,7 @@ import os
 import subprocess
 import sys
 from contextlib import contextmanager, redirect_stderr, redirect_stdout
+from functools import lru_cache
 from pathlib import Path
 
 import pytest
@@ -39,6 +40,16 @@ def _load_builder():
 
 build = _load_builder()
 SIGNER_PUB = build.public_pem("signer")
+
+
+@lru_cache(maxsize=None)
+def example_verdict(example, *args):
+    """Design ``examples/EXAMPLE/network.toml`` by the API, sign it, check it."""
+    from certify import api
+    from certify.check import verify
+    from certify.spec import load_spec
+    payload = api.design(load_spec(ROOT / "examples" / example / "network.toml"), *args).payload()
+    return verify.check_certificate(build.sign(payload), SIGNER_PUB)
 
 
 def signed(edit):

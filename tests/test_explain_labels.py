@@ -1,27 +1,10 @@
 """explain names what a gain must dominate for the class's V and dynamics."""
 
-import importlib.util
-from functools import lru_cache
-from pathlib import Path
-
-import pytest
-
-from certify import api
-from certify.check import verify
 from certify.explain import describe, detail
-from certify.spec import load_spec
+from tests.helpers import example_verdict
 
-ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
 GD = "gains_dominate_dynamics"
-
-
-@lru_cache(maxsize=None)
-def _verdict(example, *args):
-    payload = api.design(load_spec(ROOT / "examples" / example / "network.toml"), *args).payload()
-    return verify.check_certificate(build.sign(payload), build.public_pem("signer"))
+_verdict = example_verdict
 
 
 def _gd(v, ident):

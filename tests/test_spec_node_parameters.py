@@ -1,6 +1,5 @@
 """``[nodes.X] parameters = {...}`` binds a parametric class (issue 14)."""
 
-import importlib.util
 from fractions import Fraction as F
 from pathlib import Path
 
@@ -12,11 +11,9 @@ from certify.check.errors import SpecError
 from certify.check.gains import coefficients
 from certify.check.tables import bind
 from certify.spec import load_spec, normalize
+from tests.helpers import build
 
 ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
 
 ROOM = '''[classes.room]
 parameters = ["a", "b"]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import subprocess
 import sys
@@ -13,12 +12,10 @@ import pytest
 from certify.check.errors import FormatError
 from certify.check import verify
 from certify.explain import describe
+from tests.helpers import build
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data" / "certificates"
-_spec = importlib.util.spec_from_file_location("certbuild", DATA / "build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
 SIGNER_PUB = (DATA / "signer.pub").read_bytes()
 REGENERATE = "certify design SPEC --key KEY -o CERT"
 

@@ -1,6 +1,5 @@
 """The kernel proves (16)–(18) for the inf-norm kinds; re-signed lies fail."""
 
-import importlib.util
 import sys
 from fractions import Fraction as F
 from pathlib import Path
@@ -10,11 +9,9 @@ import pytest
 from certify.check import verify
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import GAIN_NAMES, load_network
+from tests.helpers import build
 
 ROOT = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
 PUB = build.public_pem("signer")
 GD = "gains_dominate_dynamics:odd"
 ODD = ("odd", "even")

@@ -7,30 +7,20 @@ carry the new obligations: ``gains_dominate_dynamics:<class>`` for an
 for a quadratic V.
 """
 
-import importlib.util
 import re
-from functools import lru_cache
-from pathlib import Path
 
 import pytest
 
 import proofs
-from certify import api
-from certify.check import obligations, verify
+from certify.check import obligations
 from certify.check.network import GAIN_NAMES
-from certify.spec import load_spec
+from tests.helpers import example_verdict
 
-ROOT = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
 GD = "gains_dominate_dynamics"
 
 
-@lru_cache(maxsize=None)
 def _verdict(example, *args):
-    payload = api.design(load_spec(ROOT / "examples" / example / "network.toml"), *args).payload()
-    v = verify.check_certificate(build.sign(payload), build.public_pem("signer"))
+    v = example_verdict(example, *args)
     assert v.valid
     return v
 

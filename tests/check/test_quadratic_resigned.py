@@ -1,7 +1,6 @@
 """Re-signed lies against a quadratic V are refused, naming (16)–(18)."""
 
 import copy
-import importlib.util
 from fractions import Fraction as F
 from functools import lru_cache
 from pathlib import Path
@@ -12,11 +11,9 @@ from certify import api
 from certify.check import verify
 from certify.explain import describe
 from certify.spec import load_spec
+from tests.helpers import build
 
 ROOT = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("certbuild", ROOT / "tests/data/certificates/build.py")
-build = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build)
 PUB = build.public_pem("signer")
 GD = "gains_dominate_dynamics"
 
