@@ -24,7 +24,7 @@ from .check.verify import read_file
 from .matrices import expand as expand_matrices
 
 __all__ = ["load_spec", "normalize", "to_text", "evaluate", "derive_omitted", "derivation",
-           "to_toml", "bind_nodes",
+           "to_toml", "bind_nodes", "name_inf_norm",
            "MAX_SPEC_BYTES"]
 
 MAX_SPEC_BYTES = 1 << 20
@@ -62,7 +62,7 @@ def load_spec(path):
     _bounded_ints(data, str(path))
     data = expand_matrices(data, file=str(path))   # classes given as matrices (issue 12)
     try:
-        data = bind_nodes(data)   # [nodes.X] parameters = {...} (issue 14)
+        data = name_inf_norm(bind_nodes(data))   # [nodes.X] parameters = {...} (issue 14)
         return derive_omitted(load_network(data, file=str(path), base=path.parent))
     except SpecError as err:
         raise err.in_file(str(path))
@@ -141,6 +141,59 @@ def bind_nodes(data):
             if cname not in used:
                 classes.pop(cname, None)
     return {**data, "classes": classes, "nodes": nodes}
+
+
+def name_inf_norm(data):
+    """Write a V spelled as the ∞-norm distance as ``lyapunov = "inf_norm"``.
+
+    ``max(abs(x - x'), abs(y' - y), ...)`` over exactly the states of its
+    class (any order, either sign) is the ∞-norm distance; the kernel
+    reads any expression V as a claim it cannot prove, so a spec that
+    gives its gains has this spelling named before it is loaded, and the
+    certificate embeds ``"inf_norm"``.
+
+    Parameters
+    ----------
+    data : dict
+        The spec as read from TOML.
+
+    Returns
+    -------
+    dict
+        The spec with those V renamed; a class in any other shape is left
+        to the kernel's loader to refuse.
+    """
+    classes = data.get("classes")
+    if not isinstance(classes, dict):
+        return data
+    named = {name: {**cls, "lyapunov": INF_NORM} for name, cls in classes.items()
+             if isinstance(cls, dict) and "gains" in cls and _is_inf_norm(cls)}
+    return {**data, "classes": {**classes, **named}} if named else data
+
+
+def _is_inf_norm(cls):
+    """Tell whether a raw class's V is max over its states s of abs(s - s')."""
+    states, text = cls.get("states"), cls.get("lyapunov")
+    if not isinstance(text, str) or not isinstance(states, list) or \
+            not all(isinstance(s, str) for s in states):
+        return False
+    try:
+        todo, seen = [parse(text)], set()
+    except SpecError:
+        return False
+    while todo:
+        t = todo.pop()
+        if t[:2] == ("call", "max"):
+            todo += t[2]
+            continue
+        if t[:2] != ("call", "abs") or t[2][0][0] != "sub" or \
+                {a[0] for a in t[2][0][1:]} != {"var"}:
+            return False
+        s = t[2][0][1][1].rstrip("'")
+        if {a[1] for a in t[2][0][1:]} != {s, s + "'"}:
+            return False
+        seen.add(s)
+    return seen == set(states)
 
 
 def _bound_class(raw, env):

@@ -1,10 +1,10 @@
 """The V of a class, its proof hints, and the proof of (16)–(18).
 
-``lyapunov`` is ``"inf_norm"`` (or an expression of the inf-norm
-distance), or a table: ``{kind = "inf_norm"}``,
-``{kind = "weighted_inf_norm", weights = {x = "3/2", ...}}``,
-``{kind = "quadratic", P = [[...], ...]}`` or, in a spec only,
-``{kind = "auto"}``. ``proof = {splits = {x = [...]}}`` lists the
+``lyapunov`` is ``"inf_norm"``, an expression (a claim: only ℓ is
+proven; ``certify.spec`` names ``max(abs(x - x'), ...)`` ``inf_norm``),
+or a table: ``{kind = "inf_norm"}``, ``{kind = "weighted_inf_norm",
+weights = {x = "3/2", ...}}``, ``{kind = "quadratic", P = [[...], ...]}``
+or, in a spec only, ``{kind = "auto"}``. ``proof = {splits = {x = [...]}}`` lists the
 breakpoints of the cover of X × U × W for the ∞-norm kinds.
 
 For V = max_k c_k |x_k − x′_k| and M the sup of |∂f_k/∂z_j| over every
@@ -123,11 +123,11 @@ def prove(cls, coef, W):
     except SpecError as err:
         return [ob(False, err.message)]
     needs = _needs(cls, b, c)
-    if kind is None:   # an expression V other than the inf-norm: only ell is V-free
+    if kind is None:   # an expression V (the spec names the inf-norm one): only ell is V-free
         needs = {"ell": needs["ell"]}
     have = {g: getattr(coef, g) for g in needs}
     bad = [g for g, v in needs.items() if (have[g] > v if g == "psi_lower" else have[g] < v)]
     vals = {**have, **{f"{g} needs": v for g, v in needs.items()}}
     return [ob(False if bad else None if kind is None else True,
-               "" if kind else "V is not the inf-norm distance (psi, gamma_hat, kappa, rho "
-               "unverified)", **vals)]
+               "" if kind else "V is an expression, not a lyapunov kind (psi, gamma_hat, kappa, "
+               "rho unverified)", **vals)]

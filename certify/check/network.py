@@ -456,28 +456,8 @@ def _load_class(name, raw):
             raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
                             key=f"{key}.gains", cls=name, equation="(16)–(18)")
         gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}
-        lyapunov = INF_NORM if _is_inf_norm(lyapunov, states) else lyapunov
     return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map, *boxes,
                           lyapunov, gains, given, proof, par)
-
-
-def _is_inf_norm(tree, states):
-    """Tell whether V is max over the states s of abs(s - s'), any order."""
-    seen, todo = set(), [tree]
-    while todo:
-        t = todo.pop()
-        if t == INF_NORM or isinstance(t, dict):
-            return t == INF_NORM
-        if t[:2] == ("call", "max"):
-            todo += t[2]
-            continue
-        if t[:2] != ("call", "abs") or t[2][0][0] != "sub" or {a[0] for a in t[2][0][1:]} != {"var"}:
-            return False
-        s = t[2][0][1][1].rstrip("'")
-        if {a[1] for a in t[2][0][1:]} != {s, s + "'"}:
-            return False
-        seen.add(s)
-    return seen == set(states)
 
 
 def _offsets(value, key):

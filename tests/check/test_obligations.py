@@ -319,13 +319,24 @@ def test_psi_lower_must_be_below_id_not_above():
         F(1, 2), 1)
 
 
+def _named_v(v):
+    """Set every class's V to `v`, then name it as the spec side does (`name_inf_norm`)."""
+    from certify.spec import name_inf_norm
+
+    def edit(net):
+        _set_class("lyapunov", v)(net)
+        net["classes"] = name_inf_norm(net)["classes"]
+    return edit
+
+
 def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
-    # The issue's false gains hid behind V = abs(x - x'): it is the inf-norm, so checked.
+    # The issue's false gains hid behind V = abs(x - x'): it is the inf-norm, which the
+    # spec side names "inf_norm" before the kernel reads it, so checked.
     for v in ["abs(x - x')", "abs(x' - x)", "max(abs(x - x'), abs(x' - x))"]:
-        assert _check(_set_class("lyapunov", v))["gains_dominate_dynamics:odd"].holds is True
+        assert _check(_named_v(v))["gains_dominate_dynamics:odd"].holds is True
 
     def lie(net):
-        _set_class("lyapunov", "abs(x - x')")(net)
+        _named_v("abs(x - x')")(net)
         for cls in net["classes"].values():
             cls["gains"]["kappa"] = "1/2*r"
     ob = _check(lie)["gains_dominate_dynamics:odd"]
@@ -333,11 +344,18 @@ def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
         F(1, 2), F(17, 30))
 
 
+def test_a_certificate_whose_v_is_spelled_as_an_expression_is_not_proven():
+    # The kernel reads every expression V as a claim: a certificate that spells the
+    # inf-norm as abs(x - x') (the spec side names it) is unverified, so not valid.
+    ob = _check(_set_class("lyapunov", "abs(x - x')"))["gains_dominate_dynamics:odd"]
+    assert ob.holds is None and ob.reason.startswith("V is an expression, not a lyapunov kind")
+
+
 def test_unverified_parts_of_the_dynamics_are_named():
     obs = _check(_set_class("lyapunov", "2*abs(x - x')"))
     ob = obs["gains_dominate_dynamics:odd"]
     assert ob.holds is None and detail(ob).startswith(
-        "V is not the inf-norm distance (psi, gamma_hat, kappa, rho unverified): "
+        "V is an expression, not a lyapunov kind (psi, gamma_hat, kappa, rho unverified): "
         "those are the class's claim; ell = 1*r >= 1*r (|C|_inf)")
 
     def square_f(net):
@@ -652,9 +670,13 @@ def test_a_false_kappa_behind_zero_times_x_squared_fails():
 
 
 def test_false_gains_behind_abs_of_the_difference_fail():
+    from certify.spec import name_inf_norm
+
     def edit(cls):
         cls["lyapunov"] = "abs(x - x')"
         cls["gains"]["rho_u"] = "r"
+        cls.update(name_inf_norm({"classes": {"odd": cls}})["classes"]["odd"])
+        assert cls["lyapunov"] == "inf_norm"
     v = _verdict(edit)
     ob = _obligation(v, "gains_dominate_dynamics:odd")
     assert not v.valid and ob.holds is False

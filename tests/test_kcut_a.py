@@ -1,0 +1,80 @@
+"""What the kcut-a cuts moved out of the kernel's loaders still does.
+
+The search side (`certify.spec`) now names a V spelled as the ∞-norm
+distance before the kernel loads a spec; the kernel reads any expression
+V as a claim (only ℓ proven), so a certificate that spells it so is not
+valid.
+"""
+
+from pathlib import Path
+
+import pytest
+from hypothesis import example, given, strategies as st
+
+from certify.check.network import INF_NORM, load_network
+from certify.spec import load_spec, name_inf_norm, normalize
+from tests.helpers import ROOT
+
+CASE = (ROOT / "examples" / "road_traffic" / "network.toml").read_text()
+
+
+def _spec(tmp_path, old, new):
+    """Write the road-traffic spec with one text replaced; return its path."""
+    assert old in CASE
+    path = Path(tmp_path, "network.toml")
+    path.write_text(CASE.replace(old, new))
+    return path
+
+
+@pytest.mark.parametrize("v", ["abs(x - x')", "abs(x' - x)", "max(abs(x - x'), abs(x' - x))"])
+def test_a_spec_whose_v_spells_the_inf_norm_is_named_inf_norm(tmp_path, v):
+    net = load_spec(_spec(tmp_path, 'lyapunov = "inf_norm"', f'lyapunov = "{v}"'))
+    assert {c.lyapunov for c in net.classes.values()} == {INF_NORM}
+    assert {c["lyapunov"] for c in normalize(net)["classes"].values()} == {INF_NORM}
+
+
+@pytest.mark.parametrize("v", ["2*abs(x - x')", "abs(2*x - x')", "abs(x - 2*x')", "abs(x)",
+                               "max(abs(x - x'), 1)", "min(abs(x - x'))"])
+def test_a_spec_whose_v_is_another_expression_keeps_it(tmp_path, v):
+    net = load_spec(_spec(tmp_path, 'lyapunov = "inf_norm"', f'lyapunov = "{v}"'))
+    assert all(c.lyapunov not in (INF_NORM, None) and not isinstance(c.lyapunov, str)
+               for c in net.classes.values())
+
+
+@given(st.sampled_from(["abs(x - x')", "abs(y - y')", "max(abs(x - x'), abs(y - y'))",
+                        "max(abs(x - x'), abs(x - x'))", "abs(x - y')", "abs(x - x') +",
+                        "abs(z - z')", "inf_norm"]),
+       st.sampled_from([["x"], ["x", "y"], ["y"], [], ["x", 1], "x", None]),
+       st.booleans())
+@example("max(abs(x - x'), abs(y - y'))", ["x", "y"], True)
+@example("abs(x - x')", ["x", "y"], True)
+@example("abs(x - x')", ["x"], False)
+def test_only_the_inf_norm_over_exactly_the_states_with_gains_is_renamed(v, states, gains):
+    cls = {"states": states, "lyapunov": v, **({"gains": {}} if gains else {})}
+    data = {"classes": {"c": cls}, "nodes": {}}
+    out = name_inf_norm(data)
+    named = out["classes"]["c"]["lyapunov"] == INF_NORM and v != INF_NORM
+    used = {s for s in ("x", "y", "z") if f"abs({s} - {s}')" in v}
+    expect = gains and v in ("abs(x - x')", "abs(y - y')", "max(abs(x - x'), abs(y - y'))",
+                             "max(abs(x - x'), abs(x - x'))") and states == sorted(used)
+    assert named == expect
+    assert out["nodes"] is data["nodes"] and cls["lyapunov"] == v   # the input is not changed
+    if not named:
+        assert out["classes"]["c"] == cls
+
+
+@pytest.mark.parametrize("data", [{}, {"classes": []}, {"classes": {"c": 3}},
+                                  {"classes": {"c": {"gains": {}, "lyapunov": "abs(x - x')"}}},
+                                  {"classes": {"c": {"gains": {}, "states": ["x"],
+                                                     "lyapunov": ["abs(x - x')"]}}}])
+def test_a_malformed_class_is_left_for_the_kernel(data):
+    assert name_inf_norm(data) == data
+
+
+def test_the_kernel_reads_the_old_spelling_as_an_expression():
+    # No ∞-norm recognition in the kernel: a certificate's abs(x - x') stays a tree, so
+    # (16)-(18) for it are unverified (tests/check/test_obligations.py: not valid).
+    data = normalize(load_spec(ROOT / "examples" / "road_traffic" / "network.toml"))
+    data["classes"]["odd"]["lyapunov"] = "abs(x - x')"
+    assert load_network(data).classes["odd"].lyapunov == ("call", "abs", (
+        ("sub", ("var", "x"), ("var", "x'")),))
