@@ -57,7 +57,7 @@ def test_oscillators_get_a_weighted_v_with_a_proven_cover():
 def test_a_partial_gains_table_is_an_error(tmp_path):
     text = (ROOT / "examples/road_traffic/network.toml").read_text()
     (tmp_path / "partial.toml").write_text(text.replace('kappa = "17/30*r", ', "", 1))
-    with pytest.raises(Exception, match="gains must be exactly"):
+    with pytest.raises(Exception, match="missing gain 'kappa'"):
         load_spec(tmp_path / "partial.toml")
 
 

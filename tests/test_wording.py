@@ -70,8 +70,7 @@ WORDING = [
      "tables"),
     ("gain names", _spec(lambda s: s["classes"]["odd"]["gains"].pop("kappa")),
      SpecError, {"key": "classes.odd.gains", "cls": "odd", "equation": "(16)–(18)"},
-     "key 'classes.odd.gains': class odd: gains must be exactly ['psi_lower', 'psi_upper', "
-     "'kappa', 'rho_w', 'rho_u', 'gamma_hat', 'ell']; check 'kappa'; breaks (16)–(18)"),
+     "key 'classes.odd.gains': class odd: missing gain 'kappa'; breaks (16)–(18)"),
     ("certify/1", _payload(format="certify/1"),
      FormatError, {"key": "format"},
      "key 'format': this is a certify/1 certificate, which this checker no longer reads. "

@@ -50,6 +50,7 @@ GAIN_NAMES = ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
               "gamma_hat", "ell")
 INF_NORM = "inf_norm"
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+CELL = re.compile(r"[1-9][0-9]{0,6}")   # a real cell's index, as a key or after SUBNET:
 
 
 @dataclass(frozen=True)
@@ -450,20 +451,16 @@ def _load_class(name, raw):
         if kind == "auto":
             raise SpecError("lyapunov kind auto derives the gains: omit them", key=f"{key}.gains",
                             cls=name, fix="remove gains, or name the kind of V")
-        gains_raw = table(raw["gains"], f"{key}.gains", cls=name)
-        if set(gains_raw) != set(GAIN_NAMES):
-            diff = sorted(set(gains_raw) ^ set(GAIN_NAMES))
-            raise SpecError(f"gains must be exactly {list(GAIN_NAMES)}; check {diff[0]!r}",
-                            key=f"{key}.gains", cls=name, equation="(16)–(18)")
+        gains_raw = exact_keys(raw["gains"], f"{key}.gains", GAIN_NAMES, cls=name, noun="gain",
+                               fix=f"give exactly {list(GAIN_NAMES)}", equation="(16)–(18)")
         gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}
     return SubsystemClass(name, states, inputs, internal, outputs, dynamics, output_map, *boxes,
                           lyapunov, gains, given, proof, par)
 
 
 def _offsets(value, key):
-    if not isinstance(value, list) or len(value) > LIMITS["offsets"]:
-        raise SpecError("expected a list of integer offsets", key=key, value=repr(value))
-    out = [integer(d, key, -LIMITS["offset"], LIMITS["offset"]) for d in value]
+    out = [integer(d, key, -LIMITS["offset"], LIMITS["offset"])
+           for d in listing(value, key, LIMITS["offsets"], "integer offsets")]
     if 0 in out:
         raise SpecError("offset 0 would make a cell its own in-neighbour", key=key,
                         value=0, fix="N_i excludes i: remove the 0")
@@ -500,24 +497,23 @@ def load_network(data, file=None, base=None, signed=False):
         raise err.in_file(file)
 
 
-def _named(raw, key, most, too_many, bad_name, taken=()):
+def _named(raw, key, most, too_many, bad_name, taken=(), least=0, pattern=NAME):
+    """Return a table of at least `least`, at most `most` entries, keys matching `pattern`."""
     raw = table(raw, key)
-    if len(raw) > most:
+    if not least <= len(raw) <= most:
         raise SpecError(too_many, key=key, value=len(raw))
     for name in raw:
-        if not NAME.fullmatch(name) or name in taken:
-            raise SpecError(bad_name, key=key, value=name)
+        if not pattern.fullmatch(str(name)) or name in taken:
+            raise SpecError(bad_name, key=f"{key}.{name}" if pattern is CELL else key, value=name)
     return raw
 
 
 def _load(data, base, signed):
     data = exact_keys(data, "network", (), ("classes", "subnetworks", "nodes", "links", "tables"),
                       fix="use classes, subnetworks, nodes, links and tables")
-    raw = table(data.get("classes", {}), "classes")
-    if not raw or len(raw) > LIMITS["classes"]:
-        raise SpecError(f"a network needs 1 to {LIMITS['classes']} classes", key="classes")
-    classes = {n: _load_class(n, c) for n, c in
-               _named(raw, "classes", len(raw), "", "not a valid class name").items()}
+    classes = {n: _load_class(n, c) for n, c in _named(
+        data.get("classes", {}), "classes", LIMITS["classes"],
+        f"a network needs 1 to {LIMITS['classes']} classes", "not a valid class name", least=1).items()}
 
     def class_name(value, key):
         if not isinstance(value, str) or value not in classes:
@@ -544,15 +540,12 @@ def _load(data, base, signed):
                               what="offsets must give the in-neighbour offsets of each class "
                               "in residues", fix=f"give offsets for exactly {sorted(set(residues))}")
         offsets = {c: _offsets(offs_raw[c], f"{key}.offsets.{c}") for c in sorted(offs_raw)}
-        exc_raw = table(raw.get("exceptions", {}), f"{key}.exceptions")
-        if len(exc_raw) > LIMITS["exceptions"]:
-            raise SpecError("too many exceptional cells", key=f"{key}.exceptions")
         exceptions = {}
-        for cell_text, exc in exc_raw.items():
+        for cell_text, exc in _named(raw.get("exceptions", {}), f"{key}.exceptions",
+                                     LIMITS["exceptions"], "too many exceptional cells",
+                                     "an exceptional cell is a positive integer index",
+                                     pattern=CELL).items():
             ekey = f"{key}.exceptions.{cell_text}"
-            if not re.fullmatch(r"[1-9][0-9]{0,6}", str(cell_text)):
-                raise SpecError("an exceptional cell is a positive integer index", key=ekey,
-                                value=cell_text)
             exc = exact_keys(exc, ekey, ("class", "offsets"),
                              what="an exceptional cell has exactly class and offsets")
             exceptions[int(cell_text)] = {"class": class_name(exc["class"], f"{ekey}.class"),
@@ -575,10 +568,10 @@ def _load(data, base, signed):
         key = f"nodes.{name}"
         raw = exact_keys(raw, key, ("class",), ("neighbours", "safe_set"),
                          what="a node has class, neighbours and optionally safe_set")
-        neigh = raw.get("neighbours", [])
-        if not isinstance(neigh, list) or len(neigh) > LIMITS["offsets"] or \
-                not all(isinstance(n, str) and len(n) < 80 for n in neigh):
-            raise SpecError("neighbours is a list of node names or SUBNET:INDEX cells",
+        neigh = listing(raw.get("neighbours", []), f"{key}.neighbours", LIMITS["offsets"],
+                        "node names or SUBNET:INDEX cells")
+        if not all(isinstance(n, str) and len(n) < 80 for n in neigh):
+            raise SpecError("a neighbour is a node name or a SUBNET:INDEX cell",
                             key=f"{key}.neighbours", value=repr(neigh))
         cls = class_name(raw["class"], f"{key}.class")
         nodes[name] = {"class": cls, "neighbours": list(neigh), "safe_set": None if "safe_set"
@@ -590,16 +583,13 @@ def _load(data, base, signed):
         def dims(ref):   # the outputs of a finite node's or a real cell's class, or None
             subnet, _, cell = ref.partition(":")
             cls = nodes[ref]["class"] if ref in nodes else _cell(subnets[subnet], int(cell))[0] \
-                if subnet in subnets and re.fullmatch(r"[1-9][0-9]{0,6}", cell) else None
+                if subnet in subnets and CELL.fullmatch(cell) else None
             return cls and len(classes[cls].outputs)
         rows, refs = tables.load_tables(data["tables"], classes, set(subnets) | set(nodes),
                                         dims, base, signed)
         nodes.update(rows)
     links = []
-    raw_links = data.get("links", [])
-    if not isinstance(raw_links, list) or len(raw_links) > LIMITS["links"]:
-        raise SpecError("links is a list of tables", key="links")
-    for k, link in enumerate(raw_links):
+    for k, link in enumerate(listing(data.get("links", []), "links", LIMITS["links"], "links")):
         key = f"links[{k}]"
         link = exact_keys(link, key, ("source", "target", "cell"),
                           what="a link has exactly source, target and cell",

@@ -41,7 +41,7 @@ def exact_keys(value, key, required, optional=(), *, what=None, error=SpecError,
     if extra or missing:
         raise error(f"unknown {noun} {str(extra[0])[:40]!r}" if extra else
                     f"missing {noun} {missing[0]!r}",
-                    key=key, cls=cls, fix=fix if extra else None)
+                    key=key, cls=cls, fix=fix if extra else None, equation=equation)
     return value
 
 

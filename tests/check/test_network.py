@@ -109,7 +109,7 @@ REFUSALS = [
     pytest.param(S(["classes"], [LONG]),
                  "net.json: key 'classes': expected a table (value: ['xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx)", id="classes_not_table"),
     pytest.param(S(["classes"], {}),
-                 "net.json: key 'classes': a network needs 1 to 256 classes", id="classes_empty"),
+                 "net.json: key 'classes': a network needs 1 to 256 classes (value: 0)", id="classes_empty"),
     pytest.param(lambda d: d["classes"].update({"9bad": d["classes"]["single"]}),
                  "net.json: key 'classes': not a valid class name (value: 9bad)", id="class_name"),
     pytest.param(S(C, LONG),
@@ -167,9 +167,9 @@ REFUSALS = [
     pytest.param(S(C + ["lyapunov"], "abs(x - z')"),
                  'net.json: key \'classes.single.lyapunov\': class single: unknown name "z\'" (value: abs(x - z\')). Fix: use only [\'x\', "x\'"]', id="lyap_unknown"),
     pytest.param(D(C + ["gains", "ell"]),
-                 "net.json: key 'classes.single.gains': class single: gains must be exactly ['psi_lower', 'psi_upper', 'kappa', 'rho_w', 'rho_u', 'gamma_hat', 'ell']; check 'ell'; breaks (16)–(18)", id="gains_keys"),
+                 "net.json: key 'classes.single.gains': class single: missing gain 'ell'; breaks (16)–(18)", id="gains_keys"),
     pytest.param(S(C + ["gains", "aaa"], "r"),
-                 "net.json: key 'classes.single.gains': class single: gains must be exactly ['psi_lower', 'psi_upper', 'kappa', 'rho_w', 'rho_u', 'gamma_hat', 'ell']; check 'aaa'; breaks (16)–(18)", id="gains_extra"),
+                 "net.json: key 'classes.single.gains': class single: unknown gain 'aaa'; breaks (16)–(18). Fix: give exactly ['psi_lower', 'psi_upper', 'kappa', 'rho_w', 'rho_u', 'gamma_hat', 'ell']", id="gains_extra"),
     pytest.param(S(C + ["gains", "kappa"], "x*r"),
                  "net.json: key 'classes.single.gains.kappa': class single: unknown name 'x' (value: x*r). Fix: use only ['r']", id="gain_unknown"),
     pytest.param(S(["subnetworks"], 5),
@@ -199,9 +199,9 @@ REFUSALS = [
     pytest.param(S(G + ["offsets"], {"odd": [1]}),
                  "net.json: key 'subnetworks.G1.offsets': offsets must give the in-neighbour offsets of each class in residues (value: ['odd']). Fix: give offsets for exactly ['even', 'odd']", id="offsets_keys"),
     pytest.param(S(G + ["offsets", "odd"], "1" * 50),
-                 "net.json: key 'subnetworks.G1.offsets.odd': expected a list of integer offsets (value: '111111111111111111111111111111111111111)", id="offsets_not_list"),
+                 "net.json: key 'subnetworks.G1.offsets.odd': expected a list of at most 32 integer offsets (value: '111111111111111111111111111111111111111)", id="offsets_not_list"),
     pytest.param(S(G + ["offsets", "odd"], list(range(1, 34))),
-                 "net.json: key 'subnetworks.G1.offsets.odd': expected a list of integer offsets (value: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, )", id="offsets_too_many"),
+                 "net.json: key 'subnetworks.G1.offsets.odd': expected a list of at most 32 integer offsets (value: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, )", id="offsets_too_many"),
     pytest.param(S(G + ["offsets", "odd"], [1, 0]),
                  "net.json: key 'subnetworks.G1.offsets.odd': offset 0 would make a cell its own in-neighbour (value: 0). Fix: N_i excludes i: remove the 0", id="offset_zero"),
     pytest.param(S(G + ["offsets", "odd"], [10001]),
@@ -211,7 +211,7 @@ REFUSALS = [
     pytest.param(S(G + ["exceptions"], []),
                  "net.json: key 'subnetworks.G1.exceptions': expected a table (value: [])", id="exc_not_table"),
     pytest.param(S(G + ["exceptions"], {str(i): {"class": "single", "offsets": [-1]} for i in range(1, 258)}),
-                 "net.json: key 'subnetworks.G1.exceptions': too many exceptional cells", id="exc_too_many"),
+                 "net.json: key 'subnetworks.G1.exceptions': too many exceptional cells (value: 257)", id="exc_too_many"),
     pytest.param(S(G + ["exceptions"], {"0": {"class": "single", "offsets": [1]}}),
                  "net.json: key 'subnetworks.G1.exceptions.0': an exceptional cell is a positive integer index (value: 0)", id="exc_cell_zero"),
     pytest.param(S(G + ["exceptions"], {"12345678": {"class": "single", "offsets": [1]}}),
@@ -235,13 +235,13 @@ REFUSALS = [
     pytest.param(S(["nodes", "n"], {"neighbours": []}),
                  "net.json: key 'nodes.n': a node has class, neighbours and optionally safe_set (value: ['neighbours'])", id="node_no_class"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": "G1:1"}),
-                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: 'G1:1')", id="node_neigh_not_list"),
+                 "net.json: key 'nodes.n.neighbours': expected a list of at most 32 node names or SUBNET:INDEX cells (value: 'G1:1')", id="node_neigh_not_list"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G" * 80]}),
-                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['GGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGG)", id="node_neigh_long"),
+                 "net.json: key 'nodes.n.neighbours': a neighbour is a node name or a SUBNET:INDEX cell (value: ['GGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGGG)", id="node_neigh_long"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": [1]}),
-                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: [1])", id="node_neigh_nonstr"),
+                 "net.json: key 'nodes.n.neighbours': a neighbour is a node name or a SUBNET:INDEX cell (value: [1])", id="node_neigh_nonstr"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"] * 33}),
-                 "net.json: key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells (value: ['G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1',)", id="node_neigh_many"),
+                 "net.json: key 'nodes.n.neighbours': expected a list of at most 32 node names or SUBNET:INDEX cells (value: ['G1:1', 'G1:1', 'G1:1', 'G1:1', 'G1:1',)", id="node_neigh_many"),
     pytest.param(S(["nodes", "n"], {"class": "nope", "neighbours": ["G1:1"]}),
                  "net.json: key 'nodes.n.class': unknown class 'nope'. Fix: use one of ['even', 'odd', 'single']", id="node_class"),
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["n"]}),
@@ -251,9 +251,9 @@ REFUSALS = [
     pytest.param(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"], "safe_set": {"x": ["2", "1"]}}),
                  "net.json: key 'nodes.n.safe_set.x': class single: empty interval (lo > hi) (value: [2, 1]). Fix: swap the bounds", id="node_safe"),
     pytest.param(S(["links"], {}),
-                 "net.json: key 'links': links is a list of tables", id="links_not_list"),
+                 "net.json: key 'links': expected a list of at most 1024 links (value: {})", id="links_not_list"),
     pytest.param(S(["links"], [{"source": "G1:1", "target": "G3", "cell": -i} for i in range(1025)]),
-                 "net.json: key 'links': links is a list of tables", id="links_too_many"),
+                 "net.json: key 'links': expected a list of at most 1024 links (value: [{'source': 'G1:1', 'target': 'G3', 'cel)", id="links_too_many"),
     pytest.param(S(["links", 0], "G"),
                  "net.json: key 'links[0]': expected a table (value: 'G')", id="link_not_table"),
     pytest.param(S(["links", 0], {"source": "G2:1", "target": "G3"}),
@@ -334,10 +334,10 @@ def _many_links(n):
 
 
 @pytest.mark.parametrize("make, n, field, message", [
-    (_many_classes, 256, "classes", "key 'classes': a network needs 1 to 256 classes"),
+    (_many_classes, 256, "classes", "key 'classes': a network needs 1 to 256 classes (value: 257)"),
     (_many_subnets, 256, "subnetworks", "key 'subnetworks': too many sub-networks (value: 257)"),
     (_many_nodes, 4096, "nodes", "key 'nodes': too many finite nodes (value: 4097)"),
-    (_many_links, 1024, "links", "key 'links': links is a list of tables"),
+    (_many_links, 1024, "links", "key 'links': expected a list of at most 1024 links (value: [{'source': 'G1:1', 'target': 'G3', 'cel)"),
 ])
 def test_collection_sizes_are_bounded_exactly(make, n, field, message):
     assert len(getattr(load_network(make(n)), field)) == n
@@ -398,7 +398,7 @@ def test_item_bounds_are_exact(edit, ok):
 
 @pytest.mark.parametrize("length, message", [
     (79, "key 'nodes.n': unknown cell reference 'GGG"),
-    (80, "key 'nodes.n.neighbours': neighbours is a list of node names or SUBNET:INDEX cells"),
+    (80, "key 'nodes.n.neighbours': a neighbour is a node name or a SUBNET:INDEX cell"),
 ])
 def test_a_neighbour_reference_is_bounded_at_80_characters(length, message):
     ref = "G" * length
