@@ -33,9 +33,10 @@ KIND_NAMES = ("inf_norm", "weighted_inf_norm", "quadratic", "auto")
 def read_lyapunov(raw, key, cls, states):
     """Read a lyapunov table: (parsed, as written).
 
-    The parsed form is ``{"kind": k}`` plus ``weights`` (a tuple in
-    state order) or ``P`` (a tuple of tuples); the written form keeps
-    the weights by state name, for the certificate.
+    The parsed form is ``"inf_norm"`` for that kind, else ``{"kind": k}``
+    plus ``weights`` (a tuple in state order) or ``P`` (a tuple of
+    tuples); the written form keeps the weights by state name, for the
+    certificate.
     """
     kind = table(raw, key, cls=cls).get("kind")
     if kind not in KIND_NAMES:   # before any lookup by kind: a list is no dict key
@@ -60,7 +61,7 @@ def read_lyapunov(raw, key, cls, states):
             raise SpecError("P must be a symmetric matrix, one row and column per state",
                             key=f"{key}.P", cls=cls, equation="(16)")
         return {"kind": kind, "P": P}, {"kind": kind, "P": P}
-    return {"kind": kind}, {"kind": kind}
+    return "inf_norm" if kind == "inf_norm" else {"kind": kind}, {"kind": kind}
 
 
 def read_proof(raw, key, cls, names):

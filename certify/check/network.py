@@ -41,7 +41,7 @@ from . import expr, lyapunov as lyap, tables
 from .errors import SpecError
 from .limits import LIMITS
 from .rational import read_decimal
-from .reading import exact_keys, integer, listing, table
+from .reading import NAME, exact_keys, integer, known, listing, table
 
 __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
            "load_network", "node_name", "GAIN_NAMES", "INF_NORM"]
@@ -49,7 +49,6 @@ __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
 GAIN_NAMES = ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
               "gamma_hat", "ell")
 INF_NORM = "inf_norm"
-NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 CELL = re.compile(r"[1-9][0-9]{0,6}")   # a real cell's index, as a key or after SUBNET:
 
 
@@ -432,10 +431,8 @@ def _load_class(name, raw):
     boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
     given = lyapunov = raw.get("lyapunov", INF_NORM if "gains" in raw else {"kind": "auto"})
-    if isinstance(lyapunov, dict):
+    if isinstance(lyapunov, dict):   # {kind = "inf_norm"} reads as INF_NORM, written as given
         lyapunov, given = lyap.read_lyapunov(lyapunov, f"{key}.lyapunov", name, states)
-        if lyapunov["kind"] == INF_NORM:
-            lyapunov = INF_NORM
     elif lyapunov != INF_NORM:
         given = lyapunov = _expr(lyapunov, f"{key}.lyapunov", name,
                                  states + tuple(s + "'" for s in states))
@@ -513,13 +510,11 @@ def _load(data, base, signed):
                       fix="use classes, subnetworks, nodes, links and tables")
     classes = {n: _load_class(n, c) for n, c in _named(
         data.get("classes", {}), "classes", LIMITS["classes"],
-        f"a network needs 1 to {LIMITS['classes']} classes", "not a valid class name", least=1).items()}
+        f"a network needs 1 to {LIMITS['classes']} classes", "not a valid class name",
+        least=1).items()}
 
     def class_name(value, key):
-        if not isinstance(value, str) or value not in classes:
-            raise SpecError(f"unknown class {repr(value)[:40]}", key=key,
-                            fix=f"use one of {sorted(classes)}")
-        if classes[value].parameters:
+        if classes[known(value, classes, key, "class")].parameters:
             raise SpecError(f"class {value} has parameters", key=key,
                             fix="bind them per node: put its nodes in the node table")
         return value
@@ -594,9 +589,7 @@ def _load(data, base, signed):
         link = exact_keys(link, key, ("source", "target", "cell"),
                           what="a link has exactly source, target and cell",
                           fix='e.g. {source = "G2:7", target = "G3", cell = 0}')
-        if not isinstance(link["target"], str) or link["target"] not in subnets:
-            raise SpecError("unknown target sub-network", key=f"{key}.target",
-                            value=repr(link["target"]))
+        known(link["target"], subnets, f"{key}.target", "sub-network")
         cell = integer(link["cell"], f"{key}.cell", -LIMITS["offset"], 0)
         if not isinstance(link["source"], str) or len(link["source"]) > 80:
             raise SpecError("source is SUBNET:INDEX or a node name", key=f"{key}.source")

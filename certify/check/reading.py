@@ -6,9 +6,13 @@ checks shapes through these, so one refusal reads alike everywhere.
 
 from __future__ import annotations
 
+import re
+
 from .errors import SpecError
 
-__all__ = ["table", "exact_keys", "integer", "listing"]
+__all__ = ["table", "exact_keys", "integer", "listing", "known", "NAME"]
+
+NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")   # a class, sub-network, node or variable
 
 
 def table(value, key, error=SpecError, cls=None):
@@ -42,6 +46,14 @@ def exact_keys(value, key, required, optional=(), *, what=None, error=SpecError,
         raise error(f"unknown {noun} {str(extra[0])[:40]!r}" if extra else
                     f"missing {noun} {missing[0]!r}",
                     key=key, cls=cls, fix=fix if extra else None, equation=equation)
+    return value
+
+
+def known(value, names, key, what, error=SpecError):
+    """Return `value` if it is one of `names` (a str), else raise naming some of them."""
+    if not isinstance(value, str) or value not in names:
+        raise error(f"unknown {what} {repr(value)[:40]}", key=key,
+                    fix=f"use one of {sorted(names)[:8]}")
     return value
 
 

@@ -21,12 +21,11 @@ from pathlib import Path
 from .errors import SpecError
 from .limits import LIMITS
 from .rational import read_decimal
-from .reading import exact_keys
+from .reading import NAME, exact_keys, known
 
 __all__ = ["read_table", "load_tables", "bind", "merge_parameters", "PARAMETER_COLUMNS"]
 
 MAX_LINE = 1 << 16
-NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 _PART = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,127}")
 PARAMETER_COLUMNS = ("node", "varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi",
                      "lambda", "sigma")
@@ -159,8 +158,7 @@ def load_tables(raw, classes, taken, dims, base, signed):
         if not NAME.fullmatch(name) or name in taken or name in nodes:
             _fail("duplicate node" if name in nodes or name in taken else
                   "not a valid node name", name, "names are unique across the spec and tables")
-        c = classes.get(cls) or _fail(f"unknown class {cls[:40]!r}", cls,
-                                      f"use one of {sorted(classes)[:8]}")
+        c = classes[known(cls, classes, None, "class")]
         values = dict(zip(header[2:], cells[2:]))
         bad = sorted(set(c.parameters) ^ {p for p, v in values.items() if v})
         if bad:
