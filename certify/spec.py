@@ -162,10 +162,23 @@ def name_inf_norm(data):
     dict
         The spec with those V renamed; a class in any other shape is left
         to the kernel's loader to refuse.
+
+    Raises
+    ------
+    SpecError
+        A class of ``lyapunov = {kind = "auto"}`` that gives its gains
+        (auto derives them; in a certificate the kernel's proof of
+        (16)–(18) fails on kind auto).
     """
     classes = data.get("classes")
     if not isinstance(classes, dict):
         return data
+    for name, cls in classes.items():
+        lyap = cls.get("lyapunov") if isinstance(cls, dict) else None
+        if isinstance(lyap, dict) and lyap.get("kind") == "auto" and "gains" in cls:
+            raise SpecError("lyapunov kind auto derives the gains: omit them",
+                            key=f"classes.{name}.gains", cls=name,
+                            fix="remove gains, or name the kind of V")
     named = {name: {**cls, "lyapunov": INF_NORM} for name, cls in classes.items()
              if isinstance(cls, dict) and "gains" in cls and _is_inf_norm(cls)}
     return {**data, "classes": {**classes, **named}} if named else data

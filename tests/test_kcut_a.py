@@ -78,3 +78,27 @@ def test_the_kernel_reads_the_old_spelling_as_an_expression():
     data["classes"]["odd"]["lyapunov"] = "abs(x - x')"
     assert load_network(data).classes["odd"].lyapunov == ("call", "abs", (
         ("sub", ("var", "x"), ("var", "x'")),))
+
+
+def test_a_spec_of_kind_auto_that_gives_gains_is_refused(tmp_path):
+    # Moved from the kernel's loader to certify.spec: auto derives the gains.
+    from certify.check.errors import SpecError
+    from tests.helpers import fields, refused
+    path = _spec(tmp_path, 'lyapunov = "inf_norm"', 'lyapunov = { kind = "auto" }')
+    error = refused(load_spec, path, error=SpecError)
+    assert fields(error, "file", "key", "cls") == {
+        "kind": "SpecError", "file": str(path), "key": "classes.odd.gains", "cls": "odd"}
+    assert "auto derives the gains" in error.message and "remove gains" in error.fix
+
+
+def test_a_certificate_of_kind_auto_with_gains_is_not_valid():
+    # The kernel no longer refuses it at load: its proof of (16)-(18) fails on kind auto.
+    from certify.check import verify
+    from tests.helpers import SIGNER_PUB, build
+    p = build.case_study_payload()
+    p["network"]["classes"]["odd"]["lyapunov"] = {"kind": "auto"}
+    p["network_sha256"] = build.network_sha256(p["network"])
+    verdict = verify.check_certificate(build.sign(p), SIGNER_PUB)
+    ob = next(o for o in verdict.obligations if o.id == "gains_dominate_dynamics:odd")
+    assert not verdict.valid and ob.holds is False
+    assert ob.reason == "lyapunov kind auto is for specs; a certificate names the kind"

@@ -444,10 +444,7 @@ def _load_class(name, raw):
                             cls=name, fix="remove proof, or use an inf-norm lyapunov kind")
         proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal)
     gains = None   # omitted in a spec: certify derives them
-    if "gains" in raw:
-        if kind == "auto":
-            raise SpecError("lyapunov kind auto derives the gains: omit them", key=f"{key}.gains",
-                            cls=name, fix="remove gains, or name the kind of V")
+    if "gains" in raw:   # with kind auto (refused by certify.spec), (16)-(18) fail in the proof
         gains_raw = exact_keys(raw["gains"], f"{key}.gains", GAIN_NAMES, cls=name, noun="gain",
                                fix=f"give exactly {list(GAIN_NAMES)}", equation="(16)–(18)")
         gains = {g: _expr(gains_raw[g], f"{key}.gains.{g}", name, ("r",) + par) for g in GAIN_NAMES}

@@ -111,7 +111,8 @@ def _class(**changes):
     ({"lyapunov": {"kind": "quadratic", "P": [["1", "2"]]}}, "lyapunov.P", "['1', '2']"),
     ({"lyapunov": {"kind": "quadratic", "P": [["1"], ["1"]]}}, "lyapunov.P", "[['1'], ['1']]"),
     ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "lyapunov.P", None),
-    ({"lyapunov": {"kind": "auto"}}, "gains", None),
+    # kind auto with gains: refused by certify.spec, and by the proof in a certificate
+    # (tests/test_kcut_a.py)
     ({"proof": {"splits": {"z": ["0", "1"]}}}, "proof.splits", None),
     ({"lyapunov": {"kind": "quadratic", "P": [["1"]]}, "proof": {"splits": {}}}, "proof", None),
 ])
