@@ -13,6 +13,7 @@ finite node entries; `bind` puts a node's parameters into its class.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import re
 import sys
@@ -31,7 +32,7 @@ PARAMETER_COLUMNS = ("node", "varpi", "vartheta", "eta_x", "eta_x_max", "eta_u",
                      "lambda", "sigma")
 
 
-def read_table(path, shown, columns, convert, sha256=None):
+def read_table(path, shown, names, convert, sha256=None):
     """Stream a CSV table through `convert`, hashing its bytes.
 
     Plain CSV: one row a line, cells split at commas, no quoting (names
@@ -43,8 +44,8 @@ def read_table(path, shown, columns, convert, sha256=None):
         The file.
     shown : str
         Its name in messages (the path as the spec or certificate wrote it).
-    columns : callable
-        Checks the header (a list of str); raises SpecError.
+    names : tuple of str
+        The header's first columns; the rest must be distinct names.
     convert : callable
         ``convert(n, cells, header)`` for data row n (from 1; the header
         is row 0); raises SpecError for a bad row.
@@ -77,7 +78,11 @@ def read_table(path, shown, columns, convert, sha256=None):
                 if first is not None:
                     continue
                 if header is None:
-                    header = columns(cells) or cells
+                    header, rest = cells, cells[len(names):]
+                    if tuple(cells[:len(names)]) != names or len(set(rest)) != len(rest) or \
+                            not all(NAME.fullmatch(c) for c in rest):
+                        raise SpecError(f"the header is {','.join(names)} and distinct parameter "
+                                        "names", value=",".join(cells))
                 elif len(cells) != len(header):
                     raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
                 else:
@@ -104,14 +109,7 @@ def _read(entry, key, base, names, convert, signed, error=SpecError):
     if base is None:
         raise error("this network's nodes are in CSV tables", key=key,
                     fix="give the directory that holds them (certify check --data DIR)")
-
-    def columns(header):
-        rest = header[len(names):]
-        if tuple(header[:len(names)]) != names or not all(NAME.fullmatch(c) for c in rest) \
-                or len(set(rest)) != len(rest):
-            raise SpecError(f"the header is {','.join(names)} and distinct parameter names",
-                            value=",".join(header))
-    digest, rows = read_table(Path(base, *parts), entry["path"], columns, convert,
+    digest, rows = read_table(Path(base, *parts), entry["path"], names, convert,
                               entry.get("sha256"))
     if entry.get("rows", rows) != rows:
         raise error(f"the table has {rows} rows, not {entry['rows']}", file=entry["path"])
@@ -151,7 +149,8 @@ def load_tables(raw, classes, taken, dims, base, signed):
     """
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
-    nodes, slots, bound, numbers = {}, {}, {}, {}
+    nodes, slots, bound = {}, {}, {}
+    number = functools.lru_cache(maxsize=None)(read_decimal)   # a million rows, a few numbers
 
     def node(n, cells, header):
         name, cls = cells[0], cells[1]
@@ -164,10 +163,7 @@ def load_tables(raw, classes, taken, dims, base, signed):
         if bad:
             _fail(f"{'missing' if bad[0] in c.parameters else 'unexpected'} parameter {bad[0]!r} "
                   f"of class {cls}", name, "give every parameter of its class, and only those")
-        for p in c.parameters:   # a million rows share a few thousand distinct numbers
-            if values[p] not in numbers:
-                numbers[values[p]] = read_decimal(values[p], p)
-        values = tuple(numbers[values[p]] for p in c.parameters)
+        values = tuple(number(values[p], p) for p in c.parameters)
         # nodes that bind the same values share one bound class name (and tuple)
         nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n,
                        "bound": bound.setdefault((cls, values), (values, f"{cls}[{name}]")

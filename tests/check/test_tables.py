@@ -151,8 +151,7 @@ def test_a_row_count_that_differs_from_the_signed_one_is_refused(signed, tmp_pat
 def test_a_bad_row_is_reported_only_once_the_hash_matched(tmp_path):
     path = tmp_path / "t.csv"
     path.write_bytes(b"name,class\nok,room\nbad,room,extra\n")
-    def header(h):
-        assert h == ["name", "class"]
+    header = ("name", "class")
     seen = []
     error = refused(tables.read_table, path, "t.csv", header, lambda n, c, h: seen.append(c),
                     error=SpecError)
@@ -169,7 +168,7 @@ def test_a_table_is_streamed_and_hashed_as_its_bytes(tmp_path):
     data = b"name,class\n" + b"".join(b"n%d,room\r\n" % k for k in range(10_000))
     path.write_bytes(data)
     rows = []
-    digest, n = tables.read_table(path, "t.csv", lambda h: None,
+    digest, n = tables.read_table(path, "t.csv", ("name", "class"),
                                   lambda n, c, h: rows.append((n, c, h)))
     assert n == 10_000 and rows[-1] == (10_000, ["n9999", "room"], ["name", "class"])
     assert digest == hashlib.sha256(data).hexdigest()
@@ -178,11 +177,11 @@ def test_a_table_is_streamed_and_hashed_as_its_bytes(tmp_path):
 def test_a_fifo_or_a_huge_line_is_refused(tmp_path, monkeypatch):
     import os
     os.mkfifo(tmp_path / "fifo.csv")
-    error = refused(tables.read_table, tmp_path / "fifo.csv", "fifo.csv", lambda h: None,
+    error = refused(tables.read_table, tmp_path / "fifo.csv", "fifo.csv", ("name", "class"),
                     lambda *a: None, error=SpecError)
     assert error.file == str(tmp_path / "fifo.csv")   # refused before a row is read
     (tmp_path / "t.csv").write_bytes(b"name," + b"x" * (tables.MAX_LINE + 1) + b"\n")
-    error = refused(tables.read_table, tmp_path / "t.csv", "t.csv", lambda h: None,
+    error = refused(tables.read_table, tmp_path / "t.csv", "t.csv", ("name", "class"),
                     lambda *a: None, error=SpecError)
     assert error.file == "t.csv, row 0" and str(tables.MAX_LINE) in error.message
 
@@ -276,7 +275,7 @@ def test_a_table_entry_with_another_key_is_a_format_error(signed, tmp_path):
 
 def test_an_empty_table_names_its_file(tmp_path):
     (tmp_path / "t.csv").write_bytes(b"")
-    error = refused(tables.read_table, tmp_path / "t.csv", "t.csv", lambda h: None,
+    error = refused(tables.read_table, tmp_path / "t.csv", "t.csv", ("name", "class"),
                     lambda *a: None, error=SpecError)
     assert (error.file, error.key, error.value) == ("t.csv", None, None)
 
@@ -310,9 +309,9 @@ def test_the_byte_bound_of_a_table_is_inclusive(tmp_path, monkeypatch):
     path = tmp_path / "t.csv"
     path.write_bytes(b"name,class\nok,room\n")
     monkeypatch.setitem(tables.LIMITS, "table_bytes", len(path.read_bytes()))
-    assert tables.read_table(path, "t.csv", lambda h: None, lambda *a: None)[1] == 1
+    assert tables.read_table(path, "t.csv", ("name", "class"), lambda *a: None)[1] == 1
     monkeypatch.setitem(tables.LIMITS, "table_bytes", len(path.read_bytes()) - 1)
-    error = refused(tables.read_table, path, "t.csv", lambda h: None, lambda *a: None,
+    error = refused(tables.read_table, path, "t.csv", ("name", "class"), lambda *a: None,
                     error=SpecError)
     assert error.file == "t.csv, row 1" and "docs/limits.md" in error.fix
 
@@ -321,7 +320,7 @@ def test_a_row_keeps_its_trailing_blanks_and_loses_only_its_line_end(tmp_path):
     path = tmp_path / "t.csv"
     path.write_bytes(b"name,class\r\nok,room \r\nnext,\troom\n")
     rows = []
-    tables.read_table(path, "t.csv", lambda h: None, lambda n, c, h: rows.append(c))
+    tables.read_table(path, "t.csv", ("name", "class"), lambda n, c, h: rows.append(c))
     assert rows == [["ok", "room "], ["next", "\troom"]]   # so "room " is no class name
 
 
