@@ -15,6 +15,7 @@ from certify.check import limits
 from certify.check.errors import SpecError
 from certify.check.network import load_network
 from certify.spec import load_spec, normalize
+from tests.helpers import run
 
 ROOM = """\
 [classes.room]
@@ -101,11 +102,11 @@ BAD = [
     ("rooms.csv", 2, "r1,room,0.1,1/20", "rooms.csv, row 2: 4 cells but the header has 5"),
     ("rooms.csv", 2, "r1,room,0.1,1/0,0.5", "rooms.csv, row 2: key 'b': zero denominator"),
     ("rooms.csv", 0, "name,kind,a,b,c", "rooms.csv, header: the header is name,class and distinct parameter names"),
-    ("links.csv", 4, "r1,2,r99", "links.csv, row 4: edge from a missing node"),
-    ("links.csv", 4, "r1,2,G1:2", "links.csv, row 4: edge from a missing node"),
+    ("links.csv", 4, "r1,2,r99", "links.csv, row 4: unknown cell reference 'r99'"),
+    ("links.csv", 4, "r1,2,G1:2", "links.csv, row 4: unknown cell reference 'G1:2'"),
     ("links.csv", 4, "r99,2,r0", "links.csv, row 4: the target is not a node of the node table"),
     ("links.csv", 4, "r1,1,r0", "links.csv, row 4: slot 1 of r1 is given twice"),
-    ("links.csv", 4, "r1,3,r0", "rooms.csv, row 2: class room: node r1 has 2 internal inputs but the edge table brings 2 outputs in slots [1, 3]"),
+    ("links.csv", 4, "r1,3,r0", "rooms.csv, row 2: node r1 has edges in slots [1, 3], not 1, 2, ...; breaks (2)"),
     ("links.csv", 4, "r1,2,r1", "links.csv, row 4: node r1 lists itself"),
     ("links.csv", 4, "r1,0,r0", "links.csv, row 4: slot is an integer 1..32"),
 ]
@@ -124,13 +125,16 @@ def test_a_node_with_too_few_edges_is_refused_at_its_row(tmp_path):
     spec = write_building(tmp_path, 12)
     rows = (tmp_path / "links.csv").read_text().splitlines()
     (tmp_path / "links.csv").write_text("\n".join(rows[:4] + rows[5:]) + "\n")   # r1 loses slot 2
-    with pytest.raises(SpecError, match=r"rooms.csv, row 2: class room: node r1 has 2 internal "
-                       r"inputs but the edge table brings 1 outputs in slots \[1\].*breaks \(2\)"
-                       r".*one row of links.csv per in-neighbour"):
-        load_spec(spec)
+    # The fold checks (2) for every node, table rows too, naming the row.
+    with pytest.raises(SpecError, match=r"rooms.csv, row 2: key 'classes.room.internal': class "
+                       r"room: node r1 has 2 internal inputs but its in-neighbours provide 1 "
+                       r"outputs.*breaks \(2\)"):
+        load_spec(spec).quotient()
     (tmp_path / "links.csv").write_text("\n".join(rows[:3] + rows[5:]) + "\n")   # r1 has none
-    with pytest.raises(SpecError, match=r"rooms.csv, row 2: .* brings 0 outputs in slots \[\]"):
-        load_spec(spec)
+    with pytest.raises(SpecError, match=r"rooms.csv, row 2: .* provide 0 outputs"):
+        load_spec(spec).quotient()
+    code, _, err = run("design", spec, "--precision", "1")
+    assert code == 2 and "rooms.csv, row 2:" in err and "provide 0 outputs" in err
 
 
 def test_a_value_for_a_parameter_the_class_lacks_is_refused(tmp_path):

@@ -49,7 +49,7 @@ __all__ = ["SubsystemClass", "Node", "Edge", "Quotient", "Network",
 GAIN_NAMES = ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u",
               "gamma_hat", "ell")
 INF_NORM = "inf_norm"
-CELL = re.compile(r"[1-9][0-9]{0,6}")   # a real cell's index, as a key or after SUBNET:
+CELL = re.compile(r"[1-9][0-9]{0,6}")   # an exceptional cell's index
 
 
 @dataclass(frozen=True)
@@ -300,7 +300,8 @@ class Network:
                 raise SpecError(f"{label} has {len(cls.internal)} internal inputs but its "
                                 f"in-neighbours provide {sum(dims)} outputs",
                                 key=f"classes.{cls.name}.internal", cls=cls.name,
-                                value=len(cls.internal), equation="(2)",
+                                value=len(cls.internal), equation="(2)", file="row" in row and
+                                f"{self.tables['nodes']['path']}, row {row['row']}" or None,
                                 fix="give one internal input per in-neighbour output")
             old = seen.setdefault(name, (dims, sources))
             for k, (a, b) in enumerate(zip(old[0], dims)):
@@ -572,13 +573,8 @@ def _load(data, base, signed):
 
     refs = None
     if "tables" in data:
-        def dims(ref):   # the outputs of a finite node's or a real cell's class, or None
-            subnet, _, cell = ref.partition(":")
-            cls = nodes[ref]["class"] if ref in nodes else _cell(subnets[subnet], int(cell))[0] \
-                if subnet in subnets and CELL.fullmatch(cell) else None
-            return cls and len(classes[cls].outputs)
-        rows, refs = tables.load_tables(data["tables"], classes, set(subnets) | set(nodes),
-                                        dims, base, signed)
+        rows, refs = tables.load_tables(data["tables"], Network(classes, subnets, nodes, ()),
+                                        base, signed)
         nodes.update(rows)
     links = []
     for k, link in enumerate(listing(data.get("links", []), "links", LIMITS["links"], "links")):

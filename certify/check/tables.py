@@ -120,7 +120,7 @@ def _fail(message, value, fix=None):
     raise SpecError(message, value=value, fix=fix)
 
 
-def load_tables(raw, classes, taken, dims, base, signed):
+def load_tables(raw, net, base, signed):
     """Read the node and edge tables into finite node entries.
 
     Parameters
@@ -128,13 +128,10 @@ def load_tables(raw, classes, taken, dims, base, signed):
     raw : dict
         ``{nodes, edges}``, each a path (a spec) or ``{path, sha256,
         rows}`` (a certificate: the hash and row count must match).
-    classes : dict
-        Class name -> SubsystemClass.
-    taken : set of str
-        Names already used (sub-networks, finite nodes).
-    dims : callable
-        ``dims(ref)``: the output count of a finite node's or a
-        SUBNET:INDEX cell's class, None if there is no such node.
+    net : certify.check.network.Network
+        The network so far: its classes, sub-networks and finite nodes
+        (their names are taken; an edge's source not in the node table
+        must be one of them or a real cell).
     base : str or Path or None
         The directory the paths are relative to.
     signed : bool
@@ -149,13 +146,14 @@ def load_tables(raw, classes, taken, dims, base, signed):
     """
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
-    nodes, slots, bound = {}, {}, {}
+    nodes, slots, bound, classes = {}, {}, {}, net.classes
     number = functools.lru_cache(maxsize=None)(read_decimal)   # a million rows, a few numbers
 
     def node(n, cells, header):
         name, cls = cells[0], cells[1]
-        if not NAME.fullmatch(name) or name in taken or name in nodes:
-            _fail("duplicate node" if name in nodes or name in taken else
+        taken = name in nodes or name in net.nodes or name in net.subnetworks
+        if not NAME.fullmatch(name) or taken:
+            _fail("duplicate node" if taken else
                   "not a valid node name", name, "names are unique across the spec and tables")
         c = classes[known(cls, classes, None, "class")]
         values = dict(zip(header[2:], cells[2:]))
@@ -177,22 +175,19 @@ def load_tables(raw, classes, taken, dims, base, signed):
             _fail(f"slot is an integer 1..{LIMITS['offsets']}", slot)
         if source == target:
             _fail(f"node {target} lists itself as an in-neighbour", source, "N_i excludes i")
-        if source not in nodes and dims(source) is None:
-            _fail("edge from a missing node", source, "name a node or a cell such as G1:3")
+        if source not in nodes:
+            net._real(source)   # a node of the spec or a real cell, else refused
         source = sys.intern(source)   # a million edges share their sources' names
         if slots.setdefault(target, {}).setdefault(int(slot), source) is not source:
             _fail(f"slot {slot} of {target} is given twice", source)
     refs = {"nodes": _read(raw["nodes"], "tables.nodes", base, ("name", "class"), node, signed),
             "edges": _read(raw["edges"], "tables.edges", base, ("target", "slot", "source"), edge,
                            signed)}
-    for name, entry in nodes.items():
-        got, cls = slots.get(name, {}), classes[entry["class"]]
+    for name, entry in nodes.items():   # their outputs fit the inputs (2): the quotient checks
+        got = slots.get(name, {})
         entry["neighbours"] = [got[k] for k in sorted(got)]
-        width = sum(len(classes[nodes[s]["class"]].outputs) if s in nodes else dims(s)
-                    for s in entry["neighbours"])
-        if sorted(got) != list(range(1, len(got) + 1)) or width != len(cls.internal):
-            raise SpecError(f"node {name} has {len(cls.internal)} internal inputs but the edge "
-                            f"table brings {width} outputs in slots {sorted(got)}", cls=cls.name,
+        if sorted(got) != list(range(1, len(got) + 1)):
+            raise SpecError(f"node {name} has edges in slots {sorted(got)}, not 1, 2, ...",
                             file=f"{refs['nodes']['path']}, row {entry['row']}", equation="(2)",
                             fix=f"give one row of {refs['edges']['path']} per in-neighbour "
                             "output, in slots 1, 2, ...")

@@ -329,5 +329,5 @@ def test_an_edge_from_a_missing_node_says_what_a_source_is(tmp_path):
     spec = write_building(tmp_path, 4)
     edit(tmp_path, "links.csv", 4, "r1,2,r99")
     error = refused(load_spec, spec, error=SpecError)
-    assert (error.file, error.value) == ("links.csv, row 4", "r99")
-    assert error.fix == "name a node or a cell such as G1:3"
+    assert error.file == "links.csv, row 4" and "'r99'" in error.message
+    assert error.fix == "write SUBNET:INDEX (e.g. G1:3) or a node name"
