@@ -102,3 +102,27 @@ def test_a_certificate_of_kind_auto_with_gains_is_not_valid():
     ob = next(o for o in verdict.obligations if o.id == "gains_dominate_dynamics:odd")
     assert not verdict.valid and ob.holds is False
     assert ob.reason == "lyapunov kind auto is for specs; a certificate names the kind"
+
+
+@pytest.mark.parametrize("source, words", [
+    ("G1:0", "cell 0 of sub-network G1 does not exist"),      # a virtual cell: no link in a table
+    ("G1:-2", "cell -2 of sub-network G1 does not exist"),
+    ("G1:x", "unknown cell reference 'G1:x'"),
+    ("G2:1", "unknown cell reference 'G2:1'"),
+    ("r1", "node r1 lists itself"),
+])
+def test_a_table_edge_from_no_real_cell_is_refused_at_its_row(tmp_path, source, words):
+    # The edge table's sources are resolved by the network's own reference reader now.
+    from certify.check.errors import SpecError
+    from tests.helpers import refused
+    from tests.test_tables_spec import edit, write_building
+    extra = ('[classes.wall]\nstates = ["x"]\ninputs = []\ninternal = []\noutputs = ["y"]\n'
+             'dynamics = { x = "x/2" }\noutput_map = { y = "x" }\nstate_set = { x = [0, 40] }\n'
+             'input_set = {}\nsafe_set = { x = [1, 39] }\nlyapunov = "inf_norm"\n'
+             'gains = { psi_lower = "r", psi_upper = "r", kappa = "r/2", rho_w = "0*r", '
+             'rho_u = "0*r", gamma_hat = "r", ell = "r" }\n'
+             '[subnetworks.G1]\nperiod = 1\nresidues = ["wall"]\noffsets = { wall = [] }\n')
+    spec = write_building(tmp_path, 12, extra)
+    edit(tmp_path, "links.csv", 4, f"r1,2,{source}")
+    error = refused(load_spec, spec, error=SpecError)
+    assert error.file == "links.csv, row 4" and words in error.message

@@ -19,7 +19,7 @@ import re
 import sys
 from pathlib import Path
 
-from .errors import SpecError
+from .errors import FormatError, SpecError
 from .limits import LIMITS
 from .rational import read_decimal
 from .reading import NAME, exact_keys, known
@@ -221,7 +221,6 @@ def merge_parameters(payload, network, quotient, base):
     sorted in-neighbour (space-separated), its SCC's λ and its σ. An
     SCC with a table node must be all table nodes, with one λ.
     """
-    from .errors import FormatError
     from .obligations import sccs
     order = [n for n, e in network.nodes.items() if "row" in e]
     sources, classes, claims = quotient.in_neighbours(), dict(payload["parameters"]), {}
