@@ -126,3 +126,24 @@ def test_a_table_edge_from_no_real_cell_is_refused_at_its_row(tmp_path, source, 
     edit(tmp_path, "links.csv", 4, f"r1,2,{source}")
     error = refused(load_spec, spec, error=SpecError)
     assert error.file == "links.csv, row 4" and words in error.message
+
+
+@pytest.mark.parametrize("lyapunov, gains, refused_", [
+    ("inf_norm", True, False), ({"kind": "inf_norm"}, True, False),
+    ({"kind": "weighted_inf_norm", "weights": {"x": "2"}}, True, False),
+    ("2*abs(x - x')", True, True), ({"kind": "quadratic", "P": [["1"]]}, True, True),
+    ({"kind": "auto"}, False, True),
+])
+def test_proof_splits_are_read_only_for_the_inf_norm_kinds(lyapunov, gains, refused_):
+    from certify.check.errors import SpecError
+    data = normalize(load_spec(ROOT / "examples" / "road_traffic" / "network.toml"))
+    cls = data["classes"]["odd"]
+    cls.update(lyapunov=lyapunov, proof={"splits": {"x": ["10"]}})
+    if not gains:
+        del cls["gains"]
+    if refused_:
+        with pytest.raises(SpecError) as info:
+            load_network(data)
+        assert (info.value.key, info.value.cls) == ("classes.odd.proof", "odd")
+    else:
+        assert load_network(data).classes["odd"].proof == {"splits": {"x": (10,)}}

@@ -437,10 +437,9 @@ def _load_class(name, raw):
     elif lyapunov != INF_NORM:
         given = lyapunov = _expr(lyapunov, f"{key}.lyapunov", name,
                                  states + tuple(s + "'" for s in states))
-    kind = lyapunov["kind"] if isinstance(lyapunov, dict) else lyapunov
     proof = None
-    if "proof" in raw:
-        if kind not in (INF_NORM, "weighted_inf_norm"):
+    if "proof" in raw:   # the inf-norm kinds: INF_NORM, or a table with weights
+        if lyapunov != INF_NORM and "weights" not in lyapunov:
             raise SpecError("proof splits are for the inf-norm kinds of V", key=f"{key}.proof",
                             cls=name, fix="remove proof, or use an inf-norm lyapunov kind")
         proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal)
