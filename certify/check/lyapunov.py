@@ -23,7 +23,7 @@ from functools import partial
 from . import interval
 from .errors import SpecError
 from .rational import read_decimal
-from .reading import exact_keys, listing, table
+from .reading import exact_keys, known, listing, table
 
 __all__ = ["read_lyapunov", "read_proof", "prove", "KIND_NAMES"]
 
@@ -38,10 +38,9 @@ def read_lyapunov(raw, key, cls, states):
     tuples); the written form keeps the weights by state name, for the
     certificate.
     """
-    kind = table(raw, key, cls=cls).get("kind")
-    if kind not in KIND_NAMES:   # before any lookup by kind: a list is no dict key
-        raise SpecError(f"unknown lyapunov kind {str(kind)[:40]!r}", key=f"{key}.kind", cls=cls,
-                        fix=f"use one of {list(KIND_NAMES)}")
+    # known before any lookup by kind: a list is no dict key
+    kind = known(table(raw, key, cls=cls).get("kind"), KIND_NAMES, f"{key}.kind", "lyapunov kind",
+                 cls=cls)
     extra = {"weighted_inf_norm": ("weights",), "quadratic": ("P",)}.get(kind, ())
     exact_keys(raw, key, ("kind",) + extra, cls=cls)
     if kind == "weighted_inf_norm":

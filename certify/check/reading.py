@@ -49,10 +49,10 @@ def exact_keys(value, key, required, optional=(), *, what=None, error=SpecError,
     return value
 
 
-def known(value, names, key, what, error=SpecError):
+def known(value, names, key, what, error=SpecError, cls=None):
     """Return `value` if it is one of `names` (a str), else raise naming some of them."""
     if not isinstance(value, str) or value not in names:
-        raise error(f"unknown {what} {repr(value)[:40]}", key=key,
+        raise error(f"unknown {what} {repr(value)[:40]}", key=key, cls=cls,
                     fix=f"use one of {sorted(names)[:8]}")
     return value
 
