@@ -15,7 +15,8 @@ imports what its stage needs when it is called.
 
 from certify.api import (check_certificate, check_controller, design, exact,
                          load_spec, optimize, sign, simulate, synthesize)
-from certify.check.errors import CertifyError, DesignError, FormatError, SpecError
+from certify.check.errors import CertifyError, FormatError, SpecError
+from certify.errors import DesignError
 
 __version__ = "0.1.0"
 

@@ -23,7 +23,8 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from .check.errors import DesignError, FormatError
+from .check.errors import FormatError
+from .errors import DesignError
 from .check.rational import read_rational
 
 __all__ = ["load_spec", "design", "optimize", "sign", "check_certificate",

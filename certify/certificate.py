@@ -15,7 +15,7 @@ import hashlib
 from fractions import Fraction
 
 from .check.envelope import canonical_json
-from .check.errors import DesignError
+from .errors import DesignError
 from .check.rational import write_rational
 from .check.tables import PARAMETER_COLUMNS
 from .check.verify import FORMAT

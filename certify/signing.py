@@ -15,7 +15,8 @@ import sys
 from pathlib import Path
 
 from .check.envelope import PAYLOAD_TYPE, keyid, pae
-from .check.errors import CertifyError, DesignError
+from .check.errors import CertifyError
+from .errors import DesignError
 
 __all__ = ["keygen", "sign_payload", "sign_with", "load_private_key", "KEY_NAME", "PUB_NAME"]
 

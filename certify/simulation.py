@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .check.errors import DesignError
+from .errors import DesignError
 
 __all__ = ["Truncation", "Run", "truncate", "simulate", "plot_run", "trajectories",
            "write_trajectories", "evaluate_numpy", "TRAJECTORY_FORMAT"]

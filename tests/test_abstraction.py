@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from certify.synthesis.abstraction import abstract, input_alphabet, state_grid
 from certify.check.controller import internal_box
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 from certify.check.network import load_network
 from certify.spec import normalize, evaluate
 from certify.spec import load_spec

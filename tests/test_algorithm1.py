@@ -8,7 +8,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 from certify.check.network import load_network
 from certify.parameters.algorithm1 import design, design_payload
 from certify.parameters.gains import linear_gains

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 from certify.check.verify import check_payload
 from certify.parameters.algorithm1 import design
 from certify.spec import load_spec

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 import certify
 from certify import certificate
-from certify.check.errors import DesignError, SpecError
+from certify.check.errors import SpecError
+from certify.errors import DesignError
 from certify.check.verify import FORMAT, check_payload
 from certify.commands import design as design_command
 from certify.spec import load_spec

@@ -16,7 +16,8 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from certify.check.controller import internal_box
-from certify.check.errors import CertifyError, DesignError, FormatError
+from certify.check.errors import CertifyError, FormatError
+from certify.errors import DesignError
 from certify.cli import main
 from certify.spec import load_spec
 from certify.synthesis import distributed

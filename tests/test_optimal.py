@@ -10,7 +10,8 @@ import pytest
 from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
-from certify.check.errors import DesignError, FormatError
+from certify.check.errors import FormatError
+from certify.errors import DesignError
 from certify.check.network import load_network
 from certify.check.optimality import build_lp, check_optimality, coefficients
 from certify.parameters.algorithm1 import design_payload

@@ -11,7 +11,8 @@ import rfc8785
 from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey, Ed25519PublicKey
 from cryptography.hazmat.primitives.serialization import load_pem_private_key, load_pem_public_key
 
-from certify.check.errors import CertifyError, DesignError
+from certify.check.errors import CertifyError
+from certify.errors import DesignError
 from certify.check import envelope
 from certify.signing import keygen, sign_payload
 

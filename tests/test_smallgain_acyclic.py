@@ -12,7 +12,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 from certify.check.gains import Coefficients
 from certify.check.network import Edge
 from certify.parameters.smallgain import edge_gains, scc_order, small_gain

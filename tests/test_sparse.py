@@ -8,7 +8,7 @@ import networkx as nx
 import pytest
 from hypothesis import example, given, strategies as st
 
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 from certify.check.gains import Coefficients
 from certify.check.verify import check_payload
 from certify.parameters import sparse

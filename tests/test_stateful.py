@@ -19,7 +19,8 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
-from certify.check.errors import CertifyError, DesignError
+from certify.check.errors import CertifyError
+from certify.errors import DesignError
 from certify.check.verify import check_certificate
 from certify.parameters.algorithm1 import design_payload
 from certify.spec import load_spec

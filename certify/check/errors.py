@@ -1,12 +1,13 @@
 """Errors that name the file, key, class, value, equation and fix.
 
-Every error certify raises on bad input derives from `CertifyError`.
+Every error certify raises on bad input derives from `CertifyError`
+(the search side's `certify.errors.DesignError` too).
 The command line prints ``str(error)`` and exits, never a traceback.
 """
 
 from __future__ import annotations
 
-__all__ = ["CertifyError", "SpecError", "FormatError", "DesignError", "SHOWN"]
+__all__ = ["CertifyError", "SpecError", "FormatError", "SHOWN"]
 
 SHOWN = 40   # characters of an offending value a message shows
 
@@ -62,9 +63,3 @@ class SpecError(CertifyError, ValueError):
 
 class FormatError(CertifyError, ValueError):
     """A certificate or controller file that cannot be read."""
-
-
-class DesignError(CertifyError, ValueError):
-    """A network for which a requested design does not exist."""
-
-    exit_code = 1

@@ -11,7 +11,8 @@ import json
 import os
 import sys
 
-from certify.check.errors import CertifyError, DesignError
+from certify.check.errors import CertifyError
+from certify.errors import DesignError
 from certify.check.rational import read_rational
 
 __all__ = ["add_arguments", "run"]

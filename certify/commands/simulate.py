@@ -16,7 +16,7 @@ import json
 import sys
 from pathlib import Path
 
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 
 __all__ = ["add_arguments", "run", "load_controllers"]
 

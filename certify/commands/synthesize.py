@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 
 __all__ = ["add_arguments", "run", "self_check"]
 

@@ -21,7 +21,7 @@ import dataclasses
 from dataclasses import dataclass
 from fractions import Fraction
 
-from ..check.errors import DesignError
+from ..errors import DesignError
 from ..check.interval import internal_boxes
 from ..check.obligations import undefined
 from .gains import linear_gains, validate_class

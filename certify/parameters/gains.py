@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ..check import expr
-from ..check.errors import DesignError, SpecError
+from ..check.errors import SpecError
+from ..errors import DesignError
 from ..check.gains import Coefficients, coefficients
 from ..check.interval import internal_box
 from ..check.lyapunov import prove

@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 from ..check import optimality
-from ..check.errors import CertifyError, DesignError
+from ..check.errors import CertifyError
+from ..errors import DesignError
 from .. import certificate
 from ..check.rational import write_rational
 from .simplex import exact_simplex

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
-from ..check.errors import DesignError
+from ..errors import DesignError
 
 __all__ = ["exact_simplex"]
 

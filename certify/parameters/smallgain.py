@@ -29,7 +29,7 @@ from fractions import Fraction
 
 import networkx as nx
 
-from ..check.errors import DesignError
+from ..errors import DesignError
 
 __all__ = ["SmallGain", "Cycle", "edge_gains", "scc_order", "small_gain",
            "max_cycle_mean_exact"]

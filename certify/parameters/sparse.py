@@ -32,7 +32,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..check.errors import DesignError
+from ..errors import DesignError
 
 __all__ = ["SparseDesign", "design_sparse", "MARGIN", "SIGMA_DENOMINATOR"]
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 from fractions import Fraction
 
-from ..check.errors import DesignError
+from ..errors import DesignError
 from ..check.limits import LIMITS
 from ..check.network import INF_NORM, NAME, SubsystemClass
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..check import expr
 from ..check.controller import Grid, internal_box
-from ..check.errors import DesignError
+from ..errors import DesignError
 
 __all__ = ["Abstraction", "state_grid", "input_alphabet", "abstract", "MAX_CELLS"]
 

@@ -35,7 +35,8 @@ import os
 from contextlib import contextmanager
 from dataclasses import dataclass, fields
 
-from ..check.errors import CertifyError, DesignError
+from ..check.errors import CertifyError
+from ..errors import DesignError
 from ..check.network import Quotient
 
 __all__ = ["Task", "Result", "plan", "solve", "run_tasks", "cluster", "chunk_size",

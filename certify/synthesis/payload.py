@@ -7,7 +7,8 @@ node's η^x and η^u, and the payload's hash to record in the controllers.
 
 from __future__ import annotations
 
-from ..check.errors import DesignError, FormatError
+from ..check.errors import FormatError
+from ..errors import DesignError
 from ..check.rational import read_rational, write_rational
 
 __all__ = ["read_payload", "node_grid", "controller_for", "MAX_CERT_BYTES"]

@@ -2,7 +2,8 @@
 
 import pytest
 
-from certify.check.errors import CertifyError, DesignError, FormatError, SpecError
+from certify.check.errors import CertifyError, FormatError, SpecError
+from certify.errors import DesignError
 
 
 # ------------------------------------------------------------------ errors

@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, strategies as st
 
 import proofs
-from certify.check.errors import DesignError, FormatError
+from certify.check.errors import FormatError
+from certify.errors import DesignError
 from certify.check.network import Edge, Quotient, load_network
 from certify.check import controller, expr, gains, obligations, verify
 from certify.explain import detail

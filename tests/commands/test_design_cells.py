@@ -11,7 +11,7 @@ from fractions import Fraction as F
 
 import pytest
 
-from certify.check.errors import DesignError
+from certify.errors import DesignError
 from certify.parameters.truncation import finite_network, truncated
 from certify.spec import load_spec, normalize, to_toml
 from tests.helpers import ROOT, run
