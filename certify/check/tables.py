@@ -221,7 +221,6 @@ def merge_parameters(payload, network, quotient, base):
     sorted in-neighbour (space-separated), its SCC's λ and its σ. An
     SCC with a table node must be all table nodes, with one λ.
     """
-    from .obligations import sccs
     order = [n for n, e in network.nodes.items() if "row" in e]
     sources, classes, claims = quotient.in_neighbours(), dict(payload["parameters"]), {}
 
@@ -241,7 +240,7 @@ def merge_parameters(payload, network, quotient, base):
         raise FormatError(f"the parameters table has {len(claims)} rows for {len(order)} "
                           "table nodes", key="parameters_table", fix="one row per table node")
     small_gain = list(payload["small_gain"])
-    for scc in sccs(quotient):
+    for scc in quotient.sccs:
         inside = {n in claims for n in scc}
         if inside == {True} and len({claims[n][0] for n in scc}) == 1:
             small_gain.append({"scc": list(scc), "lambda": claims[scc[0]][0],
