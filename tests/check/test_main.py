@@ -34,7 +34,9 @@ def test_the_kernel_front_end_imports_no_search_code():
                if line.startswith("import time:")}
     search = {m for m in modules if m.startswith("certify.") and not m.startswith("certify.check")}
     assert proc.returncode == 0 and "certify.check.verify" in modules
-    assert not modules & set(SEARCH_STACK) and search <= {"certify.api"}, sorted(search)
+    # certify/__init__ loads its API shim and DesignError (certify.errors: only check.errors)
+    assert not modules & set(SEARCH_STACK) and search <= {"certify.api", "certify.errors"}, \
+        sorted(search)
 
 
 def test_the_front_end_in_process_prints_exactly_what_holds(capsys):
