@@ -80,7 +80,7 @@ def build_payload(args):
             if table is not None:
                 _write(out.with_name(out.stem + ".parameters.csv"), table)
             _as_check_would(payload, getattr(args, "allow_unverified", False),
-                            Path(args.spec).parent, out.parent)
+                            Path(args.spec).parent, out.parent, network)
         return payload
     except CertifyError as err:
         raise err.in_file(args.spec)
@@ -94,13 +94,16 @@ def _write(path, data):
                            file=str(path)) from None
 
 
-def _as_check_would(payload, allow_unverified, data=None, beside=None):
+def _as_check_would(payload, allow_unverified, data=None, beside=None, network=None):
     """Refuse a payload that ``certify check`` would refuse, in its words."""
     from certify.explain import describe
     from certify.check.verify import check_payload
+    from certify.parameters.gains import explain_refusal
 
     obs, problems = check_payload(payload, data, beside)
     bad = [o for o in obs if o.holds is False or (o.holds is None and not allow_unverified)]
+    if network is not None and not problems and bad and bad[0].holds is False:
+        explain_refusal(network, network.quotient(), bad[0])   # a table row's gains, by name
     if problems or bad:
         raise DesignError("certify check would refuse this design: "
                           + (problems[0] if problems else describe(bad[0])),

@@ -24,7 +24,8 @@ from fractions import Fraction
 from ..check.errors import DesignError
 from ..check.interval import internal_boxes
 from ..check.obligations import undefined
-from .gains import linear_gains, validate_class
+from .gains import (ClassReport, explain_refusal, node_gains, restricted, slopes_hold,
+                    validate_class)
 from .smallgain import edge_gains, scc_order, small_gain
 
 __all__ = ["Prepared", "Algorithm1Parameters", "Design", "prepare", "certify_small_gain",
@@ -93,17 +94,36 @@ def prepare(network, cells=None):
             raise DesignError(why, key=f"classes.{node.cls.name}", cls=node.cls.name, value=name,
                               equation="(1)", fix="keep every divisor away from 0 on the "
                               "state, input and internal-input sets")
-    # A parametric class is validated as each node binds it; one report per class
-    # (the first unverified binding, else the first) keeps the payload small.
-    bound = {id(n.cls): n.cls for n in quotient.nodes.values() if n.cls.name not in network.classes}
-    reports, boxes = {}, internal_boxes(quotient)
-    for c in [c for c in network.classes.values() if not c.parameters] + list(bound.values()):
-        r, base = validate_class(c, network, boxes), c.name.partition("[")[0]
-        if base not in reports or reports[base].verified and not r.verified:
-            reports[base] = r
-    reports = tuple(reports.values())
-    linear = {name: linear_gains(node.cls) for name, node in quotient.nodes.items()}
+    # A parametric class is validated here on its first table row only: the
+    # kernel's check, which follows every design (`_self_check`, or
+    # ``certify design``'s whole check), proves each row, and a row it
+    # refutes is explained by `validate_class` then (`explain_refusal`).
+    first = {}
+    for node in quotient.nodes.values():
+        if node.values:
+            first.setdefault(node.base.name, node.label)
+    plain = [c for c in network.classes.values() if not c.parameters]
+    boxes = internal_boxes(restricted(quotient, {c.name for c in plain} | set(first.values())))
+    reports = []
+    for c in plain + [_bound(quotient, label) for label in first.values()]:
+        r = validate_class(c, network, boxes)
+        if c.name in network.classes:
+            reports.append(r)
+        else:
+            base = c.name.partition("[")[0]
+            reports.append(ClassReport(base, r.verified, f"{r.note}; certify check proves the "
+                                       f"gains of every table row of class {base}"))
+    reports = tuple(reports)
+    linear = {name: node_gains(node) for name, node in quotient.nodes.items()}
+    for name, node in quotient.nodes.items():   # every row's slopes K∞ and κ < 1, cheaply
+        if node.values and not slopes_hold(linear[name], node.base):
+            validate_class(node.cls)   # raises, naming the row's class and gain
     return Prepared(network, quotient, linear, reports, cells)
+
+
+def _bound(quotient, label):
+    """Return the bound class of the first table row with this label."""
+    return next(node.cls for node in quotient.nodes.values() if node.label == label)
 
 
 def certify_small_gain(prepared):
@@ -189,7 +209,7 @@ def choose_grid(prepared, params, eta_x=None):
     """
     out = {}
     for i, node in prepared.quotient.nodes.items():
-        span = _span(node.cls.state_set)
+        span = _span(node.base.state_set)   # sets never hold parameters
         if eta_x is None:
             out[i] = min(params.eta_x_max[i], span)
             continue
@@ -221,7 +241,7 @@ def _input_quantization(prepared, eta_u):
     """Return η^u_i per node: 0 for a finite input set (Û = U)."""
     out = {}
     for i, node in prepared.quotient.nodes.items():
-        finite = all(s[0] == "set" for s in node.cls.input_set)
+        finite = all(s[0] == "set" for s in node.base.input_set)
         out[i] = Fraction(0) if finite or eta_u is None else Fraction(eta_u)
     return out
 
@@ -320,6 +340,7 @@ def _self_check(d):
 
     failed = [o for o in discharge(d.payload(), d.prepared.quotient) if o.holds is False]
     if failed:
+        explain_refusal(d.prepared.network, d.prepared.quotient, failed[0])
         raise DesignError(f"internal error: {failed[0].id} fails", equation=failed[0].equation,
                           fix="report this network to the certify developers")
 

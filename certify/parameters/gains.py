@@ -9,18 +9,21 @@ kernel's own `Coefficients`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 
 from ..check import expr
 from ..check.errors import DesignError, SpecError
 from ..check.gains import Coefficients, coefficients
-from ..check.interval import internal_box
+from ..check.interval import internal_box, internal_boxes
 from ..check.lyapunov import prove
-from ..check.network import GAIN_NAMES, INF_NORM
+from ..check.network import GAIN_NAMES, INF_NORM, Quotient
+from ..check.obligations import _coefficient, _forms
 from ..spec import to_text
 
-__all__ = ["LinearGains", "linear_gains", "validate_class", "ClassReport", "affine_norms"]
+__all__ = ["LinearGains", "linear_gains", "validate_class", "ClassReport", "affine_norms",
+           "node_gains", "slopes_hold", "explain_refusal", "restricted"]
 
 _EQ = "(16)–(18)"
 _LABEL = {"psi_lower": "ψ̲", "psi_upper": "ψ̄", "kappa": "κ", "rho_w": "ρ_w",
@@ -89,6 +92,25 @@ def _tightest(cls, W, gain, proven):
     return min(tight, proven)
 
 
+def _slope_ok(coef, cls, g):
+    """Tell whether one slope is K∞: c > 0, or 0 for ρ_w, ρ_u without w, u."""
+    c = getattr(coef, g)
+    return c > 0 or c == 0 and (g == "rho_w" and not cls.internal or g == "rho_u" and not cls.inputs)
+
+
+def slopes_hold(coef, cls):
+    """Tell whether a class's slopes are K∞ and κ < 1 (the cheap part of `validate_class`).
+
+    Parameters
+    ----------
+    coef : Coefficients
+    cls : certify.check.network.SubsystemClass
+        The class, or a parametric class's unbound form (only its
+        internal inputs and inputs are read).
+    """
+    return coef.kappa < 1 and all(_slope_ok(coef, cls, g) for g in GAIN_NAMES)
+
+
 def validate_class(cls, network=None, boxes=None):
     """Validate a class's gains; raise on a wrong claim.
 
@@ -120,9 +142,9 @@ def validate_class(cls, network=None, boxes=None):
     if coef is None:
         raise _not_linear(cls, bad)
     for g in GAIN_NAMES:
-        c = getattr(coef, g)
-        if c > 0 or c == 0 and (g == "rho_w" and not cls.internal or g == "rho_u" and not cls.inputs):
+        if _slope_ok(coef, cls, g):
             continue
+        c = getattr(coef, g)
         text = to_text(cls.gains[g])
         raise SpecError(f"gain {_LABEL[g]} = {text} is not K∞: c = {c} is not > 0",
                         key=f"classes.{cls.name}.gains.{g}", cls=cls.name, value=text,
@@ -165,6 +187,65 @@ def validate_class(cls, network=None, boxes=None):
         "interval bounds of every derivative"
     return ClassReport(cls.name, True, f"gains of class {cls.name} proven against its "
                        f"dynamics ({how})")
+
+
+def node_gains(node):
+    """Return a quotient node's `Coefficients`, a table row's without binding.
+
+    A table row of a class whose trees are the kernel's per-class
+    parametric forms (`certify.check.obligations`) gets its slopes from
+    them, exactly as the kernel evaluates them; any other node from its
+    class's gain trees (`linear_gains`).
+
+    Parameters
+    ----------
+    node : certify.check.network.Node
+    """
+    forms = node.values and _forms(node.base)
+    if not forms:
+        return linear_gains(node.cls)
+    d = math.lcm(*(v.denominator for v in node.values))
+    nums = [v.numerator * (d // v.denominator) for v in node.values]
+    return Coefficients(**{g: _coefficient(forms[1][g], nums, d) for g in GAIN_NAMES})
+
+
+_GAIN_KINDS = ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics")
+
+
+def explain_refusal(network, quotient, obligation):
+    """Raise `validate_class`'s error for a table row's class the kernel refuted.
+
+    A parametric class is validated on its first row before the design
+    (`certify.parameters.algorithm1.prepare`); the kernel proves every
+    row. When it refutes one, this names the row's gain and the bound
+    certify proves, as `validate_class` would have. It returns quietly for
+    any other obligation.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    quotient : certify.check.network.Quotient
+    obligation : certify.check.obligations.Obligation
+    """
+    subject = obligation.id.partition(":")[2]
+    if obligation.kind not in _GAIN_KINDS or "[" not in subject:
+        return
+    nodes = [n for n in quotient.nodes.values() if n.label == subject]
+    if nodes:
+        validate_class(nodes[0].cls, network, internal_boxes(restricted(quotient, {subject})))
+
+
+def restricted(quotient, classes):
+    """Return the part of a quotient that the W_i of `classes` reads.
+
+    The nodes of those classes (a table row's class is its label), their
+    in-neighbours, and the edges into them: W_i of each is then what it
+    is in the whole quotient, and no other table row is bound.
+    """
+    keep = {n for n, node in quotient.nodes.items() if (node.label or node.base.name) in classes}
+    edges = tuple(e for e in quotient.edges if e.target in keep)
+    names = keep | {e.source for e in edges}
+    return Quotient({n: quotient.nodes[n] for n in quotient.nodes if n in names}, edges)
 
 
 def linear_gains(cls):
