@@ -15,6 +15,7 @@ from certify.parameters import sparse
 from certify.parameters.algorithm1 import design
 from certify.parameters.smallgain import max_cycle_mean_exact, small_gain
 from certify.spec import load_spec
+from tests.helpers import fields
 
 
 def coef(kappa, rho_w, alpha_inv=F(1)):
@@ -196,3 +197,16 @@ def test_hundred_thousand_nodes():
     assert len(d.sigma) == 100_000 and len(d.lam) > 1000
     assert proven(d, random.Random(1).sample(edges, 20_000), c)   # the design proved all
     assert all(0 < v <= 1 for v in d.varpi)
+
+
+@pytest.mark.parametrize("field, value", [("ell", F(0)), ("psi_lower", F(0)), ("kappa", F(1))])
+def test_refuses_gains_without_a_positive_gamma_denominator(field, value):
+    """ℓ = 0 once crashed in log(0); κ = 1 and ψ̲ = 0 are refused the same way, naming (22)."""
+    import dataclasses
+    nodes, edges, c = ["a", "b"], [("a", 1, "b"), ("b", 1, "a")], {
+        "a": coef(F(1, 2), F(1, 4)), "b": coef(F(1, 2), F(3, 8))}
+    c["b"] = dataclasses.replace(c["b"], **{field: value})
+    with pytest.raises(DesignError) as err:
+        sparse.design_sparse(nodes, edges, c)
+    assert fields(err.value, "key", "equation") == {"kind": "DesignError", "key": "b",
+                                                    "equation": "(22)"}

@@ -315,9 +315,11 @@ def design_sparse(nodes, edges, coefficients, *, precision=None, eta_u=None):
     a, b = [], []                 # γ_ij = a_i · b_j, exactly
     for v in nodes:
         c = coefficients[v]
-        if not (c.kappa < 1 and c.psi_lower > 0):
-            raise DesignError("κ < 1 and ψ̲ > 0 are needed for (22)", key=str(v),
-                              value=f"κ = {c.kappa}, ψ̲ = {c.psi_lower}", equation="(22)")
+        if not (c.kappa < 1 and c.psi_lower > 0 and c.ell > 0):
+            raise DesignError("κ < 1, ψ̲ > 0 and ℓ > 0 are needed for (22)", key=str(v),
+                              value=f"κ = {c.kappa}, ψ̲ = {c.psi_lower}, ℓ = {c.ell}",
+                              equation="(22)", fix="give gains with κ = c*r, c < 1, and "
+                              "ψ̲, ℓ = c*r with c > 0")
         a.append(c.rho_w / (1 - c.kappa))
         b.append(c.ell / c.psi_lower)
     try:
