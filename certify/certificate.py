@@ -202,13 +202,17 @@ def describe_obligations(prepared, nodes, precision, epsilon, lambdas):
     Returns
     -------
     list of dict
-        ``{id, equation, statement}``; the checker derives its own.
+        ``{id, equation, statement}``; the checker derives its own. The
+        nodes of a CSV node table are left out: their numbers go to the
+        parameters table (`tabulate`), and a million statements would
+        only fill memory.
     """
     q, lin = prepared.quotient, prepared.linear
+    rows = {n for n, e in prepared.network.nodes.items() if "row" in e}
     out, seen = [], set()
     for e in q.edges:
         i, j = e.target, e.source
-        if (i, j) in seen:
+        if (i, j) in seen or i in rows or j in rows:
             continue
         seen.add((i, j))
         ci, cj = nodes[i], nodes[j]
@@ -216,6 +220,8 @@ def describe_obligations(prepared, nodes, precision, epsilon, lambdas):
                     "statement": f"α̲⁻¹({cj['varpi']}) + {ci['phi'][j]} = "
                     f"{lin[j].alpha_inv * cj['varpi'] + ci['phi'][j]} <= ϑ = {ci['vartheta']}"})
     for i, c in nodes.items():
+        if i in rows:
+            continue
         g = lin[i]
         rhs = (1 - g.kappa) * c["varpi"] - g.rho_w * c["vartheta"] - g.rho_u * c["eta_u"]
         out.append({"id": f"quantization:{i}", "equation": "(19)",
@@ -224,6 +230,8 @@ def describe_obligations(prepared, nodes, precision, epsilon, lambdas):
         out.append({"id": f"uniform_varpi:{i}", "equation": "(13)",
                     "statement": f"0 < ϖ_i = {c['varpi']} <= ϖ = {precision}"})
     for scc, lam in lambdas:
+        if rows.intersection(scc):
+            continue
         out.append({"id": f"small_gain:{'+'.join(scc)}", "equation": "(26)",
                     "statement": f"Γ(σ) <= λσ with λ = {lam} < 1, σ > 0"})
     out.append({"id": "accuracy", "equation": "(8)", "statement": f"ε = α̲⁻¹(ϖ) = {epsilon}"})

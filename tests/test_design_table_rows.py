@@ -114,3 +114,15 @@ def test_the_unchanged_building_designs_and_checks(building, tmp_path):
     code, out, err, shown = run_error("design", str(building / "building.toml"),
                                       "--precision", "1", "--json")
     assert code == 0 and shown is None, err
+
+
+def test_table_nodes_get_no_human_statements(building):
+    """The payload's human list leaves table nodes out; the kernel still checks them."""
+    network = load_spec(building / "building.toml")
+    d = design(network, F(1))
+    payload = d.payload()
+    rows = {n for n, e in network.nodes.items() if "row" in e}
+    named = {part for o in payload["obligations"]
+             for part in o["id"].partition(":")[2].replace("<-", "+").split("+")}
+    assert rows and not rows & named
+    assert [o["id"] for o in payload["obligations"]] == ["accuracy"]
