@@ -18,7 +18,7 @@ from .check import gains
 from .check.obligations import read_parameters, sccs
 
 __all__ = ["Slack", "Family", "slacks", "edge_gains", "critical_cycles", "families",
-           "node_slack"]
+           "node_slack", "scc_subject"]
 
 
 @dataclass(frozen=True)
@@ -206,9 +206,18 @@ def slacks(payload, quotient, params=None):
     inside = _inside(quotient, edge_gains(quotient))
     for scc, lam, sigma in params.small_gain:
         margins = [lam * sigma[i] - g * sigma[j] for (i, j), g in inside.get(scc, {}).items()]
-        add("small_gain", "+".join(scc), min(margins + [1 - lam]),
+        add("small_gain", scc_subject(scc), min(margins + [1 - lam]),
             "min(1 - lambda, lambda*sigma_i - gamma_ij*sigma_j)")
     return out
+
+
+def scc_subject(scc):
+    """Return the subject of an SCC's (26) obligation, as the kernel names it.
+
+    Its nodes joined by ``+`` up to 64 nodes; above, the first node and
+    the count, so that an SCC of a million rooms has a short id.
+    """
+    return "+".join(scc) if len(scc) <= 64 else f"{scc[0]}+...({len(scc)} nodes)"
 
 
 def families(verdict, margins):
