@@ -1,10 +1,11 @@
 """The platoon example: no ∞-norm V works, the spec's quadratic V does."""
 
+import dataclasses
 import importlib.util
 from fractions import Fraction as F
 from pathlib import Path
 
-from certify.check.gains import Coefficients, coefficients
+from certify.check.gains import coefficients
 from certify.check.quadratic import prove
 from certify.parameters.quadratic import derive
 
@@ -31,7 +32,7 @@ def test_the_spec_gains_are_proven_and_a_changed_P_or_smaller_kappa_is_refused()
     cls = network.classes["follower"]
     c, _ = coefficients(cls)
     assert all(o.holds for o in prove(cls, Ps["follower"], c))
-    lie = Coefficients(**{**c.__dict__, "kappa": c.kappa - F(1, 1000)})
+    lie = dataclasses.replace(c, kappa=c.kappa - F(1, 1000))
     assert [o.id for o in prove(cls, Ps["follower"], lie) if not o.holds] == \
         ["gains_dominate_dynamics:follower.kappa"]
     P = [list(r) for r in Ps["follower"]]

@@ -18,9 +18,13 @@ from .network import GAIN_NAMES
 __all__ = ["Coefficients", "linear", "coefficients"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Coefficients:
-    """The slopes c of a class's seven gains c·r, (16)–(18)."""
+    """The slopes c of a class's seven gains c·r, (16)–(18).
+
+    In slots: a table of 10^6 rows keeps one per row (with a ``__dict__``
+    each, about 250 MB more).
+    """
 
     psi_lower: Fraction
     psi_upper: Fraction

@@ -28,7 +28,7 @@ from fractions import Fraction
 from . import expr, interval, lyapunov
 from .controller import internal_box
 from .errors import FormatError
-from .gains import coefficients, linear
+from .gains import Coefficients, coefficients, linear
 from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
 from .reading import exact_keys, listing
@@ -240,16 +240,6 @@ def _make_forms(cls):
     return [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
 
 
-class _Coef:
-    """`Coefficients` in slots: a table row's, kept per class."""
-
-    __slots__ = GAIN_NAMES
-
-    def __init__(self, *values):
-        for g, v in zip(GAIN_NAMES, values):
-            setattr(self, g, v)
-
-
 def _facts(node, W, classes):
     """Return the class obligations of a node's class, its coefficients and the gain not c·r.
 
@@ -263,7 +253,7 @@ def _facts(node, W, classes):
     if forms:
         d = math.lcm(*(v.denominator for v in node.values))
         nums = [v.numerator * (d // v.denominator) for v in node.values]
-        coef, bad = _Coef(*(_coefficient(forms[1][g], nums, d) for g in GAIN_NAMES)), None
+        coef, bad = Coefficients(*(_coefficient(forms[1][g], nums, d) for g in GAIN_NAMES)), None
     else:
         cls = node.cls
         coef, bad = coefficients(cls)

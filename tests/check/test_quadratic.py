@@ -1,5 +1,6 @@
 """The kernel's quadratic-V prover: exact LDLᵀ, vertex maxima, gains."""
 
+import dataclasses
 from fractions import Fraction as F
 from itertools import product
 
@@ -129,7 +130,7 @@ def test_road_traffic_class_with_P_one_proves_the_case_study_gains():
                       (dict(gamma_hat=F(99, 100)), "gamma_hat"), (dict(ell=F(99, 100)), "ell"),
                       (dict(psi_lower=F(101, 100)), "psi_lower"), (dict(kappa=F(-17, 30)), "kappa"),
                       (dict(psi_lower=0), "psi_lower")):
-        got = verdicts(prove(cls, mat([[1]]), coef(**{**good.__dict__, **lie})))
+        got = verdicts(prove(cls, mat([[1]]), coef(**{**dataclasses.asdict(good), **lie})))
         assert [g for g, h in got.items() if not h] == [gain], lie
     rho_w = [o for o in prove(cls, mat([[1]]), good) if o.id.endswith("rho_w")][0]
     assert rho_w.values["rho_w needs"] == F(3, 10)
@@ -143,9 +144,9 @@ def test_quadratic_V_proves_kappa_one_half_where_inf_norm_needs_one():
     P = mat([[1, 0], [0, 4]])   # k^2 P - A^T P A = diag(k^2, 4k^2 - 1)
     good = coef(kappa=F(1, 2), psi_upper=F(9, 4), gamma_hat=F(9, 4), rho_w=0, rho_u=0)
     assert all(verdicts(prove(cls, P, good)).values())
-    assert verdicts(prove(cls, P, coef(**{**good.__dict__, "kappa": F(49, 100)})))["kappa"] is False
+    assert verdicts(prove(cls, P, coef(**{**dataclasses.asdict(good), "kappa": F(49, 100)})))["kappa"] is False
     # psi_upper^2 >= max v^T P v = 5
-    assert verdicts(prove(cls, P, coef(**{**good.__dict__, "psi_upper": F(2)})))["psi_upper"] is False
+    assert verdicts(prove(cls, P, coef(**{**dataclasses.asdict(good), "psi_upper": F(2)})))["psi_upper"] is False
     ob = [o for o in prove(cls, P, good) if o.id.endswith("psi_upper")][0]
     assert ob.values["psi_upper needs"] ** 2 >= 5 > (ob.values["psi_upper needs"] - F(1, 10 ** 6)) ** 2
 
