@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
+from itertools import chain
 
 from . import expr, interval, lyapunov
 from .controller import internal_box
@@ -279,11 +280,6 @@ def _facts(node, W, classes):
                       psi_upper=coef.psi_upper, classes=classes)], coef, None
 
 
-def _wbox(boxes, name):
-    w = boxes.get(name)   # an error if an in-neighbour's h is undefined on its state set
-    return None if isinstance(w, ZeroDivisionError) else w
-
-
 def _alpha_inv(cls):
     """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0)."""
     psi, ell = linear(cls.gains["psi_lower"]), linear(cls.gains["ell"])
@@ -377,15 +373,8 @@ def _accuracy(alphas, params):
                **{f"class {n}": alphas[n] * params.precision for n in shown})
 
 
-def _small_gain(scc, lam, sigma, pairs=(), facts=None, alphas=None, quotient=None):
-    """Return the obligation (26) of one SCC over its inside edges `pairs`."""
-    st = _sg_start(scc, lam, sigma)
-    for i, j in pairs if isinstance(st, list) else ():
-        st = _edge_gain(st, i, j, facts, quotient) or st
-    return _sg_end(st)
-
-
 def _sg_end(st):
+    """Return the obligation (26) of an SCC once its inside edges are seen."""
     return st if isinstance(st, Obligation) else _ob(
         "small_gain", st[0], True, edges=st[4], **{"lambda": st[1], **st[3]})
 
@@ -500,13 +489,13 @@ def _listing(obs, every):
             cut[o.kind] = key(near[-1])
     kept += [e[2] for near in tight.values() for e in sorted(near, key=key)[:TIGHT]]
     order = list(KINDS)
-    out = Listing(sorted(kept, key=lambda o: (order.index(o.kind) if o.kind in KINDS
-                                              else len(order), o.id)))
+    out = Listing(sorted(kept, key=lambda o: (order.index(o.kind), o.id) if o.kind in KINDS
+                         else (len(order), "")))   # others (optimality's) in their own order
     out.counts = counts
     return out
 
 
-def discharge(payload, quotient, params=None):
+def discharge(payload, quotient, params=None, more=()):
     """Discharge every obligation of a payload on its quotient.
 
     Parameters
@@ -517,6 +506,8 @@ def discharge(payload, quotient, params=None):
         The quotient of its embedded network.
     params : Parameters, optional
         The payload's parameters, if already read.
+    more : iterable of Obligation
+        Further obligations to list and count with these (optimality's).
 
     Returns
     -------
@@ -531,7 +522,7 @@ def discharge(payload, quotient, params=None):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    return _listing(_obligations(params, quotient), len(quotient.nodes) <= LIST_ALL)
+    return _listing(chain(_obligations(params, quotient), more), len(quotient.nodes) <= LIST_ALL)
 
 
 def _obligations(params, quotient):
@@ -541,7 +532,8 @@ def _obligations(params, quotient):
         nd = quotient.nodes[node]
         name = _label(nd)
         if name not in facts:   # the class obligations, once per (bound) class
-            obs, coef, bad = _facts(nd, _wbox(boxes, name), classes)
+            w = boxes[name]   # an error if an in-neighbour's h is undefined on its state set
+            obs, coef, bad = _facts(nd, None if isinstance(w, ZeroDivisionError) else w, classes)
             yield from obs
             facts[name] = (coef, bad, _alpha_inv(nd.cls) if coef is None else
                            coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else

@@ -74,8 +74,7 @@ class Verdict:
     @property
     def counts(self):
         """Return kind -> how many obligations were checked (listed or not)."""
-        return getattr(self.obligations, "counts", None) or {
-            k: sum(o.kind == k for o in self.obligations) for k in {o.kind for o in self.obligations}}
+        return getattr(self.obligations, "counts", {})
 
     @property
     def failed(self):
@@ -246,9 +245,6 @@ def _discharge(payload, data, beside):
     params = obligations.read_parameters(tables.merge_parameters(
         payload, network, quotient, beside or data) if "parameters_table" in payload else payload,
         quotient)
-    obs = obligations.discharge(payload, quotient, params)
-    if "optimality" in payload:
-        more = tuple(optimality.check_optimality(payload, quotient, params))
-        obs, counts = obligations.Listing(obs + more), obs.counts
-        obs.counts = {**counts, **{o.kind: sum(m.kind == o.kind for m in more) for o in more}}
+    more = optimality.check_optimality(payload, quotient, params) if "optimality" in payload else ()
+    obs = obligations.discharge(payload, quotient, params, more)
     return obs, tuple(problems), network, quotient, params

@@ -484,7 +484,7 @@ def test_an_scc_without_internal_edges_names_no_tightest_edge():
     from fractions import Fraction
 
     from certify.check import obligations
-    ob = obligations._small_gain(("n",), Fraction(1, 2), {"n": Fraction(1)}, [], {}, {}, None)
+    ob = obligations._sg_end(obligations._sg_start(("n",), Fraction(1, 2), {"n": Fraction(1)}))
     assert ob.holds is True and detail(ob) == (
         "lambda = 1/2 in (0, 1), sigma > 0, 0 edges with gamma_ij*sigma_j <= lambda*sigma_i, "
         "gamma_ij = rho_w/((1-kappa)*alpha_j)")

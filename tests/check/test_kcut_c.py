@@ -1,0 +1,32 @@
+"""Kernel cuts (kcut-c): what moved keeps refusing what it refused."""
+
+import copy
+
+import pytest
+
+from certify import api
+from certify.check import verify
+from tests.helpers import ROOT, SIGNER_PUB, build
+
+
+@pytest.fixture(scope="module")
+def optimal_payload():
+    net = api.load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
+    return api.optimize(net, "precision", eta_x="1/10")
+
+
+def test_optimality_obligations_are_listed_and_counted_with_the_others(optimal_payload):
+    v = verify.check_certificate(build.sign(optimal_payload), SIGNER_PUB)
+    assert v.valid
+    assert [o.id for o in v.obligations][-3:] == [
+        "optimality:design", "optimality:dual", "optimality:bound"]
+    assert v.counts["optimality"] == 3 and v.counts["small_gain"] >= 1
+    assert sum(v.counts.values()) == len(v.obligations)
+
+
+def test_a_claimed_value_below_the_optimum_makes_the_verdict_invalid(optimal_payload):
+    p = copy.deepcopy(optimal_payload)
+    p["optimality"]["value"] = "1/2"
+    v = verify.check_certificate(build.sign(p), SIGNER_PUB)
+    assert not v.valid and {o.id for o in v.failed} >= {"optimality:design"}
+    assert v.counts["optimality"] == 3
