@@ -132,7 +132,9 @@ def prove(cls, P, c, W=None):
     ----------
     cls : certify.check.network.SubsystemClass
     P : tuple of tuple of Fraction
-        Symmetric, one row and column per state, in ``cls.states`` order.
+        Symmetric, one row and column per state, in ``cls.states`` order
+        (as `certify.check.lyapunov.read_lyapunov` reads it: it refuses
+        any other P).
     c : certify.check.gains.Coefficients
         The slopes of the gains c·r.
     W : tuple of (Fraction, Fraction), optional
@@ -143,16 +145,8 @@ def prove(cls, P, c, W=None):
     list of Obligation
         One per gain, ids ``gains_dominate_dynamics:<class>.<gain>``.
     """
-    n, bad = len(cls.states), None
-    if max(n, len(cls.inputs), len(cls.internal)) > MAX_DIM:
+    if max(len(cls.states), len(cls.inputs), len(cls.internal)) > MAX_DIM:
         bad = f"more than {MAX_DIM} states, inputs or internal inputs for a quadratic V"
-    elif not isinstance(P, (tuple, list)) or len(P) != n or any(
-            not isinstance(r, (tuple, list)) or len(r) != n for r in P) or any(
-            not isinstance(x, Fraction) for r in P for x in r):
-        bad = f"P must be {n} x {n} rationals, one row and column per state"
-    elif any(P[i][j] != P[j][i] for i in range(n) for j in range(i)):
-        bad = "P is not symmetric"
-    if bad:
         return [_ob(cls, g, False, bad) for g in _GAINS]
     P, g = [list(r) for r in P], c.psi_lower
     obs = [_psd(cls, "psi_lower", g, [[x - (g * g if i == j else 0) for j, x in enumerate(r)]

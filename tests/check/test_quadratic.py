@@ -7,6 +7,7 @@ from itertools import product
 import pytest
 from hypothesis import example, given, strategies as st
 
+from certify.check.errors import SpecError
 from certify.check.gains import Coefficients
 from certify.check.network import load_network
 from certify.check.quadratic import MAX_DIM, prove, psd, root_up, vertex_max
@@ -14,7 +15,7 @@ from certify.check.quadratic import MAX_DIM, prove, psd, root_up, vertex_max
 ONE = {g: "r" for g in ("psi_lower", "psi_upper", "kappa", "rho_w", "rho_u", "gamma_hat", "ell")}
 
 
-def make_class(dynamics, outputs=None, inputs=(), internal=()):
+def make_class(dynamics, outputs=None, inputs=(), internal=(), lyapunov="inf_norm"):
     """Build a SubsystemClass through the kernel's loader (V = inf_norm there)."""
     states = list(dynamics)
     outputs = outputs or {"y": states[0]}
@@ -22,8 +23,8 @@ def make_class(dynamics, outputs=None, inputs=(), internal=()):
            "outputs": list(outputs), "dynamics": dynamics, "output_map": outputs,
            "state_set": {s: [-1, 1] for s in states},
            "input_set": {u: [-1, 1] for u in inputs},
-           "safe_set": {s: [-1, 1] for s in states}, "lyapunov": "inf_norm", "gains": ONE}
-    src = {**raw, "states": ["s"], "inputs": [], "internal": [], "outputs": ["y"],
+           "safe_set": {s: [-1, 1] for s in states}, "lyapunov": lyapunov, "gains": ONE}
+    src = {**raw, "lyapunov": "inf_norm", "states": ["s"], "inputs": [], "internal": [], "outputs": ["y"],
            "dynamics": {"s": "s/2"}, "output_map": {"y": "s"}, "state_set": {"s": [-1, 1]},
            "input_set": {}, "safe_set": {"s": [-1, 1]}}
     nodes = {f"s{k}": {"class": "src", "neighbours": []} for k in range(len(internal))}
@@ -158,12 +159,18 @@ def test_a_changed_entry_of_P_is_refused():
     assert got["kappa"] is False and got["psi_lower"] is True
     got = verdicts(prove(cls, mat([[F(99, 100), 0], [0, 4]]), good))   # P - I not PSD
     assert got["psi_lower"] is False
-    asym = prove(cls, mat([[1, F(1, 10)], [0, 4]]), good)
-    assert all(o.holds is False and o.reason == "P is not symmetric" for o in asym)
-    wrong = prove(cls, mat([[1]]), good)
-    assert all(o.holds is False and "2 x 2" in o.reason for o in wrong)
-    for junk in (((1.0, 0.0), (0.0, 4.0)), None, (F(1), F(4)), ((F(1),), (F(4),))):
-        assert all(o.holds is False and "2 x 2" in o.reason for o in prove(cls, junk, good))
+
+
+@pytest.mark.parametrize("P", [[["1", "1/10"], ["0", "4"]], [["1"]], [["1", "0"]],
+                               [["1", "0"], ["0", "4"], ["0", "0"]], [["1"], ["4"]], "1",
+                               [[1.0, 0.0], [0.0, 4.0]], [["1", "0"], ["0", "x"]]])
+def test_a_P_not_symmetric_of_rationals_one_row_and_column_per_state_is_refused_on_reading(P):
+    # quadratic.prove gets its P from lyapunov.read_lyapunov, which refuses these.
+    with pytest.raises(SpecError) as err:
+        make_class(NILPOTENT, lyapunov={"kind": "quadratic", "P": P})
+    assert err.value.key == "classes.c.lyapunov.P"
+    cls = make_class(NILPOTENT, lyapunov={"kind": "quadratic", "P": [["1", "0"], ["0", "4"]]})
+    assert cls.lyapunov["P"] == mat([[1, 0], [0, 4]])
 
 
 def test_nonaffine_dynamics_refuse_kappa_and_rho_but_prove_psi():
