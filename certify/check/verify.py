@@ -217,34 +217,31 @@ def _check(payload, data=None, beside=None):
     on = gc.isenabled()
     gc.disable()   # millions of acyclic objects: a collector pass per allocation burst is O(n)
     try:
-        return _discharge(payload, data, beside)
+        _shape(payload)
+        try:
+            network = load_network(payload["network"], base=data, signed=True)
+            quotient = network.quotient()
+            bare = [c for c in network.classes.values() if c.gains is None]
+            if bare:   # a spec may omit gains (certify derives them); a certificate carries them
+                raise FormatError("a certificate must carry every class's gains",
+                                  key=f"classes.{bare[0].name}.gains", fix="design it again")
+        except CertifyError as err:
+            raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
+                              fix=err.fix, file=err.file) from None
+        problems = []
+        claimed = payload["network_sha256"]
+        actual = envelope.sha256_hex(envelope.canonical_json(payload["network"]))
+        if claimed != actual:
+            problems.append(f"network_sha256 is {claimed[:16]}... but the embedded network "
+                            f"hashes to {actual[:16]}...")
+        # the table's text is read into exact numbers, then dropped before the obligations
+        params = obligations.read_parameters(tables.merge_parameters(
+            payload, network, quotient, beside or data) if "parameters_table" in payload
+            else payload, quotient)
+        more = optimality.check_optimality(payload, quotient, params) \
+            if "optimality" in payload else ()
+        obs = obligations.discharge(payload, quotient, params, more)
+        return obs, tuple(problems), network, quotient, params
     finally:
         if on:
             gc.enable()
-
-
-def _discharge(payload, data, beside):
-    _shape(payload)
-    try:
-        network = load_network(payload["network"], base=data, signed=True)
-        quotient = network.quotient()
-        bare = [c for c in network.classes.values() if c.gains is None]
-        if bare:   # a spec may omit gains (certify derives them); a certificate carries them
-            raise FormatError("a certificate must carry every class's gains",
-                              key=f"classes.{bare[0].name}.gains", fix="design it again")
-    except CertifyError as err:
-        raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
-                          fix=err.fix, file=err.file) from None
-    problems = []
-    claimed = payload["network_sha256"]
-    actual = envelope.sha256_hex(envelope.canonical_json(payload["network"]))
-    if claimed != actual:
-        problems.append(f"network_sha256 is {claimed[:16]}... but the embedded network "
-                        f"hashes to {actual[:16]}...")
-    # the table's text is read into exact numbers, then dropped before the obligations
-    params = obligations.read_parameters(tables.merge_parameters(
-        payload, network, quotient, beside or data) if "parameters_table" in payload else payload,
-        quotient)
-    more = optimality.check_optimality(payload, quotient, params) if "optimality" in payload else ()
-    obs = obligations.discharge(payload, quotient, params, more)
-    return obs, tuple(problems), network, quotient, params
