@@ -30,7 +30,7 @@ from fractions import Fraction
 from . import gains
 from .errors import FormatError
 from .obligations import Obligation, read_nodes, state_span
-from .rational import read_rational, write_rational
+from .rational import read_rational
 
 __all__ = ["Row", "LinearProgram", "OBJECTIVES", "WHAT", "coefficients",
            "state_span", "cell_counts", "cell_factors", "build_lp", "reduced_costs", "dual_bound",
@@ -232,26 +232,21 @@ def cells_bound(quotient, counts, lp, y, roots):
     return total, ""
 
 
-def _design_point(nodes, precision, quotient, objective):
-    """Map the certificate's parameters onto the LP's variables."""
-    x, fixed = {}, "fixed_" if objective == "precision" else ""
+def _design_point(nodes, precision):
+    """Map the certificate's parameters onto the LP's variables (and more)."""
+    x = {"varpi": precision, "t": min((e["eta_x"] for e in nodes.values()), default=_ZERO)}
     for n, e in nodes.items():
-        x.update({f"varpi:{n}": e["varpi"], f"vartheta:{n}": e["vartheta"],
-                  f"fixed_eta_u:{n}": e["eta_u"], f"{fixed}eta_x:{n}": e["eta_x"]})
+        x.update({f"varpi:{n}": e["varpi"], f"vartheta:{n}": e["vartheta"], f"eta_x:{n}": e["eta_x"]})
         x.update((f"phi:{n}<-{j}", v) for j, v in e["phi"].items())
-    if objective == "precision":
-        x["varpi"] = precision
-    if objective == "grid":
-        x["t"] = min(x[f"eta_x:{n}"] for n in quotient.nodes)
     return x
 
 
-def _feasible(lp, x, quotient):
+def _feasible(lp, nodes, x, quotient):
     """Return the first violated condition of the LP at x, or ''."""
     for n in quotient.nodes:
         for name, fixed in (("eta_u", lp.eta_u), ("eta_x", lp.eta_x)):
-            if fixed and x[f"fixed_{name}:{n}"] != fixed[n]:
-                return f"{name} of {n} is {x[f'fixed_{name}:{n}']}, the LP fixes {fixed[n]}"
+            if fixed and nodes[n][name] != fixed[n]:
+                return f"{name} of {n} is {nodes[n][name]}, the LP fixes {fixed[n]}"
         if lp.eta_x and not _ZERO < lp.eta_x[n] <= state_span(quotient.nodes[n].cls):
             return f"eta_x of {n} is outside (0, span(X)]"
     for v in lp.variables:
@@ -314,22 +309,21 @@ def check_optimality(payload, quotient, params=None):
     fixed = {"objective": objective}   # what explain.py words the verdicts by
     for name, default in (("eta_u", "0"), (given_name, None)):
         fixed[name] = read_rational(opt.get(name, default), key=f"optimality.{name}")
-    eta_x, precision = fixed.get("eta_x"), fixed.get("precision")
-    lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=fixed["eta_u"], precision=precision)
+    precision = fixed.get("precision")
+    lp = build_lp(quotient, objective, **{k: v for k, v in fixed.items() if k != "objective"})
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
     claimed = fixed["claimed"] = read_rational(opt.get("value"), key="optimality.value")
     nodes = params.nodes if params else read_nodes(payload.get("parameters"), quotient,
                                                    ("eta_x_max",))
     given = params.precision if params else read_rational(payload.get("precision"), key="precision")
-    x = _design_point(nodes, given, quotient, objective)
-    counts = cell_counts(quotient, payload.get("network", {}))
-    etas = {n: x.get(f"eta_x:{n}") for n in quotient.nodes}
+    x, counts = _design_point(nodes, given), cell_counts(quotient, payload.get("network", {}))
+    etas = {n: e["eta_x"] for n, e in nodes.items()}
     value = x["varpi"] if objective == "precision" else x["t"] if objective == "grid" else \
         cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
-    why = _feasible(lp, x, quotient)
+    why = _feasible(lp, nodes, x, quotient)
     if not why and precision is not None and given != precision:
-        why = f"the payload's precision is not the optimality's {write_rational(precision)}"
+        why = f"the payload's precision is not the optimality's {precision}"
     if not why and value != claimed:
         why = f"the design's {WHAT[objective]} is {value}, the certificate claims {claimed}"
     out = [_ob("design", not why, why, value=value, **fixed)]

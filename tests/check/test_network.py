@@ -956,7 +956,7 @@ def test_a_design_exactly_on_its_constraints_is_feasible():
     assert _check(PRECISION)["optimality:design"][0] is True
     lp = opt.build_lp(TWO, "precision", eta_x=F(1, 10), eta_u=F(1, 10))
     classes = opt.read_nodes(copy.deepcopy(PRECISION)["parameters"], TWO, ("eta_x_max",))
-    x = opt._design_point(classes, F(6, 5), TWO, "precision")
+    x = opt._design_point(classes, F(6, 5))
     assert [sum((a * x.get(v, 0) for v, a in r.coeffs), F(0)) - r.rhs for r in lp.rows] == [
         0, 0, 0, 0, F(-1, 5), 0]
 
