@@ -209,15 +209,11 @@ def _coefficient(form, nums, d):
         Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
 
 
-_FORMS = {}
-
-
-def _forms(cls):
-    """Return a parametric class's forms, or None where binding is needed."""
-    hit = _FORMS.get(id(cls))
-    if hit is None or hit[0] is not cls:   # classes are unhashable: by identity
-        hit = _FORMS[id(cls)] = (cls, cls.parameters and _make_forms(cls))
-    return hit[1]
+def _forms(cls, cache):
+    """Return a parametric class's forms, or None where binding is needed (once per class)."""
+    if cls.name not in cache:   # class names are unique in a network
+        cache[cls.name] = cls.parameters and _make_forms(cls)
+    return cache[cls.name]
 
 
 def _make_forms(cls):
@@ -241,7 +237,7 @@ def _make_forms(cls):
     return [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
 
 
-def _facts(node, W, classes):
+def _facts(node, W, classes, cache):
     """Return the class obligations of a node's class, its coefficients and the gain not c·r.
 
     A parametric class whose trees are `_form`s is evaluated per row; it
@@ -250,7 +246,7 @@ def _facts(node, W, classes):
     bound of each is its absolute value.
     """
     name, cls = node.label or node.base.name, node.base
-    forms = node.values and _forms(cls)
+    forms = node.values and _forms(cls, cache)
     if forms:
         d = math.lcm(*(v.denominator for v in node.values))
         nums = [v.numerator * (d // v.denominator) for v in node.values]
@@ -416,11 +412,12 @@ def _label(node):
     return node.label or node.base.name
 
 
-def _boxes(quotient):
+def _boxes(quotient, cache):
     """Return {class: W} as `interval.internal_boxes`, binding no table row.
 
     A parametric class proven by its forms needs only to know that W
-    exists (True): its derivatives do not depend on W.
+    exists (True): its derivatives do not depend on W. W is None where
+    an in-neighbour's output map is undefined on its state set.
     """
     out, ranges, plain = {}, {}, {}
 
@@ -437,14 +434,14 @@ def _boxes(quotient):
         return ranges[key]
     for name, node in quotient.nodes.items():
         c = _label(node)
-        if isinstance(out.get(c), ZeroDivisionError):
+        if c in out and out[c] is None:   # an in-neighbour's h is undefined on its state set
             continue
         try:
             ivs = interval.slot_hulls(quotient, name, image)
-        except ZeroDivisionError as err:
-            out[c] = err
+        except ZeroDivisionError:
+            out[c] = None
             continue
-        out[c] = True if node.values and _forms(node.base) else tuple(ivs) if c not in out \
+        out[c] = True if node.values and _forms(node.base, cache) else tuple(ivs) if c not in out \
             else tuple((min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(out[c], ivs))
     return out
 
@@ -526,14 +523,13 @@ def discharge(payload, quotient, params=None, more=()):
 
 
 def _obligations(params, quotient):
-    facts, boxes = {}, _boxes(quotient)
+    facts, boxes = {}, _boxes(quotient, cache := {})
     classes = len({_label(n) for n in quotient.nodes.values()})
     for node, p in params.nodes.items():
         nd = quotient.nodes[node]
         name = _label(nd)
         if name not in facts:   # the class obligations, once per (bound) class
-            w = boxes[name]   # an error if an in-neighbour's h is undefined on its state set
-            obs, coef, bad = _facts(nd, None if isinstance(w, ZeroDivisionError) else w, classes)
+            obs, coef, bad = _facts(nd, boxes[name], classes, cache)
             yield from obs
             facts[name] = (coef, bad, _alpha_inv(nd.cls) if coef is None else
                            coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else

@@ -30,3 +30,14 @@ def test_a_claimed_value_below_the_optimum_makes_the_verdict_invalid(optimal_pay
     v = verify.check_certificate(build.sign(p), SIGNER_PUB)
     assert not v.valid and {o.id for o in v.failed} >= {"optimality:design"}
     assert v.counts["optimality"] == 3
+
+
+def test_an_in_neighbour_output_map_undefined_on_its_states_leaves_w_unknown():
+    # _boxes marks W None for every class fed by such an in-neighbour; (16)-(18) then fails.
+    p = build.case_study_payload()
+    p["network"]["classes"]["odd"]["output_map"]["y"] = "x/(x - 20)"
+    p["network_sha256"] = build.network_sha256(p["network"])
+    v = verify.check_certificate(build.sign(p), SIGNER_PUB)
+    unknown = [o for o in v.obligations if o.reason.startswith("W is unknown")]
+    assert not v.valid and unknown
+    assert all(o.kind == "gains_dominate_dynamics" and o.holds is False for o in unknown)

@@ -36,7 +36,7 @@ def _all(payload, quotient):
 
 def test_forms_exist_for_the_building_classes(building):
     net, _ = building
-    assert all(obligations._forms(c) for c in net.classes.values())
+    assert all(obligations._forms(c, {}) for c in net.classes.values())
 
 
 @pytest.mark.parametrize("edit", [None, "kappa", "rho_w"])
@@ -47,10 +47,9 @@ def test_forms_and_binding_agree(building, monkeypatch, edit):
         cls = net.classes["room6"]
         gains = dict(cls.gains, **{edit: ("mul", ("num", F(1, 100)), ("var", "r"))})
         object.__setattr__(cls, "gains", gains)
-        obligations._FORMS.clear()   # the class changed in place: drop what was read of it
         network._BOUND.clear()
     fast = _all(payload, q)
-    monkeypatch.setattr(obligations, "_forms", lambda cls: None)
+    monkeypatch.setattr(obligations, "_forms", lambda cls, cache: None)
     slow = _all(payload, q)
     assert fast == slow
     holds = {h for h, _, _ in fast.values()}
