@@ -139,18 +139,16 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
                                         f"vartheta:{i}": -_ONE}, _ZERO, "(14)")
     for n, node in quotient.nodes.items():
         c = coef[n]
-        # (19): γ̂ η^x_i ≤ (1 − κ) ϖ_i − ρ_w ϑ_i − ρ_u η^u_i.
-        terms = {f"varpi:{n}": c.kappa - 1, f"vartheta:{n}": c.rho_w}
-        if not fixed:
-            terms[f"eta_x:{n}"] = c.gamma_hat
-        row(f"quantization:{n}", terms,
+        # (19): γ̂ η^x_i ≤ (1 − κ) ϖ_i − ρ_w ϑ_i − ρ_u η^u_i (η^x_i a number if fixed).
+        row(f"quantization:{n}", {f"varpi:{n}": c.kappa - 1, f"vartheta:{n}": c.rho_w,
+                                  f"eta_x:{n}": _ZERO if fixed else c.gamma_hat},
             -c.rho_u * fixed_u[n] - (c.gamma_hat * eta_x if fixed else 0), "(19)")
-        # (13): ϖ_i ≤ ϖ.
-        if fixed:
-            row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE, "varpi": -_ONE}, _ZERO, "(13)")
-            continue
-        row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE}, precision, "(13)")
-        row(f"grid_span:{n}", {f"eta_x:{n}": _ONE}, state_span(node.cls), "Def. symbolic model")
+        # (13): ϖ_i ≤ ϖ, the variable or the given number.
+        row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE, "varpi": -_ONE if fixed else _ZERO},
+            _ZERO if fixed else precision, "(13)")
+        if not fixed:
+            row(f"grid_span:{n}", {f"eta_x:{n}": _ONE}, state_span(node.cls),
+                "Def. symbolic model")
         if objective == "grid":
             row(f"min_grid:{n}", {"t": _ONE, f"eta_x:{n}": -_ONE}, _ZERO, "t ≤ η^x_i")
     goal = {"varpi": _ONE} if fixed else {"t": -_ONE} if objective == "grid" else {}
