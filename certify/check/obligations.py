@@ -191,7 +191,7 @@ def _form(t, names, params):
         out = {}
         for (v, p), c in ({} if b is None else a).items():
             for (w, q), d in b.items():
-                if v and w or p and q and (v or w):
+                if v and w or (v or w) and (p and q or "?" in (p, q)):   # not c·v·p
                     return None
                 m = (v or w, "?" if p and q else p or q)   # "?": a constant we never need
                 out[m] = out.get(m, 0) + c * d
@@ -221,8 +221,7 @@ def _make_forms(cls):
     rows = [(x, _form(t, names, par)) for x, t in zip(cls.states, cls.dynamics)] + \
         [(o, _form(t, cls.states, par)) for o, t in zip(cls.outputs, cls.output_map)]
     gains = {g: _form(t, ("r",), par) for g, t in cls.gains.items()}
-    if cls.lyapunov != INF_NORM or any(f is None or any(p == "?" and v for v, p in f)
-                                       for _, f in rows) or \
+    if cls.lyapunov != INF_NORM or any(f is None for _, f in rows) or \
             any(not f or any(v is None for v, _ in f) for f in gains.values()):
         return None
 
@@ -523,7 +522,7 @@ def discharge(payload, quotient, params=None, more=()):
 
 
 def _obligations(params, quotient):
-    facts, boxes = {}, _boxes(quotient, cache := {})
+    facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {})
     classes = len({_label(n) for n in quotient.nodes.values()})
     for node, p in params.nodes.items():
         nd = quotient.nodes[node]
@@ -534,7 +533,8 @@ def _obligations(params, quotient):
             facts[name] = (coef, bad, _alpha_inv(nd.cls) if coef is None else
                            coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else
                            None, coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
-        coef, bad = facts[name][:2]
+        coef, bad, aj = facts[name][:3]
+        inverses[node] = None if aj is None else aj * p["varpi"]   # α̲⁻¹(ϖ_j) of each source j
         yield _grid_span(node, nd, p, quotient)
         yield _quantization(node, coef, p) if coef else \
             _ob("quantization", node, False, NOT_LINEAR, gain=bad)
@@ -553,14 +553,11 @@ def _obligations(params, quotient):
     for scc in claimed:
         if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
-    last, inverses = None, {}
+    last = None
     for e in quotient.edges:   # sorted by target, source: each pair once
         if (e.target, e.source) == last:
             continue
         i, j = last = e.target, e.source
-        if j not in inverses:
-            aj = facts[_label(quotient.nodes[j])][2]
-            inverses[j] = None if aj is None else aj * params.nodes[j]["varpi"]
         yield _compositional(i, j, inverses[j], params.nodes[i])
         st = state.get(scc_of[i])
         if isinstance(st, list) and scc_of[j] == scc_of[i]:

@@ -61,9 +61,13 @@ def test_form_refuses_what_it_cannot_evaluate():
     x, a, b = ("var", "x"), ("var", "a"), ("var", "b")
     assert obligations._form(("mul", a, x), ("x",), ("a",)) == {("x", "a"): 1}
     assert obligations._form(("mul", x, x), ("x",), ()) is None          # not affine
-    # a*b*x: its coefficient is not affine in the parameters, which _forms refuses
-    assert obligations._form(("mul", ("mul", a, b), x), ("x",), ("a", "b")) == {("x", "?"): 1}
+    # a*b*x: its coefficient is not affine in the parameters; a*b alone is a constant
+    assert obligations._form(("mul", ("mul", a, b), x), ("x",), ("a", "b")) is None
+    assert obligations._form(("mul", x, ("mul", a, b)), ("x",), ("a", "b")) is None
+    assert obligations._form(("mul", ("mul", a, x), b), ("x",), ("a", "b")) is None
     assert obligations._form(("mul", a, b), ("x",), ("a", "b")) == {(None, "?"): 1}
+    assert obligations._form(("add", ("mul", a, b), x), ("x",), ("a", "b")) == {
+        (None, "?"): 1, ("x", None): 1}
     assert obligations._form(("div", x, a), ("x",), ("a",)) is None     # by a parameter
     assert obligations._form(("div", x, ("num", F(2))), ("x",), ()) == {("x", None): F(1, 2)}
     assert obligations._form(("call", "abs", (x,)), ("x",), ()) is None
