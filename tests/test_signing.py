@@ -49,8 +49,7 @@ def test_sign_payload_is_canonical_deterministic_and_verifies(tmp_path):
     public = envelope.load_public_key(pub.read_bytes())
     assert envelope.verify(public, parsed)
     assert env["signatures"][0]["keyid"] == envelope.keyid(public)
-    tampered = envelope.Envelope(parsed.payload_type, parsed.payload.replace(b"1/10", b"1/5 "),
-                                 parsed.signatures)
+    tampered = envelope.Envelope(parsed.payload.replace(b"1/10", b"1/5 "), parsed.signatures)
     assert not envelope.verify(public, tampered)
 
 

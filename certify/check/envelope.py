@@ -55,9 +55,8 @@ _SAFE_INT = (1 << 53) - 1   # the safe integers of IEEE doubles
 
 @dataclass(frozen=True)
 class Envelope:
-    """A parsed DSSE envelope, not yet verified."""
+    """A parsed DSSE envelope of type `PAYLOAD_TYPE`, not yet verified."""
 
-    payload_type: str
     payload: bytes
     signatures: tuple      # (keyid or None, signature bytes)
 
@@ -178,7 +177,7 @@ def read_envelope(data):
         if kid is not None and not isinstance(kid, str):
             raise FormatError("keyid must be a string", key=f"{key}.keyid")
         out.append((kid, _b64(s["sig"], f"{key}.sig")))
-    return Envelope(env["payloadType"], _b64(env["payload"], "payload"), tuple(out))
+    return Envelope(_b64(env["payload"], "payload"), tuple(out))
 
 
 def load_public_key(pem):
@@ -209,7 +208,7 @@ def keyid(public_key):
 def verify(public_key, envelope):
     """Return whether any signature verifies; the keyid decides nothing."""
     from cryptography.exceptions import InvalidSignature
-    message = pae(envelope.payload_type, envelope.payload)
+    message = pae(PAYLOAD_TYPE, envelope.payload)
     for _, sig in envelope.signatures:
         try:
             public_key.verify(sig, message)
