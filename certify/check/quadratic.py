@@ -96,8 +96,9 @@ def root_up(x):
     return Fraction(r + (r * r != p * q), q)
 
 
-def _gram(P, X):
-    """Return XᵀPX."""
+def _gram(P, rows, names):
+    """Return XᵀPX, X the coefficients of `names` in the affine forms `rows`."""
+    X = [[row[0][n] for n in names] for row in rows]
     PX = [[sum(map(mul, r, c), Fraction(0)) for c in zip(*X)] for r in P]
     return [[sum(map(mul, r, c), Fraction(0)) for c in zip(*PX)] for r in zip(*X)]
 
@@ -119,10 +120,6 @@ def _psd(cls, name, c, M):
 def _ob(cls, gain, holds, reason="", **values):
     return obligations.Obligation(f"{KIND}:{cls.name}.{gain}", KIND, obligations.KINDS[KIND], holds,
                                   reason, values)
-
-
-def _matrix(rows, names):
-    return [[row[0][n] for n in names] for row in rows]
 
 
 def prove(cls, P, c, W=None):
@@ -159,11 +156,11 @@ def prove(cls, P, c, W=None):
         why = "dynamics not affine in (x, u, w): a quadratic V needs x+ = Ax + Bu + Ew + e"
         obs += [_ob(cls, name, False, why) for name in ("kappa", "rho_w", "rho_u")]
     else:
-        AtPA, k = _gram(P, _matrix(rows, cls.states)), c.kappa
+        AtPA, k = _gram(P, rows, cls.states), c.kappa
         obs.append(_psd(cls, "kappa", k, [[k * k * p - a for p, a in zip(rp, ra)]
                                           for rp, ra in zip(P, AtPA)]))
         for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs)):
-            m = vertex_max(_gram(P, _matrix(rows, names)))
+            m = vertex_max(_gram(P, rows, names))
             obs.append(_root(cls, name, getattr(c, name), m))
     out = [expr.affine(t, cls.states) for t in cls.output_map]
     if None in out:
