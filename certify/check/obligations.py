@@ -100,18 +100,16 @@ def read_nodes(value, quotient, optional=()):
     sources, nodes, seen = quotient.in_neighbours(), {}, {}
 
     def num(text, key):   # a million rows repeat few numbers: share one Fraction each
-        if not isinstance(text, str) or text not in seen:
-            return seen.setdefault(text, read_rational(text, key=key)) if isinstance(text, str) \
-                else read_rational(text, key=key)
-        return seen[text]
+        if isinstance(text, str) and text not in seen:
+            seen[text] = read_rational(text, key=key)
+        return seen[text] if isinstance(text, str) else read_rational(text, key=key)
     for node, raw in _keys(value, "parameters", quotient.nodes).items():
         key = f"parameters.{node}"
         raw = exact_keys(raw, key, _CLASS_KEYS - set(optional), optional, error=FormatError,
                          fix=f"give exactly {sorted(_CLASS_KEYS)}")
-        entry = {k: num(raw[k], f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
+        nodes[node] = {k: num(raw[k], f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
         phi = _keys(raw["phi"], f"{key}.phi", sources[node])
-        entry["phi"] = {j: num(v, f"{key}.phi.{j}") for j, v in sorted(phi.items())}
-        nodes[node] = entry
+        nodes[node]["phi"] = {j: num(v, f"{key}.phi.{j}") for j, v in sorted(phi.items())}
     return nodes
 
 
