@@ -89,12 +89,8 @@ def cell_counts(quotient, network):
         class; a cell's own node or a finite node counts once.
     """
     subnets = network.get("subnetworks", {}) if isinstance(network, dict) else {}
-    out = {}
-    for name, node in quotient.nodes.items():
-        key = node.key      # (subnet, "class", name) counts its residues; any other key, 1
-        residues = subnets.get(key[0], {}).get("residues", []) if key[1:2] == ("class",) else []
-        out[name] = max(1, sum(1 for c in residues if c == key[-1]))
-    return out
+    return {n: max(1, subnets.get(node.key[0], {}).get("residues", []).count(node.key[-1]))
+            if node.key[1:2] == ("class",) else 1 for n, node in quotient.nodes.items()}
 
 
 def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
