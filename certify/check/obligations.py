@@ -324,13 +324,11 @@ def state_span(cls):
     return min(hi - lo for lo, hi in cls.state_set)
 
 
-def _grid_span(node, cls, p, quotient):
-    bad_f = undefined(quotient.nodes[node], quotient)
-    if bad_f:   # the symbolic model needs f on every cell of X
-        return _ob("grid_span", node, False, bad_f)
-    cls = cls.base
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), min(
-        (hi - lo for lo, hi in interval.input_hull(cls)), default=_ZERO)
+def _grid_span(node, nd, p, quotient):
+    if why := undefined(nd, quotient):   # the symbolic model needs f on every cell of X
+        return _ob("grid_span", node, False, why)
+    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(nd.base), min(
+        (hi - lo for lo, hi in interval.input_hull(nd.base)), default=_ZERO)
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})
@@ -377,8 +375,7 @@ def _sg_start(scc, lam, sigma):
     subject = "+".join(scc) if len(scc) <= 64 else f"{scc[0]}+...({len(scc)} nodes)"
     if not 0 < lam < 1:
         return _ob("small_gain", subject, False, **{"lambda": lam})
-    low = [n for n in scc if sigma[n] <= 0]
-    if low:
+    if low := [n for n in scc if sigma[n] <= 0]:
         return _ob("small_gain", subject, False, node=low[0], sigma=sigma[low[0]])
     return [subject, lam, sigma, {}, 0, None]
 

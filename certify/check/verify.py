@@ -221,8 +221,8 @@ def _check(payload, data=None, beside=None):
         try:
             network = load_network(payload["network"], base=data, signed=True)
             quotient = network.quotient()
-            bare = [c for c in network.classes.values() if c.gains is None]
-            if bare:   # a spec may omit gains (certify derives them); a certificate carries them
+            # a spec may omit gains (certify derives them); a certificate carries them
+            if bare := [c for c in network.classes.values() if c.gains is None]:
                 raise FormatError("a certificate must carry every class's gains",
                                   key=f"classes.{bare[0].name}.gains", fix="design it again")
         except CertifyError as err:
