@@ -113,8 +113,7 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
     steps = outside.translate(_STEP, _NOT_BRACKET)
     if max(accumulate(map(sub, steps, repeat(1))), default=0) > MAX_DEPTH:
         raise FormatError(f"{what} nests deeper than {MAX_DEPTH} levels")
-    digits = _LONG_INT.search(outside)     # found here, json's own int() is then cheap
-    if digits:
+    if digits := _LONG_INT.search(outside):   # found here, json's own int() is then cheap
         raise FormatError(f"{what}: integer with more than {MAX_DIGITS} digits",
                           value=digits.group()[:24].decode() + "...")
     try:
