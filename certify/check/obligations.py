@@ -273,9 +273,14 @@ def _facts(node, W, classes, cache):
                       psi_upper=coef.psi_upper, classes=classes)], coef, None
 
 
-def _alpha_inv(cls):
-    """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0)."""
-    psi, ell = linear(cls.gains["psi_lower"]), linear(cls.gains["ell"])
+def _alpha_inv(coef, node):
+    """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0).
+
+    From the class's coefficients, or if some gain is not c·r from its
+    ψ̲ and ℓ alone.
+    """
+    psi, ell = (coef.psi_lower, coef.ell) if coef else map(linear, (
+        node.cls.gains["psi_lower"], node.cls.gains["ell"]))
     return ell / psi if psi is not None and ell is not None and psi > 0 and ell > 0 else None
 
 
@@ -525,9 +530,8 @@ def _obligations(params, quotient):
         if name not in facts:   # the class obligations, once per (bound) class
             obs, coef, bad = _facts(nd, boxes[name], classes, cache)
             yield from obs
-            facts[name] = (coef, bad, _alpha_inv(nd.cls) if coef is None else
-                           coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else
-                           None, coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
+            facts[name] = (coef, bad, _alpha_inv(coef, nd),
+                           coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
         coef, bad, aj = facts[name][:3]
         inverses[node] = None if aj is None else aj * p["varpi"]   # α̲⁻¹(ϖ_j) of each source j
         yield _grid_span(node, nd, p, quotient)
