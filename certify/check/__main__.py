@@ -28,7 +28,7 @@ def main(argv=None):
         print(f"UNREADABLE: {err.render()}", file=sys.stderr)
         return 2
     if verdict.valid:
-        print(f"VALID: {len(verdict.obligations)} obligations hold")
+        print(f"VALID: {sum(verdict.counts.values())} obligations hold")   # listed or not
         return 0
     print("INVALID")
     for problem in verdict.problems:

@@ -41,3 +41,16 @@ def test_an_in_neighbour_output_map_undefined_on_its_states_leaves_w_unknown():
     unknown = [o for o in v.obligations if o.reason.startswith("W is unknown")]
     assert not v.valid and unknown
     assert all(o.kind == "gains_dominate_dynamics" and o.holds is False for o in unknown)
+
+
+def test_the_kernel_front_end_counts_what_it_checked_not_what_it_listed(monkeypatch, capsys):
+    from certify.check import obligations
+    from certify.check.__main__ import main
+    from tests.helpers import CERTS
+    monkeypatch.setattr(obligations, "LIST_ALL", 1)   # the case study's 16 nodes: compact
+    monkeypatch.setattr(obligations, "TIGHT", 1)
+    good, pub = CERTS / "good.cert", CERTS / "signer.pub"
+    v = verify.check_files(good, pub)
+    assert v.valid and len(v.obligations) < sum(v.counts.values())
+    assert main([str(good), "--pub", str(pub)]) == 0
+    assert capsys.readouterr().out == f"VALID: {sum(v.counts.values())} obligations hold\n"

@@ -43,7 +43,7 @@ def test_the_front_end_in_process_prints_exactly_what_holds(capsys):
     from certify.check.verify import check_files
     good, pub = DATA / "good.cert", DATA / "signer.pub"
     assert main([str(good), "--pub", str(pub)]) == 0
-    n = len(check_files(good, pub).obligations)
+    n = sum(check_files(good, pub).counts.values())
     assert capsys.readouterr() == (f"VALID: {n} obligations hold\n", "")
     lie, liar = DATA / "eta_x_one_fifth.cert", DATA / "liar.pub"
     assert main([str(lie), "--pub", str(liar)]) == 1
