@@ -388,13 +388,12 @@ def _sg_start(scc, lam, sigma):
 def _edge_gain(state, i, j, facts, quotient):
     """Check (26) on one edge of an SCC; return a failing obligation or None."""
     subject, lam, sigma, tight, _, least = state
-    ci, aj = facts[_label(quotient.nodes[i])][0], facts[_label(quotient.nodes[j])][2]
+    (ci, _, _, gamma), aj = facts[_label(quotient.nodes[i])], facts[_label(quotient.nodes[j])][2]
     if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
     # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j; × 1 is common and costly
-    gamma = facts[_label(quotient.nodes[i])][3]
     gamma = gamma if aj == 1 else gamma * aj
     lhs, rhs = gamma if sigma[j] == 1 else gamma * sigma[j], lam if sigma[i] == 1 else lam * sigma[i]
     state[4] += 1
