@@ -55,9 +55,8 @@ _SAFE_INT = (1 << 53) - 1   # the safe integers of IEEE doubles
 
 @dataclass(frozen=True)
 class Envelope:
-    """A parsed DSSE envelope, not yet verified."""
+    """A parsed DSSE envelope of type `PAYLOAD_TYPE`, not yet verified."""
 
-    payload_type: str
     payload: bytes
     signatures: tuple      # (keyid or None, signature bytes)
 
@@ -114,8 +113,7 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
     steps = outside.translate(_STEP, _NOT_BRACKET)
     if max(accumulate(map(sub, steps, repeat(1))), default=0) > MAX_DEPTH:
         raise FormatError(f"{what} nests deeper than {MAX_DEPTH} levels")
-    digits = _LONG_INT.search(outside)     # found here, json's own int() is then cheap
-    if digits:
+    if digits := _LONG_INT.search(outside):   # found here, json's own int() is then cheap
         raise FormatError(f"{what}: integer with more than {MAX_DIGITS} digits",
                           value=digits.group()[:24].decode() + "...")
     try:
@@ -178,7 +176,7 @@ def read_envelope(data):
         if kid is not None and not isinstance(kid, str):
             raise FormatError("keyid must be a string", key=f"{key}.keyid")
         out.append((kid, _b64(s["sig"], f"{key}.sig")))
-    return Envelope(env["payloadType"], _b64(env["payload"], "payload"), tuple(out))
+    return Envelope(_b64(env["payload"], "payload"), tuple(out))
 
 
 def load_public_key(pem):
@@ -209,7 +207,7 @@ def keyid(public_key):
 def verify(public_key, envelope):
     """Return whether any signature verifies; the keyid decides nothing."""
     from cryptography.exceptions import InvalidSignature
-    message = pae(envelope.payload_type, envelope.payload)
+    message = pae(PAYLOAD_TYPE, envelope.payload)
     for _, sig in envelope.signatures:
         try:
             public_key.verify(sig, message)

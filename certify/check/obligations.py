@@ -24,11 +24,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
+from itertools import chain
 
 from . import expr, interval, lyapunov
 from .controller import internal_box
 from .errors import FormatError
-from .gains import coefficients, linear
+from .gains import Coefficients, coefficients, linear
 from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
 from .reading import exact_keys, listing
@@ -99,18 +100,16 @@ def read_nodes(value, quotient, optional=()):
     sources, nodes, seen = quotient.in_neighbours(), {}, {}
 
     def num(text, key):   # a million rows repeat few numbers: share one Fraction each
-        if not isinstance(text, str) or text not in seen:
-            return seen.setdefault(text, read_rational(text, key=key)) if isinstance(text, str) \
-                else read_rational(text, key=key)
-        return seen[text]
+        if isinstance(text, str) and text not in seen:
+            seen[text] = read_rational(text, key=key)
+        return seen[text] if isinstance(text, str) else read_rational(text, key=key)
     for node, raw in _keys(value, "parameters", quotient.nodes).items():
         key = f"parameters.{node}"
         raw = exact_keys(raw, key, _CLASS_KEYS - set(optional), optional, error=FormatError,
                          fix=f"give exactly {sorted(_CLASS_KEYS)}")
-        entry = {k: num(raw[k], f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
+        nodes[node] = {k: num(raw[k], f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
         phi = _keys(raw["phi"], f"{key}.phi", sources[node])
-        entry["phi"] = {j: num(v, f"{key}.phi.{j}") for j, v in sorted(phi.items())}
-        nodes[node] = entry
+        nodes[node]["phi"] = {j: num(v, f"{key}.phi.{j}") for j, v in sorted(phi.items())}
     return nodes
 
 
@@ -190,7 +189,7 @@ def _form(t, names, params):
         out = {}
         for (v, p), c in ({} if b is None else a).items():
             for (w, q), d in b.items():
-                if v and w or p and q and (v or w):
+                if v and w or (v or w) and (p and q or "?" in (p, q)):   # not c·v·p
                     return None
                 m = (v or w, "?" if p and q else p or q)   # "?": a constant we never need
                 out[m] = out.get(m, 0) + c * d
@@ -208,15 +207,11 @@ def _coefficient(form, nums, d):
         Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
 
 
-_FORMS = {}
-
-
-def _forms(cls):
-    """Return a parametric class's forms, or None where binding is needed."""
-    hit = _FORMS.get(id(cls))
-    if hit is None or hit[0] is not cls:   # classes are unhashable: by identity
-        hit = _FORMS[id(cls)] = (cls, cls.parameters and _make_forms(cls))
-    return hit[1]
+def _forms(cls, cache):
+    """Return a parametric class's forms, or None where binding is needed (once per class)."""
+    if cls.name not in cache:   # class names are unique in a network
+        cache[cls.name] = cls.parameters and _make_forms(cls)
+    return cache[cls.name]
 
 
 def _make_forms(cls):
@@ -224,8 +219,7 @@ def _make_forms(cls):
     rows = [(x, _form(t, names, par)) for x, t in zip(cls.states, cls.dynamics)] + \
         [(o, _form(t, cls.states, par)) for o, t in zip(cls.outputs, cls.output_map)]
     gains = {g: _form(t, ("r",), par) for g, t in cls.gains.items()}
-    if cls.lyapunov != INF_NORM or any(f is None or any(p == "?" and v for v, p in f)
-                                       for _, f in rows) or \
+    if cls.lyapunov != INF_NORM or any(f is None for _, f in rows) or \
             any(not f or any(v is None for v, _ in f) for f in gains.values()):
         return None
 
@@ -240,17 +234,7 @@ def _make_forms(cls):
     return [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
 
 
-class _Coef:
-    """`Coefficients` in slots: a table row's, kept per class."""
-
-    __slots__ = GAIN_NAMES
-
-    def __init__(self, *values):
-        for g, v in zip(GAIN_NAMES, values):
-            setattr(self, g, v)
-
-
-def _facts(node, W, classes):
+def _facts(node, W, classes, cache):
     """Return the class obligations of a node's class, its coefficients and the gain not c·r.
 
     A parametric class whose trees are `_form`s is evaluated per row; it
@@ -259,11 +243,11 @@ def _facts(node, W, classes):
     bound of each is its absolute value.
     """
     name, cls = node.label or node.base.name, node.base
-    forms = node.values and _forms(cls)
+    forms = node.values and _forms(cls, cache)
     if forms:
         d = math.lcm(*(v.denominator for v in node.values))
         nums = [v.numerator * (d // v.denominator) for v in node.values]
-        coef, bad = _Coef(*(_coefficient(forms[1][g], nums, d) for g in GAIN_NAMES)), None
+        coef, bad = Coefficients(*(_coefficient(forms[1][g], nums, d) for g in GAIN_NAMES)), None
     else:
         cls = node.cls
         coef, bad = coefficients(cls)
@@ -289,14 +273,14 @@ def _facts(node, W, classes):
                       psi_upper=coef.psi_upper, classes=classes)], coef, None
 
 
-def _wbox(boxes, name):
-    w = boxes.get(name)   # an error if an in-neighbour's h is undefined on its state set
-    return None if isinstance(w, ZeroDivisionError) else w
+def _alpha_inv(coef, node):
+    """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0).
 
-
-def _alpha_inv(cls):
-    """Return c with α̲⁻¹(v) = c·v, or None (ψ̲ or ℓ not c·r with c > 0)."""
-    psi, ell = linear(cls.gains["psi_lower"]), linear(cls.gains["ell"])
+    From the class's coefficients, or if some gain is not c·r from its
+    ψ̲ and ℓ alone.
+    """
+    psi, ell = (coef.psi_lower, coef.ell) if coef else map(linear, (
+        node.cls.gains["psi_lower"], node.cls.gains["ell"]))
     return ell / psi if psi is not None and ell is not None and psi > 0 and ell > 0 else None
 
 
@@ -345,13 +329,11 @@ def state_span(cls):
     return min(hi - lo for lo, hi in cls.state_set)
 
 
-def _grid_span(node, cls, p, quotient):
-    bad_f = undefined(quotient.nodes[node], quotient)
-    if bad_f:   # the symbolic model needs f on every cell of X
-        return _ob("grid_span", node, False, bad_f)
-    cls = cls.base
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(cls), min(
-        (hi - lo for lo, hi in interval.input_hull(cls)), default=_ZERO)
+def _grid_span(node, nd, p, quotient):
+    if why := undefined(nd, quotient):   # the symbolic model needs f on every cell of X
+        return _ob("grid_span", node, False, why)
+    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(nd.base), min(
+        (hi - lo for lo, hi in interval.input_hull(nd.base)), default=_ZERO)
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})
@@ -387,15 +369,8 @@ def _accuracy(alphas, params):
                **{f"class {n}": alphas[n] * params.precision for n in shown})
 
 
-def _small_gain(scc, lam, sigma, pairs=(), facts=None, alphas=None, quotient=None):
-    """Return the obligation (26) of one SCC over its inside edges `pairs`."""
-    st = _sg_start(scc, lam, sigma)
-    for i, j in pairs if isinstance(st, list) else ():
-        st = _edge_gain(st, i, j, facts, quotient) or st
-    return _sg_end(st)
-
-
 def _sg_end(st):
+    """Return the obligation (26) of an SCC once its inside edges are seen."""
     return st if isinstance(st, Obligation) else _ob(
         "small_gain", st[0], True, edges=st[4], **{"lambda": st[1], **st[3]})
 
@@ -405,8 +380,7 @@ def _sg_start(scc, lam, sigma):
     subject = "+".join(scc) if len(scc) <= 64 else f"{scc[0]}+...({len(scc)} nodes)"
     if not 0 < lam < 1:
         return _ob("small_gain", subject, False, **{"lambda": lam})
-    low = [n for n in scc if sigma[n] <= 0]
-    if low:
+    if low := [n for n in scc if sigma[n] <= 0]:
         return _ob("small_gain", subject, False, node=low[0], sigma=sigma[low[0]])
     return [subject, lam, sigma, {}, 0, None]
 
@@ -414,13 +388,12 @@ def _sg_start(scc, lam, sigma):
 def _edge_gain(state, i, j, facts, quotient):
     """Check (26) on one edge of an SCC; return a failing obligation or None."""
     subject, lam, sigma, tight, _, least = state
-    ci, aj = facts[_label(quotient.nodes[i])][0], facts[_label(quotient.nodes[j])][2]
+    (ci, _, _, gamma), aj = facts[_label(quotient.nodes[i])], facts[_label(quotient.nodes[j])][2]
     if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
     # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j; × 1 is common and costly
-    gamma = facts[_label(quotient.nodes[i])][3]
     gamma = gamma if aj == 1 else gamma * aj
     lhs, rhs = gamma if sigma[j] == 1 else gamma * sigma[j], lam if sigma[i] == 1 else lam * sigma[i]
     state[4] += 1
@@ -437,11 +410,12 @@ def _label(node):
     return node.label or node.base.name
 
 
-def _boxes(quotient):
+def _boxes(quotient, cache):
     """Return {class: W} as `interval.internal_boxes`, binding no table row.
 
     A parametric class proven by its forms needs only to know that W
-    exists (True): its derivatives do not depend on W.
+    exists (True): its derivatives do not depend on W. W is None where
+    an in-neighbour's output map is undefined on its state set.
     """
     out, ranges, plain = {}, {}, {}
 
@@ -458,14 +432,14 @@ def _boxes(quotient):
         return ranges[key]
     for name, node in quotient.nodes.items():
         c = _label(node)
-        if isinstance(out.get(c), ZeroDivisionError):
+        if c in out and out[c] is None:   # an in-neighbour's h is undefined on its state set
             continue
         try:
             ivs = interval.slot_hulls(quotient, name, image)
-        except ZeroDivisionError as err:
-            out[c] = err
+        except ZeroDivisionError:
+            out[c] = None
             continue
-        out[c] = True if node.values and _forms(node.base) else tuple(ivs) if c not in out \
+        out[c] = True if node.values and _forms(node.base, cache) else tuple(ivs) if c not in out \
             else tuple((min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(out[c], ivs))
     return out
 
@@ -510,13 +484,13 @@ def _listing(obs, every):
             cut[o.kind] = key(near[-1])
     kept += [e[2] for near in tight.values() for e in sorted(near, key=key)[:TIGHT]]
     order = list(KINDS)
-    out = Listing(sorted(kept, key=lambda o: (order.index(o.kind) if o.kind in KINDS
-                                              else len(order), o.id)))
+    out = Listing(sorted(kept, key=lambda o: (order.index(o.kind), o.id) if o.kind in KINDS
+                         else (len(order), "")))   # others (optimality's) in their own order
     out.counts = counts
     return out
 
 
-def discharge(payload, quotient, params=None):
+def discharge(payload, quotient, params=None, more=()):
     """Discharge every obligation of a payload on its quotient.
 
     Parameters
@@ -527,6 +501,8 @@ def discharge(payload, quotient, params=None):
         The quotient of its embedded network.
     params : Parameters, optional
         The payload's parameters, if already read.
+    more : iterable of Obligation
+        Further obligations to list and count with these (optimality's).
 
     Returns
     -------
@@ -541,22 +517,22 @@ def discharge(payload, quotient, params=None):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    return _listing(_obligations(params, quotient), len(quotient.nodes) <= LIST_ALL)
+    return _listing(chain(_obligations(params, quotient), more), len(quotient.nodes) <= LIST_ALL)
 
 
 def _obligations(params, quotient):
-    facts, boxes = {}, _boxes(quotient)
+    facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {})
     classes = len({_label(n) for n in quotient.nodes.values()})
     for node, p in params.nodes.items():
         nd = quotient.nodes[node]
         name = _label(nd)
         if name not in facts:   # the class obligations, once per (bound) class
-            obs, coef, bad = _facts(nd, _wbox(boxes, name), classes)
+            obs, coef, bad = _facts(nd, boxes[name], classes, cache)
             yield from obs
-            facts[name] = (coef, bad, _alpha_inv(nd.cls) if coef is None else
-                           coef.ell / coef.psi_lower if coef.psi_lower > 0 and coef.ell > 0 else
-                           None, coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
-        coef, bad = facts[name][:2]
+            facts[name] = (coef, bad, _alpha_inv(coef, nd),
+                           coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
+        coef, bad, aj = facts[name][:3]
+        inverses[node] = None if aj is None else aj * p["varpi"]   # α̲⁻¹(ϖ_j) of each source j
         yield _grid_span(node, nd, p, quotient)
         yield _quantization(node, coef, p) if coef else \
             _ob("quantization", node, False, NOT_LINEAR, gain=bad)
@@ -575,14 +551,11 @@ def _obligations(params, quotient):
     for scc in claimed:
         if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
-    last, inverses = None, {}
+    last = None
     for e in quotient.edges:   # sorted by target, source: each pair once
         if (e.target, e.source) == last:
             continue
         i, j = last = e.target, e.source
-        if j not in inverses:
-            aj = facts[_label(quotient.nodes[j])][2]
-            inverses[j] = None if aj is None else aj * params.nodes[j]["varpi"]
         yield _compositional(i, j, inverses[j], params.nodes[i])
         st = state.get(scc_of[i])
         if isinstance(st, list) and scc_of[j] == scc_of[i]:

@@ -30,7 +30,7 @@ from fractions import Fraction
 from . import gains
 from .errors import FormatError
 from .obligations import Obligation, read_nodes, state_span
-from .rational import read_rational, write_rational
+from .rational import read_rational
 
 __all__ = ["Row", "LinearProgram", "OBJECTIVES", "WHAT", "coefficients",
            "state_span", "cell_counts", "cell_factors", "build_lp", "reduced_costs", "dual_bound",
@@ -89,12 +89,8 @@ def cell_counts(quotient, network):
         class; a cell's own node or a finite node counts once.
     """
     subnets = network.get("subnetworks", {}) if isinstance(network, dict) else {}
-    out = {}
-    for name, node in quotient.nodes.items():
-        key = node.key      # (subnet, "class", name) counts its residues; any other key, 1
-        residues = subnets.get(key[0], {}).get("residues", []) if key[1:2] == ("class",) else []
-        out[name] = max(1, sum(1 for c in residues if c == key[-1]))
-    return out
+    return {n: max(1, subnets.get(node.key[0], {}).get("residues", []).count(node.key[-1]))
+            if node.key[1:2] == ("class",) else 1 for n, node in quotient.nodes.items()}
 
 
 def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
@@ -139,18 +135,16 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
                                         f"vartheta:{i}": -_ONE}, _ZERO, "(14)")
     for n, node in quotient.nodes.items():
         c = coef[n]
-        # (19): γ̂ η^x_i ≤ (1 − κ) ϖ_i − ρ_w ϑ_i − ρ_u η^u_i.
-        terms = {f"varpi:{n}": c.kappa - 1, f"vartheta:{n}": c.rho_w}
-        if not fixed:
-            terms[f"eta_x:{n}"] = c.gamma_hat
-        row(f"quantization:{n}", terms,
+        # (19): γ̂ η^x_i ≤ (1 − κ) ϖ_i − ρ_w ϑ_i − ρ_u η^u_i (η^x_i a number if fixed).
+        row(f"quantization:{n}", {f"varpi:{n}": c.kappa - 1, f"vartheta:{n}": c.rho_w,
+                                  f"eta_x:{n}": _ZERO if fixed else c.gamma_hat},
             -c.rho_u * fixed_u[n] - (c.gamma_hat * eta_x if fixed else 0), "(19)")
-        # (13): ϖ_i ≤ ϖ.
-        if fixed:
-            row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE, "varpi": -_ONE}, _ZERO, "(13)")
-            continue
-        row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE}, precision, "(13)")
-        row(f"grid_span:{n}", {f"eta_x:{n}": _ONE}, state_span(node.cls), "Def. symbolic model")
+        # (13): ϖ_i ≤ ϖ, the variable or the given number.
+        row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE, "varpi": -_ONE if fixed else _ZERO},
+            _ZERO if fixed else precision, "(13)")
+        if not fixed:
+            row(f"grid_span:{n}", {f"eta_x:{n}": _ONE}, state_span(node.cls),
+                "Def. symbolic model")
         if objective == "grid":
             row(f"min_grid:{n}", {"t": _ONE, f"eta_x:{n}": -_ONE}, _ZERO, "t ≤ η^x_i")
     goal = {"varpi": _ONE} if fixed else {"t": -_ONE} if objective == "grid" else {}
@@ -232,26 +226,21 @@ def cells_bound(quotient, counts, lp, y, roots):
     return total, ""
 
 
-def _design_point(nodes, precision, quotient, objective):
-    """Map the certificate's parameters onto the LP's variables."""
-    x, fixed = {}, "fixed_" if objective == "precision" else ""
+def _design_point(nodes, precision):
+    """Map the certificate's parameters onto the LP's variables (and more)."""
+    x = {"varpi": precision, "t": min((e["eta_x"] for e in nodes.values()), default=_ZERO)}
     for n, e in nodes.items():
-        x.update({f"varpi:{n}": e["varpi"], f"vartheta:{n}": e["vartheta"],
-                  f"fixed_eta_u:{n}": e["eta_u"], f"{fixed}eta_x:{n}": e["eta_x"]})
+        x.update({f"varpi:{n}": e["varpi"], f"vartheta:{n}": e["vartheta"], f"eta_x:{n}": e["eta_x"]})
         x.update((f"phi:{n}<-{j}", v) for j, v in e["phi"].items())
-    if objective == "precision":
-        x["varpi"] = precision
-    if objective == "grid":
-        x["t"] = min(x[f"eta_x:{n}"] for n in quotient.nodes)
     return x
 
 
-def _feasible(lp, x, quotient):
+def _feasible(lp, nodes, x, quotient):
     """Return the first violated condition of the LP at x, or ''."""
     for n in quotient.nodes:
         for name, fixed in (("eta_u", lp.eta_u), ("eta_x", lp.eta_x)):
-            if fixed and x[f"fixed_{name}:{n}"] != fixed[n]:
-                return f"{name} of {n} is {x[f'fixed_{name}:{n}']}, the LP fixes {fixed[n]}"
+            if fixed and nodes[n][name] != fixed[n]:
+                return f"{name} of {n} is {nodes[n][name]}, the LP fixes {fixed[n]}"
         if lp.eta_x and not _ZERO < lp.eta_x[n] <= state_span(quotient.nodes[n].cls):
             return f"eta_x of {n} is outside (0, span(X)]"
     for v in lp.variables:
@@ -314,22 +303,21 @@ def check_optimality(payload, quotient, params=None):
     fixed = {"objective": objective}   # what explain.py words the verdicts by
     for name, default in (("eta_u", "0"), (given_name, None)):
         fixed[name] = read_rational(opt.get(name, default), key=f"optimality.{name}")
-    eta_x, precision = fixed.get("eta_x"), fixed.get("precision")
-    lp = build_lp(quotient, objective, eta_x=eta_x, eta_u=fixed["eta_u"], precision=precision)
+    precision = fixed.get("precision")
+    lp = build_lp(quotient, objective, **{k: v for k, v in fixed.items() if k != "objective"})
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
     claimed = fixed["claimed"] = read_rational(opt.get("value"), key="optimality.value")
     nodes = params.nodes if params else read_nodes(payload.get("parameters"), quotient,
                                                    ("eta_x_max",))
     given = params.precision if params else read_rational(payload.get("precision"), key="precision")
-    x = _design_point(nodes, given, quotient, objective)
-    counts = cell_counts(quotient, payload.get("network", {}))
-    etas = {n: x.get(f"eta_x:{n}") for n in quotient.nodes}
+    x, counts = _design_point(nodes, given), cell_counts(quotient, payload.get("network", {}))
+    etas = {n: e["eta_x"] for n, e in nodes.items()}
     value = x["varpi"] if objective == "precision" else x["t"] if objective == "grid" else \
         cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
-    why = _feasible(lp, x, quotient)
+    why = _feasible(lp, nodes, x, quotient)
     if not why and precision is not None and given != precision:
-        why = f"the payload's precision is not the optimality's {write_rational(precision)}"
+        why = f"the payload's precision is not the optimality's {precision}"
     if not why and value != claimed:
         why = f"the design's {WHAT[objective]} is {value}, the certificate claims {claimed}"
     out = [_ob("design", not why, why, value=value, **fixed)]

@@ -96,8 +96,9 @@ def root_up(x):
     return Fraction(r + (r * r != p * q), q)
 
 
-def _gram(P, X):
-    """Return XᵀPX."""
+def _gram(P, rows, names):
+    """Return XᵀPX, X the coefficients of `names` in the affine forms `rows`."""
+    X = [[row[0][n] for n in names] for row in rows]
     PX = [[sum(map(mul, r, c), Fraction(0)) for c in zip(*X)] for r in P]
     return [[sum(map(mul, r, c), Fraction(0)) for c in zip(*PX)] for r in zip(*X)]
 
@@ -121,10 +122,6 @@ def _ob(cls, gain, holds, reason="", **values):
                                   reason, values)
 
 
-def _matrix(rows, names):
-    return [[row[0][n] for n in names] for row in rows]
-
-
 def prove(cls, P, c, W=None):
     """Prove a class's seven gains for V = ‖x − x′‖_P.
 
@@ -132,7 +129,9 @@ def prove(cls, P, c, W=None):
     ----------
     cls : certify.check.network.SubsystemClass
     P : tuple of tuple of Fraction
-        Symmetric, one row and column per state, in ``cls.states`` order.
+        Symmetric, one row and column per state, in ``cls.states`` order
+        (as `certify.check.lyapunov.read_lyapunov` reads it: it refuses
+        any other P).
     c : certify.check.gains.Coefficients
         The slopes of the gains c·r.
     W : tuple of (Fraction, Fraction), optional
@@ -143,16 +142,8 @@ def prove(cls, P, c, W=None):
     list of Obligation
         One per gain, ids ``gains_dominate_dynamics:<class>.<gain>``.
     """
-    n, bad = len(cls.states), None
-    if max(n, len(cls.inputs), len(cls.internal)) > MAX_DIM:
+    if max(len(cls.states), len(cls.inputs), len(cls.internal)) > MAX_DIM:
         bad = f"more than {MAX_DIM} states, inputs or internal inputs for a quadratic V"
-    elif not isinstance(P, (tuple, list)) or len(P) != n or any(
-            not isinstance(r, (tuple, list)) or len(r) != n for r in P) or any(
-            not isinstance(x, Fraction) for r in P for x in r):
-        bad = f"P must be {n} x {n} rationals, one row and column per state"
-    elif any(P[i][j] != P[j][i] for i in range(n) for j in range(i)):
-        bad = "P is not symmetric"
-    if bad:
         return [_ob(cls, g, False, bad) for g in _GAINS]
     P, g = [list(r) for r in P], c.psi_lower
     obs = [_psd(cls, "psi_lower", g, [[x - (g * g if i == j else 0) for j, x in enumerate(r)]
@@ -165,11 +156,11 @@ def prove(cls, P, c, W=None):
         why = "dynamics not affine in (x, u, w): a quadratic V needs x+ = Ax + Bu + Ew + e"
         obs += [_ob(cls, name, False, why) for name in ("kappa", "rho_w", "rho_u")]
     else:
-        AtPA, k = _gram(P, _matrix(rows, cls.states)), c.kappa
+        AtPA, k = _gram(P, rows, cls.states), c.kappa
         obs.append(_psd(cls, "kappa", k, [[k * k * p - a for p, a in zip(rp, ra)]
                                           for rp, ra in zip(P, AtPA)]))
         for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs)):
-            m = vertex_max(_gram(P, _matrix(rows, names)))
+            m = vertex_max(_gram(P, rows, names))
             obs.append(_root(cls, name, getattr(c, name), m))
     out = [expr.affine(t, cls.states) for t in cls.output_map]
     if None in out:
