@@ -114,7 +114,8 @@ def prepare(network, cells=None):
             reports.append(ClassReport(base, r.verified, f"{r.note}; certify check proves the "
                                        f"gains of every table row of class {base}"))
     reports = tuple(reports)
-    linear = {name: node_gains(node) for name, node in quotient.nodes.items()}
+    forms = {}
+    linear = {name: node_gains(node, forms) for name, node in quotient.nodes.items()}
     for name, node in quotient.nodes.items():   # every row's slopes K∞ and κ < 1, cheaply
         if node.values and not slopes_hold(linear[name], node.base):
             validate_class(node.cls)   # raises, naming the row's class and gain

@@ -190,7 +190,7 @@ def validate_class(cls, network=None, boxes=None):
                        f"dynamics ({how})")
 
 
-def node_gains(node):
+def node_gains(node, cache):
     """Return a quotient node's `Coefficients`, a table row's without binding.
 
     A table row of a class whose trees are the kernel's per-class
@@ -201,8 +201,11 @@ def node_gains(node):
     Parameters
     ----------
     node : certify.check.network.Node
+    cache : dict
+        The forms of each class, filled on first use: one dict for all
+        the nodes of a quotient.
     """
-    forms = node.values and _forms(node.base)
+    forms = node.values and _forms(node.base, cache)
     if not forms:
         return linear_gains(node.cls)
     d = math.lcm(*(v.denominator for v in node.values))
