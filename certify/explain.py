@@ -12,7 +12,7 @@ from __future__ import annotations
 from fractions import Fraction
 
 from certify.check import expr
-from certify.check.obligations import NOT_LINEAR, sccs
+from certify.check.obligations import NOT_LINEAR
 from certify.check.optimality import WHAT
 
 __all__ = ["detail", "describe", "subject", "node", "number", "values_json", "offence"]
@@ -203,7 +203,7 @@ def _small_gain(ob, v, quotient):
     if ob.reason and ob.reason != NOT_LINEAR:
         if quotient is None:
             return ob.reason
-        truth = sccs(quotient)
+        truth = quotient.sccs
         shown = "; ".join("+".join(s) for s in truth[:8]) + ("; ..." if len(truth) > 8 else "")
         return f"{ob.reason}; its SCCs are {shown}"
     if ob.reason:

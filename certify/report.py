@@ -231,7 +231,7 @@ def _layout(quotient, components):
 
 def _graph(inp, gamma, critical):
     q = inp.quotient
-    components = slack_mod.sccs(q)
+    components = q.sccs
     nontrivial = [s for s in components if len(s) > 1 or any(
         e.source == e.target == s[0] for e in q.edges)]
     text = (f"<p>{len(q.nodes)} nodes, {len({(e.target, e.source) for e in q.edges})} "

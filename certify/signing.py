@@ -14,14 +14,23 @@ import os
 import sys
 from pathlib import Path
 
-from .check.envelope import PAYLOAD_TYPE, keyid, pae
+from .check.envelope import PAYLOAD_TYPE, pae, sha256_hex
 from .check.errors import CertifyError
 from .errors import DesignError
 
-__all__ = ["keygen", "sign_payload", "sign_with", "load_private_key", "KEY_NAME", "PUB_NAME"]
+__all__ = ["keygen", "keyid", "sign_payload", "sign_with", "load_private_key", "KEY_NAME",
+           "PUB_NAME"]
 
 KEY_NAME, PUB_NAME = "certify.key", "certify.pub"
 _MAX_KEY_BYTES = 16 << 10
+
+
+def keyid(public_key):
+    """Return a key's DSSE keyid: the sha256 hex of its raw 32 bytes.
+
+    A hint for humans and key stores; the checker decides nothing by it.
+    """
+    return sha256_hex(public_key.public_bytes_raw())
 
 
 def _write_new(path, data, mode):

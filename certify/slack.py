@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from .check import gains
-from .check.obligations import read_parameters, sccs
+from .check.obligations import read_parameters
 
 __all__ = ["Slack", "Family", "slacks", "edge_gains", "critical_cycles", "families",
            "node_slack", "scc_subject"]
@@ -93,7 +93,7 @@ def edge_gains(quotient):
 
 def _inside(quotient, gamma):
     """Group the edge gains by SCC, keeping the edges inside one."""
-    comps = sccs(quotient)
+    comps = quotient.sccs
     scc_of = {n: k for k, scc in enumerate(comps) for n in scc}   # ints: cheap to hash
     by_index = {}
     for (i, j), g in gamma.items():
@@ -126,7 +126,7 @@ def critical_cycles(quotient, gamma=None, limit=64):
     gamma = edge_gains(quotient) if gamma is None else gamma
     inside = _inside(quotient, gamma)
     out = {}
-    for scc in sccs(quotient):
+    for scc in quotient.sccs:
         edges = inside.get(scc, {})
         if not edges or len(scc) > limit:
             continue

@@ -14,6 +14,7 @@ from cryptography.hazmat.primitives.serialization import load_pem_private_key, l
 from certify.check.errors import CertifyError
 from certify.errors import DesignError
 from certify.check import envelope
+from certify import signing
 from certify.signing import keygen, sign_payload
 
 PAYLOAD = {"format": "certify/2", "precision": "4/5", "parameters": {"G1.odd": {"eta_x": "1/10"}},
@@ -49,7 +50,7 @@ def test_sign_payload_is_canonical_deterministic_and_verifies(tmp_path):
     parsed = envelope.read_envelope(cert)
     public = envelope.load_public_key(pub.read_bytes())
     assert envelope.verify(public, parsed)
-    assert env["signatures"][0]["keyid"] == envelope.keyid(public)
+    assert env["signatures"][0]["keyid"] == signing.keyid(public)
     tampered = envelope.Envelope(parsed.payload.replace(b"1/10", b"1/5 "), parsed.signatures)
     assert not envelope.verify(public, tampered)
 

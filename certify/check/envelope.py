@@ -40,7 +40,7 @@ from .rational import MAX_DIGITS
 
 __all__ = ["PAYLOAD_TYPE", "MAX_ENVELOPE_BYTES", "MAX_DEPTH", "MAX_SIGNATURES",
            "Envelope", "read_json", "pae", "read_envelope", "load_public_key",
-           "keyid", "verify", "canonical_json", "sha256_hex"]
+           "verify", "canonical_json", "sha256_hex"]
 
 PAYLOAD_TYPE = "application/vnd.certify.certificate+json"
 MAX_ENVELOPE_BYTES = 4 << 20
@@ -197,11 +197,6 @@ def load_public_key(pem):
         raise FormatError("not an Ed25519 PEM public key", fix="pass the certify.pub that "
                           "certify keygen wrote")
     return Ed25519PublicKey.from_public_bytes(body[len(_SPKI_ED25519):])
-
-
-def keyid(public_key):
-    """Return the sha256 hex of the raw 32-byte public key."""
-    return sha256_hex(public_key.public_bytes_raw())
 
 
 def verify(public_key, envelope):

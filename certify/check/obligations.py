@@ -34,7 +34,7 @@ from .network import GAIN_NAMES, INF_NORM
 from .rational import read_rational
 from .reading import exact_keys, listing
 
-__all__ = ["KINDS", "Obligation", "Parameters", "read_nodes", "read_parameters", "sccs",
+__all__ = ["KINDS", "Obligation", "Parameters", "read_nodes", "read_parameters",
            "undefined", "state_span", "discharge"]
 
 # kind -> paper equation; exactly the table in docs/certificate.md.
@@ -152,11 +152,6 @@ def read_parameters(payload, quotient):
                            {n: read_rational(v, key=f"{key}.sigma.{n}") for n, v in sigma.items()}))
     return Parameters(read_rational(payload["precision"], key="precision"),
                       read_rational(payload["epsilon"], key="epsilon"), nodes, tuple(small_gain))
-
-
-def sccs(quotient):
-    """Return the SCCs of the quotient as sorted tuples (`Quotient.sccs`)."""
-    return quotient.sccs
 
 
 def _gain_kinf(cls, coef, bad, name=None):

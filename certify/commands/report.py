@@ -49,7 +49,8 @@ def gather(cert, pub, controllers=None, simulation=None, progress=False, data=No
     from certify import __version__
     from certify.check.controller import MAX_BYTES, check_controller, read_controller
     from certify import explain
-    from certify.check.envelope import keyid, load_public_key
+    from certify.check.envelope import load_public_key
+    from certify.signing import keyid
     from certify.check.verify import MAX_KEY_BYTES, check_files, read_file
     from certify.progress import bar
     from certify.report import ReportInput, read_trajectories

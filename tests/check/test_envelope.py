@@ -9,6 +9,7 @@ from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
 from cryptography.hazmat.primitives.serialization import Encoding, PublicFormat
 from hypothesis import example, given, strategies as st
 
+from certify import signing
 from certify.check import envelope
 from certify.check.errors import FormatError
 from tests.helpers import (HOSTILE, SCOTS, SIGNER_PUB, build, fields, refusal as _refusal, refused,
@@ -69,7 +70,7 @@ def test_verify_ignores_the_keyid_and_tries_every_signature():
 def test_keyid_is_sha256_of_the_raw_key():
     pub = _key().public_key()
     raw = pub.public_bytes(Encoding.Raw, PublicFormat.Raw)
-    assert envelope.keyid(pub) == envelope.sha256_hex(raw)
+    assert signing.keyid(pub) == envelope.sha256_hex(raw)
 
 
 _ENV = b'{"payloadType": "application/vnd.certify.certificate+json", "payload": '
