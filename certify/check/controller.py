@@ -28,16 +28,15 @@ meets is winning; an image that is flat on a cell face must be covered
 on both sides (conservative only on that measure-zero case).
 
 Speed: the check works on runs of winning cells along the first
-dimension that allow the same inputs. For affine f the cover of a cell's
-image is an integer affine function of the cell's grid coordinates over
-one common denominator (no Fraction in the loop), monotone along a run,
-and a box query costs O(1) on a summed-area table of the winning cells.
-When the cover moves in one dimension only, a run is checked at its two
-ends. For other f, a summand's enclosure is kept per box of the names
-it reads (``sin(v)`` once per row of cells), and one image over the hull
-of the inputs a cell allows, which contains each input's image, decides
-the cell when it fits; only the other cells are checked input by input.
-An offence is recomputed, and reported, for one input in exact Fractions.
+dimension that allow the same inputs, and a box query costs O(1) on a
+summed-area table of the winning cells. One image of the run's box over
+the hull of its inputs, which contains every cell's image for every
+input, decides the whole run when it fits (for affine f and one
+dimension exactly so: the image of a run is then the hull of its ends'
+images); else the run is halved, down to one cell, and a cell's inputs
+are split, down to one input, whose offence is reported. A summand's
+enclosure is kept per box of the names it reads (``sin(v)`` once per
+row of cells).
 
 Files: certify's own JSON format (``certify-controller/1``, see
 ``certify/synthesis/controller_file.py``, ``docs/controllers.md``) and
@@ -345,24 +344,18 @@ class _Image:
     """
 
     def __init__(self, cls, wbox):
-        self.cls, self.wbox, self.forms, self.rests, self.memo = cls, wbox, [], [], {}
+        self.names, self.wbox, self.rows, self.memo = cls.states + cls.inputs + cls.internal, \
+            tuple(wbox), [], {}
         for tree in cls.dynamics:
-            coef, const, rest = _split(tree, cls.states + cls.inputs + cls.internal)
-            # The internal inputs add a fixed interval: fold it into the constant.
-            self.forms.append(([coef[n] for n in cls.states], [coef[n] for n in cls.inputs],
-                               _hull(((coef[n], ab) for n, ab in zip(cls.internal, wbox)),
-                                     const)))
-            self.rests.append([(sign, t, sorted(expr.free_names(t))) for sign, t in rest])
+            coef, const, rest = _split(tree, self.names)
+            self.rows.append(([(c, n) for n, c in coef.items() if c], const,
+                              [(sign, t, sorted(expr.free_names(t))) for sign, t in rest]))
 
     def __call__(self, cell, ubox):
-        box = dict(zip(self.cls.states + self.cls.inputs + self.cls.internal,
-                       (*cell, *ubox, *self.wbox)))
-        out = []
-        for (xs, us, w), rest in zip(self.forms, self.rests):
-            lo, hi = _hull(((c, ab) for c, ab in zip(xs + us, (*cell, *ubox)) if c), *w)
-            out.append(_hull(((sign, self.enclose(t, names, box)) for sign, t, names in rest),
-                             lo, hi))
-        return tuple(out)
+        box = dict(zip(self.names, (*cell, *ubox, *self.wbox)))
+        return tuple(_hull([(c, box[n]) for c, n in lin] + [
+            (sign, self.enclose(t, names, box)) for sign, t, names in rest], const)
+            for lin, const, rest in self.rows)
 
     def enclose(self, tree, names, box):
         """Return `expr.interval` of a summand, kept per box of its names."""
@@ -373,25 +366,6 @@ class _Image:
                 self.memo.clear()
             ab = self.memo[key] = expr.interval(tree, box)
         return ab
-
-    def integer_forms(self, grid, u):
-        """Return per dimension (a_lo, a_hi, b, D): the cover as integers.
-
-        The cover of cell k is [⌊(a_lo + b·k)/D⌋, ⌈(a_hi + b·k)/D⌉] (then
-        ordered), equal to `_cover` of the exact hull: one common
-        denominator D per dimension, no Fraction in the inner loop.
-        """
-        out = []
-        for (xs, us, (w_lo, w_hi)), eta in zip(self.forms, grid.eta):
-            shift = sum((c * v for c, v in zip(us, u)), Fraction(0))
-            half = sum((abs(c) * e / 2 for c, e in zip(xs, grid.eta)), Fraction(0))
-            terms = [(w_lo + shift - half) / eta + Fraction(1, 2),
-                     (w_hi + shift + half) / eta - Fraction(1, 2)]
-            terms += [c * e / eta for c, e in zip(xs, grid.eta)]
-            den = lcm(*(t.denominator for t in terms))
-            ints = [t.numerator * (den // t.denominator) for t in terms]
-            out.append((ints[0], ints[1], ints[2:], den))
-        return out
 
 
 def image_box(cls, cell, u, wbox):
@@ -420,16 +394,6 @@ def _cover(image, eta):
     ends = [(floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2)))
             for (lo, hi), e in zip(image, eta)]
     return [(min(k), max(k)) for k in ends]   # flat on a face: both sides
-
-
-def _int_cover(forms, ks):
-    """Return `_cover` of the image of cell ks from `integer_forms`."""
-    out = []
-    for a_lo, a_hi, b, den in forms:
-        t = sum(x * k for x, k in zip(b, ks)) if len(b) > 1 else b[0] * ks[0]
-        lo, hi = (a_lo + t) // den, -((-a_hi - t) // den)
-        out.append((lo, hi) if lo <= hi else (hi, lo))
-    return out
 
 
 class _Counts:
@@ -588,41 +552,33 @@ def check_controller(network, node, parameters, controller, quotient=None):
         return fail("image", "internal_unbounded")
     counts = _Counts(grid, runs)
 
-    def offence(i, u, ubox=None):
-        """Return the offence of input u at cell i (or of every input in ubox)."""
-        try:
-            image = image_of(grid.cell(i), [(v, v) for v in u] if ubox is None else ubox)
+    def offence(lo, hi, allowed):
+        """Return the first offence among cells lo..hi of a row and the allowed inputs."""
+        us = [controller.inputs[j] for j in allowed]
+        try:   # one enclosure over the cells' box and the inputs' hull decides most
+            image = image_of(_join(grid.cell(lo), grid.cell(hi)),
+                             [(min(c), max(c)) for c in zip(*us)])
         except ZeroDivisionError:
-            return fail("image", "unbounded", i, u)
-        box = _cover(image, grid.eta)
+            image = None
+        box = image and _cover(image, grid.eta)
+        if box and counts.full(box):
+            return None
+        if lo < hi or len(us) > 1:   # else halve the cells, then split the inputs
+            mid = (lo + hi) // 2
+            parts = [(lo, mid, allowed), (mid + 1, hi, allowed)] if lo < hi else \
+                [(lo, lo, (j,)) for j in allowed]
+            return next(filter(None, (offence(*part) for part in parts)), None)
+        if image is None:
+            return fail("image", "unbounded", lo, us[0])
         if not grid.holds(box):
-            return fail("image", "outside_grid", i, u, image, "outside the grid")
+            return fail("image", "outside_grid", lo, us[0], image, "outside the grid")
         bad = counts.losing(box)
-        return bad and fail("image", "not_winning", i, u, image, grid.ravel(bad),
-                            meets=tuple(b * e for b, e in zip(bad, grid.eta)))
+        return fail("image", "not_winning", lo, us[0], image, grid.ravel(bad),
+                    meets=tuple(b * e for b, e in zip(bad, grid.eta)))
 
-    # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
-    forms = None if any(image_of.rests) else \
-        [image_of.integer_forms(grid, u) for u in controller.inputs]
-    for lo, hi, allowed in runs:
-        first = grid.unravel(lo)
-        last = (first[0] + hi - lo,) + first[1:]
-        # Along a run the cover moves monotonically; if it moves in one
-        # dimension only, the union of the covers is the box of its ends.
-        if forms and all(sum(1 for f in forms[j] if f[2][0]) <= 1 and counts.full(
-                _join(_int_cover(forms[j], first), _int_cover(forms[j], last)))
-                for j in allowed):
-            continue
-        # Else one enclosure for all the allowed inputs decides most cells.
-        ubox = [(min(c), max(c)) for c in zip(*(controller.inputs[j] for j in allowed))]
-        for i in range(lo, hi + 1):
-            ks = (first[0] + i - lo,) + first[1:]
-            if not forms and not offence(i, None, ubox):
-                continue
-            for j in allowed:
-                if not (forms and counts.full(_int_cover(forms[j], ks))) and \
-                        (bad := offence(i, controller.inputs[j])):
-                    return bad
+    for run in runs:
+        if bad := offence(*run):
+            return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
     notes = () if controller.winning else ("the controller's domain is empty",)
     return ControllerVerdict(node, cells, pairs, None, notes)
