@@ -7,8 +7,8 @@ is synthesized and written in certify's format, and, in the same run:
 
 * the kernel's check (`certify.check.controller.check_controller`) is
   timed in-process, per (cell, input) pair;
-* the baseline, the algorithm before the integer run-level check (per
-  pair: the image hull in Fractions, its cover, one summed-area query),
+* the baseline, the check of every pair alone (per pair: the image hull
+  in Fractions, its cover, one query of the winning segments),
   is timed on an even sample of at most ``--sample`` pairs, per pair;
 * ``python -m certify check-controller CERT CTRL --pub PUB`` is timed
   wall-clock, start-up included, beside ``python -c pass``.
@@ -34,19 +34,20 @@ CELL = "G1:3"
 
 def baseline(network, node, controller, sample):
     """Check up to `sample` pairs the plain way; return (pairs, seconds)."""
-    from certify.check.controller import _Counts, _cover, _Image, internal_box
+    from certify.check.controller import _cover, _Image, _runs, _Winning, internal_box
 
     quotient = network.quotient()
     cls, grid = quotient.nodes[node].cls, controller.grid
     image_of = _Image(cls, internal_box(quotient, node))
-    counts = _Counts(grid, controller.winning)
+    winning = _Winning(grid, _runs(grid, controller.winning))
     cells = sorted(controller.winning)
     pairs = [(i, j) for i in cells for j in controller.winning[i]]
     pairs = pairs[::max(1, len(pairs) // sample)]
     start = time.perf_counter()
     for i, j in pairs:
         point = [(v, v) for v in controller.inputs[j]]
-        assert counts.full(_cover(image_of(grid.cell(i), point), grid.eta))
+        box = _cover(image_of(grid.cell(i), point), grid.eta)
+        assert grid.holds(box) and winning.losing(box) is None
     return len(pairs), time.perf_counter() - start
 
 

@@ -28,8 +28,9 @@ meets is winning; an image that is flat on a cell face must be covered
 on both sides (conservative only on that measure-zero case).
 
 Speed: the check works on runs of winning cells along the first
-dimension that allow the same inputs, and a box query costs O(1) on a
-summed-area table of the winning cells. One image of the run's box over
+dimension that allow the same inputs; the winning cells are kept as
+sorted bounds of index segments, so a box query costs one bisection per
+row of the box. One image of the run's box over
 the hull of its inputs, which contains every cell's image for every
 input, decides the whole run when it fits (for affine f and one
 dimension exactly so: the image of a run is then the hull of its ends'
@@ -46,17 +47,17 @@ SCOTS v0.2 StaticController text (`certify.check.scots`).
 from __future__ import annotations
 
 import io
+from bisect import bisect_right
 from array import array
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import partial
-from itertools import accumulate
-from math import ceil, floor, lcm, prod
-from operator import add
+from itertools import product
+from math import ceil, floor, prod
 
 from . import expr
 from .envelope import read_json
-from .interval import slot_hulls
+from .interval import hull, slot_hulls
 from .errors import FormatError
 from .rational import read_rational
 from .reading import exact_keys, integer, listing
@@ -221,9 +222,7 @@ def check_grid(eta, first, count, most=MAX_GRID):
         raise FormatError("grid spacing must be positive", key="grid.eta",
                           value=[str(e) for e in eta])
     grid = Grid(tuple(eta), tuple(first), tuple(count))
-    # The check keeps a summed-area table of (count + 1) per dimension: bound that too.
-    table = prod(c + 1 for c in count)
-    if any(c < 1 for c in count) or grid.size > min(most, MAX_GRID) or table > 2 * MAX_GRID:
+    if any(c < 1 for c in count) or grid.size > min(most, MAX_GRID):
         raise FormatError(f"a grid has 1 to {min(most, MAX_GRID)} points" + (
             "" if most >= MAX_GRID else " (the certificate's grid for the node)"),
             key="grid.count", value=list(count))
@@ -286,11 +285,6 @@ def _hull(terms, lo, hi=None):
     for c, (a, b) in terms:
         lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
     return lo, hi
-
-
-def _join(p, q):
-    """Return the hull of two boxes, one interval per dimension."""
-    return [(min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(p, q)]
 
 
 def _summands(tree, sign=1):
@@ -396,54 +390,28 @@ def _cover(image, eta):
     return [(min(k), max(k)) for k in ends]   # flat on a face: both sides
 
 
-class _Counts:
-    """Summed-area table of the winning cells, for exact box queries."""
+class _Winning:
+    """The winning cells as sorted bounds [first, last + 1) of index segments."""
 
     def __init__(self, grid, runs):
-        runs = _runs(grid, runs) if isinstance(runs, dict) else runs   # or winning cells
-        self.grid, self.shape = grid, [c + 1 for c in grid.count]
-        self.strides = [prod(self.shape[:d]) for d in range(len(self.shape))]
-        total = prod(self.shape)
-        table = array("q", bytes(8 * total))
-        for lo, hi, _ in runs:       # a run is a segment along the first dimension
-            p = sum((k - f + 1) * st for k, f, st in zip(grid.unravel(lo), grid.first,
-                                                         self.strides))
-            table[p:p + hi - lo + 1] = array("q", [1]) * (hi - lo + 1)
-        for axis, (st, n) in enumerate(zip(self.strides, self.shape)):
-            for block in range(0, total, st * n):
-                if axis == 0:
-                    table[block:block + n] = array("q", accumulate(table[block:block + n]))
-                    continue
-                for s in range(block + st, block + st * n, st):
-                    table[s:s + st] = array("q", map(add, table[s:s + st], table[s - st:s]))
-        self.table = table
-
-    def count(self, box):
-        """Return the number of winning cells in a box of grid coordinates."""
-        total = 0
-        rel = [(lo - f, hi - f + 1) for (lo, hi), f in zip(box, self.grid.first)]
-        for corner in range(1 << len(rel)):
-            i, sign = 0, 1
-            for d, (lo, hi) in enumerate(rel):
-                i += (hi if corner >> d & 1 else lo) * self.strides[d]
-                sign = sign if corner >> d & 1 else -sign
-            total += sign * self.table[i]
-        return total
-
-    def full(self, box):
-        """Return whether a box lies in the grid and is wholly winning."""
-        return self.grid.holds(box) and self.count(box) == prod(hi - lo + 1 for lo, hi in box)
+        self.grid, self.bounds = grid, array("q")
+        for lo, hi, _ in runs:   # in cell order
+            if self.bounds and self.bounds[-1] == lo:   # the run goes on with other inputs
+                self.bounds[-1] = hi + 1
+            else:
+                self.bounds.extend((lo, hi + 1))
 
     def losing(self, box):
-        """Return one non-winning cell of a box (grid coordinates), or None."""
-        if self.full(box):
-            return None
-        while any(lo < hi for lo, hi in box):
-            d = max(range(len(box)), key=lambda a: box[a][1] - box[a][0])
-            lo, hi = box[d]
-            low = box[:d] + [(lo, (lo + hi) // 2)] + box[d + 1:]
-            box = low if not self.full(low) else box[:d] + [((lo + hi) // 2 + 1, hi)] + box[d + 1:]
-        return tuple(lo for lo, _ in box)
+        """Return the non-winning cell of lowest index in a box of the grid, or None."""
+        grid, (lo, hi) = self.grid, box[0]
+        axes = [[(k - f) * prod(grid.count[:d]) for k in range(a, b + 1)]
+                for d, ((a, b), f) in enumerate(zip(box, grid.first)) if d]
+        for offsets in product(*reversed(axes)):   # the rows in index order
+            i = lo - grid.first[0] + sum(offsets)
+            j = bisect_right(self.bounds, i)   # odd: cell i lies in a segment ending at bounds[j]
+            if j % 2 == 0 or self.bounds[j] <= i + hi - lo:
+                return grid.unravel(i if j % 2 == 0 else self.bounds[j])
+        return None
 
 
 def _runs(grid, winning):
@@ -550,19 +518,19 @@ def check_controller(network, node, parameters, controller, quotient=None):
         image_of = _Image(cls, internal_box(quotient, node))
     except ZeroDivisionError:
         return fail("image", "internal_unbounded")
-    counts = _Counts(grid, runs)
+    winning = _Winning(grid, runs)
 
     def offence(lo, hi, allowed):
         """Return the first offence among cells lo..hi of a row and the allowed inputs."""
         us = [controller.inputs[j] for j in allowed]
         try:   # one enclosure over the cells' box and the inputs' hull decides most
-            image = image_of(_join(grid.cell(lo), grid.cell(hi)),
+            image = image_of(list(map(hull, grid.cell(lo), grid.cell(hi))),
                              [(min(c), max(c)) for c in zip(*us)])
+            box = _cover(image, grid.eta)
+            if grid.holds(box) and winning.losing(box) is None:
+                return None
         except ZeroDivisionError:
             image = None
-        box = image and _cover(image, grid.eta)
-        if box and counts.full(box):
-            return None
         if lo < hi or len(us) > 1:   # else halve the cells, then split the inputs
             mid = (lo + hi) // 2
             parts = [(lo, mid, allowed), (mid + 1, hi, allowed)] if lo < hi else \
@@ -572,7 +540,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
             return fail("image", "unbounded", lo, us[0])
         if not grid.holds(box):
             return fail("image", "outside_grid", lo, us[0], image, "outside the grid")
-        bad = counts.losing(box)
+        bad = winning.losing(box)
         return fail("image", "not_winning", lo, us[0], image, grid.ravel(bad),
                     meets=tuple(b * e for b, e in zip(bad, grid.eta)))
 

@@ -22,7 +22,7 @@ from .expr import Undefined, free_names
 from .limits import LIMITS
 
 __all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "input_hull", "sub_boxes",
-           "PI"]
+           "hull", "PI"]
 
 _SCALE = 1 << LIMITS["enclosure_bits"]
 _EPS = Fraction(1, _SCALE * 4)
@@ -100,7 +100,7 @@ def _sincos(a, shift):
     lo, hi = a
     if hi - lo >= 2 * PI[0] or max(-lo, hi) > _TRIG_MAX:
         return -_ONE, _ONE
-    out = list(_hull(_sincos_pt(lo, shift), _sincos_pt(hi, shift)))
+    out = list(hull(_sincos_pt(lo, shift), _sincos_pt(hi, shift)))
     for j in range(math.floor(lo / _HALF_PI[1]) - 2, math.ceil(hi / _HALF_PI[0]) + 3):
         c = sorted((j * _HALF_PI[0], j * _HALF_PI[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
         if (j + shift) % 2 and c[1] >= lo and c[0] <= hi:
@@ -157,7 +157,8 @@ def _add(a, b):
     return a[0] + b[0], a[1] + b[1]
 
 
-def _hull(a, b):
+def hull(a, b):
+    """Return the hull of two intervals."""
     return min(a[0], b[0]), max(a[1], b[1])
 
 
@@ -202,7 +203,7 @@ def jet(node, box, names=()):
             v = pick(a[0] for a, _ in args), pick(a[1] for a, _ in args)
             # The hull of the gradients of every argument that may be active (one is).
             active = [g for a, g in args if ((a[1] >= v[0]) if f == "max" else (a[0] <= v[1]))]
-            return v, functools.reduce(functools.partial(_merge, _hull), active)
+            return v, functools.reduce(functools.partial(_merge, hull), active)
         a, g = args[0]
         if f == "abs":
             d = (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE)
@@ -270,7 +271,7 @@ def internal_boxes(q):
             continue
         try:
             ivs = slot_hulls(q, name, image)
-            out[c] = ivs if c not in out else tuple(_hull(a, b) for a, b in zip(out[c], ivs))
+            out[c] = ivs if c not in out else tuple(map(hull, out[c], ivs))
         except ZeroDivisionError as err:
             out[c] = err
     return out
@@ -278,7 +279,7 @@ def internal_boxes(q):
 
 def slot_hulls(q, name, image):
     """Return per internal-input slot the hull of image(source)."""
-    return tuple(functools.reduce(_hull, col) for sources in q.slot_sources(name)
+    return tuple(functools.reduce(hull, col) for sources in q.slot_sources(name)
                  for col in zip(*(image(s) for s in sources)))
 
 

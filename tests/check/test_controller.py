@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 from certify.check import expr
 from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controller, Grid,
-                                      _Counts, _cover, check_controller, grid_limit,
+                                      _Winning, _cover, _runs, check_controller, grid_limit,
                                       image_box, internal_box, parse_certify, read_controller)
 from certify.check.errors import SHOWN as SHOWN_CHARS, FormatError
 from certify.check.network import load_network
@@ -333,14 +333,17 @@ def test_a_grid_too_large_for_the_check_is_refused():
     with pytest.raises(FormatError) as info:
         read_controller(text.encode())
     assert (info.value.key, info.value.value) == (None, "5..2000000")
-    # Eight dimensions: 10^6 points, but a summed-area table of 2^7·(10^6 + 1).
+    # Eight dimensions: MAX_GRID points are read (the check keeps the winning
+    # cells as segment bounds, no table of the grid), one more is refused.
     data = {"format": "certify-controller/1", "node": "n", "class": "c", "payload_sha256": "",
             "states": list("abcdefgh"), "inputs": [],
-            "grid": {"eta": ["1"] * 8, "first": [0] * 8, "count": [1] * 7 + [10 ** 6]},
+            "grid": {"eta": ["1"] * 8, "first": [0] * 8, "count": [1] * 7 + [MAX_GRID]},
             "input_values": [[]], "winning": []}
+    assert read_controller(json.dumps(data).encode()).grid.size == MAX_GRID
+    data["grid"]["count"] = [1] * 6 + [2, MAX_GRID // 2 + 1]
     with pytest.raises(FormatError) as info:
         read_controller(json.dumps(data).encode())
-    assert (info.value.key, info.value.value) == ("grid.count", [1] * 7 + [10 ** 6])
+    assert (info.value.key, info.value.value) == ("grid.count", [1] * 6 + [2, MAX_GRID // 2 + 1])
     assert str(MAX_GRID) in info.value.message   # the bound is named
 
 
@@ -1078,7 +1081,7 @@ def test_an_empty_domain_is_safe_with_a_note():
     assert v.safe and (v.cells, v.pairs, v.notes) == (0, 0, ("the controller's domain is empty",))
 
 
-# -- grids, numbers, the summed-area table ------------------------------------
+# -- grids, numbers, the winning segments -------------------------------------
 
 
 DIMS = "a grid needs 1 to 8 dimensions, equal in eta, first, count"
@@ -1095,8 +1098,8 @@ DIMS = "a grid needs 1 to 8 dimensions, equal in eta, first, count"
      "grid spacing must be positive", "['1', '-1/2']"),
     ({"eta": ["1", "1"], "first": [0, 0], "count": [MAX_GRID, 2]}, "grid.count",
      f"a grid has 1 to {MAX_GRID} points", f"[{MAX_GRID}, 2]"),
-    ({"eta": ["1", "1"], "first": [0, 0], "count": [1, MAX_GRID]}, "grid.count",
-     f"a grid has 1 to {MAX_GRID} points", f"[1, {MAX_GRID}]"),
+    ({"eta": ["1", "1"], "first": [0, 0], "count": [2, MAX_GRID // 2 + 1]}, "grid.count",
+     f"a grid has 1 to {MAX_GRID} points", f"[2, {MAX_GRID // 2 + 1}]"),
 ])
 def test_a_bad_grid_is_refused(grid, key, message, shown):
     data = edited(["grid"], grid)
@@ -1162,45 +1165,32 @@ def test_cover_meets_exactly_the_cells_whose_interior_the_box_meets(ends, eta):
 @given(st.integers(1, 3).flatmap(lambda d: st.tuples(
     st.lists(st.integers(1, 4), min_size=d, max_size=d),
     st.lists(st.integers(-3, 3), min_size=d, max_size=d))), st.data())
-def test_counts_and_losing_agree_with_brute_force(shape, data):
+def test_losing_agrees_with_brute_force(shape, data):
     count, first = shape
     grid = Grid((F(1),) * len(count), tuple(first), tuple(count))
-    winning = {i: (0,) for i in range(grid.size) if data.draw(st.booleans())}
-    table = _Counts(grid, winning)
+    # Cells win with one of two input sets: runs that differ only in their inputs.
+    winning = {i: (0,) if data.draw(st.booleans()) else (0, 1) for i in range(grid.size)
+               if data.draw(st.booleans())}
+    rows = _Winning(grid, _runs(grid, winning))
     box = []
     for f, c in zip(first, count):
         a, b = sorted((data.draw(st.integers(f, f + c - 1)), data.draw(st.integers(f, f + c - 1))))
         box.append((a, b))
     cells = list(product(*[range(a, b + 1) for a, b in box]))
-    inside = [ks for ks in cells if grid.ravel(ks) in winning]
-    assert table.count(box) == len(inside)
-    bad = table.losing(list(box))
-    if len(inside) == len(cells):
-        assert bad is None
-    else:
-        assert bad in cells and grid.ravel(bad) not in winning
-        if len(box) == 1:                       # in 1-D, the lowest losing cell
-            assert bad == min(ks for ks in cells if grid.ravel(ks) not in winning)
+    losers = [ks for ks in cells if grid.ravel(ks) not in winning]
+    bad = rows.losing(list(box))
+    # The loser of lowest index: the first dimension runs fastest.
+    assert bad == min(losers, key=lambda ks: ks[::-1], default=None)
 
 
-def test_losing_bisects_the_longest_side_lower_half_first():
+def test_losing_names_the_lowest_index_loser_across_merged_runs():
     grid = Grid((F(1), F(1)), (0, 10), (4, 2))
-    full = {i: (0,) for i in range(grid.size)}
-    table = _Counts(grid, full)
-    assert table.losing([(0, 3), (10, 11)]) is None and table.count([(0, 3), (10, 11)]) == 8
-    # Losers at (3, 10) and (0, 11): the x side is longer, its lower half holds (0, 11).
+    full = {i: (0,) if i % 3 else (0, 1) for i in range(grid.size)}   # runs of 1 to 2 cells
+    assert _Winning(grid, _runs(grid, full)).losing([(0, 3), (10, 11)]) is None
     holed = {i: js for i, js in full.items() if grid.unravel(i) not in ((3, 10), (0, 11))}
-    assert _Counts(grid, holed).losing([(0, 3), (10, 11)]) == (0, 11)
-    # Losers at (2, 10) and (1, 11): x splits into 0..1 and 2..3, then 0..1 into 0 and 1.
-    holed = {i: js for i, js in full.items() if grid.unravel(i) not in ((2, 10), (1, 11))}
-    assert _Counts(grid, holed).losing([(0, 3), (10, 11)]) == (1, 11)
-    # A square: the first axis is split first; losers (1, 10) and (0, 11).
-    sq = Grid((F(1), F(1)), (0, 10), (2, 2))
-    holed = {i: (0,) for i in range(4) if sq.unravel(i) not in ((1, 10), (0, 11))}
-    assert _Counts(sq, holed).losing([(0, 1), (10, 11)]) == (0, 11)
-    holed = {i: (0,) for i in range(4) if sq.unravel(i) != (1, 11)}
-    assert _Counts(sq, holed).losing([(0, 1), (10, 11)]) == (1, 11)
-    assert _Counts(sq, holed).count([(0, 1), (10, 11)]) == 3
+    assert _Winning(grid, _runs(grid, holed)).losing([(0, 3), (10, 11)]) == (3, 10)
+    assert _Winning(grid, _runs(grid, holed)).losing([(0, 2), (10, 11)]) == (0, 11)
+    assert _Winning(grid, _runs(grid, holed)).losing([(1, 3), (11, 11)]) is None
 
 
 @pytest.mark.parametrize("text, value", [

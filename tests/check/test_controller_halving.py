@@ -3,7 +3,7 @@
 `check_controller` first tries one image of a whole run over the hull of
 the inputs it allows, then halves the run and splits the inputs. Per pair
 it must agree with checking each (cell, input) alone (`_pair_fails`, built
-from the kernel's own image, cover and summed-area table): when every pair
+from the kernel's own image, cover and winning segments): when every pair
 passes alone the controller is accepted (halving loses nothing), and an
 offence names a pair that fails alone, with the image of that pair. Two
 fixed cases: a 2-D affine run whose whole image leaves the winning cells
@@ -16,7 +16,7 @@ from fractions import Fraction as F
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from certify.check.controller import (Controller, _Counts, _cover, _Image, _runs,
+from certify.check.controller import (Controller, _cover, _Image, _runs, _Winning,
                                       check_controller,
                                       internal_box)
 from tests.check.test_controller_review import NODE, _case, _class, _grid, _run, _text
@@ -29,7 +29,8 @@ def _pair_fails(q, ctrl, i, j):
         box = _cover(image(ctrl.grid.cell(i), [(v, v) for v in ctrl.inputs[j]]), ctrl.grid.eta)
     except ZeroDivisionError:
         return True
-    return not _Counts(ctrl.grid, ctrl.winning).full(box)
+    winning = _Winning(ctrl.grid, _runs(ctrl.grid, ctrl.winning))
+    return not ctrl.grid.holds(box) or winning.losing(box) is not None
 
 
 def _check(q, ctrl, eta):
@@ -73,11 +74,12 @@ def test_a_run_whose_whole_image_leaves_is_halved_and_accepted():
     verdict = _check(q, ctrl, eta)
     assert verdict.safe and verdict.pairs == 197, verdict.offence
     image, counts, left = _Image(q.nodes[NODE].cls, internal_box(q, NODE)), \
-        _Counts(grid, ctrl.winning), 0
+        _Winning(grid, _runs(grid, ctrl.winning)), 0
     for lo, hi, _ in _runs(grid, ctrl.winning):
         first, last = grid.cell(lo), grid.cell(hi)
         whole = image([(first[0][0], last[0][1]), first[1]], [(F(0), F(0))])
-        left += not counts.full(_cover(whole, grid.eta))
+        box = _cover(whole, grid.eta)
+        left += not grid.holds(box) or counts.losing(box) is not None
     assert left > 0
 
 
