@@ -38,7 +38,8 @@ def baseline(network, node, controller, sample):
 
     quotient = network.quotient()
     cls, grid = quotient.nodes[node].cls, controller.grid
-    image_of = _Image(cls, internal_box(quotient, node))
+    image_of = _Image(cls.dynamics, cls.states + cls.inputs + cls.internal,
+                      internal_box(quotient, node))
     winning = _Winning(grid, _runs(grid, controller.winning))
     cells = sorted(controller.winning)
     pairs = [(i, j) for i in cells for j in controller.winning[i]]

@@ -51,8 +51,8 @@ from bisect import bisect_right
 from array import array
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import partial
-from itertools import product
+from functools import lru_cache, partial
+from itertools import chain, product
 from math import ceil, floor, prod
 
 from . import expr
@@ -63,9 +63,8 @@ from .rational import read_rational
 from .reading import exact_keys, integer, listing
 
 __all__ = ["Grid", "Controller", "Offence", "ControllerVerdict", "read_controller",
-           "parse_certify", "check_grid", "internal_box",
-           "image_box", "check_controller", "grid_limit", "FORMAT", "KINDS", "MAX_BYTES",
-           "MAX_GRID", "MAX_INPUTS"]
+           "parse_certify", "check_grid", "internal_box", "check_controller", "grid_limit",
+           "FORMAT", "KINDS", "MAX_BYTES", "MAX_GRID", "MAX_INPUTS"]
 
 FORMAT = "certify-controller/1"
 MAX_BYTES = 256 << 20      # a SCOTS file, read line by line
@@ -73,7 +72,7 @@ MAX_JSON_BYTES = 8 << 20   # a certify controller, parsed whole
 MAX_GRID = 10_000_000      # grid points of one controller
 MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
-MAX_MEMO = 1 << 16         # summand enclosures kept (`_Image`)
+MAX_MEMO = 1 << 16         # summand enclosures kept (`_enclosure`)
 REFINE = 16                # a controller's grid points per point of the certificate's
 # Offence kind -> the hypothesis of the controller Proposition it refutes
 # (proofs/controller.py; the drift test keeps the two equal). The other
@@ -279,9 +278,9 @@ def parse_certify(text, max_grid=MAX_GRID):
 
 # -- the exact check --------------------------------------------------------
 
-def _hull(terms, lo, hi=None):
-    """Return lo + Σ c·[a, b] in interval arithmetic, terms (c, (a, b))."""
-    hi = lo if hi is None else hi
+def _hull(terms, const):
+    """Return const + Σ c·[a, b] in interval arithmetic, terms (c, (a, b))."""
+    lo = hi = const
     for c, (a, b) in terms:
         lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
     return lo, hi
@@ -295,19 +294,43 @@ def _summands(tree, sign=1):
 
 
 def _split(tree, names):
-    """Return the affine summands of a tree as one form, and the others."""
+    """Split a tree into its affine part and its other summands.
+
+    Returns the affine summands as (coefficient, name) terms and a
+    constant, and the others as (sign, tree, the names it reads).
+    """
     parts = [(sign, t, expr.affine(t, names)) for sign, t in _summands(tree)]
     lin = [(sign, aff) for sign, _, aff in parts if aff is not None]
     coef = {n: sum((sign * aff[0][n] for sign, aff in lin), Fraction(0)) for n in names}
     const = sum((sign * aff[1] for sign, aff in lin), Fraction(0))
-    return coef, const, [(sign, t) for sign, t, aff in parts if aff is None]
+    rest = [(sign, t, sorted(expr.free_names(t))) for sign, t, aff in parts if aff is None]
+    return [(c, n) for n, c in coef.items() if c], const, rest
 
 
-def _range(tree, names, box):
-    """Return the exact hull of the affine summands plus an enclosure of the rest."""
-    coef, const, rest = _split(tree, names)
-    return _hull([(c, box[n]) for n, c in coef.items()] +
-                 [(sign, expr.interval(t, box)) for sign, t in rest], const)
+@lru_cache(maxsize=MAX_MEMO)
+def _enclosure(tree, ranges):
+    """Return `expr.interval` of a summand over its (name, interval) ranges, kept."""
+    return expr.interval(tree, dict(ranges))
+
+
+class _Image:
+    """The image hull of a box under maps (f, or h), one interval per map.
+
+    Per map, the summands affine in `names` are hulled exactly from their
+    coefficients (all of it, when the map is affine: x − x/2 is x/2) and
+    each other summand is enclosed by `expr.interval`, kept per box of the
+    names it reads (`_enclosure`): ``sin(v)`` once per row of cells.
+    """
+
+    def __init__(self, trees, names, fixed=()):
+        self.names, self.fixed = names, tuple(fixed)   # fixed: the last names' intervals
+        self.rows = [_split(tree, names) for tree in trees]
+
+    def __call__(self, *boxes):
+        box = dict(zip(self.names, (*chain(*boxes), *self.fixed)))
+        return tuple(_hull([(c, box[n]) for c, n in lin] + [
+            (sign, _enclosure(t, tuple((n, box[n]) for n in names))) for sign, t, names in rest],
+            const) for lin, const, rest in self.rows)
 
 
 def internal_box(quotient, name):
@@ -323,64 +346,8 @@ def internal_box(quotient, name):
     """
     def image(s):
         src = quotient.nodes[s]
-        box = dict(zip(src.cls.states, src.safe_set))
-        return [_range(t, src.cls.states, box) for t in src.cls.output_map]
+        return _Image(src.cls.output_map, src.cls.states)(src.safe_set)
     return slot_hulls(quotient, name, image)
-
-
-class _Image:
-    """The image hull of a cell under f, for a box of inputs.
-
-    Per component, the affine summands are hulled exactly from their
-    coefficients (all of f, when f is affine) and each other summand is
-    enclosed by `expr.interval`, kept per box of the names it reads:
-    ``sin(v)`` once per row of cells, not once per cell and input.
-    """
-
-    def __init__(self, cls, wbox):
-        self.names, self.wbox, self.rows, self.memo = cls.states + cls.inputs + cls.internal, \
-            tuple(wbox), [], {}
-        for tree in cls.dynamics:
-            coef, const, rest = _split(tree, self.names)
-            self.rows.append(([(c, n) for n, c in coef.items() if c], const,
-                              [(sign, t, sorted(expr.free_names(t))) for sign, t in rest]))
-
-    def __call__(self, cell, ubox):
-        box = dict(zip(self.names, (*cell, *ubox, *self.wbox)))
-        return tuple(_hull([(c, box[n]) for c, n in lin] + [
-            (sign, self.enclose(t, names, box)) for sign, t, names in rest], const)
-            for lin, const, rest in self.rows)
-
-    def enclose(self, tree, names, box):
-        """Return `expr.interval` of a summand, kept per box of its names."""
-        key = (id(tree), *(box[n] for n in names))   # the tree lives as long as cls
-        ab = self.memo.get(key)   # one lookup: a Fraction's hash costs a modular inverse
-        if ab is None:
-            if len(self.memo) > MAX_MEMO:
-                self.memo.clear()
-            ab = self.memo[key] = expr.interval(tree, box)
-        return ab
-
-
-def image_box(cls, cell, u, wbox):
-    """Return the image hull of a cell under f for one input, exactly.
-
-    Parameters
-    ----------
-    cls : SubsystemClass
-    cell : tuple of (Fraction, Fraction)
-        The cell, one interval per state.
-    u : tuple of Fraction
-        The input.
-    wbox : tuple of (Fraction, Fraction)
-        The internal-input box.
-
-    Returns
-    -------
-    tuple of (Fraction, Fraction)
-        Exact for affine f (the interval hull), a sound enclosure otherwise.
-    """
-    return _Image(cls, wbox)(cell, [(v, v) for v in u])
 
 
 def _cover(image, eta):
@@ -515,7 +482,8 @@ def check_controller(network, node, parameters, controller, quotient=None):
             return fail("safe_set", "state_set" if safe else "safe_set", i, image=cell)
     # (ii): every allowed input keeps the whole cell in the winning cells.
     try:
-        image_of = _Image(cls, internal_box(quotient, node))
+        image_of = _Image(cls.dynamics, cls.states + cls.inputs + cls.internal,
+                          internal_box(quotient, node))
     except ZeroDivisionError:
         return fail("image", "internal_unbounded")
     winning = _Winning(grid, runs)

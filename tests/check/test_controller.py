@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 from certify.check import expr
 from certify.check.controller import (MAX_BYTES, MAX_GRID, MAX_INPUTS, Controller, Grid,
                                       _Winning, _cover, _runs, check_controller, grid_limit,
-                                      image_box, internal_box, parse_certify, read_controller)
+                                      internal_box, parse_certify, read_controller)
 from certify.check.errors import SHOWN as SHOWN_CHARS, FormatError
 from certify.check.network import load_network
 from certify.check.scots import shortest_decimal
@@ -39,6 +39,7 @@ from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import LocalController, synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 from certify.check.verify import check_files
+from tests.check.images import image_box
 from tests.helpers import fields, run_error
 
 ROOT = Path(__file__).parents[2]

@@ -16,15 +16,15 @@ from fractions import Fraction as F
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from certify.check.controller import (Controller, _cover, _Image, _runs, _Winning,
-                                      check_controller,
+from certify.check.controller import (Controller, _cover, _runs, _Winning, check_controller,
                                       internal_box)
+from tests.check.images import image_of
 from tests.check.test_controller_review import NODE, _case, _class, _grid, _run, _text
 
 
 def _pair_fails(q, ctrl, i, j):
     """Return whether the image of cell i under input j alone leaves the winning cells."""
-    image = _Image(q.nodes[NODE].cls, internal_box(q, NODE))
+    image = image_of(q.nodes[NODE].cls, internal_box(q, NODE))
     try:
         box = _cover(image(ctrl.grid.cell(i), [(v, v) for v in ctrl.inputs[j]]), ctrl.grid.eta)
     except ZeroDivisionError:
@@ -73,7 +73,7 @@ def test_a_run_whose_whole_image_leaves_is_halved_and_accepted():
     assert len(ctrl.winning) == 197 and not any(_pair_fails(q, ctrl, i, 0) for i in ctrl.winning)
     verdict = _check(q, ctrl, eta)
     assert verdict.safe and verdict.pairs == 197, verdict.offence
-    image, counts, left = _Image(q.nodes[NODE].cls, internal_box(q, NODE)), \
+    image, counts, left = image_of(q.nodes[NODE].cls, internal_box(q, NODE)), \
         _Winning(grid, _runs(grid, ctrl.winning)), 0
     for lo, hi, _ in _runs(grid, ctrl.winning):
         first, last = grid.cell(lo), grid.cell(hi)

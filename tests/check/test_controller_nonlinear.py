@@ -17,10 +17,11 @@ from hypothesis import strategies as st
 
 from certify.check import controller as ctl
 from certify.check import expr
-from certify.check.controller import Controller, _Image, check_controller, image_box, internal_box
+from certify.check.controller import Controller, _Image, _enclosure, check_controller, internal_box
 from certify.spec import load_spec
 from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import synthesize_safety
+from tests.check.images import image_box, image_of
 
 OSC = Path(__file__).resolve().parents[2] / "examples" / "oscillators" / "network.toml"
 ETA = F(1, 20)
@@ -140,7 +141,7 @@ def test_samples_lie_in_the_image_of_their_cell(classes, kx, kv, u, tx, tv, tw):
     cls, wbox = classes
     cell = ((kx * ETA, (kx + 1) * ETA), (kv * ETA, (kv + 1) * ETA))
     ubox = [(min(u), max(u))]
-    image = _Image(cls, wbox)(cell, ubox)
+    image = image_of(cls, wbox)(cell, ubox)
     names = cls.states + cls.inputs + cls.internal
     full = dict(zip(names, (*cell, *ubox, *wbox)))
     for tree, (lo, hi) in zip(cls.dynamics, image):
@@ -165,27 +166,28 @@ def test_samples_lie_in_the_image_of_their_cell(classes, kx, kv, u, tx, tv, tw):
                       min_size=2, max_size=12))
 def test_kept_enclosures_equal_fresh_ones(classes, cells):
     cls, wbox = classes
-    shared = _Image(cls, wbox)
+    shared = image_of(cls, wbox)
     for kx, kv, v in cells:
         cell = ((kx * ETA, (kx + 1) * ETA), (kv * ETA, (kv + 1) * ETA))
-        assert shared(cell, [(v, v)]) == _Image(cls, wbox)(cell, [(v, v)])
+        _enclosure.cache_clear()
+        assert shared(cell, [(v, v)]) == image_of(cls, wbox)(cell, [(v, v)])
 
 
-def test_a_full_memo_is_emptied_and_answers_alike(classes, monkeypatch):
+def test_the_memo_is_bounded_and_answers_alike(classes):
     cls, wbox = classes
     cells = [((k * ETA, (k + 1) * ETA), (-k * ETA, (1 - k) * ETA)) for k in range(-5, 5)]
-    kept = [_Image(cls, wbox)(c, [(F(1, 4), F(1, 4))]) for c in cells]
-    monkeypatch.setattr(ctl, "MAX_MEMO", 1)
-    small = _Image(cls, wbox)
-    assert [small(c, [(F(1, 4), F(1, 4))]) for c in cells] == kept
-    assert len(small.memo) <= 2
+    _enclosure.cache_clear()
+    kept = [image_of(cls, wbox)(c, [(F(1, 4), F(1, 4))]) for c in cells]
+    info = _enclosure.cache_info()
+    assert info.maxsize == ctl.MAX_MEMO and 0 < info.currsize <= info.maxsize
+    _enclosure.cache_clear()
+    assert [image_of(cls, wbox)(c, [(F(1, 4), F(1, 4))]) for c in reversed(cells)] == kept[::-1]
 
 
 def test_affine_summands_are_hulled_exactly():
     # x - x/2 read as two summands would be [a - b/2, b - a/2]; as one form, x/2.
-    from certify.check.controller import _range
     x = expr.parse("x - x/2 + sin(y) - sin(y)")
-    lo, hi = _range(x, ["x", "y"], {"x": (F(0), F(1)), "y": (F(0), F(0))})
+    (lo, hi), = _Image([x], ("x", "y"))([(F(0), F(1)), (F(0), F(0))])
     assert (lo, hi) == (F(0), F(1, 2))
 
 

@@ -24,8 +24,9 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from certify.check import expr
-from certify.check.controller import Controller, Grid, _Image, _summands, check_controller
+from certify.check.controller import Controller, Grid, _summands, check_controller
 from certify.check.network import Node, SubsystemClass
+from tests.check.images import image_of
 
 NODE = "n"
 NAMES = ("x", "v", "u", "w")
@@ -370,7 +371,7 @@ def test_the_memo_answers_per_box_of_the_names_read(boxes):
         input_set=(("box", F(-1), F(1)),), safe_set=((F(-1), F(1)),) * 2,
         lyapunov=None, gains=None)
     e = F(1, 6)
-    image = _Image(cls, ((F(-1, 4), F(1, 4)),))
+    image = image_of(cls, ((F(-1, 4), F(1, 4)),))
     for kx, kv, u, du in boxes:
         cell = ((kx * e, (kx + 1) * e), (kv * e, (kv + 1) * e))
         ubox = [(u, u + du)]

@@ -16,7 +16,7 @@ from fractions import Fraction as F
 import pytest
 from hypothesis import example, given, strategies as st
 
-from certify.check.controller import _range, internal_box
+from certify.check.controller import _Image, internal_box
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import Quotient, load_network
 from certify.check.scots import parse_scots
@@ -1224,8 +1224,7 @@ def test_an_exceptional_cell_of_a_class_with_too_few_offsets_is_refused():
 
 
 def _image(node):
-    box = dict(zip(node.cls.states, node.safe_set))
-    return [_range(t, node.cls.states, box) for t in node.cls.output_map]
+    return list(_Image(node.cls.output_map, node.cls.states)(node.safe_set))
 
 
 def test_every_case_study_cell_has_its_exact_internal_box():

@@ -1,0 +1,13 @@
+"""The controller check's image of a cell under f, as the tests call it."""
+
+from certify.check.controller import _Image
+
+
+def image_of(cls, wbox):
+    """Return the kernel's image of cells and input boxes under a class's f."""
+    return _Image(cls.dynamics, cls.states + cls.inputs + cls.internal, wbox)
+
+
+def image_box(cls, cell, u, wbox):
+    """Return the kernel's image hull of a cell under f for one input."""
+    return image_of(cls, wbox)(cell, [(v, v) for v in u])
