@@ -34,6 +34,7 @@ _COEFF_BITS = (10 ** LIMITS["digits"]).bit_length()
 FUNCTIONS = {"abs": 1, "max": None, "min": None, "sin": 1, "cos": 1, "exp": 1, "log": 1,
              "sqrt": 1, "tanh": 1}
 
+_BINARY = {"+": "add", "-": "sub", "*": "mul", "/": "div"}
 _TOKEN = re.compile(r"\s*(?:([0-9]+(?:\.[0-9]*)?(?:[eE][-+]?[0-9]{1,3})?|\.[0-9]+(?:[eE][-+]?[0-9]{1,3})?)"
                     r"|([A-Za-z_][A-Za-z0-9_]*'?)|(\*\*|[-+*/^(),]))")
 
@@ -90,21 +91,17 @@ class _Parser:
         self.i += 1
         return tok
 
-    def expr(self, depth):
-        self.deep(depth)
-        node = self.term(depth + 1)
-        while self.peek() in (("op", "+"), ("op", "-")):
-            node = ("add" if self.take()[1] == "+" else "sub", node, self.term(depth + 1))
-        return node
-
-    def term(self, depth):
-        node = self.unary(depth + 1)
-        while self.peek() in (("op", "*"), ("op", "/")):
-            op, right = self.take()[1], self.unary(depth + 1)
+    def expr(self, depth, ops="+-"):
+        """Parse a sum of products (ops "+-") or a product of signed powers ("*/")."""
+        self.deep(depth)   # a product's own check: its first operand checks one deeper
+        node = self.expr(depth + 1, "*/") if ops == "+-" else self.unary(depth + 1)
+        while self.peek()[0] == "op" and self.peek()[1] in ops:
+            op = self.take()[1]
+            right = self.expr(depth + 1, "*/") if ops == "+-" else self.unary(depth + 1)
             if op == "/" and node[0] == right[0] == "num" and right[1] != 0:
                 node = ("num", node[1] / right[1])  # a rational literal p/q
             else:
-                node = ("mul" if op == "*" else "div", node, right)
+                node = (_BINARY[op], node, right)
         return node
 
     def unary(self, depth):
@@ -176,7 +173,7 @@ def parse(text):
     node = p.expr(0)
     if p.peek()[0] != "end":
         p.fail(f"unexpected {str(p.peek()[1])!r}")
-    if _height(node) > MAX_HEIGHT:
+    if max(level for _, level in _walk(node)) > MAX_HEIGHT:
         p.fail(f"tree deeper than {MAX_HEIGHT} (split a long sum or product)")
     if why := guard(node):
         raise SpecError(f"expression too costly to expand ({why}) in expression {text!r}",
@@ -184,15 +181,14 @@ def parse(text):
     return node
 
 
-def _height(node):
-    """Return the height of a tree, without recursing."""
-    height, todo = 0, [(node, 1)]
+def _walk(node):
+    """Yield every sub-tree of a tree with its level (the root's is 1), without recursing."""
+    todo = [(node, 1)]
     while todo:
         node, level = todo.pop()
-        height = max(height, level)
-        kids = node[2] if node[0] == "call" else node[1:]
+        yield node, level
+        kids = node[2] if node[0] == "call" else node[1:]   # a number's value is no tree
         todo += [(a, level + 1) for a in kids if isinstance(a, tuple)]
-    return height
 
 
 def _cost(node):
@@ -250,10 +246,7 @@ def guard(node):
 
 def free_names(node):
     """Return the set of variable names in a tree."""
-    if node[0] == "var":
-        return {node[1]}
-    kids = node[2] if node[0] == "call" else node[1:]   # a number's value is no tree
-    return set().union(*(free_names(a) for a in kids if isinstance(a, tuple)))
+    return {t[1] for t, _ in _walk(node) if t[0] == "var"}
 
 
 def _const(form):
