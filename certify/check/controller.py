@@ -97,11 +97,8 @@ class Grid:
 
     def unravel(self, index):
         """Return the integer grid coordinates k of a cell index."""
-        ks = []
-        for first, count in zip(self.first, self.count):
-            index, r = divmod(index, count)
-            ks.append(first + r)
-        return tuple(ks)
+        return tuple(f + index // prod(self.count[:d]) % c
+                     for d, (f, c) in enumerate(zip(self.first, self.count)))
 
     def ravel(self, ks):
         """Return the cell index of grid coordinates, or None if outside."""
@@ -193,17 +190,18 @@ def read_controller(data, name="controller", max_grid=MAX_GRID):
     FormatError
         If the file cannot be read; the message names the file and line.
     """
-    if isinstance(data, (bytes, bytearray)) or not hasattr(data, "read"):
+    if not hasattr(data, "read"):   # the bytes themselves
         if len(data) > MAX_BYTES:
             raise FormatError(f"controller file larger than {MAX_BYTES} bytes", file=name)
         data = io.BytesIO(data)
     from .scots import Lines, parse_scots
     head = data.read(1024)
+    data.seek(-len(head), io.SEEK_CUR)   # a regular file or the bytes: seekable
     try:
         if head.lstrip().startswith(b"{"):
-            return parse_certify(head + data.read(MAX_JSON_BYTES + 1 - len(head)), max_grid)
+            return parse_certify(data.read(MAX_JSON_BYTES + 1), max_grid)
         if head.lstrip().startswith(b"#SCOTS:"):
-            return parse_scots(Lines(data, head), max_grid)
+            return parse_scots(Lines(data), max_grid)
     except FormatError as err:
         raise err.in_file(name)
     raise FormatError("neither a certify controller (JSON) nor a SCOTS v0.2 file",
@@ -229,9 +227,8 @@ def check_grid(eta, first, count, most=MAX_GRID):
 
 
 def parse_certify(text, max_grid=MAX_GRID):
-    """Parse certify's JSON controller format (``certify-controller/1``)."""
-    data = read_json(text.encode("utf-8", "replace") if isinstance(text, str) else text,
-                     "controller JSON", MAX_JSON_BYTES)
+    """Parse certify's JSON controller format (``certify-controller/1``) from bytes."""
+    data = read_json(text, "controller JSON", MAX_JSON_BYTES)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise FormatError(f"not a {FORMAT} file", key="format",
                           value=repr(data.get("format") if isinstance(data, dict) else data))

@@ -76,26 +76,22 @@ def shortest_decimal(text):
         return Fraction(0)
     sign, v = (1, double) if double > 0 else (-1, -double)
     top = _floor_log(v, 10)
-    for digits in range(1, 18):
+    for digits in range(1, 18):   # 17 significant digits always round-trip a double
         step = Fraction(10) ** (top - digits + 1)
         candidate = round(v / step) * step
-        if candidate < Fraction(2) ** 1024 and _nearest_double(candidate) == v:
+        if digits == 17 or candidate < Fraction(2) ** 1024 and _nearest_double(candidate) == v:
             return sign * candidate
-    return sign * v   # unreachable: 17 digits always round-trip
 
 
 class Lines:
     """The non-blank lines of a stream, stripped, bounded in length and number."""
 
-    def __init__(self, fh, head=b""):
-        self.fh, self.head, self.n, self.size = fh, io.BytesIO(head), 0, 0
-        self.most = MAX_HEADER_LINES
+    def __init__(self, fh):
+        self.fh, self.n, self.size, self.most = fh, 0, 0, MAX_HEADER_LINES
 
     def read(self):
         while True:
-            raw = self.head.readline(MAX_LINE + 1)    # the bytes already read, then the file
-            if not raw.endswith(b"\n"):
-                raw += self.fh.readline(MAX_LINE + 1 - len(raw))
+            raw = self.fh.readline(MAX_LINE + 1)
             if not raw:
                 return None
             self.n, self.size = self.n + 1, self.size + len(raw)

@@ -591,11 +591,11 @@ def test_unreadable_json_is_refused():
 
 def test_a_top_level_non_object_names_itself():
     with pytest.raises(FormatError) as info:
-        parse_certify("[1, 2]")
+        parse_certify(b"[1, 2]")
     assert (info.value.key, info.value.value) == ("format", "[1, 2]")
     assert str(info.value) == "key 'format': not a certify-controller/1 file (value: [1, 2])"
     with pytest.raises(FormatError) as info:
-        parse_certify(json.dumps([LONG]))
+        parse_certify(json.dumps([LONG]).encode())
     assert info.value.value[:SHOWN_CHARS] == repr([LONG])[:40]   # render cuts it
 
 
