@@ -48,22 +48,17 @@ def _tokens(text):
     text = text.rstrip()
     while pos < len(text):
         m = _TOKEN.match(text, pos)
-        if not m or m.end() == pos:
+        if not m:   # (a match is never empty: each alternative takes a character)
             pos += len(text[pos:]) - len(text[pos:].lstrip())   # at the character, not the space
             raise SpecError(f"unexpected character {text[pos]!r} at "
                             f"position {pos} in expression {text!r}",
                             fix="use numbers, names, + - * / ^ and the functions "
                             f"{', '.join(FUNCTIONS)}")
-        num, name, op = m.groups()
-        if num is not None:
-            if len(num) > MAX_DIGITS:
-                raise SpecError(f"number literal longer than {MAX_DIGITS} characters",
-                                value=num[:20] + "...")
-            out.append(("num", Fraction(num)))
-        elif name is not None:
-            out.append(("name", name))
-        else:
-            out.append(("op", "^" if op == "**" else op))
+        kind, value = ("num", "name", "op")[m.lastindex - 1], m.group(m.lastindex)
+        if kind == "num" and len(value) > MAX_DIGITS:
+            raise SpecError(f"number literal longer than {MAX_DIGITS} characters",
+                            value=value[:20] + "...")
+        out.append((kind, Fraction(value) if kind == "num" else "^" if value == "**" else value))
         pos = m.end()
     out.append(("end", None))
     return out
