@@ -133,9 +133,12 @@ def _dsqrt(a, v):
     return 1 / (2 * v[1]), 1 / (2 * v[0])
 
 
-# f -> (its enclosure over a, an enclosure of f' over a given f's enclosure v there);
+# f -> (its enclosure over a, an enclosure of f' over a given f's enclosure v there;
+# for abs, the hull of its one-sided slopes: Clarke's gradient at 0);
 # sin(x + k·pi/2) is cos for k = 1 and −sin for k = 2.
 _FUNCTIONS = {
+    "abs": (lambda a: (max(a[0], -a[1], _ZERO), max(-a[0], a[1])), lambda a, v: (
+        (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE))),
     "sin": (lambda a: _sincos(a, 0), lambda a, v: _sincos(a, 1)),
     "cos": (lambda a: _sincos(a, 1), lambda a, v: _sincos(a, 2)),
     "exp": (lambda a: (_exp_pt(_out(*a)[0])[0], _exp_pt(_out(*a)[1])[1]), lambda a, v: v),
@@ -204,11 +207,7 @@ def jet(node, box, names=()):
             # The hull of the gradients of every argument that may be active (one is).
             active = [g for a, g in args if ((a[1] >= v[0]) if f == "max" else (a[0] <= v[1]))]
             return v, functools.reduce(functools.partial(_merge, hull), active)
-        a, g = args[0]
-        if f == "abs":
-            d = (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE)
-            return (max(a[0], -a[1], _ZERO), max(-a[0], a[1])), _scale(g, d)
-        value, slope = _FUNCTIONS[f]
+        (a, g), (value, slope) = args[0], _FUNCTIONS[f]
         v = value(a)
         return v, _scale(g, slope(a, v)) if g else {}
     (a, ga), (b, gb) = jet(node[1], box, names), jet(node[2], box, names)
@@ -267,11 +266,10 @@ def internal_boxes(q):
         return [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
     for name, node in q.nodes.items():
         c = node.cls.name
-        if isinstance(out.get(c), ZeroDivisionError):
-            continue
         try:
-            ivs = slot_hulls(q, name, image)
-            out[c] = ivs if c not in out else tuple(map(hull, out[c], ivs))
+            if not isinstance(out.get(c), ZeroDivisionError):   # once undefined, it stays
+                ivs = slot_hulls(q, name, image)
+                out[c] = tuple(map(hull, out.get(c, ivs), ivs))
         except ZeroDivisionError as err:
             out[c] = err
     return out
