@@ -509,9 +509,8 @@ def check_controller(network, node, parameters, controller, quotient=None):
         return fail("image", "not_winning", lo, us[0], image, grid.ravel(bad),
                     meets=tuple(b * e for b, e in zip(bad, grid.eta)))
 
-    for run in runs:
-        if bad := offence(*run):
-            return bad
+    if bad := next(filter(None, (offence(*run) for run in runs)), None):
+        return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
     notes = () if controller.winning else ("the controller's domain is empty",)
     return ControllerVerdict(node, cells, pairs, None, notes)
