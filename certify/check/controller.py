@@ -28,16 +28,16 @@ meets is winning; an image that is flat on a cell face must be covered
 on both sides (conservative only on that measure-zero case).
 
 Speed: the check works on runs of winning cells along the first
-dimension that allow the same inputs. For affine f the cover of a cell's
-image is an integer affine function of the cell's grid coordinates over
-one common denominator (no Fraction in the loop), monotone along a run,
-and a box query costs O(1) on a summed-area table of the winning cells.
-When the cover moves in one dimension only, a run is checked at its two
-ends. For other f, a summand's enclosure is kept per box of the names
-it reads (``sin(v)`` once per row of cells), and one image over the hull
-of the inputs a cell allows, which contains each input's image, decides
-the cell when it fits; only the other cells are checked input by input.
-An offence is recomputed, and reported, for one input in exact Fractions.
+dimension that allow the same inputs; the winning cells are kept as
+sorted bounds of index segments, so a box query costs one bisection per
+row of the box. One image of the run's box over
+the hull of its inputs, which contains every cell's image for every
+input, decides the whole run when it fits (for affine f and one
+dimension exactly so: the image of a run is then the hull of its ends'
+images); else the run is halved, down to one cell, and a cell's inputs
+are split, down to one input, whose offence is reported. A summand's
+enclosure is kept per box of the names it reads (``sin(v)`` once per
+row of cells).
 
 Files: certify's own JSON format (``certify-controller/1``, see
 ``certify/synthesis/controller_file.py``, ``docs/controllers.md``) and
@@ -47,25 +47,24 @@ SCOTS v0.2 StaticController text (`certify.check.scots`).
 from __future__ import annotations
 
 import io
+from bisect import bisect_right
 from array import array
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import partial
-from itertools import accumulate
-from math import ceil, floor, lcm, prod
-from operator import add
+from functools import lru_cache, partial
+from itertools import chain, product
+from math import ceil, floor, prod
 
 from . import expr
 from .envelope import read_json
-from .interval import slot_hulls
+from .interval import hull, slot_hulls
 from .errors import FormatError
 from .rational import read_rational
 from .reading import exact_keys, integer, listing
 
 __all__ = ["Grid", "Controller", "Offence", "ControllerVerdict", "read_controller",
-           "parse_certify", "check_grid", "internal_box",
-           "image_box", "check_controller", "grid_limit", "FORMAT", "KINDS", "MAX_BYTES",
-           "MAX_GRID", "MAX_INPUTS"]
+           "parse_certify", "check_grid", "internal_box", "check_controller", "grid_limit",
+           "FORMAT", "KINDS", "MAX_BYTES", "MAX_GRID", "MAX_INPUTS"]
 
 FORMAT = "certify-controller/1"
 MAX_BYTES = 256 << 20      # a SCOTS file, read line by line
@@ -73,7 +72,7 @@ MAX_JSON_BYTES = 8 << 20   # a certify controller, parsed whole
 MAX_GRID = 10_000_000      # grid points of one controller
 MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
-MAX_MEMO = 1 << 16         # summand enclosures kept (`_Image`)
+MAX_MEMO = 1 << 16         # summand enclosures kept (`_enclosure`)
 REFINE = 16                # a controller's grid points per point of the certificate's
 # Offence kind -> the hypothesis of the controller Proposition it refutes
 # (proofs/controller.py; the drift test keeps the two equal). The other
@@ -98,11 +97,8 @@ class Grid:
 
     def unravel(self, index):
         """Return the integer grid coordinates k of a cell index."""
-        ks = []
-        for first, count in zip(self.first, self.count):
-            index, r = divmod(index, count)
-            ks.append(first + r)
-        return tuple(ks)
+        return tuple(f + index // prod(self.count[:d]) % c
+                     for d, (f, c) in enumerate(zip(self.first, self.count)))
 
     def ravel(self, ks):
         """Return the cell index of grid coordinates, or None if outside."""
@@ -194,17 +190,18 @@ def read_controller(data, name="controller", max_grid=MAX_GRID):
     FormatError
         If the file cannot be read; the message names the file and line.
     """
-    if isinstance(data, (bytes, bytearray)) or not hasattr(data, "read"):
+    if not hasattr(data, "read"):   # the bytes themselves
         if len(data) > MAX_BYTES:
             raise FormatError(f"controller file larger than {MAX_BYTES} bytes", file=name)
         data = io.BytesIO(data)
     from .scots import Lines, parse_scots
     head = data.read(1024)
+    data.seek(-len(head), io.SEEK_CUR)   # a regular file or the bytes: seekable
     try:
         if head.lstrip().startswith(b"{"):
-            return parse_certify(head + data.read(MAX_JSON_BYTES + 1 - len(head)), max_grid)
+            return parse_certify(data.read(MAX_JSON_BYTES + 1), max_grid)
         if head.lstrip().startswith(b"#SCOTS:"):
-            return parse_scots(Lines(data, head), max_grid)
+            return parse_scots(Lines(data), max_grid)
     except FormatError as err:
         raise err.in_file(name)
     raise FormatError("neither a certify controller (JSON) nor a SCOTS v0.2 file",
@@ -222,9 +219,7 @@ def check_grid(eta, first, count, most=MAX_GRID):
         raise FormatError("grid spacing must be positive", key="grid.eta",
                           value=[str(e) for e in eta])
     grid = Grid(tuple(eta), tuple(first), tuple(count))
-    # The check keeps a summed-area table of (count + 1) per dimension: bound that too.
-    table = prod(c + 1 for c in count)
-    if any(c < 1 for c in count) or grid.size > min(most, MAX_GRID) or table > 2 * MAX_GRID:
+    if any(c < 1 for c in count) or grid.size > min(most, MAX_GRID):
         raise FormatError(f"a grid has 1 to {min(most, MAX_GRID)} points" + (
             "" if most >= MAX_GRID else " (the certificate's grid for the node)"),
             key="grid.count", value=list(count))
@@ -232,9 +227,8 @@ def check_grid(eta, first, count, most=MAX_GRID):
 
 
 def parse_certify(text, max_grid=MAX_GRID):
-    """Parse certify's JSON controller format (``certify-controller/1``)."""
-    data = read_json(text.encode("utf-8", "replace") if isinstance(text, str) else text,
-                     "controller JSON", MAX_JSON_BYTES)
+    """Parse certify's JSON controller format (``certify-controller/1``) from bytes."""
+    data = read_json(text, "controller JSON", MAX_JSON_BYTES)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise FormatError(f"not a {FORMAT} file", key="format",
                           value=repr(data.get("format") if isinstance(data, dict) else data))
@@ -281,17 +275,12 @@ def parse_certify(text, max_grid=MAX_GRID):
 
 # -- the exact check --------------------------------------------------------
 
-def _hull(terms, lo, hi=None):
-    """Return lo + Σ c·[a, b] in interval arithmetic, terms (c, (a, b))."""
-    hi = lo if hi is None else hi
+def _hull(terms, const):
+    """Return const + Σ c·[a, b] in interval arithmetic, terms (c, (a, b))."""
+    lo = hi = const
     for c, (a, b) in terms:
         lo, hi = (lo + c * a, hi + c * b) if c >= 0 else (lo + c * b, hi + c * a)
     return lo, hi
-
-
-def _join(p, q):
-    """Return the hull of two boxes, one interval per dimension."""
-    return [(min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(p, q)]
 
 
 def _summands(tree, sign=1):
@@ -302,19 +291,43 @@ def _summands(tree, sign=1):
 
 
 def _split(tree, names):
-    """Return the affine summands of a tree as one form, and the others."""
+    """Split a tree into its affine part and its other summands.
+
+    Returns the affine summands as (coefficient, name) terms and a
+    constant, and the others as (sign, tree, the names it reads).
+    """
     parts = [(sign, t, expr.affine(t, names)) for sign, t in _summands(tree)]
     lin = [(sign, aff) for sign, _, aff in parts if aff is not None]
     coef = {n: sum((sign * aff[0][n] for sign, aff in lin), Fraction(0)) for n in names}
     const = sum((sign * aff[1] for sign, aff in lin), Fraction(0))
-    return coef, const, [(sign, t) for sign, t, aff in parts if aff is None]
+    rest = [(sign, t, sorted(expr.free_names(t))) for sign, t, aff in parts if aff is None]
+    return [(c, n) for n, c in coef.items() if c], const, rest
 
 
-def _range(tree, names, box):
-    """Return the exact hull of the affine summands plus an enclosure of the rest."""
-    coef, const, rest = _split(tree, names)
-    return _hull([(c, box[n]) for n, c in coef.items()] +
-                 [(sign, expr.interval(t, box)) for sign, t in rest], const)
+@lru_cache(maxsize=MAX_MEMO)
+def _enclosure(tree, ranges):
+    """Return `expr.interval` of a summand over its (name, interval) ranges, kept."""
+    return expr.interval(tree, dict(ranges))
+
+
+class _Image:
+    """The image hull of a box under maps (f, or h), one interval per map.
+
+    Per map, the summands affine in `names` are hulled exactly from their
+    coefficients (all of it, when the map is affine: x − x/2 is x/2) and
+    each other summand is enclosed by `expr.interval`, kept per box of the
+    names it reads (`_enclosure`): ``sin(v)`` once per row of cells.
+    """
+
+    def __init__(self, trees, names, fixed=()):
+        self.names, self.fixed = names, tuple(fixed)   # fixed: the last names' intervals
+        self.rows = [_split(tree, names) for tree in trees]
+
+    def __call__(self, *boxes):
+        box = dict(zip(self.names, (*chain(*boxes), *self.fixed)))
+        return tuple(_hull([(c, box[n]) for c, n in lin] + [
+            (sign, _enclosure(t, tuple((n, box[n]) for n in names))) for sign, t, names in rest],
+            const) for lin, const, rest in self.rows)
 
 
 def internal_box(quotient, name):
@@ -330,89 +343,8 @@ def internal_box(quotient, name):
     """
     def image(s):
         src = quotient.nodes[s]
-        box = dict(zip(src.cls.states, src.safe_set))
-        return [_range(t, src.cls.states, box) for t in src.cls.output_map]
+        return _Image(src.cls.output_map, src.cls.states)(src.safe_set)
     return slot_hulls(quotient, name, image)
-
-
-class _Image:
-    """The image hull of a cell under f, for a box of inputs.
-
-    Per component, the affine summands are hulled exactly from their
-    coefficients (all of f, when f is affine) and each other summand is
-    enclosed by `expr.interval`, kept per box of the names it reads:
-    ``sin(v)`` once per row of cells, not once per cell and input.
-    """
-
-    def __init__(self, cls, wbox):
-        self.cls, self.wbox, self.forms, self.rests, self.memo = cls, wbox, [], [], {}
-        for tree in cls.dynamics:
-            coef, const, rest = _split(tree, cls.states + cls.inputs + cls.internal)
-            # The internal inputs add a fixed interval: fold it into the constant.
-            self.forms.append(([coef[n] for n in cls.states], [coef[n] for n in cls.inputs],
-                               _hull(((coef[n], ab) for n, ab in zip(cls.internal, wbox)),
-                                     const)))
-            self.rests.append([(sign, t, sorted(expr.free_names(t))) for sign, t in rest])
-
-    def __call__(self, cell, ubox):
-        box = dict(zip(self.cls.states + self.cls.inputs + self.cls.internal,
-                       (*cell, *ubox, *self.wbox)))
-        out = []
-        for (xs, us, w), rest in zip(self.forms, self.rests):
-            lo, hi = _hull(((c, ab) for c, ab in zip(xs + us, (*cell, *ubox)) if c), *w)
-            out.append(_hull(((sign, self.enclose(t, names, box)) for sign, t, names in rest),
-                             lo, hi))
-        return tuple(out)
-
-    def enclose(self, tree, names, box):
-        """Return `expr.interval` of a summand, kept per box of its names."""
-        key = (id(tree), *(box[n] for n in names))   # the tree lives as long as cls
-        ab = self.memo.get(key)   # one lookup: a Fraction's hash costs a modular inverse
-        if ab is None:
-            if len(self.memo) > MAX_MEMO:
-                self.memo.clear()
-            ab = self.memo[key] = expr.interval(tree, box)
-        return ab
-
-    def integer_forms(self, grid, u):
-        """Return per dimension (a_lo, a_hi, b, D): the cover as integers.
-
-        The cover of cell k is [⌊(a_lo + b·k)/D⌋, ⌈(a_hi + b·k)/D⌉] (then
-        ordered), equal to `_cover` of the exact hull: one common
-        denominator D per dimension, no Fraction in the inner loop.
-        """
-        out = []
-        for (xs, us, (w_lo, w_hi)), eta in zip(self.forms, grid.eta):
-            shift = sum((c * v for c, v in zip(us, u)), Fraction(0))
-            half = sum((abs(c) * e / 2 for c, e in zip(xs, grid.eta)), Fraction(0))
-            terms = [(w_lo + shift - half) / eta + Fraction(1, 2),
-                     (w_hi + shift + half) / eta - Fraction(1, 2)]
-            terms += [c * e / eta for c, e in zip(xs, grid.eta)]
-            den = lcm(*(t.denominator for t in terms))
-            ints = [t.numerator * (den // t.denominator) for t in terms]
-            out.append((ints[0], ints[1], ints[2:], den))
-        return out
-
-
-def image_box(cls, cell, u, wbox):
-    """Return the image hull of a cell under f for one input, exactly.
-
-    Parameters
-    ----------
-    cls : SubsystemClass
-    cell : tuple of (Fraction, Fraction)
-        The cell, one interval per state.
-    u : tuple of Fraction
-        The input.
-    wbox : tuple of (Fraction, Fraction)
-        The internal-input box.
-
-    Returns
-    -------
-    tuple of (Fraction, Fraction)
-        Exact for affine f (the interval hull), a sound enclosure otherwise.
-    """
-    return _Image(cls, wbox)(cell, [(v, v) for v in u])
 
 
 def _cover(image, eta):
@@ -422,64 +354,28 @@ def _cover(image, eta):
     return [(min(k), max(k)) for k in ends]   # flat on a face: both sides
 
 
-def _int_cover(forms, ks):
-    """Return `_cover` of the image of cell ks from `integer_forms`."""
-    out = []
-    for a_lo, a_hi, b, den in forms:
-        t = sum(x * k for x, k in zip(b, ks)) if len(b) > 1 else b[0] * ks[0]
-        lo, hi = (a_lo + t) // den, -((-a_hi - t) // den)
-        out.append((lo, hi) if lo <= hi else (hi, lo))
-    return out
-
-
-class _Counts:
-    """Summed-area table of the winning cells, for exact box queries."""
+class _Winning:
+    """The winning cells as sorted bounds [first, last + 1) of index segments."""
 
     def __init__(self, grid, runs):
-        runs = _runs(grid, runs) if isinstance(runs, dict) else runs   # or winning cells
-        self.grid, self.shape = grid, [c + 1 for c in grid.count]
-        self.strides = [prod(self.shape[:d]) for d in range(len(self.shape))]
-        total = prod(self.shape)
-        table = array("q", bytes(8 * total))
-        for lo, hi, _ in runs:       # a run is a segment along the first dimension
-            p = sum((k - f + 1) * st for k, f, st in zip(grid.unravel(lo), grid.first,
-                                                         self.strides))
-            table[p:p + hi - lo + 1] = array("q", [1]) * (hi - lo + 1)
-        for axis, (st, n) in enumerate(zip(self.strides, self.shape)):
-            for block in range(0, total, st * n):
-                if axis == 0:
-                    table[block:block + n] = array("q", accumulate(table[block:block + n]))
-                    continue
-                for s in range(block + st, block + st * n, st):
-                    table[s:s + st] = array("q", map(add, table[s:s + st], table[s - st:s]))
-        self.table = table
-
-    def count(self, box):
-        """Return the number of winning cells in a box of grid coordinates."""
-        total = 0
-        rel = [(lo - f, hi - f + 1) for (lo, hi), f in zip(box, self.grid.first)]
-        for corner in range(1 << len(rel)):
-            i, sign = 0, 1
-            for d, (lo, hi) in enumerate(rel):
-                i += (hi if corner >> d & 1 else lo) * self.strides[d]
-                sign = sign if corner >> d & 1 else -sign
-            total += sign * self.table[i]
-        return total
-
-    def full(self, box):
-        """Return whether a box lies in the grid and is wholly winning."""
-        return self.grid.holds(box) and self.count(box) == prod(hi - lo + 1 for lo, hi in box)
+        self.grid, self.bounds = grid, array("q")
+        for lo, hi, _ in runs:   # in cell order
+            if self.bounds and self.bounds[-1] == lo:   # the run goes on with other inputs
+                self.bounds[-1] = hi + 1
+            else:
+                self.bounds.extend((lo, hi + 1))
 
     def losing(self, box):
-        """Return one non-winning cell of a box (grid coordinates), or None."""
-        if self.full(box):
-            return None
-        while any(lo < hi for lo, hi in box):
-            d = max(range(len(box)), key=lambda a: box[a][1] - box[a][0])
-            lo, hi = box[d]
-            low = box[:d] + [(lo, (lo + hi) // 2)] + box[d + 1:]
-            box = low if not self.full(low) else box[:d] + [((lo + hi) // 2 + 1, hi)] + box[d + 1:]
-        return tuple(lo for lo, _ in box)
+        """Return the non-winning cell of lowest index in a box of the grid, or None."""
+        grid, (lo, hi) = self.grid, box[0]
+        axes = [[(k - f) * prod(grid.count[:d]) for k in range(a, b + 1)]
+                for d, ((a, b), f) in enumerate(zip(box, grid.first)) if d]
+        for offsets in product(*reversed(axes)):   # the rows in index order
+            i = lo - grid.first[0] + sum(offsets)
+            j = bisect_right(self.bounds, i)   # odd: cell i lies in a segment ending at bounds[j]
+            if j % 2 == 0 or self.bounds[j] <= i + hi - lo:
+                return grid.unravel(i if j % 2 == 0 else self.bounds[j])
+        return None
 
 
 def _runs(grid, winning):
@@ -583,46 +479,38 @@ def check_controller(network, node, parameters, controller, quotient=None):
             return fail("safe_set", "state_set" if safe else "safe_set", i, image=cell)
     # (ii): every allowed input keeps the whole cell in the winning cells.
     try:
-        image_of = _Image(cls, internal_box(quotient, node))
+        image_of = _Image(cls.dynamics, cls.states + cls.inputs + cls.internal,
+                          internal_box(quotient, node))
     except ZeroDivisionError:
         return fail("image", "internal_unbounded")
-    counts = _Counts(grid, runs)
+    winning = _Winning(grid, runs)
 
-    def offence(i, u, ubox=None):
-        """Return the offence of input u at cell i (or of every input in ubox)."""
-        try:
-            image = image_of(grid.cell(i), [(v, v) for v in u] if ubox is None else ubox)
+    def offence(lo, hi, allowed):
+        """Return the first offence among cells lo..hi of a row and the allowed inputs."""
+        us = [controller.inputs[j] for j in allowed]
+        try:   # one enclosure over the cells' box and the inputs' hull decides most
+            image = image_of(list(map(hull, grid.cell(lo), grid.cell(hi))),
+                             [(min(c), max(c)) for c in zip(*us)])
+            box = _cover(image, grid.eta)
+            if grid.holds(box) and winning.losing(box) is None:
+                return None
         except ZeroDivisionError:
-            return fail("image", "unbounded", i, u)
-        box = _cover(image, grid.eta)
+            image = None
+        if lo < hi or len(us) > 1:   # else halve the cells, then split the inputs
+            mid = (lo + hi) // 2
+            parts = [(lo, mid, allowed), (mid + 1, hi, allowed)] if lo < hi else \
+                [(lo, lo, (j,)) for j in allowed]
+            return next(filter(None, (offence(*part) for part in parts)), None)
+        if image is None:
+            return fail("image", "unbounded", lo, us[0])
         if not grid.holds(box):
-            return fail("image", "outside_grid", i, u, image, "outside the grid")
-        bad = counts.losing(box)
-        return bad and fail("image", "not_winning", i, u, image, grid.ravel(bad),
-                            meets=tuple(b * e for b, e in zip(bad, grid.eta)))
+            return fail("image", "outside_grid", lo, us[0], image, "outside the grid")
+        bad = winning.losing(box)
+        return fail("image", "not_winning", lo, us[0], image, grid.ravel(bad),
+                    meets=tuple(b * e for b, e in zip(bad, grid.eta)))
 
-    # For affine f the integer covers (no Fraction) decide; else an enclosure per pair.
-    forms = None if any(image_of.rests) else \
-        [image_of.integer_forms(grid, u) for u in controller.inputs]
-    for lo, hi, allowed in runs:
-        first = grid.unravel(lo)
-        last = (first[0] + hi - lo,) + first[1:]
-        # Along a run the cover moves monotonically; if it moves in one
-        # dimension only, the union of the covers is the box of its ends.
-        if forms and all(sum(1 for f in forms[j] if f[2][0]) <= 1 and counts.full(
-                _join(_int_cover(forms[j], first), _int_cover(forms[j], last)))
-                for j in allowed):
-            continue
-        # Else one enclosure for all the allowed inputs decides most cells.
-        ubox = [(min(c), max(c)) for c in zip(*(controller.inputs[j] for j in allowed))]
-        for i in range(lo, hi + 1):
-            ks = (first[0] + i - lo,) + first[1:]
-            if not forms and not offence(i, None, ubox):
-                continue
-            for j in allowed:
-                if not (forms and counts.full(_int_cover(forms[j], ks))) and \
-                        (bad := offence(i, controller.inputs[j])):
-                    return bad
+    if bad := next(filter(None, (offence(*run) for run in runs)), None):
+        return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
     notes = () if controller.winning else ("the controller's domain is empty",)
     return ControllerVerdict(node, cells, pairs, None, notes)

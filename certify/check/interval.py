@@ -22,7 +22,7 @@ from .expr import Undefined, free_names
 from .limits import LIMITS
 
 __all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "input_hull", "sub_boxes",
-           "PI"]
+           "hull", "PI"]
 
 _SCALE = 1 << LIMITS["enclosure_bits"]
 _EPS = Fraction(1, _SCALE * 4)
@@ -100,7 +100,7 @@ def _sincos(a, shift):
     lo, hi = a
     if hi - lo >= 2 * PI[0] or max(-lo, hi) > _TRIG_MAX:
         return -_ONE, _ONE
-    out = list(_hull(_sincos_pt(lo, shift), _sincos_pt(hi, shift)))
+    out = list(hull(_sincos_pt(lo, shift), _sincos_pt(hi, shift)))
     for j in range(math.floor(lo / _HALF_PI[1]) - 2, math.ceil(hi / _HALF_PI[0]) + 3):
         c = sorted((j * _HALF_PI[0], j * _HALF_PI[1]))   # an extremum of sin(x + shift*pi/2) at j*pi/2
         if (j + shift) % 2 and c[1] >= lo and c[0] <= hi:
@@ -133,9 +133,12 @@ def _dsqrt(a, v):
     return 1 / (2 * v[1]), 1 / (2 * v[0])
 
 
-# f -> (its enclosure over a, an enclosure of f' over a given f's enclosure v there);
+# f -> (its enclosure over a, an enclosure of f' over a given f's enclosure v there;
+# for abs, the hull of its one-sided slopes: Clarke's gradient at 0);
 # sin(x + k·pi/2) is cos for k = 1 and −sin for k = 2.
 _FUNCTIONS = {
+    "abs": (lambda a: (max(a[0], -a[1], _ZERO), max(-a[0], a[1])), lambda a, v: (
+        (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE))),
     "sin": (lambda a: _sincos(a, 0), lambda a, v: _sincos(a, 1)),
     "cos": (lambda a: _sincos(a, 1), lambda a, v: _sincos(a, 2)),
     "exp": (lambda a: (_exp_pt(_out(*a)[0])[0], _exp_pt(_out(*a)[1])[1]), lambda a, v: v),
@@ -157,7 +160,8 @@ def _add(a, b):
     return a[0] + b[0], a[1] + b[1]
 
 
-def _hull(a, b):
+def hull(a, b):
+    """Return the hull of two intervals."""
     return min(a[0], b[0]), max(a[1], b[1])
 
 
@@ -202,12 +206,8 @@ def jet(node, box, names=()):
             v = pick(a[0] for a, _ in args), pick(a[1] for a, _ in args)
             # The hull of the gradients of every argument that may be active (one is).
             active = [g for a, g in args if ((a[1] >= v[0]) if f == "max" else (a[0] <= v[1]))]
-            return v, functools.reduce(functools.partial(_merge, _hull), active)
-        a, g = args[0]
-        if f == "abs":
-            d = (_ONE, _ONE) if a[0] >= 0 else (-_ONE, -_ONE) if a[1] <= 0 else (-_ONE, _ONE)
-            return (max(a[0], -a[1], _ZERO), max(-a[0], a[1])), _scale(g, d)
-        value, slope = _FUNCTIONS[f]
+            return v, functools.reduce(functools.partial(_merge, hull), active)
+        (a, g), (value, slope) = args[0], _FUNCTIONS[f]
         v = value(a)
         return v, _scale(g, slope(a, v)) if g else {}
     (a, ga), (b, gb) = jet(node[1], box, names), jet(node[2], box, names)
@@ -266,11 +266,10 @@ def internal_boxes(q):
         return [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
     for name, node in q.nodes.items():
         c = node.cls.name
-        if isinstance(out.get(c), ZeroDivisionError):
-            continue
         try:
-            ivs = slot_hulls(q, name, image)
-            out[c] = ivs if c not in out else tuple(_hull(a, b) for a, b in zip(out[c], ivs))
+            if not isinstance(out.get(c), ZeroDivisionError):   # once undefined, it stays
+                ivs = slot_hulls(q, name, image)
+                out[c] = tuple(map(hull, out.get(c, ivs), ivs))
         except ZeroDivisionError as err:
             out[c] = err
     return out
@@ -278,7 +277,7 @@ def internal_boxes(q):
 
 def slot_hulls(q, name, image):
     """Return per internal-input slot the hull of image(source)."""
-    return tuple(functools.reduce(_hull, col) for sources in q.slot_sources(name)
+    return tuple(functools.reduce(hull, col) for sources in q.slot_sources(name)
                  for col in zip(*(image(s) for s in sources)))
 
 
