@@ -18,9 +18,13 @@ def test_the_rooms_run_design_check_synthesize_check_controller_simulate(tmp_pat
     code, out, _ = run("check", cert, "--pub", keys / "certify.pub", "--json")
     report = json.loads(out)
     assert code == 0 and report["valid"] and len(report["obligations"]) == 24
-    code, _, err = run("synthesize", SPEC, "--cert", cert, "--workers", "0", "--out", store)
+    # synthesis and the exact check of 3 x 399 cells take 20-25 s of CPU each (the bilinear
+    # c*u*(T_h - T) splits inputs); the alarm guards against a hang, not a speed
+    code, _, err = run("synthesize", SPEC, "--cert", cert, "--workers", "0", "--out", store,
+                       seconds=300)
     assert code == 0, err
-    code, out, err = run("check-controller", cert, store, "--pub", keys / "certify.pub")
+    code, out, err = run("check-controller", cert, store, "--pub", keys / "certify.pub",
+                         seconds=300)
     assert code == 0, err
     assert "3 of 3 controllers SAFE" in out and "UNSAFE" not in out
     assert out.count(" 399 cells ") == 3   # of the 401 cells of the safe set [19, 21]
