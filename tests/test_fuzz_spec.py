@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from hypothesis.control import currently_in_test_context
 
 from certify.check import expr
+from certify.check.interval import enclose
 from certify.check.errors import CertifyError
 from certify.check.network import load_network
 from certify.spec import load_spec, normalize, to_text, evaluate
@@ -146,7 +147,7 @@ def test_interval_encloses_every_value_in_the_box(tree, box, data):
     point = {**{n: Fraction(0) for n in expr.free_names(tree)}, **point}
     point = {n: min(max(v, box[n][0]), box[n][1]) for n, v in point.items()}
     try:
-        lo, hi = expr.interval(tree, box)
+        lo, hi = enclose(tree, box)
     except ZeroDivisionError:       # a divisor interval that contains 0 is refused
         return
     value = evaluate(tree, point)     # never divides by 0 when interval did not
@@ -522,7 +523,7 @@ def test_quotient_verdicts_agree_with_brute_force_on_the_cells(spec, data):
     graph.add_nodes_from(q.nodes)
     graph.add_edges_from((s, t) for t, s, _ in edges)
     comps = sorted(tuple(sorted(c)) for c in nx.strongly_connected_components(graph))
-    assert comps == obligations.sccs(q)
+    assert comps == q.sccs
     lam = {c: data.draw(st.sampled_from([Fraction(1, 2), Fraction(9, 10)])) for c in comps}
     sigma = {n: data.draw(st.sampled_from([Fraction(1), Fraction(2)])) for n in q.nodes}
     payload = {"precision": "3/2", "epsilon": "3",
@@ -585,7 +586,7 @@ def test_interval_is_tight_when_each_name_occurs_once(tree, box):
     import itertools
     names = sorted(expr.free_names(tree))
     try:
-        lo, hi = expr.interval(tree, box)
+        lo, hi = enclose(tree, box)
     except ZeroDivisionError:
         return
     values = [_value(tree, dict(zip(names, corner)))

@@ -21,7 +21,7 @@ grid point with the first dimension running fastest.
 
 Images: per component of f, the summands affine in the states, inputs
 and internal inputs give the exact interval hull (from their
-coefficients); every other summand is enclosed by ``expr.interval``, a
+coefficients); every other summand is enclosed by ``interval.enclose``, a
 sound rational enclosure (for affine f the image box is exact). A box
 lies in the union of winning cells when every cell whose interior it
 meets is winning; an image that is flat on a cell face must be covered
@@ -57,7 +57,7 @@ from math import ceil, floor, prod
 
 from . import expr
 from .envelope import read_json
-from .interval import hull, slot_hulls
+from .interval import enclose, hull, slot_hulls
 from .errors import FormatError
 from .rational import read_rational
 from .reading import exact_keys, integer, listing
@@ -306,8 +306,8 @@ def _split(tree, names):
 
 @lru_cache(maxsize=MAX_MEMO)
 def _enclosure(tree, ranges):
-    """Return `expr.interval` of a summand over its (name, interval) ranges, kept."""
-    return expr.interval(tree, dict(ranges))
+    """Return `interval.enclose` of a summand over its (name, interval) ranges, kept."""
+    return enclose(tree, dict(ranges))
 
 
 class _Image:
@@ -315,7 +315,7 @@ class _Image:
 
     Per map, the summands affine in `names` are hulled exactly from their
     coefficients (all of it, when the map is affine: x − x/2 is x/2) and
-    each other summand is enclosed by `expr.interval`, kept per box of the
+    each other summand is enclosed by `interval.enclose`, kept per box of the
     names it reads (`_enclosure`): ``sin(v)`` once per row of cells.
     """
 

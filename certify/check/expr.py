@@ -317,29 +317,3 @@ def affine(node, names):
     if not isinstance(form, dict) or not set(form) <= set(names) | {None}:
         return None
     return {n: form.get(n, Fraction(0)) for n in names}, form.get(None, Fraction(0))
-
-
-def interval(node, box):
-    """Enclose the range of a tree over a box, exactly in rationals.
-
-    Parameters
-    ----------
-    node : tuple
-        An expression tree.
-    box : dict of str to (Fraction, Fraction)
-        A closed interval for every free name.
-
-    Returns
-    -------
-    (Fraction, Fraction)
-        A closed interval that contains every value of the tree on the
-        box (tight for affine trees in which each name occurs once).
-
-    Raises
-    ------
-    Undefined
-        A `SpecError` (and a ZeroDivisionError) when a divisor's
-        interval contains 0.
-    """
-    from .interval import enclose   # one evaluator: the jet without derivatives
-    return enclose(node, box)

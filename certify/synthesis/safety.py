@@ -33,6 +33,7 @@ from . import abstraction as _abs
 from . import runs as _runs
 from ..check import expr
 from ..check.controller import Controller, Grid
+from ..check.interval import enclose
 
 __all__ = ["LocalController", "ComposedController", "synthesize_safety", "synthesize_design"]
 
@@ -192,7 +193,7 @@ def _output_hull(node, dyn):
         if box is None:
             box = dict(zip(node.cls.states, node.safe_set))
         if form is None:
-            out.append(expr.interval(tree, box))
+            out.append(enclose(tree, box))
             continue
         coeffs, lo = form
         hi = lo

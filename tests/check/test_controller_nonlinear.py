@@ -5,7 +5,7 @@ maximally permissive controller is accepted, and controllers made unsafe
 on purpose (an input whose image leaves the winning cells, a winning
 cell outside the safe set) are refused naming the cell and the input.
 The image enclosure is checked against samples of the cell, the inputs
-and the internal inputs, and against ``expr.interval`` of the whole tree.
+and the internal inputs, and against ``interval.enclose`` of the whole tree.
 """
 
 from fractions import Fraction as F
@@ -16,6 +16,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from certify.check import controller as ctl
+from certify.check.interval import enclose
 from certify.check import expr
 from certify.check.controller import Controller, _Image, _enclosure, check_controller, internal_box
 from certify.spec import load_spec
@@ -146,7 +147,7 @@ def test_samples_lie_in_the_image_of_their_cell(classes, kx, kv, u, tx, tv, tw):
     full = dict(zip(names, (*cell, *ubox, *wbox)))
     for tree, (lo, hi) in zip(cls.dynamics, image):
         # No wider than the enclosure of the whole tree (the slow path).
-        slo, shi = expr.interval(tree, full)
+        slo, shi = enclose(tree, full)
         assert slo <= lo <= hi <= shi
     point = [a + t * (b - a) for (a, b), t in zip(cell, (tx, tv))]
     w = wbox[0][0] + tw * (wbox[0][1] - wbox[0][0])
@@ -157,7 +158,7 @@ def test_samples_lie_in_the_image_of_their_cell(classes, kx, kv, u, tx, tv, tw):
         # and a sample's value (enclosed over its point box) lies in it.
         at = {n: (x, x) for n, x in zip(names, (*point, v, w))}
         for tree, (lo, hi) in zip(cls.dynamics, image):
-            a, b = expr.interval(tree, at)
+            a, b = enclose(tree, at)
             assert lo <= a <= b <= hi
 
 

@@ -24,6 +24,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from certify.check import expr
+from certify.check.interval import enclose
 from certify.check.controller import Controller, Grid, _summands, check_controller
 from certify.check.network import Node, SubsystemClass
 from tests.check.images import image_of
@@ -240,7 +241,7 @@ def test_text_styles_spell_the_terms(term_list, style):
     terms = [(c, tuple(m)) for c, m in term_list]
     tree = expr.parse(_text(terms, style))
     point = {"x": F(1, 3), "v": F(-2, 7), "u": F(5, 11), "w": F(-3, 13)}
-    lo, hi = expr.interval(tree, {k: (p, p) for k, p in point.items()})
+    lo, hi = enclose(tree, {k: (p, p) for k, p in point.items()})
     assert lo == hi == _value(terms, point)
 
 
@@ -251,7 +252,7 @@ def test_summands_and_signs_add_up_to_the_tree(term_list, style):
     tree = expr.parse(_text(terms, style))
     point = {"x": F(1, 3), "v": F(-2, 7), "u": F(5, 11), "w": F(-3, 13)}
     at = {k: (p, p) for k, p in point.items()}
-    total = sum(sign * expr.interval(t, at)[0] for sign, t in _summands(tree))
+    total = sum(sign * enclose(t, at)[0] for sign, t in _summands(tree))
     assert total == _value(terms, point)
     assert all(t[0] not in ("add", "sub", "neg") for _, t in _summands(tree))
 
@@ -381,7 +382,7 @@ def test_the_memo_answers_per_box_of_the_names_read(boxes):
         for tree in cls.dynamics:
             lo = hi = F(0)
             for sign, t in _summands(tree):
-                a, b = expr.interval(t, box)
+                a, b = enclose(t, box)
                 lo, hi = (lo + a, hi + b) if sign > 0 else (lo - b, hi - a)
             want.append((lo, hi))
         assert list(got) == want
@@ -389,7 +390,7 @@ def test_the_memo_answers_per_box_of_the_names_read(boxes):
         for p in product(*cell, *ubox):
             at = {"x": (p[0], p[0]), "v": (p[1], p[1]), "u": (p[2], p[2]), "w": (F(0), F(0))}
             for tree, (lo, hi) in zip(cls.dynamics, got):
-                a, b = expr.interval(tree, at)
+                a, b = enclose(tree, at)
                 assert lo <= a and b <= hi
 
 
@@ -429,7 +430,7 @@ def test_elementary_enclosures_contain_the_values(f, a, b, t):
     a, b = min(a, b), max(a, b)
     if f in ("log", "sqrt"):
         a, b = abs(a) + F(1, 10 ** 6) if f == "log" else abs(a), abs(b) + abs(a) + F(1, 10 ** 6)
-    lo, hi = expr.interval(("call", f, (("var", "x"),)), {"x": (a, b)})
+    lo, hi = enclose(("call", f, (("var", "x"),)), {"x": (a, b)})
     for p in (a, b, a + t * (b - a)):
         val = _MP[f](_mp(p))
         assert _mp(lo) <= val <= _mp(hi), (f, a, b, p, lo, hi)

@@ -14,6 +14,7 @@ import pytest
 from hypothesis import example, given, strategies as st
 
 from certify.check.errors import SpecError
+from certify.check.interval import enclose
 from certify.check import expr
 from certify.spec import evaluate, to_text
 from tests.helpers import refused
@@ -80,9 +81,9 @@ def test_division_by_zero_is_a_clear_refusal_not_a_bare_zerodivisionerror():
     assert isinstance(info.value, SpecError) and isinstance(info.value, ZeroDivisionError)
     assert str(info.value) == "division by zero in expression"
     with pytest.raises(expr.Undefined) as info:
-        expr.interval(expr.parse("x/(x - 1)"), {"x": (F(0), F(2))})
+        enclose(expr.parse("x/(x - 1)"), {"x": (F(0), F(2))})
     assert str(info.value) == "divisor interval contains zero" and info.value.exit_code == 2
-    assert expr.interval(expr.parse("x/(x - 1)"), {"x": (F(2), F(3))}) == (F(1), F(3))
+    assert enclose(expr.parse("x/(x - 1)"), {"x": (F(2), F(3))}) == (F(1), F(3))
 
 
 def test_number_literal_length_bound():
@@ -376,7 +377,7 @@ def test_not_affine(text, names):
 @pytest.mark.parametrize("den", [(F(0), F(1)), (F(-1), F(0)), (F(-1), F(1)), (F(0), F(0))])
 def test_a_divisor_interval_with_zero_is_refused(den):
     with pytest.raises(ZeroDivisionError, match="^divisor interval contains zero$"):
-        expr.interval(expr.parse("x/y"), {"x": (F(1), F(2)), "y": den})
+        enclose(expr.parse("x/y"), {"x": (F(1), F(2)), "y": den})
 
 
 @pytest.mark.parametrize("text, box, want", [
@@ -407,7 +408,7 @@ def test_a_divisor_interval_with_zero_is_refused(den):
      (F(0), F(260, 3) + 5)),
 ])
 def test_interval_known_answers(text, box, want):
-    assert expr.interval(expr.parse(text), box) == want
+    assert enclose(expr.parse(text), box) == want
 
 
 SMALL = st.fractions(min_value=-6, max_value=6, max_denominator=6)
@@ -458,10 +459,10 @@ def test_interval_is_the_exact_range_at_the_corners(text, box):
         den = box[text[-1]]
         if den[0] <= 0 <= den[1]:
             with pytest.raises(ZeroDivisionError, match="^divisor interval contains zero$"):
-                expr.interval(tree, box)
+                enclose(tree, box)
             return
     want = hull(evaluate(tree, env) for env in corners(box))
-    got = expr.interval(tree, box)
+    got = enclose(tree, box)
     assert got == want and all(type(v) is F for v in got)
 
 
@@ -479,7 +480,7 @@ def test_interval_of_a_power_is_exact(k, side):
     lo, hi = side
     points = [lo, hi] + ([F(0)] if lo <= 0 <= hi else [])
     want = hull(p ** k for p in points)
-    assert expr.interval(("pow", x(), k), {"x": (lo, hi)}) == want
+    assert enclose(("pow", x(), k), {"x": (lo, hi)}) == want
 
 
 @example((F(-2), F(1)))
@@ -495,7 +496,7 @@ def test_interval_of_abs_is_exact(side):
     lo, hi = side
     points = [lo, hi] + ([F(0)] if lo <= 0 <= hi else [])
     want = hull(abs(p) for p in points)
-    got = expr.interval(expr.parse("abs(x)"), {"x": (lo, hi)})
+    got = enclose(expr.parse("abs(x)"), {"x": (lo, hi)})
     assert got == want and got[0] >= 0
 
 
@@ -524,7 +525,7 @@ TREES = st.recursive(LEAVES, _grow, max_leaves=8)
 @example(("call", "max", (("neg", x()), x("y"))), {"x": (F(-1), F(2)), "y": (F(-3), F(0))}, [])
 @given(TREES, boxes(), UNITS)
 def test_interval_encloses_every_value(tree, box, ts):
-    lo, hi = expr.interval(tree, box)
+    lo, hi = enclose(tree, box)
     assert lo <= hi
     for env in itertools.chain(corners(box), inside(box, ts)):
         assert lo <= evaluate(tree, env) <= hi

@@ -58,7 +58,7 @@ def test_case_study_every_obligation_holds_with_the_papers_numbers(case):
 
 
 def test_case_study_sccs(case):
-    assert obligations.sccs(case[1]) == sorted(tuple(s) for s in build.SCCS)
+    assert case[1].sccs == sorted(tuple(s) for s in build.SCCS)
 
 
 def test_the_boundary_of_19_is_exact(case):
@@ -160,7 +160,7 @@ def test_sccs_match_mutual_reachability(graph):
     reach = _reachable(nodes, edges)
     truth = sorted({tuple(sorted(w for w in nodes if v in reach[w] and w in reach[v]))
                     for v in nodes})
-    assert obligations.sccs(q) == truth
+    assert q.sccs == truth
 
 
 def test_kappa_at_least_one_fails_without_dividing_by_zero(case):
