@@ -148,9 +148,9 @@ def name_inf_norm(data):
 
     ``max(abs(x - x'), abs(y' - y), ...)`` over exactly the states of its
     class (any order, either sign) is the ∞-norm distance; the kernel
-    reads any expression V as a claim it cannot prove, so a spec that
-    gives its gains has this spelling named before it is loaded, and the
-    certificate embeds ``"inf_norm"``.
+    refuses every expression V (it cannot prove one), so a spec has this
+    spelling named before it is loaded, and the certificate embeds
+    ``"inf_norm"``.
 
     Parameters
     ----------
@@ -180,7 +180,7 @@ def name_inf_norm(data):
                             key=f"classes.{name}.gains", cls=name,
                             fix="remove gains, or name the kind of V")
     named = {name: {**cls, "lyapunov": INF_NORM} for name, cls in classes.items()
-             if isinstance(cls, dict) and "gains" in cls and _is_inf_norm(cls)}
+             if isinstance(cls, dict) and _is_inf_norm(cls)}
     return {**data, "classes": {**classes, **named}} if named else data
 
 
@@ -281,13 +281,8 @@ def derive_omitted(network):
                             key=f"classes.{name}.gains", cls=name, equation="(16)–(18)",
                             fix="write gains = {kappa = \"(1 - a - b)*r\", ...} in the "
                             "parameters, as examples/building/generate.py does")
-        given = cls.lyapunov_given
-        kind = given["kind"] if isinstance(given, dict) else INF_NORM if given == INF_NORM else None
-        if kind is None:
-            raise SpecError("gains can be derived only for lyapunov = inf_norm, "
-                            "weighted_inf_norm, quadratic or auto", key=f"classes.{name}.gains",
-                            cls=name, equation="(16)–(18)", fix="give the gains, or a lyapunov kind")
-        d = derive_gains(network, name, kind)
+        given = cls.lyapunov_given   # INF_NORM or a kind table: the kernel refuses expressions
+        d = derive_gains(network, name, given["kind"] if isinstance(given, dict) else INF_NORM)
         if d.gains["kappa"] >= 1:
             raise SpecError(d.reason or f"the derived kappa {d.gains['kappa']} is not below 1",
                             key=f"classes.{name}.dynamics", cls=name, equation="(17)",
@@ -397,8 +392,7 @@ def normalize(network):
             "state_set": _rationals(c.state_set, c.states),
             "input_set": _rationals(c.input_set, c.inputs),
             "safe_set": _rationals(c.safe_set, c.states),
-            "lyapunov": lyap if lyap == INF_NORM else _lyapunov_text(lyap)
-            if isinstance(lyap, dict) else to_text(lyap)}
+            "lyapunov": lyap if lyap == INF_NORM else _lyapunov_text(lyap)}
         if c.gains is not None:   # omitted: a spec whose gains load_spec derives
             classes[name]["gains"] = {g: to_text(t) for g, t in c.gains.items()}
         if c.parameters:

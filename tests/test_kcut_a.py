@@ -1,9 +1,9 @@
 """What the kcut-a cuts moved out of the kernel's loaders still does.
 
 The search side (`certify.spec`) now names a V spelled as the ∞-norm
-distance before the kernel loads a spec; the kernel reads any expression
-V as a claim (only ℓ proven), so a certificate that spells it so is not
-valid.
+distance before the kernel loads a spec; the kernel refuses any
+expression V (kcut-a2: it could only ever be unverified), so a
+certificate that spells it so is refused.
 """
 
 from pathlib import Path
@@ -35,10 +35,12 @@ def test_a_spec_whose_v_spells_the_inf_norm_is_named_inf_norm(tmp_path, v):
 
 @pytest.mark.parametrize("v", ["2*abs(x - x')", "abs(2*x - x')", "abs(x - 2*x')", "abs(x)",
                                "max(abs(x - x'), 1)", "min(abs(x - x'))"])
-def test_a_spec_whose_v_is_another_expression_keeps_it(tmp_path, v):
-    net = load_spec(_spec(tmp_path, 'lyapunov = "inf_norm"', f'lyapunov = "{v}"'))
-    assert all(c.lyapunov not in (INF_NORM, None) and not isinstance(c.lyapunov, str)
-               for c in net.classes.values())
+def test_a_spec_whose_v_is_another_expression_is_refused(tmp_path, v):
+    from certify.check.errors import SpecError
+    from tests.helpers import refused
+    err = refused(load_spec, _spec(tmp_path, 'lyapunov = "inf_norm"', f'lyapunov = "{v}"'),
+                  error=SpecError)
+    assert err.key == f"classes.{err.cls}.lyapunov" and err.value == v
 
 
 @given(st.sampled_from(["abs(x - x')", "abs(y - y')", "max(abs(x - x'), abs(y - y'))",
@@ -49,13 +51,13 @@ def test_a_spec_whose_v_is_another_expression_keeps_it(tmp_path, v):
 @example("max(abs(x - x'), abs(y - y'))", ["x", "y"], True)
 @example("abs(x - x')", ["x", "y"], True)
 @example("abs(x - x')", ["x"], False)
-def test_only_the_inf_norm_over_exactly_the_states_with_gains_is_renamed(v, states, gains):
+def test_only_the_inf_norm_over_exactly_the_states_is_renamed(v, states, gains):
     cls = {"states": states, "lyapunov": v, **({"gains": {}} if gains else {})}
     data = {"classes": {"c": cls}, "nodes": {}}
     out = name_inf_norm(data)
     named = out["classes"]["c"]["lyapunov"] == INF_NORM and v != INF_NORM
     used = {s for s in ("x", "y", "z") if f"abs({s} - {s}')" in v}
-    expect = gains and v in ("abs(x - x')", "abs(y - y')", "max(abs(x - x'), abs(y - y'))",
+    expect = v in ("abs(x - x')", "abs(y - y')", "max(abs(x - x'), abs(y - y'))",
                              "max(abs(x - x'), abs(x - x'))") and states == sorted(used)
     assert named == expect
     assert out["nodes"] is data["nodes"] and cls["lyapunov"] == v   # the input is not changed
@@ -71,13 +73,15 @@ def test_a_malformed_class_is_left_for_the_kernel(data):
     assert name_inf_norm(data) == data
 
 
-def test_the_kernel_reads_the_old_spelling_as_an_expression():
-    # No ∞-norm recognition in the kernel: a certificate's abs(x - x') stays a tree, so
-    # (16)-(18) for it are unverified (tests/check/test_obligations.py: not valid).
+def test_the_kernel_refuses_the_old_spelling():
+    # No ∞-norm recognition in the kernel: a certificate's abs(x - x') is refused
+    # (tests/check/test_obligations.py: a signed one too).
+    from certify.check.errors import SpecError
+    from tests.helpers import refused
     data = normalize(load_spec(ROOT / "examples" / "road_traffic" / "network.toml"))
     data["classes"]["odd"]["lyapunov"] = "abs(x - x')"
-    assert load_network(data).classes["odd"].lyapunov == ("call", "abs", (
-        ("sub", ("var", "x"), ("var", "x'")),))
+    err = refused(load_network, data, error=SpecError)
+    assert (err.key, err.cls, err.value) == ("classes.odd.lyapunov", "odd", "abs(x - x')")
 
 
 def test_a_spec_of_kind_auto_that_gives_gains_is_refused(tmp_path):
@@ -131,7 +135,7 @@ def test_a_table_edge_from_no_real_cell_is_refused_at_its_row(tmp_path, source, 
 @pytest.mark.parametrize("lyapunov, gains, refused_", [
     ("inf_norm", True, False), ({"kind": "inf_norm"}, True, False),
     ({"kind": "weighted_inf_norm", "weights": {"x": "2"}}, True, False),
-    ("2*abs(x - x')", True, True), ({"kind": "quadratic", "P": [["1"]]}, True, True),
+    ({"kind": "quadratic", "P": [["1"]]}, True, True),
     ({"kind": "auto"}, False, True),
 ])
 def test_proof_splits_are_read_only_for_the_inf_norm_kinds(lyapunov, gains, refused_):

@@ -21,6 +21,8 @@ EXPECTED = {
     "missing_link": ["subnetworks.G3", "cell 0", "[[links]]"],
     "eval_injection": ["classes.odd.output_map.y", "unexpected character"],
     "not_toml": ["not valid TOML"],
+    "expression_v": ["classes.even.lyapunov", "class even", "2*abs(x - x')", "(16)–(18)",
+                     '"inf_norm"'],
 }
 
 

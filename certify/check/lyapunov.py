@@ -1,11 +1,11 @@
 """The V of a class, its proof hints, and the proof of (16)–(18).
 
-``lyapunov`` is ``"inf_norm"``, an expression (a claim: only ℓ is
-proven; ``certify.spec`` names ``max(abs(x - x'), ...)`` ``inf_norm``),
-or a table: ``{kind = "inf_norm"}``, ``{kind = "weighted_inf_norm",
-weights = {x = "3/2", ...}}``, ``{kind = "quadratic", P = [[...], ...]}``
-or, in a spec only, ``{kind = "auto"}``. ``proof = {splits = {x = [...]}}`` lists the
-breakpoints of the cover of X × U × W for the ∞-norm kinds.
+``lyapunov`` is ``"inf_norm"`` or a table: ``{kind = "inf_norm"}``,
+``{kind = "weighted_inf_norm", weights = {x = "3/2", ...}}``, ``{kind =
+"quadratic", P = [[...], ...]}`` or, in a spec only, ``{kind = "auto"}``;
+an expression V is refused (it could never be proven).
+``proof = {splits = {x = [...]}}`` lists the breakpoints of the cover
+of X × U × W for the ∞-norm kinds.
 
 For V = max_k c_k |x_k − x′_k| and M the sup of |∂f_k/∂z_j| over every
 sub-box of the cover (Lebourg's mean value theorem along each segment,
@@ -31,13 +31,20 @@ KIND_NAMES = ("inf_norm", "weighted_inf_norm", "quadratic", "auto")
 
 
 def read_lyapunov(raw, key, cls, states):
-    """Read a lyapunov table: (parsed, as written).
+    """Read a class's V: (parsed, as written).
 
     The parsed form is ``"inf_norm"`` for that kind, else ``{"kind": k}``
     plus ``weights`` (a tuple in state order) or ``P`` (a tuple of
     tuples); the written form keeps the weights by state name, for the
-    certificate.
+    certificate. Any other text is refused: no expression V is proven.
     """
+    if raw == "inf_norm":
+        return raw, raw
+    if isinstance(raw, str):
+        raise SpecError("V is an expression, which certify cannot prove: name a kind of V",
+                        key=key, cls=cls, value=raw, equation="(16)–(18)", fix='write "inf_norm" '
+                        '(also for max(abs(x - x\'), ...)), {kind = "weighted_inf_norm", weights = '
+                        '{x = "2", ...}}, {kind = "quadratic", P = [[...], ...]}, or omit it')
     # known before any lookup by kind: a list is no dict key
     kind = known(table(raw, key, cls=cls).get("kind"), KIND_NAMES, f"{key}.kind", "lyapunov kind",
                  cls=cls)
@@ -106,8 +113,7 @@ def prove(cls, coef, W):
     """
     from .obligations import _ob   # here: obligations imports us
     ob = partial(_ob, "gains_dominate_dynamics", cls.name)
-    lyap = cls.lyapunov if isinstance(cls.lyapunov, dict) else \
-        {"kind": "inf_norm" if cls.lyapunov == "inf_norm" else None}
+    lyap = cls.lyapunov if isinstance(cls.lyapunov, dict) else {"kind": "inf_norm"}
     kind = lyap["kind"]
     if kind == "quadratic":
         from . import quadratic   # here: quadratic imports obligations, which imports us
@@ -123,11 +129,6 @@ def prove(cls, coef, W):
     except SpecError as err:
         return [ob(False, err.message)]
     needs = _needs(cls, b, c)
-    if kind is None:   # an expression V (the spec names the inf-norm one): only ell is V-free
-        needs = {"ell": needs["ell"]}
     have = {g: getattr(coef, g) for g in needs}
     bad = [g for g, v in needs.items() if (have[g] > v if g == "psi_lower" else have[g] < v)]
-    vals = {**have, **{f"{g} needs": v for g, v in needs.items()}}
-    return [ob(False if bad else None if kind is None else True,
-               "" if kind else "V is an expression, not a lyapunov kind (psi, gamma_hat, kappa, "
-               "rho unverified)", **vals)]
+    return [ob(not bad, **have, **{f"{g} needs": v for g, v in needs.items()})]

@@ -66,9 +66,9 @@ class SubsystemClass:
     state_set: tuple       # (lo, hi) per state
     input_set: tuple       # ("box", lo, hi) or ("set", values) per input
     safe_set: tuple        # (lo, hi) per state
-    lyapunov: object       # INF_NORM, a tree over states and primed states, or a kind table
+    lyapunov: object       # INF_NORM or a kind table
     gains: dict | None     # gain name -> tree in r; None: omitted in a spec, to derive
-    lyapunov_given: object = None   # V as written (a tree, INF_NORM or a table)
+    lyapunov_given: object = None   # V as written (INF_NORM or a table)
     proof: dict | None = None       # {"splits": {name: breakpoints}} for the inf-norm kinds
     parameters: tuple = ()          # names each node binds (certify.check.tables)
 
@@ -431,12 +431,8 @@ def _load_class(name, raw):
                         "output_map")
     boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
-    given = lyapunov = raw.get("lyapunov", INF_NORM if "gains" in raw else {"kind": "auto"})
-    if isinstance(lyapunov, dict):   # {kind = "inf_norm"} reads as INF_NORM, written as given
-        lyapunov, given = lyap.read_lyapunov(lyapunov, f"{key}.lyapunov", name, states)
-    elif lyapunov != INF_NORM:
-        given = lyapunov = _expr(lyapunov, f"{key}.lyapunov", name,
-                                 states + tuple(s + "'" for s in states))
+    lyapunov, given = lyap.read_lyapunov(raw.get("lyapunov", INF_NORM if "gains" in raw else
+                                                 {"kind": "auto"}), f"{key}.lyapunov", name, states)
     proof = None
     if "proof" in raw:   # the inf-norm kinds: INF_NORM, or a table with weights
         if lyapunov != INF_NORM and "weights" not in lyapunov:

@@ -184,6 +184,7 @@ def test_a_class_of_kind_auto_is_not_proven_in_a_certificate():
 @pytest.mark.parametrize("v", ["abs(2*x - x')", "abs(x^2 - x')", "abs(x - 2*x')"])
 def test_an_abs_of_a_difference_of_other_terms_is_not_the_inf_norm(v):
     # Only abs(s - s') of a state and its primed copy is the inf-norm; a scaled
-    # term on either side is another V, whose gains are unverified (holds None).
-    ob = _check(lyapunov=v)[GD]
-    assert ob.holds is None and set(ob.values) == {"ell", "ell needs"}
+    # term on either side is another V, which the kernel refuses (it was unverified).
+    with pytest.raises(FormatError) as info:
+        _check(lyapunov=v)
+    assert info.value.key.endswith(".lyapunov") and info.value.value == v

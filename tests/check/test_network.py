@@ -25,7 +25,7 @@ from certify.explain import detail
 from certify.spec import load_spec, normalize
 from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import synthesize_safety
-from tests.helpers import ROOT, SCOTS_TEXT, fields
+from tests.helpers import ROOT, SCOTS_TEXT, fields, refused
 from tests.test_fuzz_spec import CASE as CASE_SPEC
 
 CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
@@ -165,7 +165,7 @@ REFUSALS = [
     pytest.param(S(C + ["state_set", "x"], {"set": ["1"]}),
                  "net.json: key 'classes.single.state_set.x': class single: an interval is [lo, hi] (value: {'set': ['1']})", id="state_set_finite"),
     pytest.param(S(C + ["lyapunov"], "abs(x - z')"),
-                 'net.json: key \'classes.single.lyapunov\': class single: unknown name "z\'" (value: abs(x - z\')). Fix: use only [\'x\', "x\'"]', id="lyap_unknown"),
+                 "net.json: key 'classes.single.lyapunov': class single: V is an expression, which certify cannot prove: name a kind of V (value: abs(x - z')); breaks (16)–(18). Fix: write \"inf_norm\" (also for max(abs(x - x'), ...)), {kind = \"weighted_inf_norm\", weights = {x = \"2\", ...}}, {kind = \"quadratic\", P = [[...], ...]}, or omit it", id="lyap_expression"),
     pytest.param(D(C + ["gains", "ell"]),
                  "net.json: key 'classes.single.gains': class single: missing gain 'ell'; breaks (16)–(18)", id="gains_keys"),
     pytest.param(S(C + ["gains", "aaa"], "r"),
@@ -426,7 +426,7 @@ def test_the_normalized_form_sorts_and_writes_exact_numbers():
     d = copy.deepcopy(BASE)
     d["classes"]["single"]["input_set"] = {"u": {"set": ["1", "0.5", "1", "2/4"]}}
     d["classes"]["single"]["state_set"] = {"x": ["0.0", "100/2"]}
-    d["classes"]["single"]["lyapunov"] = "abs(x - x')"
+    d["classes"]["single"]["lyapunov"] = {"kind": "weighted_inf_norm", "weights": {"x": "0.50"}}
     d["classes"]["single"]["dynamics"] = {"x": "17/30*x+3/10*w+5*u"}
     d["subnetworks"]["G1"]["exceptions"] = {
         "10": {"class": "single", "offsets": [-1]}, "9": {"class": "single", "offsets": [-1]},
@@ -441,7 +441,7 @@ def test_the_normalized_form_sorts_and_writes_exact_numbers():
     single = out["classes"]["single"]
     assert single["input_set"] == {"u": {"set": ["1/2", "1"]}}
     assert single["state_set"] == {"x": ["0", "50"]}
-    assert single["lyapunov"] == "abs(x - x')"
+    assert single["lyapunov"] == {"kind": "weighted_inf_norm", "weights": {"x": "1/2"}}
     assert single["dynamics"] == {"x": "(17/30)*x + (3/10)*w + 5*u"}
     assert list(out["subnetworks"]["G1"]["exceptions"]) == ["2", "9", "10"]
     assert "safe_set" not in out["subnetworks"]["G1"]
@@ -475,8 +475,8 @@ def test_a_class_is_read_field_by_field():
     assert box.input_set == (("box", F(-1), F(1, 3)),)
     assert normalize(load_network(edited(S(C + ["input_set"], {"u": ["-1", "1/3"]}))))[
         "classes"]["single"]["input_set"] == {"u": ["-1", "1/3"]}
-    lyap = load_network(edited(S(C + ["lyapunov"], "2*abs(x - x')"))).classes["single"].lyapunov
-    assert lyap != "inf_norm" and not isinstance(lyap, str)
+    err = refused(load_network, edited(S(C + ["lyapunov"], "2*abs(x - x')")), error=SpecError)
+    assert (err.key, err.cls, err.value) == ("classes.single.lyapunov", "single", "2*abs(x - x')")
 
 
 def test_a_link_may_come_from_a_finite_node():

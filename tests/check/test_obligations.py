@@ -9,13 +9,13 @@ import pytest
 from hypothesis import given, strategies as st
 
 import proofs
-from certify.check.errors import FormatError
+from certify.check.errors import FormatError, SpecError
 from certify.errors import DesignError
 from certify.check.network import Edge, Quotient, load_network
 from certify.check import controller, expr, gains, obligations, verify
 from certify.explain import detail
 from certify.parameters.algorithm1 import design
-from tests.helpers import DATA, ROOT, SIGNER_PUB, build, signed as _signed
+from tests.helpers import DATA, ROOT, SIGNER_PUB, build, fields, signed as _signed
 
 
 @pytest.fixture
@@ -103,13 +103,12 @@ def _lyapunov_and_gain(payload, lyapunov=None, gain=None):
     return payload, load_network(payload["network"]).quotient()
 
 
-def test_other_lyapunov_function_is_unverified_not_failed(case):
-    obs = obligations.discharge(*_lyapunov_and_gain(case[0], lyapunov="2*abs(x - x')"))
-    by_id = {o.id: o for o in obs}
-    assert by_id["gains_dominate_dynamics:odd"].holds is None
-    assert by_id["gains_dominate_dynamics:odd"].reason.endswith("unverified)")
-    assert by_id["gains_dominate_dynamics:odd"].values == {"ell": 1, "ell needs": 1}
-    assert all(o.holds for o in obs if o.id != "gains_dominate_dynamics:odd")
+def test_another_lyapunov_function_is_refused_not_left_unverified(case):
+    # An expression V could only ever be unverified, and unverified is not valid.
+    with pytest.raises(SpecError) as info:
+        _lyapunov_and_gain(case[0], lyapunov="2*abs(x - x')")
+    assert fields(info.value, "key", "cls", "equation") == {
+        "kind": "SpecError", "key": "classes.odd.lyapunov", "cls": "odd", "equation": "(16)–(18)"}
 
 
 @pytest.mark.parametrize("gain", ["r^3 - r^2 + r", "r^2", "max(r, 2*r)", "r + 1"])
@@ -345,20 +344,15 @@ def test_abs_of_the_difference_is_the_inf_norm_in_one_dimension():
         F(1, 2), F(17, 30))
 
 
-def test_a_certificate_whose_v_is_spelled_as_an_expression_is_not_proven():
-    # The kernel reads every expression V as a claim: a certificate that spells the
-    # inf-norm as abs(x - x') (the spec side names it) is unverified, so not valid.
-    ob = _check(_set_class("lyapunov", "abs(x - x')"))["gains_dominate_dynamics:odd"]
-    assert ob.holds is None and ob.reason.startswith("V is an expression, not a lyapunov kind")
+def test_a_certificate_whose_v_is_spelled_as_an_expression_is_refused():
+    # A certificate that spells the inf-norm as abs(x - x') (the spec side names it
+    # "inf_norm" before signing) is refused at load, like any expression V.
+    with pytest.raises(FormatError) as info:
+        _check(_set_class("lyapunov", "abs(x - x')"))
+    assert info.value.key.endswith(".lyapunov") and "inf_norm" in info.value.fix
 
 
-def test_unverified_parts_of_the_dynamics_are_named():
-    obs = _check(_set_class("lyapunov", "2*abs(x - x')"))
-    ob = obs["gains_dominate_dynamics:odd"]
-    assert ob.holds is None and detail(ob).startswith(
-        "V is an expression, not a lyapunov kind (psi, gamma_hat, kappa, rho unverified): "
-        "those are the class's claim; ell = 1*r >= 1*r (|C|_inf)")
-
+def test_nonlinear_dynamics_are_proven_not_left_unverified():
     def square_f(net):
         for cls in net["classes"].values():
             cls["dynamics"]["x"] = "(17/30)*x^2"

@@ -74,12 +74,13 @@ def test_bad_signature_gives_no_payload():
     assert not v.valid and v.payload is None and v.obligations == ()
 
 
-def test_unverified_claim_is_reported_and_is_not_valid():
+def test_a_claim_the_kernel_cannot_prove_is_refused():
+    # An expression V was the one unverified claim; it is refused at load now.
     p = build.case_study_payload()
     p["network"]["classes"]["single"]["lyapunov"] = "2*abs(x - x')"
     p["network_sha256"] = build.network_sha256(p["network"])
-    v = check_certificate(build.sign(p), SIGNER_PUB)
-    assert not v.valid and v.unverified == ("gains_dominate_dynamics:single",) and not v.failed
+    err = refused(check_certificate, build.sign(p), SIGNER_PUB, error=FormatError)
+    assert (err.key, err.value) == ("classes.single.lyapunov", "2*abs(x - x')")
 
 
 def test_optimality_obligations_are_counted(monkeypatch):
@@ -586,7 +587,7 @@ def test_a_nonlinear_f_still_checks_ell_against_h(check):
     # ell depends on h alone: h = 2x needs ell >= 2r whatever f and V are.
     net = chain()
     net["classes"]["c"].update(dynamics={"x": "17/30*x + 3/10*w + 5*u + x^2/1000"},
-                               output_map={"y": "2*x"}, lyapunov="abs(x - x')")
+                               output_map={"y": "2*x"})
     p = payload(net, {"G.c": ["G.c"]}, [["G.c"]])
     assert check(p)[0] == 1
     (ob,) = check.judge(p).failed
@@ -620,17 +621,13 @@ def test_the_slot_check_of_the_fold_is_not_quadratic():
     assert (len(q.nodes), len(q.edges)) == (4112, 131088)
 
 
-def test_valid_with_an_unverified_claim_does_not_say_all_obligations_hold(check):
-    # "all 10 obligations hold; 1 claims unverified" counted the unverified
-    # claim among those that hold.
+def test_allow_unverified_does_not_let_an_expression_v_through(check):
+    # Once valid "by --allow-unverified"; an expression V is unreadable now (exit 2).
     net = chain()
     net["classes"]["c"]["lyapunov"] = "2*abs(x - x')"
-    rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), "--allow-unverified")
-    last = text.strip().splitlines()[-1]
-    assert rc == 0 and "??" in text
-    assert last == ("VALID ONLY BY --allow-unverified: the signature verifies and all 9 "
-                    "verified obligations hold, but 1 claim is unverified (the certificate's "
-                    "word only): gains_dominate_dynamics:c"), last
+    for flags in ((), ("--allow-unverified",)):
+        rc, text = check(payload(net, {"G.c": ["G.c"]}, [["G.c"]]), *flags)
+        assert rc == 2 and "classes.c.lyapunov" in text and "VALID" not in text, text
 
 
 def test_a_file_that_stops_being_regular_is_closed_and_refused(monkeypatch, tmp_path):

@@ -96,37 +96,19 @@ def test_check_imports_none_of_the_search_stack():
     assert not modules & set(SEARCH_STACK), sorted(modules & set(SEARCH_STACK))
 
 
-def test_an_unverified_claim_fails_unless_allowed_loudly(tmp_path):
-    from certify.check.network import load_network
-    from certify.parameters.algorithm1 import design_payload
-    from certify.signing import keygen, sign_payload
-    from certify.spec import load_spec
+def test_an_expression_v_is_unreadable_even_when_unverified_claims_are_allowed(tmp_path):
+    # It was the one unverified claim (valid only by --allow-unverified); now refused.
+    from tests.helpers import build
 
-    data = normalize(load_spec(ROOT / "examples/road_traffic/network.toml"))
-    data = json.loads(json.dumps(data))
-    data["classes"]["odd"]["lyapunov"] = "2*abs(x - x')"     # a V certify cannot verify
-    payload = design_payload(load_network(data), "4/5", "1/10")
-    key, pub = keygen(tmp_path / "keys")
+    payload = build.case_study_payload()
+    payload["network"]["classes"]["odd"]["lyapunov"] = "2*abs(x - x')"
+    payload["network_sha256"] = build.network_sha256(payload["network"])
     cert = tmp_path / "claim.cert"
-    cert.write_bytes(sign_payload(payload, key))
-    default = certify("check", cert, "--pub", pub)
-    verdict = verify.check_files(str(cert), str(pub))
-    claim = [o for o in verdict.obligations if o.holds is None]
-    assert verdict.unverified == ("gains_dominate_dynamics:odd",) and len(claim) == 1
-    assert claim[0].subject == "odd" and claim[0].id == verdict.unverified[0]
-    lines = default.stdout.splitlines()
-    assert default.returncode == 1 and lines[-3] == "INVALID:"
-    assert lines[-2] == "  " + describe(claim[0], verdict.quotient)
-    assert lines[-1].startswith("  (1 claim is unverified; ")
-    assert certify("check", cert, "--pub", pub, "--strict").returncode == 1   # a no-op alias
-    lenient = certify("check", cert, "--pub", pub, "--allow-unverified")
-    assert lenient.returncode == 0
-    assert lenient.stdout.splitlines()[-1].startswith("VALID ONLY BY --allow-unverified:")
-    as_json = json.loads(certify("check", cert, "--pub", pub, "--json").stdout)
-    assert as_json["valid"] is False and as_json["unverified"] == ["gains_dominate_dynamics:odd"]
-    as_json = json.loads(certify("check", cert, "--pub", pub, "--allow-unverified", "--json").stdout)
-    assert as_json["valid"] is True and as_json["allow_unverified"] is True
-    assert as_json["warning"].startswith("valid only by --allow-unverified: 1 claim is unverified")
+    cert.write_bytes(sign(payload))
+    for flags in ((), ("--allow-unverified",), ("--allow-unverified", "--json")):
+        proc = certify("check", cert, "--pub", PUB, *flags)
+        assert proc.returncode == 2 and "classes.odd.lyapunov" in proc.stdout + proc.stderr
+        assert "VALID" not in proc.stdout and "Traceback" not in proc.stderr
 
 
 # --- the command lines, in process (mutmut leaves the subprocess tests out) ---
