@@ -76,3 +76,23 @@ def test_every_obligation_is_decided(cert, pub):
     v = verify.check_files(str(CERTS / cert), str(CERTS / pub))
     assert v.obligations and v.unverified == ()
     assert {o.holds for o in v.obligations} <= {True, False} and v.valid == (cert == "good.cert")
+
+
+@pytest.mark.parametrize("header", ["target,slot,source,extra", "target,slot,source,a,b"])
+def test_an_edge_table_with_more_columns_is_refused_at_its_header(tmp_path, header):
+    # It crashed with a ValueError (three names unpacked from four cells).
+    from tests.test_tables_spec import write_building
+    spec = write_building(tmp_path, 12)
+    rows = (tmp_path / "links.csv").read_text().splitlines()
+    extra = header.count(",") - 2
+    (tmp_path / "links.csv").write_text("\n".join([header] + [r + ",1" * extra for r in rows[1:]]))
+    err = refused(load_spec, spec, error=SpecError)
+    assert fields(err, "file", "value") == {"kind": "SpecError", "file": "links.csv, header",
+                                            "value": header}
+    assert err.message == "the header is target,slot,source"
+
+
+def test_a_node_table_may_still_carry_parameter_columns(tmp_path):
+    from tests.test_tables_spec import write_building
+    net = load_spec(write_building(tmp_path, 12))
+    assert net.classes["room"].parameters == ("a", "b", "c")

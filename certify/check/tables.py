@@ -32,7 +32,7 @@ PARAMETER_COLUMNS = ("node", "varpi", "vartheta", "eta_x", "eta_x_max", "eta_u",
                      "lambda", "sigma")
 
 
-def read_table(path, shown, names, convert, sha256=None):
+def read_table(path, shown, names, convert, sha256=None, more=False):
     """Stream a CSV table through `convert`, hashing its bytes.
 
     Plain CSV: one row a line, cells split at commas, no quoting (names
@@ -45,12 +45,15 @@ def read_table(path, shown, names, convert, sha256=None):
     shown : str
         Its name in messages (the path as the spec or certificate wrote it).
     names : tuple of str
-        The header's first columns; the rest must be distinct names.
+        The header's columns: all of them, or with `more` the first ones,
+        the rest distinct parameter names.
     convert : callable
         ``convert(n, cells, header)`` for data row n (from 1; the header
         is row 0); raises SpecError for a bad row.
     sha256 : str, optional
         The hex digest the table must have.
+    more : bool
+        Whether columns may follow `names`.
 
     Returns
     -------
@@ -80,9 +83,9 @@ def read_table(path, shown, names, convert, sha256=None):
                 if header is None:
                     header, rest = cells, cells[len(names):]
                     if tuple(cells[:len(names)]) != names or len(set(rest)) != len(rest) or \
-                            not all(NAME.fullmatch(c) for c in rest):
-                        raise SpecError(f"the header is {','.join(names)} and distinct parameter "
-                                        "names", value=",".join(cells))
+                            not all(NAME.fullmatch(c) for c in rest) or rest and not more:
+                        raise SpecError(f"the header is {','.join(names)}" + (
+                            " and distinct parameter names" if more else ""), value=",".join(cells))
                 elif len(cells) != len(header):
                     raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
                 else:
@@ -98,7 +101,7 @@ def read_table(path, shown, names, convert, sha256=None):
     return digest.hexdigest(), n
 
 
-def _read(entry, key, base, names, convert, signed, error=SpecError):
+def _read(entry, key, base, names, convert, signed, error=SpecError, more=False):
     """Read one table of a spec (a path) or certificate ({path, sha256, rows})."""
     entry = exact_keys(entry, key, ("path", "sha256", "rows"), error=error) \
         if signed or isinstance(entry, dict) else {"path": entry}
@@ -110,7 +113,7 @@ def _read(entry, key, base, names, convert, signed, error=SpecError):
         raise error("this network's nodes are in CSV tables", key=key,
                     fix="give the directory that holds them (certify check --data DIR)")
     digest, rows = read_table(Path(base, *parts), entry["path"], names, convert,
-                              entry.get("sha256"))
+                              entry.get("sha256"), more)
     if entry.get("rows", rows) != rows:
         raise error(f"the table has {rows} rows, not {entry['rows']}", file=entry["path"])
     return {"path": entry["path"], "sha256": digest, "rows": rows}
@@ -180,7 +183,8 @@ def load_tables(raw, net, base, signed):
         source = sys.intern(source)   # a million edges share their sources' names
         if slots.setdefault(target, {}).setdefault(int(slot), source) is not source:
             _fail(f"slot {slot} of {target} is given twice", source)
-    refs = {"nodes": _read(raw["nodes"], "tables.nodes", base, ("name", "class"), node, signed),
+    refs = {"nodes": _read(raw["nodes"], "tables.nodes", base, ("name", "class"), node, signed,
+                           more=True),
             "edges": _read(raw["edges"], "tables.edges", base, ("target", "slot", "source"), edge,
                            signed)}
     for name, entry in nodes.items():   # their outputs fit the inputs (2): the quotient checks
