@@ -114,14 +114,13 @@ def prove(cls, coef, W):
     from .obligations import _ob   # here: obligations imports us
     ob = partial(_ob, "gains_dominate_dynamics", cls.name)
     lyap = cls.lyapunov if isinstance(cls.lyapunov, dict) else {"kind": "inf_norm"}
-    kind = lyap["kind"]
-    if kind == "quadratic":
+    if lyap["kind"] == "quadratic":
         from . import quadratic   # here: quadratic imports obligations, which imports us
         return quadratic.prove(cls, lyap["P"], coef, W)
     if W is None:
         return [ob(False, "W is unknown: an in-neighbour's output map is undefined on its "
                    "state set")]
-    if kind == "auto":
+    if lyap["kind"] == "auto":
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
     c = lyap.get("weights") or (Fraction(1),) * len(cls.states)
     try:
