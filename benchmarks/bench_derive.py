@@ -23,7 +23,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from certify.check.interval import internal_box, lipschitz  # noqa: E402
+from certify.check.interval import lipschitz  # noqa: E402
+from certify.parameters.boxes import internal_box  # noqa: E402
 from certify.check.network import load_network  # noqa: E402
 from certify.parameters.derive import derive_gains, gains_for  # noqa: E402
 from certify.simulation import evaluate_numpy  # noqa: E402

@@ -21,7 +21,7 @@ from .errors import SpecError
 from .expr import Undefined, free_names
 from .limits import LIMITS
 
-__all__ = ["jet", "enclose", "lipschitz", "internal_box", "class_box", "input_hull", "sub_boxes",
+__all__ = ["jet", "enclose", "lipschitz", "class_box", "input_hull", "sub_boxes",
            "hull", "PI"]
 
 _SCALE = 1 << LIMITS["enclosure_bits"]
@@ -232,47 +232,6 @@ def enclose(node, box):
 def input_hull(cls):
     """Return the hull of U of a class, one interval per input."""
     return [s[1:] if s[0] == "box" else (s[1][0], s[1][-1]) for s in cls.input_set]
-
-
-def internal_box(network, class_name, quotient=None):
-    """Return W_i of a class: per slot, the hull of h_j(X_j).
-
-    Over every quotient node of the class, the hull of the ranges of its
-    in-neighbours' output maps over their state sets (W_i ⊇ h_j(X_j)).
-
-    Returns
-    -------
-    tuple of (Fraction, Fraction) or None
-        One interval per internal input, in ``cls.internal`` order; None
-        if no node of the network has the class.
-    """
-    w = internal_boxes(quotient or network.quotient()).get(class_name)
-    if isinstance(w, ZeroDivisionError):
-        raise w
-    return w
-
-
-def internal_boxes(q):
-    """Return {class name: W_i} for every class, in one pass over q.
-
-    A class whose in-neighbour's h is undefined on its state set maps to
-    the ZeroDivisionError instead of a box.
-    """
-    out = {}
-
-    @functools.cache   # h_j(X_j) once per source node
-    def image(s):
-        src = q.nodes[s].cls
-        return [enclose(t, dict(zip(src.states, src.state_set))) for t in src.output_map]
-    for name, node in q.nodes.items():
-        c = node.cls.name
-        try:
-            if not isinstance(out.get(c), ZeroDivisionError):   # once undefined, it stays
-                ivs = slot_hulls(q, name, image)
-                out[c] = tuple(map(hull, out.get(c, ivs), ivs))
-        except ZeroDivisionError as err:
-            out[c] = err
-    return out
 
 
 def slot_hulls(q, name, image):

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ..errors import DesignError
-from ..check.interval import internal_boxes
 from ..check.obligations import undefined
+from .boxes import internal_boxes
 from .gains import (ClassReport, explain_refusal, node_gains, restricted, slopes_hold,
                     validate_class)
 from .smallgain import edge_gains, scc_order, small_gain

@@ -19,7 +19,8 @@ import numpy as np
 
 from ..check import expr
 from ..check.errors import SpecError
-from ..check.interval import internal_box, lipschitz
+from ..check.interval import lipschitz
+from .boxes import internal_box
 from ..check.network import GAIN_NAMES
 
 __all__ = ["Derived", "derive_gains", "gains_for", "choose_kinds", "network_radius",

@@ -17,11 +17,11 @@ from ..check import expr
 from ..check.errors import SpecError
 from ..errors import DesignError
 from ..check.gains import Coefficients, coefficients
-from ..check.interval import internal_box, internal_boxes
 from ..check.lyapunov import prove
 from ..check.network import GAIN_NAMES, INF_NORM, Quotient
 from ..check.obligations import _coefficient, _forms
 from ..spec import to_text
+from .boxes import internal_box, internal_boxes
 
 __all__ = ["LinearGains", "linear_gains", "validate_class", "ClassReport", "affine_norms",
            "node_gains", "slopes_hold", "explain_refusal", "restricted"]
@@ -127,7 +127,7 @@ def validate_class(cls, network=None, boxes=None):
     network : certify.check.network.Network, optional
         The network, for the class's internal-input box W.
     boxes : dict, optional
-        W of every class, from `certify.check.interval.internal_boxes`
+        W of every class, from `certify.parameters.boxes.internal_boxes`
         (one pass over the quotient instead of one per class).
 
     Returns

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
+from certify.parameters import boxes
 from certify.check import interval
 from certify.check.errors import SpecError
 from certify.check.expr import Undefined
@@ -184,10 +185,10 @@ def test_a_class_w_is_the_hull_over_all_its_nodes():
              "N1": {"class": "c", "neighbours": ["A"]}, "N2": {"class": "c", "neighbours": ["B"]}}
     q = load_network({"classes": {"a": cls(0, 1), "b": cls(2, 3), "c": cls(0, 9, ["w"])},
                       "nodes": nodes}).quotient()
-    assert interval.internal_boxes(q)["c"] == ((Fraction(0), Fraction(3)),)
+    assert boxes.internal_boxes(q)["c"] == ((Fraction(0), Fraction(3)),)
     # With the sources swapped between N1 and N2, the hull is the same.
     swapped = {**nodes, "N1": {"class": "c", "neighbours": ["B"]},
                "N2": {"class": "c", "neighbours": ["A"]}}
     q2 = load_network({"classes": {"a": cls(0, 1), "b": cls(2, 3), "c": cls(0, 9, ["w"])},
                        "nodes": swapped}).quotient()
-    assert interval.internal_boxes(q2)["c"] == ((Fraction(0), Fraction(3)),)
+    assert boxes.internal_boxes(q2)["c"] == ((Fraction(0), Fraction(3)),)

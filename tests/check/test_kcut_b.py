@@ -4,6 +4,7 @@ from fractions import Fraction
 
 import pytest
 
+from certify.parameters import boxes
 from certify.check import interval
 from certify.check.network import load_network
 
@@ -32,8 +33,8 @@ def test_a_class_w_stays_undefined_once_one_source_h_is(first):
                                     "d": _cls(0, 9, internal=["w"])}, "nodes": nodes})
     q = net.quotient()
     assert [n for n in q.nodes if q.nodes[n].cls.name == "c"] == ["N1", "N2"]
-    boxes = interval.internal_boxes(q)
-    assert isinstance(boxes["c"], ZeroDivisionError)
-    assert boxes["d"] == ((Fraction(2), Fraction(3)),)
+    found = boxes.internal_boxes(q)
+    assert isinstance(found["c"], ZeroDivisionError)
+    assert found["d"] == ((Fraction(2), Fraction(3)),)
     with pytest.raises(ZeroDivisionError):
-        interval.internal_box(net, "c", q)
+        boxes.internal_box(net, "c", q)
