@@ -186,7 +186,9 @@ def derive_omitted(network):
     the certificate carries them and the checker proves them. For the
     ``auto`` classes the kind of V is chosen for the whole network
     (`certify.parameters.derive.choose_kinds`); `derivation` tells which
-    and why.
+    and why. A class with parameters (bound per node table row) gets its
+    gains as formulas in them, for V the ∞-norm
+    (`certify.parameters.parametric`), which the kernel proves per row.
 
     Parameters
     ----------
@@ -201,20 +203,20 @@ def derive_omitted(network):
     ------
     SpecError
         If a derivation fails, or κ ≥ 1 for every kind of V (naming the
-        best κ per kind and the property that fails).
+        best κ per kind and the property that fails), or a parametric
+        class's gains are not formulas the kernel reads (naming the
+        coefficient and the rows).
     """
     from .parameters.derive import choose_kinds, derive_gains
 
-    derived = {}
+    from .parameters.parametric import derive_tables
+
+    derived, notes = {}, {}
+    formulas = derive_tables(network, [n for n, c in network.classes.items()
+                                       if c.gains is None and c.parameters])
     for name, cls in network.classes.items():
-        if cls.gains is not None:
+        if cls.gains is not None or cls.parameters:
             continue
-        if cls.parameters:   # each table row would need its own derivation
-            raise SpecError("a class with parameters must give its gains, as formulas in its "
-                            "parameters (they are not derived per table row)",
-                            key=f"classes.{name}.gains", cls=name, equation="(16)–(18)",
-                            fix="write gains = {kappa = \"(1 - a - b)*r\", ...} in the "
-                            "parameters, as examples/building/generate.py does")
         given = cls.lyapunov_given
         kind = given["kind"] if isinstance(given, dict) else INF_NORM if given == INF_NORM else None
         if kind is None:
@@ -228,7 +230,6 @@ def derive_omitted(network):
                             fix="the dynamics are not contracting on the state set: shrink it "
                             "or change the model")
         derived[name] = d
-    notes = {}
     for name, (kind, why) in choose_kinds(network, derived).items():
         derived[name] = dataclasses.replace(derived[name].candidates[kind], reason=why)
         notes[name] = {"kind": kind, "reason": why}
@@ -245,7 +246,12 @@ def derive_omitted(network):
             lyapunov=INF_NORM if lyap["kind"] == INF_NORM else lyap,
             lyapunov_given=INF_NORM if lyap["kind"] == INF_NORM else d.lyapunov,
             proof=d.proof)
-    if not derived:
+    for name, f in formulas.items():   # formulas in the parameters, proven per row
+        classes[name] = dataclasses.replace(network.classes[name], gains=f.gains,
+                                            lyapunov=INF_NORM, lyapunov_given=INF_NORM)
+        if network.classes[name].lyapunov_given == {"kind": "auto"}:
+            notes[name] = {"kind": INF_NORM, "reason": f.reason}
+    if not derived and not formulas:
         return network
     out = dataclasses.replace(network, classes=classes)
     _remember(out, notes)

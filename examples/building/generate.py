@@ -2,7 +2,7 @@
 
 Usage::
 
-    python examples/building/generate.py --rooms N --seed S --out DIR
+    python examples/building/generate.py --rooms N --seed S --out DIR [--inline] [--derive-gains]
 
 The rooms are floors of rooms in a grid: floor f has rows x columns
 rooms, filled floor by floor, row by row, so that only the top floor may
@@ -30,8 +30,11 @@ local synthesis is small, yet fine enough for a controller to exist
 (c >= b (23 - T_e) heats a room to 23 degrees with every neighbour at
 the safe set's bounds). ``--inline`` writes plain ``[nodes.NAME]``
 nodes instead (at most 4,096 rooms), each room taking one of 64
-parameter variants of its class. The output is byte-identical for a
-given seed and size.
+parameter variants of its class. ``--derive-gains`` writes the classes
+without their gains: certify derives them from the dynamics (in the
+table form as the same formulas in the parameters) and the kernel proves
+them, so the design is the same. The output is byte-identical for a
+given seed, size and options.
 """
 
 from __future__ import annotations
@@ -60,7 +63,8 @@ state_set = {{ T = [0, 40] }}
 input_set = {{ u = {{ set = {inputs} }} }}
 safe_set = {{ T = [17, 23] }}
 lyapunov = "inf_norm"
-gains = {{ psi_lower = "r", psi_upper = "r", kappa = "{kappa}*r", rho_w = "{rho_w}*r", \
+{gains}"""
+_GAINS = """gains = {{ psi_lower = "r", psi_upper = "r", kappa = "{kappa}*r", rho_w = "{rho_w}*r", \
 rho_u = "{c}*r", gamma_hat = "r", ell = "r" }}
 """
 
@@ -131,7 +135,7 @@ def building(rooms, seed):
     return nodes, links
 
 
-def _room_class(name, k, values=None):
+def _room_class(name, k, values=None, derive=False):
     internal = ", ".join(f'"w{j}"' for j in range(1, k + 1))
     if values is None:
         sa = " + ".join(f"a{j}" for j in range(1, k + 1))
@@ -139,30 +143,35 @@ def _room_class(name, k, values=None):
         kappa = "(1 - " + "".join(f"a{j} - " for j in range(1, k + 1)) + "b)"
         params = ", ".join(f'"{p}"' for p in COLUMNS[:k] + COLUMNS[MAX_K:])
         dyn = f"{kappa}*T + " + (f"{ws} + " if ws else "") + "b*T_e + c*u"
+        gains = "" if derive else _GAINS.format(kappa=kappa, rho_w=f"({sa})" if k else "0",
+                                                c="c")
         return _CLASS.format(name=name, params=f"parameters = [{params}]\n", internal=internal,
-                             dynamics=dyn, inputs=INPUTS, kappa=kappa,
-                             rho_w=f"({sa})" if k else "0", c="c")
+                             dynamics=dyn, inputs=INPUTS, gains=gains)
     a, b, c, t_e = values
     kappa = 1000 - sum(a) - b
     ws = " + ".join(f"{dec(x)}*w{j}" for j, x in enumerate(a, 1))
     offset = b * t_e                                       # in 1/10000
     dyn = f"{dec(kappa)}*T + " + (f"{ws} " if ws else "") + \
         f"{'-' if offset < 0 else '+'} {dec(abs(offset), 10000)} + {dec(c)}*u"
+    gains = "" if derive else _GAINS.format(kappa=dec(kappa), rho_w=dec(sum(a)), c=dec(c))
     return _CLASS.format(name=name, params="", internal=internal, dynamics=dyn, inputs=INPUTS,
-                         kappa=dec(kappa), rho_w=dec(sum(a)), c=dec(c))
+                         gains=gains)
 
 
-def _head(rooms, seed, inline):
+def _head(rooms, seed, inline, derive):
     floors, rows, cols = layout(rooms)
     return (f"# A building of {rooms} rooms on {floors} floors of {rows} x {cols}, written by\n"
             f"# examples/building/generate.py --rooms {rooms} --seed {seed}"
-            f"{' --inline' if inline else ''}\n\n")
+            f"{' --inline' if inline else ''}{' --derive-gains' if derive else ''}\n"
+            + ("# (no gains: certify derives them from the dynamics and proves them)\n"
+               if derive else "") + "\n")
 
 
-def write_tables(out, rooms, seed, nodes, links):
+def write_tables(out, rooms, seed, nodes, links, derive=False):
     """Write building.toml, rooms.csv and links.csv."""
     ks = sorted({k for _, k, *_ in nodes})
-    text = _head(rooms, seed, False) + "\n".join(_room_class(f"room{k}", k) for k in ks)
+    text = _head(rooms, seed, False, derive) + "\n".join(
+        _room_class(f"room{k}", k, derive=derive) for k in ks)
     text += '\n[tables]\nnodes = "rooms.csv"\nedges = "links.csv"\n'
     (out / "building.toml").write_bytes(text.encode())
     with open(out / "rooms.csv", "wb") as fh:
@@ -175,7 +184,7 @@ def write_tables(out, rooms, seed, nodes, links):
         fh.write("".join(f"{t},{s},{src}\n" for t, s, src in links).encode())
 
 
-def write_inline(out, rooms, seed, nodes, links):
+def write_inline(out, rooms, seed, nodes, links, derive=False):
     """Write building.toml with plain [nodes.NAME] nodes."""
     rng = random.Random(f"palette-{seed}")
     palette = {k: [draw(rng, k) for _ in range(PALETTE)] for k in range(MAX_K + 1)}
@@ -188,8 +197,8 @@ def write_inline(out, rooms, seed, nodes, links):
         used[variant] = (k, palette[k][n % PALETTE])
         ref = ", ".join(f'"{s}"' for s in neigh.get(name, []))
         lines.append(f'[nodes.{name}]\nclass = "{variant}"\nneighbours = [{ref}]\n')
-    text = _head(rooms, seed, True) + f"# (each room takes one of {PALETTE} variants)\n\n"
-    text += "\n".join(_room_class(v, k, p) for v, (k, p) in sorted(used.items()))
+    text = _head(rooms, seed, True, derive) + f"# (each room takes one of {PALETTE} variants)\n\n"
+    text += "\n".join(_room_class(v, k, p, derive) for v, (k, p) in sorted(used.items()))
     (out / "building.toml").write_bytes((text + "\n" + "\n".join(lines)).encode())
 
 
@@ -201,6 +210,9 @@ def main(argv=None):
     parser.add_argument("--out", required=True, help="the output directory")
     parser.add_argument("--inline", action="store_true",
                         help=f"plain [nodes.NAME] instead of tables (N <= {INLINE_MAX})")
+    parser.add_argument("--derive-gains", action="store_true",
+                        help="write the classes without gains: certify derives them (as "
+                        "formulas in the parameters for the tables) and proves them")
     args = parser.parse_args(argv)
     if args.rooms < 1:
         parser.error("--rooms must be at least 1")
@@ -210,7 +222,8 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     nodes, links = building(args.rooms, args.seed)
-    (write_inline if args.inline else write_tables)(out, args.rooms, args.seed, nodes, links)
+    (write_inline if args.inline else write_tables)(out, args.rooms, args.seed, nodes, links,
+                                                    args.derive_gains)
     return 0
 
 
