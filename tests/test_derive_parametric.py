@@ -13,6 +13,7 @@ from certify import api
 from certify.check.errors import SpecError
 from certify.check.expr import parse
 from certify.check.network import INF_NORM, SubsystemClass
+from certify.check.obligations import _forms   # the per-class path for table rows
 from certify.check.verify import check_payload
 from certify.cli import main
 from certify.parameters.parametric import derive_class, rows_of
@@ -47,6 +48,8 @@ def test_the_building_without_gains_gets_the_hand_written_design(tmp_path, rooms
         assert derived[key] == hand[key], key   # sigma, lambda, epsilon, eta per node
     obs, problems = check_payload(derived, data=tmp_path / "bare")
     assert not problems and len(obs) > rooms and all(o.holds for o in obs)
+    # the kernel proves them per row from its per-class affine forms, binding no tree
+    assert all(_forms(c) for c in load_spec(bare).classes.values())
 
 
 def test_certify_check_accepts_the_derived_building(tmp_path, capsys):
@@ -115,7 +118,7 @@ def test_a_coefficient_negative_on_every_row_gets_its_negation(tmp_path):
     assert {g: t for g, t in normalize(load_spec(spec))["classes"]["cell"]["gains"].items()
             if g in ("kappa", "rho_w", "rho_u")} == \
         {"kappa": "-(a - (1/2))*r", "rho_w": "b*r", "rho_u": "r"}
-    assert cls.lyapunov == INF_NORM
+    assert cls.lyapunov == INF_NORM and _forms(cls)   # the kernel's per-class fast path
     hand = _ring(tmp_path / "h", ["1/10", "1/5", "3/10", "1/4"], gains=(
         'gains = { psi_lower = "r", psi_upper = "r", kappa = "(1/2 - a)*r", rho_w = "b*r", '
         'rho_u = "r", gamma_hat = "r", ell = "r" }'))

@@ -4,7 +4,8 @@
 # set in the environment. Up to 4096 rooms the plain-node form is used and
 # every step runs; above, the table form (rooms.csv, links.csv), and the
 # run stops after the check: synthesis of that many rooms is for a cluster
-# (certify synthesize ... --scheduler ADDRESS).
+# (certify synthesize ... --scheduler ADDRESS). DERIVE=1 writes the classes
+# without gains (generate.py --derive-gains): certify derives and proves them.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PYTHON:-.venv/bin/python}
@@ -15,8 +16,10 @@ certify() { "$PY" -m certify "$@"; }
 mkdir -p "$OUT"
 FORM=--inline
 [ "$ROOMS" -le 4096 ] || FORM=
+GAINS=
+[ -z "${DERIVE:-}" ] || GAINS=--derive-gains
 echo "== generate $ROOMS rooms (seed $SEED)"
-"$PY" examples/building/generate.py --rooms "$ROOMS" --seed "$SEED" --out "$OUT" $FORM
+"$PY" examples/building/generate.py --rooms "$ROOMS" --seed "$SEED" --out "$OUT" $FORM $GAINS
 [ -f "$OUT/keys/certify.key" ] || certify keygen "$OUT/keys"
 echo "== design (Algorithm 1, sparse method, precision 1)"
 certify design "$OUT/building.toml" --precision 1 --key "$OUT/keys/certify.key" \
