@@ -16,7 +16,7 @@ from certify.check.network import INF_NORM, SubsystemClass
 from certify.check.obligations import _forms   # the per-class path for table rows
 from certify.check.verify import check_payload
 from certify.cli import main
-from certify.parameters.parametric import derive_class, rows_of
+from certify.parameters.parametric import derive_class, rows_of, signs
 from certify.spec import derivation, evaluate, load_spec, normalize
 from tests.helpers import fields
 
@@ -231,3 +231,18 @@ def test_derived_formulas_per_row_are_the_exact_matrix_norms(case):
         assert at["ell"] == _norm([C], row)
         assert at["psi_lower"] == at["psi_upper"] == at["gamma_hat"] == 1
     assert all("abs" not in str(t) and "max" not in str(t) for t in got.values())
+
+
+tiny = st.builds(lambda k, e: F(k, 10 ** e), st.integers(-3, 3), st.integers(20, 40))
+
+
+@given(st.lists(st.tuples(st.fractions(-5, 5, max_denominator=1000), tiny, tiny), min_size=1,
+                max_size=8))
+@example([(F(1, 10), F(1, 10 ** 30), F(1, 10 ** 30)),    # exactly 0; floats say -1e-30
+          (F(1, 10), F(2, 10 ** 30), F(1, 10 ** 30))])   # exactly 1e-30; floats say -1e-30
+def test_signs_are_exact_where_floats_cannot_tell(rows):
+    # (p + s) - p - t is s - t exactly; in floats p + s rounds to p, so it is -t
+    tree = parse("(p + s) - p - t")
+    got = signs(tree, rows_of(("p", "s", "t"), rows))
+    want = [(v > 0) - (v < 0) for v in (evaluate(tree, dict(zip("pst", r))) for r in rows)]
+    assert list(got) == want

@@ -188,7 +188,7 @@ def rows_of(params, values, where=None, floats=None):
         if hit is None:
             hit = floats[id(v)] = float(v)
         return hit
-    where = where or [(f"row {k + 1}", k + 1) for k in range(len(values))]
+    where = where or [("", k + 1) for k in range(len(values))]
     arr = np.array([[to_float(v) for v in row] for row in values], dtype=float)
     return Rows(tuple(params), list(values), where, arr.reshape(len(values), len(params)))
 
@@ -197,8 +197,10 @@ def _floats(tree, rows):
     """Return (value, magnitude) of a parameter tree on every row, in floats.
 
     The magnitude is the tree evaluated with every operation on absolute
-    values: the rounding error of the value is below 10⁻¹⁵ times it for
-    trees of fewer than 10⁴ operations.
+    values: without divisions by parameters, the rounding error of the
+    value is below n·2⁻⁵³ times it for a tree of n operations, so far
+    below `_CLOSE` for any tree the expression limits allow (infinities
+    and NaN fall to the exact evaluation).
     """
     kind = tree[0]
     if kind == "num":
@@ -257,7 +259,7 @@ def signs(tree, rows):
 
 def _row(rows, k):
     name, line = rows.where[k]
-    return f"{name} (row {line}: " + ", ".join(
+    return f"{name} (row {line}: ".lstrip() + ", ".join(
         f"{p} = {v}" for p, v in zip(rows.params, rows.values[k])) + ")"
 
 
@@ -291,11 +293,14 @@ class _Class:
 
     def largest(self, sums, gain, what):
         """Return the one sum that is at least every other on every row."""
-        for i, s in enumerate(sums):
-            if all((signs(_sub(s, t), self.rows) >= 0).all() for t in sums if t is not s):
+        first = None
+        for s in sums:
+            below = next(((t, d) for t in sums if t is not s
+                          for d in [signs(_sub(s, t), self.rows)] if (d < 0).any()), None)
+            if below is None:
                 return s
-        a, b = sums[0], sums[1]
-        d = signs(_sub(a, b), self.rows)
+            first = first or (s, *below)
+        a, b, d = first
         self.fail(f"{gain} is the max over {what} of Σ|coefficient|, and no {what[:-1]} is the "
                   f"largest on every row ({expr_text(a)} is below {expr_text(b)} for "
                   f"{_row(self.rows, int(np.flatnonzero(d < 0)[0]))}): max(...) is not read in a "
