@@ -217,11 +217,12 @@ def test_derived_formulas_per_row_are_the_exact_matrix_norms(case):
     try:
         got = derive_class(cls, rows_of(PARAMS, rows)).gains
     except SpecError as err:   # refused: some coefficient has both signs, or no row dominates
-        signs = [{(_at(c, row) > 0) - (_at(c, row) < 0) for row in rows}
-                 for r in A + B + E + [C] for c in r]
-        mixed = any({1, -1} <= s for s in signs)
-        assert mixed and err.key.startswith(("classes.c.dynamics.", "classes.c.output_map.")) or "no state is the largest" in err.message or \
-            "no output is the largest" in err.message
+        seen = [{(_at(c, row) > 0) - (_at(c, row) < 0) for row in rows}
+                for r in A + B + E + [C] for c in r]
+        mixed = any({1, -1} <= s for s in seen)
+        where = ("classes.c.dynamics.", "classes.c.output_map.")
+        assert mixed and err.key.startswith(where) or err.key == "classes.c.gains" and \
+            ("no state is the largest" in err.message or "no output is the largest" in err.message)
         return
     for row in rows:
         env = {"r": F(1), **dict(zip(PARAMS, row))}

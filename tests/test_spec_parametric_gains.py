@@ -1,4 +1,4 @@
-"""A parametric class that omits its gains gets them as formulas in its parameters (issues 12, 14)."""
+"""A parametric class that omits its gains gets formulas in its parameters (issues 12, 14)."""
 
 import re
 import subprocess
@@ -39,6 +39,7 @@ def test_a_table_class_whose_gain_needs_max_names_the_class_and_key(tmp_path):
     with pytest.raises(SpecError) as info:
         load_spec(tmp_path / "bare.toml")
     err = info.value
-    assert re.fullmatch(r"classes\.room\d\.dynamics\.T", err.key) and err.cls == err.key.split(".")[1]
+    assert re.fullmatch(r"classes\.room\d\.dynamics\.T", err.key)
+    assert err.cls == err.key.split(".")[1]
     assert err.equation == "(16)–(18)" and "abs(...)" in err.message
     assert "formulas in the parameters" in err.fix

@@ -153,13 +153,20 @@ def _calls(tree):
     return next((f for f in map(_calls, kids) if f), None)
 
 
-def table_rows(network):
-    """Return {class: `Rows`} of every parametric class a node table binds."""
+def table_rows(network, classes=None):
+    """Return {class: `Rows`} of the parametric classes a node table binds.
+
+    Parameters
+    ----------
+    network : certify.check.network.Network
+    classes : collection of str, optional
+        Only these classes (default: all).
+    """
     out, seen = {}, set()
     for name, node in network.nodes.items():
         bound = node.get("bound") if "row" in node else None
-        if not bound or id(bound) in seen:   # nodes with equal values share one tuple
-            continue
+        if not bound or id(bound) in seen or classes is not None and node["class"] not in classes:
+            continue   # nodes with equal values share one bound tuple
         seen.add(id(bound))
         rows = out.setdefault(node["class"], ([], []))
         rows[0].append(bound[0])
@@ -404,5 +411,7 @@ def derive_tables(network, names):
     dict
         Class name -> `Formulas`.
     """
-    rows = table_rows(network)
+    if not names:   # no pass over a million table rows for nothing
+        return {}
+    rows = table_rows(network, set(names))
     return {n: derive_class(network.classes[n], rows.get(n)) for n in names}
