@@ -15,7 +15,8 @@ time, peak resident memory):
 network hash (the derived formulas are the hand-written ones, so the
 kernel's per-class parametric path proves both alike). Prints JSON.
 
-Run: ``.venv/bin/python benchmarks/bench_derive_parametric.py [--sizes 10000 100000]``
+Run: ``.venv/bin/python benchmarks/bench_derive_parametric.py [--sizes 10000 100000]
+[--stages load design check]``
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def _hash(cert):
     return json.loads(base64.b64decode(envelope["payload"]))["network_sha256"]
 
 
-def measure(n, work, timeout):
+def measure(n, work, timeout, stages=("load", "design", "check")):
     """Return {form: {stage: result}} for a building of n rooms."""
     py, out = sys.executable, {}
     keys = work / "keys"
@@ -51,18 +52,22 @@ def measure(n, work, timeout):
         res = out[form] = {}
         res["generate"] = bench_scale.run([py, str(GENERATE), "--rooms", str(n), "--seed", "0",
                                            "--out", str(d), *extra], timeout)
-        res["load"] = bench_scale.run([py, "-c", "import sys; from certify.spec import load_spec;"
-                                       " load_spec(sys.argv[1])", str(d / "building.toml")],
-                                      timeout)
-        res["design"] = bench_scale.run([py, "-m", "certify", "design", str(d / "building.toml"),
-                                         "--precision", "1", "--key", str(keys / "certify.key"),
-                                         "-o", str(d / "b.cert")], timeout)
-        res["check"] = bench_scale.run([py, "-m", "certify", "check", str(d / "b.cert"),
-                                        "--pub", str(keys / "certify.pub")], timeout)
+        if "load" in stages:
+            load = "import sys; from certify.spec import load_spec; load_spec(sys.argv[1])"
+            res["load"] = bench_scale.run([py, "-c", load, str(d / "building.toml")], timeout)
+        if "design" in stages:
+            res["design"] = bench_scale.run([py, "-m", "certify", "design",
+                                             str(d / "building.toml"), "--precision", "1", "--key",
+                                             str(keys / "certify.key"), "-o", str(d / "b.cert")],
+                                            timeout)
+        if "check" in stages:
+            res["check"] = bench_scale.run([py, "-m", "certify", "check", str(d / "b.cert"),
+                                            "--pub", str(keys / "certify.pub")], timeout)
         for r in res.values():
             r.pop("output", None)
     both = [work / f"n{n}-{f}" / "b.cert" for f in ("written", "derived")]
-    out["same_network"] = all(p.exists() for p in both) and _hash(both[0]) == _hash(both[1])
+    out["same_network"] = None if "design" not in stages else \
+        all(p.exists() for p in both) and _hash(both[0]) == _hash(both[1])
     return out
 
 
@@ -71,9 +76,11 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10000, 100000])
     parser.add_argument("--timeout", type=float, default=1800)
+    parser.add_argument("--stages", nargs="+", default=["load", "design", "check"],
+                        choices=["load", "design", "check"], help="check needs design")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        results = {n: measure(n, Path(tmp), args.timeout) for n in args.sizes}
+        results = {n: measure(n, Path(tmp), args.timeout, args.stages) for n in args.sizes}
     print(json.dumps({"benchmark": "derive_parametric", "results": results}, indent=1))
     return 0
 
