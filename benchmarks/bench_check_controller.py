@@ -55,7 +55,7 @@ def baseline(network, node, controller, sample):
 def controller_text(ctrl, states, inputs):
     """Return certify's JSON of a controller, its runs found in the kernel's view."""
     from certify.check.controller import _runs
-    from certify.check.rational import write_rational
+    from certify.rationals import write_rational
     from certify.commands.synthesize import _checkable
 
     view = _checkable(ctrl)

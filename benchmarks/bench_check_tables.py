@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from certify.check.envelope import canonical_json  # noqa: E402
-from certify.check.rational import write_rational  # noqa: E402
+from certify.rationals import write_rational  # noqa: E402
 from certify.check.tables import PARAMETER_COLUMNS  # noqa: E402
 from certify.check.verify import FORMAT  # noqa: E402
 from certify.signing import sign_payload  # noqa: E402

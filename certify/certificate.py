@@ -16,7 +16,7 @@ from fractions import Fraction
 
 from .check.envelope import canonical_json
 from .errors import DesignError
-from .check.rational import write_rational
+from .rationals import write_rational
 from .check.tables import PARAMETER_COLUMNS
 from .check.verify import FORMAT
 from .spec import derivation, normalize

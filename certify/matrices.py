@@ -31,7 +31,8 @@ from fractions import Fraction
 from .check.errors import SpecError
 from .check.limits import LIMITS
 from .check.network import NAME
-from .check.rational import read_rational, write_rational
+from .check.rational import read_rational
+from .rationals import write_rational
 
 __all__ = ["expand", "from_matrices", "from_statespace", "MATRIX_KEYS"]
 

@@ -19,7 +19,8 @@ from pathlib import Path
 from .check.errors import SpecError
 from .check.expr import Undefined, parse
 from .check.network import INF_NORM, load_network
-from .check.rational import MAX_DIGITS, write_rational
+from .check.rational import MAX_DIGITS
+from .rationals import write_rational
 from .check.verify import read_file
 from .matrices import expand as expand_matrices
 

@@ -12,7 +12,7 @@ from fractions import Fraction
 from .errors import FormatError, SpecError
 from .limits import LIMITS
 
-__all__ = ["read_rational", "read_decimal", "write_rational", "MAX_DIGITS"]
+__all__ = ["read_rational", "read_decimal", "MAX_DIGITS"]
 
 MAX_DIGITS = LIMITS["digits"]   # digits in a numerator or denominator
 _TOO_BIG = 10 ** MAX_DIGITS      # the least number with one digit too many
@@ -34,7 +34,7 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
     value : str or int
         ``"p/q"`` or an integer; with `decimals`, also ``"0.1"``. A
         numerator or denominator may have at most `MAX_DIGITS` digits,
-        as `write_rational` writes.
+        as `certify.rationals.write_rational` writes.
     key : str, optional
         Where the value sits, for the error message.
     decimals : bool
@@ -73,15 +73,3 @@ def read_rational(value, *, key=None, decimals=False, error=FormatError):
 def read_decimal(value, key):
     """Read a spec's exact number: ``p/q``, an integer or a decimal."""
     return read_rational(value, key=key, decimals=True, error=SpecError)
-
-
-def write_rational(value):
-    """Write a rational as an integer or ``"p/q"`` string.
-
-    Raises FormatError for more than `MAX_DIGITS` digits: the reader
-    would refuse it, and str() fails past 4300.
-    """
-    value = Fraction(value)
-    if max(abs(value.numerator), value.denominator) >= _TOO_BIG:
-        raise _too_big(FormatError, None, None)
-    return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"

@@ -31,7 +31,7 @@ from ..check import optimality
 from ..check.errors import CertifyError
 from ..errors import DesignError
 from .. import certificate
-from ..check.rational import write_rational
+from ..rationals import write_rational
 from .simplex import exact_simplex
 from ..spec import normalize
 

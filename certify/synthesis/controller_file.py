@@ -38,7 +38,7 @@ import numpy as np
 
 from ..check.controller import FORMAT, read_controller
 from ..check.errors import FormatError
-from ..check.rational import write_rational
+from ..rationals import write_rational
 from .safety import LocalController
 
 __all__ = ["write_certify", "write_scots", "read_local", "certify_text", "scots_text",

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from ..check.errors import FormatError
 from ..errors import DesignError
-from ..check.rational import read_rational, write_rational
+from ..check.rational import read_rational
+from ..rationals import write_rational
 
 __all__ = ["read_payload", "node_grid", "controller_for", "MAX_CERT_BYTES"]
 

@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, strategies as st
 
 from certify.check.errors import FormatError, SpecError
-from certify.check.rational import MAX_DIGITS, read_rational, write_rational
+from certify.check.rational import MAX_DIGITS, read_rational
+from certify.rationals import write_rational
 from tests.helpers import refused
 
 
