@@ -439,53 +439,38 @@ def _boxes(quotient, cache):
     return out
 
 
-# kind -> (a, b): an obligation that holds has slack values[a] - values[b] >= 0
-SLACK = {"kappa_below_id": None, "grid_span": ("span_x", "eta_x"),
-         "quantization": ("rhs", "gamma_hat_max"), "compositional": ("vartheta", "lhs"),
-         "uniform_varpi": ("varpi", "varpi_i"), "small_gain": ("rhs", "lhs")}
 LIST_ALL = 4096   # quotient nodes up to which every obligation is listed
-TIGHT = 100       # above: per kind, how many of the tightest that hold are listed
 
 
 class Listing(tuple):
     """The obligations listed, and ``counts``: kind -> how many were checked.
 
     Up to `LIST_ALL` quotient nodes every obligation is listed; above,
-    only those that fail or are unverified, and per kind the `TIGHT`
-    tightest that hold (the smallest slack, `SLACK`; else the first ids).
+    only those that fail or are unverified, and those an `offer` chose
+    among the ones that hold (``certify check`` keeps the tightest,
+    ``certify.listing``): which to show is for humans, not a verdict.
     """
 
     counts: dict
 
 
-def _listing(obs, every):
-    counts, kept, tight, cut = {}, [], {}, {}
-
-    def key(entry):
-        return entry[0] is None, entry[0] or 0, entry[1]
+def _listing(obs, every, offer):
+    counts, kept = {}, []
     for o in obs:
         counts[o.kind] = counts.get(o.kind, 0) + 1
         if every or o.holds is not True:
             kept.append(o)
-            continue
-        ab = SLACK.get(o.kind)
-        entry = (o.values[ab[0]] - o.values[ab[1]] if ab and ab[0] in o.values else None, o.id, o)
-        near = tight.setdefault(o.kind, [])
-        if o.kind not in cut or key(entry) < cut[o.kind]:
-            near.append(entry)
-        if len(near) >= 2 * TIGHT:   # keep the TIGHT smallest: few sorts, one test each
-            near.sort(key=key)
-            del near[TIGHT:]
-            cut[o.kind] = key(near[-1])
-    kept += [e[2] for near in tight.values() for e in sorted(near, key=key)[:TIGHT]]
+        elif offer is not None:
+            offer.offer(o)
     order = list(KINDS)
-    out = Listing(sorted(kept, key=lambda o: (order.index(o.kind), o.id) if o.kind in KINDS
+    out = Listing(sorted(kept + (offer.chosen() if offer is not None and not every else []),
+                         key=lambda o: (order.index(o.kind), o.id) if o.kind in KINDS
                          else (len(order), "")))   # others (optimality's) in their own order
     out.counts = counts
     return out
 
 
-def discharge(payload, quotient, params=None, more=()):
+def discharge(payload, quotient, params=None, more=(), offer=None):
     """Discharge every obligation of a payload on its quotient.
 
     Parameters
@@ -498,6 +483,9 @@ def discharge(payload, quotient, params=None, more=()):
         The payload's parameters, if already read.
     more : iterable of Obligation
         Further obligations to list and count with these (optimality's).
+    offer : object, optional
+        Above `LIST_ALL` nodes, ``offer.offer(o)`` sees each obligation
+        that holds, and ``offer.chosen()`` returns those to list too.
 
     Returns
     -------
@@ -512,7 +500,8 @@ def discharge(payload, quotient, params=None, more=()):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    return _listing(chain(_obligations(params, quotient), more), len(quotient.nodes) <= LIST_ALL)
+    return _listing(chain(_obligations(params, quotient), more), len(quotient.nodes) <= LIST_ALL,
+                    offer)
 
 
 def _obligations(params, quotient):

@@ -111,7 +111,7 @@ def read_file(path, limit, error=FormatError):
     return data
 
 
-def check_files(cert, pub, data=None):
+def check_files(cert, pub, data=None, offer=None):
     """Check a certificate file against a public-key file.
 
     A network's CSV tables are read from `data`, by default the
@@ -134,7 +134,7 @@ def check_files(cert, pub, data=None):
     try:
         beside = os.path.dirname(os.path.abspath(cert))
         return check_certificate(read_file(cert, envelope.MAX_ENVELOPE_BYTES), pem,
-                                 data or beside, beside)
+                                 data or beside, beside, offer)
     except CertifyError as err:
         raise err.in_file(cert) from None
 
@@ -159,7 +159,7 @@ def _shape(payload):
         raise FormatError("network_sha256 must be a hex string", key="network_sha256")
 
 
-def check_certificate(envelope_bytes, public_key_pem, data=None, beside=None):
+def check_certificate(envelope_bytes, public_key_pem, data=None, beside=None, offer=None):
     """Check a signed certificate against a public key.
 
     Parameters
@@ -171,6 +171,9 @@ def check_certificate(envelope_bytes, public_key_pem, data=None, beside=None):
     data, beside : str, optional
         The directories of the network's tables and of the parameters
         table (by default `data`).
+    offer : object, optional
+        Chooses which obligations that hold a large network's verdict
+        lists (`certify.check.obligations.discharge`).
 
     Returns
     -------
@@ -193,7 +196,7 @@ def check_certificate(envelope_bytes, public_key_pem, data=None, beside=None):
     if envelope.canonical_json(payload) != env.payload:   # the signer writes RFC 8785 only
         raise FormatError("the payload is not canonical JSON (RFC 8785)", key="payload",
                           fix="sign the canonical form, as certify design does")
-    obs, problems, network, quotient, params = _check(payload, data, beside)
+    obs, problems, network, quotient, params = _check(payload, data, beside, offer)
     unverified = tuple(o.id for o in obs if o.holds is None)
     valid = not problems and all(o.holds is True for o in obs)
     return Verdict(valid, obs, payload, digest, unverified, problems, network, quotient, params)
@@ -213,7 +216,7 @@ def check_payload(payload, data=None, beside=None):
     return _check(payload, data, beside)[:2]
 
 
-def _check(payload, data=None, beside=None):
+def _check(payload, data=None, beside=None, offer=None):
     on = gc.isenabled()
     gc.disable()   # millions of acyclic objects: a collector pass per allocation burst is O(n)
     try:
@@ -240,7 +243,7 @@ def _check(payload, data=None, beside=None):
             else payload, quotient)
         more = optimality.check_optimality(payload, quotient, params) \
             if "optimality" in payload else ()
-        obs = obligations.discharge(payload, quotient, params, more)
+        obs = obligations.discharge(payload, quotient, params, more, offer)
         return obs, tuple(problems), network, quotient, params
     finally:
         if on:

@@ -14,7 +14,7 @@ import json
 import sys
 
 from certify.check.errors import CertifyError
-from certify.check.obligations import TIGHT
+from certify.listing import TIGHT, Tightest
 from certify.check.verify import check_files
 from certify.explain import describe, detail, values_json
 
@@ -41,7 +41,7 @@ def run(args):
     if hasattr(sys.stdout, "reconfigure"):
         sys.stdout.reconfigure(errors="backslashreplace")
     try:
-        verdict = check_files(args.cert, args.pub, args.data)
+        verdict = check_files(args.cert, args.pub, args.data, Tightest())
     except CertifyError as err:
         message = err.render()
         what = "the public key" if err.file == args.pub else "the certificate"

@@ -48,7 +48,6 @@ def test_the_kernel_front_end_counts_what_it_checked_not_what_it_listed(monkeypa
     from certify.check.__main__ import main
     from tests.helpers import CERTS
     monkeypatch.setattr(obligations, "LIST_ALL", 1)   # the case study's 16 nodes: compact
-    monkeypatch.setattr(obligations, "TIGHT", 1)
     good, pub = CERTS / "good.cert", CERTS / "signer.pub"
     v = verify.check_files(good, pub)
     assert v.valid and len(v.obligations) < sum(v.counts.values())

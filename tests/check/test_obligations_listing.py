@@ -8,6 +8,7 @@ hold, so a million rooms never hold a million Obligation objects.
 from pathlib import Path
 
 from certify.check import obligations
+from certify.listing import TIGHT, Tightest
 from certify.check.network import Edge, Node, Quotient
 from certify.spec import load_spec
 
@@ -27,7 +28,7 @@ def ring(n, bad=None):
         params[names[bad]]["eta_x_max"] = "1"      # (19) fails at this node only
     payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params,
                "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
-    return obligations.discharge(payload, q)
+    return obligations.discharge(payload, q, offer=Tightest())
 
 
 def test_a_small_network_lists_every_obligation():
@@ -43,11 +44,28 @@ def test_a_large_network_lists_the_failing_and_the_tightest():
     failing = [o.id for o in obs if o.holds is not True]
     assert failing == ["quantization:n01234"]
     quant = [o for o in obs if o.kind == "quantization" and o.holds]
-    assert len(quant) == obligations.TIGHT
+    assert len(quant) == TIGHT
     # (19) binds at eta_x_max, equal everywhere: ties go to the first ids.
-    assert {o.subject for o in quant} == {f"n{k:05d}" for k in range(obligations.TIGHT)}
+    assert {o.subject for o in quant} == {f"n{k:05d}" for k in range(TIGHT)}
     # span(X) - eta_x is least where eta_x is largest: k % 97 == 0, then k % 97 == 1.
     kept = {int(o.subject[1:]) for o in obs if o.kind == "grid_span"}
     zero = {k for k in range(n) if k % 97 == 0}
-    assert len(kept) == obligations.TIGHT and zero <= kept
+    assert len(kept) == TIGHT and zero <= kept
     assert kept - zero == set(sorted(k for k in range(n) if k % 97 == 1)[:len(kept) - len(zero)])
+
+
+def test_without_an_offer_a_large_network_lists_only_what_fails():
+    """The kernel keeps nothing that holds above LIST_ALL unless a caller chooses it."""
+    n = obligations.LIST_ALL + 10
+    cls = load_spec(CASE).quotient().nodes["G1:2"].cls
+    names = [f"n{k:05d}" for k in range(n)]
+    q = Quotient({m: Node(m, cls, cls.safe_set) for m in names},
+                 tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
+    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": "1/10", "eta_x_max": "8/75",
+                  "eta_u": "0", "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
+    params[names[7]]["eta_x_max"] = "1"
+    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params,
+               "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
+    obs = obligations.discharge(payload, q)
+    assert [o.id for o in obs] == ["quantization:n00007"]
+    assert obs.counts["quantization"] == n

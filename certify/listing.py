@@ -1,0 +1,49 @@
+"""Which obligations that hold a large network's verdict shows: the tightest.
+
+Search side. Above ``certify.check.obligations.LIST_ALL`` quotient nodes
+the kernel lists only what fails or is unverified, and counts the rest;
+``certify check`` passes a `Tightest` so that its listing also shows, per
+kind, the `TIGHT` obligations that hold with the smallest slack. The
+choice is for a human reader and decides nothing.
+"""
+
+from __future__ import annotations
+
+__all__ = ["SLACK", "TIGHT", "Tightest"]
+
+# kind -> (a, b): an obligation that holds has slack values[a] - values[b] >= 0
+SLACK = {"kappa_below_id": None, "grid_span": ("span_x", "eta_x"),
+         "quantization": ("rhs", "gamma_hat_max"), "compositional": ("vartheta", "lhs"),
+         "uniform_varpi": ("varpi", "varpi_i"), "small_gain": ("rhs", "lhs")}
+TIGHT = 100   # per kind, how many of the tightest that hold are listed
+
+
+def _key(entry):
+    return entry[0] is None, entry[0] or 0, entry[1]
+
+
+class Tightest:
+    """Keep, per kind, the `tight` holding obligations of least slack.
+
+    Ties, and kinds without a slack, go to the first ids. Memory stays
+    at 2·`tight` entries per kind whatever the network's size.
+    """
+
+    def __init__(self, tight=TIGHT):
+        self.tight, self._near, self._cut = tight, {}, {}
+
+    def offer(self, o):
+        """See one obligation that holds."""
+        ab = SLACK.get(o.kind)
+        entry = (o.values[ab[0]] - o.values[ab[1]] if ab and ab[0] in o.values else None, o.id, o)
+        near = self._near.setdefault(o.kind, [])
+        if o.kind not in self._cut or _key(entry) < self._cut[o.kind]:
+            near.append(entry)
+        if len(near) >= 2 * self.tight:   # keep the smallest: few sorts, one test each
+            near.sort(key=_key)
+            del near[self.tight:]
+            self._cut[o.kind] = _key(near[-1])
+
+    def chosen(self):
+        """Return the obligations kept, per kind the tightest first."""
+        return [e[2] for near in self._near.values() for e in sorted(near, key=_key)[:self.tight]]
