@@ -91,7 +91,7 @@ def main():
     from certify.parameters.algorithm1 import design_payload
     from certify.check.controller import check_controller, read_controller
     from certify.check.envelope import read_envelope, sha256_hex
-    from certify.check.network import load_network
+    from certify.check.network import load_network, node_name
     from certify.synthesis.payload import controller_for
     from certify.signing import keygen, sign_payload
     from certify.spec import load_spec
@@ -111,7 +111,7 @@ def main():
             cert = Path(tmp) / f"cert-{cert_eta.denominator}"
             cert.write_bytes(envelope)
             network = load_network(payload["network"])
-            node = network.node_of(CELL)
+            node = node_name(network.node_key(CELL))
             sha = sha256_hex(read_envelope(envelope).payload)
             ctrl = controller_for(network.quotient(), node, payload, sha, eta)[1]
             cls = network.quotient().nodes[node].cls

@@ -14,6 +14,7 @@ import time
 from fractions import Fraction
 from pathlib import Path
 
+from certify.check.network import node_name
 from certify.parameters.algorithm1 import design
 from certify.spec import load_spec
 
@@ -34,10 +35,10 @@ def naive_edges(net, cells):
     edges = set()
     for subnet in net.subnetworks:
         for n in range(1, cells + 1):
-            i = net.node_of((subnet, n))
+            i = node_name(net.node_key((subnet, n)))
             for ref in net.neighbours_of(subnet, n):
                 if ref[1] <= cells:
-                    edges.add((i, net.node_of(ref)))
+                    edges.add((i, node_name(net.node_key(ref))))
     return edges
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 from fractions import Fraction
 
 from .check.errors import FormatError
+from .check.network import node_name
 from .errors import DesignError
 from .check.rational import read_rational
 
@@ -181,7 +182,7 @@ def _verified(verdict):
 
 def _node(network, quotient, ref):
     """Return the quotient node of a node name or a cell reference."""
-    return ref if ref in quotient.nodes else network.node_of(ref)
+    return ref if ref in quotient.nodes else node_name(network.node_key(ref))
 
 
 def synthesize(verdict, nodes=None):

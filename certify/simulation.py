@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .check.network import node_name
 from .errors import DesignError
 
 __all__ = ["Truncation", "Run", "truncate", "simulate", "plot_run", "trajectories",
@@ -60,7 +61,7 @@ def _resolve(network, ref, index, n):
         return ("cell", index[real])
     if real[1] <= n:
         return ("cell", index[f"{real[0]}:{real[1]}"])
-    return ("free", network.node_of(real))
+    return ("free", node_name(network.node_key(real)))
 
 
 def truncate(network, n):
@@ -73,7 +74,7 @@ def truncate(network, n):
         for cell in range(1, n + 1):
             labels.append(f"{subnet}:{cell}")
             subnets.append(subnet)
-            nodes.append(network.node_of((subnet, cell)))
+            nodes.append(node_name(network.node_key((subnet, cell))))
     for name in network.nodes:
         labels.append(name)
         subnets.append(name)

@@ -9,7 +9,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from certify.errors import DesignError
-from certify.check.network import load_network
+from certify.check.network import load_network, node_name
 from certify.parameters.algorithm1 import design, design_payload
 from certify.parameters.gains import linear_gains
 from certify.parameters.smallgain import edge_gains, max_cycle_mean_exact, scc_order, small_gain
@@ -73,10 +73,6 @@ def test_payload_is_deterministic(case):
     assert design_payload(case, F(4, 5), F(1, 10)) == design_payload(case, F(4, 5), F(1, 10))
 
 
-def test_truncations_cost_the_same_quotient(case):
-    assert case.quotient(10).edges == case.quotient(10 ** 6).edges == case.quotient().edges
-
-
 def _two_cycle(g1, g2):
     """Two classes feeding each other with γ = g1 and g2 (κ = 1/2, α̲ = id)."""
     a = F(1, 2)
@@ -128,14 +124,14 @@ def _brute_force(net, payload, cells):
            for k, v in payload["parameters"].items()}
     for subnet in net.subnetworks:
         for n in range(1, cells + 1):
-            i = net.node_of((subnet, n))
+            i = node_name(net.node_key((subnet, n)))
             ci, gi = cls[i], linear_gains(net.classes[payload_class(net, i)])
             rhs = (1 - gi.kappa) * ci["varpi"] - gi.rho_w * ci["vartheta"] - gi.rho_u * ci["eta_u"]
             assert gi.gamma_hat * ci["eta_x"] <= rhs
             for ref in net.neighbours_of(subnet, n):
                 if ref[1] > cells:
                     continue
-                j = net.node_of(ref)
+                j = node_name(net.node_key(ref))
                 gj = linear_gains(net.classes[payload_class(net, j)])
                 phi = F(ci["phi"][j])                 # KeyError = a missing quotient edge
                 assert gj.alpha_inv * cls[j]["varpi"] + phi <= ci["vartheta"]

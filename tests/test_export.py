@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from certify.check.network import node_name
 from certify.check.controller import Grid
 from certify.cli import main
 from certify.synthesis.controller_file import read_local
@@ -204,7 +205,7 @@ def test_directory_export_writes_a_header_per_node_and_a_cell_map(controllers, t
     assert len(rows) == 16          # 4 cells of each of the 4 sub-networks
     assert [r["cell"] for r in rows[:4]] == ["G1:1", "G1:2", "G1:3", "G1:4"]
     for row in rows:
-        assert row["node"] == network.node_of(row["cell"])
+        assert row["node"] == node_name(network.node_key(row["cell"]))
         assert f"{row['prefix']}_controller" in (out / row["file"]).read_text()
     assert rows[2]["node"] == "G1.odd"          # cell 3 is a regular odd cell
     assert len({r["file"] for r in rows}) < len(rows)   # regular cells share a header

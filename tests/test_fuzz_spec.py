@@ -6,7 +6,7 @@ execution. Expressions round-trip through `to_text` with their exact
 value, and `interval` encloses `evaluate` on every box. The quotient of
 a random periodic network agrees with a brute-force truncation computed
 here from the spec's documented semantics (docs/spec.md), independently
-of `Network.node_of`.
+of `Network.node_key`.
 """
 
 import copy

@@ -248,16 +248,6 @@ class Network:
         key = self._base(real)
         return (real[0], "cell", real[1]) if key[1] == "class" and real in self._refined else key
 
-    def node_of(self, ref):
-        """Return the quotient node name of a cell reference.
-
-        Parameters
-        ----------
-        ref : str or tuple
-            ``"G1:3"``, a finite node name, or ``(subnet, cell)``.
-        """
-        return node_name(self.node_key(ref))
-
     def _class_of(self, key):
         if key[0] == "node":
             return self.classes[self.nodes[key[1]]["class"]]
@@ -267,15 +257,11 @@ class Network:
         """Return the in-neighbour cell references of one cell, by slot."""
         return [(subnet, cell + d) for d in _cell(self.subnetworks[subnet], cell)[1]]
 
-    def quotient(self, cells=None):
+    def quotient(self):
         """Fold the infinite graph into its finite quotient.
 
-        Parameters
-        ----------
-        cells : int, optional
-            Fold the truncation to cells 1..`cells` of every sub-network
-            instead (neighbours beyond it are dropped). The work is bounded
-            by the period, offsets and exceptional cells, never by `cells`.
+        A truncation to N cells is a finite network of its own
+        (``certify.parameters.truncation``), folded like any other.
 
         Returns
         -------
@@ -309,15 +295,10 @@ class Network:
                     raise SpecError(f"slot {k} of {name} is fed by nodes with different "
                                     "output dimensions", key=name, cls=cls.name,
                                     value=sorted({old[1][k], sources[k]}))
-            for slot, (ref, source) in enumerate(zip(refs, sources)):
-                if cells is None or isinstance(ref, str) or ref[1] <= cells:
-                    edges.add(Edge(name, source, slot))
+            edges.update(Edge(name, source, slot) for slot, source in enumerate(sources))
 
         for subnet, sub in self.subnetworks.items():
-            last, span = _last_cell(sub)
-            if cells is not None:
-                last = min(cells, last + span)
-            for cell in range(1, last + 1):
+            for cell in range(1, _last_cell(sub)[0] + 1):
                 visit(self.node_key((subnet, cell)), f"cell {subnet}:{cell}", sub["safe_set"],
                       self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():

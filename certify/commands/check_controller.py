@@ -14,6 +14,7 @@ import json
 import sys
 from fractions import Fraction
 
+from certify.check.network import node_name
 from certify import explain
 from certify.check.controller import KINDS, check_controller, grid_limit, read_controller
 from certify.check.errors import CertifyError
@@ -74,7 +75,7 @@ def run(args):
         network = verdict.network   # parsed with its tables by the check
         quotient = network.quotient()
         try:
-            node = network.node_of(args.cell) if args.cell else None
+            node = node_name(network.node_key(args.cell)) if args.cell else None
         except CertifyError as err:
             raise err.in_file("argument --cell") from None
         # Bound the grid by the certificate's before a cell of the file is read.

@@ -16,6 +16,8 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from certify.check.network import node_name
+
 __all__ = ["add_arguments", "run"]
 
 _SUFFIX = {"c": ".h", "csv": ".csv", "npz": ".npz"}
@@ -84,7 +86,7 @@ def run(args):
         ctrl = read_controller(read_entry(entry, MAX_BYTES), str(path))
         if entry.node is not None and ctrl.node == store.files[path.name].get("node"):
             ctrl = replace(ctrl, node=entry.node)    # a store's file serves many nodes
-        node = network.node_of(args.cell) if args.cell else ctrl.node
+        node = node_name(network.node_key(args.cell)) if args.cell else ctrl.node
         if node is None:
             raise FormatError("a SCOTS file names no node", file=str(path), key="--cell",
                               fix="give --cell SUBNET:INDEX (e.g. --cell G1:3)")

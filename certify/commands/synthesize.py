@@ -24,6 +24,7 @@ import sys
 import time
 from pathlib import Path
 
+from certify.check.network import node_name
 from certify.errors import DesignError
 
 __all__ = ["add_arguments", "run", "self_check"]
@@ -134,7 +135,7 @@ def run(args):
     if args.cell:
         if not args.output:
             raise DesignError("--cell needs -o FILE", key="-o")
-        node = network.node_of(args.cell)
+        node = node_name(network.node_key(args.cell))
         eta = None
         if args.format == "scs":
             eta = scots_eta(node_grid(payload, node)[0])

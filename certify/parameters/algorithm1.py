@@ -85,9 +85,10 @@ def prepare(network, cells=None):
     -------
     Prepared
     """
-    if cells is not None and (not isinstance(cells, int) or cells < 1):
-        raise DesignError("cells must be a positive integer", value=cells)
-    quotient = network.quotient(cells)
+    if cells is not None:   # a truncation is a finite network, folded like any other
+        from .truncation import truncated
+        network = truncated(network, cells)
+    quotient = network.quotient()
     for name, node in quotient.nodes.items():   # the kernel's own test, before any search
         why = undefined(node, quotient)
         if why:

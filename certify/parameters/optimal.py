@@ -318,7 +318,9 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
                           equation="Def. symbolic model")
     if cells is not None and (isinstance(cells, bool) or not isinstance(cells, int) or cells < 1):
         raise DesignError("cells must be a positive integer", key="--cells", value=cells)
-    quotient = network.quotient(cells)
+    # the certificate embeds the truncation's finite network: fold what the checker folds
+    from .truncation import truncated
+    quotient = (network if cells is None else truncated(network, cells)).quotient()
     _validate(network, quotient)
     if objective == "precision":
         if eta_x is None or Fraction(eta_x) <= 0:

@@ -34,6 +34,7 @@ from . import runs as _runs
 from ..check import expr
 from ..check.controller import Controller, Grid
 from ..check.interval import enclose
+from ..check.network import node_name
 
 __all__ = ["LocalController", "ComposedController", "synthesize_safety", "synthesize_design"]
 
@@ -516,7 +517,7 @@ class ComposedController:
         """
         out = {}
         for ref, x in states.items():
-            local = self.controllers[self.network.node_of(ref)]
+            local = self.controllers[node_name(self.network.node_key(ref))]
             js = local.inputs_at(x)
             if not js:
                 return None

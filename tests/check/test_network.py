@@ -18,7 +18,7 @@ from hypothesis import example, given, strategies as st
 
 from certify.check.controller import _Image, internal_box
 from certify.check.errors import FormatError, SpecError
-from certify.check.network import Quotient, load_network
+from certify.check.network import Quotient, load_network, node_name
 from certify.check.scots import parse_scots
 from certify.check import expr, optimality as opt
 from certify.explain import detail
@@ -483,7 +483,7 @@ def test_a_link_may_come_from_a_finite_node():
     d = edited(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"]}))
     d["links"][0]["source"] = "n"
     net = load_network(d)
-    assert net.node_of("G3:0") == "n"
+    assert node_name(net.node_key("G3:0")) == "n"
     assert ("G3:2", "n", 0) in {(e.target, e.source, e.slot) for e in net.quotient().edges}
 
 
@@ -508,7 +508,7 @@ def _period3():
     ("G3:-0", "G2:1"), (("G4", 0), "G3.odd"), ("G4:2", "G4:2"),
 ])
 def test_node_of_maps_a_cell_to_its_quotient_node(ref, node):
-    assert CASE.node_of(ref) == node
+    assert node_name(CASE.node_key(ref)) == node
 
 
 @pytest.mark.parametrize("cell, node", [
@@ -516,36 +516,36 @@ def test_node_of_maps_a_cell_to_its_quotient_node(ref, node):
     (0, "A.b"), (-1, "A.c"),
 ])
 def test_node_of_follows_the_residue_of_a_period_three_network(cell, node):
-    assert load_network(_period3()).node_of(("A", cell)) == node
-    assert load_network(_period3()).node_of(f"A:{cell}") == node
+    net = load_network(_period3())
+    assert node_name(net.node_key(("A", cell))) == node_name(net.node_key(f"A:{cell}")) == node
 
 
 @pytest.mark.parametrize("ref", ["G1", "G1:", "G1:x", "G9:1", "G1:12345678", "G1:1.5",
                                  ":1", "G1:+1", "G1:1:2"])
 def test_a_bad_cell_reference_is_refused(ref):
     with pytest.raises(SpecError) as info:
-        CASE.node_of(ref)
+        node_name(CASE.node_key(ref))
     assert str(info.value) == (f"unknown cell reference {ref!r}. Fix: write SUBNET:INDEX "
                                "(e.g. G1:3) or a node name")
 
 
 def test_a_cell_no_link_feeds_is_refused_naming_the_link_to_add():
     with pytest.raises(SpecError) as info:
-        CASE.node_of("G3:-1")
+        node_name(CASE.node_key("G3:-1"))
     err = info.value
     assert (err.key, err.value) == ("subnetworks.G3", -1)
     assert str(err) == ("key 'subnetworks.G3': cell -1 of sub-network G3 does not exist and no "
                         "link feeds it (value: -1). Fix: add a [[links]] entry with target = "
                         "\"G3\" and cell = -1, or change the offsets")
     with pytest.raises(SpecError) as info:
-        CASE.node_of(("G1", 0))
+        node_name(CASE.node_key(("G1", 0)))
     assert (info.value.key, info.value.value) == ("subnetworks.G1", 0)
     assert info.value.message == err.message.replace("G3", "G1").replace("-1", "0")
 
 
 def test_a_finite_node_name_is_its_own_reference():
     net = load_network(edited(S(["nodes", "n"], {"class": "single", "neighbours": ["G1:1"]})))
-    assert net.node_of("n") == "n"
+    assert node_name(net.node_key("n")) == "n"
     assert net.quotient().nodes["n"].key == ("node", "n")
 
 
@@ -555,9 +555,9 @@ def test_links_are_followed_at_most_four_deep():
     net = load_network(_period3())
     chain = tuple(("A", -k, f"A:{-k - 1}") for k in range(4)) + (("A", -4, "A:1"),)
     deep = dataclasses.replace(net, links=chain)
-    assert deep.node_of("A:-1") == "A.a"
+    assert node_name(deep.node_key("A:-1")) == "A.a"
     with pytest.raises(SpecError) as info:
-        deep.node_of("A:0")
+        node_name(deep.node_key("A:0"))
     assert (info.value.key, info.value.value) == ("subnetworks.A", -4)   # four links followed
 
 
@@ -637,30 +637,13 @@ def test_a_node_safe_set_overrides_its_class():
         ("m", "n", 0), ("n", "G1:1", 0)]
 
 
-@pytest.mark.parametrize("cells, nodes, edges", [
-    (1, ["G1:1", "G2:1", "G3.odd", "G4.odd"], []),
-    (2, ["G1:1", "G1:2", "G2:1", "G2:2", "G3.odd", "G3:2", "G4.odd", "G4:2"],
-     [("G1:1", "G1:2", 0), ("G1:2", "G1:1", 0), ("G2:1", "G2:2", 0), ("G2:2", "G2:1", 0),
-      ("G3.odd", "G3:2", 0), ("G3:2", "G2:1", 0), ("G3:2", "G3.odd", 1), ("G4.odd", "G4:2", 0),
-      ("G4:2", "G3.odd", 0), ("G4:2", "G4.odd", 1)]),
-])
-def test_a_truncation_drops_the_neighbours_past_its_last_cell(cells, nodes, edges):
-    q = CASE.quotient(cells=cells)
-    assert list(q.nodes) == nodes
-    assert [(e.target, e.source, e.slot) for e in q.edges] == edges
-
-
-def test_a_long_truncation_folds_like_the_infinite_network():
-    assert CASE.quotient(cells=10 ** 6) == CASE.quotient()
-    assert CASE.quotient(cells=6).nodes.keys() == CASE.quotient().nodes.keys()
-
-
 @given(st.integers(1, 40), st.integers(0, 6))
 @example(1, 6)
 @example(7, 0)
 def test_cells_past_the_fold_repeat_with_the_period(cell, periods):
     net = load_network(_period3())
-    assert net.node_of(("A", cell + 12 + 3 * periods)) == net.node_of(("A", (cell - 1) % 3 + 7))
+    far, near = ("A", cell + 12 + 3 * periods), ("A", (cell - 1) % 3 + 7)
+    assert node_name(net.node_key(far)) == node_name(net.node_key(near))
 
 
 # --- optimality: small LPs solved by hand -----------------------------------
@@ -1233,12 +1216,12 @@ def test_every_case_study_cell_has_its_exact_internal_box():
         for n in range(1, 21):
             exact = []
             for ref in CASE.neighbours_of(subnet, n):
-                exact += _image(q.nodes[CASE.node_of(ref)])
-            assert internal_box(q, CASE.node_of((subnet, n))) == tuple(exact), (subnet, n)
+                exact += _image(q.nodes[node_name(CASE.node_key(ref))])
+            assert internal_box(q, node_name(CASE.node_key((subnet, n)))) == tuple(exact), (subnet, n)
 
 
 def test_g3_cell_2_reads_g2_cell_1_exactly():
-    assert CASE.node_of("G3:2") == "G3:2"
+    assert node_name(CASE.node_key("G3:2")) == "G3:2"
     q = CASE.quotient()
     assert q.slot_sources("G3:2") == [["G2:1"], ["G3.odd"]]
     assert internal_box(q, "G3:2") == ((F(5), F(15)), (F(10), F(25)))
@@ -1258,7 +1241,7 @@ def test_other_digits_name_no_cell_and_no_number():
     net = load_network(CASE_SPEC)
     for ref in ("G1:\u0663", "G1:\uff13", "G1: 3"):
         with pytest.raises(SpecError) as info:
-            net.node_of(ref)
+            node_name(net.node_key(ref))
         assert repr(ref) in info.value.message and info.value.key is None
     for text, at in (("\u09ea*x", 0), ("x^\u0662", 2), ("1e\u0663", 2)):
         with pytest.raises(SpecError) as info:
