@@ -94,7 +94,7 @@ def _needs(cls, b, c):
             "ell": max((sum(b[o].values()) for o in cls.outputs), default=Fraction(0))}
 
 
-def prove(cls, coef, W):
+def prove(cls, coef, W, b=None, name=None):
     """Prove (16)–(18) for a class's V and gains, or say why not.
 
     Parameters
@@ -103,6 +103,13 @@ def prove(cls, coef, W):
     coef : certify.check.gains.Coefficients
     W : tuple of (Fraction, Fraction)
         The class's internal-input box (`interval.internal_box`).
+    b : dict, optional
+        For the ∞-norm kinds, bounds on |∂f/∂z| and |∂h/∂x| (state or
+        output -> variable -> bound) already proven by the caller (a
+        parametric class's coefficients); else `interval.lipschitz`
+        proves them on the cover.
+    name : str, optional
+        The obligation's subject, if not ``cls.name`` (a table node's label).
 
     Returns
     -------
@@ -112,7 +119,7 @@ def prove(cls, coef, W):
         ``quadratic``, those of `certify.check.quadratic.prove`.
     """
     from .obligations import _ob   # here: obligations imports us
-    ob = partial(_ob, "gains_dominate_dynamics", cls.name)
+    ob = partial(_ob, "gains_dominate_dynamics", name or cls.name)
     lyap = cls.lyapunov if isinstance(cls.lyapunov, dict) else {"kind": "inf_norm"}
     if lyap["kind"] == "quadratic":
         from . import quadratic   # here: quadratic imports obligations, which imports us
@@ -124,7 +131,7 @@ def prove(cls, coef, W):
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
     c = lyap.get("weights") or (Fraction(1),) * len(cls.states)
     try:
-        b = interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
+        b = b or interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
     except SpecError as err:
         return [ob(False, err.message)]
     needs = _needs(cls, b, c)
