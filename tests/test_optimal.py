@@ -202,7 +202,7 @@ def test_the_checker_imports_only_the_standard_library():
     imports = {("." * n.level + (n.module or "")) if isinstance(n, ast.ImportFrom)
                else a.name for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))
                for a in n.names}
-    assert imports <= {"__future__", "dataclasses", "fractions", ".", ".errors",
+    assert imports <= {"__future__", "dataclasses", "fractions", "math", ".", ".errors",
                        ".rational", ".obligations"}
     calls = {n.func.id for n in ast.walk(tree)
              if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}

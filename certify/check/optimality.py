@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+from math import prod
 
 from . import gains
 from .errors import FormatError
@@ -168,12 +169,8 @@ def dual_bound(lp, y):
 
 def cell_factors(quotient, counts):
     """Return a_c = n_c·|X_c| per node: count times state volume."""
-    out = {}
-    for name, node in quotient.nodes.items():
-        out[name] = counts[name]
-        for lo, hi in node.cls.state_set:
-            out[name] *= hi - lo
-    return out
+    return {name: counts[name] * prod(hi - lo for lo, hi in node.cls.state_set)
+            for name, node in quotient.nodes.items()}
 
 
 def cells_cost(quotient, counts, eta):

@@ -117,9 +117,8 @@ def _psd(cls, name, c, M):
     return _ob(cls, name, ok, **{name: c}, **({} if pivot is None else {"failed pivot": pivot}))
 
 
-def _ob(cls, gain, holds, reason="", **values):
-    return obligations.Obligation(f"{KIND}:{cls.name}.{gain}", KIND, obligations.KINDS[KIND], holds,
-                                  reason, values)
+def _ob(cls, gain, holds, reason="", **values):   # one per gain: the id names it
+    return obligations._ob(KIND, f"{cls.name}.{gain}", holds, reason, **values)
 
 
 def prove(cls, P, c, W=None):
