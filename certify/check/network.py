@@ -365,9 +365,11 @@ def _expr(text, key, cls, allowed):
     return tree
 
 
-def _exprs(raw, key, cls, names, allowed, what):
-    raw = exact_keys(raw, key, names, what=f"{what} must give exactly {list(names)}", cls=cls)
-    return tuple(_expr(raw[n], f"{key}.{n}", cls, allowed) for n in names)
+def _exprs(raw, key, field, cls, names, allowed):
+    """Return the trees of a class's `field` (one per name), from its table `raw`."""
+    raw = exact_keys(raw[field], f"{key}.{field}", names, cls=cls,
+                     what=f"{field} must give exactly {list(names)}")
+    return tuple(_expr(raw[n], f"{key}.{field}.{n}", cls, allowed) for n in names)
 
 
 def _box(value, key, cls, names, finite_ok=False):
@@ -406,10 +408,8 @@ def _load_class(name, raw):
     if not states or len(set(states + inputs + internal + par)) != len(states + inputs + internal + par):
         raise SpecError("state, input, internal and parameter names must be distinct and states "
                         "non-empty", key=key, cls=name)
-    dynamics = _exprs(raw["dynamics"], f"{key}.dynamics", name, states,
-                      states + inputs + internal + par, "dynamics")
-    output_map = _exprs(raw["output_map"], f"{key}.output_map", name, outputs, states + par,
-                        "output_map")
+    dynamics = _exprs(raw, key, "dynamics", name, states, states + inputs + internal + par)
+    output_map = _exprs(raw, key, "output_map", name, outputs, states + par)
     boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
     lyapunov, given = lyap.read_lyapunov(raw.get("lyapunov", INF_NORM if "gains" in raw else

@@ -71,15 +71,13 @@ def vertex_max(M):
     2ⁿ⁻¹ updates would then each cost too much (a cost guard).
     """
     m = len(M)
-    if m == 0:
-        return Fraction(0)
     den = lcm(*(x.denominator for r in M for x in r))
     if den.bit_length() > MAX_BITS:
         return None
     K = [[int(x * den) for x in r] for r in M]
     v, s = [1] * m, [sum(r) for r in K]   # s = K v
     q = best = sum(s)
-    for t in range(1, 1 << (m - 1)):   # v[0] stays 1: v and -v agree
+    for t in range(1, (1 << m) // 2):   # v[0] stays 1: v and -v agree (none for n = 0)
         k = (t & -t).bit_length()
         q += 4 * K[k][k] - 4 * v[k] * s[k]
         for j in range(m):
