@@ -62,7 +62,6 @@ class LinearProgram:
     objective: dict        # variable -> Fraction (absent: 0)
     eta_x: dict            # node -> the fixed η^x_i (precision objective), else {}
     eta_u: dict            # node -> the fixed η^u_i
-    precision: Fraction | None
 
 
 def coefficients(cls):
@@ -150,7 +149,7 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
             row(f"min_grid:{n}", {"t": _ONE, f"eta_x:{n}": -_ONE}, _ZERO, "t ≤ η^x_i")
     goal = {"varpi": _ONE} if fixed else {"t": -_ONE} if objective == "grid" else {}
     return LinearProgram(tuple(variables), tuple(rows), goal,
-                         {n: eta_x for n in quotient.nodes} if fixed else {}, fixed_u, precision)
+                         {n: eta_x for n in quotient.nodes} if fixed else {}, fixed_u)
 
 
 def reduced_costs(lp, y):

@@ -154,7 +154,7 @@ def _scaled(lp, quotient, x_float, den):
     rows = list(lp.rows) + [optimality.Row(f"scale:{n}", tuple(sorted(
         ((f"eta_x:{n}", -_ONE), ("s", d)))), _ZERO, "η^x ≥ s·η̃") for n, d in direction.items()]
     scaled = optimality.LinearProgram(lp.variables + ("s",), tuple(rows), {"s": -_ONE},
-                                      lp.eta_x, lp.eta_u, lp.precision)
+                                      lp.eta_x, lp.eta_u)
     A, b, c = _matrix(scaled)
     xs, _, _ = exact_simplex(A, b, c, list(x_float) + [1.0])
     x = dict(zip(scaled.variables, xs))
