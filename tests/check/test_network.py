@@ -779,7 +779,6 @@ def test_the_lp_is_written_row_by_row():
     assert lp.objective == {"varpi": 1}
     assert lp.eta_x == {"S.c": F(1, 10), "n": F(1, 10)}
     assert lp.eta_u == {"S.c": F(1, 10), "n": 0}
-    assert lp.precision is None
     grid = opt.build_lp(TWO, "grid", eta_u=F(1, 10), precision=F(6, 5))
     assert grid.variables == ("varpi:S.c", "vartheta:S.c", "eta_x:S.c", "varpi:n", "vartheta:n",
                               "eta_x:n", "phi:S.c<-S.c", "phi:n<-S.c", "t")
@@ -791,7 +790,7 @@ def test_the_lp_is_written_row_by_row():
         ("min_grid:S.c", (("eta_x:S.c", -1), ("t", 1)), 0, "t ≤ η^x_i"),
         ("quantization:n", (("eta_x:n", 1), ("varpi:n", F(-1, 2)), ("vartheta:n", F(1, 8))),
          0, "(19)")]
-    assert grid.objective == {"t": -1} and grid.eta_x == {} and grid.precision == F(6, 5)
+    assert grid.objective == {"t": -1} and grid.eta_x == {}   # precision: the (13) rows above
     cells = opt.build_lp(CELLSQ, "cells", precision=F(1))
     assert cells.objective == {} and "t" not in cells.variables
     assert [r.id for r in cells.rows] == [
