@@ -153,19 +153,18 @@ class Quotient:
                 else:
                     seen.add(nxt)
                     stack.append((nxt, iter(succ[nxt])))
-        comp = {}
+        done, groups = set(), []
         for root in reversed(order):   # what reaches each root, against the edges
-            todo = [] if root in comp else [root]
-            comp.setdefault(root, root)
+            groups.append([])
+            todo = [] if root in done else [root]
+            done.add(root)
             while todo:
-                for m in pred[todo.pop()]:
-                    if m not in comp:
-                        comp[m] = root
+                groups[-1].append(todo.pop())
+                for m in pred[groups[-1][-1]]:
+                    if m not in done:
+                        done.add(m)
                         todo.append(m)
-        groups = {}
-        for n, root in comp.items():
-            groups.setdefault(root, []).append(n)
-        return sorted(tuple(sorted(g)) for g in groups.values())
+        return sorted(tuple(sorted(g)) for g in groups if g)
 
     def slot_sources(self, target):
         """Return, per internal-input slot, the sorted source names."""
