@@ -70,8 +70,15 @@ def read_lyapunov(raw, key, cls, states):
     return "inf_norm" if kind == "inf_norm" else {"kind": kind}, {"kind": kind}
 
 
-def read_proof(raw, key, cls, names):
-    """Read ``proof = {splits = {name: [breakpoints]}}``."""
+def read_proof(raw, key, cls, names, lyapunov):
+    """Read ``proof = {splits = {name: [breakpoints]}}`` for V `lyapunov` (as parsed).
+
+    Splits are for the ∞-norm kinds (``"inf_norm"``, or a table with
+    weights): the quadratic kind's proof needs no cover.
+    """
+    if lyapunov != "inf_norm" and "weights" not in lyapunov:
+        raise SpecError("proof splits are for the inf-norm kinds of V", key=key, cls=cls,
+                        fix="remove proof, or use an inf-norm lyapunov kind")
     raw = exact_keys(raw, key, ("splits",), cls=cls)
     splits = exact_keys(raw["splits"], f"{key}.splits", (), names, cls=cls, noun="variable",
                         fix=f"split only {list(names)}")

@@ -413,12 +413,8 @@ def _load_class(name, raw):
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
     lyapunov, given = lyap.read_lyapunov(raw.get("lyapunov", INF_NORM if "gains" in raw else
                                                  {"kind": "auto"}), f"{key}.lyapunov", name, states)
-    proof = None
-    if "proof" in raw:   # the inf-norm kinds: INF_NORM, or a table with weights
-        if lyapunov != INF_NORM and "weights" not in lyapunov:
-            raise SpecError("proof splits are for the inf-norm kinds of V", key=f"{key}.proof",
-                            cls=name, fix="remove proof, or use an inf-norm lyapunov kind")
-        proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal)
+    proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal,
+                            lyapunov) if "proof" in raw else None
     gains = None   # omitted in a spec: certify derives them
     if "gains" in raw:   # with kind auto (refused by certify.spec), (16)-(18) fail in the proof
         gains_raw = exact_keys(raw["gains"], f"{key}.gains", GAIN_NAMES, cls=name, noun="gain",
