@@ -70,8 +70,15 @@ def read_lyapunov(raw, key, cls, states):
     return "inf_norm" if kind == "inf_norm" else {"kind": kind}, {"kind": kind}
 
 
-def read_proof(raw, key, cls, names):
-    """Read ``proof = {splits = {name: [breakpoints]}}``."""
+def read_proof(raw, key, cls, names, lyapunov):
+    """Read ``proof = {splits = {name: [breakpoints]}}`` for V `lyapunov` (as parsed).
+
+    Splits are for the ∞-norm kinds (``"inf_norm"``, or a table with
+    weights): the quadratic kind's proof needs no cover.
+    """
+    if lyapunov != "inf_norm" and "weights" not in lyapunov:
+        raise SpecError("proof splits are for the inf-norm kinds of V", key=key, cls=cls,
+                        fix="remove proof, or use an inf-norm lyapunov kind")
     raw = exact_keys(raw, key, ("splits",), cls=cls)
     splits = exact_keys(raw["splits"], f"{key}.splits", (), names, cls=cls, noun="variable",
                         fix=f"split only {list(names)}")
@@ -94,7 +101,7 @@ def _needs(cls, b, c):
             "ell": max((sum(b[o].values()) for o in cls.outputs), default=Fraction(0))}
 
 
-def prove(cls, coef, W):
+def prove(cls, coef, W, b=None, name=None):
     """Prove (16)–(18) for a class's V and gains, or say why not.
 
     Parameters
@@ -103,6 +110,13 @@ def prove(cls, coef, W):
     coef : certify.check.gains.Coefficients
     W : tuple of (Fraction, Fraction)
         The class's internal-input box (`interval.internal_box`).
+    b : dict, optional
+        For the ∞-norm kinds, bounds on |∂f/∂z| and |∂h/∂x| (state or
+        output -> variable -> bound) already proven by the caller (a
+        parametric class's coefficients); else `interval.lipschitz`
+        proves them on the cover.
+    name : str, optional
+        The obligation's subject, if not ``cls.name`` (a table node's label).
 
     Returns
     -------
@@ -112,7 +126,7 @@ def prove(cls, coef, W):
         ``quadratic``, those of `certify.check.quadratic.prove`.
     """
     from .obligations import _ob   # here: obligations imports us
-    ob = partial(_ob, "gains_dominate_dynamics", cls.name)
+    ob = partial(_ob, "gains_dominate_dynamics", name or cls.name)
     lyap = cls.lyapunov if isinstance(cls.lyapunov, dict) else {"kind": "inf_norm"}
     if lyap["kind"] == "quadratic":
         from . import quadratic   # here: quadratic imports obligations, which imports us
@@ -124,7 +138,7 @@ def prove(cls, coef, W):
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
     c = lyap.get("weights") or (Fraction(1),) * len(cls.states)
     try:
-        b = interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
+        b = b or interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
     except SpecError as err:
         return [ob(False, err.message)]
     needs = _needs(cls, b, c)

@@ -153,19 +153,18 @@ class Quotient:
                 else:
                     seen.add(nxt)
                     stack.append((nxt, iter(succ[nxt])))
-        comp = {}
+        done, groups = set(), []
         for root in reversed(order):   # what reaches each root, against the edges
-            todo = [] if root in comp else [root]
-            comp.setdefault(root, root)
+            groups.append([])
+            todo = [] if root in done else [root]
+            done.add(root)
             while todo:
-                for m in pred[todo.pop()]:
-                    if m not in comp:
-                        comp[m] = root
+                groups[-1].append(todo.pop())
+                for m in pred[groups[-1][-1]]:
+                    if m not in done:
+                        done.add(m)
                         todo.append(m)
-        groups = {}
-        for n, root in comp.items():
-            groups.setdefault(root, []).append(n)
-        return sorted(tuple(sorted(g)) for g in groups.values())
+        return sorted(tuple(sorted(g)) for g in groups if g)
 
     def slot_sources(self, target):
         """Return, per internal-input slot, the sorted source names."""
@@ -248,16 +247,6 @@ class Network:
         key = self._base(real)
         return (real[0], "cell", real[1]) if key[1] == "class" and real in self._refined else key
 
-    def node_of(self, ref):
-        """Return the quotient node name of a cell reference.
-
-        Parameters
-        ----------
-        ref : str or tuple
-            ``"G1:3"``, a finite node name, or ``(subnet, cell)``.
-        """
-        return node_name(self.node_key(ref))
-
     def _class_of(self, key):
         if key[0] == "node":
             return self.classes[self.nodes[key[1]]["class"]]
@@ -267,15 +256,11 @@ class Network:
         """Return the in-neighbour cell references of one cell, by slot."""
         return [(subnet, cell + d) for d in _cell(self.subnetworks[subnet], cell)[1]]
 
-    def quotient(self, cells=None):
+    def quotient(self):
         """Fold the infinite graph into its finite quotient.
 
-        Parameters
-        ----------
-        cells : int, optional
-            Fold the truncation to cells 1..`cells` of every sub-network
-            instead (neighbours beyond it are dropped). The work is bounded
-            by the period, offsets and exceptional cells, never by `cells`.
+        A truncation to N cells is a finite network of its own
+        (``certify.parameters.truncation``), folded like any other.
 
         Returns
         -------
@@ -309,15 +294,10 @@ class Network:
                     raise SpecError(f"slot {k} of {name} is fed by nodes with different "
                                     "output dimensions", key=name, cls=cls.name,
                                     value=sorted({old[1][k], sources[k]}))
-            for slot, (ref, source) in enumerate(zip(refs, sources)):
-                if cells is None or isinstance(ref, str) or ref[1] <= cells:
-                    edges.add(Edge(name, source, slot))
+            edges.update(Edge(name, source, slot) for slot, source in enumerate(sources))
 
         for subnet, sub in self.subnetworks.items():
-            last, span = _last_cell(sub)
-            if cells is not None:
-                last = min(cells, last + span)
-            for cell in range(1, last + 1):
+            for cell in range(1, _last_cell(sub)[0] + 1):
                 visit(self.node_key((subnet, cell)), f"cell {subnet}:{cell}", sub["safe_set"],
                       self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():
@@ -384,9 +364,11 @@ def _expr(text, key, cls, allowed):
     return tree
 
 
-def _exprs(raw, key, cls, names, allowed, what):
-    raw = exact_keys(raw, key, names, what=f"{what} must give exactly {list(names)}", cls=cls)
-    return tuple(_expr(raw[n], f"{key}.{n}", cls, allowed) for n in names)
+def _exprs(raw, key, field, cls, names, allowed):
+    """Return the trees of a class's `field` (one per name), from its table `raw`."""
+    raw = exact_keys(raw[field], f"{key}.{field}", names, cls=cls,
+                     what=f"{field} must give exactly {list(names)}")
+    return tuple(_expr(raw[n], f"{key}.{field}.{n}", cls, allowed) for n in names)
 
 
 def _box(value, key, cls, names, finite_ok=False):
@@ -425,20 +407,14 @@ def _load_class(name, raw):
     if not states or len(set(states + inputs + internal + par)) != len(states + inputs + internal + par):
         raise SpecError("state, input, internal and parameter names must be distinct and states "
                         "non-empty", key=key, cls=name)
-    dynamics = _exprs(raw["dynamics"], f"{key}.dynamics", name, states,
-                      states + inputs + internal + par, "dynamics")
-    output_map = _exprs(raw["output_map"], f"{key}.output_map", name, outputs, states + par,
-                        "output_map")
+    dynamics = _exprs(raw, key, "dynamics", name, states, states + inputs + internal + par)
+    output_map = _exprs(raw, key, "output_map", name, outputs, states + par)
     boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
     lyapunov, given = lyap.read_lyapunov(raw.get("lyapunov", INF_NORM if "gains" in raw else
                                                  {"kind": "auto"}), f"{key}.lyapunov", name, states)
-    proof = None
-    if "proof" in raw:   # the inf-norm kinds: INF_NORM, or a table with weights
-        if lyapunov != INF_NORM and "weights" not in lyapunov:
-            raise SpecError("proof splits are for the inf-norm kinds of V", key=f"{key}.proof",
-                            cls=name, fix="remove proof, or use an inf-norm lyapunov kind")
-        proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal)
+    proof = lyap.read_proof(raw["proof"], f"{key}.proof", name, states + inputs + internal,
+                            lyapunov) if "proof" in raw else None
     gains = None   # omitted in a spec: certify derives them
     if "gains" in raw:   # with kind auto (refused by certify.spec), (16)-(18) fail in the proof
         gains_raw = exact_keys(raw["gains"], f"{key}.gains", GAIN_NAMES, cls=name, noun="gain",

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+from math import prod
 
 from . import gains
 from .errors import FormatError
@@ -61,7 +62,6 @@ class LinearProgram:
     objective: dict        # variable -> Fraction (absent: 0)
     eta_x: dict            # node -> the fixed η^x_i (precision objective), else {}
     eta_u: dict            # node -> the fixed η^u_i
-    precision: Fraction | None
 
 
 def coefficients(cls):
@@ -149,7 +149,7 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
             row(f"min_grid:{n}", {"t": _ONE, f"eta_x:{n}": -_ONE}, _ZERO, "t ≤ η^x_i")
     goal = {"varpi": _ONE} if fixed else {"t": -_ONE} if objective == "grid" else {}
     return LinearProgram(tuple(variables), tuple(rows), goal,
-                         {n: eta_x for n in quotient.nodes} if fixed else {}, fixed_u, precision)
+                         {n: eta_x for n in quotient.nodes} if fixed else {}, fixed_u)
 
 
 def reduced_costs(lp, y):
@@ -168,12 +168,8 @@ def dual_bound(lp, y):
 
 def cell_factors(quotient, counts):
     """Return a_c = n_c·|X_c| per node: count times state volume."""
-    out = {}
-    for name, node in quotient.nodes.items():
-        out[name] = counts[name]
-        for lo, hi in node.cls.state_set:
-            out[name] *= hi - lo
-    return out
+    return {name: counts[name] * prod(hi - lo for lo, hi in node.cls.state_set)
+            for name, node in quotient.nodes.items()}
 
 
 def cells_cost(quotient, counts, eta):

@@ -154,7 +154,7 @@ def _scaled(lp, quotient, x_float, den):
     rows = list(lp.rows) + [optimality.Row(f"scale:{n}", tuple(sorted(
         ((f"eta_x:{n}", -_ONE), ("s", d)))), _ZERO, "η^x ≥ s·η̃") for n, d in direction.items()]
     scaled = optimality.LinearProgram(lp.variables + ("s",), tuple(rows), {"s": -_ONE},
-                                      lp.eta_x, lp.eta_u, lp.precision)
+                                      lp.eta_x, lp.eta_u)
     A, b, c = _matrix(scaled)
     xs, _, _ = exact_simplex(A, b, c, list(x_float) + [1.0])
     x = dict(zip(scaled.variables, xs))
@@ -318,7 +318,9 @@ def solve(network, objective, *, precision=None, eta_x=None, eta_u=None, cost="m
                           equation="Def. symbolic model")
     if cells is not None and (isinstance(cells, bool) or not isinstance(cells, int) or cells < 1):
         raise DesignError("cells must be a positive integer", key="--cells", value=cells)
-    quotient = network.quotient(cells)
+    # the certificate embeds the truncation's finite network: fold what the checker folds
+    from .truncation import truncated
+    quotient = (network if cells is None else truncated(network, cells)).quotient()
     _validate(network, quotient)
     if objective == "precision":
         if eta_x is None or Fraction(eta_x) <= 0:
