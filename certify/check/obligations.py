@@ -251,17 +251,12 @@ def _facts(node, W, classes, cache):
         return obs + [_ob(k, name, False, NOT_LINEAR, gain=bad)
                       for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")], \
             None, bad
+    b = None   # a parametric class's derivative bounds: its coefficients, exactly
     if forms and W is not None:   # W: True, or the box
         b = {x: dict.fromkeys(cls.states + cls.inputs + cls.internal, _ZERO) for x, _ in forms[0]}
         for x, f in forms[0]:
             b[x].update((v, abs(_coefficient(t, nums, d))) for v, t in f.items())
-        needs = lyapunov._needs(cls, b, (Fraction(1),) * len(cls.states))
-        low = [g for g, v in needs.items() if (getattr(coef, g) > v if g == "psi_lower"
-                                               else getattr(coef, g) < v)]
-        proof = [_ob("gains_dominate_dynamics", name, not low, **{g: getattr(coef, g) for g in needs},
-                     **{f"{g} needs": v for g, v in needs.items()})]
-    else:
-        proof = lyapunov.prove(node.cls, coef, W)
+    proof = lyapunov.prove(cls, coef, W, b, name)
     return obs + [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa), *proof,
                   _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
                       and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
