@@ -100,12 +100,6 @@ class Grid:
         return tuple(f + index // prod(self.count[:d]) % c
                      for d, (f, c) in enumerate(zip(self.first, self.count)))
 
-    def ravel(self, ks):
-        """Return the cell index of grid coordinates, or None if outside."""
-        if not self.holds([(k, k) for k in ks]):
-            return None
-        return sum((k - f) * prod(self.count[:d]) for d, (k, f) in enumerate(zip(ks, self.first)))
-
     def holds(self, box):
         """Return whether a box of grid coordinates lies in the grid."""
         return all(f <= lo and hi < f + c for (lo, hi), f, c in zip(box, self.first, self.count))
@@ -366,7 +360,7 @@ class _Winning:
                 self.bounds.extend((lo, hi + 1))
 
     def losing(self, box):
-        """Return the non-winning cell of lowest index in a box of the grid, or None."""
+        """Return the index of the lowest non-winning cell in a box of the grid, or None."""
         grid, (lo, hi) = self.grid, box[0]
         axes = [[(k - f) * prod(grid.count[:d]) for k in range(a, b + 1)]
                 for d, ((a, b), f) in enumerate(zip(box, grid.first)) if d]
@@ -374,7 +368,7 @@ class _Winning:
             i = lo - grid.first[0] + sum(offsets)
             j = bisect_right(self.bounds, i)   # odd: cell i lies in a segment ending at bounds[j]
             if j % 2 == 0 or self.bounds[j] <= i + hi - lo:
-                return grid.unravel(i if j % 2 == 0 else self.bounds[j])
+                return i if j % 2 == 0 else self.bounds[j]
         return None
 
 
@@ -506,8 +500,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
         if not grid.holds(box):
             return fail("image", "outside_grid", lo, us[0], image, "outside the grid")
         bad = winning.losing(box)
-        return fail("image", "not_winning", lo, us[0], image, grid.ravel(bad),
-                    meets=tuple(b * e for b, e in zip(bad, grid.eta)))
+        return fail("image", "not_winning", lo, us[0], image, bad, meets=grid.point(bad))
 
     if bad := next(filter(None, (offence(*run) for run in runs)), None):
         return bad

@@ -39,7 +39,7 @@ from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import LocalController, synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 from certify.check.verify import check_files
-from tests.check.images import image_box
+from tests.check.images import image_box, ravel
 from tests.helpers import fields, run_error
 
 ROOT = Path(__file__).parents[2]
@@ -176,7 +176,7 @@ def _winning_cells_of(grid, winning, y):
         if (t + F(1, 2)).denominator == 1:
             ks.add(int(t - F(1, 2)))      # on a face: the cell below holds it too
         axes.append(ks)
-    cells = [grid.ravel(ks) for ks in product(*axes)]
+    cells = [ravel(grid, ks) for ks in product(*axes)]
     return [c for c in cells if c is not None and c in winning]
 
 
@@ -1130,12 +1130,12 @@ def test_grid_indices_and_cells():
     assert g.size == 12
     assert [g.unravel(i) for i in (0, 1, 2, 3, 11)] == [(-2, 5), (-1, 5), (0, 5), (-2, 6),
                                                         (0, 8)]
-    assert g.ravel((0, 8)) == 11 and g.ravel((-2, 5)) == 0 and g.ravel((-1, 6)) == 4
+    assert ravel(g, (0, 8)) == 11 and ravel(g, (-2, 5)) == 0 and ravel(g, (-1, 6)) == 4
     for ks in ((-3, 5), (1, 5), (0, 4), (0, 9)):
-        assert g.ravel(ks) is None
+        assert ravel(g, ks) is None
     assert g.point(4) == (F(-1, 2), F(2))
     assert g.cell(4) == ((F(-3, 4), F(-1, 4)), (F(11, 6), F(13, 6)))
-    assert all(g.ravel(g.unravel(i)) == i for i in range(g.size))
+    assert all(ravel(g, g.unravel(i)) == i for i in range(g.size))
 
 
 def test_cover_is_the_range_of_cells_a_box_meets():
@@ -1178,10 +1178,8 @@ def test_losing_agrees_with_brute_force(shape, data):
         a, b = sorted((data.draw(st.integers(f, f + c - 1)), data.draw(st.integers(f, f + c - 1))))
         box.append((a, b))
     cells = list(product(*[range(a, b + 1) for a, b in box]))
-    losers = [ks for ks in cells if grid.ravel(ks) not in winning]
-    bad = rows.losing(list(box))
-    # The loser of lowest index: the first dimension runs fastest.
-    assert bad == min(losers, key=lambda ks: ks[::-1], default=None)
+    losers = [ravel(grid, ks) for ks in cells if ravel(grid, ks) not in winning]
+    assert rows.losing(list(box)) == min(losers, default=None)   # the loser of lowest index
 
 
 def test_losing_names_the_lowest_index_loser_across_merged_runs():
@@ -1189,8 +1187,8 @@ def test_losing_names_the_lowest_index_loser_across_merged_runs():
     full = {i: (0,) if i % 3 else (0, 1) for i in range(grid.size)}   # runs of 1 to 2 cells
     assert _Winning(grid, _runs(grid, full)).losing([(0, 3), (10, 11)]) is None
     holed = {i: js for i, js in full.items() if grid.unravel(i) not in ((3, 10), (0, 11))}
-    assert _Winning(grid, _runs(grid, holed)).losing([(0, 3), (10, 11)]) == (3, 10)
-    assert _Winning(grid, _runs(grid, holed)).losing([(0, 2), (10, 11)]) == (0, 11)
+    assert _Winning(grid, _runs(grid, holed)).losing([(0, 3), (10, 11)]) == ravel(grid, (3, 10))
+    assert _Winning(grid, _runs(grid, holed)).losing([(0, 2), (10, 11)]) == ravel(grid, (0, 11))
     assert _Winning(grid, _runs(grid, holed)).losing([(1, 3), (11, 11)]) is None
 
 
@@ -1489,7 +1487,7 @@ def reference(net, ctrl_, eta):
             met = [_met(lo, hi, eta, range(-200, 201)) for lo, hi in hull]
             if any(k < f or k >= f + c for ks, f, c in zip(met, g.first, g.count) for k in ks):
                 return ("image", i, u), "outside the grid"
-            losing = [ks for ks in product(*met) if g.ravel(ks) not in ctrl_.winning]
+            losing = [ks for ks in product(*met) if ravel(g, ks) not in ctrl_.winning]
             if losing:
                 return ("image", i, u), losing
     return None, None
@@ -1633,7 +1631,7 @@ def fast_reference(net, ctrl):
                 e = grid.eta[d]
                 a, b = floor(min(ys) / e + F(1, 2)), -floor(-(max(ys) / e - F(1, 2)))
                 ranges.append(range(min(a, b), max(a, b) + 1))
-            hit = [grid.ravel(ks) for ks in product(*ranges)]
+            hit = [ravel(grid, ks) for ks in product(*ranges)]
             if None in hit:
                 return "image", i, j, "outside the grid"
             missed = [k for k in hit if k not in ctrl.winning]

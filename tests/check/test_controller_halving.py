@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from certify.check.controller import (Controller, _cover, _runs, _Winning, check_controller,
                                       internal_box)
-from tests.check.images import image_of
+from tests.check.images import image_of, ravel
 from tests.check.test_controller_review import NODE, _case, _class, _grid, _run, _text
 
 
@@ -90,11 +90,11 @@ def test_the_one_bad_pair_in_a_long_run_is_the_one_named():
     q = _class(2, ["x", "v + u"], ("set", (F(0), F(1, 100))), [(F(-1), F(1))] * 2)
     eta = F(1, 50)
     grid = _grid(2, eta)
-    win = {grid.ravel((k, 0)): (0, 1) for k in range(-40, 41)}
-    win.update({grid.ravel((k, 1)): (0,) for k in range(-40, 41) if k != 5})
+    win = {ravel(grid, (k, 0)): (0, 1) for k in range(-40, 41)}
+    win.update({ravel(grid, (k, 1)): (0,) for k in range(-40, 41) if k != 5})
     ctrl = Controller("certify", NODE, "c", None, grid, ((F(0),), (F(1, 100),)), win)
     bad = [(i, j) for i, a in sorted(win.items()) for j in a if _pair_fails(q, ctrl, i, j)]
-    assert bad == [(grid.ravel((5, 0)), 1)]
+    assert bad == [(ravel(grid, (5, 0)), 1)]
     o = _check(q, ctrl, eta).offence
     assert (o.kind, o.reason, o.cell, o.input, o.reaches) == \
-        ("image", "not_winning", grid.ravel((5, 0)), (F(1, 100),), grid.ravel((5, 1)))
+        ("image", "not_winning", ravel(grid, (5, 0)), (F(1, 100),), ravel(grid, (5, 1)))

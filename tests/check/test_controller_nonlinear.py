@@ -22,7 +22,7 @@ from certify.check.controller import Controller, _Image, _enclosure, check_contr
 from certify.spec import load_spec
 from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import synthesize_safety
-from tests.check.images import image_box, image_of
+from tests.check.images import image_box, image_of, ravel
 
 OSC = Path(__file__).resolve().parents[2] / "examples" / "oscillators" / "network.toml"
 ETA = F(1, 20)
@@ -222,7 +222,7 @@ def test_a_nonlinear_class_without_inputs_is_checked(tmp_path):
     # |sin(x)/2 + w/4| <= sin(1/2)/2 + 1/8 < 0.37 on S: the 19 cells inside S win.
     assert ctrl.inputs == ((),) and v.safe and (v.cells, v.pairs) == (19, 19)
     # Without the cell at x = 0, into which the images contract, some do not fit.
-    zero = ctrl.grid.ravel((0,))
+    zero = ravel(ctrl.grid, (0,))
     kept = {i: a for i, a in ctrl.winning.items() if i != zero}
     o = check_controller(net, NODE, {NODE: {"eta_x": str(ETA)}}, _with(ctrl, kept), q).offence
     assert (o.kind, o.reason, o.input, o.reaches) == ("image", "not_winning", (), zero)

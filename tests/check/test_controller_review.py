@@ -27,7 +27,7 @@ from certify.check import expr
 from certify.check.interval import enclose
 from certify.check.controller import Controller, Grid, _summands, check_controller
 from certify.check.network import Node, SubsystemClass
-from tests.check.images import image_of
+from tests.check.images import image_of, ravel
 
 NODE = "n"
 NAMES = ("x", "v", "u", "w")
@@ -87,7 +87,7 @@ def _pieces(lo, hi, eta):
 def _inside_union(box, eta, grid, winning):
     """Return whether a box lies in the union of the closed winning cells."""
     for piece in product(*(_pieces(lo, hi, e) for (lo, hi), e in zip(box, eta))):
-        if not any(grid.ravel(ks) in winning for ks in product(*piece)):
+        if not any(ravel(grid, ks) in winning for ks in product(*piece)):
             return False
     return True
 
@@ -227,7 +227,7 @@ def test_the_reference_can_refuse_and_the_kernel_accept():
     q = _class(2, [_text(t, s) for t, s in zip(comps, [1, 2])],
                ("set", (F(-1, 2), F(0), F(1, 2))), [(F(-1), F(1))] * 2)
     grid = _grid(2, F(1, 4))
-    centre = grid.ravel((0, 0))
+    centre = ravel(grid, (0, 0))
     fewer = {i: a for i, a in win.items() if i != centre}
     ctrl = Controller("certify", NODE, "c", None, grid, ((F(-1, 2),), (F(0),), (F(1, 2),)), fewer)
     assert not _reference(q, comps, grid, ctrl.inputs, fewer)
@@ -294,7 +294,7 @@ def test_a_hull_of_inputs_where_f_is_undefined_falls_back_per_input():
     # each input alone is fine, so the controller is safe.
     q = _class(1, ["x/2 + 1/(16*u)"], ("set", (F(-1), F(1))), [(F(-1, 2), F(1, 2))])
     grid = _grid(1, F(1, 4))
-    win = {grid.ravel((k,)): (0, 1) for k in (-1, 0, 1)}
+    win = {ravel(grid, (k,)): (0, 1) for k in (-1, 0, 1)}
     ctrl = Controller("certify", NODE, "c", None, grid, ((F(-1),), (F(1),)), win)
     v = check_controller(None, NODE, {NODE: {"eta_x": "1/4"}}, ctrl, q)
     assert v.safe and v.pairs == 6, v.offence
@@ -312,7 +312,7 @@ def test_a_flat_image_on_a_face_needs_a_winning_side():
     q = _class(1, ["u*x/4 + 1/5"], ("set", (F(0),)), [(F(-1), F(1))])
     grid = _grid(1, F(2, 5))
     for keep in [(0,), (1,), (0, 1), ()]:
-        win = {grid.ravel((k,)): (0,) for k in keep}
+        win = {ravel(grid, (k,)): (0,) for k in keep}
         ctrl = Controller("certify", NODE, "c", None, grid, ((F(0),),), win)
         v = check_controller(None, NODE, {NODE: {"eta_x": "2/5"}}, ctrl, q)
         # Images are the point 1/5: in a closed winning cell iff k = 0 or 1 wins.
@@ -331,7 +331,7 @@ def test_a_hull_of_inputs_may_decide_a_point_image_on_a_face():
     q = _class(1, ["1/5 + u*(x + 1)/5"], ("set", (F(0), F(1, 2))), [(F(-1), F(1))])
     grid = _grid(1, F(2, 5))
     for allowed, accepted in [((0,), False), ((0, 1), True)]:
-        win = {grid.ravel((k,)): allowed for k in (1, 2)}
+        win = {ravel(grid, (k,)): allowed for k in (1, 2)}
         ctrl = Controller("certify", NODE, "c", None, grid, ((F(0),), (F(1, 2),)), win)
         v = check_controller(None, NODE, {NODE: {"eta_x": "2/5"}}, ctrl, q)
         assert v.safe == accepted and _reference(q, comps, grid, ctrl.inputs, win)
@@ -401,7 +401,7 @@ def test_the_memo_answers_per_box_of_the_names_read(boxes):
 def test_ravel_inverts_unravel(args):
     first, count, ks = args
     grid = Grid((F(1),) * len(first), tuple(first), tuple(count))
-    i = grid.ravel(ks)
+    i = ravel(grid, ks)
     inside = all(f <= k < f + c for k, f, c in zip(ks, first, count))
     assert (i is not None) == inside
     if inside:
