@@ -233,9 +233,8 @@ def parse_certify(text, max_grid=MAX_GRID):
     for key in ("node", "class", "payload_sha256"):
         if not isinstance(data[key], str) or len(data[key]) > 200:
             raise FormatError("expected a string", key=key, value=repr(data[key]))
-    raw = data["grid"]
-    if not isinstance(raw, dict) or set(raw) != {"eta", "first", "count"}:
-        raise FormatError("grid is {eta, first, count}", key="grid")
+    raw = exact_keys(data["grid"], "grid", ("eta", "first", "count"),
+                     what="grid is {eta, first, count}", error=FormatError)
     eta, first, count = (_list(raw[k], f"grid.{k}", MAX_DIM) for k in ("eta", "first", "count"))
     grid = check_grid([read_rational(v, key="grid.eta") for v in eta],
                       [_int(v, "grid.first", -(1 << 62), 1 << 62) for v in first],
