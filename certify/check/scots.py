@@ -137,17 +137,16 @@ def _on_grid(what, tag, text, k, eta, doubles):
                           value=text, fix=f"the nearest grid point is {k}·{eta} = {k * eta}")
 
 
-def _scots_grid(lines, what, most=MAX_GRID):
-    lines.expect("#TYPE:UNIFORMGRID")
-    lines.expect("#MEMBER:DIM")
+def _scots_grid(lines, section, what, most=MAX_GRID):
+    for tag in (section, "#TYPE:UNIFORMGRID", "#MEMBER:DIM"):
+        lines.expect(tag)
     n, line = lines.next("the dimension")
     if not re.fullmatch(r"[1-9]", line) or int(line) > MAX_DIM:
         raise FormatError(f"line {n}: {what} dimension must be 1..{MAX_DIM}", value=line[:20])
-    dim = int(line)
     eta, lower, upper = (lines.block(t) for t in
                          ("#VECTOR:ETA", "#VECTOR:LOWER_LEFT", "#VECTOR:UPPER_RIGHT"))
-    if not len(eta) == len(lower) == len(upper) == dim:
-        raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {dim} entries")
+    if not len(eta) == len(lower) == len(upper) == int(line):
+        raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {line} entries")
     grid = []
     for e_text, lo, hi in zip(eta, lower, upper):
         e, d_e = shortest_decimal(e_text), _double(e_text)
@@ -166,11 +165,10 @@ def _scots_grid(lines, what, most=MAX_GRID):
 def parse_scots(text, max_grid=MAX_GRID):
     """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
     lines = text if isinstance(text, Lines) else Lines(io.BytesIO(text.encode("utf-8", "replace")))
-    for tag in ("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER", "#SCOTS:STATE_SPACE"):
+    for tag in ("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER"):
         lines.expect(tag)
-    grid = _scots_grid(lines, "state space", max_grid)
-    lines.expect("#SCOTS:INPUT_SPACE")
-    ugrid = _scots_grid(lines, "input space")
+    grid = _scots_grid(lines, "#SCOTS:STATE_SPACE", "state space", max_grid)
+    ugrid = _scots_grid(lines, "#SCOTS:INPUT_SPACE", "input space")
     if ugrid.size > MAX_INPUTS:
         raise FormatError(f"more than {MAX_INPUTS} inputs", value=ugrid.size)
     inputs = tuple(ugrid.point(j) for j in range(ugrid.size))

@@ -191,10 +191,11 @@ def test_an_upper_right_corner_as_scots_multiplies_it_in_doubles_is_read():
     from certify.check import scots
 
     def grid(hi):
-        text = ("#TYPE:UNIFORMGRID\n#MEMBER:DIM\n1\n#VECTOR:ETA\n#BEGIN:1\n0.1\n#END\n"
+        text = ("#SCOTS:STATE_SPACE\n#TYPE:UNIFORMGRID\n#MEMBER:DIM\n1\n#VECTOR:ETA\n#BEGIN:1\n0.1\n#END\n"
                 "#VECTOR:LOWER_LEFT\n#BEGIN:1\n5\n#END\n"
                 f"#VECTOR:UPPER_RIGHT\n#BEGIN:1\n{hi}\n#END\n")
-        return scots._scots_grid(scots.Lines(io.BytesIO(text.encode())), "state space")
+        return scots._scots_grid(scots.Lines(io.BytesIO(text.encode())), "#SCOTS:STATE_SPACE",
+                                "state space")
     assert repr(51 * 0.1) == "5.1000000000000005"
     for hi in ("5.1", "5.1000000000000005"):
         assert (grid(hi).first, grid(hi).count) == ((50,), (2,)), hi
