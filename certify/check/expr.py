@@ -273,9 +273,8 @@ def _affine(node):
     if kind == "pow":
         if a is None or node[2] == 1:
             return a
-        c = _const(a)
-        return {None: Fraction(1)} if node[2] == 0 else False if c is None else \
-            _scale({None: Fraction(1)}, c ** node[2])
+        c = _const(a)   # a^0 is 1 whatever a; else only a constant's power is affine
+        return False if c is None and node[2] else _scale({None: Fraction(1)}, (c or 0) ** node[2])
     b = _affine(node[2])
     if a is None or b is None:
         return None
