@@ -374,8 +374,7 @@ class _Winning:
 def _runs(grid, winning):
     """Return the winning cells as runs [first, last, inputs] along a row."""
     runs, row = [], grid.count[0]
-    for i in sorted(winning):
-        a = winning[i]
+    for i, a in sorted(winning.items()):
         if runs and runs[-1][1] == i - 1 and i % row and runs[-1][2] == a:
             runs[-1][1] = i
         else:
