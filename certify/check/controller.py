@@ -382,18 +382,14 @@ def _runs(grid, winning):
     return runs
 
 
-def grid_limit(quotient, parameters, node=None):
-    """Return the most grid points a controller for a node may have.
+def grid_limit(quotient, parameters, node):
+    """Return the most grid points a controller for a certified node may have.
 
     `REFINE` times as many as the certificate's own grid (spacing η^x)
     has over the class's state set, one more per dimension: a finer grid
     is sound ((19) is monotone), a much finer one is work the certificate
-    did not ask for. For a node not certified (or None), the most over
-    the certified nodes.
+    did not ask for. `node` is in the quotient with a parameters table.
     """
-    if node not in quotient.nodes or not isinstance(parameters.get(node), dict):
-        return max([grid_limit(quotient, parameters, n) for n in quotient.nodes
-                    if isinstance(parameters.get(n), dict)] or [1])
     eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
     size = prod(floor((hi - lo) / eta) + 2 if eta > 0 else 1
                 for lo, hi in quotient.nodes[node].cls.state_set)

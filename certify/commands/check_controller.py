@@ -58,6 +58,19 @@ def _say(args, code, report, text):
     return code
 
 
+def read_limit(quotient, parameters, node):
+    """Return the most grid points to read of a controller file, before it is read.
+
+    The kernel's `grid_limit` of the node when it is certified; else (no
+    --cell, or a node not certified) the most over the certified nodes,
+    1 when there are none. The kernel bounds the grid again for the node
+    the controller is checked as.
+    """
+    certified = [n for n in quotient.nodes if isinstance(parameters.get(n), dict)]
+    nodes = [node] if node in certified else certified
+    return max([grid_limit(quotient, parameters, n) for n in nodes] or [1])
+
+
 def run(args):
     """Check one controller; print the verdict and return the exit code."""
     if hasattr(sys.stdout, "reconfigure"):
@@ -78,7 +91,7 @@ def run(args):
         except CertifyError as err:
             raise err.in_file("argument --cell") from None
         # Bound the grid by the certificate's before a cell of the file is read.
-        limit = grid_limit(quotient, node_parameters(verdict), node)
+        limit = read_limit(quotient, node_parameters(verdict), node)
         with open_input(args.controller) as fh:
             controller = read_controller(fh, args.controller, limit)
         node = controller.node if node is None else node

@@ -1695,9 +1695,10 @@ def test_an_internal_box_that_cannot_be_enclosed_is_a_clear_refusal():
 def test_with_no_certified_node_a_controller_may_have_one_grid_point():
     verdict = check_files(CERTS / "good.cert", CERTS / "signer.pub")
     quotient = verdict.quotient
-    assert grid_limit(quotient, {}) == 1
-    assert grid_limit(quotient, {n: "not a table" for n in quotient.nodes}, "G1.odd") == 1
-    most = grid_limit(quotient, verdict.payload["parameters"])
+    from certify.commands.check_controller import read_limit
+    assert read_limit(quotient, {}, None) == 1
+    assert read_limit(quotient, {n: "not a table" for n in quotient.nodes}, "G1.odd") == 1
+    most = read_limit(quotient, verdict.payload["parameters"], None)
     assert most > 1 and most == max(grid_limit(quotient, verdict.payload["parameters"], n)
                                     for n in quotient.nodes)
 

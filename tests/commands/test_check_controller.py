@@ -6,6 +6,7 @@ import sys
 import tracemalloc
 
 from certify.check.controller import MAX_JSON_BYTES, grid_limit
+from certify.commands.check_controller import read_limit
 from certify.check.network import load_network
 from certify.check import verify
 from tests.helpers import (CERTS, GOOD_CERT as CERT, GOOD_JSON, SCOTS as SCS, _controller, fields,
@@ -37,7 +38,7 @@ def test_a_controller_may_claim_no_bigger_grid_than_the_certificate_has(tmp_path
     quotient = load_network(cert["network"]).quotient()
     # G1.odd: state set [0, 50] at eta_x 1/10 is 502 points; 16 times that at most.
     assert grid_limit(quotient, cert["parameters"], "G1.odd") == 16 * 502
-    assert grid_limit(quotient, cert["parameters"], None) == 16 * 502
+    assert read_limit(quotient, cert["parameters"], None) == 16 * 502
     huge = tmp_path / "huge.json"
     huge.write_text(json.dumps(_controller(grid={"eta": ["1/10"], "first": [50],
                                                  "count": [10 ** 7]},
