@@ -60,8 +60,7 @@ def _tokens(text):
                             value=value[:20] + "...")
         out.append((kind, Fraction(value) if kind == "num" else "^" if value == "**" else value))
         pos = m.end()
-    out.append(("end", None))
-    return out
+    return out + [("end", None)]
 
 
 class _Parser:
