@@ -382,17 +382,15 @@ def _runs(grid, winning):
     return runs
 
 
-def grid_limit(quotient, parameters, node):
-    """Return the most grid points a controller for a certified node may have.
+def grid_limit(cls, eta_x):
+    """Return the most grid points a controller for a node of a class may have.
 
     `REFINE` times as many as the certificate's own grid (spacing η^x)
     has over the class's state set, one more per dimension: a finer grid
     is sound ((19) is monotone), a much finer one is work the certificate
-    did not ask for. `node` is in the quotient with a parameters table.
+    did not ask for.
     """
-    eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    size = prod(floor((hi - lo) / eta) + 2 if eta > 0 else 1
-                for lo, hi in quotient.nodes[node].cls.state_set)
+    size = prod(floor((hi - lo) / eta_x) + 2 if eta_x > 0 else 1 for lo, hi in cls.state_set)
     return min(REFINE * size, MAX_GRID)
 
 
@@ -437,7 +435,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
     if not isinstance(parameters.get(node), dict):
         return fail("node", "no_parameters")
     eta_x = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, parameters, node))
+    check_grid(grid.eta, grid.first, grid.count, grid_limit(cls, eta_x))
     if len(grid.eta) != len(cls.states):
         return fail("class", "dimensions", found=len(grid.eta), need=len(cls.states))
     if any(len(u) != len(cls.inputs) for u in controller.inputs):

@@ -17,6 +17,7 @@ from fractions import Fraction
 from certify import explain
 from certify.check.controller import KINDS, check_controller, grid_limit, read_controller
 from certify.check.errors import CertifyError
+from certify.check.rational import read_rational
 from certify.check.verify import check_files, open_input
 from certify.synthesis.payload import node_parameters
 
@@ -67,8 +68,9 @@ def read_limit(quotient, parameters, node):
     the controller is checked as.
     """
     certified = [n for n in quotient.nodes if isinstance(parameters.get(n), dict)]
-    nodes = [node] if node in certified else certified
-    return max([grid_limit(quotient, parameters, n) for n in nodes] or [1])
+    etas = {n: read_rational(parameters[n].get("eta_x"), key=f"parameters.{n}.eta_x")
+            for n in ([node] if node in certified else certified)}
+    return max([grid_limit(quotient.nodes[n].cls, eta) for n, eta in etas.items()] or [1])
 
 
 def run(args):

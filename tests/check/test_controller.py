@@ -1699,7 +1699,7 @@ def test_with_no_certified_node_a_controller_may_have_one_grid_point():
     assert read_limit(quotient, {}, None) == 1
     assert read_limit(quotient, {n: "not a table" for n in quotient.nodes}, "G1.odd") == 1
     most = read_limit(quotient, verdict.payload["parameters"], None)
-    assert most > 1 and most == max(grid_limit(quotient, verdict.payload["parameters"], n)
+    assert most > 1 and most == max(read_limit(quotient, verdict.payload["parameters"], n)
                                     for n in quotient.nodes)
 
 
@@ -1707,4 +1707,4 @@ def test_a_node_certified_with_eta_x_zero_may_have_one_grid_point_per_refinement
     from certify.check.controller import REFINE
     verdict = check_files(str(CERTS / "good.cert"), str(CERTS / "signer.pub"))
     # eta_x = 0 fails (19) in the certificate; the bound must not divide by it.
-    assert grid_limit(verdict.quotient, {"G1.odd": {"eta_x": "0"}}, "G1.odd") == REFINE
+    assert grid_limit(verdict.quotient.nodes["G1.odd"].cls, F(0)) == REFINE

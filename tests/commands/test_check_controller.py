@@ -4,6 +4,7 @@ import base64
 import json
 import sys
 import tracemalloc
+from fractions import Fraction as F
 
 from certify.check.controller import MAX_JSON_BYTES, grid_limit
 from certify.commands.check_controller import read_limit
@@ -37,7 +38,8 @@ def test_a_controller_may_claim_no_bigger_grid_than_the_certificate_has(tmp_path
     cert = json.loads(base64.b64decode(json.loads(GOOD)["payload"]))
     quotient = load_network(cert["network"]).quotient()
     # G1.odd: state set [0, 50] at eta_x 1/10 is 502 points; 16 times that at most.
-    assert grid_limit(quotient, cert["parameters"], "G1.odd") == 16 * 502
+    assert grid_limit(quotient.nodes["G1.odd"].cls, F(1, 10)) == 16 * 502
+    assert read_limit(quotient, cert["parameters"], "G1.odd") == 16 * 502
     assert read_limit(quotient, cert["parameters"], None) == 16 * 502
     huge = tmp_path / "huge.json"
     huge.write_text(json.dumps(_controller(grid={"eta": ["1/10"], "first": [50],
