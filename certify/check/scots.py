@@ -39,15 +39,14 @@ def _nearest_double(q):
     """Round a rational to the nearest IEEE double, exactly."""
     if q == 0:
         return Fraction(0)
-    sign, q = (1, q) if q > 0 else (-1, -q)
-    e = max(_floor_log(q, 2), -1022)     # below 2^-1022 the spacing stays 2^-1074
+    e = max(_floor_log(abs(q), 2), -1022)     # below 2^-1022 the spacing stays 2^-1074
     scale = Fraction(2) ** (e - 52)
-    value = round(q / scale) * scale
-    if value >= Fraction(2) ** 1024:
+    value = round(q / scale) * scale   # to even at a tie, symmetric in the sign
+    if abs(value) >= 2 ** 1024:
         # str() of the rational could pass Python's 4300-digit limit: give its size.
         raise FormatError("number too large for a double", value=f"about 2^{e}",
                           fix="a double is below 2^1024 (about 1.8e308)")
-    return sign * value
+    return value
 
 
 def _double(text):
@@ -74,13 +73,12 @@ def shortest_decimal(text):
     double = _double(text)
     if double == 0:
         return Fraction(0)
-    sign, v = (1, double) if double > 0 else (-1, -double)
-    top = _floor_log(v, 10)
+    top = _floor_log(abs(double), 10)
     for digits in range(1, 18):   # 17 significant digits always round-trip a double
         step = Fraction(10) ** (top - digits + 1)
-        candidate = round(v / step) * step
-        if digits == 17 or candidate < Fraction(2) ** 1024 and _nearest_double(candidate) == v:
-            return sign * candidate
+        candidate = round(double / step) * step
+        if digits == 17 or abs(candidate) < 2 ** 1024 and _nearest_double(candidate) == double:
+            return candidate
 
 
 class Lines:
