@@ -37,9 +37,7 @@ def _floor_log(q, base):
 
 def _nearest_double(q):
     """Round a rational to the nearest IEEE double, exactly."""
-    if q == 0:
-        return Fraction(0)
-    e = max(_floor_log(abs(q), 2), -1022)     # below 2^-1022 the spacing stays 2^-1074
+    e = max(_floor_log(abs(q), 2), -1022) if q else -1022   # below 2^-1022: spacing 2^-1074
     scale = Fraction(2) ** (e - 52)
     value = round(q / scale) * scale   # to even at a tie, symmetric in the sign
     if abs(value) >= 2 ** 1024:
@@ -71,9 +69,7 @@ def shortest_decimal(text):
         ``repr`` of the double prints), exactly: ``1/10`` for the example.
     """
     double = _double(text)
-    if double == 0:
-        return Fraction(0)
-    top = _floor_log(abs(double), 10)
+    top = _floor_log(abs(double), 10) if double else 0   # 0 is its own one-digit decimal
     for digits in range(1, 18):   # 17 significant digits always round-trip a double
         step = Fraction(10) ** (top - digits + 1)
         candidate = round(double / step) * step
