@@ -100,12 +100,6 @@ class Grid:
         return tuple(f + index // prod(self.count[:d]) % c
                      for d, (f, c) in enumerate(zip(self.first, self.count)))
 
-    def ravel(self, ks):
-        """Return the cell index of grid coordinates, or None if outside."""
-        if not self.holds([(k, k) for k in ks]):
-            return None
-        return sum((k - f) * prod(self.count[:d]) for d, (k, f) in enumerate(zip(ks, self.first)))
-
     def holds(self, box):
         """Return whether a box of grid coordinates lies in the grid."""
         return all(f <= lo and hi < f + c for (lo, hi), f, c in zip(box, self.first, self.count))
@@ -239,9 +233,8 @@ def parse_certify(text, max_grid=MAX_GRID):
     for key in ("node", "class", "payload_sha256"):
         if not isinstance(data[key], str) or len(data[key]) > 200:
             raise FormatError("expected a string", key=key, value=repr(data[key]))
-    raw = data["grid"]
-    if not isinstance(raw, dict) or set(raw) != {"eta", "first", "count"}:
-        raise FormatError("grid is {eta, first, count}", key="grid")
+    raw = exact_keys(data["grid"], "grid", ("eta", "first", "count"),
+                     what="grid is {eta, first, count}", error=FormatError)
     eta, first, count = (_list(raw[k], f"grid.{k}", MAX_DIM) for k in ("eta", "first", "count"))
     grid = check_grid([read_rational(v, key="grid.eta") for v in eta],
                       [_int(v, "grid.first", -(1 << 62), 1 << 62) for v in first],
@@ -366,7 +359,7 @@ class _Winning:
                 self.bounds.extend((lo, hi + 1))
 
     def losing(self, box):
-        """Return the non-winning cell of lowest index in a box of the grid, or None."""
+        """Return the index of the lowest non-winning cell in a box of the grid, or None."""
         grid, (lo, hi) = self.grid, box[0]
         axes = [[(k - f) * prod(grid.count[:d]) for k in range(a, b + 1)]
                 for d, ((a, b), f) in enumerate(zip(box, grid.first)) if d]
@@ -374,15 +367,14 @@ class _Winning:
             i = lo - grid.first[0] + sum(offsets)
             j = bisect_right(self.bounds, i)   # odd: cell i lies in a segment ending at bounds[j]
             if j % 2 == 0 or self.bounds[j] <= i + hi - lo:
-                return grid.unravel(i if j % 2 == 0 else self.bounds[j])
+                return i if j % 2 == 0 else self.bounds[j]
         return None
 
 
 def _runs(grid, winning):
     """Return the winning cells as runs [first, last, inputs] along a row."""
     runs, row = [], grid.count[0]
-    for i in sorted(winning):
-        a = winning[i]
+    for i, a in sorted(winning.items()):
         if runs and runs[-1][1] == i - 1 and i % row and runs[-1][2] == a:
             runs[-1][1] = i
         else:
@@ -390,21 +382,15 @@ def _runs(grid, winning):
     return runs
 
 
-def grid_limit(quotient, parameters, node=None):
-    """Return the most grid points a controller for a node may have.
+def grid_limit(cls, eta_x):
+    """Return the most grid points a controller for a node of a class may have.
 
     `REFINE` times as many as the certificate's own grid (spacing η^x)
     has over the class's state set, one more per dimension: a finer grid
     is sound ((19) is monotone), a much finer one is work the certificate
-    did not ask for. For a node not certified (or None), the most over
-    the certified nodes.
+    did not ask for.
     """
-    if node not in quotient.nodes or not isinstance(parameters.get(node), dict):
-        return max([grid_limit(quotient, parameters, n) for n in quotient.nodes
-                    if isinstance(parameters.get(n), dict)] or [1])
-    eta = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    size = prod(floor((hi - lo) / eta) + 2 if eta > 0 else 1
-                for lo, hi in quotient.nodes[node].cls.state_set)
+    size = prod(floor((hi - lo) / eta_x) + 2 if eta_x > 0 else 1 for lo, hi in cls.state_set)
     return min(REFINE * size, MAX_GRID)
 
 
@@ -449,7 +435,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
     if not isinstance(parameters.get(node), dict):
         return fail("node", "no_parameters")
     eta_x = read_rational(parameters[node].get("eta_x"), key=f"parameters.{node}.eta_x")
-    check_grid(grid.eta, grid.first, grid.count, grid_limit(quotient, parameters, node))
+    check_grid(grid.eta, grid.first, grid.count, grid_limit(cls, eta_x))
     if len(grid.eta) != len(cls.states):
         return fail("class", "dimensions", found=len(grid.eta), need=len(cls.states))
     if any(len(u) != len(cls.inputs) for u in controller.inputs):
@@ -506,8 +492,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
         if not grid.holds(box):
             return fail("image", "outside_grid", lo, us[0], image, "outside the grid")
         bad = winning.losing(box)
-        return fail("image", "not_winning", lo, us[0], image, grid.ravel(bad),
-                    meets=tuple(b * e for b, e in zip(bad, grid.eta)))
+        return fail("image", "not_winning", lo, us[0], image, bad, meets=grid.point(bad))
 
     if bad := next(filter(None, (offence(*run) for run in runs)), None):
         return bad

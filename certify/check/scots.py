@@ -37,17 +37,14 @@ def _floor_log(q, base):
 
 def _nearest_double(q):
     """Round a rational to the nearest IEEE double, exactly."""
-    if q == 0:
-        return Fraction(0)
-    sign, q = (1, q) if q > 0 else (-1, -q)
-    e = max(_floor_log(q, 2), -1022)     # below 2^-1022 the spacing stays 2^-1074
+    e = max(_floor_log(abs(q), 2), -1022) if q else -1022   # below 2^-1022: spacing 2^-1074
     scale = Fraction(2) ** (e - 52)
-    value = round(q / scale) * scale
-    if value >= Fraction(2) ** 1024:
+    value = round(q / scale) * scale   # to even at a tie, symmetric in the sign
+    if abs(value) >= 2 ** 1024:
         # str() of the rational could pass Python's 4300-digit limit: give its size.
         raise FormatError("number too large for a double", value=f"about 2^{e}",
                           fix="a double is below 2^1024 (about 1.8e308)")
-    return sign * value
+    return value
 
 
 def _double(text):
@@ -72,15 +69,12 @@ def shortest_decimal(text):
         ``repr`` of the double prints), exactly: ``1/10`` for the example.
     """
     double = _double(text)
-    if double == 0:
-        return Fraction(0)
-    sign, v = (1, double) if double > 0 else (-1, -double)
-    top = _floor_log(v, 10)
+    top = _floor_log(abs(double), 10) if double else 0   # 0 is its own one-digit decimal
     for digits in range(1, 18):   # 17 significant digits always round-trip a double
         step = Fraction(10) ** (top - digits + 1)
-        candidate = round(v / step) * step
-        if digits == 17 or candidate < Fraction(2) ** 1024 and _nearest_double(candidate) == v:
-            return sign * candidate
+        candidate = round(double / step) * step
+        if digits == 17 or abs(candidate) < 2 ** 1024 and _nearest_double(candidate) == double:
+            return candidate
 
 
 class Lines:
@@ -137,17 +131,16 @@ def _on_grid(what, tag, text, k, eta, doubles):
                           value=text, fix=f"the nearest grid point is {k}·{eta} = {k * eta}")
 
 
-def _scots_grid(lines, what, most=MAX_GRID):
-    lines.expect("#TYPE:UNIFORMGRID")
-    lines.expect("#MEMBER:DIM")
+def _scots_grid(lines, section, what, most=MAX_GRID):
+    for tag in (section, "#TYPE:UNIFORMGRID", "#MEMBER:DIM"):
+        lines.expect(tag)
     n, line = lines.next("the dimension")
     if not re.fullmatch(r"[1-9]", line) or int(line) > MAX_DIM:
         raise FormatError(f"line {n}: {what} dimension must be 1..{MAX_DIM}", value=line[:20])
-    dim = int(line)
     eta, lower, upper = (lines.block(t) for t in
                          ("#VECTOR:ETA", "#VECTOR:LOWER_LEFT", "#VECTOR:UPPER_RIGHT"))
-    if not len(eta) == len(lower) == len(upper) == dim:
-        raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {dim} entries")
+    if not len(eta) == len(lower) == len(upper) == int(line):
+        raise FormatError(f"{what}: ETA, LOWER_LEFT and UPPER_RIGHT need {line} entries")
     grid = []
     for e_text, lo, hi in zip(eta, lower, upper):
         e, d_e = shortest_decimal(e_text), _double(e_text)
@@ -166,11 +159,10 @@ def _scots_grid(lines, what, most=MAX_GRID):
 def parse_scots(text, max_grid=MAX_GRID):
     """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
     lines = text if isinstance(text, Lines) else Lines(io.BytesIO(text.encode("utf-8", "replace")))
-    for tag in ("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER", "#SCOTS:STATE_SPACE"):
+    for tag in ("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER"):
         lines.expect(tag)
-    grid = _scots_grid(lines, "state space", max_grid)
-    lines.expect("#SCOTS:INPUT_SPACE")
-    ugrid = _scots_grid(lines, "input space")
+    grid = _scots_grid(lines, "#SCOTS:STATE_SPACE", "state space", max_grid)
+    ugrid = _scots_grid(lines, "#SCOTS:INPUT_SPACE", "input space")
     if ugrid.size > MAX_INPUTS:
         raise FormatError(f"more than {MAX_INPUTS} inputs", value=ugrid.size)
     inputs = tuple(ugrid.point(j) for j in range(ugrid.size))

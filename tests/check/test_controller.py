@@ -39,7 +39,7 @@ from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import LocalController, synthesize_safety
 from tests.test_synthesis import ETAS, NODE, affine_classes, affine_network
 from certify.check.verify import check_files
-from tests.check.images import image_box
+from tests.check.images import image_box, ravel
 from tests.helpers import fields, run_error
 
 ROOT = Path(__file__).parents[2]
@@ -176,7 +176,7 @@ def _winning_cells_of(grid, winning, y):
         if (t + F(1, 2)).denominator == 1:
             ks.add(int(t - F(1, 2)))      # on a face: the cell below holds it too
         axes.append(ks)
-    cells = [grid.ravel(ks) for ks in product(*axes)]
+    cells = [ravel(grid, ks) for ks in product(*axes)]
     return [c for c in cells if c is not None and c in winning]
 
 
@@ -450,9 +450,11 @@ CASES = [
     ("node-201", ["node"], "n" * 201, "node", STR, repr("n" * 201)[:40]),
     ("class-list", ["class"], [LONG], "class", STR, repr([LONG])[:40]),
     ("sha-none", ["payload_sha256"], None, "payload_sha256", STR, "None"),
-    ("grid-list", ["grid"], [1], "grid", "grid is {eta, first, count}", None),
-    ("grid-keys", ["grid", "count"], DELETE, "grid", "grid is {eta, first, count}", None),
-    ("grid-extra", ["grid", "x"], 1, "grid", "grid is {eta, first, count}", None),
+    ("grid-list", ["grid"], [1], "grid", "expected a table", "[1]"),
+    ("grid-keys", ["grid", "count"], DELETE, "grid", "grid is {eta, first, count}",
+     "['eta', 'first']"),
+    ("grid-extra", ["grid", "x"], 1, "grid", "grid is {eta, first, count}",
+     "['count', 'eta', 'first', 'x']"),
     ("eta-not-list", ["grid", "eta"], LONG, "grid.eta", LIST.format(8), SHOWN),
     ("eta-dict", ["grid", "eta"], {"1": 1}, "grid.eta", LIST.format(8), "{'1': 1}"),
     ("eta-9", ["grid", "eta"], ["1"] * 9, "grid.eta", LIST.format(8),
@@ -1130,12 +1132,12 @@ def test_grid_indices_and_cells():
     assert g.size == 12
     assert [g.unravel(i) for i in (0, 1, 2, 3, 11)] == [(-2, 5), (-1, 5), (0, 5), (-2, 6),
                                                         (0, 8)]
-    assert g.ravel((0, 8)) == 11 and g.ravel((-2, 5)) == 0 and g.ravel((-1, 6)) == 4
+    assert ravel(g, (0, 8)) == 11 and ravel(g, (-2, 5)) == 0 and ravel(g, (-1, 6)) == 4
     for ks in ((-3, 5), (1, 5), (0, 4), (0, 9)):
-        assert g.ravel(ks) is None
+        assert ravel(g, ks) is None
     assert g.point(4) == (F(-1, 2), F(2))
     assert g.cell(4) == ((F(-3, 4), F(-1, 4)), (F(11, 6), F(13, 6)))
-    assert all(g.ravel(g.unravel(i)) == i for i in range(g.size))
+    assert all(ravel(g, g.unravel(i)) == i for i in range(g.size))
 
 
 def test_cover_is_the_range_of_cells_a_box_meets():
@@ -1178,10 +1180,8 @@ def test_losing_agrees_with_brute_force(shape, data):
         a, b = sorted((data.draw(st.integers(f, f + c - 1)), data.draw(st.integers(f, f + c - 1))))
         box.append((a, b))
     cells = list(product(*[range(a, b + 1) for a, b in box]))
-    losers = [ks for ks in cells if grid.ravel(ks) not in winning]
-    bad = rows.losing(list(box))
-    # The loser of lowest index: the first dimension runs fastest.
-    assert bad == min(losers, key=lambda ks: ks[::-1], default=None)
+    losers = [ravel(grid, ks) for ks in cells if ravel(grid, ks) not in winning]
+    assert rows.losing(list(box)) == min(losers, default=None)   # the loser of lowest index
 
 
 def test_losing_names_the_lowest_index_loser_across_merged_runs():
@@ -1189,8 +1189,8 @@ def test_losing_names_the_lowest_index_loser_across_merged_runs():
     full = {i: (0,) if i % 3 else (0, 1) for i in range(grid.size)}   # runs of 1 to 2 cells
     assert _Winning(grid, _runs(grid, full)).losing([(0, 3), (10, 11)]) is None
     holed = {i: js for i, js in full.items() if grid.unravel(i) not in ((3, 10), (0, 11))}
-    assert _Winning(grid, _runs(grid, holed)).losing([(0, 3), (10, 11)]) == (3, 10)
-    assert _Winning(grid, _runs(grid, holed)).losing([(0, 2), (10, 11)]) == (0, 11)
+    assert _Winning(grid, _runs(grid, holed)).losing([(0, 3), (10, 11)]) == ravel(grid, (3, 10))
+    assert _Winning(grid, _runs(grid, holed)).losing([(0, 2), (10, 11)]) == ravel(grid, (0, 11))
     assert _Winning(grid, _runs(grid, holed)).losing([(1, 3), (11, 11)]) is None
 
 
@@ -1489,7 +1489,7 @@ def reference(net, ctrl_, eta):
             met = [_met(lo, hi, eta, range(-200, 201)) for lo, hi in hull]
             if any(k < f or k >= f + c for ks, f, c in zip(met, g.first, g.count) for k in ks):
                 return ("image", i, u), "outside the grid"
-            losing = [ks for ks in product(*met) if g.ravel(ks) not in ctrl_.winning]
+            losing = [ks for ks in product(*met) if ravel(g, ks) not in ctrl_.winning]
             if losing:
                 return ("image", i, u), losing
     return None, None
@@ -1633,7 +1633,7 @@ def fast_reference(net, ctrl):
                 e = grid.eta[d]
                 a, b = floor(min(ys) / e + F(1, 2)), -floor(-(max(ys) / e - F(1, 2)))
                 ranges.append(range(min(a, b), max(a, b) + 1))
-            hit = [grid.ravel(ks) for ks in product(*ranges)]
+            hit = [ravel(grid, ks) for ks in product(*ranges)]
             if None in hit:
                 return "image", i, j, "outside the grid"
             missed = [k for k in hit if k not in ctrl.winning]
@@ -1695,10 +1695,11 @@ def test_an_internal_box_that_cannot_be_enclosed_is_a_clear_refusal():
 def test_with_no_certified_node_a_controller_may_have_one_grid_point():
     verdict = check_files(CERTS / "good.cert", CERTS / "signer.pub")
     quotient = verdict.quotient
-    assert grid_limit(quotient, {}) == 1
-    assert grid_limit(quotient, {n: "not a table" for n in quotient.nodes}, "G1.odd") == 1
-    most = grid_limit(quotient, verdict.payload["parameters"])
-    assert most > 1 and most == max(grid_limit(quotient, verdict.payload["parameters"], n)
+    from certify.commands.check_controller import read_limit
+    assert read_limit(quotient, {}, None) == 1
+    assert read_limit(quotient, {n: "not a table" for n in quotient.nodes}, "G1.odd") == 1
+    most = read_limit(quotient, verdict.payload["parameters"], None)
+    assert most > 1 and most == max(read_limit(quotient, verdict.payload["parameters"], n)
                                     for n in quotient.nodes)
 
 
@@ -1706,4 +1707,4 @@ def test_a_node_certified_with_eta_x_zero_may_have_one_grid_point_per_refinement
     from certify.check.controller import REFINE
     verdict = check_files(str(CERTS / "good.cert"), str(CERTS / "signer.pub"))
     # eta_x = 0 fails (19) in the certificate; the bound must not divide by it.
-    assert grid_limit(verdict.quotient, {"G1.odd": {"eta_x": "0"}}, "G1.odd") == REFINE
+    assert grid_limit(verdict.quotient.nodes["G1.odd"].cls, F(0)) == REFINE
