@@ -429,8 +429,8 @@ def _boxes(quotient, cache):
         except ZeroDivisionError:
             out[c] = None
             continue
-        out[c] = True if node.values and _forms(node.base, cache) else tuple(ivs) if c not in out \
-            else tuple((min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(out[c], ivs))
+        out[c] = True if node.values and _forms(node.base, cache) else \
+            tuple(map(interval.hull, out.get(c, ivs), ivs))
     return out
 
 
