@@ -126,3 +126,18 @@ def test_table_nodes_get_no_human_statements(building):
              for part in o["id"].partition(":")[2].replace("<-", "+").split("+")}
     assert rows and not rows & named
     assert [o["id"] for o in payload["obligations"]] == ["accuracy"]
+
+
+def test_the_api_self_check_refuses_an_unverified_obligation(building, monkeypatch):
+    """Unverified is not valid: design() refuses it as certify check would."""
+    from certify.check import obligations
+    from certify.errors import DesignError
+
+    real = obligations.discharge
+
+    def with_one_unverified(payload, quotient, *args, **kwargs):
+        obs = list(real(payload, quotient, *args, **kwargs))
+        return obs + [obligations.Obligation("accuracy:network", "accuracy", "(8)", None, "?")]
+    monkeypatch.setattr(obligations, "discharge", with_one_unverified)
+    err = refused(design, load_spec(building / "building.toml"), F(1), error=DesignError)
+    assert err.equation == "(8)" and "not verified" in err.message

@@ -24,8 +24,13 @@ and internal inputs give the exact interval hull (from their
 coefficients); every other summand is enclosed by ``interval.enclose``, a
 sound rational enclosure (for affine f the image box is exact). A box
 lies in the union of winning cells when every cell whose interior it
-meets is winning; an image that is flat on a cell face must be covered
-on both sides (conservative only on that measure-zero case).
+meets is winning: the domain of C is the union of the closed winning
+cells, so an image that ends on a face of a losing cell is accepted. An
+image that is flat on a cell face is held to more: it must be covered on
+both sides. Since a run is first checked with one image over the hull of
+its inputs, that stricter rule applies only where the hull's image is
+flat; one input's flat image inside a wider hull is accepted like any
+image that ends on a face.
 
 Speed: the check works on runs of winning cells along the first
 dimension that allow the same inputs; the winning cells are kept as

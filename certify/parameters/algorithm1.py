@@ -340,10 +340,13 @@ def _self_check(d):
     """
     from ..check.obligations import discharge
 
-    failed = [o for o in discharge(d.payload(), d.prepared.quotient) if o.holds is False]
-    if failed:
-        explain_refusal(d.prepared.network, d.prepared.quotient, failed[0])
-        raise DesignError(f"internal error: {failed[0].id} fails", equation=failed[0].equation,
+    failed = [o for o in discharge(d.payload(), d.prepared.quotient) if o.holds is not True]
+    if failed:   # unverified is not valid: certify check would refuse it too
+        if failed[0].holds is False:
+            explain_refusal(d.prepared.network, d.prepared.quotient, failed[0])
+        raise DesignError(f"internal error: {failed[0].id} "
+                          f"{'fails' if failed[0].holds is False else 'is not verified'}",
+                          equation=failed[0].equation,
                           fix="report this network to the certify developers")
 
 
