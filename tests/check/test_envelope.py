@@ -315,3 +315,13 @@ def test_canonical_json_nests_to_its_depth_bound_and_no_further():
     with pytest.raises(FormatError) as info:
         envelope.canonical_json([value])
     assert (info.value.key, info.value.value) == (None, None)
+
+
+def test_exactly_max_signatures_are_read_and_the_last_one_verifies():
+    """The bound is inclusive: MAX_SIGNATURES entries are read (mutation survivor
+    read_envelope 61 made it exclusive); one more is refused above."""
+    key = _key()
+    extra = [b"\0" * 64] * (envelope.MAX_SIGNATURES - 1)
+    env = envelope.read_envelope(_envelope(b"{}", key, extra=extra))
+    assert len(env.signatures) == envelope.MAX_SIGNATURES
+    assert envelope.verify(key.public_key(), env)
