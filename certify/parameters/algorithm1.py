@@ -17,7 +17,6 @@ tolerate, (ϑ_i − φ_ij)·α̲_j / σ_j, and φ uses (1 − κ_i), as in (29).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -99,14 +98,15 @@ def prepare(network, cells=None):
     # kernel's check, which follows every design (`_self_check`, or
     # ``certify design``'s whole check), proves each row, and a row it
     # refutes is explained by `validate_class` then (`explain_refusal`).
-    first = {}
+    first = {}   # parametric class -> its first table row's node
     for node in quotient.nodes.values():
         if node.values:
-            first.setdefault(node.base.name, node.label)
+            first.setdefault(node.base.name, node)
     plain = [c for c in network.classes.values() if not c.parameters]
-    boxes = internal_boxes(restricted(quotient, {c.name for c in plain} | set(first.values())))
+    boxes = internal_boxes(restricted(quotient, {c.name for c in plain} |
+                                      {n.label for n in first.values()}))
     reports = []
-    for c in plain + [_bound(quotient, label) for label in first.values()]:
+    for c in plain + [n.cls for n in first.values()]:
         r = validate_class(c, network, boxes)
         if c.name in network.classes:
             reports.append(r)
@@ -115,17 +115,12 @@ def prepare(network, cells=None):
             reports.append(ClassReport(base, r.verified, f"{r.note}; certify check proves the "
                                        f"gains of every table row of class {base}"))
     reports = tuple(reports)
-    forms = {}
-    linear = {name: node_gains(node, forms) for name, node in quotient.nodes.items()}
-    for name, node in quotient.nodes.items():   # every row's slopes K∞ and κ < 1, cheaply
-        if node.values and not slopes_hold(linear[name], node.base):
+    forms, linear = {}, {}
+    for name, node in quotient.nodes.items():
+        linear[name] = node_gains(node, forms)
+        if node.values and not slopes_hold(linear[name], node.base):   # K∞, κ < 1: cheaply
             validate_class(node.cls)   # raises, naming the row's class and gain
     return Prepared(network, quotient, linear, reports, cells)
-
-
-def _bound(quotient, label):
-    """Return the bound class of the first table row with this label."""
-    return next(node.cls for node in quotient.nodes.values() if node.label == label)
 
 
 def certify_small_gain(prepared):
@@ -313,10 +308,7 @@ def design(network, precision, eta_x=None, eta_u=None, cells=None, method=None,
                           equation="Def. symbolic model")
     if method not in (None, "dense", "sparse"):
         raise DesignError("the method is dense or sparse", key="--method", value=method)
-    if cells is not None:   # the certificate embeds the finite network that is designed
-        from .truncation import truncated
-        network = truncated(network, cells)
-    prepared = dataclasses.replace(prepare(network), cells=cells)
+    prepared = prepare(network, cells)   # with cells, the finite network the payload embeds
     if method is None:
         method = "sparse" if len(prepared.quotient.nodes) > SPARSE_ABOVE else "dense"
     if method == "sparse":

@@ -234,9 +234,9 @@ def explain_refusal(network, quotient, obligation):
     subject = obligation.id.partition(":")[2]
     if obligation.kind not in _GAIN_KINDS or "[" not in subject:
         return
-    nodes = [n for n in quotient.nodes.values() if n.label == subject]
-    if nodes:
-        validate_class(nodes[0].cls, network, internal_boxes(restricted(quotient, {subject})))
+    node = next((n for n in quotient.nodes.values() if n.label == subject), None)
+    if node is not None:
+        validate_class(node.cls, network, internal_boxes(restricted(quotient, {subject})))
 
 
 def restricted(quotient, classes):
