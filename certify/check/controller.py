@@ -157,7 +157,6 @@ class ControllerVerdict:
     cells: int
     pairs: int
     offence: object      # an Offence, or None when safe
-    notes: tuple = ()
 
     @property
     def safe(self):
@@ -502,5 +501,4 @@ def check_controller(network, node, parameters, controller, quotient=None):
     if bad := next(filter(None, (offence(*run) for run in runs)), None):
         return bad
     pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
-    notes = () if controller.winning else ("the controller's domain is empty",)
-    return ControllerVerdict(node, cells, pairs, None, notes)
+    return ControllerVerdict(node, cells, pairs, None)

@@ -113,7 +113,8 @@ def run(args):
         return _say(args, 2, dict(base, safe=False, error=str(err)[:200]),
                     f"certify check-controller: cannot read: {str(err)[:200]}")
     report = dict(base, safe=result.safe, node=node, cells=result.cells, pairs=result.pairs,
-                  payload_sha256=verdict.payload_sha256, notes=list(result.notes))
+                  payload_sha256=verdict.payload_sha256,
+                  notes=[] if result.cells else ["the controller's domain is empty"])
     if controller.payload_sha256 not in (None, "", verdict.payload_sha256):
         report["notes"].append("the controller was synthesized for another certificate "
                                f"(payload sha256 {controller.payload_sha256[:16]}...)")

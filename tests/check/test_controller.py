@@ -857,7 +857,7 @@ ALL0 = {i: (0,) for i in range(7)}      # cells 1/2 .. 7/2, each allowing u = 0
 
 def test_the_default_controller_is_safe_with_exact_counts():
     v = check_controller(network(), NODE, HALF, ctrl(ALL0))
-    assert v.safe and (v.node, v.cells, v.pairs, v.notes) == (NODE, 7, 7, ())
+    assert v.safe and (v.node, v.cells, v.pairs) == (NODE, 7, 7)
     both = {**ALL0, 0: (0, 1), 1: (0, 1)}
     v = check_controller(network(), NODE, HALF, ctrl(both))
     assert v.safe and (v.cells, v.pairs) == (7, 9)
@@ -1079,9 +1079,10 @@ def test_f_that_cannot_be_enclosed_is_named():
     assert offence_json(o)["equation"] == "Def. safety controller"
 
 
-def test_an_empty_domain_is_safe_with_a_note():
+def test_an_empty_domain_is_safe():
+    # (the command notes it: test_cli_notes_another_certificate_and_an_empty_domain)
     v = check_controller(network(), NODE, HALF, ctrl({}))
-    assert v.safe and (v.cells, v.pairs, v.notes) == (0, 0, ("the controller's domain is empty",))
+    assert v.safe and (v.cells, v.pairs) == (0, 0)
 
 
 # -- grids, numbers, the winning segments -------------------------------------
@@ -1523,7 +1524,6 @@ def test_the_verdict_is_that_of_a_brute_force_check(two_d, coef, c0, cells):
     pairs = sum(len(js) for js in c.winning.values())
     if want is None:
         assert v.safe and (v.cells, v.pairs) == (len(c.winning), pairs)
-        assert v.notes == (() if c.winning else ("the controller's domain is empty",))
     else:
         o = offence(v)
         assert (o.kind, o.cell, o.input) == want
