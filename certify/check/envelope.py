@@ -27,7 +27,6 @@ ensure_ascii=False)`` encoded as UTF-8. The two agree on every value
 from __future__ import annotations
 
 import base64
-import binascii
 import hashlib
 import json
 import re
@@ -143,7 +142,7 @@ def _b64(text, key):
     try:
         # DSSE allows the URL-safe alphabet too; map it, then decode strictly.
         return base64.b64decode(text.replace("-", "+").replace("_", "/"), validate=True)
-    except (binascii.Error, ValueError):
+    except ValueError:   # binascii.Error is one
         raise FormatError("not valid base64", key=key, value=text[:24]) from None
 
 
@@ -191,7 +190,7 @@ def load_public_key(pem):
     if lines[:1] + lines[-1:] == ["-----BEGIN PUBLIC KEY-----", "-----END PUBLIC KEY-----"]:
         try:   # an empty body (two lines) is refused by its length below
             body = base64.b64decode("".join(lines[1:-1]), validate=True)
-        except (binascii.Error, ValueError):
+        except ValueError:   # binascii.Error is one
             pass
     if len(body) != len(_SPKI_ED25519) + 32 or not body.startswith(_SPKI_ED25519):
         raise FormatError("not an Ed25519 PEM public key", fix="pass the certify.pub that "
