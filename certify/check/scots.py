@@ -83,9 +83,12 @@ class Lines:
     def __init__(self, fh):
         self.fh, self.n, self.size, self.most = fh, 0, 0, MAX_HEADER_LINES
 
-    def read(self):
+    def read(self, what=None):
+        """Return the next (line number, text), at the end None, or refuse it expecting `what`."""
         while True:
             raw = self.fh.readline(MAX_LINE + 1)
+            if not raw and what:
+                raise FormatError(f"unexpected end of file, expected {what}")
             if not raw:
                 return None
             self.n, self.size = self.n + 1, self.size + len(raw)
@@ -99,26 +102,20 @@ class Lines:
                     raise FormatError(f"line {self.n}: not ASCII text")
                 return self.n, raw.strip().decode("ascii")
 
-    def next(self, what):
-        line = self.read()
-        if line is None:
-            raise FormatError(f"unexpected end of file, expected {what}")
-        return line
-
     def expect(self, tag, comments=False):
-        n, line = self.next(tag)
+        n, line = self.read(tag)
         while comments and line.startswith("#SCOTS:"):   # a comment line SCOTS writes
-            n, line = self.next(tag)
+            n, line = self.read(tag)
         if line != tag:
             raise FormatError(f"line {n}: expected {tag!r}", value=line)
 
     def block(self, tag):
         self.expect(tag)
-        n, line = self.next("#BEGIN:n")
+        n, line = self.read("#BEGIN:n")
         m = re.fullmatch(r"#BEGIN:([0-9]{1,2})", line)
         if not m:
             raise FormatError(f"line {n}: expected #BEGIN:n after {tag}", value=line)
-        values = [self.next("a number")[1] for _ in range(int(m.group(1)))]
+        values = [self.read("a number")[1] for _ in range(int(m.group(1)))]
         self.expect("#END")
         return values
 
@@ -134,7 +131,7 @@ def _on_grid(what, tag, text, k, eta, doubles):
 def _scots_grid(lines, section, what, most=MAX_GRID):
     for tag in (section, "#TYPE:UNIFORMGRID", "#MEMBER:DIM"):
         lines.expect(tag)
-    n, line = lines.next("the dimension")
+    n, line = lines.read("the dimension")
     if not re.fullmatch(r"[1-9]", line) or int(line) > MAX_DIM:
         raise FormatError(f"line {n}: {what} dimension must be 1..{MAX_DIM}", value=line[:20])
     eta, lower, upper = (lines.block(t) for t in
@@ -168,14 +165,14 @@ def parse_scots(text, max_grid=MAX_GRID):
     inputs = tuple(ugrid.point(j) for j in range(ugrid.size))
     lines.expect("#TYPE:WINNINGDOMAIN")
     lines.expect("#MATRIX:DATA", comments=True)
-    n, line = lines.next("#BEGIN:N M")
+    n, line = lines.read("#BEGIN:N M")
     m = re.fullmatch(r"#BEGIN:([0-9]{1,9})\s+([0-9]{1,5})", line)
     if not m or int(m.group(1)) != grid.size or int(m.group(2)) != ugrid.size:
         raise FormatError(f"line {n}: expected #BEGIN:{grid.size} {ugrid.size} "
                           "(grid points and inputs)", value=line)
     lines.most = n + grid.size + MAX_HEADER_LINES      # one line per grid point at most
     winning = {}
-    while (row := lines.next("#END"))[1] != "#END":
+    while (row := lines.read("#END"))[1] != "#END":
         n, line = row
         fields = line.split()
         if not all(re.fullmatch(r"[0-9]{1,9}", f) for f in fields) or len(fields) > ugrid.size + 1:
