@@ -105,7 +105,8 @@ def _root(cls, name, c, m):
     """Prove c·r ≥ √m·r exactly: c ≥ 0 and c² ≥ m."""
     if m is None:
         return _ob(cls, name, False, f"denominators of more than {MAX_BITS} bits")
-    return _ob(cls, name, c >= 0 and c * c >= m, **{name: c, f"{name} needs": root_up(m)})
+    need = root_up(max(m, 0))   # m < 0 for a P that is not PSD (ψ̲ refutes it): 0 will do
+    return _ob(cls, name, c >= 0 and c * c >= m, **{name: c, f"{name} needs": need})
 
 
 def _psd(cls, name, c, M):
@@ -142,12 +143,10 @@ def prove(cls, P, c, W=None):
     if max(len(cls.states), len(cls.inputs), len(cls.internal)) > MAX_DIM:
         bad = f"more than {MAX_DIM} states, inputs or internal inputs for a quadratic V"
         return [_ob(cls, g, False, bad) for g in _GAINS]
-    P, g = [list(r) for r in P], c.psi_lower
+    g, top = c.psi_lower, vertex_max(P)
     obs = [_psd(cls, "psi_lower", g, [[x - (g * g if i == j else 0) for j, x in enumerate(r)]
-                                      for i, r in enumerate(P)])]
-    top = vertex_max(P)
-    for name in ("psi_upper", "gamma_hat"):
-        obs.append(_root(cls, name, getattr(c, name), top))
+                                      for i, r in enumerate(P)]),
+           _root(cls, "psi_upper", c.psi_upper, top)]
     rows = [expr.affine(t, cls.states + cls.inputs + cls.internal) for t in cls.dynamics]
     if None in rows:
         why = "dynamics not affine in (x, u, w): a quadratic V needs x+ = Ax + Bu + Ew + e"
@@ -159,10 +158,11 @@ def prove(cls, P, c, W=None):
         for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs)):
             m = vertex_max(_gram(P, rows, names))
             obs.append(_root(cls, name, getattr(c, name), m))
+    obs.append(_root(cls, "gamma_hat", c.gamma_hat, top))
     out = [expr.affine(t, cls.states) for t in cls.output_map]
     if None in out:
         obs.append(_ob(cls, "ell", False, "output map not affine in x (ell unverified)"))
     else:
         need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
         obs.append(_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need}))
-    return sorted(obs, key=lambda o: _GAINS.index(o.id.rsplit(".", 1)[1]))
+    return obs

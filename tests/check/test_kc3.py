@@ -1,0 +1,51 @@
+"""Kernel cuts of kc3 (issue 11): each merged or moved piece still decides as before."""
+
+import io
+from fractions import Fraction as F
+
+import pytest
+from hypothesis import example, given, strategies as st
+
+from certify.check import quadratic, scots
+from certify.check.errors import FormatError
+from tests.check.test_quadratic import coef, make_class
+
+_frac = st.fractions(min_value=-3, max_value=3, max_denominator=8)
+
+
+def test_every_name_expr_exports_exists():
+    # __all__ listed "interval", which expr does not define: `import *` raised.
+    namespace = {}
+    exec("from certify.check.expr import *", namespace)
+    from certify.check import expr
+    assert all(hasattr(expr, name) for name in expr.__all__)
+    assert "parse" in namespace and "interval" not in namespace
+
+
+@given(a=_frac, b=_frac, p=_frac, q=_frac, g=_frac, k=_frac)
+@example(a=F(1, 2), b=F(1), p=F(0), q=F(2), g=F(1), k=F(1, 2))
+def test_quadratic_gains_come_in_their_fixed_order(a, b, p, q, g, k):
+    cls = make_class({"x": f"{a}*x + {b}*z", "z": "z/2 + u"}, inputs=("u",))
+    P = ((q, p), (p, q))
+    obs = quadratic.prove(cls, P, coef(psi_lower=g, psi_upper=g, gamma_hat=g, kappa=k))
+    # the reference: the order the old code sorted the obligations into
+    assert [o.id.rsplit(".", 1)[1] for o in obs] == list(quadratic._GAINS)
+    assert obs == sorted(obs, key=lambda o: quadratic._GAINS.index(o.id.rsplit(".", 1)[1]))
+
+
+def test_a_scots_file_that_ends_early_names_what_was_expected():
+    lines = scots.Lines(io.BytesIO(b"a\n\n"))
+    assert lines.read("x") == (1, "a")
+    with pytest.raises(FormatError) as info:
+        lines.read("#END")
+    assert info.value.message == "unexpected end of file, expected #END"
+    assert scots.Lines(io.BytesIO(b"")).read() is None
+
+
+def test_a_negative_definite_p_is_refused_not_a_traceback():
+    # root_up(m) of a negative vertex maximum raised ValueError out of the kernel.
+    cls = make_class({"x": "x/2 + z", "z": "z/2"})
+    obs = {o.id.rsplit(".", 1)[1]: o for o in quadratic.prove(cls, ((F(-1), F(0)), (F(0), F(-2))),
+                                                             coef())}
+    assert obs["psi_lower"].holds is False
+    assert obs["psi_upper"].values["psi_upper needs"] == 0 and obs["psi_upper"].holds is True
