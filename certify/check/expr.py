@@ -21,7 +21,7 @@ from fractions import Fraction
 from .errors import SpecError
 from .limits import LIMITS
 
-__all__ = ["parse", "free_names", "affine", "interval", "guard", "Undefined", "MAX_TEXT",
+__all__ = ["parse", "free_names", "affine", "guard", "Undefined", "MAX_TEXT",
            "MAX_DEPTH", "MAX_HEIGHT", "MAX_DEGREE"]
 
 MAX_TEXT = LIMITS["expression_chars"]
