@@ -70,11 +70,11 @@ def _pairs(pairs):
     return out
 
 
-def _refused(what):
-    def hook(text):
-        raise FormatError(f"{what} refused", value=text[:40],
-                          fix='write exact numbers as "p/q" strings')
-    return hook
+def _refused(text):
+    """Refuse a JSON float, or (json's parse_constant) NaN, Infinity or -Infinity."""
+    what = "NaN or Infinity is" if text in ("NaN", "Infinity", "-Infinity") else "JSON floats are"
+    raise FormatError(f"{what} refused", value=text[:40],
+                      fix='write exact numbers as "p/q" strings')
 
 
 def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
@@ -116,8 +116,8 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
         raise FormatError(f"{what}: integer with more than {MAX_DIGITS} digits",
                           value=digits.group()[:24].decode() + "...")
     try:
-        return json.loads(text, object_pairs_hook=_pairs, parse_float=_refused("JSON floats are"),
-                          parse_constant=_refused("NaN or Infinity is"))
+        return json.loads(text, object_pairs_hook=_pairs, parse_float=_refused,
+                          parse_constant=_refused)
     except json.JSONDecodeError as err:
         msg = err.msg.removesuffix(" at")   # "Unterminated string starting at"
         raise FormatError(f"{what} is not JSON: {msg} at line {err.lineno} "
