@@ -299,7 +299,6 @@ def check_optimality(payload, quotient, params=None):
     fixed = {"objective": objective}   # what explain.py words the verdicts by
     for name, default in (("eta_u", "0"), (given_name, None)):
         fixed[name] = read_rational(opt.get(name, default), key=f"optimality.{name}")
-    precision = fixed.get("precision")
     lp = build_lp(quotient, objective, **{k: v for k, v in fixed.items() if k != "objective"})
     if lp is None:
         return [_ob("design", False, "some class has a gain that is not c·r: no LP")]
@@ -312,8 +311,8 @@ def check_optimality(payload, quotient, params=None):
     value = x["varpi"] if objective == "precision" else x["t"] if objective == "grid" else \
         cells_cost(quotient, counts, etas) if all(e > 0 for e in etas.values()) else None
     why = _feasible(lp, nodes, x, quotient)
-    if not why and precision is not None and given != precision:
-        why = f"the payload's precision is not the optimality's {precision}"
+    if not why and fixed.get("precision", given) != given:   # grid and cells fix ϖ
+        why = f"the payload's precision is not the optimality's {fixed['precision']}"
     if not why and value != claimed:
         why = f"the design's {WHAT[objective]} is {value}, the certificate claims {claimed}"
     out = [_ob("design", not why, why, value=value, **fixed)]
