@@ -25,14 +25,14 @@ _DECIMAL = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,4})
 
 
 def _floor_log(q, base):
-    """Return the integer e with base**e <= q < base**(e + 1), q > 0."""
+    """Return the integer e with base**e <= q < base**(e + 1), q > 0.
+
+    With n < base**a and base**(b - 1) <= d for a and b the lengths of
+    q = n/d in that base, a - b is the answer or one more.
+    """
     e = q.numerator.bit_length() - q.denominator.bit_length() if base == 2 else \
         len(str(q.numerator)) - len(str(q.denominator))
-    while Fraction(base) ** e > q:
-        e -= 1
-    while Fraction(base) ** (e + 1) <= q:
-        e += 1
-    return e
+    return e - (Fraction(base) ** e > q)
 
 
 def _nearest_double(q):

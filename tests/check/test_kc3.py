@@ -49,3 +49,32 @@ def test_a_negative_definite_p_is_refused_not_a_traceback():
                                                              coef())}
     assert obs["psi_lower"].holds is False
     assert obs["psi_upper"].values["psi_upper needs"] == 0 and obs["psi_upper"].holds is True
+
+
+def _floor_log_before(q, base):
+    """scots._floor_log before kc3: correct the length estimate both ways, stepwise."""
+    e = q.numerator.bit_length() - q.denominator.bit_length() if base == 2 else \
+        len(str(q.numerator)) - len(str(q.denominator))
+    while F(base) ** e > q:
+        e -= 1
+    while F(base) ** (e + 1) <= q:
+        e += 1
+    return e
+
+
+_positive = st.builds(F, st.integers(1, 10 ** 40), st.integers(1, 10 ** 40)) | st.builds(
+    lambda n, k: F(n) * F(2) ** k, st.integers(1, 2 ** 60), st.integers(-1100, 1100))
+
+
+@given(q=_positive, base=st.sampled_from((2, 10)))
+@example(q=F(1), base=2)
+@example(q=F(1), base=10)
+@example(q=F(999, 1000), base=10)
+@example(q=F(10 ** 9), base=10)
+@example(q=F(2 ** 53 - 1, 2 ** 1074), base=2)
+@example(q=F(1, 3), base=2)
+def test_floor_log_reads_the_estimate_once_as_the_stepwise_version_did(q, base):
+    e = scots._floor_log(q, base)
+    assert e == _floor_log_before(q, base)
+    assert F(base) ** e <= q < F(base) ** (e + 1)
+
