@@ -72,9 +72,12 @@ def shortest_decimal(text):
     top = _floor_log(abs(double), 10) if double else 0   # 0 is its own one-digit decimal
     for digits in range(1, 18):   # 17 significant digits always round-trip a double
         step = Fraction(10) ** (top - digits + 1)
-        candidate = round(double / step) * step
-        if digits == 17 or abs(candidate) < 2 ** 1024 and _nearest_double(candidate) == double:
-            return candidate
+        near = round(double / step)
+        other = near + 1 if near * step < double else near - 1
+        # the nearest first; at a power of two only the other neighbour may round-trip
+        for candidate in (near * step, other * step):
+            if digits == 17 or abs(candidate) < 2 ** 1024 and _nearest_double(candidate) == double:
+                return candidate
 
 
 class Lines:

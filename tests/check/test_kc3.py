@@ -78,3 +78,14 @@ def test_floor_log_reads_the_estimate_once_as_the_stepwise_version_did(q, base):
     assert e == _floor_log_before(q, base)
     assert F(base) ** e <= q < F(base) ** (e + 1)
 
+
+
+@given(st.floats(allow_nan=False, allow_infinity=False) | st.builds(
+    lambda k, sign: sign * 2.0 ** k, st.integers(-1074, 1023), st.sampled_from((1, -1))))
+@example(2.0 ** -24)   # 5.9604644775390625e-08: repr ...063; the nearest 16 digits ...062 fail
+@example(0.1)
+def test_the_shortest_decimal_is_reprs_also_at_a_power_of_two(x):
+    # Before: round() to the nearest candidate only, so for 2^-24 no 16-digit
+    # decimal was found and the double itself (17 digits) came back.
+    assert scots.shortest_decimal(format(x, ".17g")) == F(repr(x))
+    assert scots.shortest_decimal(repr(x)) == F(repr(x))
