@@ -101,7 +101,7 @@ def _needs(cls, b, c):
             "ell": max((sum(b[o].values()) for o in cls.outputs), default=Fraction(0))}
 
 
-def prove(cls, coef, W, b=None, name=None):
+def prove(cls, coef, W, needs=None, name=None):
     """Prove (16)–(18) for a class's V and gains, or say why not.
 
     Parameters
@@ -110,11 +110,11 @@ def prove(cls, coef, W, b=None, name=None):
     coef : certify.check.gains.Coefficients
     W : tuple of (Fraction, Fraction)
         The class's internal-input box (`interval.internal_box`).
-    b : dict, optional
-        For the ∞-norm kinds, bounds on |∂f/∂z| and |∂h/∂x| (state or
-        output -> variable -> bound) already proven by the caller (a
-        parametric class's coefficients); else `interval.lipschitz`
-        proves them on the cover.
+    needs : dict, optional
+        For V the ∞-norm, the slope each gain needs, from bounds on
+        |∂f/∂z| and |∂h/∂x| already proven by the caller (a parametric
+        class's coefficients); else `interval.lipschitz` proves the bounds
+        on the cover.
     name : str, optional
         The obligation's subject, if not ``cls.name`` (a table node's label).
 
@@ -138,10 +138,10 @@ def prove(cls, coef, W, b=None, name=None):
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
     c = lyap.get("weights") or (Fraction(1),) * len(cls.states)
     try:
-        b = b or interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
+        needs = needs or _needs(cls, interval.lipschitz(cls, W, (cls.proof or {}).get("splits")),
+                                c)
     except SpecError as err:
         return [ob(False, err.message)]
-    needs = _needs(cls, b, c)
     have = {g: getattr(coef, g) for g in needs}
     bad = [g for g, v in needs.items() if (have[g] > v if g == "psi_lower" else have[g] < v)]
     return [ob(not bad, **have, **{f"{g} needs": v for g, v in needs.items()})]

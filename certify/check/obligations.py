@@ -202,6 +202,13 @@ def _coefficient(form, nums, d):
         Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
 
 
+def _scaled(form, nums, d, lcm):
+    """Return a form's value times lcm·d, an integer (lcm: a multiple of its e)."""
+    e, terms = form
+    return int(e * lcm * d) if terms is None else \
+        lcm // e * sum(c * (d if i is None else nums[i]) for i, c in terms)
+
+
 def _forms(cls, cache):
     """Return a parametric class's forms, or None where binding is needed (once per class)."""
     if cls.name not in cache:   # class names are unique in a network
@@ -226,7 +233,9 @@ def _make_forms(cls):
             e := math.lcm(*(c.denominator for _, c in t)), [
                 (None if p is None else par.index(p), int(c * e)) for p, c in t])
             for v, t in out.items() if v}   # (c, None): a coefficient without parameters
-    return [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
+    rows, gains = [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
+    return rows, gains, math.lcm(*(e if t else e.denominator for _, f in rows
+                                   for e, t in f.values()))   # a denominator for them all
 
 
 def _facts(node, W, classes, cache):
@@ -251,12 +260,18 @@ def _facts(node, W, classes, cache):
         return obs + [_ob(k, name, False, NOT_LINEAR, gain=bad)
                       for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")], \
             None, bad
-    b = None   # a parametric class's derivative bounds: its coefficients, exactly
+    needs = None   # a parametric class's: sums of its |coefficients|, integers over lcm·d
     if forms and W is not None:   # W: True, or the box
-        b = {x: dict.fromkeys(cls.states + cls.inputs + cls.internal, _ZERO) for x, _ in forms[0]}
-        for x, f in forms[0]:
-            b[x].update((v, abs(_coefficient(t, nums, d))) for v, t in f.items())
-    proof = lyapunov.prove(cls, coef, W, b, name)
+        size = {x: {v: abs(_scaled(t, nums, d, forms[2])) for v, t in f.items()}
+                for x, f in forms[0]}
+
+        def most(rows, names):   # V = max|x_k - x'_k|: weights 1, so (16)-(18) need sums
+            return Fraction(max((sum(size[k].get(v, 0) for v in names) for k in rows),
+                                default=0), forms[2] * d)
+        needs = dict.fromkeys(("psi_lower", "psi_upper", "gamma_hat"), Fraction(1))
+        needs.update(kappa=most(cls.states, cls.states), rho_w=most(cls.states, cls.internal),
+                     rho_u=most(cls.states, cls.inputs), ell=most(cls.outputs, cls.states))
+    proof = lyapunov.prove(cls, coef, W, needs, name)
     return obs + [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa), *proof,
                   _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
                       and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
@@ -319,11 +334,14 @@ def state_span(cls):
     return min(hi - lo for lo, hi in cls.state_set)
 
 
-def _grid_span(node, nd, p, quotient):
-    if why := undefined(nd, quotient):   # the symbolic model needs f on every cell of X
+def _grid_span(node, nd, p, quotient, divides, spans):
+    """Check the grids fit X and U; `spans` caches them per class (sets bind no parameter)."""
+    if divides and (why := undefined(nd, quotient)):   # the model needs f on every cell of X
         return _ob("grid_span", node, False, why)
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(nd.base), min(
-        (hi - lo for lo, hi in interval.input_hull(nd.base)), default=_ZERO)
+    if nd.base.name not in spans:
+        spans[nd.base.name] = state_span(nd.base), min(
+            (hi - lo for lo, hi in interval.input_hull(nd.base)), default=_ZERO)
+    ex, eu, (sx, su) = p["eta_x"], p["eta_u"], spans[nd.base.name]
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})
@@ -344,8 +362,9 @@ def _compositional(target, source, inverse, pi):
     if inverse is None:
         return _ob("compositional", subject, False, NOT_LINEAR, node=source)
     phi, vt = pi["phi"][source], pi["vartheta"]
-    return _ob("compositional", subject, inverse + phi <= vt, alpha_inv=inverse, phi=phi,
-               lhs=inverse + phi, vartheta=vt)
+    lhs = inverse + phi if phi else inverse   # φ_ij = 0 in most designs: no Fraction sum
+    return _ob("compositional", subject, lhs <= vt, alpha_inv=inverse, phi=phi, lhs=lhs,
+               vartheta=vt)
 
 
 def _accuracy(alphas, params):
@@ -502,6 +521,8 @@ def discharge(payload, quotient, params=None, more=(), offer=None):
 def _obligations(params, quotient):
     facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {})
     classes = len({_label(n) for n in quotient.nodes.values()})
+    bases = {n.base.name: n.base for n in quotient.nodes.values()}.values()
+    divides, spans = any(_division(c.dynamics) or _division(c.output_map) for c in bases), {}
     for node, p in params.nodes.items():
         nd = quotient.nodes[node]
         name = _label(nd)
@@ -512,7 +533,7 @@ def _obligations(params, quotient):
                            coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
         coef, bad, aj = facts[name][:3]
         inverses[node] = None if aj is None else aj * p["varpi"]   # α̲⁻¹(ϖ_j) of each source j
-        yield _grid_span(node, nd, p, quotient)
+        yield _grid_span(node, nd, p, quotient, divides, spans)
         yield _quantization(node, coef, p) if coef else \
             _ob("quantization", node, False, NOT_LINEAR, gain=bad)
         yield _ob("uniform_varpi", node, 0 < p["varpi"] <= params.precision,

@@ -1,9 +1,9 @@
 """`lyapunov.prove` with bounds the caller proved, and a subject of its own.
 
 A parametric class's derivatives are its coefficients (certify.check.
-obligations), so the caller passes those bounds `b` and the node's label;
-the comparison of each gain with the slope it needs is then the one
-`prove` makes for every ∞-norm class.
+obligations), so the caller passes the slopes they need (sums of their
+absolute values) and the node's label; the comparison of each gain with
+the slope it needs is then the one `prove` makes for every ∞-norm class.
 """
 
 from fractions import Fraction as F
@@ -26,12 +26,12 @@ def odd():
     return cls, coefficients(cls)[0], internal_box(net, "odd")
 
 
-def test_given_bounds_are_the_ones_compared(odd):
+def test_given_needs_are_the_ones_compared(odd):
     cls, coef, W = odd
-    b = interval.lipschitz(cls, W)
-    (own,), (given,) = lyapunov.prove(cls, coef, W), lyapunov.prove(cls, coef, W, b)
+    needs = lyapunov._needs(cls, interval.lipschitz(cls, W), (F(1),) * len(cls.states))
+    (own,), (given,) = lyapunov.prove(cls, coef, W), lyapunov.prove(cls, coef, W, needs)
     assert own.holds is True and given == own
-    doubled = {k: {v: 2 * m for v, m in row.items()} for k, row in b.items()}
+    doubled = {g: 2 * v for g, v in needs.items()}
     (ob,) = lyapunov.prove(cls, coef, W, doubled)
     assert ob.holds is False
     assert ob.values["kappa needs"] == 2 * own.values["kappa needs"] > coef.kappa

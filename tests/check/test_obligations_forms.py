@@ -43,18 +43,51 @@ def test_forms_exist_for_the_building_classes(building):
 def test_forms_and_binding_agree(building, monkeypatch, edit):
     net, payload = building
     q = net.quotient()
+    cls = net.classes["room6"]
+    kept = cls.gains
     if edit:   # a gain that no longer dominates: the same failures both ways
-        cls = net.classes["room6"]
         gains = dict(cls.gains, **{edit: ("mul", ("num", F(1, 100)), ("var", "r"))})
         object.__setattr__(cls, "gains", gains)
         network._BOUND.clear()
-    fast = _all(payload, q)
-    monkeypatch.setattr(obligations, "_forms", lambda cls, cache: None)
-    slow = _all(payload, q)
+    try:
+        fast = _all(payload, q)
+        monkeypatch.setattr(obligations, "_forms", lambda cls, cache: None)
+        slow = _all(payload, q)
+    finally:   # the network is the module's: leave it as it was
+        object.__setattr__(cls, "gains", kept)
+        network._BOUND.clear()
     assert fast == slow
     holds = {h for h, _, _ in fast.values()}
     assert holds == ({True} if edit is None else {True, False})
     assert len(fast) > 10 * 60 // 2
+
+
+@pytest.mark.parametrize("edit", ["thirds", "output"])
+def test_forms_with_fractional_coefficients_agree_with_binding(building, monkeypatch, edit):
+    """Coefficients over several denominators: the integer sums match binding's."""
+    net, payload = building
+    q = net.quotient()
+    cls = net.classes["room6"]
+    kept = cls.dynamics, cls.output_map
+    if edit == "thirds":   # each coefficient over 3, and u's over 21: lcm 21, not 1
+        (f,) = cls.dynamics
+        f = ("add", ("div", f, ("num", F(3))), ("mul", ("num", F(2, 7)), ("var", "u")))
+        object.__setattr__(cls, "dynamics", (f,))
+    else:                  # a coefficient without parameters, 3/4 (the (c, None) form)
+        object.__setattr__(cls, "output_map", (("mul", ("num", F(3, 4)), ("var", "T")),))
+    network._BOUND.clear()
+    try:
+        assert obligations._forms(cls, {})[2] == (21 if edit == "thirds" else 4)
+        fast = _all(payload, q)
+        monkeypatch.setattr(obligations, "_forms", lambda cls, cache: None)
+        assert fast == _all(payload, q)
+    finally:
+        object.__setattr__(cls, "dynamics", kept[0])
+        object.__setattr__(cls, "output_map", kept[1])
+        network._BOUND.clear()
+    dom = [v for k, (h, _, v) in fast.items() if k.startswith("gains_dominate_dynamics:room6")]
+    assert dom and all((v["kappa needs"] < v["kappa"]) == (edit == "thirds") for v in dom)
+    assert all((v["ell needs"] == F(3, 4)) == (edit == "output") for v in dom)
 
 
 def test_form_refuses_what_it_cannot_evaluate():
