@@ -24,7 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
-from itertools import chain
+from itertools import chain, groupby
+from operator import attrgetter
 
 from . import expr, interval, lyapunov
 from .controller import internal_box
@@ -394,18 +395,29 @@ def _sg_start(scc, lam, sigma):
     return [subject, lam, sigma, {}, 0, None]
 
 
-def _edge_gain(state, i, j, facts, quotient):
-    """Check (26) on one edge of an SCC; return a failing obligation or None."""
+def _target_gain(state, i, sources, facts, quotient):
+    """Check (26) on a target's edges inside its SCC; return a failing obligation or None.
+
+    γ_ij σ_j = a_i·(b_j σ_j) with a_i = ρ_w/(1-κ_i) and b_j = ℓ_j/ψ̲_j, so the
+    edges into i hold iff the source of largest b_j σ_j does: one product per
+    target, and that edge is also i's tightest.
+    """
     subject, lam, sigma, tight, _, least = state
-    (ci, _, _, gamma), aj = facts[_label(quotient.nodes[i])], facts[_label(quotient.nodes[j])][2]
-    if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
+    (ci, _, _, a), b = facts[_label(quotient.nodes[i])], {
+        j: facts[_label(quotient.nodes[j])][2] for j in sources}
+    if ci is None or None in b.values():   # (22) needs linear kappa, rho_w, psi_lower and ell
+        j = next(j for j in sources if ci is None or b[j] is None)
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
-    # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j; × 1 is common and costly
-    gamma = gamma if aj == 1 else gamma * aj
-    lhs, rhs = gamma if sigma[j] == 1 else gamma * sigma[j], lam if sigma[i] == 1 else lam * sigma[i]
-    state[4] += 1
+    top = None
+    for j in sources:   # × 1 is common and costly
+        bs = b[j] if sigma[j] == 1 else sigma[j] if b[j] == 1 else b[j] * sigma[j]
+        if top is None or bs > top[0]:
+            top = bs, j
+    j, gamma = top[1], a * b[top[1]]
+    lhs, rhs = a * top[0], lam if sigma[i] == 1 else lam * sigma[i]
+    state[4] += len(sources)
     if least is None or rhs - lhs < least:
         vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": lhs,
                 "lambda": lam, "sigma_i": sigma[i], "rhs": rhs}
@@ -551,13 +563,11 @@ def _obligations(params, quotient):
     for scc in claimed:
         if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
-    last = None
-    for e in quotient.edges:   # sorted by target, source: each pair once
-        if (e.target, e.source) == last:
-            continue
-        i, j = last = e.target, e.source
-        yield _compositional(i, j, inverses[j], params.nodes[i])
-        st = state.get(scc_of[i])
-        if isinstance(st, list) and scc_of[j] == scc_of[i]:
-            state[scc_of[i]] = _edge_gain(st, i, j, facts, quotient) or st
+    for i, into in groupby(quotient.edges, attrgetter("target")):   # sorted by target, source
+        sources = list(dict.fromkeys(e.source for e in into))          # each pair once
+        for j in sources:
+            yield _compositional(i, j, inverses[j], params.nodes[i])
+        st, inside = state.get(scc_of[i]), [j for j in sources if scc_of[j] == scc_of[i]]
+        if isinstance(st, list) and inside:
+            state[scc_of[i]] = _target_gain(st, i, inside, facts, quotient) or st
     yield from map(_sg_end, state.values())
