@@ -431,12 +431,13 @@ def _label(node):
     return node.label or node.base.name
 
 
-def _boxes(quotient, cache):
+def _boxes(quotient, cache, divides):
     """Return {class: W} as `interval.internal_boxes`, binding no table row.
 
     A parametric class proven by its forms needs only to know that W
-    exists (True): its derivatives do not depend on W. W is None where
-    an in-neighbour's output map is undefined on its state set.
+    exists (True): its derivatives do not depend on W, and without a
+    division in any class W exists. W is None where an in-neighbour's
+    output map is undefined on its state set.
     """
     out, ranges, plain = {}, {}, {}
 
@@ -454,6 +455,9 @@ def _boxes(quotient, cache):
     for name, node in quotient.nodes.items():
         c = _label(node)
         if c in out and out[c] is None:   # an in-neighbour's h is undefined on its state set
+            continue
+        if not divides and node.values and _forms(node.base, cache):   # W exists: h has no
+            out[c] = True                                               # division anywhere
             continue
         try:
             ivs = interval.slot_hulls(quotient, name, image)
@@ -531,10 +535,10 @@ def discharge(payload, quotient, params=None, more=(), offer=None):
 
 
 def _obligations(params, quotient):
-    facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {})
     classes = len({_label(n) for n in quotient.nodes.values()})
     bases = {n.base.name: n.base for n in quotient.nodes.values()}.values()
     divides, spans = any(_division(c.dynamics) or _division(c.output_map) for c in bases), {}
+    facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {}, divides)
     for node, p in params.nodes.items():
         nd = quotient.nodes[node]
         name = _label(nd)
