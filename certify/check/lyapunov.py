@@ -88,17 +88,26 @@ def read_proof(raw, key, cls, names, lyapunov):
                        for n, p in splits.items()}}
 
 
-def _needs(cls, b, c):
-    """Return the slope each gain needs for weights c and bounds b."""
-    def row(k, names):
-        return c[k] * sum(b[cls.states[k]][n] for n in names)
-    n = range(len(c))
-    return {"psi_lower": min(c), "psi_upper": max(c), "gamma_hat": max(c),
-            "kappa": max(c[k] * sum(b[cls.states[k]][x] / cj for x, cj in zip(cls.states, c))
-                         for k in n),
-            "rho_w": max(row(k, cls.internal) for k in n),
-            "rho_u": max(row(k, cls.inputs) for k in n),
-            "ell": max((sum(b[o].values()) for o in cls.outputs), default=Fraction(0))}
+def _needs(cls, b, c=None, d=1):
+    """Return the slope each gain needs for weights c (None: all 1) and bounds b / d.
+
+    V = max_k c_k |x_k - x'_k|: κ needs max_k c_k Σ_x b_kx / c_x, ρ_w and ρ_u
+    max_k c_k Σ b_kv over their variables, ℓ max_o Σ b_ov; with c None the
+    sums alone, so that integer bounds (a parametric row's) stay integers.
+    """
+    w = dict(zip(cls.states, c)) if c else None
+
+    def most(rows, names, kappa=False):
+        def total(k):
+            if w is None:
+                return sum(b[k].get(n, 0) for n in names)
+            return w.get(k, 1) * sum(b[k].get(n, 0) / (w[n] if kappa else 1) for n in names)
+        return Fraction(max(map(total, rows), default=0), d)
+    ones = c or (Fraction(1),)
+    return {"psi_lower": min(ones), "psi_upper": max(ones), "gamma_hat": max(ones),
+            "kappa": most(cls.states, cls.states, True), "rho_w": most(cls.states, cls.internal),
+            "rho_u": most(cls.states, cls.inputs),
+            "ell": most(cls.outputs, cls.states + cls.inputs + cls.internal)}
 
 
 def prove(cls, coef, W, needs=None, name=None):
@@ -136,10 +145,9 @@ def prove(cls, coef, W, needs=None, name=None):
                    "state set")]
     if lyap["kind"] == "auto":
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
-    c = lyap.get("weights") or (Fraction(1),) * len(cls.states)
     try:
         needs = needs or _needs(cls, interval.lipschitz(cls, W, (cls.proof or {}).get("splits")),
-                                c)
+                                lyap.get("weights"))
     except SpecError as err:
         return [ob(False, err.message)]
     have = {g: getattr(coef, g) for g in needs}

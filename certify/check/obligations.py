@@ -263,15 +263,8 @@ def _facts(node, W, classes, cache):
             None, bad
     needs = None   # a parametric class's: sums of its |coefficients|, integers over lcm·d
     if forms and W is not None:   # W: True, or the box
-        size = {x: {v: abs(_scaled(t, nums, d, forms[2])) for v, t in f.items()}
-                for x, f in forms[0]}
-
-        def most(rows, names):   # V = max|x_k - x'_k|: weights 1, so (16)-(18) need sums
-            return Fraction(max((sum(size[k].get(v, 0) for v in names) for k in rows),
-                                default=0), forms[2] * d)
-        needs = dict.fromkeys(("psi_lower", "psi_upper", "gamma_hat"), Fraction(1))
-        needs.update(kappa=most(cls.states, cls.states), rho_w=most(cls.states, cls.internal),
-                     rho_u=most(cls.states, cls.inputs), ell=most(cls.outputs, cls.states))
+        needs = lyapunov._needs(cls, {x: {v: abs(_scaled(t, nums, d, forms[2])) for v, t in
+                                          f.items()} for x, f in forms[0]}, None, forms[2] * d)
     proof = lyapunov.prove(cls, coef, W, needs, name)
     return obs + [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa), *proof,
                   _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0

@@ -6,7 +6,6 @@ absolute values) and the node's label; the comparison of each gain with
 the slope it needs is then the one `prove` makes for every ∞-norm class.
 """
 
-from fractions import Fraction as F
 from pathlib import Path
 
 import pytest
@@ -28,7 +27,7 @@ def odd():
 
 def test_given_needs_are_the_ones_compared(odd):
     cls, coef, W = odd
-    needs = lyapunov._needs(cls, interval.lipschitz(cls, W), (F(1),) * len(cls.states))
+    needs = lyapunov._needs(cls, interval.lipschitz(cls, W))
     (own,), (given,) = lyapunov.prove(cls, coef, W), lyapunov.prove(cls, coef, W, needs)
     assert own.holds is True and given == own
     doubled = {g: 2 * v for g, v in needs.items()}
