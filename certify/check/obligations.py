@@ -196,11 +196,12 @@ def _form(t, names, params):
     return out
 
 
-def _coefficient(form, nums, d):
-    """Return Σ c·p over one common denominator: integers, one Fraction."""
-    e, terms = form
-    return e if terms is None else \
-        Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
+def _row(forms, values):
+    """Return a table row's Coefficients, its parameters as integers and their denominator."""
+    d = math.lcm(*(v.denominator for v in values))
+    nums, e = [v.numerator * (d // v.denominator) for v in values], forms[2]
+    return Coefficients(*(Fraction(_scaled(forms[1][g], nums, d, e), e * d)
+                          for g in GAIN_NAMES)), nums, d
 
 
 def _scaled(form, nums, d, lcm):
@@ -235,8 +236,8 @@ def _make_forms(cls):
                 (None if p is None else par.index(p), int(c * e)) for p, c in t])
             for v, t in out.items() if v}   # (c, None): a coefficient without parameters
     rows, gains = [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
-    return rows, gains, math.lcm(*(e if t else e.denominator for _, f in rows
-                                   for e, t in f.values()))   # a denominator for them all
+    return rows, gains, math.lcm(*(e if t else e.denominator for e, t in chain(
+        gains.values(), *(f.values() for _, f in rows))))   # a denominator for them all
 
 
 def _facts(node, W, classes, cache):
@@ -250,9 +251,7 @@ def _facts(node, W, classes, cache):
     name, cls = node.label or node.base.name, node.base
     forms = node.values and _forms(cls, cache)
     if forms:
-        d = math.lcm(*(v.denominator for v in node.values))
-        nums = [v.numerator * (d // v.denominator) for v in node.values]
-        coef, bad = Coefficients(*(_coefficient(forms[1][g], nums, d) for g in GAIN_NAMES)), None
+        (coef, nums, d), bad = _row(forms, node.values), None
     else:
         cls = node.cls
         coef, bad = coefficients(cls)

@@ -9,7 +9,6 @@ kernel's own `Coefficients`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -19,7 +18,7 @@ from ..errors import DesignError
 from ..check.gains import Coefficients, coefficients
 from ..check.lyapunov import prove
 from ..check.network import GAIN_NAMES, INF_NORM, Quotient
-from ..check.obligations import _coefficient, _forms
+from ..check.obligations import _forms, _row
 from ..spec import to_text
 from .boxes import internal_box, internal_boxes
 
@@ -208,9 +207,7 @@ def node_gains(node, cache):
     forms = node.values and _forms(node.base, cache)
     if not forms:
         return linear_gains(node.cls)
-    d = math.lcm(*(v.denominator for v in node.values))
-    nums = [v.numerator * (d // v.denominator) for v in node.values]
-    return Coefficients(**{g: _coefficient(forms[1][g], nums, d) for g in GAIN_NAMES})
+    return _row(forms, node.values)[0]
 
 
 _GAIN_KINDS = ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics")
