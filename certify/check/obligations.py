@@ -340,12 +340,17 @@ def _grid_span(node, nd, p, quotient, divides, spans):
                **{f"phi {j}": v for j, v in p["phi"].items()})
 
 
+def _mul(a, b):
+    """Return a·b, skipping the Fraction product when a factor is 1 (common, and costly)."""
+    return b if a == 1 else a if b == 1 else a * b
+
+
 def _quantization(node, coef, p):
     vp, vt, eu, ex, exm = (p[k] for k in ("varpi", "vartheta", "eta_u", "eta_x", "eta_x_max"))
     if vt < 0:   # rho_w is defined on r >= 0
         return _ob("quantization", node, False, vartheta=vt)
-    k, rw, ru = coef.kappa * vp, coef.rho_w * vt, coef.rho_u * eu
-    g, gmax, rhs = coef.gamma_hat * ex, coef.gamma_hat * exm, vp - k - rw - ru
+    k, rw, ru = _mul(coef.kappa, vp), _mul(coef.rho_w, vt), _mul(coef.rho_u, eu)
+    g, gmax, rhs = _mul(coef.gamma_hat, ex), _mul(coef.gamma_hat, exm), vp - k - rw - ru
     return _ob("quantization", node, g <= rhs and gmax <= rhs, gamma_hat=g, rhs=rhs, varpi=vp,
                kappa=k, rho_w=rw, rho_u=ru, eta_x_max=exm, gamma_hat_max=gmax)
 
@@ -403,12 +408,12 @@ def _target_gain(state, i, sources, facts, quotient):
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
     top = None
-    for j in sources:   # × 1 is common and costly
-        bs = b[j] if sigma[j] == 1 else sigma[j] if b[j] == 1 else b[j] * sigma[j]
+    for j in sources:
+        bs = _mul(b[j], sigma[j])
         if top is None or bs > top[0]:
             top = bs, j
-    j, gamma = top[1], a * b[top[1]]
-    lhs, rhs = a * top[0], lam if sigma[i] == 1 else lam * sigma[i]
+    j, gamma = top[1], _mul(a, b[top[1]])
+    lhs, rhs = _mul(a, top[0]), _mul(lam, sigma[i])
     state[4] += len(sources)
     if least is None or rhs - lhs < least:
         vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": lhs,
