@@ -407,13 +407,9 @@ def _target_gain(state, i, sources, facts, quotient):
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
-    top = None
-    for j in sources:
-        bs = _mul(b[j], sigma[j])
-        if top is None or bs > top[0]:
-            top = bs, j
-    j, gamma = top[1], _mul(a, b[top[1]])
-    lhs, rhs = _mul(a, top[0]), _mul(lam, sigma[i])
+    j = max(sources, key=lambda j: _mul(b[j], sigma[j]))   # the first of the largest
+    gamma = _mul(a, b[j])
+    lhs, rhs = _mul(gamma, sigma[j]), _mul(lam, sigma[i])
     state[4] += len(sources)
     if least is None or rhs - lhs < least:
         vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": lhs,
