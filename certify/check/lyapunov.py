@@ -88,20 +88,29 @@ def read_proof(raw, key, cls, names, lyapunov):
                        for n, p in splits.items()}}
 
 
-def _needs(cls, b, c):
-    """Return the slope each gain needs for weights c and bounds b."""
-    def row(k, names):
-        return c[k] * sum(b[cls.states[k]][n] for n in names)
-    n = range(len(c))
-    return {"psi_lower": min(c), "psi_upper": max(c), "gamma_hat": max(c),
-            "kappa": max(c[k] * sum(b[cls.states[k]][x] / cj for x, cj in zip(cls.states, c))
-                         for k in n),
-            "rho_w": max(row(k, cls.internal) for k in n),
-            "rho_u": max(row(k, cls.inputs) for k in n),
-            "ell": max((sum(b[o].values()) for o in cls.outputs), default=Fraction(0))}
+def _needs(cls, b, c=None, d=1):
+    """Return the slope each gain needs for weights c (None: all 1) and bounds b / d.
+
+    V = max_k c_k |x_k - x'_k|: κ needs max_k c_k Σ_x b_kx / c_x, ρ_w and ρ_u
+    max_k c_k Σ b_kv over their variables, ℓ max_o Σ b_ov; with c None the
+    sums alone, so that integer bounds (a parametric row's) stay integers.
+    """
+    w = dict(zip(cls.states, c)) if c else None
+
+    def most(rows, names, kappa=False):
+        def total(k):
+            if w is None:
+                return sum(b[k].get(n, 0) for n in names)
+            return w.get(k, 1) * sum(b[k].get(n, 0) / (w[n] if kappa else 1) for n in names)
+        return Fraction(max(map(total, rows), default=0), d)
+    ones = c or (Fraction(1),)
+    return {"psi_lower": min(ones), "psi_upper": max(ones), "gamma_hat": max(ones),
+            "kappa": most(cls.states, cls.states, True), "rho_w": most(cls.states, cls.internal),
+            "rho_u": most(cls.states, cls.inputs),
+            "ell": most(cls.outputs, cls.states + cls.inputs + cls.internal)}
 
 
-def prove(cls, coef, W, b=None, name=None):
+def prove(cls, coef, W, needs=None, name=None):
     """Prove (16)–(18) for a class's V and gains, or say why not.
 
     Parameters
@@ -110,11 +119,11 @@ def prove(cls, coef, W, b=None, name=None):
     coef : certify.check.gains.Coefficients
     W : tuple of (Fraction, Fraction)
         The class's internal-input box (`interval.internal_box`).
-    b : dict, optional
-        For the ∞-norm kinds, bounds on |∂f/∂z| and |∂h/∂x| (state or
-        output -> variable -> bound) already proven by the caller (a
-        parametric class's coefficients); else `interval.lipschitz`
-        proves them on the cover.
+    needs : dict, optional
+        For V the ∞-norm, the slope each gain needs, from bounds on
+        |∂f/∂z| and |∂h/∂x| already proven by the caller (a parametric
+        class's coefficients); else `interval.lipschitz` proves the bounds
+        on the cover.
     name : str, optional
         The obligation's subject, if not ``cls.name`` (a table node's label).
 
@@ -136,12 +145,11 @@ def prove(cls, coef, W, b=None, name=None):
                    "state set")]
     if lyap["kind"] == "auto":
         return [ob(False, "lyapunov kind auto is for specs; a certificate names the kind")]
-    c = lyap.get("weights") or (Fraction(1),) * len(cls.states)
     try:
-        b = b or interval.lipschitz(cls, W, (cls.proof or {}).get("splits"))
+        needs = needs or _needs(cls, interval.lipschitz(cls, W, (cls.proof or {}).get("splits")),
+                                lyap.get("weights"))
     except SpecError as err:
         return [ob(False, err.message)]
-    needs = _needs(cls, b, c)
     have = {g: getattr(coef, g) for g in needs}
     bad = [g for g, v in needs.items() if (have[g] > v if g == "psi_lower" else have[g] < v)]
     return [ob(not bad, **have, **{f"{g} needs": v for g, v in needs.items()})]

@@ -24,7 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
-from itertools import chain
+from itertools import chain, groupby
+from operator import attrgetter
 
 from . import expr, interval, lyapunov
 from .controller import internal_box
@@ -195,11 +196,19 @@ def _form(t, names, params):
     return out
 
 
-def _coefficient(form, nums, d):
-    """Return Σ c·p over one common denominator: integers, one Fraction."""
+def _row(forms, values):
+    """Return a table row's Coefficients, its parameters as integers and their denominator."""
+    d = math.lcm(*(v.denominator for v in values))
+    nums, e = [v.numerator * (d // v.denominator) for v in values], forms[2]
+    return Coefficients(*(Fraction(_scaled(forms[1][g], nums, d, e), e * d)
+                          for g in GAIN_NAMES)), nums, d
+
+
+def _scaled(form, nums, d, lcm):
+    """Return a form's value times lcm·d, an integer (lcm: a multiple of its e)."""
     e, terms = form
-    return e if terms is None else \
-        Fraction(sum(c * (d if i is None else nums[i]) for i, c in terms), e * d)
+    return int(e * lcm * d) if terms is None else \
+        lcm // e * sum(c * (d if i is None else nums[i]) for i, c in terms)
 
 
 def _forms(cls, cache):
@@ -226,7 +235,9 @@ def _make_forms(cls):
             e := math.lcm(*(c.denominator for _, c in t)), [
                 (None if p is None else par.index(p), int(c * e)) for p, c in t])
             for v, t in out.items() if v}   # (c, None): a coefficient without parameters
-    return [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
+    rows, gains = [(x, group(f)) for x, f in rows], {g: group(f)["r"] for g, f in gains.items()}
+    return rows, gains, math.lcm(*(e if t else e.denominator for e, t in chain(
+        gains.values(), *(f.values() for _, f in rows))))   # a denominator for them all
 
 
 def _facts(node, W, classes, cache):
@@ -240,9 +251,7 @@ def _facts(node, W, classes, cache):
     name, cls = node.label or node.base.name, node.base
     forms = node.values and _forms(cls, cache)
     if forms:
-        d = math.lcm(*(v.denominator for v in node.values))
-        nums = [v.numerator * (d // v.denominator) for v in node.values]
-        coef, bad = Coefficients(*(_coefficient(forms[1][g], nums, d) for g in GAIN_NAMES)), None
+        (coef, nums, d), bad = _row(forms, node.values), None
     else:
         cls = node.cls
         coef, bad = coefficients(cls)
@@ -251,12 +260,11 @@ def _facts(node, W, classes, cache):
         return obs + [_ob(k, name, False, NOT_LINEAR, gain=bad)
                       for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")], \
             None, bad
-    b = None   # a parametric class's derivative bounds: its coefficients, exactly
+    needs = None   # a parametric class's: sums of its |coefficients|, integers over lcm·d
     if forms and W is not None:   # W: True, or the box
-        b = {x: dict.fromkeys(cls.states + cls.inputs + cls.internal, _ZERO) for x, _ in forms[0]}
-        for x, f in forms[0]:
-            b[x].update((v, abs(_coefficient(t, nums, d))) for v, t in f.items())
-    proof = lyapunov.prove(cls, coef, W, b, name)
+        needs = lyapunov._needs(cls, {x: {v: abs(_scaled(t, nums, d, forms[2])) for v, t in
+                                          f.items()} for x, f in forms[0]}, None, forms[2] * d)
+    proof = lyapunov.prove(cls, coef, W, needs, name)
     return obs + [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa), *proof,
                   _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
                       and coef.psi_upper > 0, psi_lower=coef.psi_lower, ell=coef.ell,
@@ -319,22 +327,30 @@ def state_span(cls):
     return min(hi - lo for lo, hi in cls.state_set)
 
 
-def _grid_span(node, nd, p, quotient):
-    if why := undefined(nd, quotient):   # the symbolic model needs f on every cell of X
+def _grid_span(node, nd, p, quotient, divides, spans):
+    """Check the grids fit X and U; `spans` caches them per class (sets bind no parameter)."""
+    if divides and (why := undefined(nd, quotient)):   # the model needs f on every cell of X
         return _ob("grid_span", node, False, why)
-    ex, eu, sx, su = p["eta_x"], p["eta_u"], state_span(nd.base), min(
-        (hi - lo for lo, hi in interval.input_hull(nd.base)), default=_ZERO)
+    if nd.base.name not in spans:
+        spans[nd.base.name] = state_span(nd.base), min(
+            (hi - lo for lo, hi in interval.input_hull(nd.base)), default=_ZERO)
+    ex, eu, (sx, su) = p["eta_x"], p["eta_u"], spans[nd.base.name]
     ok = 0 < ex <= sx and 0 <= eu <= su and all(v >= 0 for v in p["phi"].values())
     return _ob("grid_span", node, ok, eta_x=ex, span_x=sx, eta_u=eu, span_u=su,
                **{f"phi {j}": v for j, v in p["phi"].items()})
+
+
+def _mul(a, b):
+    """Return a·b, skipping the Fraction product when a factor is 1 (common, and costly)."""
+    return b if a == 1 else a if b == 1 else a * b
 
 
 def _quantization(node, coef, p):
     vp, vt, eu, ex, exm = (p[k] for k in ("varpi", "vartheta", "eta_u", "eta_x", "eta_x_max"))
     if vt < 0:   # rho_w is defined on r >= 0
         return _ob("quantization", node, False, vartheta=vt)
-    k, rw, ru = coef.kappa * vp, coef.rho_w * vt, coef.rho_u * eu
-    g, gmax, rhs = coef.gamma_hat * ex, coef.gamma_hat * exm, vp - k - rw - ru
+    k, rw, ru = _mul(coef.kappa, vp), _mul(coef.rho_w, vt), _mul(coef.rho_u, eu)
+    g, gmax, rhs = _mul(coef.gamma_hat, ex), _mul(coef.gamma_hat, exm), vp - k - rw - ru
     return _ob("quantization", node, g <= rhs and gmax <= rhs, gamma_hat=g, rhs=rhs, varpi=vp,
                kappa=k, rho_w=rw, rho_u=ru, eta_x_max=exm, gamma_hat_max=gmax)
 
@@ -344,8 +360,9 @@ def _compositional(target, source, inverse, pi):
     if inverse is None:
         return _ob("compositional", subject, False, NOT_LINEAR, node=source)
     phi, vt = pi["phi"][source], pi["vartheta"]
-    return _ob("compositional", subject, inverse + phi <= vt, alpha_inv=inverse, phi=phi,
-               lhs=inverse + phi, vartheta=vt)
+    lhs = inverse + phi if phi else inverse   # φ_ij = 0 in most designs: no Fraction sum
+    return _ob("compositional", subject, lhs <= vt, alpha_inv=inverse, phi=phi, lhs=lhs,
+               vartheta=vt)
 
 
 def _accuracy(alphas, params):
@@ -375,18 +392,25 @@ def _sg_start(scc, lam, sigma):
     return [subject, lam, sigma, {}, 0, None]
 
 
-def _edge_gain(state, i, j, facts, quotient):
-    """Check (26) on one edge of an SCC; return a failing obligation or None."""
+def _target_gain(state, i, sources, facts, quotient):
+    """Check (26) on a target's edges inside its SCC; return a failing obligation or None.
+
+    γ_ij σ_j = a_i·(b_j σ_j) with a_i = ρ_w/(1-κ_i) and b_j = ℓ_j/ψ̲_j, so the
+    edges into i hold iff the source of largest b_j σ_j does: one product per
+    target, and that edge is also i's tightest.
+    """
     subject, lam, sigma, tight, _, least = state
-    (ci, _, _, gamma), aj = facts[_label(quotient.nodes[i])], facts[_label(quotient.nodes[j])][2]
-    if ci is None or aj is None:   # (22) needs linear kappa, rho_w, psi_lower and ell
+    (ci, _, _, a), b = facts[_label(quotient.nodes[i])], {
+        j: facts[_label(quotient.nodes[j])][2] for j in sources}
+    if ci is None or None in b.values():   # (22) needs linear kappa, rho_w, psi_lower and ell
+        j = next(j for j in sources if ci is None or b[j] is None)
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:
         return _ob("small_gain", subject, False, node=i, kappa=ci.kappa)
-    # γ_ij = ρ_w/((1-κ_i)·α̲_j) and α̲_j = r/alpha_inv_j; × 1 is common and costly
-    gamma = gamma if aj == 1 else gamma * aj
-    lhs, rhs = gamma if sigma[j] == 1 else gamma * sigma[j], lam if sigma[i] == 1 else lam * sigma[i]
-    state[4] += 1
+    j = max(sources, key=lambda j: _mul(b[j], sigma[j]))   # the first of the largest
+    gamma = _mul(a, b[j])
+    lhs, rhs = _mul(gamma, sigma[j]), _mul(lam, sigma[i])
+    state[4] += len(sources)
     if least is None or rhs - lhs < least:
         vals = {"edge": f"{i}<-{j}", "gamma": gamma, "sigma_j": sigma[j], "lhs": lhs,
                 "lambda": lam, "sigma_i": sigma[i], "rhs": rhs}
@@ -400,12 +424,13 @@ def _label(node):
     return node.label or node.base.name
 
 
-def _boxes(quotient, cache):
+def _boxes(quotient, cache, divides):
     """Return {class: W} as `interval.internal_boxes`, binding no table row.
 
     A parametric class proven by its forms needs only to know that W
-    exists (True): its derivatives do not depend on W. W is None where
-    an in-neighbour's output map is undefined on its state set.
+    exists (True): its derivatives do not depend on W, and without a
+    division in any class W exists. W is None where an in-neighbour's
+    output map is undefined on its state set.
     """
     out, ranges, plain = {}, {}, {}
 
@@ -423,6 +448,9 @@ def _boxes(quotient, cache):
     for name, node in quotient.nodes.items():
         c = _label(node)
         if c in out and out[c] is None:   # an in-neighbour's h is undefined on its state set
+            continue
+        if not divides and node.values and _forms(node.base, cache):   # W exists: h has no
+            out[c] = True                                               # division anywhere
             continue
         try:
             ivs = interval.slot_hulls(quotient, name, image)
@@ -500,8 +528,10 @@ def discharge(payload, quotient, params=None, more=(), offer=None):
 
 
 def _obligations(params, quotient):
-    facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {})
     classes = len({_label(n) for n in quotient.nodes.values()})
+    bases = {n.base.name: n.base for n in quotient.nodes.values()}.values()
+    divides, spans = any(_division(c.dynamics) or _division(c.output_map) for c in bases), {}
+    facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {}, divides)
     for node, p in params.nodes.items():
         nd = quotient.nodes[node]
         name = _label(nd)
@@ -512,7 +542,7 @@ def _obligations(params, quotient):
                            coef and coef.kappa < 1 and coef.rho_w / (1 - coef.kappa))
         coef, bad, aj = facts[name][:3]
         inverses[node] = None if aj is None else aj * p["varpi"]   # α̲⁻¹(ϖ_j) of each source j
-        yield _grid_span(node, nd, p, quotient)
+        yield _grid_span(node, nd, p, quotient, divides, spans)
         yield _quantization(node, coef, p) if coef else \
             _ob("quantization", node, False, NOT_LINEAR, gain=bad)
         yield _ob("uniform_varpi", node, 0 < p["varpi"] <= params.precision,
@@ -530,13 +560,11 @@ def _obligations(params, quotient):
     for scc in claimed:
         if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
-    last = None
-    for e in quotient.edges:   # sorted by target, source: each pair once
-        if (e.target, e.source) == last:
-            continue
-        i, j = last = e.target, e.source
-        yield _compositional(i, j, inverses[j], params.nodes[i])
-        st = state.get(scc_of[i])
-        if isinstance(st, list) and scc_of[j] == scc_of[i]:
-            state[scc_of[i]] = _edge_gain(st, i, j, facts, quotient) or st
+    for i, into in groupby(quotient.edges, attrgetter("target")):   # sorted by target, source
+        sources = list(dict.fromkeys(e.source for e in into))          # each pair once
+        for j in sources:
+            yield _compositional(i, j, inverses[j], params.nodes[i])
+        st, inside = state.get(scc_of[i]), [j for j in sources if scc_of[j] == scc_of[i]]
+        if isinstance(st, list) and inside:
+            state[scc_of[i]] = _target_gain(st, i, inside, facts, quotient) or st
     yield from map(_sg_end, state.values())
