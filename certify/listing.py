@@ -9,6 +9,8 @@ choice is for a human reader and decides nothing.
 
 from __future__ import annotations
 
+from operator import itemgetter
+
 __all__ = ["SLACK", "TIGHT", "Tightest"]
 
 # kind -> (a, b): an obligation that holds has slack values[a] - values[b] >= 0
@@ -16,10 +18,7 @@ SLACK = {"kappa_below_id": None, "grid_span": ("span_x", "eta_x"),
          "quantization": ("rhs", "gamma_hat_max"), "compositional": ("vartheta", "lhs"),
          "uniform_varpi": ("varpi", "varpi_i"), "small_gain": ("rhs", "lhs")}
 TIGHT = 100   # per kind, how many of the tightest that hold are listed
-
-
-def _key(entry):
-    return entry[0] is None, entry[0] or 0, entry[1]
+_FIRST = itemgetter(0)
 
 
 class Tightest:
@@ -33,17 +32,19 @@ class Tightest:
         self.tight, self._near, self._cut = tight, {}, {}
 
     def offer(self, o):
-        """See one obligation that holds."""
+        """See one obligation that holds (called for millions: one key, one comparison)."""
         ab = SLACK.get(o.kind)
-        entry = (o.values[ab[0]] - o.values[ab[1]] if ab and ab[0] in o.values else None, o.id, o)
+        slack = o.values[ab[0]] - o.values[ab[1]] if ab and ab[0] in o.values else None
+        key, cut = (slack is None, slack or 0, o.id), self._cut.get(o.kind)
+        if cut is not None and key >= cut:
+            return
         near = self._near.setdefault(o.kind, [])
-        if o.kind not in self._cut or _key(entry) < self._cut[o.kind]:
-            near.append(entry)
-        if len(near) >= 2 * self.tight:   # keep the smallest: few sorts, one test each
-            near.sort(key=_key)
+        near.append((key, o))
+        if len(near) >= 2 * self.tight:   # keep the smallest: few sorts
+            near.sort(key=_FIRST)
             del near[self.tight:]
-            self._cut[o.kind] = _key(near[-1])
+            self._cut[o.kind] = near[-1][0]
 
     def chosen(self):
         """Return the obligations kept, per kind the tightest first."""
-        return [e[2] for near in self._near.values() for e in sorted(near, key=_key)[:self.tight]]
+        return [o for near in self._near.values() for _, o in sorted(near, key=_FIRST)[:self.tight]]
