@@ -149,8 +149,9 @@ def test_downstream_first_and_algorithm1():
     assert d.varpi[0] == 1                      # a: σ = 1 and the whole precision
     # only upstream b: min(α̲⁻¹_b ϖ, λ (1 - κ) ϖ_a / ρ_w) = min(3, 1/2 · 1/2 / (1/4))
     assert d.vartheta[0] == 1
-    # b's share: ϖ_b <= ϑ_a / α̲⁻¹_b = 1/3, rounded down to 40 bits
-    assert 0 < F(1, 3) - d.varpi[1] < F(1, 2 ** 38)
+    # b's share: ϖ_b <= ϑ_a / α̲⁻¹_b = 1/3, rounded down to ROUND_BITS bits
+    assert 0 < F(1, 3) - d.varpi[1] < F(1, 2 ** (sparse.ROUND_BITS - 1))
+    assert d.varpi[1].denominator == 2 ** (sparse.ROUND_BITS + 2)
     assert c["b"].alpha_inv * d.varpi[1] <= d.vartheta[0]
 
 

@@ -18,7 +18,10 @@ hundred quotient nodes. Here every step is a pass over the edges:
    every edge in Python integers (cross-multiplied, no Fraction objects);
 5. Algorithm 1 in one pass over the SCCs, downstream first, in exact
    rationals, each SCC's share r rounded down to 40 significant bits so
-   denominators stay bounded along chains of SCCs.
+   denominators stay bounded along chains of SCCs; then ϖ_i rounded down,
+   ϑ_i up and η^x_i down to dyadic rationals of `ROUND_BITS` significant
+   bits (more when λ_k is close to 1, `_bits`): (13), (14) and (19) still
+   hold exactly, and the numbers the kernel multiplies stay small.
 
 Floats only steer the search: the verdict is the integer proof of (26),
 and the kernel rechecks everything a certificate carries.
@@ -34,11 +37,12 @@ import numpy as np
 
 from ..errors import DesignError
 
-__all__ = ["SparseDesign", "design_sparse", "MARGIN", "SIGMA_DENOMINATOR"]
+__all__ = ["SparseDesign", "design_sparse", "MARGIN", "SIGMA_DENOMINATOR", "ROUND_BITS"]
 
 MARGIN = 1e-6                 # λ_k = r(Γ_k)·(1 + MARGIN), rounded up
 SIGMA_DENOMINATOR = 2 ** 30   # σ_i = m_i / 2^30
 _SHARE_BITS = 40              # significant bits of each SCC's share r
+ROUND_BITS = 20               # least significant bits of ϖ_i, ϑ_i and η^x_i (`_bits`)
 _DUMMY = -60.0                # log-gain of the stand-in loop of a node with no positive in-edge
 _TOL = 1e-11                  # float tolerance of Howard's improvement tests
 _MAX_ROUNDS = 1000
@@ -396,7 +400,8 @@ def design_sparse(nodes, edges, coefficients, *, precision=None, eta_u=None):
     _prove(nodes, lab, lam, sigma_num, a, b, itgt, isrc)
     sigma = tuple(Fraction(m, SIGMA_DENOMINATOR) for m in sigma_num)
     params = (None,) * 4 if precision is None else _algorithm1(
-        nodes, lab, order, lam, sigma, coefficients, tgt, src, Fraction(precision), eta_u or {})
+        nodes, lab, order, lam, sigma_num, coefficients, tgt, src, Fraction(precision),
+        eta_u or {})
     return SparseDesign(nodes, lab, tuple(order), lam, sigma, *params, rounds, sweeps)
 
 
@@ -425,8 +430,42 @@ def _prove(nodes, lab, lam, m, a, b, itgt, isrc):
                               equation="(26)", fix="use --method dense, or report this network")
 
 
-def _algorithm1(nodes, lab, order, lam, sigma, coefficients, tgt, src, precision, eta_u):
-    """Run Algorithm 1 in one pass over the SCCs, downstream first."""
+def _bits(lam):
+    """Return the significant bits of ϖ_i, ϑ_i and η^x_i in an SCC of λ_k.
+
+    Rounding ϖ_i down and ϑ_i up, each by a relative 2^(1-bits) at most,
+    costs (19) at most (1 + λ)·2^(1-bits)·(1-κ_i)ϖ_i of the slack
+    (1 - λ)(1-κ_i)ϖ_i that (26) leaves it: the bits keep 63/64 of that.
+    """
+    need = math.ceil(64 * (1 + lam) / (1 - lam))   # 2^(bits-1) >= need
+    return max(ROUND_BITS, 1 + (need - 1).bit_length())
+
+
+def _floor(num, den, bits):
+    """Return a dyadic Fraction <= num/den > 0, of `bits` significant bits."""
+    e = bits - num.bit_length() + den.bit_length()
+    return Fraction((num << e) // den, 1 << e) if e >= 0 else Fraction(num // (den << -e) << -e)
+
+
+def _ceil(num, den, bits):
+    """Return a dyadic Fraction >= num/den >= 0, of `bits` significant bits."""
+    if num == 0:
+        return Fraction(0)
+    e = bits - num.bit_length() + den.bit_length()
+    return Fraction(-(-(num << e) // den), 1 << e) if e >= 0 else \
+        Fraction(-(-num // (den << -e)) << -e)
+
+
+def _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src, precision, eta_u,
+                rounded=True):
+    """Run Algorithm 1 in one pass over the SCCs, downstream first.
+
+    With `rounded`, each ϖ_i is rounded down, each ϑ_i up and each η^x_i
+    down to a dyadic rational of `_bits` significant bits: every
+    inequality Algorithm 1 establishes, (13), (14) and (19), still holds
+    exactly, and the kernel's arithmetic on them stays small. If (19)
+    then leaves no room at a node (a tight η^u), it runs again unrounded.
+    """
     if precision <= 0:
         raise DesignError("the precision ϖ must be positive", key="--precision",
                           value=precision, equation="(13)", fix="e.g. --precision 4/5")
@@ -438,20 +477,21 @@ def _algorithm1(nodes, lab, order, lam, sigma, coefficients, tgt, src, precision
     lstart = np.searchsorted(lab[by_lab], np.arange(len(order) + 1)).tolist()
     members = by_lab.tolist()
     # in-edges by target (edges arrive sorted by target) and out-edges by source
-    tl, sl = tgt.tolist(), src.tolist()
+    sl = src.tolist()
     istart = np.searchsorted(tgt, np.arange(n + 1)).tolist()
     by_src = np.argsort(src, kind="stable")
     ostart = np.searchsorted(src[by_src], np.arange(n + 1)).tolist()
     outs = tgt[by_src].tolist()
-    varpi, vartheta = [None] * n, [None] * n
+    varpi, vartheta, bits = [None] * n, [None] * n, [None] * n
+    inv = [None] * n          # α̲⁻¹_j ϖ_j as (numerator, denominator), not reduced
     zero = Fraction(0)
     for k in order:
         mem = members[lstart[k]:lstart[k + 1]]
-        r = precision / max(sigma[i] for i in mem)
+        r = precision * SIGMA_DENOMINATOR / max(sigma_num[i] for i in mem)
         for j in mem:   # j here feeds i downstream: ϖ_j ≤ α̲_j ϑ_i (φ_ij = 0)
             for i in outs[ostart[j]:ostart[j + 1]]:
                 if labs[i] != k:
-                    bound = vartheta[i] / (ainv[j] * sigma[j])
+                    bound = vartheta[i] / (ainv[j] * Fraction(sigma_num[j], SIGMA_DENOMINATOR))
                     if bound < r:
                         r = bound
         if r <= 0:
@@ -459,18 +499,29 @@ def _algorithm1(nodes, lab, order, lam, sigma, coefficients, tgt, src, precision
                               key=str(nodes[mem[0]]), equation="(29)",
                               fix="raise --precision")
         r = _round_down(r)
-        for i in mem:
-            varpi[i] = sigma[i] * r
+        b = _bits(lam[k]) if rounded else None
+        rn, rd = r.numerator, r.denominator * SIGMA_DENOMINATOR
+        for i in mem:   # ϖ_i = σ_i r, rounded down
+            varpi[i] = _floor(sigma_num[i] * rn, rd, b) if b else \
+                Fraction(sigma_num[i] * rn, rd)
+            bits[i] = b
+            inv[i] = (ainv[i].numerator * varpi[i].numerator,
+                      ainv[i].denominator * varpi[i].denominator)
         for i in mem:
             srcs = sl[istart[i]:istart[i + 1]]
             inside = [j for j in srcs if labs[j] == k]
-            if inside:
-                vartheta[i] = max(ainv[j] * varpi[j] for j in inside)
+            if inside:   # the largest α̲⁻¹_j ϖ_j, compared cross-multiplied
+                top = inv[inside[0]]
+                for j in inside[1:]:
+                    if inv[j][0] * top[1] > top[0] * inv[j][1]:
+                        top = inv[j]
+                vartheta[i] = _ceil(*top, b) if b else Fraction(*top)
             elif srcs:
                 need = max(ainv[j] for j in srcs) * precision
                 g = coef[i]
-                vartheta[i] = need if g.rho_w == 0 else min(
+                v = need if g.rho_w == 0 else min(
                     need, lam[k] * (1 - g.kappa) * varpi[i] / g.rho_w)
+                vartheta[i] = _ceil(v.numerator, v.denominator, b) if b else v
             else:
                 vartheta[i] = zero
     etau = tuple(Fraction(eta_u.get(v, 0)) for v in nodes)
@@ -478,8 +529,12 @@ def _algorithm1(nodes, lab, order, lam, sigma, coefficients, tgt, src, precision
     for i, g in enumerate(coef):
         slack = (1 - g.kappa) * varpi[i] - g.rho_w * vartheta[i] - g.rho_u * etau[i]
         if slack <= 0:
+            if rounded:
+                return _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src,
+                                   precision, eta_u, rounded=False)
             raise DesignError(f"(19) leaves no room for a state grid at {nodes[i]}: "
                               f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {slack}", key=str(nodes[i]),
                               value=slack, equation="(19)", fix="lower --eta-u")
-        eta_x_max.append(slack / g.gamma_hat)
+        top = slack / g.gamma_hat
+        eta_x_max.append(_floor(top.numerator, top.denominator, bits[i]) if bits[i] else top)
     return tuple(varpi), tuple(vartheta), etau, tuple(eta_x_max)
