@@ -33,10 +33,15 @@ def canonical_sha256(obj):
 def _parameters(nodes, order):
     """Return the payload's per-node parameters as strings."""
     w = write_rational
-    return {i: {"varpi": w(c["varpi"]), "vartheta": w(c["vartheta"]), "eta_x": w(c["eta_x"]),
-                "eta_x_max": w(c["eta_x_max"]), "eta_u": w(c["eta_u"]),
-                "phi": {j: w(v) for j, v in sorted(c["phi"].items())}}
-            for i, c in ((i, nodes[i]) for i in order)}
+    out = {}
+    for i in order:
+        c = nodes[i]
+        eta_x = w(c["eta_x"])   # mostly the largest η^x itself: written once
+        out[i] = {"varpi": w(c["varpi"]), "vartheta": w(c["vartheta"]), "eta_x": eta_x,
+                  "eta_x_max": eta_x if c["eta_x_max"] is c["eta_x"] else w(c["eta_x_max"]),
+                  "eta_u": w(c["eta_u"]) if c["eta_u"] else "0",
+                  "phi": {j: w(v) if v else "0" for j, v in sorted(c["phi"].items())}}
+    return out
 
 
 def fragments(nodes, precision, epsilon, design, optimality=None, order=None):

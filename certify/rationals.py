@@ -14,6 +14,8 @@ from .check.rational import MAX_DIGITS
 
 __all__ = ["write_rational"]
 
+_TOO_BIG = 10 ** MAX_DIGITS   # the least number with one digit too many
+
 
 def write_rational(value):
     """Write a rational as an integer or ``"p/q"`` string.
@@ -24,8 +26,10 @@ def write_rational(value):
         For more than `MAX_DIGITS` digits: the reader would refuse it,
         and str() fails past 4300 digits.
     """
-    value = Fraction(value)
-    if max(abs(value.numerator), value.denominator) >= 10 ** MAX_DIGITS:
+    if type(value) is not Fraction:
+        value = Fraction(value)
+    num, den = value.numerator, value.denominator
+    if num >= _TOO_BIG or -num >= _TOO_BIG or den >= _TOO_BIG:
         raise FormatError(f"number with more than {MAX_DIGITS} digits",
                           fix="use a smaller numerator and denominator")
-    return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"
+    return str(num) if den == 1 else f"{num}/{den}"

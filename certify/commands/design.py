@@ -7,6 +7,7 @@ writes the signed certificate.
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import sys
@@ -73,6 +74,8 @@ def build_payload(args):
     from certify.certificate import tabulate
     from certify.check.errors import CertifyError
 
+    on = gc.isenabled()
+    gc.disable()   # as the kernel's check: 10^6 nodes' acyclic objects, a collector pass per burst
     try:
         payload, network = _build(args)
         with tempfile.TemporaryDirectory() as tmp:
@@ -85,6 +88,9 @@ def build_payload(args):
         return payload
     except CertifyError as err:
         raise err.in_file(args.spec)
+    finally:
+        if on:
+            gc.enable()
 
 
 def _write(path, data):

@@ -236,10 +236,13 @@ SPARSE_ABOVE = 50
 
 def _input_quantization(prepared, eta_u):
     """Return η^u_i per node: 0 for a finite input set (Û = U)."""
-    out = {}
+    zero, given = Fraction(0), None if eta_u is None else Fraction(eta_u)
+    out, finite = {}, {}   # class names are unique in a network
     for i, node in prepared.quotient.nodes.items():
-        finite = all(s[0] == "set" for s in node.base.input_set)
-        out[i] = Fraction(0) if finite or eta_u is None else Fraction(eta_u)
+        c = node.base
+        if c.name not in finite:
+            finite[c.name] = all(s[0] == "set" for s in c.input_set)
+        out[i] = zero if finite[c.name] or given is None else given
     return out
 
 
@@ -262,11 +265,11 @@ def sparse_parameters(prepared, precision, eta_u=None):
     sgs = tuple(SmallGain(tuple(sorted(members[k])), d.lam[k],
                           {i: d.sigma[pos[i]] for i in sorted(members[k])}, None, None)
                 for k in d.order)
-    sources = q.in_neighbours()
+    sources, zero = q.in_neighbours(), Fraction(0)   # φ_ij = 0: one shared Fraction
     order = [i for sg in sgs for i in sg.scc]
     params = Algorithm1Parameters(
         {i: d.varpi[pos[i]] for i in order}, {i: d.vartheta[pos[i]] for i in order},
-        {i: {j: Fraction(0) for j in sources[i]} for i in order},
+        {i: dict.fromkeys(sources[i], zero) for i in order},
         {i: d.eta_u[pos[i]] for i in order}, {i: d.eta_x_max[pos[i]] for i in order})
     return sgs, params
 

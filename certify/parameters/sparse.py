@@ -524,17 +524,27 @@ def _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src, preci
                 vartheta[i] = _ceil(v.numerator, v.denominator, b) if b else v
             else:
                 vartheta[i] = zero
-    etau = tuple(Fraction(eta_u.get(v, 0)) for v in nodes)
+    zero = Fraction(0)
+    etau = tuple(x if type(x) is Fraction else Fraction(x) for x in
+                 (eta_u.get(v, zero) for v in nodes))
     eta_x_max = []
     for i, g in enumerate(coef):
-        slack = (1 - g.kappa) * varpi[i] - g.rho_w * vartheta[i] - g.rho_u * etau[i]
-        if slack <= 0:
+        # (19)'s slack (1-κ)ϖ - ρ_w ϑ - ρ_u η^u as num/den, in integers (not reduced)
+        kd, v, t, u = g.kappa.denominator, varpi[i], vartheta[i], etau[i]
+        rn, rd = g.rho_w.numerator * t.numerator, g.rho_w.denominator * t.denominator
+        num = (kd - g.kappa.numerator) * v.numerator * rd - rn * kd * v.denominator
+        den = kd * v.denominator * rd
+        if u:
+            un, ud = g.rho_u.numerator * u.numerator, g.rho_u.denominator * u.denominator
+            num, den = num * ud - un * den, den * ud
+        if num <= 0:
             if rounded:
                 return _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src,
                                    precision, eta_u, rounded=False)
+            slack = Fraction(num, den)
             raise DesignError(f"(19) leaves no room for a state grid at {nodes[i]}: "
                               f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {slack}", key=str(nodes[i]),
                               value=slack, equation="(19)", fix="lower --eta-u")
-        top = slack / g.gamma_hat
-        eta_x_max.append(_floor(top.numerator, top.denominator, bits[i]) if bits[i] else top)
+        num, den = num * g.gamma_hat.denominator, den * g.gamma_hat.numerator   # / γ̂
+        eta_x_max.append(_floor(num, den, bits[i]) if bits[i] else Fraction(num, den))
     return tuple(varpi), tuple(vartheta), etau, tuple(eta_x_max)
