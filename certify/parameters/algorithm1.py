@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ..errors import DesignError
-from ..check.obligations import undefined
+from ..check.obligations import _division, undefined
 from .boxes import internal_boxes
 from .gains import (ClassReport, explain_refusal, node_gains, restricted, slopes_hold,
                     validate_class)
@@ -88,8 +88,10 @@ def prepare(network, cells=None):
         from .truncation import truncated
         network = truncated(network, cells)
     quotient = network.quotient()
-    for name, node in quotient.nodes.items():   # the kernel's own test, before any search
-        why = undefined(node, quotient)
+    bases = {id(n.base): n.base for n in quotient.nodes.values()}.values()
+    divides = any(_division(c.dynamics) or _division(c.output_map) for c in bases)
+    for name, node in quotient.nodes.items() if divides else ():   # the kernel's own test
+        why = undefined(node, quotient)   # (None for every node where no class divides)
         if why:
             raise DesignError(why, key=f"classes.{node.cls.name}", cls=node.cls.name, value=name,
                               equation="(1)", fix="keep every divisor away from 0 on the "

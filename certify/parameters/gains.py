@@ -95,7 +95,7 @@ def _tightest(cls, W, gain, proven):
 
 def _slope_ok(coef, cls, g):
     """Tell whether one slope is K∞: c > 0, or 0 for ρ_w, ρ_u without w, u."""
-    c = getattr(coef, g)
+    c = getattr(coef, g).numerator   # the sign of a rational (or an integer): no Fraction compare
     return c > 0 or c == 0 and (g == "rho_w" and not cls.internal or g == "rho_u" and not cls.inputs)
 
 
@@ -109,7 +109,8 @@ def slopes_hold(coef, cls):
         The class, or a parametric class's unbound form (only its
         internal inputs and inputs are read).
     """
-    return coef.kappa < 1 and all(_slope_ok(coef, cls, g) for g in GAIN_NAMES)
+    return coef.kappa.numerator < coef.kappa.denominator and all(
+        _slope_ok(coef, cls, g) for g in GAIN_NAMES)
 
 
 def validate_class(cls, network=None, boxes=None):
@@ -210,7 +211,7 @@ def node_gains(node, cache):
         return linear_gains(node.cls)
     d = math.lcm(*(v.denominator for v in node.values))
     nums = [v.numerator * (d // v.denominator) for v in node.values]
-    return Coefficients(**{g: _coefficient(forms[1][g], nums, d) for g in GAIN_NAMES})
+    return Coefficients(*(_coefficient(forms[1][g], nums, d) for g in GAIN_NAMES))
 
 
 _GAIN_KINDS = ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics")

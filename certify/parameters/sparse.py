@@ -324,8 +324,10 @@ def design_sparse(nodes, edges, coefficients, *, precision=None, eta_u=None):
                               value=f"κ = {c.kappa}, ψ̲ = {c.psi_lower}, ℓ = {c.ell}",
                               equation="(22)", fix="give gains with κ = c*r, c < 1, and "
                               "ψ̲, ℓ = c*r with c > 0")
-        a.append(c.rho_w / (1 - c.kappa))
-        b.append(c.ell / c.psi_lower)
+        k, rho, ell, psi = c.kappa, c.rho_w, c.ell, c.psi_lower   # one Fraction each:
+        a.append(Fraction(rho.numerator * k.denominator,            # ρ_w / (1 - κ)
+                          rho.denominator * (k.denominator - k.numerator)))
+        b.append(Fraction(ell.numerator * psi.denominator, ell.denominator * psi.numerator))
     try:
         tgt = np.fromiter((index[t] for t, _, _ in edges), dtype=np.int64, count=len(edges))
         src = np.fromiter((index[s] for _, _, s in edges), dtype=np.int64, count=len(edges))
@@ -400,7 +402,7 @@ def design_sparse(nodes, edges, coefficients, *, precision=None, eta_u=None):
     _prove(nodes, lab, lam, sigma_num, a, b, itgt, isrc)
     sigma = tuple(Fraction(m, SIGMA_DENOMINATOR) for m in sigma_num)
     params = (None,) * 4 if precision is None else _algorithm1(
-        nodes, lab, order, lam, sigma_num, coefficients, tgt, src, Fraction(precision),
+        nodes, lab, order, lam, sigma_num, coefficients, b, tgt, src, Fraction(precision),
         eta_u or {})
     return SparseDesign(nodes, lab, tuple(order), lam, sigma, *params, rounds, sweeps)
 
@@ -456,8 +458,8 @@ def _ceil(num, den, bits):
         Fraction(-(-num // (den << -e)) << -e)
 
 
-def _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src, precision, eta_u,
-                rounded=True):
+def _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, ainv, tgt, src, precision,
+                eta_u, rounded=True):
     """Run Algorithm 1 in one pass over the SCCs, downstream first.
 
     With `rounded`, each ϖ_i is rounded down, each ϑ_i up and each η^x_i
@@ -465,13 +467,13 @@ def _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src, preci
     inequality Algorithm 1 establishes, (13), (14) and (19), still holds
     exactly, and the kernel's arithmetic on them stays small. If (19)
     then leaves no room at a node (a tight η^u), it runs again unrounded.
+    `ainv` holds each node's α̲⁻¹ slope ℓ/ψ̲.
     """
     if precision <= 0:
         raise DesignError("the precision ϖ must be positive", key="--precision",
                           value=precision, equation="(13)", fix="e.g. --precision 4/5")
     n = len(nodes)
     coef = [coefficients[v] for v in nodes]
-    ainv = [c.alpha_inv for c in coef]
     labs = lab.tolist()
     by_lab = np.argsort(lab, kind="stable")
     lstart = np.searchsorted(lab[by_lab], np.arange(len(order) + 1)).tolist()
@@ -539,8 +541,8 @@ def _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src, preci
             num, den = num * ud - un * den, den * ud
         if num <= 0:
             if rounded:
-                return _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, tgt, src,
-                                   precision, eta_u, rounded=False)
+                return _algorithm1(nodes, lab, order, lam, sigma_num, coefficients, ainv, tgt,
+                                   src, precision, eta_u, rounded=False)
             slack = Fraction(num, den)
             raise DesignError(f"(19) leaves no room for a state grid at {nodes[i]}: "
                               f"(1-κ)ϖ - ρ_w ϑ - ρ_u η^u = {slack}", key=str(nodes[i]),
