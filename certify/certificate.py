@@ -215,6 +215,9 @@ def describe_obligations(prepared, nodes, precision, epsilon, lambdas):
     q, lin = prepared.quotient, prepared.linear
     rows = {n for n, e in prepared.network.nodes.items() if "row" in e}
     out, seen = [], set()
+    accuracy = {"id": "accuracy", "equation": "(8)", "statement": f"ε = α̲⁻¹(ϖ) = {epsilon}"}
+    if rows.issuperset(q.nodes):   # every node a table row: only the network's own statement
+        return [accuracy]
     for e in q.edges:
         i, j = e.target, e.source
         if (i, j) in seen or i in rows or j in rows:
@@ -239,7 +242,7 @@ def describe_obligations(prepared, nodes, precision, epsilon, lambdas):
             continue
         out.append({"id": f"small_gain:{'+'.join(scc)}", "equation": "(26)",
                     "statement": f"Γ(σ) <= λσ with λ = {lam} < 1, σ > 0"})
-    out.append({"id": "accuracy", "equation": "(8)", "statement": f"ε = α̲⁻¹(ϖ) = {epsilon}"})
+    out.append(accuracy)
     return out
 
 

@@ -206,9 +206,12 @@ def choose_grid(prepared, params, eta_x=None):
     DesignError
         If a given η^x breaks (19) or exceeds span(X_i), naming the node.
     """
-    out = {}
+    out, spans = {}, {}   # class names are unique in a network
     for i, node in prepared.quotient.nodes.items():
-        span = _span(node.base.state_set)   # sets never hold parameters
+        c = node.base
+        if c.name not in spans:
+            spans[c.name] = _span(c.state_set)   # sets never hold parameters
+        span = spans[c.name]
         if eta_x is None:
             out[i] = min(params.eta_x_max[i], span)
             continue
