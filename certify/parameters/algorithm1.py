@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ..errors import DesignError
-from ..check.obligations import undefined
+from ..check.obligations import _division, undefined
 from .boxes import internal_boxes
 from .gains import (ClassReport, explain_refusal, node_gains, restricted, slopes_hold,
                     validate_class)
@@ -88,8 +88,10 @@ def prepare(network, cells=None):
         from .truncation import truncated
         network = truncated(network, cells)
     quotient = network.quotient()
-    for name, node in quotient.nodes.items():   # the kernel's own test, before any search
-        why = undefined(node, quotient)
+    bases = {id(n.base): n.base for n in quotient.nodes.values()}.values()
+    divides = any(_division(c.dynamics) or _division(c.output_map) for c in bases)
+    for name, node in quotient.nodes.items() if divides else ():   # the kernel's own test
+        why = undefined(node, quotient)   # (None for every node where no class divides)
         if why:
             raise DesignError(why, key=f"classes.{node.cls.name}", cls=node.cls.name, value=name,
                               equation="(1)", fix="keep every divisor away from 0 on the "
@@ -204,9 +206,12 @@ def choose_grid(prepared, params, eta_x=None):
     DesignError
         If a given η^x breaks (19) or exceeds span(X_i), naming the node.
     """
-    out = {}
+    out, spans = {}, {}   # class names are unique in a network
     for i, node in prepared.quotient.nodes.items():
-        span = _span(node.base.state_set)   # sets never hold parameters
+        c = node.base
+        if c.name not in spans:
+            spans[c.name] = _span(c.state_set)   # sets never hold parameters
+        span = spans[c.name]
         if eta_x is None:
             out[i] = min(params.eta_x_max[i], span)
             continue
@@ -236,10 +241,13 @@ SPARSE_ABOVE = 50
 
 def _input_quantization(prepared, eta_u):
     """Return η^u_i per node: 0 for a finite input set (Û = U)."""
-    out = {}
+    zero, given = Fraction(0), None if eta_u is None else Fraction(eta_u)
+    out, finite = {}, {}   # class names are unique in a network
     for i, node in prepared.quotient.nodes.items():
-        finite = all(s[0] == "set" for s in node.base.input_set)
-        out[i] = Fraction(0) if finite or eta_u is None else Fraction(eta_u)
+        c = node.base
+        if c.name not in finite:
+            finite[c.name] = all(s[0] == "set" for s in c.input_set)
+        out[i] = zero if finite[c.name] or given is None else given
     return out
 
 
@@ -262,11 +270,11 @@ def sparse_parameters(prepared, precision, eta_u=None):
     sgs = tuple(SmallGain(tuple(sorted(members[k])), d.lam[k],
                           {i: d.sigma[pos[i]] for i in sorted(members[k])}, None, None)
                 for k in d.order)
-    sources = q.in_neighbours()
+    sources, zero = q.in_neighbours(), Fraction(0)   # φ_ij = 0: one shared Fraction
     order = [i for sg in sgs for i in sg.scc]
     params = Algorithm1Parameters(
         {i: d.varpi[pos[i]] for i in order}, {i: d.vartheta[pos[i]] for i in order},
-        {i: {j: Fraction(0) for j in sources[i]} for i in order},
+        {i: dict.fromkeys(sources[i], zero) for i in order},
         {i: d.eta_u[pos[i]] for i in order}, {i: d.eta_x_max[pos[i]] for i in order})
     return sgs, params
 
