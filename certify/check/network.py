@@ -35,7 +35,9 @@ import re
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from functools import cached_property
+from itertools import count, filterfalse, repeat
 from operator import attrgetter
+from typing import NamedTuple
 
 from . import expr, lyapunov as lyap, tables
 from .errors import SpecError
@@ -102,12 +104,14 @@ class Node:
 
 
 _BOUND = {}
-_EDGE_ORDER = attrgetter("target", "source", "slot")   # C-level keys: a sort of 6e6 edges
 
 
-@dataclass(frozen=True, order=True, slots=True)
-class Edge:
-    """A quotient edge: `source` influences `target` through `slot`."""
+class Edge(NamedTuple):
+    """A quotient edge: `source` influences `target` through `slot`.
+
+    An immutable tuple, built and compared in C: millions of edges sort
+    by (target, source, slot) without a key.
+    """
 
     target: str
     source: str
@@ -122,7 +126,7 @@ class Quotient:
     edges: tuple
 
     def __post_init__(self):   # sorted by target, source, slot: slot_sources bisects
-        object.__setattr__(self, "edges", tuple(sorted(self.edges, key=_EDGE_ORDER)))
+        object.__setattr__(self, "edges", tuple(sorted(self.edges)))
 
     def in_neighbours(self):
         """Return every node's sorted in-neighbour names, in one pass."""
@@ -147,7 +151,7 @@ class Quotient:
             stack = [] if root in seen else [(root, iter(succ[root]))]
             seen.add(root)
             while stack:
-                nxt = next((m for m in stack[-1][1] if m not in seen), None)
+                nxt = next(filterfalse(seen.__contains__, stack[-1][1]), None)
                 if nxt is None:
                     order.append(stack.pop()[0])
                 else:
@@ -272,15 +276,18 @@ class Network:
             If a cell's in-neighbours do not bring exactly its internal
             inputs (2), or two cells of one node differ in a slot's size.
         """
-        nodes, edges, seen = {}, set(), {}
+        nodes, edges, seen, met = {}, {}, {}, {}   # edges: per target, with a class's repeats
+
+        def source(ref):   # a reference's node and output count, once per reference
+            key = self.node_key(ref)
+            return met.setdefault(ref, (node_name(key), len(self._class_of(key).outputs)))
 
         def visit(key, label, safe, refs):
             cls, name = self._class_of(key), node_name(key)
             row = self.nodes[key[1]] if key[0] == "node" else {}
-            nodes.setdefault(name, Node(name, cls, safe or cls.safe_set, key,
-                                        *row.get("bound", ())))
-            keys = [self.node_key(r) for r in refs]
-            sources, dims = [node_name(k) for k in keys], tuple(len(self._class_of(k).outputs) for k in keys)
+            if name not in nodes:
+                nodes[name] = Node(name, cls, safe or cls.safe_set, key, *row.get("bound", ()))
+            sources, dims = zip(*[met.get(r) or source(r) for r in refs]) if refs else ((), ())
             if sum(dims) != len(cls.internal):
                 raise SpecError(f"{label} has {len(cls.internal)} internal inputs but its "
                                 f"in-neighbours provide {sum(dims)} outputs",
@@ -289,12 +296,12 @@ class Network:
                                 f"{self.tables['nodes']['path']}, row {row['row']}" or None,
                                 fix="give one internal input per in-neighbour output")
             old = seen.setdefault(name, (dims, sources))
-            for k, (a, b) in enumerate(zip(old[0], dims)):
+            for k, (a, b) in enumerate(zip(old[0], dims) if old[0] != dims else ()):
                 if a != b:
                     raise SpecError(f"slot {k} of {name} is fed by nodes with different "
                                     "output dimensions", key=name, cls=cls.name,
                                     value=sorted({old[1][k], sources[k]}))
-            edges.update(Edge(name, source, slot) for slot, source in enumerate(sources))
+            edges.setdefault(name, []).extend(map(Edge, repeat(name), sources, count()))
 
         for subnet, sub in self.subnetworks.items():
             for cell in range(1, _last_cell(sub)[0] + 1):
@@ -302,7 +309,9 @@ class Network:
                       self.neighbours_of(subnet, cell))
         for name, spec in self.nodes.items():
             visit(("node", name), f"node {name}", spec["safe_set"], spec["neighbours"])
-        return Quotient(dict(sorted(nodes.items())), tuple(edges))
+        # by target, source, slot, as Quotient keeps them: its sort then only confirms
+        return Quotient(dict(sorted(nodes.items())), tuple(
+            e for t in sorted(edges) for e in sorted(set(edges[t]))))
 
     def fold_size(self):
         """Return how many cells `quotient` visits, to bound it first."""
@@ -542,7 +551,7 @@ def _load(data, base, signed):
                        not in raw else _box(raw["safe_set"], f"{key}.safe_set", cls,
                                             classes[cls].states)}
 
-    refs = None
+    refs, finite = None, list(nodes.items())   # a table's edges are checked as they are read
     if "tables" in data:
         rows, refs = tables.load_tables(data["tables"], Network(classes, subnets, nodes, ()),
                                         base, signed)
@@ -572,7 +581,7 @@ def _load(data, base, signed):
         if source not in nodes and int(source.partition(":")[2]) < 1:
             raise SpecError("a link's source must be a real cell (index >= 1)",
                             key="links", value=source)
-    for name, entry in nodes.items():
+    for name, entry in finite:
         for ref in entry["neighbours"]:
             if net._real(ref) == name:
                 raise SpecError(f"node {name} lists itself as an in-neighbour",

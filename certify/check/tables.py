@@ -13,7 +13,6 @@ finite node entries; `bind` puts a node's parameters into its class.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import re
 import sys
@@ -27,6 +26,7 @@ from .reading import NAME, exact_keys, known
 __all__ = ["read_table", "load_tables", "bind", "merge_parameters", "PARAMETER_COLUMNS"]
 
 MAX_LINE = 1 << 16
+BLOCK = 1 << 20   # bytes read, hashed and split at once
 _PART = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,127}")
 PARAMETER_COLUMNS = ("node", "varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi",
                      "lambda", "sigma")
@@ -67,29 +67,23 @@ def read_table(path, shown, names, convert, sha256=None, more=False):
         hash mismatch, else the first bad row.
     """
     from .verify import open_input   # verify imports the network, which imports this
-    digest, size, first, n, header = hashlib.sha256(), 0, None, -1, None
+    digest, first, n, header = hashlib.sha256(), None, -1, None
     with open_input(path, SpecError) as fh:
-        while line := fh.readline(MAX_LINE + 1):
-            size, n = size + len(line), n + 1
-            if size > LIMITS["table_bytes"] or n > LIMITS["table_rows"] or len(line) > MAX_LINE:
-                raise SpecError(f"table over {LIMITS['table_bytes']} bytes or {LIMITS['table_rows']}"
-                                f" rows, or a line over {MAX_LINE} bytes; refused",
-                                file=f"{shown}, row {n}", fix="split the network (docs/limits.md)")
-            digest.update(line)
-            cells = line.decode("utf-8", "replace").rstrip("\r\n").split(",")
+        for lines in _lines(fh, digest, shown):
             try:   # a bad row is raised once the hash matched: tampering is named first
-                if first is not None:
-                    continue
-                if header is None:
-                    header, rest = cells, cells[len(names):]
-                    if tuple(cells[:len(names)]) != names or len(set(rest)) != len(rest) or \
-                            not all(NAME.fullmatch(c) for c in rest) or rest and not more:
-                        raise SpecError(f"the header is {','.join(names)}" + (
-                            " and distinct parameter names" if more else ""), value=",".join(cells))
-                elif len(cells) != len(header):
-                    raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
-                else:
-                    convert(n, cells, header)
+                for n, line in enumerate(lines if first is None else (), n + 1):
+                    cells = line.split(",")
+                    if header is None:
+                        header, rest = cells, cells[len(names):]
+                        if tuple(cells[:len(names)]) != names or len(set(rest)) != len(rest) or \
+                                not all(NAME.fullmatch(c) for c in rest) or rest and not more:
+                            raise SpecError(f"the header is {','.join(names)}" + (
+                                " and distinct parameter names" if more else ""),
+                                value=",".join(cells))
+                    elif len(cells) != len(header):
+                        raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
+                    else:
+                        convert(n, cells, header)
             except SpecError as err:
                 first = err.in_file(f"{shown}, " + (f"row {n}" if n else "header"))
     if sha256 is not None and digest.hexdigest() != sha256:
@@ -99,6 +93,42 @@ def read_table(path, shown, names, convert, sha256=None, more=False):
     if first or header is None:
         raise first or SpecError("empty table: no header", file=shown)
     return digest.hexdigest(), n
+
+
+def _lines(fh, digest, shown):
+    """Yield a table's lines (text, no line end) a block at a time, hashed and bounded.
+
+    A block is decoded, split and measured at once; only a block past a
+    limit is walked line by line, to name the first row past it.
+    """
+    size, n, tail = 0, 0, b""
+    while block := fh.read(BLOCK):
+        digest.update(block)
+        size, buf = size + len(block), tail + block
+        cut = buf.rfind(b"\n") + 1   # whole lines: a newline is never inside a UTF-8 character
+        text, tail = buf[:cut].decode("utf-8", "replace"), buf[cut:]
+        lines = text.split("\n")
+        lines.pop()
+        widths = lines if text.isascii() else buf[:cut].split(b"\n")   # in bytes, with "\n"
+        if size > LIMITS["table_bytes"] or n + len(lines) - (not tail) > LIMITS["table_rows"] \
+                or len(tail) > MAX_LINE or max(map(len, widths), default=0) >= MAX_LINE:
+            _over(buf, size - len(buf), n, shown)
+        n += len(lines)
+        yield [line.rstrip("\r") for line in lines] if "\r" in text else lines
+    if tail:
+        yield [tail.decode("utf-8", "replace").rstrip("\r")]
+
+
+def _over(buf, start, n, shown):
+    """Raise naming the first row of `buf` (row n, at byte `start`) past a size limit."""
+    *lines, tail = buf.split(b"\n")
+    for k, width in enumerate([len(line) + 1 for line in lines] + [len(tail)]):
+        start += width
+        if start > LIMITS["table_bytes"] or n + k > LIMITS["table_rows"] or width > MAX_LINE:
+            break
+    raise SpecError(f"table over {LIMITS['table_bytes']} bytes or {LIMITS['table_rows']}"
+                    f" rows, or a line over {MAX_LINE} bytes; refused",
+                    file=f"{shown}, row {n + k}", fix="split the network (docs/limits.md)")
 
 
 def _read(entry, key, base, names, convert, signed, error=SpecError, more=False):
@@ -149,49 +179,60 @@ def load_tables(raw, net, base, signed):
     """
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
-    nodes, slots, bound, classes = {}, {}, {}, net.classes
-    number = functools.lru_cache(maxsize=None)(read_decimal)   # a million rows, a few numbers
+    nodes, names, bound, classes, taken = {}, {}, {}, net.classes, {*net.nodes, *net.subnetworks}
+    canon, exact = {}, {}   # a decimal's text -> its value's text -> one Fraction
+    slots = {str(k): k for k in range(1, LIMITS["offsets"] + 1)}
 
     def node(n, cells, header):
         name, cls = cells[0], cells[1]
-        taken = name in nodes or name in net.nodes or name in net.subnetworks
-        if not NAME.fullmatch(name) or taken:
-            _fail("duplicate node" if taken else
-                  "not a valid node name", name, "names are unique across the spec and tables")
+        if not NAME.fullmatch(name) or name in nodes or name in taken:
+            _fail("duplicate node" if name in nodes or name in taken else "not a valid node name",
+                  name, "names are unique across the spec and tables")
         c = classes[known(cls, classes, None, "class")]
-        values = dict(zip(header[2:], cells[2:]))
-        bad = sorted(set(c.parameters) ^ {p for p, v in values.items() if v})
-        if bad:
+        filled = {p: v for p, v in zip(header[2:], cells[2:]) if v}
+        if filled.keys() != set(c.parameters):
+            bad = sorted(set(c.parameters) ^ filled.keys())
             _fail(f"{'missing' if bad[0] in c.parameters else 'unexpected'} parameter {bad[0]!r} "
                   f"of class {cls}", name, "give every parameter of its class, and only those")
-        values = tuple(number(values[p], p) for p in c.parameters)
+        texts = [filled[p] for p in c.parameters]
+        for text, p in zip(texts, c.parameters):
+            if text not in canon:
+                value = read_decimal(text, p)
+                exact.setdefault(canon.setdefault(text, str(value)), value)
+        key = (cls, *map(canon.__getitem__, texts))   # hashing strings, not Fractions
         # nodes that bind the same values share one bound class name (and tuple)
-        nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n,
-                       "bound": bound.setdefault((cls, values), (values, f"{cls}[{name}]")
-                                                 if values else ())}
+        hit = bound.get(key)
+        if hit is None:
+            values = tuple(map(exact.__getitem__, key[1:]))
+            hit = bound[key] = (values, f"{cls}[{name}]") if values else ()
+        names[name] = name
+        nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n, "bound": hit}
 
     def edge(n, cells, _):
         target, slot, source = cells
-        if target not in nodes:
+        entry, k = nodes.get(target), slots.get(slot)
+        if entry is None:
             _fail("the target is not a node of the node table", target)
-        if not re.fullmatch(r"[1-9][0-9]?", slot) or int(slot) > LIMITS["offsets"]:
+        if k is None:
             _fail(f"slot is an integer 1..{LIMITS['offsets']}", slot)
         if source == target:
             _fail(f"node {target} lists itself as an in-neighbour", source, "N_i excludes i")
-        if source not in nodes:
+        if source not in names:
             net._real(source)   # a node of the spec or a real cell, else refused
-        source = sys.intern(source)   # a million edges share their sources' names
-        if slots.setdefault(target, {}).setdefault(int(slot), source) is not source:
+        source = names.get(source) or sys.intern(source)   # a million edges share a name
+        got = entry["neighbours"]
+        got.extend([None] * (k - len(got)))
+        if got[k - 1] is not None:
             _fail(f"slot {slot} of {target} is given twice", source)
+        got[k - 1] = source
     refs = {"nodes": _read(raw["nodes"], "tables.nodes", base, ("name", "class"), node, signed,
                            more=True),
             "edges": _read(raw["edges"], "tables.edges", base, ("target", "slot", "source"), edge,
                            signed)}
     for name, entry in nodes.items():   # their outputs fit the inputs (2): the quotient checks
-        got = slots.get(name, {})
-        entry["neighbours"] = [got[k] for k in sorted(got)]
-        if sorted(got) != list(range(1, len(got) + 1)):
-            raise SpecError(f"node {name} has edges in slots {sorted(got)}, not 1, 2, ...",
+        if None in entry["neighbours"]:
+            got = [k for k, s in enumerate(entry["neighbours"], 1) if s]
+            raise SpecError(f"node {name} has edges in slots {got}, not 1, 2, ...",
                             file=f"{refs['nodes']['path']}, row {entry['row']}", equation="(2)",
                             fix=f"give one row of {refs['edges']['path']} per in-neighbour "
                             "output, in slots 1, 2, ...")
@@ -225,19 +266,19 @@ def merge_parameters(payload, network, quotient, base):
     sorted in-neighbour (space-separated), its SCC's λ and its σ. An
     SCC with a table node must be all table nodes, with one λ.
     """
-    order = [n for n, e in network.nodes.items() if "row" in e]
+    order, lambdas = [n for n, e in network.nodes.items() if "row" in e], {}
     sources, classes, claims = quotient.in_neighbours(), dict(payload["parameters"]), {}
 
     def row(n, cells, _):
-        node, phi = cells[0], cells[6].split(" ") if cells[6] else []
-        if n > len(order) or node != order[n - 1]:
-            _fail("not the node of this row in the node table", node,
+        node, phi = n <= len(order) and order[n - 1], cells[6].split(" ") if cells[6] else []
+        if cells[0] != node:   # keyed by the node table's name: one string per node
+            _fail("not the node of this row in the node table", cells[0],
                   "write one row per table node, in the node table's order")
         if len(phi) != len(sources[node]):
             _fail(f"phi gives {len(phi)} values for {len(sources[node])} in-neighbours", cells[6])
         classes[node] = dict(zip(PARAMETER_COLUMNS[1:6], cells[1:6]),
                              phi=dict(zip(sources[node], phi)))
-        claims[node] = cells[7:]
+        claims[node] = (lambdas.setdefault(cells[7], cells[7]), cells[8])   # one λ text per SCC
     _read(payload["parameters_table"], "parameters_table", base, PARAMETER_COLUMNS, row, True,
           FormatError)
     if len(claims) != len(order):
