@@ -107,8 +107,7 @@ def _lines(fh, digest, shown):
         size, buf = size + len(block), tail + block
         cut = buf.rfind(b"\n") + 1   # whole lines: a newline is never inside a UTF-8 character
         text, tail = buf[:cut].decode("utf-8", "replace"), buf[cut:]
-        lines = text.split("\n")
-        lines.pop()
+        lines = text.split("\n")[:-1]
         widths = lines if text.isascii() else buf[:cut].split(b"\n")   # in bytes, with "\n"
         if size > LIMITS["table_bytes"] or n + len(lines) - (not tail) > LIMITS["table_rows"] \
                 or len(tail) > MAX_LINE or max(map(len, widths), default=0) >= MAX_LINE:
@@ -121,10 +120,9 @@ def _lines(fh, digest, shown):
 
 def _over(buf, start, n, shown):
     """Raise naming the first row of `buf` (row n, at byte `start`) past a size limit."""
-    *lines, tail = buf.split(b"\n")
-    for k, width in enumerate([len(line) + 1 for line in lines] + [len(tail)]):
-        start += width
-        if start > LIMITS["table_bytes"] or n + k > LIMITS["table_rows"] or width > MAX_LINE:
+    for k, line in enumerate(buf.split(b"\n")):   # the walk ends, at the latest, in the tail
+        start += len(line) + 1
+        if start > LIMITS["table_bytes"] or n + k > LIMITS["table_rows"] or len(line) >= MAX_LINE:
             break
     raise SpecError(f"table over {LIMITS['table_bytes']} bytes or {LIMITS['table_rows']}"
                     f" rows, or a line over {MAX_LINE} bytes; refused",
@@ -201,12 +199,12 @@ def load_tables(raw, net, base, signed):
                 exact.setdefault(canon.setdefault(text, str(value)), value)
         key = (cls, *map(canon.__getitem__, texts))   # hashing strings, not Fractions
         # nodes that bind the same values share one bound class name (and tuple)
-        hit = bound.get(key)
-        if hit is None:
+        if key not in bound:
             values = tuple(map(exact.__getitem__, key[1:]))
-            hit = bound[key] = (values, f"{cls}[{name}]") if values else ()
+            bound[key] = (values, f"{cls}[{name}]") if values else ()
         names[name] = name
-        nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n, "bound": hit}
+        nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n,
+                       "bound": bound[key]}
 
     def edge(n, cells, _):
         target, slot, source = cells
