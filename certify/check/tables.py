@@ -274,6 +274,7 @@ def merge_parameters(payload, network, quotient, base):
                   "write one row per table node, in the node table's order")
         if len(phi) != len(sources[node]):
             _fail(f"phi gives {len(phi)} values for {len(sources[node])} in-neighbours", cells[6])
+        cells[4] = cells[3] if cells[4] == cells[3] else cells[4]   # η^x_max, most often η^x
         classes[node] = dict(zip(PARAMETER_COLUMNS[1:6], cells[1:6]),
                              phi=dict(zip(sources[node], phi)))
         claims[node] = (lambdas.setdefault(cells[7], cells[7]), cells[8])   # one λ text per SCC

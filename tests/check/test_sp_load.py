@@ -13,6 +13,7 @@ from hypothesis import example, given, settings, strategies as st
 from certify.check import tables
 from certify.check.errors import SpecError
 from certify.check.network import Edge, Quotient, load_network
+from tests.check.test_tables import signed  # noqa: F401  (a designed 40-room building)
 from tests.helpers import refused
 from tests.test_tables_spec import write_building
 
@@ -161,3 +162,20 @@ def test_a_folded_network_lists_each_edge_once_in_order(tmp_path):
     q = net.quotient()
     # every cell it visits feeds the one node through both slots: two edges, not one per cell
     assert q.edges == (Edge("G.c", "G.c", 0), Edge("G.c", "G.c", 1))
+
+
+def test_merged_parameters_keep_the_table_texts_and_share_repeats(signed):
+    import json
+    from certify.check.envelope import read_envelope
+    payload = json.loads(read_envelope((signed / "out/b.cert").read_bytes()).payload)
+    net = load_network(payload["network"], base=signed, signed=True)
+    merged = tables.merge_parameters(payload, net, net.quotient(), signed / "out")
+    rows = [r.split(",") for r in (signed / "out/b.parameters.csv").read_text().splitlines()[1:]]
+    assert len(rows) == len(merged["parameters"]) - len(payload["parameters"]) > 0
+    for cells in rows:
+        got = merged["parameters"][cells[0]]
+        assert [got[k] for k in tables.PARAMETER_COLUMNS[1:6]] == cells[1:6]
+        assert got["eta_x_max"] is got["eta_x"] or got["eta_x_max"] != got["eta_x"]
+        assert list(got["phi"].values()) == (cells[6].split(" ") if cells[6] else [])
+    table = [e for e in merged["small_gain"] if e not in payload["small_gain"]]
+    assert table and len({e["lambda"] for e in table}) == len({id(e["lambda"]) for e in table})
