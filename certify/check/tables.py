@@ -26,7 +26,6 @@ from .reading import NAME, exact_keys, known
 __all__ = ["read_table", "load_tables", "bind", "merge_parameters", "PARAMETER_COLUMNS"]
 
 MAX_LINE = 1 << 16
-BLOCK = 1 << 20   # bytes read, hashed and split at once
 _PART = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,127}")
 PARAMETER_COLUMNS = ("node", "varpi", "vartheta", "eta_x", "eta_x_max", "eta_u", "phi",
                      "lambda", "sigma")
@@ -67,23 +66,29 @@ def read_table(path, shown, names, convert, sha256=None, more=False):
         hash mismatch, else the first bad row.
     """
     from .verify import open_input   # verify imports the network, which imports this
-    digest, first, n, header = hashlib.sha256(), None, -1, None
+    digest, size, first, n, header = hashlib.sha256(), 0, None, -1, None
     with open_input(path, SpecError) as fh:
-        for lines in _lines(fh, digest, shown):
+        while line := fh.readline(MAX_LINE + 1):
+            size, n = size + len(line), n + 1
+            if size > LIMITS["table_bytes"] or n > LIMITS["table_rows"] or len(line) > MAX_LINE:
+                raise SpecError(f"table over {LIMITS['table_bytes']} bytes or {LIMITS['table_rows']}"
+                                f" rows, or a line over {MAX_LINE} bytes; refused",
+                                file=f"{shown}, row {n}", fix="split the network (docs/limits.md)")
+            digest.update(line)
+            cells = line.decode("utf-8", "replace").rstrip("\r\n").split(",")
             try:   # a bad row is raised once the hash matched: tampering is named first
-                for n, line in enumerate(lines if first is None else (), n + 1):
-                    cells = line.split(",")
-                    if header is None:
-                        header, rest = cells, cells[len(names):]
-                        if tuple(cells[:len(names)]) != names or len(set(rest)) != len(rest) or \
-                                not all(NAME.fullmatch(c) for c in rest) or rest and not more:
-                            raise SpecError(f"the header is {','.join(names)}" + (
-                                " and distinct parameter names" if more else ""),
-                                value=",".join(cells))
-                    elif len(cells) != len(header):
-                        raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
-                    else:
-                        convert(n, cells, header)
+                if first is not None:
+                    continue
+                if header is None:
+                    header, rest = cells, cells[len(names):]
+                    if tuple(cells[:len(names)]) != names or len(set(rest)) != len(rest) or \
+                            not all(NAME.fullmatch(c) for c in rest) or rest and not more:
+                        raise SpecError(f"the header is {','.join(names)}" + (
+                            " and distinct parameter names" if more else ""), value=",".join(cells))
+                elif len(cells) != len(header):
+                    raise SpecError(f"{len(cells)} cells but the header has {len(header)}")
+                else:
+                    convert(n, cells, header)
             except SpecError as err:
                 first = err.in_file(f"{shown}, " + (f"row {n}" if n else "header"))
     if sha256 is not None and digest.hexdigest() != sha256:
@@ -93,40 +98,6 @@ def read_table(path, shown, names, convert, sha256=None, more=False):
     if first or header is None:
         raise first or SpecError("empty table: no header", file=shown)
     return digest.hexdigest(), n
-
-
-def _lines(fh, digest, shown):
-    """Yield a table's lines (text, no line end) a block at a time, hashed and bounded.
-
-    A block is decoded, split and measured at once; only a block past a
-    limit is walked line by line, to name the first row past it.
-    """
-    size, n, tail = 0, 0, b""
-    while block := fh.read(BLOCK):
-        digest.update(block)
-        size, buf = size + len(block), tail + block
-        cut = buf.rfind(b"\n") + 1   # whole lines: a newline is never inside a UTF-8 character
-        text, tail = buf[:cut].decode("utf-8", "replace"), buf[cut:]
-        lines = text.split("\n")[:-1]
-        widths = lines if text.isascii() else buf[:cut].split(b"\n")   # in bytes, with "\n"
-        if size > LIMITS["table_bytes"] or n + len(lines) - (not tail) > LIMITS["table_rows"] \
-                or len(tail) > MAX_LINE or max(map(len, widths), default=0) >= MAX_LINE:
-            _over(buf, size - len(buf), n, shown)
-        n += len(lines)
-        yield [line.rstrip("\r") for line in lines] if "\r" in text else lines
-    if tail:
-        yield [tail.decode("utf-8", "replace").rstrip("\r")]
-
-
-def _over(buf, start, n, shown):
-    """Raise naming the first row of `buf` (row n, at byte `start`) past a size limit."""
-    for k, line in enumerate(buf.split(b"\n")):   # the walk ends, at the latest, in the tail
-        start += len(line) + 1
-        if start > LIMITS["table_bytes"] or n + k > LIMITS["table_rows"] or len(line) >= MAX_LINE:
-            break
-    raise SpecError(f"table over {LIMITS['table_bytes']} bytes or {LIMITS['table_rows']}"
-                    f" rows, or a line over {MAX_LINE} bytes; refused",
-                    file=f"{shown}, row {n + k}", fix="split the network (docs/limits.md)")
 
 
 def _read(entry, key, base, names, convert, signed, error=SpecError, more=False):

@@ -1,8 +1,8 @@
-"""Fast table loading keeps every refusal: blocks, shared values, sorted edges.
+"""Fast table loading keeps every refusal: rows and limits, shared values, sorted edges.
 
-`read_table` reads, hashes, decodes and splits a table a block at a
-time; these tests pin that it sees exactly the rows, row numbers and
-refusals that reading it line by line gives, wherever the blocks cut.
+`read_table` streams a table; these tests pin that it sees exactly the
+rows, row numbers and refusals of a plain reference reader, and that the
+faster node, edge and parameter reading keeps every refusal.
 """
 
 import hashlib
@@ -40,7 +40,7 @@ def line_by_line(data, bytes_limit, rows_limit, max_line):
     return ("bad", bad) if bad is not None else ("rows", rows[1:])
 
 
-def by_blocks(path, data):
+def streamed(path, data):
     rows = []
     try:
         digest, n = tables.read_table(path, "t.csv", ("a", "b"), lambda n, c, h: rows.append(c))
@@ -58,30 +58,27 @@ ROW = st.lists(CELL, min_size=0, max_size=3).map(",".join)
 
 @settings(max_examples=150, deadline=None)
 @given(rows=st.lists(ROW, max_size=12), end=st.sampled_from(["\n", "\r\n", ""]),
-       block=st.integers(1, 24), limits=st.tuples(st.integers(0, 80), st.integers(0, 12),
-                                                  st.integers(1, 12)))
-@example(rows=["x,y"], end="\n", block=1, limits=(9, 12, 12))        # the byte bound: inclusive
-@example(rows=["x,y", "z,w"], end="\n", block=3, limits=(80, 1, 12))  # one row too many
-@example(rows=["xxxxxxxxxx,y"], end="", block=5, limits=(80, 12, 12))  # a last line, no newline
-@example(rows=["é" * 4 + ",y"], end="\n", block=2, limits=(80, 12, 10))  # bytes, not characters
-def test_blocks_read_what_lines_read(tmp_path_factory, rows, end, block, limits):
+       limits=st.tuples(st.integers(0, 80), st.integers(0, 12), st.integers(1, 12)))
+@example(rows=["x,y"], end="\n", limits=(9, 12, 12))        # the byte bound: inclusive
+@example(rows=["x,y", "z,w"], end="\n", limits=(80, 1, 12))  # one row too many
+@example(rows=["xxxxxxxxxx,y"], end="", limits=(80, 12, 12))  # a last line, no newline
+@example(rows=["é" * 4 + ",y"], end="\n", limits=(80, 12, 10))  # bytes, not characters
+def test_the_table_reader_reads_what_a_plain_reader_reads(tmp_path_factory, rows, end, limits):
     data = ("a,b" + "".join(end + r for r in rows) + end).encode("utf-8", "surrogateescape")
     data = data.replace("\xff".encode(), b"\xff")   # an invalid UTF-8 byte, read as U+FFFD
     path = tmp_path_factory.mktemp("t") / "t.csv"
     path.write_bytes(data)
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(tables, "BLOCK", block)
         patch.setattr(tables, "MAX_LINE", limits[2])
         patch.setitem(tables.LIMITS, "table_bytes", limits[0])
         patch.setitem(tables.LIMITS, "table_rows", limits[1])
-        assert by_blocks(path, data) == line_by_line(data, *limits)
+        assert streamed(path, data) == line_by_line(data, *limits)
 
 
-def test_a_table_spanning_many_blocks_is_read_whole(tmp_path, monkeypatch):
+def test_a_long_crlf_table_with_two_byte_characters_is_read_whole(tmp_path):
     data = b"a,b\r\n" + b"".join(b"n%d,\xc3\xa9%d\r\n" % (k, k) for k in range(3000))
     (tmp_path / "t.csv").write_bytes(data)
-    monkeypatch.setattr(tables, "BLOCK", 4093)   # cuts rows and a two-byte character
-    kind, rows = by_blocks(tmp_path / "t.csv", data)
+    kind, rows = streamed(tmp_path / "t.csv", data)
     assert kind == "rows" and len(rows) == 3000 and rows[2999] == ["n2999", "é2999"]
 
 
