@@ -24,8 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
-from itertools import chain, groupby
-from operator import attrgetter
+from itertools import chain
 
 from . import expr, interval, lyapunov
 from .controller import internal_box
@@ -260,10 +259,9 @@ def _facts(node, W, classes, cache):
         return obs + [_ob(k, name, False, NOT_LINEAR, gain=bad)
                       for k in ("kappa_below_id", "gains_dominate_dynamics", "uniform_alpha")], \
             None, bad
-    needs = None   # a parametric class's: sums of its |coefficients|, integers over lcm·d
-    if forms and W is not None:   # W: True, or the box
-        needs = lyapunov._needs(cls, {x: {v: abs(_scaled(t, nums, d, forms[2])) for v, t in
-                                          f.items()} for x, f in forms[0]}, None, forms[2] * d)
+    # a parametric class's needs: sums of its |coefficients|, integers over lcm·d (W: True)
+    needs = forms and W is not None and lyapunov._needs(cls, {x: {v: abs(_scaled(
+        t, nums, d, forms[2])) for v, t in f.items()} for x, f in forms[0]}, None, forms[2] * d)
     proof = lyapunov.prove(cls, coef, W, needs, name)
     return obs + [_ob("kappa_below_id", name, coef.kappa < 1, kappa=coef.kappa), *proof,
                   _ob("uniform_alpha", name, coef.psi_lower > 0 and coef.ell > 0
@@ -307,19 +305,13 @@ def undefined(node, quotient):
     return None
 
 
-_DIVISION = {}
-
-
 def _division(trees):
-    """Tell whether trees hold a division; once per tuple (binding adds none)."""
-    hit = _DIVISION.get(id(trees))
-    if hit is None or hit[0] is not trees:
-        todo = list(trees)
-        while todo and todo[-1][0] != "div":
-            t = todo.pop()
-            todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
-        hit = _DIVISION[id(trees)] = (trees, bool(todo))
-    return hit[1]
+    """Tell whether trees hold a division."""
+    todo = list(trees)
+    while todo and todo[-1][0] != "div":
+        t = todo.pop()
+        todo += [a for a in (t[2] if t[0] == "call" else t[1:]) if isinstance(a, tuple)]
+    return bool(todo)
 
 
 def state_span(cls):
@@ -560,8 +552,7 @@ def _obligations(params, quotient):
     for scc in claimed:
         if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
-    for i, into in groupby(quotient.edges, attrgetter("target")):   # sorted by target, source
-        sources = list(dict.fromkeys(e.source for e in into))          # each pair once
+    for i, sources in quotient.in_neighbours().items():   # by target, then source, once each
         for j in sources:
             yield _compositional(i, j, inverses[j], params.nodes[i])
         st, inside = state.get(scc_of[i]), [j for j in sources if scc_of[j] == scc_of[i]]

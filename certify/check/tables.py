@@ -13,6 +13,7 @@ finite node entries; `bind` puts a node's parameters into its class.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import re
 import sys
@@ -149,7 +150,7 @@ def load_tables(raw, net, base, signed):
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
     nodes, names, bound, classes, taken = {}, {}, {}, net.classes, {*net.nodes, *net.subnetworks}
-    canon, exact = {}, {}   # a decimal's text -> its value's text -> one Fraction
+    number = functools.lru_cache(maxsize=None)(read_decimal)   # a million rows, a few numbers
     slots = {str(k): k for k in range(1, LIMITS["offsets"] + 1)}
 
     def node(n, cells, header):
@@ -163,15 +164,10 @@ def load_tables(raw, net, base, signed):
             bad = sorted(set(c.parameters) ^ filled.keys())
             _fail(f"{'missing' if bad[0] in c.parameters else 'unexpected'} parameter {bad[0]!r} "
                   f"of class {cls}", name, "give every parameter of its class, and only those")
-        texts = [filled[p] for p in c.parameters]
-        for text, p in zip(texts, c.parameters):
-            if text not in canon:
-                value = read_decimal(text, p)
-                exact.setdefault(canon.setdefault(text, str(value)), value)
-        key = (cls, *map(canon.__getitem__, texts))   # hashing strings, not Fractions
-        # nodes that bind the same values share one bound class name (and tuple)
+        key = (cls, *(filled[p] for p in c.parameters))   # hashing texts, not Fractions
+        # nodes that bind the same texts share one bound class name (and tuple)
         if key not in bound:
-            values = tuple(map(exact.__getitem__, key[1:]))
+            values = tuple(number(t, p) for t, p in zip(key[1:], c.parameters))
             bound[key] = (values, f"{cls}[{name}]") if values else ()
         names[name] = name
         nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n,

@@ -91,14 +91,18 @@ def network(tmp_path, rooms=12, edit=None):
     return load_spec(spec)
 
 
-def test_equal_values_written_apart_share_one_bound_class(tmp_path):
+@pytest.mark.parametrize("tail", ["", "00"])
+def test_rows_that_write_the_same_numbers_share_one_bound_class(tmp_path, tail):
     def twins(rows):
         first = rows[1].split(",")
-        rows[2] = ",".join([rows[2].split(",")[0], first[1], first[2] + "00", *first[3:]])
-        return "\n".join(rows) + "\n"   # r1 binds r0's numbers, its a written 0.1000
+        rows[2] = ",".join([rows[2].split(",")[0], first[1], first[2] + tail, *first[3:]])
+        return "\n".join(rows) + "\n"   # r1 binds r0's numbers, written alike or not
     nodes = network(tmp_path, edit=twins).nodes
     r0, r1 = nodes["r0"], nodes["r1"]
-    assert r0["bound"] is r1["bound"] and r0["bound"][1] == "room[r0]"
+    assert r0["bound"][0] == r1["bound"][0] and r0["bound"][1] == "room[r0]"
+    # shared by the same texts (keyed by text, never hashing a Fraction); 0.1 and
+    # 0.100 bind equal values under two labels, each proven on its own
+    assert (r0["bound"] is r1["bound"]) is (tail == "")
     assert nodes["r2"]["bound"] is not r0["bound"]
 
 
