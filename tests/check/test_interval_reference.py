@@ -1,0 +1,51 @@
+"""The kernel's sin and cos enclosures against a reference of many more terms.
+
+The kernel sums each Taylor series until a term falls below 2^-66 and adds
+that term, a bound on the rest of the series, to the error before rounding
+outward to multiples of 2^-64. The bound is a quarter of the rounding step,
+so leaving it out (or subtracting it) is not hidden by the rounding: at
+about one grid point in twenty the true value then falls outside.
+"""
+
+from fractions import Fraction
+
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from certify.check import interval
+
+GRID = 1 << 64   # the kernel rounds enclosures outward to multiples of 2^-64
+
+
+def _reference(x, odd, terms=80):
+    """Return (value, bound on the error) of sin (odd) or cos at x, |x| < 1."""
+    total, term = Fraction(0), (x if odd else Fraction(1))
+    for n in range(terms):
+        total += term
+        term = -term * x * x / ((2 * n + 1 + odd) * (2 * n + 2 + odd))
+    return total, abs(term)   # an alternating series: the rest is below its next term
+
+
+def _encloses(f, x):
+    lo, hi = interval.enclose(("call", f, (("var", "x"),)), {"x": (x, x)})
+    value, err = _reference(x, f == "sin")
+    return lo <= value - err and value + err <= hi
+
+
+@given(f=st.sampled_from(["sin", "cos"]), n=st.integers(-3 * GRID // 4, 3 * GRID // 4))
+@example(f="cos", n=7 * GRID // 64)   # the cosine's tail subtracted (mutant _sincos_pt 58)
+@example(f="sin", n=3 * GRID // 32)   # misses cos(7/64) and sin(3/32) by the rounding step
+@example(f="cos", n=6834936842587758009)
+def test_sin_and_cos_at_grid_points_enclose_the_reference_value(f, n):
+    # A grid point of [-3/4, 3/4] is its own reduced argument, so the enclosure's width
+    # is the Taylor tails alone: the case where a tail's sign decides the rounding.
+    assert _encloses(f, Fraction(n, GRID))
+
+
+def test_the_pinned_points_are_tight_not_merely_enclosed():
+    # The enclosure at 7/64 is one or two grid steps wide: the reference bound above
+    # tests the tail, not a wide interval that would contain anything.
+    for f, x in (("cos", Fraction(7, 64)), ("sin", Fraction(3, 32))):
+        lo, hi = interval.enclose(("call", f, (("var", "x"),)), {"x": (x, x)})
+        assert 0 < (hi - lo) * GRID <= 2
+        assert _encloses(f, x)
