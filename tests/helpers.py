@@ -134,7 +134,7 @@ def fields(err, *names):
     """Return the error's class name and the named fields, as a dict.
 
     Tests assert on these (kind, file, key, cls, value, equation) rather
-    than on words of the message; tests/test_wording.py pins the words.
+    than on words of the message; tests/check/test_wording.py pins the words.
     """
     return {"kind": type(err).__name__, **{n: getattr(err, n) for n in names}}
 

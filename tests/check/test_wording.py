@@ -10,10 +10,11 @@ import copy
 
 import pytest
 
-from certify.check import envelope, expr, verify
+from certify.check import envelope, expr, tables, verify
 from certify.check.errors import CertifyError, FormatError, SpecError
 from certify.check.network import load_network
 from certify.check.rational import read_rational
+from tests.check.test_quadratic import coef, make_class, mat, prove
 from tests.helpers import build, run
 from tests.test_fuzz_spec import CASE
 
@@ -34,6 +35,12 @@ def _payload(**changed):
     p = build.case_study_payload()
     p.update(changed)
     return lambda: verify._shape(p)
+
+
+def _table(tmp, text, names=("a", "b")):
+    path = tmp / "t.csv"
+    path.write_bytes(text)
+    return lambda: tables.read_table(path, "t.csv", names, lambda n, cells, header: None)
 
 
 def _nested(depth):
@@ -80,6 +87,11 @@ WORDING = [
      FormatError, {"key": "format", "value": "'certify/9'"},
      "key 'format': unknown format version (value: 'certify/9'). Fix: this checker reads "
      "'certify/2'"),
+    ("unknown payload key", _payload(zzz=1),
+     FormatError, {"key": "payload", "value": None},
+     "key 'payload': unknown key 'zzz'. Fix: a certify/2 payload has exactly ['design', "
+     "'epsilon', 'format', 'network', 'network_sha256', 'obligations', 'parameters', "
+     "'precision', 'small_gain'] and optionally ['optimality', 'parameters_table']"),
     ("payload not an object", lambda: verify._shape([]),
      FormatError, {"key": None},
      "the payload is not a JSON object"),
@@ -94,6 +106,14 @@ WORDING = [
     ("public key", lambda: envelope.load_public_key(PEM),
      FormatError, {},
      "not an Ed25519 PEM public key. Fix: pass the certify.pub that certify keygen wrote"),
+]
+
+
+# name, table bytes, the header's names, error fields, rendered text (tables.read_table)
+TABLES = [
+    ("empty table", b"", ("a", "b"), {"file": "t.csv"}, "t.csv: empty table: no header"),
+    ("fixed header", b"a,c\n1,2\n", ("a", "b"), {"file": "t.csv, header", "value": "a,c"},
+     "t.csv, header: the header is a,b (value: a,c)"),   # no parameter columns to name
 ]
 
 
@@ -114,3 +134,18 @@ def test_the_command_line_prefixes_the_command_and_the_file(tmp_path):
     assert (code, out) == (2, "")
     assert err == (f"certify check: cannot read the public key: {pub}: not an Ed25519 PEM "
                    "public key. Fix: pass the certify.pub that certify keygen wrote\n")
+
+
+@pytest.mark.parametrize("name,data,names,fields,text", TABLES, ids=[t[0] for t in TABLES])
+def test_a_table_error_reads_exactly(tmp_path, name, data, names, fields, text):
+    test_an_error_reads_exactly(name, _table(tmp_path, data, names), SpecError, fields, text)
+
+
+def test_a_refused_obligation_gives_its_reason_exactly():
+    # An obligation's reason is text for humans too: x^2/2 is not affine, so a
+    # quadratic V proves none of kappa, rho_w, rho_u, and says why in these words.
+    got = prove(make_class({"x": "x*x/2 + w"}, internal=["w"]), mat([[1]]), coef())
+    reasons = {o.id.rsplit(".", 1)[1]: o.reason for o in got if not o.holds}
+    assert reasons == dict.fromkeys(("kappa", "rho_w", "rho_u"),
+                                    "dynamics not affine in (x, u, w): a quadratic V needs "
+                                    "x+ = Ax + Bu + Ew + e")
