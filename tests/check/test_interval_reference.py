@@ -49,3 +49,19 @@ def test_the_pinned_points_are_tight_not_merely_enclosed():
         lo, hi = interval.enclose(("call", f, (("var", "x"),)), {"x": (x, x)})
         assert 0 < (hi - lo) * GRID <= 2
         assert _encloses(f, x)
+
+
+def test_tanh_at_and_beyond_40_is_one_to_the_rounding_step():
+    # The code takes tanh beyond ±40 as ±1 (within 2^-100 of it); at exactly 40 its
+    # series bound, 1 - 2/(e^80 + 1), rounds outward to 1 as well, and the lower
+    # bound is one rounding step below. At -40 the upper bound of exp(-80) is one
+    # step, 2^-64, so the bound above -1 is 1 - 2/(1 + 2^-64) rounded up: two steps.
+    step = Fraction(1, GRID)
+
+    def tanh(a, b):
+        return interval.enclose(("call", "tanh", (("var", "x"),)), {"x": (Fraction(a), Fraction(b))})
+    assert tanh(40, 40) == tanh(40, 41) == (1 - step, 1)
+    assert tanh(39, 40)[1] == tanh(39, 41)[1] == 1
+    for a, b in ((-40, -40), (-41, -40)):
+        lo, hi = tanh(a, b)
+        assert lo == -1 and 0 < hi + 1 <= 2 * step
