@@ -83,7 +83,7 @@ rationals = st.fractions(min_value=-3, max_value=3, max_denominator=7)
 @example(([F(0)] * 4, [F(0), F(1)], 1, F(1, 9)))   # a zero pivot before a negative one
 def test_psd_accepts_ldlt_and_refuses_one_negative_pivot(case):
     entries, D, k, minus = case
-    n = len(D)
+    D, n = list(D), len(D)   # a copy: the @example's list must survive a second run
     L = lower(n, entries)
     assert psd(ldlt(L, D)) is None
     D[k] = -minus   # congruence keeps the inertia: one negative eigenvalue
