@@ -9,6 +9,7 @@ about one grid point in twenty the true value then falls outside.
 
 from fractions import Fraction
 
+import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
@@ -65,3 +66,25 @@ def test_tanh_at_and_beyond_40_is_one_to_the_rounding_step():
     for a, b in ((-40, -40), (-41, -40)):
         lo, hi = tanh(a, b)
         assert lo == -1 and 0 < hi + 1 <= 2 * step
+
+
+def _ln2(terms=80):
+    """Return ln 2 = 2 atanh(1/3) and a bound on the error of the partial sum."""
+    total = sum(Fraction(2, (2 * n + 1) * 3 ** (2 * n + 1)) for n in range(terms))
+    return total, Fraction(1, 9 ** terms)
+
+
+@pytest.mark.parametrize("k", [-1, -10, -64, 1, 10, 64, 1000])
+def test_log_of_a_power_of_two_encloses_k_ln2(k):
+    # log(2^k) = k ln 2 comes from k copies of the kernel's ln 2 enclosure alone;
+    # for k < 0 its two bounds swap, and each is needed: the width of ln 2 (about
+    # a tenth of the 2^-64 rounding step) times |k| outgrows the step from |k| = 10.
+    # (Below 2^-64, enclose rounds the argument outward to 0 first, so the point
+    # enclosure _log_pt is tested there directly.)
+    ln2, err = _ln2()
+    lo, hi = interval.enclose(("call", "log", (("var", "x"),)), {"x": (Fraction(2) ** k,) * 2})
+    assert lo <= k * ln2 - abs(k) * err and k * ln2 + abs(k) * err <= hi
+    assert hi - lo <= Fraction(abs(k) // 8 + 4, GRID)
+    for j in (-100, -1000):
+        lo, hi = interval._log_pt(Fraction(2) ** j)
+        assert lo <= j * ln2 - abs(j) * err and j * ln2 + abs(j) * err <= hi

@@ -92,6 +92,14 @@ WORDING = [
      "key 'payload': unknown key 'zzz'. Fix: a certify/2 payload has exactly ['design', "
      "'epsilon', 'format', 'network', 'network_sha256', 'obligations', 'parameters', "
      "'precision', 'small_gain'] and optionally ['optimality', 'parameters_table']"),
+    ("table path", lambda: tables._read("../t.csv", "tables.nodes", ".", ("a",), None, False),
+     SpecError, {"key": "tables.nodes", "value": "'../t.csv'"},
+     "key 'tables.nodes': a table path is relative, with no '..' or hidden parts (value: "
+     "'../t.csv'). Fix: e.g. nodes = \"rooms.csv\""),
+    ("table directory", lambda: tables._read("t.csv", "tables.nodes", None, ("a",), None, False),
+     SpecError, {"key": "tables.nodes"},
+     "key 'tables.nodes': this network's nodes are in CSV tables. Fix: give the directory "
+     "that holds them (certify check --data DIR)"),
     ("payload not an object", lambda: verify._shape([]),
      FormatError, {"key": None},
      "the payload is not a JSON object"),
