@@ -111,6 +111,10 @@ WORDING = [
     ("too deep to canonicalize", lambda: envelope.canonical_json(_nested(envelope.MAX_DEPTH + 1)),
      FormatError, {"value": None},
      "value nests too deep for canonical JSON"),
+    ("integer too large", lambda: envelope.canonical_json([10 ** 30]),
+     FormatError, {"value": "1" + "0" * 23},   # the first 24 digits
+     "integer beyond 2**53 - 1 has no exact RFC 8785 form (value: 100000000000000000000000). "
+     'Fix: write it as a "p/q" string'),
     ("public key", lambda: envelope.load_public_key(PEM),
      FormatError, {},
      "not an Ed25519 PEM public key. Fix: pass the certify.pub that certify keygen wrote"),
