@@ -576,3 +576,13 @@ def test_to_text_reads_back_with_its_value(tree, env):
 def test_the_cost_of_a_tree_exactly(text, cost):
     """A sum needs one more bit than its larger term over the common denominator."""
     assert expr._cost(expr.parse(text)) == cost
+
+
+# ------------------------------------------------------------------ exports
+
+def test_every_name_expr_exports_exists():
+    # __all__ listed "interval", which expr does not define: `import *` raised.
+    namespace = {}
+    exec("from certify.check.expr import *", namespace)
+    assert all(hasattr(expr, name) for name in expr.__all__)
+    assert "parse" in namespace and "interval" not in namespace

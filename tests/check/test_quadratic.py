@@ -7,6 +7,7 @@ from itertools import product
 import pytest
 from hypothesis import example, given, strategies as st
 
+from certify.check import quadratic
 from certify.check.errors import SpecError
 from certify.check.gains import Coefficients
 from certify.check.network import load_network
@@ -231,3 +232,29 @@ def test_each_gain_records_exactly_the_numbers_its_verdict_rests_on():
     assert set(low["psi_lower"].values) == {"psi_lower", "failed pivot"}
     assert set(low["kappa"].values) == {"kappa", "failed pivot"}
     assert not low["psi_lower"].holds and not low["kappa"].holds
+
+
+# The obligations come in quadratic._GAINS's order, and a P that is not
+# positive definite is refused, not a traceback.
+
+_frac = st.fractions(min_value=-3, max_value=3, max_denominator=8)
+
+
+@given(a=_frac, b=_frac, p=_frac, q=_frac, g=_frac, k=_frac)
+@example(a=F(1, 2), b=F(1), p=F(0), q=F(2), g=F(1), k=F(1, 2))
+def test_quadratic_gains_come_in_their_fixed_order(a, b, p, q, g, k):
+    cls = make_class({"x": f"{a}*x + {b}*z", "z": "z/2 + u"}, inputs=("u",))
+    P = ((q, p), (p, q))
+    obs = quadratic.prove(cls, P, coef(psi_lower=g, psi_upper=g, gamma_hat=g, kappa=k))
+    # the reference: the order the old code sorted the obligations into
+    assert [o.id.rsplit(".", 1)[1] for o in obs] == list(quadratic._GAINS)
+    assert obs == sorted(obs, key=lambda o: quadratic._GAINS.index(o.id.rsplit(".", 1)[1]))
+
+
+def test_a_negative_definite_p_is_refused_not_a_traceback():
+    # root_up(m) of a negative vertex maximum raised ValueError out of the kernel.
+    cls = make_class({"x": "x/2 + z", "z": "z/2"})
+    obs = {o.id.rsplit(".", 1)[1]: o for o in quadratic.prove(cls, ((F(-1), F(0)), (F(0), F(-2))),
+                                                             coef())}
+    assert obs["psi_lower"].holds is False
+    assert obs["psi_upper"].values["psi_upper needs"] == 0 and obs["psi_upper"].holds is True

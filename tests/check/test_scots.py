@@ -1,5 +1,6 @@
 """SCOTS v0.2 interop: shortest-decimal doubles, reading, writing."""
 
+import io
 import math
 from fractions import Fraction
 from pathlib import Path
@@ -11,7 +12,7 @@ from hypothesis import strategies as st
 
 from certify.synthesis.abstraction import abstract
 from certify.check.controller import read_controller
-from certify.check.scots import MAX_LINE, parse_scots, shortest_decimal
+from certify.check.scots import MAX_LINE, Lines, _floor_log, parse_scots, shortest_decimal
 from certify.check.errors import FormatError
 from certify.synthesis.controller_file import read_local, scots_eta, scots_text
 from certify.spec import load_spec
@@ -212,3 +213,54 @@ def test_a_long_begin_line_is_shown_cut_to_forty_characters():
     # The field holds the line; the message shows its first SHOWN characters.
     assert info.value.value.startswith("#BEGIN:100 2") and SHOWN == 40
     assert f"(value: {long[:SHOWN]})" in str(info.value) and long not in str(info.value)
+
+
+# A file that ends early, `_floor_log` and the shortest decimal at a power of
+# two (names imported from certify.check.scots: `scots` is this file's fixture).
+
+def test_a_scots_file_that_ends_early_names_what_was_expected():
+    lines = Lines(io.BytesIO(b"a\n\n"))
+    assert lines.read("x") == (1, "a")
+    with pytest.raises(FormatError) as info:
+        lines.read("#END")
+    assert info.value.message == "unexpected end of file, expected #END"
+    assert Lines(io.BytesIO(b"")).read() is None
+
+
+def _floor_log_before(q, base):
+    """scots._floor_log as it was first: correct the length estimate both ways, stepwise."""
+    e = q.numerator.bit_length() - q.denominator.bit_length() if base == 2 else \
+        len(str(q.numerator)) - len(str(q.denominator))
+    while F(base) ** e > q:
+        e -= 1
+    while F(base) ** (e + 1) <= q:
+        e += 1
+    return e
+
+
+_positive = st.builds(F, st.integers(1, 10 ** 40), st.integers(1, 10 ** 40)) | st.builds(
+    lambda n, k: F(n) * F(2) ** k, st.integers(1, 2 ** 60), st.integers(-1100, 1100))
+
+
+@given(q=_positive, base=st.sampled_from((2, 10)))
+@example(q=F(1), base=2)
+@example(q=F(1), base=10)
+@example(q=F(999, 1000), base=10)
+@example(q=F(10 ** 9), base=10)
+@example(q=F(2 ** 53 - 1, 2 ** 1074), base=2)
+@example(q=F(1, 3), base=2)
+def test_floor_log_reads_the_estimate_once_as_the_stepwise_version_did(q, base):
+    e = _floor_log(q, base)
+    assert e == _floor_log_before(q, base)
+    assert F(base) ** e <= q < F(base) ** (e + 1)
+
+
+@given(st.floats(allow_nan=False, allow_infinity=False) | st.builds(
+    lambda k, sign: sign * 2.0 ** k, st.integers(-1074, 1023), st.sampled_from((1, -1))))
+@example(2.0 ** -24)   # 5.9604644775390625e-08: repr ...063; the nearest 16 digits ...062 fail
+@example(0.1)
+def test_the_shortest_decimal_is_reprs_also_at_a_power_of_two(x):
+    # Before: round() to the nearest candidate only, so for 2^-24 no 16-digit
+    # decimal was found and the double itself (17 digits) came back.
+    assert shortest_decimal(format(x, ".17g")) == F(repr(x))
+    assert shortest_decimal(repr(x)) == F(repr(x))
