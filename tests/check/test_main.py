@@ -64,3 +64,14 @@ def test_the_front_end_in_process_refuses_bad_arguments_and_files(capsys, tmp_pa
     assert main([str(missing), "--pub", str(DATA / "signer.pub")]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.startswith(f"UNREADABLE: {missing}: cannot read")
+
+
+def test_the_kernel_front_end_counts_what_it_checked_not_what_it_listed(monkeypatch, capsys):
+    from certify.check import obligations, verify
+    from certify.check.__main__ import main
+    monkeypatch.setattr(obligations, "LIST_ALL", 1)   # the case study's 16 nodes: compact
+    good, pub = DATA / "good.cert", DATA / "signer.pub"
+    v = verify.check_files(good, pub)
+    assert v.valid and len(v.obligations) < sum(v.counts.values())
+    assert main([str(good), "--pub", str(pub)]) == 0
+    assert capsys.readouterr().out == f"VALID: {sum(v.counts.values())} obligations hold\n"

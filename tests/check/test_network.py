@@ -16,16 +16,17 @@ from fractions import Fraction as F
 import pytest
 from hypothesis import example, given, strategies as st
 
+from certify import api
 from certify.check.controller import _Image, internal_box
 from certify.check.errors import FormatError, SpecError
 from certify.check.network import Quotient, load_network, node_name
 from certify.check.scots import parse_scots
-from certify.check import expr, optimality as opt
+from certify.check import expr, optimality as opt, verify
 from certify.explain import detail
 from certify.spec import load_spec, normalize
 from certify.synthesis.abstraction import abstract
 from certify.synthesis.safety import synthesize_safety
-from tests.helpers import ROOT, SCOTS_TEXT, fields, refused
+from tests.helpers import ROOT, SCOTS_TEXT, SIGNER_PUB, build, fields, refused
 from tests.test_fuzz_spec import CASE as CASE_SPEC
 
 CASE = load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
@@ -1160,6 +1161,31 @@ def test_a_negative_grid_reduced_cost_is_refused_after_the_other_columns():
     assert opt.reduced_costs(lp, y)["eta_x:P.p"] == -1
     assert opt.cells_bound(CELLSQ, counts, lp, y, {}) == (
         None, "reduced cost of vartheta:n is -1 < 0")
+
+
+# The optimality obligations in a whole verdict: listed and counted with the others.
+
+@pytest.fixture(scope="module")
+def optimal_payload():
+    net = api.load_spec(ROOT / "examples" / "road_traffic" / "network.toml")
+    return api.optimize(net, "precision", eta_x="1/10")
+
+
+def test_optimality_obligations_are_listed_and_counted_with_the_others(optimal_payload):
+    v = verify.check_certificate(build.sign(optimal_payload), SIGNER_PUB)
+    assert v.valid
+    assert [o.id for o in v.obligations][-3:] == [
+        "optimality:design", "optimality:dual", "optimality:bound"]
+    assert v.counts["optimality"] == 3 and v.counts["small_gain"] >= 1
+    assert sum(v.counts.values()) == len(v.obligations)
+
+
+def test_a_claimed_value_below_the_optimum_makes_the_verdict_invalid(optimal_payload):
+    p = copy.deepcopy(optimal_payload)
+    p["optimality"]["value"] = "1/2"
+    v = verify.check_certificate(build.sign(p), SIGNER_PUB)
+    assert not v.valid and {o.id for o in v.failed} >= {"optimality:design"}
+    assert v.counts["optimality"] == 3
 
 
 def _cell2(exc_class, offsets):

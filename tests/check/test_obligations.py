@@ -706,6 +706,17 @@ def test_a_divisor_away_from_zero_is_defined():
     assert all(o.holds is not False for o in v.obligations if o.kind == "grid_span")
 
 
+def test_an_in_neighbour_output_map_undefined_on_its_states_leaves_w_unknown():
+    # _boxes marks W None for every class fed by such an in-neighbour; (16)-(18) then fails.
+    p = build.case_study_payload()
+    p["network"]["classes"]["odd"]["output_map"]["y"] = "x/(x - 20)"
+    p["network_sha256"] = build.network_sha256(p["network"])
+    v = verify.check_certificate(build.sign(p), SIGNER_PUB)
+    unknown = [o for o in v.obligations if o.reason.startswith("W is unknown")]
+    assert not v.valid and unknown
+    assert all(o.kind == "gains_dominate_dynamics" and o.holds is False for o in unknown)
+
+
 def test_a_network_without_inputs_has_an_input_span_of_zero():
     payload = build.case_study_payload()
     for cls in payload["network"]["classes"].values():
