@@ -19,7 +19,7 @@ from hypothesis import example, given, strategies as st
 from certify import api
 from certify.check.controller import _Image, internal_box
 from certify.check.errors import FormatError, SpecError
-from certify.check.network import Quotient, load_network, node_name
+from certify.check.network import Edge, Quotient, load_network, node_name
 from certify.check.scots import parse_scots
 from certify.check import expr, optimality as opt, verify
 from certify.explain import detail
@@ -645,6 +645,30 @@ def test_cells_past_the_fold_repeat_with_the_period(cell, periods):
     net = load_network(_period3())
     far, near = ("A", cell + 12 + 3 * periods), ("A", (cell - 1) % 3 + 7)
     assert node_name(net.node_key(far)) == node_name(net.node_key(near))
+
+
+@given(st.lists(st.tuples(st.sampled_from("abc"), st.sampled_from("abc"), st.integers(0, 2)),
+                max_size=12))
+def test_quotient_edges_sort_by_target_source_slot(raw):
+    edges = [Edge(*e) for e in raw]
+    q = Quotient({}, tuple(edges))
+    assert list(q.edges) == sorted(edges, key=lambda e: (e.target, e.source, e.slot))
+
+
+def test_a_folded_network_lists_each_edge_once_in_order(tmp_path):
+    net = load_network({
+        "classes": {"c": {"states": ["x"], "inputs": [], "internal": ["w1", "w2"],
+                          "outputs": ["y"], "dynamics": {"x": "x/4 + w1/4 + w2/4"},
+                          "output_map": {"y": "x"}, "state_set": {"x": [-1, 1]},
+                          "input_set": {}, "safe_set": {"x": [-1, 1]}, "lyapunov": "inf_norm",
+                          "gains": {g: "r" for g in ("psi_lower", "psi_upper", "kappa",
+                                                     "rho_w", "rho_u", "gamma_hat", "ell")}}},
+        "subnetworks": {"G": {"period": 1, "residues": ["c"], "offsets": {"c": [-1, 1]},
+                              "exceptions": {}}},
+        "links": [{"source": "G:1", "target": "G", "cell": 0}]})
+    q = net.quotient()
+    # every cell it visits feeds the one node through both slots: two edges, not one per cell
+    assert q.edges == (Edge("G.c", "G.c", 0), Edge("G.c", "G.c", 1))
 
 
 # --- optimality: small LPs solved by hand -----------------------------------
