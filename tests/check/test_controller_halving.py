@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from certify.check.controller import (Controller, _cover, _runs, _Winning, check_controller,
                                       internal_box)
 from tests.check.images import image_of, ravel
-from tests.check.test_controller_review import NODE, _case, _class, _grid, _run, _text
+from tests.check.test_controller_reference import NODE, _case, _class, _grid, _run, _text
 
 
 def _pair_fails(q, ctrl, i, j):

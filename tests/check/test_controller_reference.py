@@ -1,4 +1,4 @@
-"""Review of the controller check's nonlinear path against exact references.
+"""The controller check's nonlinear path against brute-force exact references.
 
 The kernel's verdict on small random classes whose f is multilinear in
 (x, v, u, w) (written with nested ``-``, unary minus and parentheses,
