@@ -115,7 +115,7 @@ def _class(**changes):
     ({"lyapunov": {"kind": "quadratic", "P": [["1"], ["1"]]}}, "lyapunov.P", "[['1'], ['1']]"),
     ({"lyapunov": {"kind": "quadratic", "P": [[]]}}, "lyapunov.P", None),
     # kind auto with gains: refused by certify.spec, and by the proof in a certificate
-    # (tests/test_kcut_a.py)
+    # (tests/test_spec.py, tests/test_kernel_loaders.py)
     ({"proof": {"splits": {"z": ["0", "1"]}}}, "proof.splits", None),
     ({"lyapunov": {"kind": "quadratic", "P": [["1"]]}, "proof": {"splits": {}}}, "proof", None),
 ])
