@@ -73,8 +73,9 @@ def test_input_alphabet():
                                               input_set={"u": ["-1/2", "1"]})},
                         "subnetworks": normalize(net)["subnetworks"]}).classes["c"]
     assert input_alphabet(box, F(1, 2)) == ((F(-1, 2),), (F(0),), (F(1, 2),), (F(1),))
-    with pytest.raises(DesignError, match="eta_u must be > 0"):
+    with pytest.raises(DesignError) as info:
         input_alphabet(box, 0)
+    assert (info.value.cls, info.value.value) == ("c", "0") and "eta_u" in info.value.message
 
 
 @given(affine_classes(), ETAS, st.booleans())

@@ -58,9 +58,11 @@ def test_largest_grid_reported_without_eta_x(case):
 
 
 def test_coarse_grid_is_refused_naming_19(case):
-    with pytest.raises(DesignError, match=r"\(19\)") as err:
+    with pytest.raises(DesignError) as err:
         design(case, F(4, 5), F(1, 5))
-    assert "8/75" in str(err.value) and "1/5" in str(err.value)
+    e = err.value
+    assert (e.key, e.value, e.equation) == ("--eta-x", F(1, 5), "(19)")
+    assert "8/75" in e.fix                  # the largest grid (19) allows
 
 
 def test_grid_at_the_bound_is_accepted(case):
@@ -86,14 +88,18 @@ def test_small_gain_failure_names_the_cycle():
     net = _two_cycle(F(3, 2), F(4, 5))      # product 6/5 >= 1
     with pytest.raises(DesignError) as err:
         design(net, F(1))
-    text = str(err.value)
-    assert "P <- Q <- P" in text or "Q <- P <- Q" in text
-    assert "6/5" in text and "(25)" in text
+    e = err.value
+    assert e.equation == "(25)–(26)" and e.key in ("P", "Q")
+    # the critical cycle and its gain product are named (value: None; they are in the message)
+    assert "P <- Q <- P" in e.message or "Q <- P <- Q" in e.message
+    assert "6/5" in e.message
 
 
 def test_cycle_product_exactly_one_is_refused():
-    with pytest.raises(DesignError, match="product 1"):
+    with pytest.raises(DesignError) as err:
         design(_two_cycle(F(2), F(1, 2)), F(1))
+    assert err.value.equation == "(25)–(26)"
+    assert "2 * 1/2" in err.value.message or "1/2 * 2" in err.value.message   # the cycle's gains
 
 
 def test_irrational_spectral_radius_gets_exact_lambda_above_it():
@@ -152,8 +158,9 @@ def test_design_is_sound_on_truncations_or_refuses(data, precision):
     radius = _exact_radius(net)
     fails = radius is not None and radius[0] >= 1
     if fails:
-        with pytest.raises(DesignError, match=r"\(25\)"):
+        with pytest.raises(DesignError) as err:
             design(net, precision)
+        assert err.value.equation == "(25)–(26)"
         return
     payload = design_payload(net, precision)
     assert F(payload["epsilon"]) == precision
@@ -258,7 +265,8 @@ def test_lambda_is_within_1e9_above_the_radius(matrix):
     nodes, weight = matrix
     p, n = _radius_by_cycles(nodes, weight)
     if p >= 1:
-        with pytest.raises(DesignError, match=r"\(25\)"):
+        with pytest.raises(DesignError) as err:
             small_gain(tuple(nodes), weight)
+        assert err.value.equation == "(25)–(26)"
         return
     _assert_hugs_radius(nodes, weight, small_gain(tuple(nodes), weight))
