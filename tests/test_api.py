@@ -73,8 +73,7 @@ def test_exact_reads_exact_numbers(value, expected):
 def test_a_float_is_refused_with_a_hint(value):
     with pytest.raises(certify.DesignError) as err:
         certify.exact(value, "precision")
-    assert err.value.key == "precision"
-    assert "float" in err.value.message
+    assert (err.value.key, err.value.value) == ("precision", repr(value))
     assert "Fraction" in err.value.fix
 
 
@@ -110,7 +109,7 @@ def test_sign_takes_a_key_object_pem_bytes_or_a_path(tmp_path):
 def test_sign_refuses_bytes_that_are_not_a_key():
     with pytest.raises(certify.CertifyError) as err:
         certify.sign({"format": "x"}, b"-----BEGIN PRIVATE KEY-----\nAAAA\n")
-    assert "PEM private key" in err.value.message
+    assert (err.value.key, err.value.value) == ("private_key", None)
 
 
 def test_synthesize_refuses_an_invalid_verdict(verdict):

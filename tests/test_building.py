@@ -102,9 +102,10 @@ def test_inline_refused_above_its_limit(tmp_path):
 def test_optimize_refused_above_its_size(tmp_path):
     generate(tmp_path, 60, 0, "--inline")
     from certify.certificate import optimal
-    with pytest.raises(DesignError, match="--optimize handles at most 50 quotient nodes; "
-                                          "this network has 60"):
+    with pytest.raises(DesignError) as err:
         optimal(load_spec(tmp_path / "building.toml"), "grid", precision=F(1))
+    assert (err.value.key, err.value.value) == ("--optimize", 60)
+    assert "50" in err.value.message           # the limit
 
 
 def test_a_table_building_runs_design_to_checked_controllers(tmp_path, capsys):

@@ -77,7 +77,8 @@ def test_design_refuses_what_check_would_refuse(case):
     p["parameters"]["G1.odd"]["vartheta"] = "0"
     with pytest.raises(DesignError) as err:
         design_command._as_check_would(p, False)
-    assert err.value.message.startswith("certify check would refuse this design")
+    # (the error names the equation and the edge only in its message: no fields)
+    assert "(14)" in err.value.message and "G1.odd<-G1.even" in err.value.message
 
 
 def test_design_command_builds_the_same_payload(case):
@@ -94,4 +95,4 @@ def test_a_huge_spec_integer_is_named_by_its_key(tmp_path):
     with pytest.raises(SpecError) as err:
         load_spec(spec)
     assert (err.value.key, err.value.file) == ("extra.values[1]", str(spec))
-    assert "more than 400 digits" in err.value.message
+    assert "400" in err.value.message          # the limit

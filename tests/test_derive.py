@@ -185,9 +185,12 @@ def test_unbounded_derivative_is_refused_naming_class_expression_and_point():
     cls = make([call("sqrt", var("x0"))], [var("x0")], ["x0"], box=(0, 4))
     with pytest.raises(SpecError) as err:
         lipschitz(cls, [])
-    text = str(err.value)
-    assert "class c" in text and "dynamics.x0" in text and "x0 = 0" in text
-    assert "sqrt has an unbounded derivative" in text
+    e = err.value
+    assert (e.key, e.cls, e.equation) == ("classes.c.dynamics.x0", "c", "(17)")
+    assert "sqrt" in e.message and "x0 = 0" in e.message    # the function and the point
     cls = make([("div", num(1), var("x0"))], [var("x0")], ["x0"], box=(-1, 1))
-    with pytest.raises(SpecError, match="divisor.*x0 = 0"):
+    with pytest.raises(SpecError) as err:
         lipschitz(cls, [])
+    e = err.value
+    assert (e.key, e.cls, e.equation) == ("classes.c.dynamics.x0", "c", "(17)")
+    assert "x0 = 0" in e.message                            # the point
