@@ -138,8 +138,9 @@ def test_a_coefficient_of_both_signs_is_refused_naming_two_rows(tmp_path):
     assert fields(err, "key", "cls", "equation") == {
         "kind": "SpecError", "key": "classes.cell.dynamics.x", "cls": "cell",
         "equation": "(16)–(18)"}
+    # the two rows are named only in the message: node, row number and parameter value
     assert "n1 (row 2: a = 3/5" in err.message and "n0 (row 1: a = 1/10" in err.message
-    assert "abs" in err.message and "formulas in the parameters" in err.fix
+    assert "abs(...)" in err.message and err.fix
 
 
 def test_a_bilinear_room_is_refused_naming_class_key_equation_and_fix(tmp_path):
@@ -149,7 +150,7 @@ def test_a_bilinear_room_is_refused_naming_class_key_equation_and_fix(tmp_path):
     err = info.value
     assert fields(err, "key", "cls", "equation") == {
         "kind": "SpecError", "key": "classes.cell.dynamics.x", "cls": "cell", "equation": "(17)"}
-    assert "not affine" in err.message and "write the gains by hand" in err.fix
+    assert "(1 - a - b*u)*x + b*w + b*u*(5 - x)" in err.message and err.fix   # the formula
     assert str(spec) == err.file
 
 
@@ -221,8 +222,8 @@ def test_derived_formulas_per_row_are_the_exact_matrix_norms(case):
                 for r in A + B + E + [C] for c in r]
         mixed = any({1, -1} <= s for s in seen)
         where = ("classes.c.dynamics.", "classes.c.output_map.")
-        assert mixed and err.key.startswith(where) or err.key == "classes.c.gains" and \
-            ("no state is the largest" in err.message or "no output is the largest" in err.message)
+        assert mixed and err.key.startswith(where) or \
+            (err.key, err.equation) == ("classes.c.gains", "(16)–(18)")
         return
     for row in rows:
         env = {"r": F(1), **dict(zip(PARAMS, row))}

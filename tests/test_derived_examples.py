@@ -9,6 +9,7 @@ from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
 from cryptography.hazmat.primitives.serialization import Encoding, PublicFormat
 
 from certify import api
+from certify.check.errors import SpecError
 from certify.spec import load_spec, normalize
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,13 +58,19 @@ def test_oscillators_get_a_weighted_v_with_a_proven_cover():
 def test_a_partial_gains_table_is_an_error(tmp_path):
     text = (ROOT / "examples/road_traffic/network.toml").read_text()
     (tmp_path / "partial.toml").write_text(text.replace('kappa = "17/30*r", ', "", 1))
-    with pytest.raises(Exception, match="missing gain 'kappa'"):
+    with pytest.raises(SpecError) as err:
         load_spec(tmp_path / "partial.toml")
+    e = err.value
+    assert (e.key, e.cls, e.equation) == ("classes.odd.gains", "odd", "(16)–(18)")
+    assert "'kappa'" in e.message
 
 
 def test_a_class_that_contracts_for_no_kind_names_the_best_kappa_per_kind(tmp_path):
     text = (ROOT / "examples/oscillators/network.toml").read_text()
     (tmp_path / "loose.toml").write_text(text.replace("3/10*v", "11/10*v"))
-    with pytest.raises(Exception, match=r"kappa >= 1 for every kind of V.*inf_norm: kappa") as err:
+    with pytest.raises(SpecError) as err:
         load_spec(tmp_path / "loose.toml")
-    assert "(17)" in str(err.value)
+    e = err.value
+    assert (e.key, e.cls, e.equation) == ("classes.cell.dynamics", "cell", "(17)")
+    # the best kappa of each inf-norm kind is named only in the message
+    assert "inf_norm: kappa 1.192" in e.message and "weighted_inf_norm: kappa 1.169" in e.message

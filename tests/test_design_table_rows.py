@@ -90,7 +90,8 @@ def test_a_later_row_too_small_for_its_gains_is_refused_by_name(building, tmp_pa
     got = fields(err, "cls", "key", "equation")
     assert got["kind"] == "SpecError" and got["equation"] == "(17)"
     assert got["cls"].startswith(f"{row[1]}[") and got["key"].endswith(".gains.rho_w")
-    assert "certify proves" in err.message
+    proven = sum(abs(F(a)) for a in row[2:8] if a)      # Σ|a| of the row: 207/1000
+    assert err.value.startswith("((-1/100) + ") and f"{proven}*r" in err.fix
     code, out, _, shown = run_error("design", str(tmp_path / "b" / "building.toml"),
                                     "--precision", "1")
     assert code == 2 and shown is not None
@@ -140,4 +141,4 @@ def test_the_api_self_check_refuses_an_unverified_obligation(building, monkeypat
         return obs + [obligations.Obligation("accuracy:network", "accuracy", "(8)", None, "?")]
     monkeypatch.setattr(obligations, "discharge", with_one_unverified)
     err = refused(design, load_spec(building / "building.toml"), F(1), error=DesignError)
-    assert err.equation == "(8)" and "not verified" in err.message
+    assert err.equation == "(8)" and "accuracy:network" in err.message   # the obligation
