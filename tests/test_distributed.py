@@ -24,6 +24,7 @@ from certify.synthesis import distributed
 from certify.synthesis.distributed import Result, cluster, plan, run_tasks, solve
 from certify.synthesis.payload import node_grid, read_payload
 from certify.synthesis.store import read_entry, read_store, entries
+from tests.helpers import fields, run_error
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"
@@ -196,25 +197,29 @@ def store(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda m: m.update(format="certify-store/9"), "not a certify-store/1 manifest"),
-    (lambda m: m["nodes"]["G1.odd"].update(file="nowhere.json"), "names a file the manifest"),
-    (lambda m: m["files"].update({"../up.json": m["files"]["G1.odd.json"]}),
-     "not a controller file name"),
-    (lambda m: m["files"]["G1.odd.json"].update(sha256="ab"), "needs its sha256"),
-    (lambda m: m["nodes"]["G2.odd"].update(sha256="0" * 64), "not that of its file G1.odd.json"),
-    (lambda m: m.pop("failed"), "expected exactly"),
+# edit, the error's key, a value the message names (None: the key says it all)
+@pytest.mark.parametrize("edit, key, named", [
+    (lambda m: m.update(format="certify-store/9"), "format", None),
+    (lambda m: m["nodes"]["G1.odd"].update(file="nowhere.json"), "nodes.G1.odd", None),
+    (lambda m: m["files"].update({"../up.json": m["files"]["G1.odd.json"]}), "files",
+     "'../up.json'"),
+    (lambda m: m["files"]["G1.odd.json"].update(sha256="ab"), "files.G1.odd.json", None),
+    (lambda m: m["nodes"]["G2.odd"].update(sha256="0" * 64), "nodes.G2.odd.sha256",
+     "G1.odd.json"),
+    (lambda m: m.pop("failed"), None, "failed"),   # no key: the message lists the keys
 ])
-def test_a_bad_manifest_is_refused_with_its_key(store, tmp_path, edit, message, capsys):
+def test_a_bad_manifest_is_refused_with_its_key(store, tmp_path, edit, key, named):
     bad = tmp_path / "bad"
     shutil.copytree(store, bad)
     manifest = json.loads((bad / "manifest.json").read_text())
     edit(manifest)
     (bad / "manifest.json").write_text(json.dumps(manifest))
-    with pytest.raises(FormatError, match=message.replace("(", r"\(")):
+    with pytest.raises(FormatError) as info:
         read_store(bad)
-    assert main(["check-controller", str(CERT), str(bad), "--pub", str(PUB)]) == 2
-    assert message in capsys.readouterr().err
+    assert (info.value.key, info.value.file) == (key, str(bad / "manifest.json"))
+    assert named is None or named in info.value.message
+    code, _, _, shown = run_error("check-controller", str(CERT), str(bad), "--pub", str(PUB))
+    assert code == 2 and fields(shown, "key", "file") == fields(info.value, "key", "file")
 
 
 def test_a_changed_file_is_refused_by_hash(store, tmp_path):
@@ -224,8 +229,9 @@ def test_a_changed_file_is_refused_by_hash(store, tmp_path):
         fh.write(" ")
     found, _ = entries(bad, 10)
     entry = next(e for e in found if e.node == "G2:2")
-    with pytest.raises(FormatError, match="sha256 is not the one manifest.json lists for G2:2"):
+    with pytest.raises(FormatError) as info:
         read_entry(entry, 1 << 20)
+    assert info.value.file == str(bad / "G1-2.json") and "G2:2" in info.value.message
 
 
 def test_simulate_reads_the_store_and_names_a_missing_file(store, tmp_path, capsys):
@@ -235,16 +241,19 @@ def test_simulate_reads_the_store_and_names_a_missing_file(store, tmp_path, caps
     bad = tmp_path / "bad"
     shutil.copytree(store, bad)
     (bad / "G3.odd.json").unlink()
-    assert main(["simulate", str(CASE), "--cert", str(CERT), "--controllers", str(bad),
-                 "--cells", "3", "--steps", "2"]) == 1
-    assert "no controller for G3.odd, G4.odd: G3.odd.json" in capsys.readouterr().err
+    code, _, _, shown = run_error("simulate", str(CASE), "--cert", str(CERT), "--controllers",
+                                  str(bad), "--cells", "3", "--steps", "2")
+    assert code == 1 and fields(shown, "file") == {"kind": "DesignError",
+                                                   "file": str(bad / "G3.odd.json")}
+    assert "G3.odd, G4.odd" in shown.message      # the nodes left without a controller
 
 
 def test_an_unreachable_scheduler_is_a_clear_error():
     pytest.importorskip("distributed")
-    with pytest.raises(CertifyError, match="cannot reach the Dask scheduler"):
+    with pytest.raises(CertifyError) as info:
         with cluster("tcp://127.0.0.1:9", timeout=2):
             pass
+    assert (info.value.key, info.value.value) == ("--scheduler", "tcp://127.0.0.1:9")
 
 
 # -- a real LocalCluster of two workers ----------------------------------------
@@ -323,6 +332,6 @@ def test_without_dask_the_default_runs_in_this_process(tmp_path, capsys, monkeyp
     assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(tmp_path / "s")]) == 0
     out, err = capsys.readouterr()
     assert "dask is not installed" in err and "in this process; each checked exactly" in out
-    assert main(["synthesize", str(CASE), "--cert", str(CERT), "--out", str(tmp_path / "t"),
-                 "--workers", "-1"]) == 1
-    assert "--workers is 0 (this process) or more" in capsys.readouterr().err
+    code, _, _, shown = run_error("synthesize", str(CASE), "--cert", str(CERT), "--out",
+                                  str(tmp_path / "t"), "--workers", "-1")
+    assert code == 1 and (shown.key, shown.value) == ("--workers", -1)

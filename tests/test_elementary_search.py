@@ -31,5 +31,6 @@ def test_sin_over_a_maximum_reaches_one():
 def test_simulation_evaluates_elementary_functions_and_exact_evaluation_refuses():
     tree = parse("sin(x) + tanh(x)")
     assert abs(evaluate_numpy(tree, {"x": 0.5}) - (np.sin(0.5) + np.tanh(0.5))) < 1e-15
-    with pytest.raises(Undefined, match="no exact rational value"):
+    with pytest.raises(Undefined) as info:
         evaluate(tree, {"x": 1})
+    assert "sin" in info.value.message          # the function (the error has no other field)
