@@ -116,14 +116,16 @@ def test_proof_splits_are_read_only_for_the_inf_norm_kinds(lyapunov, gains, refu
 
 # --- node and edge tables ----------------------------------------------------
 
-@pytest.mark.parametrize("source, words", [
-    ("G1:0", "cell 0 of sub-network G1 does not exist"),      # a virtual cell: no link in a table
-    ("G1:-2", "cell -2 of sub-network G1 does not exist"),
-    ("G1:x", "unknown cell reference 'G1:x'"),
-    ("G2:1", "unknown cell reference 'G2:1'"),
-    ("r1", "node r1 lists itself"),
+# source, the error's key and value, what else the message names (None: nothing more)
+@pytest.mark.parametrize("source, key, value, named", [
+    ("G1:0", "subnetworks.G1", 0, None),      # a virtual cell: no link in a table
+    ("G1:-2", "subnetworks.G1", -2, None),
+    ("G1:x", None, None, "'G1:x'"),           # the reference is named only in the message
+    ("G2:1", None, None, "'G2:1'"),
+    ("r1", None, "r1", None),
 ])
-def test_a_table_edge_from_no_real_cell_is_refused_at_its_row(tmp_path, source, words):
+def test_a_table_edge_from_no_real_cell_is_refused_at_its_row(tmp_path, source, key, value,
+                                                              named):
     # The edge table's sources are resolved by the network's own reference reader now.
     extra = ('[classes.wall]\nstates = ["x"]\ninputs = []\ninternal = []\noutputs = ["y"]\n'
              'dynamics = { x = "x/2" }\noutput_map = { y = "x" }\nstate_set = { x = [0, 40] }\n'
@@ -134,7 +136,10 @@ def test_a_table_edge_from_no_real_cell_is_refused_at_its_row(tmp_path, source, 
     spec = write_building(tmp_path, 12, extra)
     edit(tmp_path, "links.csv", 4, f"r1,2,{source}")
     error = refused(load_spec, spec, error=SpecError)
-    assert error.file == "links.csv, row 4" and words in error.message
+    assert fields(error, "file", "key", "value") == {"kind": "SpecError",
+                                                     "file": "links.csv, row 4",
+                                                     "key": key, "value": value}
+    assert named is None or named in error.message
 
 
 @pytest.mark.parametrize("header", ["target,slot,source,extra", "target,slot,source,a,b"])
@@ -147,7 +152,7 @@ def test_an_edge_table_with_more_columns_is_refused_at_its_header(tmp_path, head
     err = refused(load_spec, spec, error=SpecError)
     assert fields(err, "file", "value") == {"kind": "SpecError", "file": "links.csv, header",
                                             "value": header}
-    assert err.message == "the header is target,slot,source"
+    assert "target,slot,source" in err.message          # the header it must be
 
 
 def test_a_node_table_may_still_carry_parameter_columns(tmp_path):

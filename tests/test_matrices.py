@@ -81,25 +81,27 @@ def test_matrices_without_C_keep_the_written_output_map(tmp_path):
     assert forms(cls)[0][0] == ({"p": 1, "v": F(1, 10), "u": 0, "w": 0}, 0)
 
 
-@pytest.mark.parametrize("body, key, words", [
+# body, the error's key and value, the shape the message names (None: no more)
+@pytest.mark.parametrize("body, key, value, shape", [
     ('matrices = { A = [["1"]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }',
-     "classes.car.matrices.A", "2 x 2"),
+     "classes.car.matrices.A", "[['1']]", "2 x 2"),
     ('matrices = { A = [[1, 0], [0, 1]], E = [[0], [1]], C = [[1, 0]] }',
-     "classes.car.matrices.B", "states x inputs"),
+     "classes.car.matrices.B", "None", "2 x 1"),
     ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }\n'
-     'output_map = { y = "p" }', "classes.car.output_map", "not both"),
+     'output_map = { y = "p" }', "classes.car.output_map", None, None),
     ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], F = [[1]] }\n'
-     'output_map = { y = "p" }', "classes.car.matrices", "any of"),
+     'output_map = { y = "p" }', "classes.car.matrices", "F", None),
     ('matrices = { A = [[1, "x"], [0, 1]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }',
-     "classes.car.matrices.A[0][1]", ""),
+     "classes.car.matrices.A[0][1]", "x", None),
     ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], h0 = [1] }\n'
-     'output_map = { y = "p" }', "classes.car.matrices.h0", "needs C"),
+     'output_map = { y = "p" }', "classes.car.matrices.h0", None, None),
 ])
-def test_bad_matrices_name_the_file_key_and_class(tmp_path, body, key, words):
+def test_bad_matrices_name_the_file_key_and_class(tmp_path, body, key, value, shape):
     with pytest.raises(SpecError) as err:
         load_spec(spec(tmp_path, body))
-    assert err.value.key == key and err.value.cls == "car" and "net.toml" in str(err.value)
-    assert words in str(err.value)
+    assert (err.value.key, err.value.cls, err.value.value) == (key, "car", value)
+    assert err.value.file == str(tmp_path / "net.toml")
+    assert shape is None or shape in err.value.message
 
 
 def test_python_api_builds_a_loadable_class():
@@ -107,8 +109,9 @@ def test_python_api_builds_a_loadable_class():
                          inputs=["u"], C=[[0, 1]], outputs=["y"])
     assert made == {"dynamics": {"a": "1/2*a + u", "b": "a + 1/4*b"},
                     "output_map": {"y": "b"}}
-    with pytest.raises(SpecError, match="float"):
+    with pytest.raises(SpecError) as err:
         from_matrices([[0.5]], states=["a"])
+    assert (err.value.key, err.value.value) == ("matrices.A[0][0]", "0.5")
     assert from_matrices([[0.5]], states=["a"], binary=True) == {"dynamics": {"a": "1/2*a"}}
     assert from_matrices([[0]], states=["a"], e=["-3"]) == {"dynamics": {"a": "-3"}}
     assert from_matrices([[-1]], states=["a"]) == {"dynamics": {"a": "-a"}}
@@ -154,19 +157,21 @@ def test_statespace_floats_are_taken_at_their_exact_binary_value(control):
     assert expr.affine(net.classes["car"].dynamics[1], ("p", "v", "u", "w"))[0]["w"] == F(0.025) != F(1, 40)
 
 
-@pytest.mark.parametrize("kw, words", [
-    (dict(dt=0), "continuous time"), (dict(D=1), "D must be 0")])
-def test_statespace_refusals(control, kw, words):
-    with pytest.raises(SpecError, match=words):
+@pytest.mark.parametrize("kw, value", [(dict(dt=0), "0"), (dict(D=1), "D != 0")])
+def test_statespace_refusals(control, kw, value):
+    with pytest.raises(SpecError) as err:
         from_statespace(_model(control, **kw), inputs=["u"], internal=["w"])
-    with pytest.raises(SpecError, match="split"):
+    assert err.value.value == value
+    with pytest.raises(SpecError) as err:      # inputs and internal must split u, w
         from_statespace(_model(control), inputs=["u"], internal=[])
+    assert err.value.value == ["u", "w"]
 
 
 def test_statespace_default_labels_need_names(control):
     sys = control.ss([[0.5]], [[1]], [[1]], [[0]], True)   # labels x[0], u[0], y[0]
-    with pytest.raises(SpecError, match="not a valid name"):
+    with pytest.raises(SpecError) as err:
         from_statespace(sys, inputs=["u[0]"])
+    assert err.value.value == "x[0]"             # the default label
     sys = control.ss([[0.5]], [[1]], [[1]], [[0]], True, inputs=["u"])
     made = from_statespace(sys, inputs=["u"], states=["x"], outputs=["y"])
     assert made["dynamics"] == {"x": "1/2*x + u"} and made["output_map"] == {"y": "x"}
