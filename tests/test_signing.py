@@ -34,8 +34,9 @@ def test_keygen_writes_a_private_0600_and_a_public_key(tmp_path):
 @pytest.mark.parametrize("existing", ["certify.key", "certify.pub"])
 def test_keygen_never_overwrites(tmp_path, existing):
     (tmp_path / existing).write_bytes(b"old")
-    with pytest.raises(CertifyError, match="refusing to overwrite"):
+    with pytest.raises(CertifyError) as err:
         keygen(tmp_path)
+    assert err.value.file == str(tmp_path / existing)
     assert (tmp_path / existing).read_bytes() == b"old"
     assert len(list(tmp_path.iterdir())) == 1
 
@@ -57,13 +58,16 @@ def test_sign_payload_is_canonical_deterministic_and_verifies(tmp_path):
 
 def test_sign_payload_refuses_floats_and_bad_keys(tmp_path):
     key, _ = keygen(tmp_path)
-    with pytest.raises(DesignError, match="payload.parameters.G1.odd.eta_x"):
+    with pytest.raises(DesignError) as err:
         sign_payload({"parameters": {"G1.odd": {"eta_x": 0.1}}}, key)
-    with pytest.raises(CertifyError, match="missing.key: cannot read: No such file"):
+    assert (err.value.key, err.value.value) == ("payload.parameters.G1.odd.eta_x", "0.1")
+    with pytest.raises(CertifyError) as err:
         sign_payload(PAYLOAD, tmp_path / "missing.key")
+    assert (err.value.file, err.value.fix) == (str(tmp_path / "missing.key"), None)
     (tmp_path / "bad.key").write_bytes(b"not a key")
-    with pytest.raises(CertifyError, match="not an unencrypted PEM private key"):
+    with pytest.raises(CertifyError) as err:
         sign_payload(PAYLOAD, tmp_path / "bad.key")
+    assert err.value.file == str(tmp_path / "bad.key") and "certify keygen" in err.value.fix
 
 
 def test_a_private_key_others_can_read_is_warned_about(tmp_path):

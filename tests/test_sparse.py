@@ -91,7 +91,7 @@ def test_sparse_agrees_with_dense(net):
         d = sparse.design_sparse(nodes, edges, c, precision=F(1))
     except DesignError as err:
         assert not dense_ok, str(err)
-        assert "r(Γ) >= 1 on the critical cycle" in str(err)
+        assert err.equation == "(25)–(26)", str(err)   # refused on a cycle, not a thin margin
         return
     assert dense_ok
     assert proven(d, edges, c)
@@ -107,9 +107,11 @@ def test_refuses_naming_the_critical_cycle():
     nodes, edges, c = TWO
     with pytest.raises(DesignError) as err:
         sparse.design_sparse(nodes, edges, c)
-    text = str(err.value)
-    assert "the small-gain condition fails in the SCC {a, b}" in text
-    assert "<- " in text and "gains 6/5 * 6/5, product 36/25" in text
+    e = err.value
+    assert e.equation == "(25)–(26)" and e.key in ("a", "b")
+    # the SCC, the critical cycle, its gains and their product, named only in the message
+    text = e.message
+    assert "{a, b}" in text and "6/5 * 6/5" in text and "36/25" in text
     assert ("a <- b <- a" in text) or ("b <- a <- b" in text)
 
 
@@ -119,8 +121,10 @@ def test_refuses_a_loop_on_a_ring():
     edges = [(nodes[k], 1, nodes[k - 1]) for k in range(40)] + [("r7", 2, "r7")]
     c = {v: coef(F(1, 2), F(1, 4)) for v in nodes}
     c["r7"] = coef(F(1, 2), F(1, 2))
-    with pytest.raises(DesignError, match=r"r7 <- r7 \(gains 1, product 1\)"):
+    with pytest.raises(DesignError) as err:
         sparse.design_sparse(nodes, edges, c)
+    assert (err.value.key, err.value.equation) == ("r7", "(25)–(26)")
+    assert "r7 <- r7 (gains 1, product 1)" in err.value.message     # the cycle and its gain
 
 
 def test_integer_proof_rejects_a_bad_sigma():
@@ -134,8 +138,9 @@ def test_integer_proof_rejects_a_bad_sigma():
     itgt, isrc = np.array([0, 1]), np.array([1, 0])
     m = [s.numerator * (sparse.SIGMA_DENOMINATOR // s.denominator) for s in d.sigma]
     sparse._prove(nodes, d.scc, d.lam, m, a, b, itgt, isrc)    # the design's own σ holds
-    with pytest.raises(DesignError, match="internal error: \\(26\\) fails on"):
+    with pytest.raises(DesignError) as err:
         sparse._prove(nodes, d.scc, d.lam, [m[0], 100 * m[1]], a, b, itgt, isrc)
+    assert err.value.equation == "(26)" and "a <- b" in err.value.message   # the edge
 
 
 def test_downstream_first_and_algorithm1():
@@ -171,8 +176,9 @@ def test_design_method_sparse_passes_the_kernel(path):
 
 
 def test_unknown_method_refused():
-    with pytest.raises(DesignError, match="dense or sparse"):
+    with pytest.raises(DesignError) as err:
         design(load_spec("examples/road_traffic/network.toml"), 1, method="fast")
+    assert (err.value.key, err.value.value) == ("--method", "fast")
 
 
 def corridors(n, seed=0):
