@@ -78,7 +78,9 @@ def test_rounded_design_keeps_every_inequality(net, precision):
     try:
         d = sparse.design_sparse(nodes, edges, c, precision=precision)
     except sparse.DesignError as err:
-        assert "r(Γ)" in str(err)          # small gain refused, as the unrounded design would
+        # small gain refused (or its margin too thin), as the unrounded design would,
+        # naming a node of the cycle; an internal error names none
+        assert err.equation in ("(25)–(26)", "(26)") and err.key in nodes, str(err)
         return
     assert holds(d, edges, c, precision, {})
     lab = d.scc.tolist()

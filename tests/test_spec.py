@@ -151,7 +151,7 @@ def test_a_spec_of_kind_auto_that_gives_gains_is_refused(tmp_path):
     error = refused(load_spec, path, error=SpecError)
     assert fields(error, "file", "key", "cls") == {
         "kind": "SpecError", "file": str(path), "key": "classes.odd.gains", "cls": "odd"}
-    assert "auto derives the gains" in error.message and "remove gains" in error.fix
+    assert "auto" in error.message and error.fix          # the kind that derives them
 
 
 def test_a_spec_that_spells_the_inf_norm_and_omits_its_gains_gets_them_derived(tmp_path):

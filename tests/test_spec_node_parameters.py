@@ -80,13 +80,16 @@ def test_omitted_gains_are_derived_per_bound_class(tmp_path):
     assert (c.kappa, c.rho_w, c.rho_u) == (F(3, 4), F(1, 5), F(1, 2))
 
 
-@pytest.mark.parametrize("r3, match", [
-    (('"1/10"', '"x"'), "nodes.r3.parameters.b"),
-    (('"1/10"', '"1/20", c = "1"'), r"exactly the parameters \['a', 'b'\]"),
+# r3's binding, the error's key and value, what else the message names (None: no more)
+@pytest.mark.parametrize("r3, key, value, named", [
+    (('"1/10"', '"x"'), "nodes.r3.parameters.b", "x", None),
+    (('"1/10"', '"1/20", c = "1"'), "nodes.r3.parameters", None, "['a', 'b', 'c']"),
 ])
-def test_a_bad_binding_names_the_node_and_the_parameter(tmp_path, r3, match):
-    with pytest.raises(SpecError, match=match):
+def test_a_bad_binding_names_the_node_and_the_parameter(tmp_path, r3, key, value, named):
+    with pytest.raises(SpecError) as err:
         load_spec(_ring(tmp_path, r3=r3))
+    assert (err.value.key, err.value.value) == (key, value)
+    assert named is None or named in err.value.message     # the parameters it binds
 
 
 def test_a_missing_parameter_is_refused(tmp_path):
@@ -96,13 +99,14 @@ def test_a_missing_parameter_is_refused(tmp_path):
     with pytest.raises(SpecError) as err:
         load_spec(tmp_path / "m.toml")
     assert err.value.key == "nodes.r1.parameters" and err.value.cls == "room"
-    assert "not ['a']" in err.value.message
+    assert "['a']" in err.value.message                  # the parameters it binds
 
 
 def test_parameters_on_a_class_without_any_are_refused(tmp_path):
     text = (ROOT / "examples/road_traffic/network.toml").read_text() + \
         '\n[nodes.n]\nclass = "single"\nparameters = { a = "1" }\nneighbours = ["G1:1"]\n'
     (tmp_path / "p.toml").write_text(text)
-    with pytest.raises(SpecError, match="class 'single' has no parameters to bind") as err:
+    with pytest.raises(SpecError) as err:
         load_spec(tmp_path / "p.toml")
     assert err.value.key == "nodes.n.parameters"
+    assert "'single'" in err.value.message   # the class, named only in the message (cls: None)

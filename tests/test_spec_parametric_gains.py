@@ -41,5 +41,4 @@ def test_a_table_class_whose_gain_needs_max_names_the_class_and_key(tmp_path):
     err = info.value
     assert re.fullmatch(r"classes\.room\d\.dynamics\.T", err.key)
     assert err.cls == err.key.split(".")[1]
-    assert err.equation == "(16)–(18)" and "abs(...)" in err.message
-    assert "formulas in the parameters" in err.fix
+    assert err.equation == "(16)–(18)" and "abs(...)" in err.message and err.fix

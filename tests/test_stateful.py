@@ -57,7 +57,7 @@ class Pipeline(RuleBasedStateMachine):
         try:
             self.payload = designed(precision, grid)
         except DesignError as err:    # a grid too coarse for (19) is refused, clearly
-            assert "(19)" in str(err), err
+            assert err.equation == "(19)", err
             return
         self.envelope = sign(self.payload)
 
