@@ -13,6 +13,7 @@ import pytest
 
 from certify.cli import main
 from certify.report import SECTIONS
+from tests.helpers import fields, run_error
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"
@@ -125,14 +126,15 @@ def test_an_invalid_certificate_still_gets_a_report(tmp_path, capsys):
     assert "Not shown" in text["parameters"]
 
 
-def test_unreadable_input_exits_2(tmp_path, capsys):
+def test_unreadable_input_exits_2(tmp_path):
     assert main(["report", str(DATA / "not_json.cert"), "--pub", str(PUB),
                  "-o", str(tmp_path / "r.html")]) == 2
     bad = tmp_path / "t.json"
     bad.write_text('{"format": "nope"}')
-    assert main(["report", str(CERT), "--pub", str(PUB), "--simulation", str(bad),
-                 "-o", str(tmp_path / "r.html")]) == 2
-    assert "not a trajectory file" in capsys.readouterr().err
+    code, _, _, shown = run_error("report", str(CERT), "--pub", str(PUB), "--simulation",
+                                  str(bad), "-o", str(tmp_path / "r.html"))
+    assert code == 2 and fields(shown, "file", "key", "value") == {
+        "kind": "FormatError", "file": str(bad), "key": "format", "value": "'nope'"}
 
 
 def test_tex_has_the_parameter_table_and_obligations(tmp_path):
@@ -156,8 +158,10 @@ def test_check_controller_on_a_directory(run, tmp_path, capsys):
     data["winning"] = [[0, 150, [0, 1]]]
     (bad / "G3.odd.json").write_text(json.dumps(data))
     # The store's manifest no longer matches the file: refused before any check.
-    assert main(["check-controller", str(CERT), str(bad), "--pub", str(PUB), "--json"]) == 2
-    assert "sha256 is not the one manifest.json lists" in capsys.readouterr().out
+    code, out, _, shown = run_error("check-controller", str(CERT), str(bad), "--pub", str(PUB),
+                                    "--json")
+    assert code == 2 and json.loads(out)["error"] == str(shown)
+    assert shown.file == str(bad / "G3.odd.json") and "G3.odd" in shown.message   # the node
     manifest = json.loads((bad / "manifest.json").read_text())
     digest = hashlib.sha256((bad / "G3.odd.json").read_bytes()).hexdigest()
     manifest["files"]["G3.odd.json"]["sha256"] = digest

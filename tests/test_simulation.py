@@ -12,6 +12,7 @@ from certify.cli import main
 from certify.simulation import plot_run, simulate, truncate
 from certify.spec import load_spec
 from certify.synthesis.safety import LocalController, synthesize_safety
+from tests.helpers import run_error
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "examples" / "road_traffic" / "network.toml"
@@ -92,6 +93,7 @@ def test_simulate_command(tmp_path, capsys):
     assert code == 0 and report["violations"] == 0 and report["cells"] == 32
     assert (tmp_path / "f.png").exists()
     (out / "G1.odd.json").unlink()
-    code = main(["simulate", str(CASE), "--cert", str(CERT), "--controllers", str(out),
-                 "--cells", "3", "--steps", "2"])
-    assert code != 0 and "no controller for G1.odd" in capsys.readouterr().err
+    code, _, _, shown = run_error("simulate", str(CASE), "--cert", str(CERT), "--controllers",
+                                  str(out), "--cells", "3", "--steps", "2")
+    assert code != 0 and shown.file == str(out / "G1.odd.json")
+    assert "G1.odd" in shown.message              # the node left without a controller
