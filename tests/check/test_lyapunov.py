@@ -1,5 +1,6 @@
 """The kernel proves (16)–(18) for the inf-norm kinds; re-signed lies fail."""
 
+import copy
 import sys
 from fractions import Fraction as F
 from pathlib import Path
@@ -13,6 +14,7 @@ from certify.check.network import GAIN_NAMES, load_network
 from certify.parameters.boxes import internal_box
 from certify.spec import load_spec
 from tests.helpers import build
+from tests.test_fuzz_spec import CASE as CASE_SPEC
 
 ROOT = Path(__file__).resolve().parents[2]
 PUB = build.public_pem("signer")
@@ -224,3 +226,25 @@ def test_the_subject_defaults_to_the_class_name(odd):
     cls, coef, W = odd
     assert lyapunov.prove(cls, coef, W)[0].id == "gains_dominate_dynamics:odd"
     assert lyapunov.prove(cls, coef, W, name="odd[r1]")[0].id == "gains_dominate_dynamics:odd[r1]"
+
+
+def test_the_inf_norm_written_as_a_kind_table_reads_as_inf_norm():
+    """``{kind = "inf_norm"}`` is the kind "inf_norm" itself, as written and as parsed.
+
+    The parsed form decides the parametric fast path (`_make_forms` wants
+    ``"inf_norm"``) and whether proof splits are allowed.
+    """
+    assert lyapunov.read_lyapunov({"kind": "inf_norm"}, "classes.c.lyapunov", "c", ("x",)) == \
+        ("inf_norm", {"kind": "inf_norm"})
+    assert lyapunov.read_lyapunov({"kind": "weighted_inf_norm", "weights": {"x": "2"}},
+                                  "classes.c.lyapunov", "c", ("x",)) == \
+        ({"kind": "weighted_inf_norm", "weights": (F(2),)},
+         {"kind": "weighted_inf_norm", "weights": {"x": F(2)}})
+
+
+def test_a_class_with_gains_and_no_v_is_the_inf_norm_and_without_gains_auto():
+    spec = copy.deepcopy(CASE_SPEC)
+    del spec["classes"]["odd"]["lyapunov"]
+    assert load_network(spec).classes["odd"].lyapunov == "inf_norm"
+    del spec["classes"]["odd"]["gains"]
+    assert load_network(spec).classes["odd"].lyapunov == {"kind": "auto"}

@@ -69,3 +69,21 @@ def test_without_an_offer_a_large_network_lists_only_what_fails():
     obs = obligations.discharge(payload, q)
     assert [o.id for o in obs] == ["quantization:n00007"]
     assert obs.counts["quantization"] == n
+
+
+def test_an_scc_of_over_64_nodes_without_its_entry_is_named_by_its_first_64():
+    """(26) fails for an SCC with no small_gain entry; the subject joins its first 64 nodes."""
+    n = 70
+    cls = load_spec(CASE).quotient().nodes["G1:2"].cls
+    names = [f"n{k:05d}" for k in range(n)]
+    q = Quotient({m: Node(m, cls, cls.safe_set) for m in names},
+                 tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
+    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": "1/10", "eta_x_max": "8/75",
+                  "eta_u": "0", "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
+    foreign = [f"z{k:05d}" for k in range(n)]
+    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params, "small_gain": [
+        {"scc": foreign, "lambda": "1/2", "sigma": dict.fromkeys(foreign, "1")}]}
+    failed = [o for o in obligations.discharge(payload, q) if o.holds is not True]
+    assert [(o.id, o.reason) for o in failed] == [
+        ("small_gain:" + "+".join(names[:64]), "no small_gain entry"),
+        ("small_gain:" + "+".join(foreign[:64]), "not an SCC of the quotient")]

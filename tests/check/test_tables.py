@@ -238,7 +238,10 @@ def test_the_parameters_table_is_refused_row_by_row_with_its_fix(signed, tmp_pat
         return rows
     _rewrite_parameters(root, swap)
     code, error = refusal(root, "--data", str(root))
-    assert code == 2 and error.fix is not None and "order" in error.fix
+    assert code == 2 and fields(error, "file", "value") == {
+        "kind": "SpecError", "file": "b.parameters.csv, row 1", "value": "r1"}
+    assert (error.message, error.fix) == ("not the node of this row in the node table",
+                                          "write one row per table node, in the node table's order")
 
 
 def test_a_phi_with_the_wrong_count_is_refused_with_the_cell(signed, tmp_path):

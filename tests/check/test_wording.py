@@ -75,6 +75,16 @@ WORDING = [
      SpecError, {"key": "network"},
      "key 'network': unknown key 'zzz'. Fix: use classes, subnetworks, nodes, links and "
      "tables"),
+    ("unknown key, shown to 40 characters", _spec(lambda s: s.update({"z" * 50: 1})),
+     SpecError, {"key": "network"},
+     "key 'network': unknown key '" + "z" * 40 + "'. Fix: use classes, subnetworks, nodes, "
+     "links and tables"),
+    ("weights not positive", _spec(lambda s: s["classes"]["odd"].update(
+        lyapunov={"kind": "weighted_inf_norm", "weights": {"x": "0"}})),
+     SpecError, {"key": "classes.odd.lyapunov.weights", "cls": "odd", "value": ["0"],
+                 "equation": "(16)"},
+     "key 'classes.odd.lyapunov.weights': class odd: weights must be positive (value: ['0']); "
+     "breaks (16)"),
     ("gain names", _spec(lambda s: s["classes"]["odd"]["gains"].pop("kappa")),
      SpecError, {"key": "classes.odd.gains", "cls": "odd", "equation": "(16)–(18)"},
      "key 'classes.odd.gains': class odd: missing gain 'kappa'; breaks (16)–(18)"),
