@@ -89,16 +89,17 @@ def test_small_gain_failure_names_the_cycle():
     with pytest.raises(DesignError) as err:
         design(net, F(1))
     e = err.value
-    assert e.equation == "(25)–(26)" and e.key in ("P", "Q")
-    # the critical cycle and its gain product are named (value: None; they are in the message)
-    assert "P <- Q <- P" in e.message or "Q <- P <- Q" in e.message
-    assert "6/5" in e.message
+    assert (e.equation, e.value) == ("(25)–(26)", F(6, 5))   # the cycle's gain product, exactly
+    assert e.key in ("P", "Q")
+    # the critical cycle and its gains are named in the message, the product only as the value
+    assert "P <- Q <- P (3/2 * 4/5)" in e.message or "Q <- P <- Q (4/5 * 3/2)" in e.message
+    assert "6/5" not in e.message
 
 
 def test_cycle_product_exactly_one_is_refused():
     with pytest.raises(DesignError) as err:
         design(_two_cycle(F(2), F(1, 2)), F(1))
-    assert err.value.equation == "(25)–(26)"
+    assert (err.value.equation, err.value.value) == ("(25)–(26)", F(1))   # product exactly 1
     assert "2 * 1/2" in err.value.message or "1/2 * 2" in err.value.message   # the cycle's gains
 
 

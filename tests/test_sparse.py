@@ -108,10 +108,11 @@ def test_refuses_naming_the_critical_cycle():
     with pytest.raises(DesignError) as err:
         sparse.design_sparse(nodes, edges, c)
     e = err.value
-    assert e.equation == "(25)–(26)" and e.key in ("a", "b")
-    # the SCC, the critical cycle, its gains and their product, named only in the message
+    assert (e.equation, e.value) == ("(25)–(26)", F(36, 25))   # the cycle's gain product
+    assert e.key in ("a", "b")
+    # the SCC, the critical cycle and its gains are named in the message; the product is the value
     text = e.message
-    assert "{a, b}" in text and "6/5 * 6/5" in text and "36/25" in text
+    assert "{a, b}" in text and "(6/5 * 6/5)" in text and "36/25" not in text
     assert ("a <- b <- a" in text) or ("b <- a <- b" in text)
 
 
@@ -123,8 +124,8 @@ def test_refuses_a_loop_on_a_ring():
     c["r7"] = coef(F(1, 2), F(1, 2))
     with pytest.raises(DesignError) as err:
         sparse.design_sparse(nodes, edges, c)
-    assert (err.value.key, err.value.equation) == ("r7", "(25)–(26)")
-    assert "r7 <- r7 (gains 1, product 1)" in err.value.message     # the cycle and its gain
+    assert (err.value.key, err.value.value, err.value.equation) == ("r7", F(1), "(25)–(26)")
+    assert "r7 <- r7 (1)" in err.value.message     # the cycle and its gain
 
 
 def test_integer_proof_rejects_a_bad_sigma():
@@ -140,7 +141,8 @@ def test_integer_proof_rejects_a_bad_sigma():
     sparse._prove(nodes, d.scc, d.lam, m, a, b, itgt, isrc)    # the design's own σ holds
     with pytest.raises(DesignError) as err:
         sparse._prove(nodes, d.scc, d.lam, [m[0], 100 * m[1]], a, b, itgt, isrc)
-    assert err.value.equation == "(26)" and "a <- b" in err.value.message   # the edge
+    assert (err.value.key, err.value.equation) == ("a", "(26)")   # the node whose row fails
+    assert "a <- b" in err.value.message                           # the edge
 
 
 def test_downstream_first_and_algorithm1():

@@ -79,7 +79,7 @@ def test_rounded_design_keeps_every_inequality(net, precision):
         d = sparse.design_sparse(nodes, edges, c, precision=precision)
     except sparse.DesignError as err:
         # small gain refused (or its margin too thin), as the unrounded design would,
-        # naming a node of the cycle; an internal error names none
+        # naming a node of the cycle; an internal error names the node whose (26) fails
         assert err.equation in ("(25)–(26)", "(26)") and err.key in nodes, str(err)
         return
     assert holds(d, edges, c, precision, {})

@@ -69,7 +69,7 @@ def _payload_float(tmp):
     sign_payload({"parameters": {"G1.odd": {"eta_x": 0.1}}}, key)
 
 
-SMALL_GAIN_FIX = ("reduce ρ_w or κ of a {} on this cycle (or raise its α̲) until the product "
+SMALL_GAIN_FIX = ("reduce ρ_w or κ of {} on this cycle (or raise its α̲) until the product "
                   "of gains on every cycle is below 1")
 
 # name, call(tmp), error class, fields, rendered text
@@ -98,16 +98,16 @@ WORDING = [
      "(value: 1/5); breaks (19). Fix: use --eta-x <= 8/75 (or omit it)"),
     ("small gain: the critical cycle and its gain",
      lambda tmp: design(_two_cycle(F(3, 2), F(4, 5)), F(1)),
-     DesignError, {"key": "P", "value": None, "equation": "(25)–(26)"},
-     "key 'P': the small-gain condition fails in the SCC {{P, Q}}: r(Γ) >= 1 on the critical "
-     "cycle P <- Q <- P (gains 3/2 * 4/5, product 6/5); breaks (25)–(26). Fix: "
-     + SMALL_GAIN_FIX.format("class")),
+     DesignError, {"key": "P", "value": F(6, 5), "equation": "(25)–(26)"},
+     "key 'P': the small-gain condition fails in the SCC {{P, Q}}: r(Γ) >= 1: the gain product "
+     "of the critical cycle P <- Q <- P (3/2 * 4/5) is not below 1 (value: 6/5); breaks "
+     "(25)–(26). Fix: " + SMALL_GAIN_FIX.format("the class of a node")),
     ("small gain, sparse: the critical cycle and its gain",
      lambda tmp: sparse.design_sparse(*TWO),
-     DesignError, {"key": "a", "value": None, "equation": "(25)–(26)"},
-     "key 'a': the small-gain condition fails in the SCC {{a, b}}: r(Γ) >= 1 on the critical "
-     "cycle a <- b <- a (gains 6/5 * 6/5, product 36/25); breaks (25)–(26). Fix: "
-     + SMALL_GAIN_FIX.format("node")),
+     DesignError, {"key": "a", "value": F(36, 25), "equation": "(25)–(26)"},
+     "key 'a': the small-gain condition fails in the SCC {{a, b}}: r(Γ) >= 1: the gain product "
+     "of the critical cycle a <- b <- a (6/5 * 6/5) is not below 1 (value: 36/25); breaks "
+     "(25)–(26). Fix: " + SMALL_GAIN_FIX.format("a node")),
     ("design: unknown method", lambda tmp: design(load_spec(CASE), 1, method="fast"),
      DesignError, {"key": "--method", "value": "fast"},
      "key '--method': the method is dense or sparse (value: fast)"),

@@ -44,10 +44,10 @@ class Cycle:
     product: Fraction
 
     def describe(self):
-        """Return ``a <- b <- a`` with the gains and their product."""
+        """Return ``a <- b <- a (3/2 * 4/5)``: the path and its gains (the product is a value)."""
         path = " <- ".join(self.nodes + self.nodes[:1])
         gains = " * ".join(str(g) for g in self.gains)
-        return f"{path} (gains {gains}, product {self.product})"
+        return f"{path} ({gains})"
 
 
 @dataclass(frozen=True)
@@ -272,10 +272,11 @@ def small_gain(scc, weight):
         if cycle is None or cycle.product < 1:
             cycle = _exact_bad_cycle(nodes, weight)
         raise DesignError(f"the small-gain condition fails in the SCC {{{', '.join(scc)}}}: "
-                          f"r(Γ) >= 1 on the critical cycle {cycle.describe()}",
-                          key=cycle.nodes[0], equation="(25)–(26)",
-                          fix="reduce ρ_w or κ of a class on this cycle (or raise its α̲) "
-                          "until the product of gains on every cycle is below 1")
+                          f"r(Γ) >= 1: the gain product of the critical cycle "
+                          f"{cycle.describe()} is not below 1", key=cycle.nodes[0],
+                          value=cycle.product, equation="(25)–(26)",
+                          fix="reduce ρ_w or κ of the class of a node on this cycle (or raise "
+                          "its α̲) until the product of gains on every cycle is below 1")
     # λ_k from the exact r(Γ_k) = P^(1/L) (Karp), never from the LP's float:
     # its exact root when rational (9/13 on the case study), else the
     # least m/10^10 above it, so r(Γ_k) <= λ_k < r(Γ_k) + 1e-10.
@@ -289,7 +290,8 @@ def small_gain(scc, weight):
              for i in nodes}
     for (i, j), w in weight.items():   # verify (26) edge by edge, exactly
         if w * sigma[j] > lam * sigma[i]:
-            raise DesignError(f"internal error: (26) fails on {i} <- {j}", equation="(26)")
+            raise DesignError(f"internal error: (26) fails on {i} <- {j}", key=i, equation="(26)",
+                              fix="report this network to the certify developers")
     return SmallGain(tuple(scc), lam, sigma, lp_lam, cycle)
 
 
@@ -308,7 +310,8 @@ def _acyclic(scc, weight, lam=Fraction(1, 2)):
                                         for j in graph.predecessors(i)])
     for (i, j), w in weight.items():   # verify (26) edge by edge, exactly
         if w * sigma[j] > lam * sigma[i]:
-            raise DesignError(f"internal error: (26) fails on {i} <- {j}", equation="(26)")
+            raise DesignError(f"internal error: (26) fails on {i} <- {j}", key=i, equation="(26)",
+                              fix="report this network to the certify developers")
     return SmallGain(tuple(scc), lam, sigma, None, None)
 
 

@@ -235,14 +235,14 @@ def _fail(nodes, members, cyc, a, b):
     path = " <- ".join(str(nodes[i]) for i in cyc + cyc[:1])
     if product < 1:
         raise DesignError(f"the small-gain margin of the SCC {{{_names(nodes, members)}}} is "
-                          f"too thin for the sparse method: r(Γ) is within {_THIN} of 1 (near "
-                          f"the cycle {path}, product {product})", key=str(nodes[cyc[0]]),
-                          equation="(26)", fix="use --method dense (exact), or lower a gain "
-                          "on this cycle")
+                          f"too thin for the sparse method: r(Γ) is within {_THIN} of 1 near "
+                          f"the cycle {path}, of gain product below 1", key=str(nodes[cyc[0]]),
+                          value=product, equation="(26)", fix="use --method dense (exact), or "
+                          "lower a gain on this cycle")
     raise DesignError(f"the small-gain condition fails in the SCC {{{_names(nodes, members)}}}: "
-                      f"r(Γ) >= 1 on the critical cycle {path} (gains "
-                      f"{' * '.join(map(str, gains))}, product {product})",
-                      key=str(nodes[cyc[0]]), equation="(25)–(26)",
+                      f"r(Γ) >= 1: the gain product of the critical cycle {path} "
+                      f"({' * '.join(map(str, gains))}) is not below 1",
+                      key=str(nodes[cyc[0]]), value=product, equation="(25)–(26)",
                       fix="reduce ρ_w or κ of a node on this cycle (or raise its α̲) until "
                       "the product of gains on every cycle is below 1")
 
@@ -429,7 +429,8 @@ def _prove(nodes, lab, lam, m, a, b, itgt, isrc):
     for i, j in zip(itgt.tolist(), isrc.tolist()):
         if left_t[i] * left_s[j] > right_t[i] * right_s[j]:
             raise DesignError(f"internal error: (26) fails on {nodes[i]} <- {nodes[j]}",
-                              equation="(26)", fix="use --method dense, or report this network")
+                              key=str(nodes[i]), equation="(26)",
+                              fix="use --method dense, or report this network")
 
 
 def _bits(lam):
