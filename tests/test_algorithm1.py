@@ -61,8 +61,19 @@ def test_coarse_grid_is_refused_naming_19(case):
     with pytest.raises(DesignError) as err:
         design(case, F(4, 5), F(1, 5))
     e = err.value
-    assert (e.key, e.value, e.equation) == ("--eta-x", F(1, 5), "(19)")
+    assert (e.key, e.cls, e.value, e.equation) == ("--eta-x", "even", F(1, 5), "(19)")
+    assert "node G1.even" in e.message      # the quotient node; its class is the cls field
     assert "8/75" in e.fix                  # the largest grid (19) allows
+
+
+def test_a_grid_wider_than_the_state_set_is_refused_naming_the_class():
+    net = load_network({"classes": {"p": class_spec(F(1, 2), [])}, "subnetworks": {},
+                        "links": [], "nodes": {"P": {"class": "p", "neighbours": []}}})
+    with pytest.raises(DesignError) as err:   # (19) allows η^x up to 500; span(X) = 100
+        design(net, F(1000), F(200))
+    e = err.value
+    assert (e.key, e.cls, e.value, e.equation) == ("--eta-x", "p", F(200), "Def. symbolic model")
+    assert "node P" in e.message and "100" in e.fix
 
 
 def test_grid_at_the_bound_is_accepted(case):

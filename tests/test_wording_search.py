@@ -93,9 +93,9 @@ WORDING = [
      "whose classes certify derives one by one"),
     ("design: grid too coarse for (19)",
      lambda tmp: design(load_spec(CASE), F(4, 5), F(1, 5)),
-     DesignError, {"key": "--eta-x", "value": F(1, 5), "equation": "(19)"},
-     "key '--eta-x': class G1.even: (19) fails: γ̂(η^x) = 1/5 > 8/75 = (1-κ)ϖ - ρ_w ϑ - ρ_u η^u "
-     "(value: 1/5); breaks (19). Fix: use --eta-x <= 8/75 (or omit it)"),
+     DesignError, {"key": "--eta-x", "cls": "even", "value": F(1, 5), "equation": "(19)"},
+     "key '--eta-x': class even: (19) fails for node G1.even: γ̂(η^x) = 1/5 > 8/75 = "
+     "(1-κ)ϖ - ρ_w ϑ - ρ_u η^u (value: 1/5); breaks (19). Fix: use --eta-x <= 8/75 (or omit it)"),
     ("small gain: the critical cycle and its gain",
      lambda tmp: design(_two_cycle(F(3, 2), F(4, 5)), F(1)),
      DesignError, {"key": "P", "value": F(6, 5), "equation": "(25)–(26)"},

@@ -221,13 +221,13 @@ def choose_grid(prepared, params, eta_x=None):
                               equation="Def. symbolic model")
         if e > params.eta_x_max[i]:
             g = prepared.linear[i]
-            raise DesignError(f"(19) fails: γ̂(η^x) = {g.gamma_hat * e} > "
+            raise DesignError(f"(19) fails for node {i}: γ̂(η^x) = {g.gamma_hat * e} > "
                               f"{params.eta_x_max[i] * g.gamma_hat} = (1-κ)ϖ - ρ_w ϑ - ρ_u η^u",
-                              key="--eta-x", cls=i, value=e, equation="(19)",
+                              key="--eta-x", cls=node.cls.name, value=e, equation="(19)",
                               fix=f"use --eta-x <= {params.eta_x_max[i]} (or omit it)")
         if e > span:
-            raise DesignError(f"η^x exceeds span(X) = {span} of class {i}", key="--eta-x",
-                              cls=i, value=e, equation="Def. symbolic model",
+            raise DesignError(f"η^x exceeds span(X) = {span} for node {i}", key="--eta-x",
+                              cls=node.cls.name, value=e, equation="Def. symbolic model",
                               fix=f"use --eta-x <= {span}")
         out[i] = e
     return out
