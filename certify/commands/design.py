@@ -103,7 +103,7 @@ def _write(path, data):
 
 def _as_check_would(payload, allow_unverified, data=None, beside=None, network=None):
     """Refuse a payload that ``certify check`` would refuse, in its words."""
-    from certify.explain import describe
+    from certify.explain import detail, subject
     from certify.check.verify import check_payload
     from certify.parameters.gains import explain_refusal
 
@@ -111,11 +111,15 @@ def _as_check_would(payload, allow_unverified, data=None, beside=None, network=N
     bad = [o for o in obs if o.holds is False or (o.holds is None and not allow_unverified)]
     if network is not None and not problems and bad and bad[0].holds is False:
         explain_refusal(network, network.quotient(), bad[0])   # a table row's gains, by name
-    if problems or bad:
-        raise DesignError("certify check would refuse this design: "
-                          + (problems[0] if problems else describe(bad[0])),
+    if problems:
+        raise DesignError("certify check would refuse this design: " + problems[0])
+    if bad:   # the obligation's id (as certify check lists it) and its equation, as fields
+        ob = bad[0]
+        word = "fails" if ob.holds is False else "is unverified"
+        raise DesignError(f"certify check would refuse this design: its obligation {word} for "
+                          f"{subject(ob)}: {detail(ob)}", key=ob.id, equation=ob.equation,
                           fix="--allow-unverified signs what certify cannot decide"
-                          if not problems and bad[0].holds is None else None)
+                          if ob.holds is None else None)
 
 
 def _build(args):
