@@ -75,7 +75,16 @@ def test_input_alphabet():
     assert input_alphabet(box, F(1, 2)) == ((F(-1, 2),), (F(0),), (F(1, 2),), (F(1),))
     with pytest.raises(DesignError) as info:
         input_alphabet(box, 0)
-    assert (info.value.cls, info.value.value) == ("c", "0") and "eta_u" in info.value.message
+    assert (info.value.key, info.value.cls, info.value.value) == ("eta_u", "c", "0")
+    net_box = load_network({"classes": {"c": dict(normalize(net)["classes"]["c"],
+                                                  input_set={"u": ["-1/2", "1"]})},
+                            "subnetworks": normalize(net)["subnetworks"]})
+    q = net_box.quotient()
+    node = sorted(q.nodes)[0]
+    with pytest.raises(DesignError) as info:   # synthesis names the certificate's key
+        abstract(q, node, F(1, 2), 0)
+    assert (info.value.key, info.value.cls, info.value.value) == \
+        (f"parameters.{node}.eta_u", "c", "0")
 
 
 @given(affine_classes(), ETAS, st.booleans())

@@ -115,8 +115,12 @@ def state_grid(box, eta):
     return grid
 
 
-def input_alphabet(cls, eta_u=0):
-    """Return the finite input alphabet [U]_{η^u} of a class."""
+def input_alphabet(cls, eta_u=0, key="eta_u"):
+    """Return the finite input alphabet [U]_{η^u} of a class.
+
+    `key` names where η^u was set, for the error of a box input at η^u = 0
+    (e.g. ``parameters.G1.odd.eta_u`` of a certificate).
+    """
     eta_u = Fraction(eta_u)
     axes = []
     for name, spec in zip(cls.inputs, cls.input_set):
@@ -126,8 +130,9 @@ def input_alphabet(cls, eta_u=0):
             axes.append((spec[1],))
         elif eta_u <= 0:
             raise DesignError(f"input {name} ranges over a box, so eta_u must be > 0",
-                              cls=cls.name, value=str(eta_u),
-                              fix="give eta_u > 0 or a finite input set {set = [...]}")
+                              key=key, cls=cls.name, value=str(eta_u),
+                              fix="design with --eta-u > 0, or give the input a finite input "
+                              "set {set = [...]}")
         else:
             ks = range(_ceil(spec[1] / eta_u), _floor(spec[2] / eta_u) + 1)
             axes.append(tuple(k * eta_u for k in ks) or (spec[1],))
@@ -479,7 +484,7 @@ def abstract(quotient, node, eta_x, eta_u=0, exact=True):
     n = quotient.nodes[node]
     cls = n.cls
     grid = state_grid(n.safe_set, eta_x)
-    inputs = input_alphabet(cls, eta_u)
+    inputs = input_alphabet(cls, eta_u, f"parameters.{node}.eta_u")
     wbox = internal_box(quotient, node)
     rel = _coords(grid)
     dyn = compiled(cls)

@@ -252,7 +252,7 @@ def _grid_1d(box, eta):
 _ALPHABETS = {}
 
 
-def _alphabet(cls, eta_u):
+def _alphabet(cls, eta_u, key="eta_u"):
     """Return a class's input alphabet and its integers, made once per class.
 
     Returns
@@ -264,7 +264,7 @@ def _alphabet(cls, eta_u):
     seen = _ALPHABETS.get(id(cls))
     if seen is not None and seen[0] is cls and seen[1] == eta_u:
         return seen[2]
-    inputs = _abs.input_alphabet(cls, eta_u)
+    inputs = _abs.input_alphabet(cls, eta_u, key)
     ints = tuple(tuple((v.numerator, v.denominator) for v in u) for u in inputs)
     den = math.lcm(1, *(d for u in ints for _, d in u))
     if len(_ALPHABETS) >= 512:
@@ -328,7 +328,7 @@ def _prepare(node, eta_x, eta_u, wbox):
     if len(cls.states) != 1 or dyn.forms is None:
         return None
     grid = _grid_1d(node.safe_set[0], eta_x)
-    inputs, u_den, u_ints = _alphabet(cls, eta_u)
+    inputs, u_den, u_ints = _alphabet(cls, eta_u, f"parameters.{node.name}.eta_u")
     rows = _rows_1d(dyn, grid, inputs, wbox, (u_den, u_ints))
     if rows is None:
         return None
