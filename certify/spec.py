@@ -116,12 +116,15 @@ def bind_nodes(data):
         cls, given = classes.get(cname), node["parameters"]
         names = cls.get("parameters") if isinstance(cls, dict) else None
         if not isinstance(names, list) or not names:
-            raise SpecError(f"class {cname!r} has no parameters to bind"[:120], key=key,
+            named = isinstance(cname, str)   # the class, in its field
+            raise SpecError("its class has no parameters to bind" if named else
+                            f"class {cname!r} has no parameters to bind"[:120], key=key,
+                            cls=cname[:40] if named else None,
                             fix="drop parameters, or declare them in the class")
         if not isinstance(given, dict) or set(given) != set(names):
-            have = sorted(given) if isinstance(given, dict) else repr(given)[:40]
-            raise SpecError(f"the node must bind exactly the parameters {names} of class "
-                            f"{cname}, not {have}", key=key, cls=cname,
+            have = sorted(map(str, given))[:12] if isinstance(given, dict) else repr(given)[:40]
+            raise SpecError(f"the node must bind exactly the parameters {names} of its class",
+                            key=key, cls=cname, value=have,
                             fix="give one exact value per parameter, e.g. "
                             + ", ".join(f'{p} = "1/5"' for p in names[:3]))
         values = tuple(read_rational(given[p], key=f"{key}.{p}", decimals=True,

@@ -83,13 +83,13 @@ def test_omitted_gains_are_derived_per_bound_class(tmp_path):
 # r3's binding, the error's key and value, what else the message names (None: no more)
 @pytest.mark.parametrize("r3, key, value, named", [
     (('"1/10"', '"x"'), "nodes.r3.parameters.b", "x", None),
-    (('"1/10"', '"1/20", c = "1"'), "nodes.r3.parameters", None, "['a', 'b', 'c']"),
+    (('"1/10"', '"1/20", c = "1"'), "nodes.r3.parameters", ["a", "b", "c"], "['a', 'b']"),
 ])
 def test_a_bad_binding_names_the_node_and_the_parameter(tmp_path, r3, key, value, named):
     with pytest.raises(SpecError) as err:
         load_spec(_ring(tmp_path, r3=r3))
     assert (err.value.key, err.value.value) == (key, value)
-    assert named is None or named in err.value.message     # the parameters it binds
+    assert named is None or named in err.value.message     # the parameters it must bind
 
 
 def test_a_missing_parameter_is_refused(tmp_path):
@@ -98,8 +98,8 @@ def test_a_missing_parameter_is_refused(tmp_path):
     (tmp_path / "m.toml").write_text(text)
     with pytest.raises(SpecError) as err:
         load_spec(tmp_path / "m.toml")
-    assert err.value.key == "nodes.r1.parameters" and err.value.cls == "room"
-    assert "['a']" in err.value.message                  # the parameters it binds
+    assert (err.value.key, err.value.cls, err.value.value) == ("nodes.r1.parameters", "room", ["a"])
+    assert "['a']" not in err.value.message   # the parameters it binds: the value, not repeated
 
 
 def test_parameters_on_a_class_without_any_are_refused(tmp_path):
@@ -108,5 +108,5 @@ def test_parameters_on_a_class_without_any_are_refused(tmp_path):
     (tmp_path / "p.toml").write_text(text)
     with pytest.raises(SpecError) as err:
         load_spec(tmp_path / "p.toml")
-    assert err.value.key == "nodes.n.parameters"
-    assert "'single'" in err.value.message   # the class, named only in the message (cls: None)
+    assert (err.value.key, err.value.cls) == ("nodes.n.parameters", "single")
+    assert "single" not in err.value.message   # the class is the cls field
