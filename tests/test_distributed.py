@@ -197,18 +197,20 @@ def store(tmp_path_factory):
     return out
 
 
-# edit, the error's key, a value the message names (None: the key says it all)
-@pytest.mark.parametrize("edit, key, named", [
-    (lambda m: m.update(format="certify-store/9"), "format", None),
-    (lambda m: m["nodes"]["G1.odd"].update(file="nowhere.json"), "nodes.G1.odd", None),
+# edit, the error's key and value (None: the key says it all)
+@pytest.mark.parametrize("edit, key, value", [
+    (lambda m: m.update(format="certify-store/9"), "format", "'certify-store/9'"),
+    (lambda m: m["nodes"]["G1.odd"].update(file="nowhere.json"), "nodes.G1.odd",
+     "'nowhere.json'"),
     (lambda m: m["files"].update({"../up.json": m["files"]["G1.odd.json"]}), "files",
      "'../up.json'"),
     (lambda m: m["files"]["G1.odd.json"].update(sha256="ab"), "files.G1.odd.json", None),
     (lambda m: m["nodes"]["G2.odd"].update(sha256="0" * 64), "nodes.G2.odd.sha256",
      "G1.odd.json"),
-    (lambda m: m.pop("failed"), None, "failed"),   # no key: the message lists the keys
+    (lambda m: m.pop("failed"), "failed", None),   # the missing key
+    (lambda m: m.update(extra=1), "extra", None),  # the unknown key
 ])
-def test_a_bad_manifest_is_refused_with_its_key(store, tmp_path, edit, key, named):
+def test_a_bad_manifest_is_refused_with_its_key(store, tmp_path, edit, key, value):
     bad = tmp_path / "bad"
     shutil.copytree(store, bad)
     manifest = json.loads((bad / "manifest.json").read_text())
@@ -216,10 +218,12 @@ def test_a_bad_manifest_is_refused_with_its_key(store, tmp_path, edit, key, name
     (bad / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(FormatError) as info:
         read_store(bad)
-    assert (info.value.key, info.value.file) == (key, str(bad / "manifest.json"))
-    assert named is None or named in info.value.message
+    assert (info.value.key, info.value.file, info.value.value) == \
+        (key, str(bad / "manifest.json"), value)
+    assert value is None or value not in info.value.message   # said once, as the value
     code, _, _, shown = run_error("check-controller", str(CERT), str(bad), "--pub", str(PUB))
-    assert code == 2 and fields(shown, "key", "file") == fields(info.value, "key", "file")
+    assert code == 2 and fields(shown, "key", "file", "value") == \
+        fields(info.value, "key", "file", "value")
 
 
 def test_a_changed_file_is_refused_by_hash(store, tmp_path):
@@ -231,7 +235,7 @@ def test_a_changed_file_is_refused_by_hash(store, tmp_path):
     entry = next(e for e in found if e.node == "G2:2")
     with pytest.raises(FormatError) as info:
         read_entry(entry, 1 << 20)
-    assert info.value.file == str(bad / "G1-2.json") and "G2:2" in info.value.message
+    assert (info.value.file, info.value.key) == (str(bad / "G1-2.json"), "nodes.G2:2.sha256")
 
 
 def test_simulate_reads_the_store_and_names_a_missing_file(store, tmp_path, capsys):

@@ -124,9 +124,10 @@ WORDING = [
      "key 'payload.parameters.G1.odd.eta_x': a payload holds a float (value: 0.1). Fix: write "
      "exact numbers as \"p/q\" strings"),
     ("store: manifest format", _store_format,
-     FormatError, {"key": "format"},
-     "{tmp}/manifest.json: key 'format': not a certify-store/1 manifest. Fix: pass a directory "
-     "written by certify synthesize --out, or synthesize it again"),
+     FormatError, {"key": "format", "value": "'certify-store/9'"},
+     "{tmp}/manifest.json: key 'format': not a certify-store/1 manifest (value: "
+     "'certify-store/9'). Fix: pass a directory written by certify synthesize --out, or "
+     "synthesize it again"),
 ]
 
 

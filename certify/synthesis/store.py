@@ -114,8 +114,8 @@ def write_manifest(directory, payload_sha256, files, nodes, failed):
     write_file(directory, MANIFEST, (json.dumps(data, indent=0) + "\n").encode())
 
 
-def _refuse(directory, message, key=None):
-    raise FormatError(message, file=str(Path(directory) / MANIFEST), key=key,
+def _refuse(directory, message, key=None, value=None):
+    raise FormatError(message, file=str(Path(directory) / MANIFEST), key=key, value=value,
                       fix="pass a directory written by certify synthesize --out, "
                       "or synthesize it again")
 
@@ -141,9 +141,14 @@ def read_store(directory):
     except FormatError as err:
         _refuse(directory, err.render())
     if not isinstance(data, dict) or data.get("format") != FORMAT:
-        _refuse(directory, f"not a {FORMAT} manifest", key="format")
-    if set(data) != {"format", "payload_sha256", "files", "nodes", "failed"}:
-        _refuse(directory, "expected exactly format, payload_sha256, files, nodes, failed")
+        _refuse(directory, f"not a {FORMAT} manifest", key="format",   # as the kernel's
+                value=repr(data.get("format") if isinstance(data, dict) else data))
+    need = ("format", "payload_sha256", "files", "nodes", "failed")
+    extra, missing = sorted(set(data) - set(need)), [k for k in need if k not in data]
+    if extra or missing:
+        _refuse(directory, ("unknown key" if extra else "missing key") + " (a manifest has "
+                "exactly format, payload_sha256, files, nodes and failed)",
+                key=str(extra[0])[:40] if extra else missing[0])
     if not isinstance(data["payload_sha256"], str):
         _refuse(directory, "expected a string", key="payload_sha256")
     files, nodes, failed = data["files"], data["nodes"], data["failed"]
@@ -152,16 +157,16 @@ def read_store(directory):
         _refuse(directory, f"files, nodes and failed are objects, at most {MAX_NODES} nodes")
     for name, f in files.items():
         if not _FILE.fullmatch(name) or name == MANIFEST:
-            _refuse(directory, f"not a controller file name: {name[:60]!r}", key="files")
+            _refuse(directory, "not a controller file name", key="files", value=repr(name))
         if not isinstance(f, dict) or not isinstance(f.get("sha256"), str) or \
                 not _HEX.fullmatch(f["sha256"]):
             _refuse(directory, "a file needs its sha256 (64 hex digits)", key=f"files.{name}")
     for node, n in nodes.items():
         if not isinstance(n, dict) or n.get("file") not in files:
             _refuse(directory, "a node names a file the manifest does not list",
-                    key=f"nodes.{node}")
+                    key=f"nodes.{node}", value=repr(n.get("file") if isinstance(n, dict) else n))
         if n.get("sha256") != files[n["file"]]["sha256"]:
-            _refuse(directory, f"the node's sha256 is not that of its file {n['file']}",
+            _refuse(directory, "the node's sha256 is not that of its file", value=n["file"],
                     key=f"nodes.{node}.sha256")
     if not all(isinstance(v, str) for v in failed.values()):
         _refuse(directory, "a failed node needs its reason", key="failed")
@@ -199,7 +204,7 @@ def read_entry(entry, limit):
 
     data = read_file(entry.path, limit)
     if entry.sha256 is not None and hashlib.sha256(data).hexdigest() != entry.sha256:
-        raise FormatError(f"the file's sha256 is not the one {MANIFEST} lists for "
-                          f"{entry.node}", file=str(entry.path),
+        raise FormatError(f"the file's sha256 is not the one {MANIFEST} lists for the node",
+                          file=str(entry.path), key=f"nodes.{entry.node}.sha256",
                           fix="synthesize the store again; a controller file was changed")
     return data
