@@ -176,7 +176,8 @@ def simulate(network, controllers, n, steps, seed=0, progress=False):
     quotient = network.quotient()
     missing = sorted({q for q in trunc.node if q not in controllers})
     if missing:
-        raise DesignError(f"no controller for {missing[0]}", value=missing,
+        raise DesignError("these nodes have no controller", key="--controllers",
+                          value=missing[:8],
                           fix="run certify synthesize SPEC --cert CERT --out DIR and pass DIR")
     rng = np.random.default_rng(seed)
     count = len(trunc.cells)

@@ -247,9 +247,10 @@ def test_simulate_reads_the_store_and_names_a_missing_file(store, tmp_path, caps
     (bad / "G3.odd.json").unlink()
     code, _, _, shown = run_error("simulate", str(CASE), "--cert", str(CERT), "--controllers",
                                   str(bad), "--cells", "3", "--steps", "2")
-    assert code == 1 and fields(shown, "file") == {"kind": "DesignError",
-                                                   "file": str(bad / "G3.odd.json")}
-    assert "G3.odd, G4.odd" in shown.message      # the nodes left without a controller
+    # the missing file, the option that named the store, the nodes left without a controller
+    assert code == 1 and fields(shown, "file", "key", "value") == {
+        "kind": "DesignError", "file": str(bad / "G3.odd.json"), "key": "--controllers",
+        "value": ["G3.odd", "G4.odd"]}
 
 
 def test_an_unreachable_scheduler_is_a_clear_error():

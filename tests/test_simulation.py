@@ -9,6 +9,7 @@ import pytest
 
 from certify.synthesis.abstraction import abstract
 from certify.cli import main
+from certify.errors import DesignError
 from certify.simulation import plot_run, simulate, truncate
 from certify.spec import load_spec
 from certify.synthesis.safety import LocalController, synthesize_safety
@@ -54,6 +55,15 @@ def test_certified_controllers_never_violate(case):
         assert set(np.unique(run.inputs[..., 0])) == {0.0, 1.0}
 
 
+def test_a_node_without_a_controller_is_refused_naming_it(case):
+    net, ctrls = case
+    some = {n: c for n, c in ctrls.items() if n != "G1.odd"}
+    with pytest.raises(DesignError) as err:
+        simulate(net, some, 4, 2)
+    assert (err.value.key, err.value.value) == ("--controllers", ["G1.odd"])
+    assert "G1.odd" not in err.value.message   # the node is the value, said once
+
+
 def test_the_monitor_counts_an_unsafe_controller(case):
     net, ctrls = case
     reckless = {}
@@ -96,4 +106,5 @@ def test_simulate_command(tmp_path, capsys):
     code, _, _, shown = run_error("simulate", str(CASE), "--cert", str(CERT), "--controllers",
                                   str(out), "--cells", "3", "--steps", "2")
     assert code != 0 and shown.file == str(out / "G1.odd.json")
-    assert "G1.odd" in shown.message              # the node left without a controller
+    # the nodes left without a controller, and the option that named the store
+    assert (shown.key, shown.value) == ("--controllers", ["G1.odd", "G2.odd"])   # one file

@@ -63,8 +63,9 @@ def load_controllers(directory):
     for e in found:
         if not e.path.is_file():
             gone = sorted(n for n, v in store.nodes.items() if v["file"] == e.path.name)
-            raise DesignError(f"no controller for {', '.join(gone[:8])}: {e.path.name}, "
-                              "which the store's manifest lists, is missing", file=str(e.path),
+            raise DesignError("a controller file the store's manifest lists is missing, so "
+                              "these nodes have no controller", file=str(e.path),
+                              key="--controllers", value=gone[:8],
                               fix="synthesize the store again")
         if e.path not in read:
             read[e.path] = LocalController.from_check(read_controller(
