@@ -61,6 +61,9 @@ def _matrix(value, key, cls, rows, cols, what, binary):
     if rows and cols == 0 and value is None:
         return [[] for _ in range(rows)]
     shape = f"{rows} x {cols} ({what})"
+    if value is None:   # no value to show: the key names the missing matrix
+        raise SpecError(f"missing: a {shape} matrix is needed", key=key, cls=cls,
+                        fix=f"give {key.rpartition('.')[2]} as {rows} rows of {cols} entries")
     if not isinstance(value, (list, tuple)) or len(value) != rows or any(
             not isinstance(r, (list, tuple)) or len(r) != cols for r in value):
         raise SpecError(f"expected a {shape} matrix, a list of {rows} rows", key=key, cls=cls,
@@ -96,7 +99,7 @@ def _names(value, key, cls):
 
 
 def from_matrices(A, B=None, E=None, C=None, e=None, h0=None, *, states, inputs=(),
-                  internal=(), outputs=None, cls=None, key="matrices", binary=False):
+                  internal=(), outputs=None, cls=None, key=None, binary=False):
     """Return the ``dynamics`` and ``output_map`` of an affine class.
 
     Parameters
@@ -111,7 +114,9 @@ def from_matrices(A, B=None, E=None, C=None, e=None, h0=None, *, states, inputs=
     states, inputs, internal, outputs : list of str
         The names, in column (and row) order.
     cls, key : str, optional
-        The class and key, for error messages.
+        The class and key, for error messages; the key defaults to the
+        spec's ``classes.CLS.matrices`` when `cls` is given, else
+        ``matrices`` (there is no spec key without a class).
     binary : bool
         Take floats at their exact binary value instead of refusing them.
 
@@ -125,6 +130,8 @@ def from_matrices(A, B=None, E=None, C=None, e=None, h0=None, *, states, inputs=
     SpecError
         Naming the matrix, its entry and the shape expected.
     """
+    if key is None:
+        key = f"classes.{cls}.matrices" if cls else "matrices"
     where = key.rpartition(".")[0] + "." if key.endswith(".matrices") else ""
     states = _names(states, f"{where}states", cls)
     inputs, internal = _names(inputs, f"{where}inputs", cls), _names(internal, f"{where}internal", cls)
@@ -230,7 +237,9 @@ def from_statespace(sys, inputs, internal=(), states=None, outputs=None):
                         fix="discretize it first, e.g. control.c2d(sys, Ts)")
     D = np.asarray(sys.D, float)
     if D.size and np.any(D != 0):
-        raise SpecError("D must be 0: y = h(x) depends on the state alone", value="D != 0",
+        i, j = (int(k) for k in np.argwhere(D != 0)[0])   # the first nonzero entry
+        raise SpecError("D must be 0: y = h(x) depends on the state alone",
+                        key=f"statespace.D[{i}][{j}]", value=repr(float(D[i][j])),
                         fix="move the feedthrough into the state")
     labels = list(sys.input_labels)
     if sorted(list(inputs) + list(internal)) != sorted(labels):

@@ -86,7 +86,7 @@ def test_matrices_without_C_keep_the_written_output_map(tmp_path):
     ('matrices = { A = [["1"]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }',
      "classes.car.matrices.A", "[['1']]", "2 x 2"),
     ('matrices = { A = [[1, 0], [0, 1]], E = [[0], [1]], C = [[1, 0]] }',
-     "classes.car.matrices.B", "None", "2 x 1"),
+     "classes.car.matrices.B", None, "2 x 1"),   # missing: the key names it, no value
     ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], C = [[1, 0]] }\n'
      'output_map = { y = "p" }', "classes.car.output_map", None, None),
     ('matrices = { A = [[1, 0], [0, 1]], B = [[0], [1]], E = [[0], [1]], F = [[1]] }\n'
@@ -111,7 +111,11 @@ def test_python_api_builds_a_loadable_class():
                     "output_map": {"y": "b"}}
     with pytest.raises(SpecError) as err:
         from_matrices([[0.5]], states=["a"])
-    assert (err.value.key, err.value.value) == ("matrices.A[0][0]", "0.5")
+    assert (err.value.key, err.value.value) == ("matrices.A[0][0]", "0.5")   # no class given
+    with pytest.raises(SpecError) as err:
+        from_matrices([[0.5]], states=["a"], cls="k")
+    assert (err.value.key, err.value.cls, err.value.value) == \
+        ("classes.k.matrices.A[0][0]", "k", "0.5")   # the spec's key of the class's matrix
     assert from_matrices([[0.5]], states=["a"], binary=True) == {"dynamics": {"a": "1/2*a"}}
     assert from_matrices([[0]], states=["a"], e=["-3"]) == {"dynamics": {"a": "-3"}}
     assert from_matrices([[-1]], states=["a"]) == {"dynamics": {"a": "-a"}}
@@ -157,11 +161,12 @@ def test_statespace_floats_are_taken_at_their_exact_binary_value(control):
     assert expr.affine(net.classes["car"].dynamics[1], ("p", "v", "u", "w"))[0]["w"] == F(0.025) != F(1, 40)
 
 
-@pytest.mark.parametrize("kw, value", [(dict(dt=0), "0"), (dict(D=1), "D != 0")])
-def test_statespace_refusals(control, kw, value):
+@pytest.mark.parametrize("kw, key, value", [(dict(dt=0), None, "0"),
+                                            (dict(D=1), "statespace.D[0][0]", "1.0")])
+def test_statespace_refusals(control, kw, key, value):
     with pytest.raises(SpecError) as err:
         from_statespace(_model(control, **kw), inputs=["u"], internal=["w"])
-    assert err.value.value == value
+    assert (err.value.key, err.value.value) == (key, value)   # D's offending entry
     with pytest.raises(SpecError) as err:      # inputs and internal must split u, w
         from_statespace(_model(control), inputs=["u"], internal=[])
     assert err.value.value == ["u", "w"]
