@@ -33,7 +33,7 @@ def building(tmp_path_factory):
 
 
 def _edit_row(src, dst, edit):
-    """Copy a building to dst with `edit(rows)` applied to its node table; return the row."""
+    """Copy a building to dst with `edit(rows)` applied to its node table; return its result."""
     dst.mkdir()
     for name in ("building.toml", "links.csv"):
         (dst / name).write_bytes((src / name).read_bytes())
@@ -83,19 +83,20 @@ def test_a_later_row_too_small_for_its_gains_is_refused_by_name(building, tmp_pa
     def negative_a1(rows):
         k = _second_of_a_class(rows)
         rows[k][2] = "-0.01"
-        return rows[k]
-    row = _edit_row(building, tmp_path / "b", negative_a1)
+        return k, rows[k]
+    k, row = _edit_row(building, tmp_path / "b", negative_a1)
     network = load_spec(tmp_path / "b" / "building.toml")
     err = refused(design, network, F(1), error=SpecError)
-    got = fields(err, "cls", "key", "equation")
+    got = fields(err, "cls", "key", "equation", "file")
     assert got["kind"] == "SpecError" and got["equation"] == "(17)"
+    assert got["file"] == f"rooms.csv, row {k}"     # the table and row, as its other errors
     assert got["cls"].startswith(f"{row[1]}[") and got["key"].endswith(".gains.rho_w")
     proven = sum(abs(F(a)) for a in row[2:8] if a)      # Σ|a| of the row: 207/1000
     assert err.value.startswith("((-1/100) + ") and f"{proven}*r" in err.fix
     code, out, _, shown = run_error("design", str(tmp_path / "b" / "building.toml"),
                                     "--precision", "1")
     assert code == 2 and shown is not None
-    assert fields(shown, "cls", "key", "equation") == got
+    assert fields(shown, "cls", "key", "equation", "file") == got
 
 
 def test_a_later_row_with_kappa_not_below_id_is_refused_by_name(building, tmp_path):
@@ -103,11 +104,12 @@ def test_a_later_row_with_kappa_not_below_id_is_refused_by_name(building, tmp_pa
     def big_a1(rows):
         k = _second_of_a_class(rows)
         rows[k][2] = "1.5"
-        return rows[k]
-    row = _edit_row(building, tmp_path / "b", big_a1)
+        return k, rows[k]
+    k, row = _edit_row(building, tmp_path / "b", big_a1)
     err = refused(prepare, load_spec(tmp_path / "b" / "building.toml"), error=SpecError)
-    got = fields(err, "cls", "key")
+    got = fields(err, "cls", "key", "file")
     assert got["cls"].startswith(f"{row[1]}[") and got["key"].endswith(".gains.kappa")
+    assert got["file"] == f"rooms.csv, row {k}"
 
 
 def test_the_unchanged_building_designs_and_checks(building, tmp_path):

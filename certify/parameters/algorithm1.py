@@ -24,7 +24,7 @@ from ..errors import DesignError
 from ..check.obligations import _division, undefined
 from .boxes import internal_boxes
 from .gains import (ClassReport, explain_refusal, node_gains, restricted, slopes_hold,
-                    validate_class)
+                    validate_class, validate_row)
 from .smallgain import edge_gains, scc_order, small_gain
 
 __all__ = ["Prepared", "Algorithm1Parameters", "Design", "prepare", "certify_small_gain",
@@ -108,8 +108,9 @@ def prepare(network, cells=None):
     boxes = internal_boxes(restricted(quotient, {c.name for c in plain} |
                                       {n.label for n in first.values()}))
     reports = []
-    for c in plain + [n.cls for n in first.values()]:
-        r = validate_class(c, network, boxes)
+    checked = [(c, validate_class(c, network, boxes)) for c in plain] + [
+        (n.cls, validate_row(n, network, network, boxes)) for n in first.values()]
+    for c, r in checked:   # a table row's refusal names its row (validate_row)
         if c.name in network.classes:
             reports.append(r)
         else:
@@ -121,7 +122,7 @@ def prepare(network, cells=None):
     for name, node in quotient.nodes.items():
         linear[name] = node_gains(node, forms)
         if node.values and not slopes_hold(linear[name], node.base):   # K∞, κ < 1: cheaply
-            validate_class(node.cls)   # raises, naming the row's class and gain
+            validate_row(node, network)   # raises, naming the row, its class and gain
     return Prepared(network, quotient, linear, reports, cells)
 
 

@@ -23,7 +23,8 @@ from ..spec import to_text
 from .boxes import internal_box, internal_boxes
 
 __all__ = ["LinearGains", "linear_gains", "validate_class", "ClassReport", "affine_norms",
-           "node_gains", "slopes_hold", "explain_refusal", "restricted"]
+           "node_gains", "slopes_hold", "explain_refusal", "restricted", "table_row",
+           "validate_row"]
 
 _EQ = "(16)–(18)"
 _LABEL = {"psi_lower": "ψ̲", "psi_upper": "ψ̄", "kappa": "κ", "rho_w": "ρ_w",
@@ -214,6 +215,30 @@ def node_gains(node, cache):
 _GAIN_KINDS = ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics")
 
 
+def table_row(network, node):
+    """Return ``"rooms.csv, row 7"``: where a table node's row is, or None.
+
+    As the node table's own errors name it (`certify.check.tables`).
+    """
+    key = getattr(node, "key", ())
+    entry = network.nodes.get(key[1]) if len(key) == 2 and key[0] == "node" else None
+    if not isinstance(entry, dict) or "row" not in entry or not network.tables:
+        return None
+    return f"{network.tables['nodes']['path']}, row {entry['row']}"
+
+
+def validate_row(node, network, *args):
+    """Return `validate_class(node.cls, *args)`, its error naming the node's table row.
+
+    `network` holds the tables (`table_row`); `args` are `validate_class`'s
+    own network and boxes, if it is to bound W.
+    """
+    try:
+        return validate_class(node.cls, *args)
+    except (SpecError, DesignError) as err:
+        raise err.in_file(table_row(network, node)) from None
+
+
 def explain_refusal(network, quotient, obligation):
     """Raise `validate_class`'s error for a table row's class the kernel refuted.
 
@@ -233,8 +258,8 @@ def explain_refusal(network, quotient, obligation):
     if obligation.kind not in _GAIN_KINDS or "[" not in subject:
         return
     node = next((n for n in quotient.nodes.values() if n.label == subject), None)
-    if node is not None:
-        validate_class(node.cls, network, internal_boxes(restricted(quotient, {subject})))
+    if node is not None:   # the refusal names the row's table file and row, as its errors do
+        validate_row(node, network, network, internal_boxes(restricted(quotient, {subject})))
 
 
 def restricted(quotient, classes):
