@@ -161,7 +161,7 @@ def test_check_controller_on_a_directory(run, tmp_path, capsys):
     code, out, _, shown = run_error("check-controller", str(CERT), str(bad), "--pub", str(PUB),
                                     "--json")
     assert code == 2 and json.loads(out)["error"] == str(shown)
-    assert shown.file == str(bad / "G3.odd.json") and "G3.odd" in shown.message   # the node
+    assert (shown.file, shown.key) == (str(bad / "G3.odd.json"), "nodes.G3.odd.sha256")   # node
     manifest = json.loads((bad / "manifest.json").read_text())
     digest = hashlib.sha256((bad / "G3.odd.json").read_bytes()).hexdigest()
     manifest["files"]["G3.odd.json"]["sha256"] = digest
