@@ -116,6 +116,17 @@ def test_refuses_naming_the_critical_cycle():
     assert ("a <- b <- a" in text) or ("b <- a <- b" in text)
 
 
+def test_a_margin_too_thin_for_floats_is_refused_with_the_product():
+    """A cycle of gain product 1 - 10^-9: left to the exact dense method, the product as value."""
+    nodes, edges = ["a", "b"], [("a", 1, "b"), ("b", 1, "a")]
+    c = {"a": coef(F(1, 2), F(1, 4)), "b": coef(F(1, 2), 1 - F(1, 10 ** 9))}
+    with pytest.raises(DesignError) as err:
+        sparse.design_sparse(nodes, edges, c)
+    e = err.value
+    assert (e.key, e.value, e.equation) == ("a", 1 - F(1, 10 ** 9), "(26)")
+    assert "a <- b <- a" in e.message and "--method dense" in e.fix
+
+
 def test_refuses_a_loop_on_a_ring():
     """One room of a ring of 40 with a self-loop of gain 1 breaks (26)."""
     nodes = [f"r{k}" for k in range(40)]
