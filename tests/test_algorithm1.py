@@ -61,8 +61,19 @@ def test_coarse_grid_is_refused_naming_19(case):
     with pytest.raises(DesignError) as err:
         design(case, F(4, 5), F(1, 5))
     e = err.value
-    assert (e.key, e.value, e.equation) == ("--eta-x", F(1, 5), "(19)")
+    assert (e.key, e.cls, e.value, e.equation) == ("--eta-x", "even", F(1, 5), "(19)")
+    assert "node G1.even" in e.message      # the quotient node; its class is the cls field
     assert "8/75" in e.fix                  # the largest grid (19) allows
+
+
+def test_a_grid_wider_than_the_state_set_is_refused_naming_the_class():
+    net = load_network({"classes": {"p": class_spec(F(1, 2), [])}, "subnetworks": {},
+                        "links": [], "nodes": {"P": {"class": "p", "neighbours": []}}})
+    with pytest.raises(DesignError) as err:   # (19) allows η^x up to 500; span(X) = 100
+        design(net, F(1000), F(200))
+    e = err.value
+    assert (e.key, e.cls, e.value, e.equation) == ("--eta-x", "p", F(200), "Def. symbolic model")
+    assert "node P" in e.message and "100" in e.fix
 
 
 def test_grid_at_the_bound_is_accepted(case):
@@ -89,16 +100,17 @@ def test_small_gain_failure_names_the_cycle():
     with pytest.raises(DesignError) as err:
         design(net, F(1))
     e = err.value
-    assert e.equation == "(25)–(26)" and e.key in ("P", "Q")
-    # the critical cycle and its gain product are named (value: None; they are in the message)
-    assert "P <- Q <- P" in e.message or "Q <- P <- Q" in e.message
-    assert "6/5" in e.message
+    assert (e.equation, e.value) == ("(25)–(26)", F(6, 5))   # the cycle's gain product, exactly
+    assert e.key in ("P", "Q")
+    # the critical cycle and its gains are named in the message, the product only as the value
+    assert "P <- Q <- P (3/2 * 4/5)" in e.message or "Q <- P <- Q (4/5 * 3/2)" in e.message
+    assert "6/5" not in e.message
 
 
 def test_cycle_product_exactly_one_is_refused():
     with pytest.raises(DesignError) as err:
         design(_two_cycle(F(2), F(1, 2)), F(1))
-    assert err.value.equation == "(25)–(26)"
+    assert (err.value.equation, err.value.value) == ("(25)–(26)", F(1))   # product exactly 1
     assert "2 * 1/2" in err.value.message or "1/2 * 2" in err.value.message   # the cycle's gains
 
 

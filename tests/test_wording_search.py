@@ -69,7 +69,7 @@ def _payload_float(tmp):
     sign_payload({"parameters": {"G1.odd": {"eta_x": 0.1}}}, key)
 
 
-SMALL_GAIN_FIX = ("reduce ρ_w or κ of a {} on this cycle (or raise its α̲) until the product "
+SMALL_GAIN_FIX = ("reduce ρ_w or κ of {} on this cycle (or raise its α̲) until the product "
                   "of gains on every cycle is below 1")
 
 # name, call(tmp), error class, fields, rendered text
@@ -93,21 +93,21 @@ WORDING = [
      "whose classes certify derives one by one"),
     ("design: grid too coarse for (19)",
      lambda tmp: design(load_spec(CASE), F(4, 5), F(1, 5)),
-     DesignError, {"key": "--eta-x", "value": F(1, 5), "equation": "(19)"},
-     "key '--eta-x': class G1.even: (19) fails: γ̂(η^x) = 1/5 > 8/75 = (1-κ)ϖ - ρ_w ϑ - ρ_u η^u "
-     "(value: 1/5); breaks (19). Fix: use --eta-x <= 8/75 (or omit it)"),
+     DesignError, {"key": "--eta-x", "cls": "even", "value": F(1, 5), "equation": "(19)"},
+     "key '--eta-x': class even: (19) fails for node G1.even: γ̂(η^x) = 1/5 > 8/75 = "
+     "(1-κ)ϖ - ρ_w ϑ - ρ_u η^u (value: 1/5); breaks (19). Fix: use --eta-x <= 8/75 (or omit it)"),
     ("small gain: the critical cycle and its gain",
      lambda tmp: design(_two_cycle(F(3, 2), F(4, 5)), F(1)),
-     DesignError, {"key": "P", "value": None, "equation": "(25)–(26)"},
-     "key 'P': the small-gain condition fails in the SCC {{P, Q}}: r(Γ) >= 1 on the critical "
-     "cycle P <- Q <- P (gains 3/2 * 4/5, product 6/5); breaks (25)–(26). Fix: "
-     + SMALL_GAIN_FIX.format("class")),
+     DesignError, {"key": "P", "value": F(6, 5), "equation": "(25)–(26)"},
+     "key 'P': the small-gain condition fails in the SCC {{P, Q}}: r(Γ) >= 1: the gain product "
+     "of the critical cycle P <- Q <- P (3/2 * 4/5) is not below 1 (value: 6/5); breaks "
+     "(25)–(26). Fix: " + SMALL_GAIN_FIX.format("the class of a node")),
     ("small gain, sparse: the critical cycle and its gain",
      lambda tmp: sparse.design_sparse(*TWO),
-     DesignError, {"key": "a", "value": None, "equation": "(25)–(26)"},
-     "key 'a': the small-gain condition fails in the SCC {{a, b}}: r(Γ) >= 1 on the critical "
-     "cycle a <- b <- a (gains 6/5 * 6/5, product 36/25); breaks (25)–(26). Fix: "
-     + SMALL_GAIN_FIX.format("node")),
+     DesignError, {"key": "a", "value": F(36, 25), "equation": "(25)–(26)"},
+     "key 'a': the small-gain condition fails in the SCC {{a, b}}: r(Γ) >= 1: the gain product "
+     "of the critical cycle a <- b <- a (6/5 * 6/5) is not below 1 (value: 36/25); breaks "
+     "(25)–(26). Fix: " + SMALL_GAIN_FIX.format("a node")),
     ("design: unknown method", lambda tmp: design(load_spec(CASE), 1, method="fast"),
      DesignError, {"key": "--method", "value": "fast"},
      "key '--method': the method is dense or sparse (value: fast)"),
@@ -124,9 +124,10 @@ WORDING = [
      "key 'payload.parameters.G1.odd.eta_x': a payload holds a float (value: 0.1). Fix: write "
      "exact numbers as \"p/q\" strings"),
     ("store: manifest format", _store_format,
-     FormatError, {"key": "format"},
-     "{tmp}/manifest.json: key 'format': not a certify-store/1 manifest. Fix: pass a directory "
-     "written by certify synthesize --out, or synthesize it again"),
+     FormatError, {"key": "format", "value": "'certify-store/9'"},
+     "{tmp}/manifest.json: key 'format': not a certify-store/1 manifest (value: "
+     "'certify-store/9'). Fix: pass a directory written by certify synthesize --out, or "
+     "synthesize it again"),
 ]
 
 
