@@ -78,7 +78,8 @@ def test_design_refuses_what_check_would_refuse(case):
     with pytest.raises(DesignError) as err:
         design_command._as_check_would(p, False)
     # (the error names the equation and the edge only in its message: no fields)
-    assert "(14)" in err.value.message and "G1.odd<-G1.even" in err.value.message
+    assert (err.value.equation, err.value.key) == ("(14)", "compositional:G1.odd<-G1.even")
+    assert "G1.odd<-G1.even" in err.value.message
 
 
 def test_design_command_builds_the_same_payload(case):
