@@ -195,8 +195,9 @@ def test_table_nodes_mix_with_finite_nodes_and_sub_network_cells(tmp_path):
     assert q.slot_sources("r0") == [["r1"], ["outside"]]
     assert q.slot_sources("r1") == [["r2"], ["G1.wall"]]
     edit(tmp_path, "rooms.csv", 5, "outside,room,0.1,1/20,0.5")
-    with pytest.raises(SpecError, match="rooms.csv, row 5: duplicate node"):
+    with pytest.raises(SpecError, match="rooms.csv, row 5: duplicate node") as err:
         load_spec(spec)
+    assert (err.value.value, err.value.fix) == ("outside", "names are unique across the spec and tables")
 
 
 def test_design_json_of_a_table_network_validates_and_keeps_rows_out(tmp_path, capsys):

@@ -222,3 +222,22 @@ def test_a_class_w_stays_undefined_once_one_source_h_is(first):
     assert found["d"] == ((Fraction(2), Fraction(3)),)
     with pytest.raises(ZeroDivisionError):
         boxes.internal_box(net, "c", q)
+
+
+@pytest.mark.parametrize("k", range(-30, 30))
+def test_sin_and_cos_reach_their_extrema_inside_a_unit_interval(k):
+    """Over [k, k + 1] an odd multiple of pi/2 in it (0 at an end) makes the bound exactly +-1."""
+    a = (Fraction(k), Fraction(k + 1))
+    for shift in (0, 1):   # sin(x + shift*pi/2): sin, then cos
+        lo, hi = interval._sincos(a, shift)
+        inside = [j for j in range(-40, 40) if k - 1e-9 < j * math.pi / 2 < k + 1 + 1e-9]
+        peaks = {(j + shift) % 4 for j in inside if (j + shift) % 2}
+        assert (lo == -1) == (3 in peaks) and (hi == 1) == (1 in peaks)
+        v = math.sin(k + shift * math.pi / 2)   # a float: within 1e-12 of the left end's value
+        assert -1 <= lo <= v + 1e-12 and v - 1e-12 <= hi <= 1
+
+
+@pytest.mark.parametrize("q", [Fraction(0), Fraction(1), Fraction(2), Fraction(7, 4), Fraction(1000)])
+def test_sqrt_of_an_exact_square_is_within_one_rounding_step(q):
+    lo, hi = interval._sqrt((q * q, q * q))
+    assert lo == q and hi == q + Fraction(1, interval._SCALE)

@@ -104,3 +104,13 @@ def test_form_refuses_what_it_cannot_evaluate():
     assert obligations._form(("div", x, a), ("x",), ("a",)) is None     # by a parameter
     assert obligations._form(("div", x, ("num", F(2))), ("x",), ()) == {("x", None): F(1, 2)}
     assert obligations._form(("call", "abs", (x,)), ("x",), ()) is None
+
+
+def test_form_negates_and_adds_like_terms():
+    x, a = ("var", "x"), ("var", "a")
+    assert obligations._form(("neg", ("mul", a, x)), ("x",), ("a",)) == {("x", "a"): -1}
+    ax = ("mul", a, x)
+    assert obligations._form(("add", ax, ("mul", ("num", F(2)), ax)), ("x",), ("a",)) == {
+        ("x", "a"): 3}
+    assert obligations._form(("sub", x, ("neg", x)), ("x",), ()) == {("x", None): 2}
+    assert obligations._form(("sub", ax, ax), ("x",), ("a",)) == {("x", "a"): 0}

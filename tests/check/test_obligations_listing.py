@@ -5,6 +5,8 @@ each one that fails or is unverified, and per kind the TIGHT tightest that
 hold, so a million rooms never hold a million Obligation objects.
 """
 
+import dataclasses
+from fractions import Fraction
 from pathlib import Path
 
 from certify.check import obligations
@@ -87,3 +89,23 @@ def test_an_scc_of_over_64_nodes_without_its_entry_is_named_by_its_first_64():
     assert [(o.id, o.reason) for o in failed] == [
         ("small_gain:" + "+".join(names[:64]), "no small_gain entry"),
         ("small_gain:" + "+".join(foreign[:64]), "not an SCC of the quotient")]
+
+
+def test_above_64_classes_accuracy_shows_the_class_of_largest_alpha_inverse():
+    """(13) lists every class's alpha_lower^-1(varpi) up to 64 classes, above only the worst."""
+    base = load_spec(CASE).quotient().nodes["G1:2"].cls
+    n = 65
+    names = [f"n{k:05d}" for k in range(n)]
+    classes = [dataclasses.replace(base, name=f"c{k:03d}", gains=dict(
+        base.gains, ell=("mul", ("num", Fraction(200 - k, 100)), ("var", "r")))) for k in range(n)]
+    q = Quotient({m: Node(m, c, c.safe_set) for m, c in zip(names, classes)},
+                 tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
+    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": "1/10", "eta_x_max": "8/75",
+                  "eta_u": "0", "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
+    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params,
+               "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
+    (acc,) = [o for o in obligations.discharge(payload, q) if o.kind == "accuracy"]
+    # alpha_lower^-1 = ell/psi_lower = (200 - k)/100: largest for c000, whose name sorts first
+    assert acc.values == {"epsilon": Fraction(4, 5), "alpha_inv": Fraction(8, 5),
+                          "varpi": Fraction(4, 5), "class c000": Fraction(8, 5)}
+    assert acc.holds is False

@@ -308,6 +308,7 @@ def test_an_scc_with_two_lambdas_is_refused_by_its_nodes(signed, tmp_path):
     _rewrite_parameters(root, relabel)
     code, error = refusal(root, "--data", str(root))
     assert code == 2 and (error.key, error.value) == ("parameters_table", ["r0", "r1", "r2"])
+    assert error.message == "an SCC with a table node needs all its nodes in the tables, with one λ"
 
 
 def test_the_byte_bound_of_a_table_is_inclusive(tmp_path, monkeypatch):

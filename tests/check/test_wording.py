@@ -7,6 +7,7 @@ the error's class, its fields and its text exactly as the user sees it.
 """
 
 import copy
+from fractions import Fraction
 
 import pytest
 
@@ -125,6 +126,9 @@ WORDING = [
      FormatError, {"value": "1" + "0" * 23},   # the first 24 digits
      "integer beyond 2**53 - 1 has no exact RFC 8785 form (value: 100000000000000000000000). "
      'Fix: write it as a "p/q" string'),
+    ("no exact JSON form", lambda: envelope.canonical_json([Fraction(1, 2)]),
+     FormatError, {"value": "Fraction"},
+     "value with no exact JSON form (value: Fraction)"),
     ("public key", lambda: envelope.load_public_key(PEM),
      FormatError, {},
      "not an Ed25519 PEM public key. Fix: pass the certify.pub that certify keygen wrote"),
