@@ -17,19 +17,29 @@ from certify.spec import load_spec
 CASE = Path(__file__).resolve().parents[2] / "examples" / "road_traffic" / "network.toml"
 
 
-def ring(n, bad=None):
-    """A ring of n copies of a one-input class; node `bad` gets a too coarse grid."""
-    cls = load_spec(CASE).quotient().nodes["G1:2"].cls
+def ring_design(n, classes=None, eta_x=lambda k: "1/10"):
+    """A ring of n nodes and a design for it: (payload, quotient, node names).
+
+    Every node is of the road-traffic one-input class, or node k of
+    ``classes(base)[k]``; node k's η^x is ``eta_x(k)``.
+    """
+    base = load_spec(CASE).quotient().nodes["G1:2"].cls
     names = [f"n{k:05d}" for k in range(n)]
-    q = Quotient({m: Node(m, cls, cls.safe_set) for m in names},
+    kinds = classes(base) if classes else [base] * n
+    q = Quotient({m: Node(m, c, c.safe_set) for m, c in zip(names, kinds)},
                  tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
-    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": f"1/{10 + (k % 97)}",
-                  "eta_x_max": "8/75", "eta_u": "0", "phi": {names[k - 1]: "0"}}
-              for k, m in enumerate(names)}
-    if bad is not None:
-        params[names[bad]]["eta_x_max"] = "1"      # (19) fails at this node only
+    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": eta_x(k), "eta_x_max": "8/75",
+                  "eta_u": "0", "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
     payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params,
                "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
+    return payload, q, names
+
+
+def ring(n, bad=None):
+    """A ring of n copies of a one-input class; node `bad` gets a too coarse grid."""
+    payload, q, names = ring_design(n, eta_x=lambda k: f"1/{10 + (k % 97)}")
+    if bad is not None:
+        payload["parameters"][names[bad]]["eta_x_max"] = "1"      # (19) fails at this node only
     return obligations.discharge(payload, q, offer=Tightest())
 
 
@@ -59,15 +69,8 @@ def test_a_large_network_lists_the_failing_and_the_tightest():
 def test_without_an_offer_a_large_network_lists_only_what_fails():
     """The kernel keeps nothing that holds above LIST_ALL unless a caller chooses it."""
     n = obligations.LIST_ALL + 10
-    cls = load_spec(CASE).quotient().nodes["G1:2"].cls
-    names = [f"n{k:05d}" for k in range(n)]
-    q = Quotient({m: Node(m, cls, cls.safe_set) for m in names},
-                 tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
-    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": "1/10", "eta_x_max": "8/75",
-                  "eta_u": "0", "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
-    params[names[7]]["eta_x_max"] = "1"
-    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params,
-               "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
+    payload, q, names = ring_design(n)
+    payload["parameters"][names[7]]["eta_x_max"] = "1"
     obs = obligations.discharge(payload, q)
     assert [o.id for o in obs] == ["quantization:n00007"]
     assert obs.counts["quantization"] == n
@@ -76,15 +79,9 @@ def test_without_an_offer_a_large_network_lists_only_what_fails():
 def test_an_scc_of_over_64_nodes_without_its_entry_is_named_by_its_first_64():
     """(26) fails for an SCC with no small_gain entry; the subject joins its first 64 nodes."""
     n = 70
-    cls = load_spec(CASE).quotient().nodes["G1:2"].cls
-    names = [f"n{k:05d}" for k in range(n)]
-    q = Quotient({m: Node(m, cls, cls.safe_set) for m in names},
-                 tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
-    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": "1/10", "eta_x_max": "8/75",
-                  "eta_u": "0", "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
+    payload, q, names = ring_design(n)
     foreign = [f"z{k:05d}" for k in range(n)]
-    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params, "small_gain": [
-        {"scc": foreign, "lambda": "1/2", "sigma": dict.fromkeys(foreign, "1")}]}
+    payload["small_gain"] = [{"scc": foreign, "lambda": "1/2", "sigma": dict.fromkeys(foreign, "1")}]
     failed = [o for o in obligations.discharge(payload, q) if o.holds is not True]
     assert [(o.id, o.reason) for o in failed] == [
         ("small_gain:" + "+".join(names[:64]), "no small_gain entry"),
@@ -93,17 +90,11 @@ def test_an_scc_of_over_64_nodes_without_its_entry_is_named_by_its_first_64():
 
 def test_above_64_classes_accuracy_shows_the_class_of_largest_alpha_inverse():
     """(13) lists every class's alpha_lower^-1(varpi) up to 64 classes, above only the worst."""
-    base = load_spec(CASE).quotient().nodes["G1:2"].cls
     n = 65
-    names = [f"n{k:05d}" for k in range(n)]
-    classes = [dataclasses.replace(base, name=f"c{k:03d}", gains=dict(
-        base.gains, ell=("mul", ("num", Fraction(200 - k, 100)), ("var", "r")))) for k in range(n)]
-    q = Quotient({m: Node(m, c, c.safe_set) for m, c in zip(names, classes)},
-                 tuple(Edge(names[k], names[k - 1], 0) for k in range(n)))
-    params = {m: {"varpi": "4/5", "vartheta": "4/5", "eta_x": "1/10", "eta_x_max": "8/75",
-                  "eta_u": "0", "phi": {names[k - 1]: "0"}} for k, m in enumerate(names)}
-    payload = {"precision": "4/5", "epsilon": "4/5", "parameters": params,
-               "small_gain": [{"scc": names, "lambda": "9/13", "sigma": dict.fromkeys(names, "1")}]}
+    payload, q, _ = ring_design(n, classes=lambda base: [dataclasses.replace(
+        base, name=f"c{k:03d}", gains=dict(
+            base.gains, ell=("mul", ("num", Fraction(200 - k, 100)), ("var", "r"))))
+        for k in range(n)])
     (acc,) = [o for o in obligations.discharge(payload, q) if o.kind == "accuracy"]
     # alpha_lower^-1 = ell/psi_lower = (200 - k)/100: largest for c000, whose name sorts first
     assert acc.values == {"epsilon": Fraction(4, 5), "alpha_inv": Fraction(8, 5),
