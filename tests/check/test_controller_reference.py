@@ -234,26 +234,28 @@ def test_the_reference_can_refuse_and_the_kernel_accept():
     assert not check_controller(None, NODE, {NODE: {"eta_x": "1/4"}}, ctrl, q).safe
 
 
-@given(st.lists(st.tuples(_coef, st.lists(st.sampled_from(NAMES), unique=True, max_size=2)),
-                min_size=1, max_size=5), st.integers(0, 2))
+# a sum of terms c * m (m a product of at most two names), written in one of three styles
+_TERM_LISTS = st.lists(st.tuples(_coef, st.lists(st.sampled_from(NAMES), unique=True, max_size=2)),
+                       min_size=1, max_size=5)
+_POINT = {"x": F(1, 3), "v": F(-2, 7), "u": F(5, 11), "w": F(-3, 13)}
+
+
+@given(_TERM_LISTS, st.integers(0, 2))
 def test_text_styles_spell_the_terms(term_list, style):
     # The generator's own check: each style's text has the terms' value.
     terms = [(c, tuple(m)) for c, m in term_list]
     tree = expr.parse(_text(terms, style))
-    point = {"x": F(1, 3), "v": F(-2, 7), "u": F(5, 11), "w": F(-3, 13)}
-    lo, hi = enclose(tree, {k: (p, p) for k, p in point.items()})
-    assert lo == hi == _value(terms, point)
+    lo, hi = enclose(tree, {k: (p, p) for k, p in _POINT.items()})
+    assert lo == hi == _value(terms, _POINT)
 
 
-@given(st.lists(st.tuples(_coef, st.lists(st.sampled_from(NAMES), unique=True, max_size=2)),
-                min_size=1, max_size=5), st.integers(0, 2))
+@given(_TERM_LISTS, st.integers(0, 2))
 def test_summands_and_signs_add_up_to_the_tree(term_list, style):
     terms = [(c, tuple(m)) for c, m in term_list]
     tree = expr.parse(_text(terms, style))
-    point = {"x": F(1, 3), "v": F(-2, 7), "u": F(5, 11), "w": F(-3, 13)}
-    at = {k: (p, p) for k, p in point.items()}
+    at = {k: (p, p) for k, p in _POINT.items()}
     total = sum(sign * enclose(t, at)[0] for sign, t in _summands(tree))
-    assert total == _value(terms, point)
+    assert total == _value(terms, _POINT)
     assert all(t[0] not in ("add", "sub", "neg") for _, t in _summands(tree))
 
 
