@@ -1,0 +1,71 @@
+"""certify.listing.Tightest: its float bound turns offers away, never changes the choice."""
+
+from fractions import Fraction
+
+from hypothesis import example, given, strategies as st
+
+from certify.check.obligations import Obligation
+from certify.listing import SLACK, Tightest, _surely_above, _upper
+
+
+class Exact:
+    """The choice by exact keys alone: every offer sorted, the first `tight` per kind."""
+
+    def __init__(self, tight):
+        self.tight, self.seen = tight, {}
+
+    def offer(self, o):
+        a, b = SLACK[o.kind]
+        self.seen.setdefault(o.kind, []).append(((False, o.values[a] - o.values[b], o.id), o))
+
+    def chosen(self):
+        return [o for seen in self.seen.values()
+                for _, o in sorted(seen, key=lambda t: t[0])[:self.tight]]
+
+
+# numbers far apart, near each other, tied, beyond a float's range and below its precision
+NUMBERS = st.one_of(
+    st.fractions(max_denominator=10**6).map(abs),
+    st.integers(0, 3).map(lambda k: Fraction(1, 3) + Fraction(k, 10**30)),
+    st.integers(1, 10**400).map(Fraction),
+    st.integers(1, 10**400).map(lambda n: Fraction(1, n)))
+
+
+def quantization(k, rhs, top):
+    return Obligation(f"quantization:n{k:04d}", "quantization", "(19)", True,
+                      values={"rhs": rhs, "gamma_hat_max": top})
+
+
+@given(st.lists(st.tuples(NUMBERS, NUMBERS), max_size=60), st.integers(1, 6))
+@example([(Fraction(1), Fraction(0))] * 9, 2)   # ties: the first ids
+@example([(Fraction(10**400), Fraction(0)), (Fraction(1), Fraction(0))] * 5, 1)
+@example([(Fraction(1, 3) + Fraction(k, 10**30), Fraction(0)) for k in (3, 2, 1, 0, 2)], 2)
+def test_the_float_bound_chooses_as_the_exact_keys_do(pairs, tight):
+    fast, exact = Tightest(tight), Exact(tight)
+    for k, (a, b) in enumerate(pairs):
+        o = quantization(k, max(a, b), min(a, b))
+        fast.offer(o)
+        exact.offer(o)
+    assert [o.id for o in fast.chosen()] == [o.id for o in exact.chosen()]
+
+
+@given(NUMBERS, NUMBERS, NUMBERS)
+@example(Fraction(1, 3) + Fraction(1, 10**30), Fraction(0), Fraction(1, 3))
+@example(Fraction(10**400), Fraction(1), Fraction(1))
+def test_surely_above_is_never_wrong(a, b, c):
+    above = _upper(c)
+    if above is not None:
+        assert above >= c
+        if _surely_above(a, b, above):
+            assert a - b > c
+
+
+def test_far_offers_are_turned_away_by_floats():
+    """Past the cut, an offer far above it costs no Fraction subtraction."""
+    pick = Tightest(1)
+    pick.offer(quantization(0, Fraction(1), Fraction(0)))
+    pick.offer(quantization(1, Fraction(2), Fraction(0)))   # the cut: slack 1
+    assert pick._above["quantization"] >= 1
+    assert _surely_above(Fraction(5), Fraction(1), pick._above["quantization"])
+    assert not _surely_above(Fraction(1), Fraction(0), pick._above["quantization"])
+    assert [o.id for o in pick.chosen()] == ["quantization:n0000"]
