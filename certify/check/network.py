@@ -129,12 +129,14 @@ class Quotient:
         object.__setattr__(self, "edges", tuple(sorted(self.edges)))
 
     def in_neighbours(self):
-        """Return every node's sorted in-neighbour names, in one pass."""
-        out = {n: [] for n in self.nodes}
-        for e in self.edges:   # sorted: a repeated source is the last one
-            if not out[e.target] or out[e.target][-1] != e.source:
-                out[e.target].append(e.source)
-        return out
+        """Return every node's sorted in-neighbour names, in one pass, then kept (read only)."""
+        if "_in" not in self.__dict__:
+            out = {n: [] for n in self.nodes}
+            for e in self.edges:   # sorted: a repeated source is the last one
+                if not out[e.target] or out[e.target][-1] != e.source:
+                    out[e.target].append(e.source)
+            object.__setattr__(self, "_in", out)
+        return self._in
 
     @cached_property
     def sccs(self):

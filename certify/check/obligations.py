@@ -22,9 +22,10 @@ a human reads are written on the search side (``certify.explain``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from itertools import chain
+from typing import NamedTuple
 
 from . import expr, interval, lyapunov
 from .controller import internal_box
@@ -55,13 +56,13 @@ _ZERO = Fraction(0)
 NOT_LINEAR = "not c*r"
 
 
-@dataclass(frozen=True, slots=True)
-class Obligation:
+class Obligation(NamedTuple):
     """One discharged obligation: ``holds`` is True, False or None.
 
     ``values`` holds the exact numbers (and node names) the verdict rests
     on; ``reason`` is set only where numbers cannot say why (a gain that
-    is not c·r, a map undefined on its sets, an unverifiable claim).
+    is not c·r, a map undefined on its sets, an unverifiable claim). An
+    immutable tuple, built in C: a million rooms make 13 million of them.
     """
 
     id: str
@@ -69,7 +70,7 @@ class Obligation:
     equation: str
     holds: bool | None
     reason: str = ""
-    values: dict = field(default_factory=dict)
+    values: dict = {}   # read only, as every field
 
     @property
     def subject(self):
@@ -195,12 +196,21 @@ def _form(t, names, params):
     return out
 
 
-def _row(forms, values):
-    """Return a table row's Coefficients, its parameters as integers and their denominator."""
+def _row(forms, values, cache):
+    """Return a table row's Coefficients, its parameters as integers and their denominator.
+
+    Rows repeat few gains: `cache` keeps one Fraction per (numerator, denominator).
+    """
     d = math.lcm(*(v.denominator for v in values))
     nums, e = [v.numerator * (d // v.denominator) for v in values], forms[2]
-    return Coefficients(*(Fraction(_scaled(forms[1][g], nums, d, e), e * d)
-                          for g in GAIN_NAMES)), nums, d
+    return Coefficients(*(f[0] if f[1] is None else _fraction(_scaled(f, nums, d, e), e * d, cache)
+                          for f in map(forms[1].get, GAIN_NAMES))), nums, d
+
+
+def _fraction(n, d, cache):
+    if (n, d) not in cache and len(cache) < 1 << 16:
+        cache[n, d] = Fraction(n, d)
+    return cache.get((n, d)) or Fraction(n, d)
 
 
 def _scaled(form, nums, d, lcm):
@@ -250,7 +260,7 @@ def _facts(node, W, classes, cache):
     name, cls = node.label or node.base.name, node.base
     forms = node.values and _forms(cls, cache)
     if forms:
-        (coef, nums, d), bad = _row(forms, node.values), None
+        (coef, nums, d), bad = _row(forms, node.values, cache), None
     else:
         cls = node.cls
         coef, bad = coefficients(cls)
@@ -358,7 +368,7 @@ def _compositional(target, source, inverse, pi):
 
 
 def _accuracy(alphas, params):
-    if None in alphas.values():
+    if any(a is None for a in alphas.values()):   # not `None in`: that calls Fraction.__eq__
         return _ob("accuracy", "network", False, NOT_LINEAR,
                    cls=min(n for n, a in alphas.items() if a is None))
     worst = max(alphas.values()) * params.precision
@@ -394,7 +404,8 @@ def _target_gain(state, i, sources, facts, quotient):
     subject, lam, sigma, tight, _, least = state
     (ci, _, _, a), b = facts[_label(quotient.nodes[i])], {
         j: facts[_label(quotient.nodes[j])][2] for j in sources}
-    if ci is None or None in b.values():   # (22) needs linear kappa, rho_w, psi_lower and ell
+    # (22) needs linear kappa, rho_w, psi_lower and ell (`is`: `None in` calls Fraction.__eq__)
+    if ci is None or any(v is None for v in b.values()):
         j = next(j for j in sources if ci is None or b[j] is None)
         return _ob("small_gain", subject, False, NOT_LINEAR, edge=f"{i}<-{j}")
     if ci.kappa >= 1:

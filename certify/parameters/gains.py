@@ -209,7 +209,7 @@ def node_gains(node, cache):
     forms = node.values and _forms(node.base, cache)
     if not forms:
         return linear_gains(node.cls)
-    return _row(forms, node.values)[0]
+    return _row(forms, node.values, cache)[0]
 
 
 _GAIN_KINDS = ("gain_kinf", "kappa_below_id", "gains_dominate_dynamics")
