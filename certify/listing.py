@@ -67,7 +67,7 @@ _ULPS = 1e-14   # over 40 units in the last place of a double: the bounds below 
 def _upper(c):
     """Return a float at least the exact number c, or None if c does not fit a float."""
     try:
-        f = float(c)
+        f = c.numerator / c.denominator   # int / int rounds correctly; float(c) is slower
     except OverflowError:
         return None
     return f + abs(f) * _ULPS + 1e-300
@@ -76,7 +76,7 @@ def _upper(c):
 def _surely_above(a, b, above):
     """Tell whether a - b > above surely, from floats (False where unsure)."""
     try:
-        fa, fb = float(a), float(b)
+        fa, fb = a.numerator / a.denominator, b.numerator / b.denominator
     except OverflowError:
         return False
     return fa - fb - (abs(fa) + abs(fb)) * _ULPS - 1e-300 > above
