@@ -103,6 +103,7 @@ def _keys(value, key, keys):
 def read_nodes(value, quotient, optional=()):
     """Read the payload's ``parameters``: exact numbers per quotient node."""
     sources, nodes, seen = quotient.in_neighbours(), {}, {}
+    required, fix = _CLASS_KEYS - set(optional), f"give exactly {sorted(_CLASS_KEYS)}"
 
     def num(text, key):   # a million rows repeat few numbers: share one Fraction each
         if isinstance(text, str) and text not in seen:
@@ -110,8 +111,7 @@ def read_nodes(value, quotient, optional=()):
         return seen[text] if isinstance(text, str) else read_rational(text, key=key)
     for node, raw in _keys(value, "parameters", quotient.nodes).items():
         key = f"parameters.{node}"
-        raw = exact_keys(raw, key, _CLASS_KEYS - set(optional), optional, error=FormatError,
-                         fix=f"give exactly {sorted(_CLASS_KEYS)}")
+        raw = exact_keys(raw, key, required, optional, error=FormatError, fix=fix)
         nodes[node] = {k: num(raw[k], f"{key}.{k}") for k in sorted(set(raw) - {"phi"})}
         phi = _keys(raw["phi"], f"{key}.phi", sources[node])
         nodes[node]["phi"] = {j: num(v, f"{key}.phi.{j}") for j, v in sorted(phi.items())}
@@ -212,9 +212,9 @@ def _row(forms, values, cache):
 
 
 def _fraction(n, d, cache):
-    if (n, d) not in cache and len(cache) < 1 << 16:
+    if (n, d) not in cache:   # at most three per row: memory stays linear
         cache[n, d] = Fraction(n, d)
-    return cache.get((n, d)) or Fraction(n, d)
+    return cache[n, d]
 
 
 def _scaled(form, nums, d, lcm):
