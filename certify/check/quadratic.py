@@ -80,8 +80,7 @@ def vertex_max(M):
     for t in range(1, (1 << m) // 2):   # v[0] stays 1: v and -v agree (none for n = 0)
         k = (t & -t).bit_length()
         q += 4 * K[k][k] - 4 * v[k] * s[k]
-        for j in range(m):
-            s[j] -= 2 * K[j][k] * v[k]
+        s = [sj - 2 * r[k] * v[k] for sj, r in zip(s, K)]
         v[k] = -v[k]
         best = max(best, q)
     return Fraction(best, den)
@@ -155,9 +154,8 @@ def prove(cls, P, c, W=None):
         AtPA, k = _gram(P, rows, cls.states), c.kappa
         obs.append(_psd(cls, "kappa", k, [[k * k * p - a for p, a in zip(rp, ra)]
                                           for rp, ra in zip(P, AtPA)]))
-        for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs)):
-            m = vertex_max(_gram(P, rows, names))
-            obs.append(_root(cls, name, getattr(c, name), m))
+        obs += [_root(cls, name, getattr(c, name), vertex_max(_gram(P, rows, names)))
+                for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs))]
     obs.append(_root(cls, "gamma_hat", c.gamma_hat, top))
     out = [expr.affine(t, cls.states) for t in cls.output_map]
     if None in out:
