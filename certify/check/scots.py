@@ -105,12 +105,13 @@ class Lines:
                     raise FormatError(f"line {self.n}: not ASCII text")
                 return self.n, raw.strip().decode("ascii")
 
-    def expect(self, tag, comments=False):
-        n, line = self.read(tag)
-        while comments and line.startswith("#SCOTS:"):   # a comment line SCOTS writes
+    def expect(self, *tags, comments=False):
+        for tag in tags:
             n, line = self.read(tag)
-        if line != tag:
-            raise FormatError(f"line {n}: expected {tag!r}", value=line)
+            while comments and line.startswith("#SCOTS:"):   # a comment line SCOTS writes
+                n, line = self.read(tag)
+            if line != tag:
+                raise FormatError(f"line {n}: expected {tag!r}", value=line)
 
     def block(self, tag):
         self.expect(tag)
@@ -132,8 +133,7 @@ def _on_grid(what, tag, text, k, eta, doubles):
 
 
 def _scots_grid(lines, section, what, most=MAX_GRID):
-    for tag in (section, "#TYPE:UNIFORMGRID", "#MEMBER:DIM"):
-        lines.expect(tag)
+    lines.expect(section, "#TYPE:UNIFORMGRID", "#MEMBER:DIM")
     n, line = lines.read("the dimension")
     if not re.fullmatch(r"[1-9]", line) or int(line) > MAX_DIM:
         raise FormatError(f"line {n}: {what} dimension must be 1..{MAX_DIM}", value=line[:20])
@@ -159,8 +159,7 @@ def _scots_grid(lines, section, what, most=MAX_GRID):
 def parse_scots(text, max_grid=MAX_GRID):
     """Parse a SCOTS v0.2 StaticController file (``#SCOTS:v0.2``), streamed."""
     lines = text if isinstance(text, Lines) else Lines(io.BytesIO(text.encode("utf-8", "replace")))
-    for tag in ("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER"):
-        lines.expect(tag)
+    lines.expect("#SCOTS:v0.2", "#TYPE:STATICCONTROLLER")
     grid = _scots_grid(lines, "#SCOTS:STATE_SPACE", "state space", max_grid)
     ugrid = _scots_grid(lines, "#SCOTS:INPUT_SPACE", "input space")
     if ugrid.size > MAX_INPUTS:
