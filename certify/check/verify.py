@@ -231,12 +231,10 @@ def _check(payload, data=None, beside=None, offer=None):
         except CertifyError as err:
             raise FormatError(f"the embedded network: {err.message}", key=err.key, value=err.value,
                               fix=err.fix, file=err.file) from None
-        problems = []
         claimed = payload["network_sha256"]
         actual = envelope.sha256_hex(envelope.canonical_json(payload["network"]))
-        if claimed != actual:
-            problems.append(f"network_sha256 is {claimed[:16]}... but the embedded network "
-                            f"hashes to {actual[:16]}...")
+        problems = [f"network_sha256 is {claimed[:16]}... but the embedded network "
+                    f"hashes to {actual[:16]}..."] if claimed != actual else []
         # the table's text is read into exact numbers, then dropped before the obligations
         params = obligations.read_parameters(tables.merge_parameters(
             payload, network, quotient, beside or data) if "parameters_table" in payload
