@@ -90,8 +90,7 @@ def _sincos_pt(x, shift):
     sin, ts = _taylor(lambda n, y: -y * y / ((2 * n + 2) * (2 * n + 3)), rg)
     cos, tc = _taylor(lambda n, y: -y * y / ((2 * n + 1) * (2 * n + 2)), rg)
     err = r[1] - rg + abs(rg) * ts + tc   # Lipschitz 1 from rg to r, plus both tails
-    q = (k + shift) % 4
-    v = (sin * rg, cos, -sin * rg, -cos)[q]
+    v = (sin * rg, cos, -sin * rg, -cos)[(k + shift) % 4]
     return _out(v - err, v + err)
 
 
