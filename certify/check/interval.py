@@ -318,6 +318,5 @@ def lipschitz(cls, W, splits=None):
                                 key=f"classes.{cls.name}.{part}.{row}", cls=cls.name,
                                 equation="(17)", fix="shrink the state or input set so "
                                 "the map stays smooth and defined") from None
-            for n, (lo, hi) in grad.items():
-                out[row][n] = max(out[row][n], -lo, hi)
+            out[row].update({n: max(out[row][n], -lo, hi) for n, (lo, hi) in grad.items()})
     return out
