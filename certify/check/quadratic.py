@@ -159,8 +159,6 @@ def prove(cls, P, c, W=None):
     obs.append(_root(cls, "gamma_hat", c.gamma_hat, top))
     out = [expr.affine(t, cls.states) for t in cls.output_map]
     if None in out:
-        obs.append(_ob(cls, "ell", False, "output map not affine in x (ell unverified)"))
-    else:
-        need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
-        obs.append(_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need}))
-    return obs
+        return obs + [_ob(cls, "ell", False, "output map not affine in x (ell unverified)")]
+    need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
+    return obs + [_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need})]
