@@ -80,7 +80,8 @@ def vertex_max(M):
     for t in range(1, (1 << m) // 2):   # v[0] stays 1: v and -v agree (none for n = 0)
         k = (t & -t).bit_length()
         q += 4 * K[k][k] - 4 * v[k] * s[k]
-        s = [sj - 2 * r[k] * v[k] for sj, r in zip(s, K)]
+        for j in range(m):
+            s[j] -= 2 * K[j][k] * v[k]
         v[k] = -v[k]
         best = max(best, q)
     return Fraction(best, den)
