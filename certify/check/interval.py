@@ -90,8 +90,7 @@ def _sincos_pt(x, shift):
     sin, ts = _taylor(lambda n, y: -y * y / ((2 * n + 2) * (2 * n + 3)), rg)
     cos, tc = _taylor(lambda n, y: -y * y / ((2 * n + 1) * (2 * n + 2)), rg)
     err = r[1] - rg + abs(rg) * ts + tc   # Lipschitz 1 from rg to r, plus both tails
-    q = (k + shift) % 4
-    v = (sin * rg, cos, -sin * rg, -cos)[q]
+    v = (sin * rg, cos, -sin * rg, -cos)[(k + shift) % 4]
     return _out(v - err, v + err)
 
 
@@ -319,6 +318,5 @@ def lipschitz(cls, W, splits=None):
                                 key=f"classes.{cls.name}.{part}.{row}", cls=cls.name,
                                 equation="(17)", fix="shrink the state or input set so "
                                 "the map stays smooth and defined") from None
-            for n, (lo, hi) in grad.items():
-                out[row][n] = max(out[row][n], -lo, hi)
+            out[row].update({n: max(out[row][n], -lo, hi) for n, (lo, hi) in grad.items()})
     return out

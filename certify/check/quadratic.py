@@ -155,14 +155,11 @@ def prove(cls, P, c, W=None):
         AtPA, k = _gram(P, rows, cls.states), c.kappa
         obs.append(_psd(cls, "kappa", k, [[k * k * p - a for p, a in zip(rp, ra)]
                                           for rp, ra in zip(P, AtPA)]))
-        for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs)):
-            m = vertex_max(_gram(P, rows, names))
-            obs.append(_root(cls, name, getattr(c, name), m))
+        obs += [_root(cls, name, getattr(c, name), vertex_max(_gram(P, rows, names)))
+                for name, names in (("rho_w", cls.internal), ("rho_u", cls.inputs))]
     obs.append(_root(cls, "gamma_hat", c.gamma_hat, top))
     out = [expr.affine(t, cls.states) for t in cls.output_map]
     if None in out:
-        obs.append(_ob(cls, "ell", False, "output map not affine in x (ell unverified)"))
-    else:
-        need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
-        obs.append(_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need}))
-    return obs
+        return obs + [_ob(cls, "ell", False, "output map not affine in x (ell unverified)")]
+    need = max((sum(abs(x) for x in r[0].values()) for r in out), default=Fraction(0))
+    return obs + [_ob(cls, "ell", c.ell >= need, ell=c.ell, **{"ell needs": need})]
