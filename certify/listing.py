@@ -25,27 +25,25 @@ class Tightest:
     """Keep, per kind, the `tight` holding obligations of least slack.
 
     Ties, and kinds without a slack, go to the first ids. Memory stays
-    at 2·`tight` entries per kind whatever the network's size. Most
-    offers are far from the cut: a float bound on the slack turns them
-    away without the Fraction subtraction; near the cut, and where a
-    number does not fit a float, the exact key decides.
+    at 2·`tight` entries per kind whatever the network's size. Once a
+    kind has a cut, an offer's slack a - b is compared with it in
+    integers; only those that get in build the Fraction a - b.
     """
 
     def __init__(self, tight=TIGHT):
-        self.tight, self._near, self._cut, self._above = tight, {}, {}, {}
+        self.tight, self._near, self._cut = tight, {}, {}
 
     def offer(self, o):
-        """See one obligation that holds (called for millions: one key, one comparison)."""
-        ab, kind = SLACK.get(o.kind), o.kind
-        if ab and ab[0] in o.values:
-            a, b = o.values[ab[0]], o.values[ab[1]]
-            above = self._above.get(kind)
-            if above is not None and _surely_above(a, b, above):
+        """See one obligation that holds (called for millions: integers, no Fraction built)."""
+        kind, ab, values = o.kind, SLACK.get(o.kind), o.values
+        cut = self._cut.get(kind)
+        if ab and ab[0] in values:
+            a, b = values[ab[0]], values[ab[1]]
+            if cut is not None and not cut[0] and _not_below(a, b, cut[1], o.id >= cut[2]):
                 return
-            slack = a - b
+            key = (False, a - b, o.id)
         else:
-            slack = None
-        key, cut = (slack is None, slack or 0, o.id), self._cut.get(kind)
+            key = (True, 0, o.id)
         if cut is not None and key >= cut:
             return
         near = self._near.setdefault(kind, [])
@@ -53,30 +51,15 @@ class Tightest:
         if len(near) >= 2 * self.tight:   # keep the smallest: few sorts
             near.sort(key=_FIRST)
             del near[self.tight:]
-            self._cut[kind] = cut = near[-1][0]
-            self._above[kind] = None if cut[0] else _upper(cut[1])
+            self._cut[kind] = near[-1][0]
 
     def chosen(self):
         """Return the obligations kept, per kind the tightest first."""
         return [o for near in self._near.values() for _, o in sorted(near, key=_FIRST)[:self.tight]]
 
 
-_ULPS = 1e-14   # over 40 units in the last place of a double: the bounds below are loose
-
-
-def _upper(c):
-    """Return a float at least the exact number c, or None if c does not fit a float."""
-    try:
-        f = c.numerator / c.denominator   # int / int rounds correctly; float(c) is slower
-    except OverflowError:
-        return None
-    return f + abs(f) * _ULPS + 1e-300
-
-
-def _surely_above(a, b, above):
-    """Tell whether a - b > above surely, from floats (False where unsure)."""
-    try:
-        fa, fb = a.numerator / a.denominator, b.numerator / b.denominator
-    except OverflowError:
-        return False
-    return fa - fb - (abs(fa) + abs(fb)) * _ULPS - 1e-300 > above
+def _not_below(a, b, c, later):
+    """Tell whether (a - b, later) >= (c, True): the sign of (a - b) - c, in integers."""
+    p, q, r, s = a.numerator, a.denominator, b.numerator, b.denominator
+    d = (p * s - r * q) * c.denominator - c.numerator * q * s   # denominators are positive
+    return d > 0 or d == 0 and later

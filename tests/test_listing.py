@@ -1,15 +1,15 @@
-"""certify.listing.Tightest: its float bound turns offers away, never changes the choice."""
+"""certify.listing.Tightest: its integer comparison turns offers away, never changes the choice."""
 
 from fractions import Fraction
 
 from hypothesis import example, given, strategies as st
 
 from certify.check.obligations import Obligation
-from certify.listing import SLACK, Tightest, _surely_above, _upper
+from certify.listing import SLACK, Tightest, _not_below
 
 
 class Exact:
-    """The choice by exact keys alone: every offer sorted, the first `tight` per kind."""
+    """The choice by Fraction keys alone: every offer sorted, the first `tight` per kind."""
 
     def __init__(self, tight):
         self.tight, self.seen = tight, {}
@@ -40,7 +40,7 @@ def quantization(k, rhs, top):
 @example([(Fraction(1), Fraction(0))] * 9, 2)   # ties: the first ids
 @example([(Fraction(10**400), Fraction(0)), (Fraction(1), Fraction(0))] * 5, 1)
 @example([(Fraction(1, 3) + Fraction(k, 10**30), Fraction(0)) for k in (3, 2, 1, 0, 2)], 2)
-def test_the_float_bound_chooses_as_the_exact_keys_do(pairs, tight):
+def test_the_integer_comparison_chooses_as_the_fraction_keys_do(pairs, tight):
     fast, exact = Tightest(tight), Exact(tight)
     for k, (a, b) in enumerate(pairs):
         o = quantization(k, max(a, b), min(a, b))
@@ -49,23 +49,18 @@ def test_the_float_bound_chooses_as_the_exact_keys_do(pairs, tight):
     assert [o.id for o in fast.chosen()] == [o.id for o in exact.chosen()]
 
 
-@given(NUMBERS, NUMBERS, NUMBERS)
-@example(Fraction(1, 3) + Fraction(1, 10**30), Fraction(0), Fraction(1, 3))
-@example(Fraction(10**400), Fraction(1), Fraction(1))
-def test_surely_above_is_never_wrong(a, b, c):
-    above = _upper(c)
-    if above is not None:
-        assert above >= c
-        if _surely_above(a, b, above):
-            assert a - b > c
+@given(NUMBERS, NUMBERS, NUMBERS, st.booleans())
+@example(Fraction(1, 3) + Fraction(1, 10**30), Fraction(0), Fraction(1, 3), False)
+@example(Fraction(1, 3), Fraction(0), Fraction(1, 3), False)   # a tie: the id decides
+@example(Fraction(1, 3), Fraction(0), Fraction(1, 3), True)
+@example(Fraction(-1, 3), Fraction(0), Fraction(-1, 2), False)
+def test_not_below_is_the_order_of_the_keys(a, b, c, later):
+    assert _not_below(a, b, c, later) == ((a - b, later) >= (c, True))
 
 
-def test_far_offers_are_turned_away_by_floats():
-    """Past the cut, an offer far above it costs no Fraction subtraction."""
+def test_ties_past_the_cut_go_to_the_first_ids():
     pick = Tightest(1)
-    pick.offer(quantization(0, Fraction(1), Fraction(0)))
-    pick.offer(quantization(1, Fraction(2), Fraction(0)))   # the cut: slack 1
-    assert pick._above["quantization"] >= 1
-    assert _surely_above(Fraction(5), Fraction(1), pick._above["quantization"])
-    assert not _surely_above(Fraction(1), Fraction(0), pick._above["quantization"])
+    for k in (0, 1, 2):
+        pick.offer(quantization(k, Fraction(1), Fraction(0)))
+    assert pick._cut["quantization"] == (False, Fraction(1), "quantization:n0000")
     assert [o.id for o in pick.chosen()] == ["quantization:n0000"]
