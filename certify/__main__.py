@@ -2,6 +2,6 @@
 
 import sys
 
-from certify.cli import main
+from certify.cli import console
 
-sys.exit(main())
+sys.exit(console())

@@ -12,7 +12,7 @@ import importlib
 import os
 import sys
 
-__all__ = ["main", "COMMANDS"]
+__all__ = ["main", "console", "COMMANDS", "READ_ONLY"]
 
 COMMANDS = {
     "design": ("certify.commands.design", "design exact parameters for a network spec"),
@@ -71,3 +71,28 @@ def main(argv=None):
         print(f"certify {name}: internal error ({type(err).__name__}: {err}); "
               "rerun with CERTIFY_DEBUG=1 and report it", file=sys.stderr)
         return 3
+
+
+READ_ONLY = ("check",)   # commands that write nothing and start nothing (no Dask, no files)
+
+
+def console(argv=None, exit=os._exit):
+    """Run the ``certify`` command; a read-only one then ends without freeing its heap.
+
+    A check of 10^6 rooms leaves tens of millions of objects (its verdict
+    keeps the network, quotient and parameters); freeing them one by one
+    takes seconds and decides nothing. The standard streams are flushed
+    first. Other commands return their code to ``sys.exit`` as usual, so
+    that clusters and files close.
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    code = main(argv)
+    if argv[:1] and argv[0] in READ_ONLY:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):   # closed, or a broken pipe: nothing more to say
+                pass
+        exit(code)
+    return code
+

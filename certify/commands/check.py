@@ -36,12 +36,16 @@ def add_arguments(parser):
                         help="no effect: unverified obligations fail by default")
 
 
+KEPT = []   # the last verdict
+
+
 def run(args):
     """Check one certificate and print the verdict; return the exit code."""
     if hasattr(sys.stdout, "reconfigure"):
         sys.stdout.reconfigure(errors="backslashreplace")
     try:
         verdict = check_files(args.cert, args.pub, args.data, Tightest())
+        KEPT[:] = [verdict]   # alive until `certify.cli.console` ends the process: not freed
     except CertifyError as err:
         message = err.render()
         what = "the public key" if err.file == args.pub else "the certificate"

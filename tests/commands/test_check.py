@@ -267,3 +267,26 @@ def test_command_line_mistakes_name_the_argument_and_exit_2(tmp_path):
     assert code == 2 and fields(error, "file", "key") == {
         "kind": "CertifyError", "file": str(regular), "key": None}
     assert err == f"certify keygen: error: {error}\n" and "overwrite" not in err
+
+
+def test_the_console_ends_a_check_at_once_after_its_output(capsys):
+    """`certify check` flushes its verdict, then exits without freeing the heap."""
+    from certify import cli
+    from certify.commands import check
+    ended = []
+    code = cli.console(["check", str(DATA / "eta_x_one_fifth.cert"), "--pub",
+                        str(DATA / "liar.pub")], exit=ended.append)
+    assert code == 1 and ended == [1]   # the command's own exit code, passed to the exit
+    out = capsys.readouterr().out   # printed before the exit, in full
+    assert out.startswith("certificate ") and "\nINVALID" in out and "FAIL (19)" in out
+    assert check.KEPT[0].valid is False   # kept alive, so the exit frees nothing
+
+
+def test_the_console_returns_the_code_of_other_commands(capsys):
+    """Commands that may start clusters or write files end through sys.exit, as usual."""
+    from certify import cli
+    ended = []
+    assert cli.console(["--version"], exit=ended.append) == 0
+    assert cli.console(["nonsense"], exit=ended.append) == 2
+    assert ended == [] and cli.READ_ONLY == ("check",)
+    assert capsys.readouterr().out.startswith("certify ")
