@@ -26,7 +26,7 @@ no interpreter start-up). Prints JSON; ``--plot`` writes the log-log
 figure.
 
 Run: ``.venv/bin/python benchmarks/bench_scale.py [--sizes 1000 10000 100000 1000000]
-[--plot scale.png] [--timeout 1800] [--skip design_cli scc_networkx ...]``
+[--plot scale.png] [--timeout 1800] [--baseline-timeout 1800] [--skip design_cli scc_networkx ...]``
 """
 
 from __future__ import annotations
@@ -205,6 +205,8 @@ def main():
     parser.add_argument("--sizes", type=int, nargs="+", default=[10 ** 3, 10 ** 4, 10 ** 5,
                                                                   10 ** 6])
     parser.add_argument("--timeout", type=float, default=1800, help="seconds per stage")
+    parser.add_argument("--baseline-timeout", type=float,
+                        help="seconds for the dense baseline (default: --timeout)")
     parser.add_argument("--plot", help="write the log-log figure (PNG) here")
     parser.add_argument("--work", help="keep the generated files here")
     parser.add_argument("--skip", nargs="*", default=[],
@@ -227,7 +229,7 @@ def main():
         if small <= INLINE_MAX:
             spec = work / f"n{small}-inline" / "building.toml"
             baseline = run([sys.executable, "-m", "certify", "design", str(spec), "--precision",
-                            "1", "--method", "dense"], args.timeout)
+                            "1", "--method", "dense"], args.baseline_timeout or args.timeout)
             baseline.pop("output", None)
             baseline["rooms"] = small
     for r in results.values():

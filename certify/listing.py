@@ -39,8 +39,11 @@ class Tightest:
         cut = self._cut.get(kind)
         if ab and ab[0] in values:
             a, b = values[ab[0]], values[ab[1]]
-            if cut is not None and not cut[0] and _not_below(a, b, cut[1], o.id >= cut[2]):
-                return
+            if cut is not None and not cut[0]:   # the sign of (a - b) - c, in integers
+                p, q, r, s, c = a.numerator, a.denominator, b.numerator, b.denominator, cut[1]
+                d = (p * s - r * q) * c.denominator - c.numerator * q * s   # positive q, s
+                if d > 0 or d == 0 and o.id >= cut[2]:
+                    return
             key = (False, a - b, o.id)
         else:
             key = (True, 0, o.id)
@@ -57,9 +60,3 @@ class Tightest:
         """Return the obligations kept, per kind the tightest first."""
         return [o for near in self._near.values() for _, o in sorted(near, key=_FIRST)[:self.tight]]
 
-
-def _not_below(a, b, c, later):
-    """Tell whether (a - b, later) >= (c, True): the sign of (a - b) - c, in integers."""
-    p, q, r, s = a.numerator, a.denominator, b.numerator, b.denominator
-    d = (p * s - r * q) * c.denominator - c.numerator * q * s   # denominators are positive
-    return d > 0 or d == 0 and later

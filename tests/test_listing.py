@@ -5,7 +5,7 @@ from fractions import Fraction
 from hypothesis import example, given, strategies as st
 
 from certify.check.obligations import Obligation
-from certify.listing import SLACK, Tightest, _not_below
+from certify.listing import SLACK, Tightest
 
 
 class Exact:
@@ -49,13 +49,20 @@ def test_the_integer_comparison_chooses_as_the_fraction_keys_do(pairs, tight):
     assert [o.id for o in fast.chosen()] == [o.id for o in exact.chosen()]
 
 
-@given(NUMBERS, NUMBERS, NUMBERS, st.booleans())
-@example(Fraction(1, 3) + Fraction(1, 10**30), Fraction(0), Fraction(1, 3), False)
-@example(Fraction(1, 3), Fraction(0), Fraction(1, 3), False)   # a tie: the id decides
-@example(Fraction(1, 3), Fraction(0), Fraction(1, 3), True)
-@example(Fraction(-1, 3), Fraction(0), Fraction(-1, 2), False)
-def test_not_below_is_the_order_of_the_keys(a, b, c, later):
-    assert _not_below(a, b, c, later) == ((a - b, later) >= (c, True))
+@given(NUMBERS, NUMBERS, st.booleans())
+@example(Fraction(1, 3) + Fraction(1, 10**30), Fraction(1, 3), False)
+@example(Fraction(1, 3), Fraction(1, 3), False)   # a tie: the id decides
+@example(Fraction(1, 3), Fraction(1, 3), True)
+@example(Fraction(1, 3), Fraction(1, 3) + Fraction(1, 10**30), True)
+def test_past_the_cut_an_offer_gets_in_by_the_order_of_its_key(slack, cut, earlier):
+    """The cut is (cut, n0005); an offer of slack `slack` and id n0003 or n0009 gets in iff less."""
+    pick = Tightest(1)
+    pick.offer(quantization(5, cut, Fraction(0)))
+    pick.offer(quantization(6, cut + 1, Fraction(0)))   # the cut: n0005's key
+    k = 3 if earlier else 9
+    pick.offer(quantization(k, slack + Fraction(7, 3), Fraction(7, 3)))   # denominators 3
+    gets_in = (slack, k) < (cut, 5)
+    assert [o.id for o in pick.chosen()] == [f"quantization:n{k if gets_in else 5:04d}"]
 
 
 def test_ties_past_the_cut_go_to_the_first_ids():

@@ -487,13 +487,13 @@ class Listing(tuple):
 
 
 def _listing(obs, every, offer):
-    counts, kept = {}, []
+    counts, kept, see = {}, [], offer is not None and offer.offer   # bound once: 10^7 calls
     for o in obs:
         counts[o.kind] = counts.get(o.kind, 0) + 1
         if every or o.holds is not True:
             kept.append(o)
-        elif offer is not None:
-            offer.offer(o)
+        elif see:
+            see(o)
     order = list(KINDS)
     out = Listing(sorted(kept + (offer.chosen() if offer is not None and not every else []),
                          key=lambda o: (order.index(o.kind), o.id) if o.kind in KINDS
