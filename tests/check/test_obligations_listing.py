@@ -100,3 +100,20 @@ def test_above_64_classes_accuracy_shows_the_class_of_largest_alpha_inverse():
     assert acc.values == {"epsilon": Fraction(4, 5), "alpha_inv": Fraction(8, 5),
                           "varpi": Fraction(4, 5), "class c000": Fraction(8, 5)}
     assert acc.holds is False
+
+
+def test_a_parameter_that_is_a_list_or_a_table_is_refused_by_its_key():
+    """Only text is shared through read_nodes' cache: a list or table (unhashable) is refused."""
+    from certify.check.errors import FormatError
+    for bad in (["4/5"], {"p": "4/5"}):
+        payload, q, names = ring_design(3)
+        payload["parameters"][names[1]]["varpi"] = bad
+        try:
+            obligations.read_parameters(payload, q)
+        except FormatError as err:
+            assert (err.key, err.value) == (f"parameters.{names[1]}.varpi", repr(bad))
+        else:
+            raise AssertionError("a list or table for a number was read")
+    payload, q, names = ring_design(3)
+    payload["parameters"][names[0]]["varpi"] = 1   # an integer is exact: read, not shared
+    assert obligations.read_parameters(payload, q).nodes[names[0]]["varpi"] == 1
