@@ -76,7 +76,7 @@ def main(argv=None):
 READ_ONLY = ("check",)   # commands that write nothing and start nothing (no Dask, no files)
 
 
-def console(argv=None, exit=os._exit):
+def console(argv=None, end=os._exit):
     """Run the ``certify`` command; a read-only one then ends without freeing its heap.
 
     A check of 10^6 rooms leaves tens of millions of objects (its verdict
@@ -93,6 +93,5 @@ def console(argv=None, exit=os._exit):
                 stream.flush()
             except (OSError, ValueError):   # closed, or a broken pipe: nothing more to say
                 pass
-        exit(code)
+        end(code)
     return code
-

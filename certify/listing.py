@@ -59,4 +59,3 @@ class Tightest:
     def chosen(self):
         """Return the obligations kept, per kind the tightest first."""
         return [o for near in self._near.values() for _, o in sorted(near, key=_FIRST)[:self.tight]]
-

@@ -275,7 +275,7 @@ def test_the_console_ends_a_check_at_once_after_its_output(capsys):
     from certify.commands import check
     ended = []
     code = cli.console(["check", str(DATA / "eta_x_one_fifth.cert"), "--pub",
-                        str(DATA / "liar.pub")], exit=ended.append)
+                        str(DATA / "liar.pub")], end=ended.append)
     assert code == 1 and ended == [1]   # the command's own exit code, passed to the exit
     out = capsys.readouterr().out   # printed before the exit, in full
     assert out.startswith("certificate ") and "\nINVALID" in out and "FAIL (19)" in out
@@ -286,7 +286,7 @@ def test_the_console_returns_the_code_of_other_commands(capsys):
     """Commands that may start clusters or write files end through sys.exit, as usual."""
     from certify import cli
     ended = []
-    assert cli.console(["--version"], exit=ended.append) == 0
-    assert cli.console(["nonsense"], exit=ended.append) == 2
+    assert cli.console(["--version"], end=ended.append) == 0
+    assert cli.console(["nonsense"], end=ended.append) == 2
     assert ended == [] and cli.READ_ONLY == ("check",)
     assert capsys.readouterr().out.startswith("certify ")
