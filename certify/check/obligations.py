@@ -502,7 +502,7 @@ def _listing(obs, every, offer):
     return out
 
 
-def discharge(payload, quotient, params=None, more=(), offer=None):
+def discharge(payload, quotient, params=None, more=(), offer=None, part=None):
     """Discharge every obligation of a payload on its quotient.
 
     Parameters
@@ -518,6 +518,14 @@ def discharge(payload, quotient, params=None, more=(), offer=None):
     offer : object, optional
         Above `LIST_ALL` nodes, ``offer.offer(o)`` sees each obligation
         that holds, and ``offer.chosen()`` returns those to list too.
+    part : (int, int), optional
+        ``(k, m)``: only the obligations of the k-th of m slices of the
+        node order (its nodes, their classes, the edges into them and
+        their sources' nodes), and those of the whole network (accuracy
+        over the classes seen, SCC entries). Every obligation of the whole
+        is in the part of its node or edge's target, and an SCC's (26)
+        holds iff it holds in every part: the m parts together hold iff
+        the whole does. ``counts`` are the part's own.
 
     Returns
     -------
@@ -532,16 +540,21 @@ def discharge(payload, quotient, params=None, more=(), offer=None):
         From `read_parameters`.
     """
     params = params or read_parameters(payload, quotient)
-    return _listing(chain(_obligations(params, quotient), more), len(quotient.nodes) <= LIST_ALL,
-                    offer)
+    return _listing(chain(_obligations(params, quotient, part), more),
+                    len(quotient.nodes) <= LIST_ALL, offer)
 
 
-def _obligations(params, quotient):
+def _obligations(params, quotient, part=None):
     classes = len({_label(n) for n in quotient.nodes.values()})
     bases = {n.base.name: n.base for n in quotient.nodes.values()}.values()
     divides, spans = any(_division(c.dynamics) or _division(c.output_map) for c in bases), {}
     facts, inverses, boxes = {}, {}, _boxes(quotient, cache := {}, divides)
-    for node, p in params.nodes.items():
+    ins, need = quotient.in_neighbours(), params.nodes
+    if part:   # the k-th of m slices of the targets, and the nodes they read
+        n, (k, m) = len(need), part
+        ins = {i: ins[i] for i in list(need)[n * k // m:n * (k + 1) // m]}
+        need = set(ins).union(*ins.values())
+    for node, p in ((i, q) for i, q in params.nodes.items() if i in need):
         nd = quotient.nodes[node]
         name = _label(nd)
         if name not in facts:   # the class obligations, once per (bound) class
@@ -570,7 +583,7 @@ def _obligations(params, quotient):
     for scc in claimed:
         if not scc or scc[0] not in scc_of or truth[scc_of[scc[0]]] != scc:
             yield _ob("small_gain", "+".join(scc[:64]), False, "not an SCC of the quotient")
-    for i, sources in quotient.in_neighbours().items():   # by target, then source, once each
+    for i, sources in ins.items():   # by target, then source, once each
         for j in sources:
             yield _compositional(i, j, inverses[j], params.nodes[i])
         st, inside = state.get(scc_of[i]), [j for j in sources if scc_of[j] == scc_of[i]]

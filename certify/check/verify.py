@@ -202,28 +202,41 @@ def check_certificate(envelope_bytes, public_key_pem, data=None, beside=None, of
     return Verdict(valid, obs, payload, digest, unverified, problems, network, quotient, params)
 
 
-def check_payload(payload, data=None, beside=None):
+def check_payload(payload, data=None, beside=None, read=None, part=None):
     """Discharge every obligation of a payload, signature aside.
 
     ``certify design`` runs it on what it is about to sign, so it never
     signs what `check_certificate` would refuse.
+
+    Parameters
+    ----------
+    payload : dict
+    data, beside : str or Path, optional
+        As in `check_certificate`.
+    read : tuple, optional
+        ``(network, data, Network, Quotient)``: a network read ahead with
+        `load_network` from `data` and folded. Used only if its dict and
+        `data` equal the payload's network and `data`; else it is read.
+    part : (int, int), optional
+        As in `obligations.discharge`: the m parts hold iff the whole does.
 
     Returns
     -------
     (tuple of Obligation, tuple of str)
         The obligations and the problems that are not obligations.
     """
-    return _check(payload, data, beside)[:2]
+    return _check(payload, data, beside, None, read, part)[:2]
 
 
-def _check(payload, data=None, beside=None, offer=None):
+def _check(payload, data=None, beside=None, offer=None, read=None, part=None):
     on = gc.isenabled()
     gc.disable()   # millions of acyclic objects: a collector pass per allocation burst is O(n)
     try:
         _shape(payload)
         try:
-            network = load_network(payload["network"], base=data, signed=True)
-            quotient = network.quotient()
+            ahead = read and read[:2] == (payload["network"], data)
+            network = read[2] if ahead else load_network(payload["network"], base=data, signed=True)
+            quotient = read[3] if ahead else network.quotient()
             # a spec may omit gains (certify derives them); a certificate carries them
             if bare := [c for c in network.classes.values() if c.gains is None]:
                 raise FormatError("a certificate must carry every class's gains",
@@ -241,7 +254,7 @@ def _check(payload, data=None, beside=None, offer=None):
             else payload, quotient)
         more = optimality.check_optimality(payload, quotient, params) \
             if "optimality" in payload else ()
-        obs = obligations.discharge(payload, quotient, params, more, offer)
+        obs = obligations.discharge(payload, quotient, params, more, offer, part)
         return obs, tuple(problems), network, quotient, params
     finally:
         if on:
