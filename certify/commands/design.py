@@ -30,6 +30,14 @@ def _rational(args, option):
         raise err.in_file(f"argument {option}") from None
 
 
+def _jobs(text):
+    import argparse
+
+    if not text.isdigit() or not 1 <= int(text) <= 64:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of processes from 1 to 64")
+    return int(text)
+
+
 def _usage(message, option, fix):
     return CertifyError(message, file=f"argument {option}", fix=fix)
 
@@ -56,6 +64,10 @@ def add_arguments(parser):
     parser.add_argument("--allow-unverified", action="store_true",
                         help="sign even if the checker cannot decide an obligation "
                         "(certify check then needs --allow-unverified too)")
+    parser.add_argument("--jobs", type=_jobs, metavar="N",
+                        help="processes for a network with CSV tables: the search and the "
+                        "self-check run side by side, the check in N parts (default: the "
+                        "machine's cores, at most 4; 1: all in this process)")
     parser.add_argument("--json", action="store_true", help="print the payload as JSON")
     parser.add_argument("--key", help="sign with this private key (certify keygen)")
     parser.add_argument("-o", "--output", help="write the signed certificate here")
@@ -66,25 +78,33 @@ def build_payload(args):
 
     A network with CSV tables gets its parameters table, written beside
     ``-o`` as ``<stem>.parameters.csv`` (without ``-o``, to a temporary
-    directory for the self-check only).
+    directory for the self-check only). Its search and self-check run
+    side by side in processes of their own (`certify.beside`), unless
+    ``--jobs 1``.
     """
     import tempfile
     from pathlib import Path
 
+    from certify import beside
     from certify.certificate import tabulate
     from certify.check.errors import CertifyError
+    from certify.spec import load_spec
 
     on = gc.isenabled()
     gc.disable()   # as the kernel's check: 10^6 nodes' acyclic objects, a collector pass per burst
+    allow = getattr(args, "allow_unverified", False)
     try:
-        payload, network = _build(args)
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(args.output) if args.output else Path(tmp, Path(args.spec).stem)
+            if (jobs := beside.wanted(args)) > 1:
+                payload, bad, problems, _ = beside.design(args, out, jobs)
+                _refuse(bad, problems, allow, lambda: load_spec(args.spec))   # failures only
+                return payload
+            payload, network = _build(args)
             payload, table = tabulate(payload, network, out.stem + ".parameters.csv")
             if table is not None:
                 _write(out.with_name(out.stem + ".parameters.csv"), table)
-            _as_check_would(payload, getattr(args, "allow_unverified", False),
-                            Path(args.spec).parent, out.parent, network)
+            _as_check_would(payload, allow, Path(args.spec).parent, out.parent, network)
         return payload
     except CertifyError as err:
         raise err.in_file(args.spec)
@@ -103,14 +123,25 @@ def _write(path, data):
 
 def _as_check_would(payload, allow_unverified, data=None, beside=None, network=None):
     """Refuse a payload that ``certify check`` would refuse, in its words."""
-    from certify.explain import detail, subject
     from certify.check.verify import check_payload
-    from certify.parameters.gains import explain_refusal
 
     obs, problems = check_payload(payload, data, beside)
+    _refuse(obs, problems, allow_unverified, None if network is None else lambda: network)
+
+
+def _refuse(obs, problems, allow_unverified, network=None):
+    """Refuse a design whose obligations `obs` or `problems` ``certify check`` would refuse.
+
+    `network`, if given, returns the searched network, to name a failing
+    table row's gains.
+    """
+    from certify.explain import detail, subject
+    from certify.parameters.gains import explain_refusal
+
     bad = [o for o in obs if o.holds is False or (o.holds is None and not allow_unverified)]
     if network is not None and not problems and bad and bad[0].holds is False:
-        explain_refusal(network, network.quotient(), bad[0])   # a table row's gains, by name
+        net = network()
+        explain_refusal(net, net.quotient(), bad[0])   # a table row's gains, by name
     if problems:
         raise DesignError("certify check would refuse this design: " + problems[0])
     if bad:   # the obligation's id (as certify check lists it) and its equation, as fields
@@ -122,11 +153,14 @@ def _as_check_would(payload, allow_unverified, data=None, beside=None, network=N
                           if ob.holds is None else None)
 
 
-def _build(args):
+def _build(args, loaded=None):
+    """Return the payload and the network of a design; `loaded` sees the network first."""
     from certify import certificate
     from certify.spec import load_spec
 
     network = load_spec(args.spec)
+    if loaded is not None:
+        loaded(network)
     precision, eta_x, eta_u = (_rational(args, o) for o in ("--precision", "--eta-x", "--eta-u"))
     if args.optimize is None:
         if precision is None:
