@@ -1,8 +1,10 @@
 """Benchmark: the building at 10^3 … 10^6 rooms, by stage.
 
 For each N, every stage runs in a fresh child process, so its time (wall
-and CPU, user + system) and peak memory (the child's maximum resident set,
-from ``os.wait4``) are its own; each result also gives the load average
+and CPU, user + system, its descendants' included) and peak memory (the
+largest resident set of the child or a descendant, from ``os.wait4``, and
+the sampled sum of PSS over its process tree, `run`) are its own; each
+result also gives the load average
 at its end (the machine is shared: CPU time is the fairer figure):
 
 - ``generate``: ``examples/building/generate.py`` writing the tables;
@@ -14,6 +16,10 @@ at its end (the machine is shared: CPU time is the fairer figure):
   the same graph, both ways (the sparse design uses the faster);
 - ``design_cli``: ``certify design building.toml --key ... -o b.cert``
   through the tables, including its own exact check of what it signs;
+  with ``--jobs`` at its default (search and self-check side by side, the
+  check in one part per core, `certify.beside`);
+- ``design_cli_jobs1``: the same with ``--jobs 1``, all in one process:
+  the baseline of the two-core design, measured in the same run;
 - ``check``: ``certify check b.cert --pub ...`` through the tables.
 
 Stages that cannot run are reported ``"measured": false`` with the
@@ -46,9 +52,45 @@ GENERATE = ROOT / "examples" / "building" / "generate.py"
 INLINE_MAX = 4096          # plain [nodes.NAME] specs stop here (certify/check/limits.py)
 
 
+def tree_pss_mb(pid):
+    """Return the proportional set size of a process and its descendants, in MB.
+
+    PSS counts a page shared by k processes as 1/k in each, so the sum is
+    the memory the tree holds (a forked child's shared pages once), where
+    summing RSS would count them in every process. None if unreadable.
+    """
+    children, total, todo = {}, 0, [pid]
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    while todo:
+        p = todo.pop()
+        todo += children.get(p, [])
+        try:
+            text = Path(f"/proc/{p}/smaps_rollup").read_text()
+        except OSError:
+            if p == pid:
+                return None
+            continue
+        total += sum(int(line.split()[1]) for line in text.splitlines()
+                     if line.startswith("Pss:"))
+    return total / 1024
+
+
 def run(cmd, timeout, cwd=None):
-    """Run a child; return its times, peak RSS and output."""
+    """Run a child; return its times, peak memory and output.
+
+    ``peak_rss_mb`` is the largest resident set of the child or of one
+    of its descendants (``os.wait4``); ``peak_tree_pss_mb`` is the largest
+    sum of PSS over the child and its descendants, sampled every 0.5 s
+    (`tree_pss_mb`): the figure for a command that runs several
+    processes at once.
+    """
     t0 = time.perf_counter()
+    peak, sampled = 0.0, 0.0
     with tempfile.TemporaryFile() as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd)
         deadline = t0 + timeout
@@ -60,6 +102,9 @@ def run(cmd, timeout, cwd=None):
                 proc.kill()
                 os.wait4(proc.pid, 0)
                 return {"measured": False, "reason": f"over the {timeout} s timeout"}
+            if time.perf_counter() - sampled >= 0.5:
+                sampled = time.perf_counter()
+                peak = max(peak, tree_pss_mb(proc.pid) or 0.0)
             time.sleep(0.05)
         wall = time.perf_counter() - t0
         out.seek(0)
@@ -71,7 +116,8 @@ def run(cmd, timeout, cwd=None):
     return {"measured": True, "wall_s": round(wall, 3),
             "load_average": [round(x, 2) for x in os.getloadavg()],
             "cpu_s": round(usage.ru_utime + usage.ru_stime, 3),
-            "peak_rss_mb": round(usage.ru_maxrss / 1024, 1), "output": text}
+            "peak_rss_mb": round(usage.ru_maxrss / 1024, 1),
+            "peak_tree_pss_mb": round(peak, 1), "output": text}
 
 
 def child_design(directory):
@@ -155,6 +201,11 @@ def measure(n, work, timeout, stages):
                                 timeout)
         res["check"] = run(cli + ["check", str(cert), "--pub", str(pub)], timeout) \
             if res["design_cli"]["measured"] else {"measured": False, "reason": "no certificate"}
+    if "design_cli_jobs1" in stages:   # the same design in one process: the baseline of --jobs
+        run(cli + ["keygen", str(out / "keys")], timeout)
+        res["design_cli_jobs1"] = run(cli + [
+            "design", str(out / "building.toml"), "--precision", "1", "--jobs", "1", "--key",
+            str(out / "keys/certify.key"), "-o", str(out / "b1.cert")], timeout)
     if n <= INLINE_MAX and n == stages.get("smallest"):
         run([py, str(GENERATE), "--rooms", str(n), "--seed", "0", "--out",
              str(work / f"n{n}-inline"), "--inline"], timeout)
@@ -217,7 +268,8 @@ def main():
         how, directory = args.child
         child_design(directory) if how == "design" else child_scc(directory, how)
         return 0
-    stages = dict.fromkeys({"design_sparse", "scc_scipy", "scc_networkx", "design_cli"}
+    stages = dict.fromkeys({"design_sparse", "scc_scipy", "scc_networkx", "design_cli",
+                            "design_cli_jobs1"}
                            - set(args.skip))
     stages["smallest"] = min(args.sizes)
     with tempfile.TemporaryDirectory() as tmp:
