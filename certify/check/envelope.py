@@ -30,6 +30,7 @@ import base64
 import hashlib
 import json
 import re
+from contextlib import suppress
 from dataclasses import dataclass
 from itertools import accumulate, repeat
 from operator import sub
@@ -188,10 +189,8 @@ def load_public_key(pem):
     from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PublicKey
     lines, body = [x.strip() for x in pem.decode("ascii", "replace").strip().splitlines()], b""
     if lines[:1] + lines[-1:] == ["-----BEGIN PUBLIC KEY-----", "-----END PUBLIC KEY-----"]:
-        try:   # an empty body (two lines) is refused by its length below
+        with suppress(ValueError):   # binascii.Error is one; an empty body is refused below
             body = base64.b64decode("".join(lines[1:-1]), validate=True)
-        except ValueError:   # binascii.Error is one
-            pass
     if len(body) != len(_SPKI_ED25519) + 32 or not body.startswith(_SPKI_ED25519):
         raise FormatError("not an Ed25519 PEM public key", fix="pass the certify.pub that "
                           "certify keygen wrote")
@@ -203,11 +202,9 @@ def verify(public_key, envelope):
     from cryptography.exceptions import InvalidSignature
     message = pae(PAYLOAD_TYPE, envelope.payload)
     for _, sig in envelope.signatures:
-        try:
+        with suppress(InvalidSignature):
             public_key.verify(sig, message)
             return True
-        except InvalidSignature:
-            continue
     return False
 
 
