@@ -144,10 +144,9 @@ class Quotient:
 
         Iterative, so a large quotient cannot exhaust the recursion limit.
         """
-        succ, pred = {n: [] for n in self.nodes}, {n: [] for n in self.nodes}
+        succ, pred = {n: [] for n in self.nodes}, self.in_neighbours()   # repeats change no SCC
         for e in self.edges:
             succ[e.source].append(e.target)
-            pred[e.target].append(e.source)
         order, seen = [], set()
         for root in self.nodes:   # post-order of a depth-first search along the edges
             stack = [] if root in seen else [(root, iter(succ[root]))]
