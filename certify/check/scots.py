@@ -88,12 +88,7 @@ class Lines:
 
     def read(self, what=None):
         """Return the next (line number, text), at the end None, or refuse it expecting `what`."""
-        while True:
-            raw = self.fh.readline(MAX_LINE + 1)
-            if not raw and what:
-                raise FormatError(f"unexpected end of file, expected {what}")
-            if not raw:
-                return None
+        while raw := self.fh.readline(MAX_LINE + 1):
             self.n, self.size = self.n + 1, self.size + len(raw)
             if len(raw) > MAX_LINE or self.n > self.most or self.size > MAX_BYTES:
                 raise FormatError(f"line {self.n}: " + (
@@ -104,6 +99,9 @@ class Lines:
                 if not raw.isascii():
                     raise FormatError(f"line {self.n}: not ASCII text")
                 return self.n, raw.strip().decode("ascii")
+        if what:
+            raise FormatError(f"unexpected end of file, expected {what}")
+        return None
 
     def expect(self, *tags, comments=False):
         for tag in tags:
