@@ -384,23 +384,23 @@ def _exprs(raw, key, field, cls, names, allowed):
 def _box(value, key, cls, names, finite_ok=False):
     value = exact_keys(value, key, names, what=f"expected bounds for exactly {list(names)}",
                        cls=cls)
-    out = []
-    for n in names:
-        v, at = value[n], f"{key}.{n}"
-        if finite_ok and isinstance(v, dict):
-            vals = v.get("set")
-            if set(v) != {"set"} or not isinstance(vals, list) or not 1 <= len(vals) <= 4096:
-                raise SpecError("a finite set is {set = [v1, v2, ...]}", key=at, cls=cls)
-            out.append(("set", tuple(sorted({read_decimal(x, at) for x in vals}))))
-            continue
-        if not isinstance(v, list) or len(v) != 2:
-            raise SpecError("an interval is [lo, hi]", key=at, cls=cls, value=repr(v))
-        lo, hi = (read_decimal(x, at) for x in v)
-        if lo > hi:
-            raise SpecError("empty interval (lo > hi)", key=at, cls=cls,
-                            value=f"[{lo}, {hi}]", fix="swap the bounds")
-        out.append(("box", lo, hi) if finite_ok else (lo, hi))
-    return tuple(out)
+    return tuple(_bound(value[n], f"{key}.{n}", cls, finite_ok) for n in names)
+
+
+def _bound(v, at, cls, finite_ok):
+    """Return one name's (lo, hi); with `finite_ok`, ("box", lo, hi) or ("set", values)."""
+    if finite_ok and isinstance(v, dict):
+        vals = v.get("set")
+        if set(v) != {"set"} or not isinstance(vals, list) or not 1 <= len(vals) <= 4096:
+            raise SpecError("a finite set is {set = [v1, v2, ...]}", key=at, cls=cls)
+        return "set", tuple(sorted({read_decimal(x, at) for x in vals}))
+    if not isinstance(v, list) or len(v) != 2:
+        raise SpecError("an interval is [lo, hi]", key=at, cls=cls, value=repr(v))
+    lo, hi = (read_decimal(x, at) for x in v)
+    if lo > hi:
+        raise SpecError("empty interval (lo > hi)", key=at, cls=cls,
+                        value=f"[{lo}, {hi}]", fix="swap the bounds")
+    return ("box", lo, hi) if finite_ok else (lo, hi)
 
 
 _CLASS_KEYS = ("states", "inputs", "internal", "outputs", "dynamics", "output_map",
