@@ -230,3 +230,18 @@ def test_refuses_gains_without_a_positive_gamma_denominator(field, value):
         sparse.design_sparse(nodes, edges, c)
     assert fields(err.value, "key", "equation") == {"kind": "DesignError", "key": "b",
                                                     "equation": "(22)"}
+
+
+@given(st.lists(st.integers(-2 ** 62, 2 ** 62), max_size=200))
+@example([])
+@example([5])
+@example([3, 3, 3])
+@example([2, 1, 2, 1, 0])
+def test_unique_is_numpys(values):
+    """The stable-sort `_unique` gives `np.unique`'s sorted distinct keys, dtype kept."""
+    import numpy as np
+
+    keys = np.array(values, dtype=np.int64)
+    got = sparse._unique(keys)
+    assert got.dtype == np.int64 and got.tolist() == np.unique(keys).tolist()
+    assert keys.tolist() == values   # the input is not sorted in place
