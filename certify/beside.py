@@ -108,9 +108,9 @@ def design(args, out, jobs):
             far.close()
         kind, value = _receive(search_end, procs[0], "search")
         if kind == "network":
-            check_end.send(("network", value))
+            _send(check_end, ("network", value), procs[1])
             kind, value = _receive(search_end, procs[0], "search")
-        check_end.send(("payload", value))
+        _send(check_end, ("payload", value), procs[1])
         _, bad, problems, ahead = _receive(check_end, procs[1], "check")
         return value, bad, problems, ahead
     finally:
@@ -125,13 +125,25 @@ def _receive(conn, proc, what):
     try:
         message = conn.recv()
     except EOFError:
-        proc.join()
-        raise DesignError(f"the design's {what} process ended without a result (exit code "
-                          f"{proc.exitcode})", key="--jobs",
-                          fix="if it ran out of memory, --jobs 1 checks in one process") from None
+        raise _died(proc, what) from None
     if message[0] == "error":
         raise message[1]
     return message
+
+
+def _send(conn, message, proc):
+    """Send the check process a message; if it has died, say so (not a broken pipe)."""
+    try:
+        conn.send(message)
+    except OSError:   # BrokenPipeError, ConnectionResetError
+        raise _died(proc, "check") from None
+
+
+def _died(proc, what):
+    proc.join()
+    return DesignError(f"the design's {what} process ended without a result (exit code "
+                       f"{proc.exitcode})", key="--jobs",
+                       fix="if it ran out of memory, --jobs 1 checks in one process")
 
 
 def _search(args, out, conn):
@@ -170,16 +182,21 @@ def _check(data, beside, jobs, conn):
             kind, value = conn.recv()
         fork = multiprocessing.get_context("fork")
         parts = []
-        for k in range(1, jobs):
+        for k in range(1, jobs):   # daemons: ended with this process
             near, far = fork.Pipe(duplex=False)
-            kid = fork.Process(target=_part, args=(value, data, beside, read, (k, jobs), far))
+            kid = fork.Process(target=_part, args=(value, data, beside, read, (k, jobs), far),
+                               daemon=True)
             kid.start()
             far.close()
             parts.append((near, kid))
-        results = [_discharge(value, data, beside, read, (0, jobs))]
-        results += [_receive(near, kid, "check")[1] for near, kid in parts]
-        for _, kid in parts:
-            kid.join()
+        try:
+            results = [_discharge(value, data, beside, read, (0, jobs))]
+            results += [_receive(near, kid, "check")[1] for near, kid in parts]
+        finally:
+            for _, kid in parts:   # after a failure, the others need not finish
+                if kid.is_alive():
+                    kid.terminate()
+                kid.join()
         conn.send(("verdict", *_merge(results)))
     except CertifyError as err:
         conn.send(("error", err))

@@ -118,6 +118,18 @@ def test_a_process_that_dies_is_reported_with_its_exit_code():
     assert err.key == "--jobs" and "--jobs 1" in err.fix
 
 
+def test_a_message_to_a_dead_check_is_that_it_died_not_a_broken_pipe():
+    """A broken pipe would end certify with exit 0 (cli.main's head-pipe case): never here."""
+    ctx = multiprocessing.get_context("fork")
+    near, far = ctx.Pipe()
+    proc = ctx.Process(target=_die, args=(far,))
+    proc.start()
+    far.close()
+    proc.join()
+    err = refused(beside._send, near, ("payload", {"x": "1" * 100000}), proc, error=DesignError)
+    assert "check process ended without a result (exit code 3)" in err.message
+
+
 def test_which_designs_run_beside(building, tmp_path, monkeypatch):
     spec, _ = building
     plain = ROOT / "examples" / "road_traffic" / "network.toml"
