@@ -8,9 +8,6 @@ may reuse a network read ahead, but only the one its payload embeds.
 """
 
 import copy
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 from hypothesis import example, given, strategies as st
@@ -19,17 +16,15 @@ from certify.check import obligations, verify
 from certify.check.network import load_network
 from certify.parameters.algorithm1 import design
 from certify.spec import load_spec
+from tests.test_building import generate
 
-ROOT = Path(__file__).resolve().parents[2]
-GENERATE = ROOT / "examples" / "building" / "generate.py"
 ROOMS = 150
 
 
 @pytest.fixture(scope="module")
 def building(tmp_path_factory):
     out = tmp_path_factory.mktemp("parts")
-    subprocess.run([sys.executable, str(GENERATE), "--rooms", str(ROOMS), "--seed", "5",
-                    "--out", str(out), "--inline"], check=True)
+    generate(out, ROOMS, 5, "--inline")
     payload = design(load_spec(out / "building.toml"), 1).payload()
     return payload, load_network(payload["network"], signed=True).quotient()
 

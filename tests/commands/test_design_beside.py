@@ -10,8 +10,6 @@ report a process that dies instead of hanging or passing.
 import argparse
 import multiprocessing
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -20,16 +18,15 @@ from certify import beside, certificate
 from certify.commands import design as design_command
 from certify.errors import DesignError
 from tests.helpers import certify, fields, refused, run, run_error
+from tests.test_building import generate
 
 ROOT = Path(__file__).resolve().parents[2]
-GENERATE = ROOT / "examples" / "building" / "generate.py"
 
 
 @pytest.fixture(scope="module")
 def building(tmp_path_factory):
     out = tmp_path_factory.mktemp("beside")
-    subprocess.run([sys.executable, str(GENERATE), "--rooms", "300", "--seed", "2", "--out",
-                    str(out)], check=True)
+    generate(out, 300, 2)
     assert run("keygen", out / "keys")[0] == 0
     return out / "building.toml", out / "keys"
 
@@ -107,12 +104,18 @@ def _die(conn):
     os._exit(3)
 
 
-def test_a_process_that_dies_is_reported_with_its_exit_code():
+def _dying():
+    """Return our end of a pipe and a process that holds the other end and exits 3."""
     ctx = multiprocessing.get_context("fork")
     near, far = ctx.Pipe()
     proc = ctx.Process(target=_die, args=(far,))
     proc.start()
     far.close()
+    return near, proc
+
+
+def test_a_process_that_dies_is_reported_with_its_exit_code():
+    near, proc = _dying()
     err = refused(beside._receive, near, proc, "check", error=DesignError)
     assert "check process ended without a result (exit code 3)" in err.message
     assert err.key == "--jobs" and "--jobs 1" in err.fix
@@ -120,11 +123,7 @@ def test_a_process_that_dies_is_reported_with_its_exit_code():
 
 def test_a_message_to_a_dead_check_is_that_it_died_not_a_broken_pipe():
     """A broken pipe would end certify with exit 0 (cli.main's head-pipe case): never here."""
-    ctx = multiprocessing.get_context("fork")
-    near, far = ctx.Pipe()
-    proc = ctx.Process(target=_die, args=(far,))
-    proc.start()
-    far.close()
+    near, proc = _dying()
     proc.join()
     err = refused(beside._send, near, ("payload", {"x": "1" * 100000}), proc, error=DesignError)
     assert "check process ended without a result (exit code 3)" in err.message
