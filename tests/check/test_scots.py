@@ -264,3 +264,13 @@ def test_the_shortest_decimal_is_reprs_also_at_a_power_of_two(x):
     # decimal was found and the double itself (17 digits) came back.
     assert shortest_decimal(format(x, ".17g")) == F(repr(x))
     assert shortest_decimal(repr(x)) == F(repr(x))
+
+
+@pytest.mark.parametrize("where", ["header", "body"])
+def test_text_that_is_not_unicode_is_refused_as_a_format_error(where):
+    """A lone surrogate (text decoded with surrogateescape) is a FormatError, not UnicodeError."""
+    bad = "#SCOTS:v0.2\ud800\n" + SCOTS_TEXT.split("\n", 1)[1] if where == "header" else \
+        SCOTS_TEXT.replace("#TYPE:STATICCONTROLLER", "#TYPE:STATICCONTROLLER\ud800", 1)
+    assert bad != SCOTS_TEXT
+    with pytest.raises(FormatError):
+        parse_scots(bad)
