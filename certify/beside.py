@@ -220,10 +220,8 @@ def _discharge(payload, data, beside, read, part):
 
 def _merge(results):
     """Return the parts' failures in the kernel's listing order, their problems, and `ahead`."""
-    from .check.obligations import KINDS
+    from .check.obligations import _listing
 
-    order = list(KINDS)
-    bad = sorted((o for r in results for o in r[0]), key=lambda o: (
-        order.index(o.kind), o.id) if o.kind in KINDS else (len(order), ""))
+    bad = _listing((o for r in results for o in r[0]), True, None)   # the kernel's sort
     problems = tuple(dict.fromkeys(p for r in results for p in r[1]))
     return tuple(bad), problems, all(r[2] for r in results)

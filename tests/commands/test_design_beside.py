@@ -150,3 +150,17 @@ def test_a_bad_number_of_jobs_is_refused(building, value):
     proc = certify("design", spec, "--precision", "1", "--jobs", value)
     assert proc.returncode == 2
     assert "--jobs" in proc.stderr and "not a number of processes from 1 to 64" in proc.stderr
+
+
+def test_the_parts_failures_come_in_the_kernels_listing_order():
+    """The first failure named is the one a one-process check would list first."""
+    from certify.check.obligations import _ob
+
+    late = _ob("compositional", "r2<-r1", False)
+    early = _ob("quantization", "r9", False)
+    again = _ob("small_gain", "r0+r1", False)
+    bad, problems, ahead = beside._merge([([late, again], ("p",), True),
+                                          ([again, early], ("p", "q"), False)])
+    kinds = [o.kind for o in bad]
+    assert kinds.index("quantization") < kinds.index("compositional") < kinds.index("small_gain")
+    assert len(bad) == 4 and problems == ("p", "q") and ahead is False
