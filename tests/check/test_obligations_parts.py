@@ -35,9 +35,9 @@ def _tamper(payload, how, k):
     names = list(out["parameters"])
     node = names[k % len(names)]
     p, sg = out["parameters"][node], out["small_gain"][0]
-    if how == "varpi":        # above the precision: (uniform ϖ) and (19)–(20) fail
+    if how == "varpi":        # above the precision: (13) fails
         p["varpi"] = "2"
-    elif how == "vartheta":   # below every α̲⁻¹(ϖ_j): (21) fails on the edges into it
+    elif how == "vartheta":   # below every α̲⁻¹(ϖ_j): (14) fails on the edges into it
         p["vartheta"] = "1/1000000"
     elif how == "sigma":      # (26) fails on its edges
         sg["sigma"][node] = "1/1000000000"
@@ -68,7 +68,7 @@ def test_the_parts_together_are_the_whole(building, m, how, k):
     assert {o for o in union if o[2] is not True} == {o for o in whole if o[2] is not True}
     assert all(all(h is True for *_, h in seen) for seen, _ in parts) == \
         all(h is True for *_, h in whole) == (how is None)
-    # the edges are split by target: each (21) is checked in exactly one part
+    # the edges are split by target: each (14) is checked in exactly one part
     assert sum(c["compositional"] for _, c in parts) == counts["compositional"]
     assert all(c["quantization"] < counts["quantization"] for _, c in parts) or m == 1
 
