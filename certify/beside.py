@@ -150,14 +150,10 @@ def _search(args, out, conn):
     """The search process: the network first, then the payload."""
     gc.disable()   # as the design in one process
     try:
-        from .certificate import tabulate
-        from .commands.design import _build, _write
+        from .commands.design import build_tabled
         from .spec import normalize
 
-        payload, network = _build(args, lambda net: conn.send(("network", normalize(net))))
-        payload, table = tabulate(payload, network, out.stem + ".parameters.csv")
-        if table is not None:
-            _write(out.with_name(out.stem + ".parameters.csv"), table)
+        payload, _ = build_tabled(args, out, lambda net: conn.send(("network", normalize(net))))
         conn.send(("payload", payload))
     except CertifyError as err:
         conn.send(("error", err))

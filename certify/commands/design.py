@@ -86,7 +86,6 @@ def build_payload(args):
     from pathlib import Path
 
     from certify import beside
-    from certify.certificate import tabulate
     from certify.check.errors import CertifyError
     from certify.spec import load_spec
 
@@ -100,10 +99,7 @@ def build_payload(args):
                 payload, bad, problems, _ = beside.design(args, out, jobs)
                 _refuse(bad, problems, allow, lambda: load_spec(args.spec))   # failures only
                 return payload
-            payload, network = _build(args)
-            payload, table = tabulate(payload, network, out.stem + ".parameters.csv")
-            if table is not None:
-                _write(out.with_name(out.stem + ".parameters.csv"), table)
+            payload, network = build_tabled(args, out)
             _as_check_would(payload, allow, Path(args.spec).parent, out.parent, network)
         return payload
     except CertifyError as err:
@@ -111,6 +107,21 @@ def build_payload(args):
     finally:
         if on:
             gc.enable()
+
+
+def build_tabled(args, out, loaded=None):
+    """Return the payload and network of `_build`, a table network's numbers moved out.
+
+    The parameters table is written beside `out` as ``<stem>.parameters.csv``
+    (`certify.certificate.tabulate`); `loaded` sees the network first.
+    """
+    from certify.certificate import tabulate
+
+    payload, network = _build(args, loaded)
+    payload, table = tabulate(payload, network, out.stem + ".parameters.csv")
+    if table is not None:
+        _write(out.with_name(out.stem + ".parameters.csv"), table)
+    return payload, network
 
 
 def _write(path, data):
