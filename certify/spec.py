@@ -74,7 +74,7 @@ def bind_nodes(data):
 
     A node of a parametric class gives ``parameters = {a = "1/5", ...}``,
     one exact value per parameter of its class. The values go into the
-    class's dynamics, output map and gains, as the node table binds them
+    class's dynamics, output map, gains and set bounds, as the node table binds them
     (`certify.check.tables.bind`), and the node gets that bound class:
     an ordinary class named ``CLASS__NODE`` after the first node that
     binds those values, which the certificate embeds like any other.
@@ -214,7 +214,7 @@ def _is_inf_norm(cls):
 
 
 def _bound_class(raw, env):
-    """Return a class's raw spec with the parameters put into its texts."""
+    """Return a class's raw spec with the parameters put into its texts and set bounds."""
     def sub(t):
         if t[0] == "var":
             return ("num", env[t[1]]) if t[1] in env else t
@@ -226,10 +226,16 @@ def _bound_class(raw, env):
 
     def text(value):
         return to_text(sub(parse(value))) if isinstance(value, str) else value
+    def bound(value):   # an interval's bound may name a parameter; a finite set may not
+        return write_rational(env[value]) if isinstance(value, str) and value in env else value
     out = {k: v for k, v in raw.items() if k != "parameters"}
     for part in ("dynamics", "output_map", "gains"):
         if isinstance(raw.get(part), dict):
             out[part] = {k: text(v) for k, v in raw[part].items()}
+    for part in ("state_set", "input_set", "safe_set"):
+        if isinstance(raw.get(part), dict):
+            out[part] = {k: list(map(bound, v)) if isinstance(v, list) else v
+                         for k, v in raw[part].items()}
     return out
 
 
@@ -365,12 +371,13 @@ def _bounded_ints(data, path):
 
 
 def _rationals(box, names):
+    """Write a box's bounds as rationals; a bound that names a parameter stays its name."""
     out = {}
     for n, b in zip(names, box):
         if b[0] == "set":
             out[n] = {"set": [write_rational(v) for v in b[1]]}
         else:
-            out[n] = [write_rational(v) for v in b[-2:]]
+            out[n] = [v if isinstance(v, str) else write_rational(v) for v in b[-2:]]
     return out
 
 

@@ -74,6 +74,12 @@ class SubsystemClass:
     proof: dict | None = None       # {"splits": {name: breakpoints}} for the inf-norm kinds
     parameters: tuple = ()          # names each node binds (certify.check.tables)
 
+    @cached_property
+    def named_sets(self):
+        """Tell whether a set's bound names a parameter (each table row binds it)."""
+        pairs = (*self.state_set, *self.safe_set, *(s[1:] for s in self.input_set if s[0] == "box"))
+        return any(isinstance(x, str) for pair in pairs for x in pair)
+
 
 @dataclass(frozen=True, slots=True)
 class Node:
@@ -381,14 +387,18 @@ def _exprs(raw, key, field, cls, names, allowed):
     return tuple(_expr(raw[n], f"{key}.{field}.{n}", cls, allowed) for n in names)
 
 
-def _box(value, key, cls, names, finite_ok=False):
+def _box(value, key, cls, names, finite_ok=False, par=()):
     value = exact_keys(value, key, names, what=f"expected bounds for exactly {list(names)}",
                        cls=cls)
-    return tuple(_bound(value[n], f"{key}.{n}", cls, finite_ok) for n in names)
+    return tuple(_bound(value[n], f"{key}.{n}", cls, finite_ok, par) for n in names)
 
 
-def _bound(v, at, cls, finite_ok):
-    """Return one name's (lo, hi); with `finite_ok`, ("box", lo, hi) or ("set", values)."""
+def _bound(v, at, cls, finite_ok, par=()):
+    """Return one name's (lo, hi); with `finite_ok`, ("box", lo, hi) or ("set", values).
+
+    An interval's bound may be one of the class's parameters `par`, kept
+    as its name: each table row binds it (`tables.sets`).
+    """
     if finite_ok and isinstance(v, dict):
         vals = v.get("set")
         if set(v) != {"set"} or not isinstance(vals, list) or not 1 <= len(vals) <= 4096:
@@ -396,8 +406,12 @@ def _bound(v, at, cls, finite_ok):
         return "set", tuple(sorted({read_decimal(x, at) for x in vals}))
     if not isinstance(v, list) or len(v) != 2:
         raise SpecError("an interval is [lo, hi]", key=at, cls=cls, value=repr(v))
-    lo, hi = (read_decimal(x, at) for x in v)
-    if lo > hi:
+    if par and (name := next((x for x in v if isinstance(x, str) and NAME.fullmatch(x) and
+                              x not in par), 0)):
+        raise SpecError("neither a number nor a parameter of the class", key=at, cls=cls,
+                        value=name, fix=f"write a number or one of its parameters {list(par)}")
+    lo, hi = (x if x in par else read_decimal(x, at) for x in v)
+    if str not in (type(lo), type(hi)) and lo > hi:
         raise SpecError("empty interval (lo > hi)", key=at, cls=cls,
                         value=f"[{lo}, {hi}]", fix="swap the bounds")
     return ("box", lo, hi) if finite_ok else (lo, hi)
@@ -419,7 +433,7 @@ def _load_class(name, raw):
                         "non-empty", key=key, cls=name)
     dynamics = _exprs(raw, key, "dynamics", name, states, states + inputs + internal + par)
     output_map = _exprs(raw, key, "output_map", name, outputs, states + par)
-    boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set")
+    boxes = [_box(raw[k], f"{key}.{k}", name, n, k == "input_set", par)
              for k, n in (("state_set", states), ("input_set", inputs), ("safe_set", states))]
     lyapunov, given = lyap.read_lyapunov(raw.get("lyapunov", INF_NORM if "gains" in raw else
                                                  {"kind": "auto"}), f"{key}.lyapunov", name, states)

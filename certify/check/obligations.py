@@ -26,12 +26,12 @@ a human reads are written on the search side (``certify.explain``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from itertools import chain
 from typing import NamedTuple
 
-from . import expr, interval, lyapunov
+from . import expr, interval, lyapunov, tables
 from .controller import internal_box
 from .errors import FormatError
 from .gains import Coefficients, coefficients, linear
@@ -335,12 +335,13 @@ def state_span(cls):
 
 
 def _grid_span(node, nd, p, quotient, divides, spans):
-    """Check the grids fit X and U; `spans` caches them per class (sets bind no parameter)."""
+    """Check the grids fit X and U; `spans` caches them per class whose sets bind no parameter."""
     if divides and (why := undefined(nd, quotient)):   # the model needs f on every cell of X
         return _ob("grid_span", node, False, why)
-    if nd.base.name not in spans:
-        spans[nd.base.name] = state_span(nd.base), min(
-            (hi - lo for lo, hi in interval.input_hull(nd.base)), default=_ZERO)
+    c = replace(nd.base, **tables.sets(nd.base, nd.values)) if nd.base.named_sets else nd.base
+    if c is not nd.base or c.name not in spans:   # a row's own sets, bound alone, each time
+        spans[c.name] = state_span(c), min(
+            (hi - lo for lo, hi in interval.input_hull(c)), default=_ZERO)
     ex, eu, (sx, su) = p["eta_x"], p["eta_u"], spans[nd.base.name]
     ok = ex.numerator > 0 and ex <= sx and eu.numerator >= 0 and eu <= su and \
         all(v.numerator >= 0 for v in p["phi"].values())
@@ -446,8 +447,8 @@ def _boxes(quotient, cache, divides):
     def image(s):
         n = quotient.nodes[s]
         if n.base.name not in plain:   # class names are unique in a network
-            plain[n.base.name] = not set(n.base.parameters) & set().union(
-                *map(expr.free_names, n.base.output_map))
+            plain[n.base.name] = not n.base.named_sets and not set(n.base.parameters) & \
+                set().union(*map(expr.free_names, n.base.output_map))
         key = n.base.name if plain[n.base.name] else _label(n)
         if key not in ranges:
             c = n.base if plain[n.base.name] else n.cls

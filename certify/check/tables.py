@@ -7,7 +7,8 @@ embeds each table's path, sha256 and row count instead of its rows
 hashes it and converts every row; the first bad row is raised, with its
 row number, only once the whole table hashed as expected, so a tampered
 table is refused as tampered. `load_tables` turns both tables into
-finite node entries; `bind` puts a node's parameters into its class.
+finite node entries; `bind` puts a node's parameters into its class,
+its sets too (`sets`).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from .limits import LIMITS
 from .rational import read_decimal
 from .reading import NAME, exact_keys, known
 
-__all__ = ["read_table", "load_tables", "bind", "merge_parameters", "PARAMETER_COLUMNS"]
+__all__ = ["read_table", "load_tables", "bind", "sets", "merge_parameters", "PARAMETER_COLUMNS"]
 
 MAX_LINE = 1 << 16
 _PART = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,127}")
@@ -145,7 +146,9 @@ def load_tables(raw, net, base, signed):
     (dict, dict)
         Node name -> ``{class, neighbours, safe_set, row, bound}`` in
         table order (``bound``: the node's parameter values and the name
-        of its bound class, or ``()``), and the normalized ``tables`` entry.
+        of its bound class, or ``()``; ``safe_set``: its bound safe set if
+        the class's sets name parameters, else None), and the normalized
+        ``tables`` entry.
     """
     raw = exact_keys(raw, "tables", ("nodes", "edges"), fix='give nodes = "...csv" and '
                      'edges = "...csv"')
@@ -168,10 +171,15 @@ def load_tables(raw, net, base, signed):
         # nodes that bind the same texts share one bound class name (and tuple)
         if key not in bound:
             values = tuple(number(t, p) for t, p in zip(key[1:], c.parameters))
-            bound[key] = (values, f"{cls}[{name}]") if values else ()
+            box = c.named_sets and sets(c, values)   # the sets, if they name parameters
+            for k, b in ((k, b) for k, s in (box or {}).items() for b in s if b[0] != "set"):
+                if b[-2] > b[-1]:
+                    _fail(f"this row makes {k} of class {cls} empty: [{b[-2]}, {b[-1]}]",
+                          name, "give each interval's lower bound at most its upper bound")
+            bound[key] = (values, f"{cls}[{name}]") if values else (), box and box["safe_set"]
         names[name] = name
-        nodes[name] = {"class": cls, "neighbours": [], "safe_set": None, "row": n,
-                       "bound": bound[key]}
+        nodes[name] = {"class": cls, "neighbours": [], "safe_set": bound[key][1], "row": n,
+                       "bound": bound[key][0]}
 
     def edge(n, cells, _):
         target, slot, source = cells
@@ -220,7 +228,21 @@ def bind(cls, values, name):
         return t if new == t else new
     return dataclasses.replace(cls, name=name, parameters=(), dynamics=tuple(map(sub, cls.dynamics)),
                                output_map=tuple(map(sub, cls.output_map)),
-                               gains={g: sub(t) for g, t in cls.gains.items()})
+                               gains={g: sub(t) for g, t in cls.gains.items()},
+                               **sets(cls, values))
+
+
+def sets(cls, values):
+    """Return a class's state, input and safe sets with a row's parameter values put in.
+
+    A bound that names a parameter (`network._bound`) becomes its value.
+    """
+    env = dict(zip(cls.parameters, values))
+
+    def put(pair):
+        return tuple(env.get(x, x) for x in pair)
+    return {"state_set": tuple(map(put, cls.state_set)), "safe_set": tuple(map(put, cls.safe_set)),
+            "input_set": tuple(s if s[0] == "set" else ("box", *put(s[1:])) for s in cls.input_set)}
 
 
 def merge_parameters(payload, network, quotient, base):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ..errors import DesignError
+from ..check import tables
 from ..check.obligations import _division, undefined
 from .boxes import internal_boxes
 from .gains import (ClassReport, explain_refusal, node_gains, restricted, slopes_hold,
@@ -210,9 +211,9 @@ def choose_grid(prepared, params, eta_x=None):
     out, spans = {}, {}   # class names are unique in a network
     for i, node in prepared.quotient.nodes.items():
         c = node.base
-        if c.name not in spans:
-            spans[c.name] = _span(c.state_set)   # sets never hold parameters
-        span = spans[c.name]
+        if c.name not in spans:   # None: its sets name parameters, which each row binds
+            spans[c.name] = None if c.named_sets else _span(c.state_set)
+        span = spans[c.name] or _span(tables.sets(c, node.values)["state_set"])
         if eta_x is None:
             out[i] = min(params.eta_x_max[i], span)
             continue
