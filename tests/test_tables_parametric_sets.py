@@ -12,7 +12,9 @@ a finite set) are refused with the row and what to change.
 import dataclasses
 import functools
 import json
+import shutil
 import tomllib
+from pathlib import Path
 from fractions import Fraction as F
 
 import pytest
@@ -45,6 +47,7 @@ gains = { psi_lower = "r", psi_upper = "r", kappa = "(1 - 2*a - b)*r", rho_w = "
 """
 
 HEADER = "name,class,a,b,c,lo,hi,top,umax"
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "bands"
 
 
 def band(j):
@@ -186,7 +189,11 @@ def test_the_kernel_checks_each_grid_against_its_rows_span(tmp_path):
 
 
 def test_design_check_synthesize_and_check_controllers_use_each_rooms_band(tmp_path, capsys):
-    spec = write(tmp_path, n=6)
+    """examples/bands, as its run.sh runs it: every step uses each room's own sets."""
+    write(tmp_path)   # the example's tables are the ones this module writes
+    for name in ("rooms.csv", "links.csv"):
+        assert (tmp_path / name).read_bytes() == (EXAMPLE / name).read_bytes()
+    spec = Path(shutil.copy(EXAMPLE / "bands.toml", tmp_path / "bands.toml"))
     assert main(["keygen", str(tmp_path / "k")]) == 0
     cert, pub = tmp_path / "b.cert", tmp_path / "k" / "certify.pub"
     assert main(["design", str(spec), "--precision", "10", "--eta-u", "1/2",
