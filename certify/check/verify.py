@@ -126,17 +126,14 @@ def check_files(cert, pub, data=None, offer=None):
     FormatError
         Naming the file that cannot be read: the key or the certificate.
     """
-    pem = read_file(pub, MAX_KEY_BYTES)
+    pem, reading = read_file(pub, MAX_KEY_BYTES), pub
     try:
-        envelope.load_public_key(pem)
-    except CertifyError as err:
-        raise err.in_file(pub) from None
-    try:
-        beside = os.path.dirname(os.path.abspath(cert))
+        envelope.load_public_key(pem)   # a bad key is the key file's error
+        beside, reading = os.path.dirname(os.path.abspath(cert)), cert
         return check_certificate(read_file(cert, envelope.MAX_ENVELOPE_BYTES), pem,
                                  data or beside, beside, offer)
     except CertifyError as err:
-        raise err.in_file(cert) from None
+        raise err.in_file(reading) from None
 
 
 def _shape(payload):
