@@ -79,6 +79,7 @@ MAX_INPUTS = 4096          # inputs of the alphabet
 MAX_DIM = 8
 MAX_MEMO = 1 << 16         # summand enclosures kept (`_enclosure`)
 REFINE = 16                # a controller's grid points per point of the certificate's
+_HALF = Fraction(1, 2)
 # Offence kind -> the hypothesis of the controller Proposition it refutes
 # (proofs/controller.py; the drift test keeps the two equal). The other
 # kinds (node, class, grid, input) reject a controller before the check.
@@ -249,8 +250,7 @@ def parse_certify(text, max_grid=MAX_GRID):
         raise FormatError(f"a controller has 1 to {MAX_INPUTS} inputs", key="input_values")
     width = len(_list(data["inputs"], "inputs", 64))
     if any(len(r) != width for r in rows) or len(set(rows)) != len(rows):
-        raise FormatError("input values must be distinct vectors of one length",
-                          key="input_values")
+        raise FormatError("input values must be distinct vectors of one length", key="input_values")
     if len(_list(data["states"], "states", MAX_DIM)) != len(grid.eta):
         raise FormatError("one grid dimension per state", key="states")
     winning, last = {}, -1
@@ -346,8 +346,7 @@ def internal_box(quotient, name):
 
 def _cover(image, eta):
     """Return per dimension the grid range [k_lo, k_hi] of cells the box meets."""
-    ends = [(floor(lo / e + Fraction(1, 2)), ceil(hi / e - Fraction(1, 2)))
-            for (lo, hi), e in zip(image, eta)]
+    ends = [(floor(lo / e + _HALF), ceil(hi / e - _HALF)) for (lo, hi), e in zip(image, eta)]
     return [(min(k), max(k)) for k in ends]   # flat on a face: both sides
 
 
@@ -456,8 +455,7 @@ def check_controller(network, node, parameters, controller, quotient=None):
             return fail("input", "input_set", users[0], u)
 
     # (i): every winning cell inside S_i, and inside X_i (S_i ⊆ X_i is the spec's promise).
-    half = Fraction(1, 2)
-    bounds = [(ceil(max(s[0], x[0]) / e + half), floor(min(s[1], x[1]) / e - half))
+    bounds = [(ceil(max(s[0], x[0]) / e + _HALF), floor(min(s[1], x[1]) / e - _HALF))
               for s, x, e in zip(n.safe_set, cls.state_set, grid.eta)]
     for lo, hi, _ in runs:
         ks = grid.unravel(lo)
@@ -498,7 +496,5 @@ def check_controller(network, node, parameters, controller, quotient=None):
         bad = winning.losing(box)
         return fail("image", "not_winning", lo, us[0], image, bad, meets=grid.point(bad))
 
-    if bad := next(filter(None, (offence(*run) for run in runs)), None):
-        return bad
-    pairs = sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs)
-    return ControllerVerdict(node, cells, pairs, None)
+    return next(filter(None, (offence(*run) for run in runs)), None) or ControllerVerdict(
+        node, cells, sum((hi - lo + 1) * len(allowed) for lo, hi, allowed in runs), None)
