@@ -143,8 +143,7 @@ def build_lp(quotient, objective, *, eta_x=None, eta_u=_ZERO, precision=None):
         row(f"uniform_varpi:{n}", {f"varpi:{n}": _ONE, "varpi": -_ONE if fixed else _ZERO},
             _ZERO if fixed else precision, "(13)")
         if not fixed:
-            row(f"grid_span:{n}", {f"eta_x:{n}": _ONE}, state_span(node.cls),
-                "Def. symbolic model")
+            row(f"grid_span:{n}", {f"eta_x:{n}": _ONE}, state_span(node.cls), "Def. symbolic model")
         if objective == "grid":
             row(f"min_grid:{n}", {"t": _ONE, f"eta_x:{n}": -_ONE}, _ZERO, "t ≤ η^x_i")
     goal = {"varpi": _ONE} if fixed else {"t": -_ONE} if objective == "grid" else {}
@@ -184,8 +183,7 @@ def cells_cost(quotient, counts, eta):
         η^x per node, all > 0.
     """
     a = cell_factors(quotient, counts)
-    return sum((a[n] / eta[n] ** len(node.cls.states) for n, node in quotient.nodes.items()),
-               _ZERO)
+    return sum((a[n] / eta[n] ** len(node.cls.states) for n, node in quotient.nodes.items()), _ZERO)
 
 
 def _negative(lp, d):
@@ -243,8 +241,7 @@ def _feasible(lp, nodes, x, quotient):
         if x.get(v, _ZERO) < 0:
             return f"{v} = {x.get(v, _ZERO)} < 0"
     for row in lp.rows:
-        lhs = sum((a * x.get(v, _ZERO) for v, a in row.coeffs), _ZERO)
-        if lhs > row.rhs:
+        if (lhs := sum((a * x.get(v, _ZERO) for v, a in row.coeffs), _ZERO)) > row.rhs:
             return f"{row.id} {row.equation}: {lhs} > {row.rhs}"
     return ""
 
