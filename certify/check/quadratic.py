@@ -52,14 +52,12 @@ def psd(M):
     entry has a zero row), else it refutes it. So the answer is exact.
     """
     M = [list(r) for r in M]
-    n = len(M)
-    for k in range(n):
+    for k in range(len(M)):
         d = M[k][k]
         if d < 0 or d == 0 and any(M[k][k + 1:]):
             return k
-        for i in range(k + 1, n):
-            f = M[i][k] / d if d else 0
-            if f:
+        for i in range(k + 1, len(M)):
+            if f := (M[i][k] / d if d else 0):
                 M[i][k:] = [a - f * b for a, b in zip(M[i][k:], M[k][k:])]
     return None
 
