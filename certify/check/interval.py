@@ -21,8 +21,7 @@ from .errors import SpecError
 from .expr import Undefined, free_names
 from .limits import LIMITS
 
-__all__ = ["jet", "enclose", "lipschitz", "class_box", "input_hull", "sub_boxes",
-           "hull", "PI"]
+__all__ = ["jet", "enclose", "lipschitz", "class_box", "input_hull", "sub_boxes", "hull", "PI"]
 
 _SCALE = 1 << LIMITS["enclosure_bits"]
 _EPS = Fraction(1, _SCALE * 4)
