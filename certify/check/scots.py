@@ -114,8 +114,7 @@ class Lines:
     def block(self, tag):
         self.expect(tag)
         n, line = self.read("#BEGIN:n")
-        m = re.fullmatch(r"#BEGIN:([0-9]{1,2})", line)
-        if not m:
+        if not (m := re.fullmatch(r"#BEGIN:([0-9]{1,2})", line)):
             raise FormatError(f"line {n}: expected #BEGIN:n after {tag}", value=line)
         values = [self.read("a number")[1] for _ in range(int(m.group(1)))]
         self.expect("#END")
