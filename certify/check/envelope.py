@@ -172,8 +172,7 @@ def read_envelope(data):
         key = f"signatures[{k}]"
         if not isinstance(s, dict) or "sig" not in s or not set(s) <= {"keyid", "sig"}:
             raise FormatError("a signature is {keyid, sig}", key=key)
-        kid = s.get("keyid")
-        if kid is not None and not isinstance(kid, str):
+        if (kid := s.get("keyid")) is not None and not isinstance(kid, str):
             raise FormatError("keyid must be a string", key=f"{key}.keyid")
         out.append((kid, _b64(s["sig"], f"{key}.sig")))
     return Envelope(_b64(env["payload"], "payload"), tuple(out))
