@@ -30,9 +30,7 @@ def main(argv=None):
     if verdict.valid:
         print(f"VALID: {sum(verdict.counts.values())} obligations hold")   # listed or not
         return 0
-    print("INVALID")
-    for problem in verdict.problems:
-        print(f"  {problem}")
+    print("INVALID", *(f"  {problem}" for problem in verdict.problems), sep="\n")
     for ob in verdict.obligations:
         if ob.holds is not True:
             print(f"  {ob.id} {ob.equation} {'fails' if ob.holds is False else 'unverified'}")
