@@ -50,10 +50,9 @@ def _tokens(text):
         m = _TOKEN.match(text, pos)
         if not m:   # (a match is never empty: each alternative takes a character)
             pos += len(text[pos:]) - len(text[pos:].lstrip())   # at the character, not the space
-            raise SpecError(f"unexpected character {text[pos]!r} at "
-                            f"position {pos} in expression {text!r}",
-                            fix="use numbers, names, + - * / ^ and the functions "
-                            f"{', '.join(FUNCTIONS)}")
+            raise SpecError(f"unexpected character {text[pos]!r} at position {pos} in "
+                            f"expression {text!r}", fix="use numbers, names, + - * / ^ and the "
+                            f"functions {', '.join(FUNCTIONS)}")
         kind, value = ("num", "name", "op")[m.lastindex - 1], m.group(m.lastindex)
         if kind == "num" and len(value) > MAX_DIGITS:
             raise SpecError(f"number literal longer than {MAX_DIGITS} characters",
