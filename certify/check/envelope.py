@@ -108,8 +108,7 @@ def read_json(data, what="certificate", limit=MAX_ENVELOPE_BYTES):
     # Nesting outside strings, in a few linear passes (no regex: one that
     # skipped strings rescanned an unterminated one per quote). Dropping the
     # escapes \\ then \" left to right leaves one quote per string boundary.
-    bare = data.replace(b"\\\\", b"").replace(b'\\"', b"")
-    outside = b"".join(bare.split(b'"')[::2])
+    outside = b"".join(data.replace(b"\\\\", b"").replace(b'\\"', b"").split(b'"')[::2])
     steps = outside.translate(_STEP, _NOT_BRACKET)
     if max(accumulate(map(sub, steps, repeat(1))), default=0) > MAX_DEPTH:
         raise FormatError(f"{what} nests deeper than {MAX_DEPTH} levels")
