@@ -327,5 +327,4 @@ def check_optimality(payload, quotient, params=None):
     bound = dual_bound(lp, y) * (-1 if objective == "grid" else 1)   # min −t ≥ −yᵀb: t ≤ yᵀb
     return out + [_ob("dual", not bad, bad, **fixed),
                   _ob("bound", not bad and not why and bound == claimed,
-                      "not certified: " + (bad or why) if bad or why else "", bound=bound,
-                      **fixed)]
+                      "not certified: " + (bad or why) if bad or why else "", bound=bound, **fixed)]
