@@ -74,8 +74,8 @@ def bind_nodes(data):
 
     A node of a parametric class gives ``parameters = {a = "1/5", ...}``,
     one exact value per parameter of its class. The values go into the
-    class's dynamics, output map, gains and set bounds, as the node table binds them
-    (`certify.check.tables.bind`), and the node gets that bound class:
+    class's dynamics, output map, gains and set bounds, as the node table
+    binds them (`certify.check.tables.bind`), and the node gets that bound class:
     an ordinary class named ``CLASS__NODE`` after the first node that
     binds those values, which the certificate embeds like any other.
     A parametric class that only such nodes use is dropped (a node table

@@ -213,10 +213,11 @@ def load_tables(raw, net, base, signed):
 
 
 def bind(cls, values, name):
-    """Return a class with a node's parameters put into its trees.
+    """Return a class with a node's parameters put into its trees and sets.
 
     Each parameter becomes its exact value, so the proofs that follow
-    see an ordinary class: gains c·r with a rational c, affine f.
+    see an ordinary class: gains c·r with a rational c, affine f, sets of
+    rational bounds.
     """
     env = {p: ("num", v) for p, v in zip(cls.parameters, values)}
 
