@@ -63,10 +63,33 @@ def load_spec(path):
     _bounded_ints(data, str(path))
     data = expand_matrices(data, file=str(path))   # classes given as matrices (issue 12)
     try:
+        _finite_sets_hold_numbers(data)
         data = name_inf_norm(bind_nodes(data))   # [nodes.X] parameters = {...} (issue 14)
         return derive_omitted(load_network(data, file=str(path), base=path.parent))
     except SpecError as err:
         raise err.in_file(str(path))
+
+
+def _finite_sets_hold_numbers(data):
+    """Refuse a parameter's name in a finite input set, saying where one may stand.
+
+    An interval's bound may name a parameter; a finite set may not (the
+    kernel would only say "not an exact number").
+    """
+    classes = data.get("classes")
+    for name, cls in (classes.items() if isinstance(classes, dict) else ()):
+        par = cls.get("parameters") if isinstance(cls, dict) else None
+        sets = cls.get("input_set") if isinstance(par, list) else None
+        for u, spec in (sets.items() if isinstance(sets, dict) else ()):
+            values = spec.get("set") if isinstance(spec, dict) else None
+            bad = [v for v in values if isinstance(v, str) and v in par] \
+                if isinstance(values, list) else []
+            if bad:
+                raise SpecError("a finite input set holds numbers only: a parameter may "
+                                "bound an interval, not be a value of a set",
+                                key=f"classes.{name}.input_set.{u}", cls=name, value=bad[0],
+                                fix=f'write an interval such as {u} = [0, "{bad[0]}"], or '
+                                "list the numbers")
 
 
 def bind_nodes(data):

@@ -144,7 +144,9 @@ def test_a_row_that_empties_a_set_is_refused_with_its_row(tmp_path, rows, messag
      "key 'classes.room.safe_set.T': class room: neither a number nor a parameter of the "
      "class (value: high). Fix: write a number or one of its parameters"),
     (('[0, "umax"]', '{ set = [0, "umax"] }'),
-     "key 'classes.room.input_set.u': not an exact number"),
+     "key 'classes.room.input_set.u': class room: a finite input set holds numbers only: a "
+     "parameter may bound an interval, not be a value of a set (value: umax). Fix: write an "
+     'interval such as u = [0, "umax"], or list the numbers'),
 ])
 def test_a_set_bound_that_is_no_parameter_is_refused(tmp_path, edit, message):
     with pytest.raises(SpecError) as err:
@@ -157,6 +159,11 @@ def test_a_class_without_that_parameter_is_refused_in_the_certificate_too(tmp_pa
     form = normalize(load_spec(write(tmp_path)))
     form["classes"]["room"]["safe_set"] = {"T": ["lo", "T_hi"]}
     with pytest.raises(SpecError, match="neither a number nor a parameter.*T_hi"):
+        load_network(form, base=tmp_path, signed=True)
+    # The kernel, without the spec's own reading, refuses a parameter in a finite set too.
+    form = normalize(load_spec(write(tmp_path)))
+    form["classes"]["room"]["input_set"] = {"u": {"set": ["0", "umax"]}}
+    with pytest.raises(SpecError, match="input_set.u': not an exact number"):
         load_network(form, base=tmp_path, signed=True)
 
 
